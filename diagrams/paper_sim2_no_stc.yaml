@@ -1,0 +1,7 @@
+# Simulation 2 without the stability twist constraint: λ0 = 0 and no ū ≤ 0.
+initial_base_position: [0.0, 0.0]   # m
+initial_heading_deg: 0.0
+initial_arm_deg: [60.0, -30.0, -100.0]
+controller:
+  stability_weight: 0.0
+  enforce_stc: false

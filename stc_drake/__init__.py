@@ -1,0 +1,28 @@
+"""stc-drake: tip-over-safe on-line planning for differential-drive mobile manipulators.
+
+The planner of Qiu et al., "On-line Planning of Nonholonomic Mobile
+Manipulators Based on Stability Twist Constraint", as Drake systems.
+"""
+
+from stc_drake.base import NonholonomicBase
+from stc_drake.controller import ControllerConfig, ControllerStatus, StcQpController
+from stc_drake.diagram import StcDiagram, build_diagram, load_robot
+from stc_drake.integrators import JointIntegrator
+from stc_drake.kinematics import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
+from stc_drake.model import add_robot, register_package
+from stc_drake.monitor import MonitorConfig, ZmpMonitor
+from stc_drake.path import CosinePath, EndEffectorPathSource, PathConfig
+from stc_drake.robot import RobotDescription, RobotModel
+from stc_drake.scenario import Scenario, load_scenario
+from stc_drake.simulation import SimulationResult, simulate
+from stc_drake.stability import SupportPolygon, stability_twists, zero_moment_point
+
+__all__ = [
+    "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
+    "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase",
+    "PathConfig", "RobotDescription", "RobotModel", "Scenario", "SimulationResult",
+    "StcDiagram", "StcQpController", "SupportPolygon", "ZmpMonitor", "add_robot",
+    "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
+    "nonholonomic_map", "register_package", "simulate", "stability_twists",
+    "zero_moment_point",
+]

@@ -1,0 +1,274 @@
+"""The STC-QP planner of the paper (eqs. 10–16) as a discrete Drake system.
+
+Every control period Δt it solves, for the reduced velocity q̇_v and the
+stability twists ū of the support polygon's edges,
+
+    minimise    q̇_vᵀ M_v q̇_v + λ(t) ūᵀ A ū                     (eq. 14)
+    subject to  J_v q̇_v = ẋ_d + k_p (x_d − x)                     (eq. 15, task)
+                ū = A_T q̇_v + B_T                                (eq. 15, twists)
+                joint position, velocity, acceleration limits    (eqs. 10–11)
+                ū ≤ 0                              (eq. 16, when STC is on)
+
+with M_v = Kᵀ M K the inertia seen by q̇_v, A of eq. 13, λ(t) = λ0 sin(πt/T)
+and the twists linearised in q̇_v through q̈_v ≈ (q̇_v − q̇_v,prev)/Δt.
+"""
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.tree import MultibodyForces
+from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from stc_drake.stability import variance_matrix
+
+
+class ControllerStatus(enum.IntEnum):
+    """What the controller did in a control period."""
+
+    OK = 0  # the QP solved; the command is its solution
+    SOLVER_FAILED = 1  # the QP did not solve; the command decelerates within the limits
+
+
+@dataclass
+class ControllerConfig:
+    """Parameters of the STC-QP controller.
+
+    period: control period Δt (s). stability_weight: λ0 of λ(t) = λ0 sin(πt/T)
+    (the weight of the twists' variance against the kinetic energy).
+    enforce_stc: impose ū ≤ 0. acceleration_scale: α_i in (0, 1] per entry of
+    q̇_v (eq. 11). position_gain: k_p (1/s) on the end-effector position error;
+    0 gives the paper's open-loop form.
+    """
+
+    period: float = 0.02
+    stability_weight: float = 0.005
+    enforce_stc: bool = True
+    acceleration_scale: list[float] = field(default_factory=lambda: [1.0] * 5)
+    position_gain: float = 5.0
+
+
+OSQP_OPTIONS = {
+    "eps_abs": 1e-7,
+    "eps_rel": 1e-7,
+    "max_iter": 20000,
+    "polishing": True,
+    "warm_starting": True,
+}
+CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
+
+
+class StcQpController(LeafSystem):
+    """Tracks an end-effector path with reduced velocities that keep the ZMP inside.
+
+    Inputs: `configuration` q = (x_t, y_t, θ_t, q_m…) (m, rad);
+    `end_effector_desired_position` (m) and `end_effector_desired_velocity`
+    (m/s), world frame. Outputs, all from state (no direct feedthrough):
+    `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
+    last step (rad/s²), `predicted_stability_twists` ū (N·m) and `status`
+    (a ControllerStatus).
+    """
+
+    def __init__(self, robot, config, duration):
+        super().__init__()
+        self.robot = robot
+        self.config = config
+        self.duration = float(duration)
+        self._validate()
+        nv = robot.reduced_velocity_count
+        ne = robot.polygon.vertex_count
+        self._dt = float(config.period)
+        self._alpha = np.asarray(config.acceleration_scale, dtype=float)
+        self._velocity_limits = robot.velocity_limits()
+        self._acceleration_limits = robot.acceleration_limits()
+        self._position_limits = robot.arm_position_limits()
+        self._variance = variance_matrix(ne)
+
+        self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
+        self._position_input = self.DeclareVectorInputPort("end_effector_desired_position", 3)
+        self._velocity_input = self.DeclareVectorInputPort("end_effector_desired_velocity", 3)
+
+        self._command_state = self.DeclareDiscreteState(nv)
+        self._acceleration_state = self.DeclareDiscreteState(nv)
+        self._twist_state = self.DeclareDiscreteState(ne)
+        self._status_state = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
+        self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
+        self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
+        self._twist_output = self.DeclareStateOutputPort("predicted_stability_twists", self._twist_state)
+        self._status_output = self.DeclareStateOutputPort("status", self._status_state)
+
+        plant = robot.plant
+        self._plant_context_cache = self.DeclareCacheEntry(
+            "plant context", ValueProducer(
+                allocate=lambda: AbstractValue.Make(plant.CreateDefaultContext()),
+                calc=lambda context, value: None),
+            {self.nothing_ticket()})
+        self._no_forces = MultibodyForces(plant)
+        self._build_program(nv, ne)
+
+    # Ports.
+
+    def get_configuration_input_port(self):
+        return self._configuration_input
+
+    def get_end_effector_desired_position_input_port(self):
+        return self._position_input
+
+    def get_end_effector_desired_velocity_input_port(self):
+        return self._velocity_input
+
+    def get_velocity_command_output_port(self):
+        return self._command_output
+
+    def get_acceleration_output_port(self):
+        return self._acceleration_output
+
+    def get_predicted_stability_twists_output_port(self):
+        return self._twist_output
+
+    def get_status_output_port(self):
+        return self._status_output
+
+    def stability_weight(self, t):
+        """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside."""
+        if not 0.0 <= t <= self.duration:
+            return 0.0
+        return self.config.stability_weight * np.sin(np.pi * t / self.duration)
+
+    # The program: built once, its numbers changed every period.
+
+    def _build_program(self, nv, ne):
+        prog = MathematicalProgram()
+        self._qdot = prog.NewContinuousVariables(nv, "qdot_v")
+        self._twists = prog.NewContinuousVariables(ne, "u")
+        all_variables = np.concatenate([self._qdot, self._twists])
+        self._cost = prog.AddQuadraticCost(
+            np.eye(nv + ne), np.zeros(nv + ne), all_variables, is_convex=True)
+        self._task = prog.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self._qdot)
+        self._twist_definition = prog.AddLinearEqualityConstraint(
+            np.hstack([np.zeros((ne, nv)), np.eye(ne)]), np.zeros(ne), all_variables)
+        self._velocity_bounds = prog.AddBoundingBoxConstraint(*self._velocity_limits, self._qdot)
+        self._acceleration_bounds = prog.AddBoundingBoxConstraint(
+            -np.ones(nv), np.ones(nv), self._qdot)
+        self._position_bounds = prog.AddBoundingBoxConstraint(
+            -np.ones(nv - 2), np.ones(nv - 2), self._qdot[2:])
+        self._stc = None
+        if self.config.enforce_stc:
+            self._stc = prog.AddBoundingBoxConstraint(np.full(ne, -np.inf), np.zeros(ne), self._twists)
+        self.program = prog
+        self._solver = OsqpSolver()
+        self._options = SolverOptions()
+        for name, value in OSQP_OPTIONS.items():
+            self._options.SetOption(OsqpSolver.id(), name, value)
+
+    def linearisation(self, plant_context, q, previous_command):
+        """The task and twist matrices of the QP at configuration q.
+
+        Returns a dict: M_v (nv × nv), J_v (3 × nv), x (end-effector position, m),
+        A_T (ne × nv) and B_T (ne) with ū = A_T q̇_v + B_T.
+        """
+        robot, plant, dt = self.robot, self.robot.plant, self._dt
+        robot.set_state(plant_context, q, previous_command)
+        K = robot.velocity_map(q)
+        M = plant.CalcMassMatrix(plant_context)
+        # F^S = M v̇ + C(q, v) v − τ_g on the trunk's rows (paper eq. 5), with
+        # v̇ = K q̈_v + K̇ q̇_v and q̈_v = (q̇_v − q̇_v,prev)/Δt; C and K̇ at the previous command.
+        vdot_at_zero_command = robot.velocity_map_bias(q, previous_command) - K @ previous_command / dt
+        bias = (plant.CalcInverseDynamics(plant_context, vdot_at_zero_command, self._no_forces)
+                - plant.CalcGravityGeneralizedForces(plant_context))
+        wrench_gain = robot.trunk_wrench_matrix(q, M @ K / dt)
+        wrench_bias = robot.trunk_wrench_matrix(q, bias[:, np.newaxis])[:, 0]
+        twist_matrix = robot.polygon.twist_matrix
+        return {
+            "M_v": K.T @ M @ K,
+            "J_v": robot.end_effector_jacobian(plant_context) @ K,
+            "x": robot.end_effector_position(plant_context),
+            "A_T": twist_matrix @ wrench_gain,
+            "B_T": twist_matrix @ wrench_bias,
+        }
+
+    def velocity_bounds(self, q, previous_command):
+        """Lower and upper q̇_v of eqs. 10–11: (velocity, acceleration, arm position) pairs."""
+        dt, alpha = self._dt, self._alpha
+        acc_lower, acc_upper = self._acceleration_limits
+        pos_lower, pos_upper = self._position_limits
+        arm = q[3:]
+        return (
+            self._velocity_limits,
+            (previous_command + dt * alpha * acc_lower, previous_command + dt * alpha * acc_upper),
+            ((pos_lower - arm) / dt, (pos_upper - arm) / dt),
+        )
+
+    def _update(self, context, discrete_state):
+        q = self._finite_input(self._configuration_input, context)
+        desired_position = self._finite_input(self._position_input, context)
+        desired_velocity = self._finite_input(self._velocity_input, context)
+        previous = context.get_discrete_state(self._command_state).get_value()
+        previous_twists = context.get_discrete_state(self._twist_state).get_value()
+        plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
+            context).GetMutableValueOrThrow()
+
+        terms = self.linearisation(plant_context, q, previous)
+        nv, ne = previous.size, previous_twists.size
+        hessian = np.zeros((nv + ne, nv + ne))
+        hessian[:nv, :nv] = 2.0 * terms["M_v"]
+        hessian[nv:, nv:] = 2.0 * self.stability_weight(context.get_time()) * self._variance
+        self._cost.evaluator().UpdateCoefficients(hessian, np.zeros(nv + ne), 0.0, True)
+        task_velocity = desired_velocity + self.config.position_gain * (desired_position - terms["x"])
+        self._task.evaluator().UpdateCoefficients(terms["J_v"], task_velocity)
+        self._twist_definition.evaluator().UpdateCoefficients(
+            np.hstack([-terms["A_T"], np.eye(ne)]), terms["B_T"])
+        velocity, acceleration, position = self.velocity_bounds(q, previous)
+        self._velocity_bounds.evaluator().set_bounds(*velocity)
+        self._acceleration_bounds.evaluator().set_bounds(*acceleration)
+        self._position_bounds.evaluator().set_bounds(*position)
+
+        result = self._solver.Solve(
+            self.program, np.concatenate([previous, previous_twists]), self._options)
+        command = result.GetSolution(self._qdot) if result.is_success() else None
+        if command is not None and np.all(np.isfinite(command)):
+            status = ControllerStatus.OK
+        else:
+            command = self._decelerate(previous)
+            status = ControllerStatus.SOLVER_FAILED
+        discrete_state.get_mutable_vector(self._command_state).SetFromVector(command)
+        discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(
+            (command - previous) / self._dt)
+        discrete_state.get_mutable_vector(self._twist_state).SetFromVector(
+            terms["A_T"] @ command + terms["B_T"])
+        discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(status))
+
+    def _decelerate(self, previous):
+        """The command one period closer to rest, within the scaled acceleration limits."""
+        acc_lower, acc_upper = self._acceleration_limits
+        step_down = -self._dt * self._alpha * acc_lower  # how much a positive rate may shrink
+        step_up = self._dt * self._alpha * acc_upper  # how much a negative rate may grow
+        return np.where(previous > 0, np.maximum(previous - step_down, 0.0),
+                        np.minimum(previous + step_up, 0.0))
+
+    def _finite_input(self, port, context):
+        value = port.Eval(context)
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {value}")
+        return value
+
+    def _validate(self):
+        config, nv = self.config, self.robot.reduced_velocity_count
+        if not (np.isfinite(config.period) and config.period > 0):
+            raise ValueError(f"controller.period must be positive and finite, got {config.period}")
+        if not (np.isfinite(config.stability_weight) and config.stability_weight >= 0):
+            raise ValueError(
+                f"controller.stability_weight must be finite and ≥ 0, got {config.stability_weight}")
+        if not (np.isfinite(config.position_gain) and config.position_gain >= 0):
+            raise ValueError(f"controller.position_gain must be finite and ≥ 0, got {config.position_gain}")
+        alpha = np.asarray(config.acceleration_scale, dtype=float)
+        if alpha.shape != (nv,):
+            raise ValueError(f"controller.acceleration_scale needs {nv} entries (one per wheel and "
+                             f"arm joint), got {len(config.acceleration_scale)}")
+        if not np.all((alpha > 0) & (alpha <= 1)):
+            raise ValueError(f"controller.acceleration_scale entries must lie in (0, 1], got {alpha.tolist()}")
+        if not (np.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"the path duration must be positive and finite, got {self.duration}")

@@ -1,0 +1,81 @@
+"""Exact integration of rate inputs that are held constant between samples.
+
+A controller that updates every Δt holds its command in between. These
+systems sample their input at the same period and integrate it in closed form,
+so they add no integration error and no continuous state; between samples
+their outputs follow the motion exactly, for the current (held) input.
+"""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+
+class HeldRateIntegrator(LeafSystem):
+    """Integrates an input rate that is constant between periodic samples.
+
+    State: the integrated value at the last sample and that sample's time (s).
+    Subclasses say how a value advances at a constant rate (`advance`).
+    """
+
+    def __init__(self, rate_name, rate_size, initial_value, period):
+        super().__init__()
+        if not (np.isfinite(period) and period > 0):
+            raise ValueError(f"the sample period must be positive and finite, got {period}")
+        self._rate_input = self.DeclareVectorInputPort(rate_name, rate_size)
+        self._value_state = self.DeclareDiscreteState(np.asarray(initial_value, dtype=float))
+        self._sample_time_state = self.DeclareDiscreteState(1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._start)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._sample)
+        self._value_ticket = [self.input_port_ticket(self._rate_input.get_index()),
+                              self.all_state_ticket(), self.time_ticket()]
+
+    def advance(self, value, rate, duration):
+        """The value after `duration` seconds at the constant `rate`."""
+        raise NotImplementedError
+
+    def get_rate_input_port(self):
+        return self._rate_input
+
+    def set_value(self, context, value):
+        """Sets the integrated value (at the last sample) in `context`."""
+        context.SetDiscreteState(self._value_state, np.asarray(value, dtype=float))
+
+    def current_value(self, context):
+        """The integrated value at the context's time."""
+        value = context.get_discrete_state(self._value_state).get_value()
+        elapsed = context.get_time() - context.get_discrete_state(self._sample_time_state)[0]
+        return self.advance(value, self._rate_input.Eval(context), elapsed)
+
+    def _declare_slice_output(self, name, start, size):
+        def calc(context, output):
+            output.SetFromVector(self.current_value(context)[start:start + size])
+        return self.DeclareVectorOutputPort(
+            name, size, calc, prerequisites_of_calc=set(self._value_ticket))
+
+    def _start(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._sample_time_state).SetAtIndex(0, context.get_time())
+
+    def _sample(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._value_state).SetFromVector(self.current_value(context))
+        discrete_state.get_mutable_vector(self._sample_time_state).SetAtIndex(0, context.get_time())
+
+
+class JointIntegrator(HeldRateIntegrator):
+    """Joint positions (rad) from held joint velocities (rad/s).
+
+    Input `velocity`, output `position`.
+    """
+
+    def __init__(self, initial_positions, period):
+        initial_positions = np.asarray(initial_positions, dtype=float)
+        super().__init__("velocity", initial_positions.size, initial_positions, period)
+        self._position_output = self._declare_slice_output("position", 0, initial_positions.size)
+
+    def advance(self, value, rate, duration):
+        return value + duration * rate
+
+    def get_velocity_input_port(self):
+        return self.get_rate_input_port()
+
+    def get_position_output_port(self):
+        return self._position_output

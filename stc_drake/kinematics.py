@@ -1,0 +1,120 @@
+"""Kinematics of the differential-drive base (paper eqs. 1 and 3), in numpy.
+
+Configuration q = (x_t, y_t, θ_t, q_m1 … q_mn): the trunk origin in the world
+ground plane (m), the heading about world z (rad) and the arm joints (rad).
+Reduced velocity q̇_v = (ω_L, ω_R, q̇_m1 … q̇_mn): left and right wheel rates
+about their +y axes (rad/s, positive drives forward) and the arm joint rates.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+BASE_POSE_SIZE = 3
+WHEEL_COUNT = 2
+
+
+@dataclass(frozen=True)
+class DifferentialDriveGeometry:
+    """Wheel radius r, half track b and axle offset d (m).
+
+    The wheel axle centre lies d ahead of the trunk origin along trunk x; the
+    wheels sit at ±b along the axle.
+    """
+
+    wheel_radius: float = 0.05
+    half_track: float = 0.12
+    axle_offset: float = 0.07
+
+    def __post_init__(self):
+        for name in ("wheel_radius", "half_track"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite length, got {value}")
+        if not np.isfinite(self.axle_offset):
+            raise ValueError(f"axle_offset must be finite, got {self.axle_offset}")
+
+    def axle_speed_and_yaw_rate(self, wheel_rates):
+        """Forward speed of the axle centre (m/s) and yaw rate (rad/s)."""
+        left, right = wheel_rates[0], wheel_rates[1]
+        r, b = self.wheel_radius, self.half_track
+        return 0.5 * r * (left + right), 0.5 * r * (right - left) / b
+
+
+def nonholonomic_constraint(q, geometry):
+    """A(q) (1 × len(q)) of paper eq. 1: A(q) q̇ = 0 forbids sideways axle motion."""
+    q = np.asarray(q, dtype=float)
+    theta = q[2]
+    row = np.zeros((1, q.size))
+    row[0, :BASE_POSE_SIZE] = (-np.sin(theta), np.cos(theta), geometry.axle_offset)
+    return row
+
+
+def nonholonomic_map(q, geometry):
+    """K(q) of paper eq. 3, mapping q̇_v to q̇; A(q) K(q) = 0.
+
+    Shape (3 + n) × (2 + n) for an arm of n joints.
+    """
+    q = np.asarray(q, dtype=float)
+    arm_count = q.size - BASE_POSE_SIZE
+    K = np.zeros((q.size, WHEEL_COUNT + arm_count))
+    K[:BASE_POSE_SIZE, :WHEEL_COUNT] = base_velocity_matrix(q[2], geometry)
+    K[BASE_POSE_SIZE:, WHEEL_COUNT:] = np.eye(arm_count)
+    return K
+
+
+def base_velocity(theta, wheel_rates, geometry):
+    """World-frame (ẋ_t, ẏ_t, θ̇_t) of the trunk origin for the given wheel rates."""
+    return base_velocity_matrix(theta, geometry) @ np.asarray(wheel_rates, dtype=float)[:WHEEL_COUNT]
+
+
+def base_acceleration_bias(theta, wheel_rates, geometry):
+    """K̇ q̇_v for the base rows: (ẍ_t, ÿ_t, θ̈_t) at zero wheel acceleration.
+
+    The trunk origin moves with (v, −d θ̇) in the trunk frame; turning that
+    frame at θ̇ adds θ̇ × velocity in the world frame.
+    """
+    v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
+    d = geometry.axle_offset
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([
+        yaw_rate * (-s * v + c * d * yaw_rate),
+        yaw_rate * (c * v + s * d * yaw_rate),
+        0.0,
+    ])
+
+
+def advance_base_pose(pose, wheel_rates, duration, geometry):
+    """The exact pose after `duration` seconds at constant wheel rates.
+
+    The axle centre runs along a circular arc (a straight line when the wheel
+    rates are equal); the trunk origin follows rigidly, d behind it.
+    """
+    x, y, theta = pose
+    v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
+    d = geometry.axle_offset
+    turn = yaw_rate * duration
+    # Chord of the arc: v·τ·sinc(turn/2) along the mean heading; np.sinc(x) = sin(πx)/(πx).
+    chord = v * duration * np.sinc(turn / (2.0 * np.pi))
+    mean_heading = theta + 0.5 * turn
+    new_theta = theta + turn
+    axle_x = x + d * np.cos(theta) + chord * np.cos(mean_heading)
+    axle_y = y + d * np.sin(theta) + chord * np.sin(mean_heading)
+    return np.array([
+        axle_x - d * np.cos(new_theta),
+        axle_y - d * np.sin(new_theta),
+        new_theta,
+    ])
+
+
+def base_velocity_matrix(theta, geometry):
+    """The 3 × 2 block of K(q) from wheel rates to world (ẋ_t, ẏ_t, θ̇_t)."""
+    r, b, d = geometry.wheel_radius, geometry.half_track, geometry.axle_offset
+    c, s = np.cos(theta), np.sin(theta)
+    forward = 0.5 * r * np.array([c, s])  # per unit of (ω_L + ω_R)
+    sideways = 0.5 * r * d / b * np.array([s, -c])  # per unit of (ω_R − ω_L)
+    rows = np.empty((3, 2))
+    rows[:2, 0] = forward - sideways
+    rows[:2, 1] = forward + sideways
+    rows[2] = 0.5 * r / b * np.array([-1.0, 1.0])
+    return rows

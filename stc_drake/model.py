@@ -1,0 +1,38 @@
+"""Loading the reference robot into a MultibodyPlant through its package map."""
+
+import importlib.util
+from pathlib import Path
+
+from pydrake.multibody.parsing import Parser
+
+PACKAGE_NAME = "stc_drake"
+REFERENCE_ROBOT_URL = f"package://{PACKAGE_NAME}/stc_robot.urdf"
+
+
+def models_directory():
+    """The folder holding `package.xml` and the robot files."""
+    spec = importlib.util.find_spec("stc_drake.models")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(list(spec.submodule_search_locations)[0])
+    return Path(__file__).resolve().parent.parent / "models"  # a source checkout
+
+
+def register_package(parser):
+    """Makes `package://stc_drake/...` resolve in this parser's package map."""
+    package_map = parser.package_map()
+    if not package_map.Contains(PACKAGE_NAME):
+        package_map.AddPackageXml(str(models_directory() / "package.xml"))
+
+
+def add_robot(plant, url=REFERENCE_ROBOT_URL, parser=None):
+    """Adds the robot model at `url` (default: the reference robot) to `plant`.
+
+    Returns its ModelInstanceIndex. The plant is not finalized here.
+    """
+    parser = parser or Parser(plant)
+    register_package(parser)
+    try:
+        (instance,) = parser.AddModels(url=url)
+    except RuntimeError as error:
+        raise ValueError(f"could not load the robot model '{url}': {error}") from None
+    return instance

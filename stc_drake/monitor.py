@@ -1,0 +1,140 @@
+"""The zero-moment point and stability margin of the robot's actual motion.
+
+Independent of the controller's linearisation: the support wrench is what the
+plant's inverse dynamics demands of the trunk's free joint for the motion
+(q, q̇_v, q̈_v), with v = K q̇_v and v̇ = K q̈_v + K̇ q̇_v exactly.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.tree import MultibodyForces
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from stc_drake.stability import stability_twists, zero_moment_point
+
+
+@dataclass
+class MonitorConfig:
+    """replan_margin: the stability margin (m) below which re-planning is requested."""
+
+    replan_margin: float = 0.01
+
+
+@dataclass
+class StabilityReading:
+    """The monitor's findings for one instant (trunk frame)."""
+
+    force: np.ndarray  # support force f (N)
+    moment: np.ndarray  # support moment τ about the trunk origin (N·m)
+    twists: np.ndarray  # u_i (N·m), ≤ 0 inside the polygon
+    zmp: np.ndarray  # (x, y) on the ground (m)
+    margin: float  # signed distance of the ZMP from the nearest edge (m), positive inside
+
+
+class ZmpMonitor(LeafSystem):
+    """Watches the support wrench, the ZMP and the stability margin.
+
+    Inputs: `configuration` q (m, rad), `velocity` q̇_v (rad/s) and
+    `acceleration` q̈_v (rad/s²). Outputs, in the trunk frame:
+    `support_wrench` [f; τ] (N, N·m about the trunk origin),
+    `stability_twists` u (N·m), `zmp` (x, y) (m), `margin` (m, positive
+    inside), and `replan` (1 when the margin is below the threshold, else 0).
+    """
+
+    def __init__(self, robot, config=None):
+        super().__init__()
+        self.robot = robot
+        self.config = config or MonitorConfig()
+        if not np.isfinite(self.config.replan_margin):
+            raise ValueError(f"monitor.replan_margin must be finite, got {self.config.replan_margin}")
+        ne = robot.polygon.vertex_count
+        self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
+        self._velocity_input = self.DeclareVectorInputPort("velocity", robot.reduced_velocity_count)
+        self._acceleration_input = self.DeclareVectorInputPort("acceleration", robot.reduced_velocity_count)
+        inputs = {self.input_port_ticket(port.get_index()) for port in
+                  (self._configuration_input, self._velocity_input, self._acceleration_input)}
+
+        plant = robot.plant
+        self._plant_context_cache = self.DeclareCacheEntry(
+            "plant context", ValueProducer(
+                allocate=lambda: AbstractValue.Make(plant.CreateDefaultContext()),
+                calc=lambda context, value: None),
+            {self.nothing_ticket()})
+        self._reading_cache = self.DeclareCacheEntry(
+            "stability reading", ValueProducer(
+                allocate=lambda: AbstractValue.Make(StabilityReading(None, None, None, None, 0.0)),
+                calc=self._calc_reading),
+            inputs)
+        ticket = {self._reading_cache.ticket()}
+        self._wrench_output = self.DeclareVectorOutputPort(
+            "support_wrench", 6, self._output(lambda r: np.concatenate([r.force, r.moment])), ticket)
+        self._twist_output = self.DeclareVectorOutputPort(
+            "stability_twists", ne, self._output(lambda r: r.twists), ticket)
+        self._zmp_output = self.DeclareVectorOutputPort("zmp", 2, self._output(lambda r: r.zmp), ticket)
+        self._margin_output = self.DeclareVectorOutputPort(
+            "margin", 1, self._output(lambda r: [r.margin]), ticket)
+        self._replan_output = self.DeclareVectorOutputPort(
+            "replan", 1, self._output(lambda r: [float(r.margin < self.config.replan_margin)]), ticket)
+        self._no_forces = MultibodyForces(plant)
+
+    def get_configuration_input_port(self):
+        return self._configuration_input
+
+    def get_velocity_input_port(self):
+        return self._velocity_input
+
+    def get_acceleration_input_port(self):
+        return self._acceleration_input
+
+    def get_support_wrench_output_port(self):
+        return self._wrench_output
+
+    def get_stability_twists_output_port(self):
+        return self._twist_output
+
+    def get_zmp_output_port(self):
+        return self._zmp_output
+
+    def get_margin_output_port(self):
+        return self._margin_output
+
+    def get_replan_output_port(self):
+        return self._replan_output
+
+    def reading(self, context):
+        """The StabilityReading for this context's inputs."""
+        return self._reading_cache.Eval(context)
+
+    def evaluate(self, plant_context, q, qdot_v, qddot_v):
+        """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch."""
+        robot = self.robot
+        robot.set_state(plant_context, q, qdot_v)
+        vdot = robot.velocity_map(q) @ qddot_v + robot.velocity_map_bias(q, qdot_v)
+        plant = robot.plant
+        # Inverse dynamics leaves gravity out: τ = M v̇ + C v − τ_g.
+        generalized_forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
+                              - plant.CalcGravityGeneralizedForces(plant_context))
+        force, moment = robot.trunk_wrench(q, generalized_forces)
+        zmp = zero_moment_point(force, moment, robot.polygon.height)
+        return StabilityReading(
+            force=force, moment=moment,
+            twists=stability_twists(robot.polygon, force, moment),
+            zmp=zmp, margin=robot.polygon.margin(zmp))
+
+    def _calc_reading(self, context, value):
+        inputs = []
+        for port in (self._configuration_input, self._velocity_input, self._acceleration_input):
+            vector = port.Eval(context)
+            if not np.all(np.isfinite(vector)):
+                raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {vector}")
+            inputs.append(vector)
+        plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
+            context).GetMutableValueOrThrow()
+        value.set_value(self.evaluate(plant_context, *inputs))
+
+    def _output(self, select):
+        def calc(context, output):
+            output.SetFromVector(np.asarray(select(self.reading(context)), dtype=float))
+        return calc

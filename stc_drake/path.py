@@ -1,0 +1,99 @@
+"""The desired end-effector path: the paper's cosine curve, generalised.
+
+p(t) = p0 + d · (1 − cos(πt/T)) / 2 + ẑ · h · (1 − cos(2πt/T)) / 2 in the world
+frame (m), for 0 ≤ t ≤ T: a smooth move by the displacement d with a rise and
+fall of height h on the way. Before 0 the path rests at p0, after T at p0 + d.
+With d = (6T/(25π), 0, 0) and h = T/(20π) this is the paper's x(t), z(t).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+PAPER_DURATION = 10.0  # s
+PAPER_DISPLACEMENT = 6.0 * PAPER_DURATION / (25.0 * np.pi)  # m, along world x
+PAPER_LIFT = PAPER_DURATION / (20.0 * np.pi)  # m
+
+
+@dataclass
+class PathConfig:
+    """Duration T (s), world displacement d (m) and lift h (m) of the path."""
+
+    duration: float = PAPER_DURATION
+    displacement: list[float] = field(default_factory=lambda: [PAPER_DISPLACEMENT, 0.0, 0.0])
+    lift: float = PAPER_LIFT
+
+
+class CosinePath:
+    """The path of `PathConfig`, starting at `start` (world frame, m)."""
+
+    def __init__(self, config, start):
+        self.duration = float(config.duration)
+        if not (np.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"path duration must be positive and finite, got {config.duration}")
+        self.displacement = np.asarray(config.displacement, dtype=float)
+        if self.displacement.shape != (3,) or not np.all(np.isfinite(self.displacement)):
+            raise ValueError(f"path displacement must be 3 finite numbers, got {config.displacement}")
+        self.lift = float(config.lift)
+        if not np.isfinite(self.lift):
+            raise ValueError(f"path lift must be finite, got {config.lift}")
+        self.start = np.asarray(start, dtype=float)
+
+    def position(self, t):
+        """p(t) in the world frame (m)."""
+        phase = self._phase(t)
+        return (self.start + self.displacement * 0.5 * (1.0 - np.cos(phase))
+                + np.array([0.0, 0.0, self.lift * 0.5 * (1.0 - np.cos(2.0 * phase))]))
+
+    def velocity(self, t):
+        """ṗ(t) in the world frame (m/s)."""
+        if not 0.0 < t < self.duration:
+            return np.zeros(3)
+        phase = self._phase(t)
+        rate = np.pi / self.duration
+        return (self.displacement * 0.5 * rate * np.sin(phase)
+                + np.array([0.0, 0.0, self.lift * rate * np.sin(2.0 * phase)]))
+
+    def _phase(self, t):
+        return np.pi * min(max(t, 0.0), self.duration) / self.duration
+
+
+class EndEffectorPathSource(LeafSystem):
+    """Outputs the desired end-effector `position` (m) and `velocity` (m/s), world frame.
+
+    The path's start point is a numeric parameter of the context (`set_start`),
+    so one diagram can serve several initial configurations.
+    """
+
+    def __init__(self, config, start=(0.0, 0.0, 0.0)):
+        super().__init__()
+        self._config = config
+        CosinePath(config, start)  # validates the configuration
+        self._start_parameter = self.DeclareNumericParameter(BasicVector(np.asarray(start, dtype=float)))
+        self._position_output = self.DeclareVectorOutputPort(
+            "position", 3, self._calc_position,
+            prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
+        self._velocity_output = self.DeclareVectorOutputPort(
+            "velocity", 3, self._calc_velocity,
+            prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
+
+    def path(self, context):
+        """The CosinePath this context describes."""
+        return CosinePath(self._config, context.get_numeric_parameter(self._start_parameter).get_value())
+
+    def set_start(self, context, start):
+        """Sets the path's start point p0 (world frame, m) in `context`."""
+        context.get_mutable_numeric_parameter(self._start_parameter).SetFromVector(start)
+
+    def get_position_output_port(self):
+        return self._position_output
+
+    def get_velocity_output_port(self):
+        return self._velocity_output
+
+    def _calc_position(self, context, output):
+        output.SetFromVector(self.path(context).position(context.get_time()))
+
+    def _calc_velocity(self, context, output):
+        output.SetFromVector(self.path(context).velocity(context.get_time()))

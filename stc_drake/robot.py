@@ -1,0 +1,218 @@
+"""A MultibodyPlant of a differential-drive mobile manipulator, seen through q and q̇_v.
+
+The plant models the trunk as a free body (a quaternion floating joint), so its
+inverse dynamics yields the whole six-dimensional support wrench. The trunk is
+held level at the height of the support polygon above the ground and moves in
+the ground plane as the nonholonomic base dictates: the plant's generalized
+velocities are v = K_plant(q) q̇_v.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from stc_drake.kinematics import (
+    BASE_POSE_SIZE,
+    WHEEL_COUNT,
+    DifferentialDriveGeometry,
+    base_acceleration_bias,
+    base_velocity_matrix,
+)
+from stc_drake.stability import SupportPolygon
+
+GEOMETRY_TOLERANCE = 1e-9  # m, agreement between the model's wheel joints and the base geometry
+
+
+@dataclass
+class RobotDescription:
+    """Where the pieces of the robot are in the plant, and its support polygon.
+
+    Names refer to the plant's bodies, joints and frames. The support polygon
+    is in the base body's frame (m), vertices clockwise seen from above; the
+    ground lies in its plane.
+    """
+
+    base_body: str = "base_link"
+    wheel_joints: list[str] = field(
+        default_factory=lambda: ["left_wheel_joint", "right_wheel_joint"])
+    arm_joints: list[str] = field(
+        default_factory=lambda: ["arm_joint_1", "arm_joint_2", "arm_joint_3"])
+    end_effector_frame: str = "end_effector"
+    wheel_radius: float = 0.05
+    half_track: float = 0.12
+    axle_offset: float = 0.07
+    support_polygon: list[list[float]] = field(default_factory=lambda: [
+        [0.07, -0.12, -0.1],
+        [-0.14, 0.0, -0.1],
+        [0.07, 0.12, -0.1],
+    ])
+
+
+class RobotModel:
+    """The plant, the base geometry and the support polygon of one robot.
+
+    Holds no time-varying state: every method takes the plant context it
+    works on.
+    """
+
+    def __init__(self, plant, description=None):
+        description = description or RobotDescription()
+        if not plant.is_finalized():
+            raise ValueError("the MultibodyPlant must be finalized before building a RobotModel")
+        self.plant = plant
+        self.description = description
+        self.geometry = DifferentialDriveGeometry(
+            description.wheel_radius, description.half_track, description.axle_offset)
+        self.polygon = SupportPolygon(description.support_polygon)
+        self.base_body = _find(plant.GetBodyByName, "body", description.base_body, plant)
+        if not self.base_body.is_floating_base_body() or not self.base_body.has_quaternion_dofs():
+            raise ValueError(
+                f"base body '{description.base_body}' must be a free body of the plant "
+                "(no joint to the world), so that the support wrench can be computed")
+        if len(description.wheel_joints) != WHEEL_COUNT:
+            raise ValueError(
+                f"wheel_joints must name the left and the right wheel joint, got {description.wheel_joints}")
+        self.wheel_joints = [self._one_dof_joint(name) for name in description.wheel_joints]
+        self.arm_joints = [self._one_dof_joint(name) for name in description.arm_joints]
+        if not self.arm_joints:
+            raise ValueError("arm_joints must name at least one joint")
+        self.end_effector_frame = _find(
+            plant.GetFrameByName, "frame", description.end_effector_frame, plant)
+        self._check_wheel_placement()
+
+        self.arm_joint_count = len(self.arm_joints)
+        self.reduced_velocity_count = WHEEL_COUNT + self.arm_joint_count
+        self.configuration_size = BASE_POSE_SIZE + self.arm_joint_count
+        self.trunk_height = -self.polygon.height
+        self._base_positions = self.base_body.floating_positions_start()
+        self._base_velocities = self.base_body.floating_velocities_start_in_v()
+        joints = self.wheel_joints + self.arm_joints
+        self._joint_positions = np.array([j.position_start() for j in joints])
+        self._joint_velocities = np.array([j.velocity_start() for j in joints])
+        self._velocity_map = np.zeros((plant.num_velocities(), self.reduced_velocity_count))
+        self._velocity_map[self._joint_velocities, np.arange(self.reduced_velocity_count)] = 1.0
+
+    # Limits, in the order of q̇_v (wheels, then arm joints).
+
+    def arm_position_limits(self):
+        """Lower and upper arm joint positions (rad)."""
+        return _limits(self.arm_joints, "position_lower_limits", "position_upper_limits")
+
+    def velocity_limits(self):
+        """Lower and upper q̇_v (rad/s)."""
+        return _limits(self.wheel_joints + self.arm_joints,
+                       "velocity_lower_limits", "velocity_upper_limits")
+
+    def acceleration_limits(self):
+        """Lower and upper q̈_v (rad/s²)."""
+        return _limits(self.wheel_joints + self.arm_joints,
+                       "acceleration_lower_limits", "acceleration_upper_limits")
+
+    # From (q, q̇_v) to the plant.
+
+    def plant_positions(self, q, wheel_angles=(0.0, 0.0)):
+        """The plant's position vector for configuration q and the wheel angles (rad)."""
+        q = np.asarray(q, dtype=float)
+        positions = np.zeros(self.plant.num_positions())
+        x, y, theta = q[:BASE_POSE_SIZE]
+        start = self._base_positions
+        positions[start:start + 4] = (np.cos(0.5 * theta), 0.0, 0.0, np.sin(0.5 * theta))
+        positions[start + 4:start + 7] = (x, y, self.trunk_height)
+        positions[self._joint_positions] = np.concatenate([wheel_angles, q[BASE_POSE_SIZE:]])
+        return positions
+
+    def velocity_map(self, q):
+        """K_plant(q): the plant's generalized velocities per unit q̇_v."""
+        K = self._velocity_map.copy()
+        # Drake's floating-body velocity is [ω; v] in the world frame: rows ω_z, v_x, v_y.
+        rows = self._base_velocities + np.array([3, 4, 2])
+        K[rows, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
+        return K
+
+    def velocity_map_bias(self, q, qdot_v):
+        """K̇_plant q̇_v: the plant's v̇ at zero q̈_v."""
+        bias = np.zeros(self.plant.num_velocities())
+        x_ddot, y_ddot, _ = base_acceleration_bias(q[2], qdot_v[:WHEEL_COUNT], self.geometry)
+        bias[self._base_velocities + 3] = x_ddot
+        bias[self._base_velocities + 4] = y_ddot
+        return bias
+
+    def set_state(self, plant_context, q, qdot_v):
+        """Puts configuration q and reduced velocity q̇_v into a plant context."""
+        self.plant.SetPositions(plant_context, self.plant_positions(q))
+        self.plant.SetVelocities(plant_context, self.velocity_map(q) @ np.asarray(qdot_v, dtype=float))
+
+    # From the plant back to the trunk frame.
+
+    def trunk_wrench(self, q, generalized_forces):
+        """(f, τ) in the trunk frame from the base body's rows of generalized forces.
+
+        Drake orders a floating body's generalized forces as [τ; f], a moment
+        about the body origin and a force, both in the world frame.
+        """
+        start = self._base_velocities
+        R_TW = RotationMatrix.MakeZRotation(q[2]).inverse()
+        moment = R_TW @ generalized_forces[start:start + 3]
+        force = R_TW @ generalized_forces[start + 3:start + 6]
+        return force, moment
+
+    def trunk_wrench_matrix(self, q, generalized_force_matrix):
+        """The same map as `trunk_wrench` applied to each column: (6 × k) rows [f; τ]."""
+        start = self._base_velocities
+        R_TW = RotationMatrix.MakeZRotation(q[2]).inverse().matrix()
+        rows = generalized_force_matrix[start:start + 6]
+        return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
+
+    def end_effector_position(self, plant_context):
+        """World position of the end-effector frame's origin (m)."""
+        return self.end_effector_frame.CalcPoseInWorld(plant_context).translation()
+
+    def end_effector_jacobian(self, plant_context):
+        """3 × plant-velocity Jacobian of the end-effector origin's world velocity."""
+        world = self.plant.world_frame()
+        return self.plant.CalcJacobianTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, self.end_effector_frame,
+            np.zeros(3), world, world)
+
+    def trunk_pose(self, q):
+        """World pose of the trunk frame for configuration q."""
+        return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], self.trunk_height])
+
+    def _one_dof_joint(self, name):
+        joint = _find(self.plant.GetJointByName, "joint", name, self.plant)
+        if joint.num_velocities() != 1:
+            raise ValueError(f"joint '{name}' must have one degree of freedom, "
+                             f"it has {joint.num_velocities()}")
+        return joint
+
+    def _check_wheel_placement(self):
+        body = self.base_body
+        expected = {0: self.geometry.half_track, 1: -self.geometry.half_track}
+        for index, joint in enumerate(self.wheel_joints):
+            if joint.parent_body().index() != body.index():
+                raise ValueError(f"wheel joint '{joint.name()}' must hang from the base body "
+                                 f"'{body.name()}'")
+            X_BJ = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+            x, y = X_BJ.translation()[:2]
+            if (abs(x - self.geometry.axle_offset) > GEOMETRY_TOLERANCE
+                    or abs(y - expected[index]) > GEOMETRY_TOLERANCE):
+                raise ValueError(
+                    f"wheel joint '{joint.name()}' sits at x = {x:.6g}, y = {y:.6g} m in "
+                    f"'{body.name()}', but the base geometry puts it at "
+                    f"x = {self.geometry.axle_offset:.6g}, y = {expected[index]:.6g} m "
+                    "(axle_offset, ±half_track; the left wheel first)")
+
+
+def _find(lookup, kind, name, plant):
+    try:
+        return lookup(name)
+    except RuntimeError as error:
+        raise ValueError(f"the model has no {kind} named '{name}': {error}") from None
+
+
+def _limits(joints, lower_name, upper_name):
+    lower = np.array([getattr(j, lower_name)()[0] for j in joints])
+    upper = np.array([getattr(j, upper_name)()[0] for j in joints])
+    return lower, upper

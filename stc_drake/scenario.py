@@ -1,0 +1,63 @@
+"""Scenarios: a robot, its initial state, a path and the planner's settings.
+
+Read from YAML with Drake's `yaml_load_typed`: unknown keys fail with their
+name, anything left out keeps the defaults below, which are the reference
+robot and the paper's simulation 2 settings. Angles are in degrees here and
+in radians everywhere else.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+
+from stc_drake.controller import ControllerConfig
+from stc_drake.model import REFERENCE_ROBOT_URL
+from stc_drake.monitor import MonitorConfig
+from stc_drake.path import PathConfig
+from stc_drake.robot import RobotDescription
+
+
+@dataclass
+class Scenario:
+    """One simulation.
+
+    model_url: the robot file, `package://stc_drake/...` or a file path.
+    initial_base_position: trunk origin (x_t, y_t) in the world (m).
+    initial_heading_deg: θ_t (degrees). initial_arm_deg: arm joints (degrees).
+    log_period: sample period of the logs (s).
+    """
+
+    model_url: str = REFERENCE_ROBOT_URL
+    robot: RobotDescription = field(default_factory=RobotDescription)
+    initial_base_position: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    initial_heading_deg: float = 0.0
+    initial_arm_deg: list[float] = field(default_factory=lambda: [60.0, -30.0, -100.0])
+    path: PathConfig = field(default_factory=PathConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    monitor: MonitorConfig = field(default_factory=MonitorConfig)
+    log_period: float = 0.02
+
+    def initial_configuration(self):
+        """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad."""
+        return np.concatenate([
+            np.asarray(self.initial_base_position, dtype=float),
+            [np.radians(self.initial_heading_deg)],
+            np.radians(np.asarray(self.initial_arm_deg, dtype=float)),
+        ])
+
+
+def load_scenario(path, defaults=None):
+    """Reads a scenario file; keys it leaves out come from `defaults` (a Scenario)."""
+    return yaml_load_typed(schema=Scenario, filename=str(path), defaults=defaults or Scenario())
+
+
+def bundled_scenarios_directory():
+    """The folder of the scenario files shipped with stc_drake (the paper's runs)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("stc_drake.scenarios")
+    if spec is not None and spec.submodule_search_locations:
+        return Path(list(spec.submodule_search_locations)[0])
+    return Path(__file__).resolve().parent.parent / "diagrams"

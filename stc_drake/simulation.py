@@ -1,0 +1,85 @@
+"""Running a scenario and collecting its logs as numpy arrays."""
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from stc_drake.diagram import build_diagram
+
+
+@dataclass
+class SimulationResult:
+    """Samples every log period, from t = 0 to T inclusive (SI units, world frame
+    unless said otherwise).
+
+    t (s); q = (x_t, y_t, θ_t, q_m…) (m, rad); qdot_v = (ω_L, ω_R, q̇_m…) (rad/s),
+    the command the robot moved with up to t; u: the monitor's stability twists
+    (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
+    the trunk frame (m); margin (m, positive inside); replan (0 or 1);
+    ee, ee_desired: end-effector positions (m); status: ControllerStatus codes;
+    wheel_angles (rad).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot_v: np.ndarray
+    u: np.ndarray
+    u_predicted: np.ndarray
+    zmp: np.ndarray
+    margin: np.ndarray
+    replan: np.ndarray
+    ee: np.ndarray
+    ee_desired: np.ndarray
+    status: np.ndarray
+    wheel_angles: np.ndarray
+
+    def save(self, path):
+        """Writes the arrays to an `.npz` file under their field names."""
+        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+
+    @classmethod
+    def load(cls, path):
+        with np.load(path) as data:
+            return cls(**{f.name: data[f.name] for f in fields(cls)})
+
+    def tracking_error(self):
+        """|ee − ee_desired| at each sample (m)."""
+        return np.linalg.norm(self.ee - self.ee_desired, axis=1)
+
+    def summary(self):
+        """The headline numbers of the run, as a dict."""
+        return {
+            "max_u": float(np.max(self.u)),
+            "min_margin": float(np.min(self.margin)),
+            "max_tracking_error": float(np.max(self.tracking_error())),
+            "final_heading_deg": float(np.degrees(self.q[-1, 2])),
+            "failed_periods": int(np.count_nonzero(self.status)),
+        }
+
+
+def simulate(scenario, diagram=None):
+    """Runs `scenario` for its path duration and returns the SimulationResult."""
+    diagram = diagram or build_diagram(scenario)
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(scenario.path.duration)
+    return collect_result(diagram, simulator.get_context())
+
+
+def collect_result(diagram, context):
+    """The SimulationResult held by the loggers in a diagram's `context`."""
+    logs = {name: logger.FindLog(context) for name, logger in diagram.loggers.items()}
+    data = {name: log.data().T.copy() for name, log in logs.items()}
+    q = data["q"]
+    robot = diagram.robot
+    plant_context = robot.plant.CreateDefaultContext()
+    ee = np.empty((q.shape[0], 3))
+    for k, q_k in enumerate(q):
+        robot.plant.SetPositions(plant_context, robot.plant_positions(q_k))
+        ee[k] = robot.end_effector_position(plant_context)
+    return SimulationResult(
+        t=logs["q"].sample_times().copy(),
+        q=q, qdot_v=data["qdot_v"], u=data["u"], u_predicted=data["u_predicted"],
+        zmp=data["zmp"], margin=data["margin"][:, 0], replan=data["replan"][:, 0],
+        ee=ee, ee_desired=data["ee_desired"], status=data["status"][:, 0].astype(int),
+        wheel_angles=data["wheel_angles"])

@@ -1,0 +1,135 @@
+"""The stability twist of a support wrench about the edges of a support polygon.
+
+Everything here is expressed in the trunk frame (the paper's O_t). A support
+wrench is a force f (N) and a moment τ (N·m) about the trunk origin: what the
+ground must supply to the robot (paper eq. 5). The polygon's vertices run
+clockwise seen from above, so that u_i = ê_i · (τ − p_i × f) ≤ 0 for every edge
+exactly when the zero-moment point (ZMP) lies inside the polygon.
+"""
+
+import numpy as np
+
+PLANE_TOLERANCE = 1e-9  # m, how far the vertices may stray from one horizontal plane
+
+
+class SupportPolygon:
+    """A convex support polygon in the trunk frame, vertices clockwise from above.
+
+    `vertices` is an (n, 3) array-like in metres, n ≥ 3, all at one height.
+    """
+
+    def __init__(self, vertices):
+        points = np.array(vertices, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 3:
+            raise ValueError(
+                f"support polygon needs at least 3 vertices of 3 coordinates, got shape {points.shape}")
+        if not np.all(np.isfinite(points)):
+            raise ValueError("support polygon vertices must be finite")
+        if np.ptp(points[:, 2]) > PLANE_TOLERANCE:
+            raise ValueError(
+                f"support polygon vertices must share one height, got z = {points[:, 2].tolist()}")
+        edges = np.roll(points, -1, axis=0) - points
+        turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        scale = np.max(np.linalg.norm(edges, axis=1)) ** 2
+        if np.all(turns > 1e-12 * scale):
+            raise ValueError("support polygon vertices run counter-clockwise seen from above; "
+                             "list them clockwise")
+        if not np.all(turns < -1e-12 * scale):
+            raise ValueError("support polygon must be strictly convex and non-degenerate "
+                             "(vertices clockwise seen from above, no three in a line)")
+        self._vertices = points
+        self._vertices.setflags(write=False)
+        self._unit_edges = edges / np.linalg.norm(edges, axis=1, keepdims=True)
+        self._unit_edges.setflags(write=False)
+        # Row i of the twist matrix is ξ_iᵀ acting on [f; τ] (paper: [−(ê_i × p_i)ᵀ, ê_iᵀ]).
+        self._twist_matrix = np.hstack([-np.cross(self._unit_edges, points), self._unit_edges])
+        self._twist_matrix.setflags(write=False)
+
+    @property
+    def vertices(self):
+        """(n, 3) vertices in the trunk frame (m)."""
+        return self._vertices
+
+    @property
+    def vertex_count(self):
+        return self._vertices.shape[0]
+
+    @property
+    def height(self):
+        """z of the polygon's plane in the trunk frame (m); the ground lies there."""
+        return float(self._vertices[0, 2])
+
+    @property
+    def unit_edges(self):
+        """(n, 3) unit vectors ê_i along e_i = p_{i+1} − p_i."""
+        return self._unit_edges
+
+    @property
+    def twist_matrix(self):
+        """(n, 6) matrix Ξ with u = Ξ [f; τ]."""
+        return self._twist_matrix
+
+    def edge_distances(self, point_xy):
+        """Signed distance (m) of a ground point from each edge's line, positive inside."""
+        offset = np.asarray(point_xy, dtype=float)[:2] - self._vertices[:, :2]
+        # The interior lies to the right of each edge for a clockwise polygon.
+        return self._unit_edges[:, 1] * offset[:, 0] - self._unit_edges[:, 0] * offset[:, 1]
+
+    def margin(self, point_xy):
+        """Signed distance (m) from a ground point to the nearest edge line, positive inside."""
+        return float(np.min(self.edge_distances(point_xy)))
+
+    def chebyshev_centre(self):
+        """The ground point farthest from all edges (the incentre for a triangle), (x, y) in m."""
+        if self.vertex_count == 3:
+            a = self._vertices[:, :2]
+            opposite = np.linalg.norm(np.roll(a, -1, axis=0) - np.roll(a, 1, axis=0), axis=1)
+            return opposite @ a / opposite.sum()
+        return _largest_inscribed_circle_centre(self)
+
+
+def stability_twists(polygon, force, moment):
+    """u_i = ê_i · (τ − p_i × f) (N·m) for the support wrench (f, τ) about the trunk origin."""
+    return polygon.twist_matrix @ np.concatenate([force, moment])
+
+
+def zero_moment_point(force, moment, plane_height):
+    """(x, y) where the support wrench has no moment about horizontal axes (m).
+
+    The point lies in the plane z = plane_height of the trunk frame. It exists
+    only while the ground pushes up (f_z > 0).
+    """
+    fx, fy, fz = force
+    if not fz > 0:
+        raise ValueError(
+            f"the support force f_z = {fz:.6g} N is not positive: the robot is not pressed "
+            "onto the ground and has no zero-moment point")
+    return np.array([
+        (plane_height * fx - moment[1]) / fz,
+        (plane_height * fy + moment[0]) / fz,
+    ])
+
+
+def variance_matrix(edge_count):
+    """A of paper eq. 13: ūᵀ A ū = n · Σ (u_i − mean u)²."""
+    return edge_count * np.eye(edge_count) - np.ones((edge_count, edge_count))
+
+
+def _largest_inscribed_circle_centre(polygon):
+    """Chebyshev centre of a convex polygon by a small linear program."""
+    from pydrake.solvers import MathematicalProgram, Solve
+
+    prog = MathematicalProgram()
+    centre = prog.NewContinuousVariables(2, "centre")
+    radius = prog.NewContinuousVariables(1, "radius")[0]
+    e = polygon.unit_edges
+    p = polygon.vertices
+    for i in range(polygon.vertex_count):
+        # distance to edge i ≥ radius
+        prog.AddLinearConstraint(
+            e[i, 1] * (centre[0] - p[i, 0]) - e[i, 0] * (centre[1] - p[i, 1]) >= radius)
+    prog.AddLinearCost(-radius)
+    result = Solve(prog)
+    if not result.is_success():
+        raise RuntimeError("could not find the centre of the support polygon")
+    return result.GetSolution(centre)
