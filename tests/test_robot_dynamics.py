@@ -1,0 +1,135 @@
+"""Frames and signs of the support wrench, checked against independent computations."""
+
+import numpy as np
+import pytest
+
+from stc_drake.controller import ControllerConfig, StcQpController
+from stc_drake.kinematics import base_acceleration_bias, nonholonomic_map
+from stc_drake.monitor import ZmpMonitor
+
+GRAVITY = 9.81
+CONFIGURATIONS = [
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.3, -0.2, np.pi, np.radians(-120), np.radians(-30), np.radians(-100)],
+    [1.0, 2.0, 0.7, np.radians(60), np.radians(-30), np.radians(-100)],
+    [-0.5, 0.1, -2.0, 1.0, 0.8, -1.2],
+]
+MOTIONS = [  # (q̇_v, q̈_v)
+    ([3.0, 1.0, 0.5, -0.4, 0.3], [2.0, -1.0, 1.0, 0.5, -2.0]),
+    ([-2.0, 4.0, -1.0, 1.0, 2.0], [-5.0, 3.0, -1.5, 1.8, 0.2]),
+]
+
+
+def trunk_frame_point(robot, q, p_W):
+    return robot.trunk_pose(q).inverse() @ p_W
+
+
+@pytest.mark.parametrize("q", CONFIGURATIONS)
+def test_at_rest_the_zmp_is_the_centre_of_mass_ground_projection(robot, q):
+    monitor = ZmpMonitor(robot)
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    zero = np.zeros(5)
+    reading = monitor.evaluate(context, q, zero, zero)
+    com_T = trunk_frame_point(robot, q, plant.CalcCenterOfMassPositionInWorld(context))
+    weight = plant.CalcTotalMass(context) * GRAVITY
+    np.testing.assert_allclose(reading.force, [0, 0, weight], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(reading.zmp, com_T[:2], atol=1e-12)
+    np.testing.assert_allclose(reading.twists, -weight * robot.polygon.edge_distances(com_T[:2]),
+                               atol=1e-9)
+
+
+def plant_context_at(robot, q, qdot_v):
+    context = robot.plant.CreateDefaultContext()
+    robot.set_state(context, q, qdot_v)
+    return context
+
+
+@pytest.mark.parametrize("q", CONFIGURATIONS[1:])
+@pytest.mark.parametrize("qdot_v, qddot_v", MOTIONS)
+def test_support_wrench_is_the_rate_of_change_of_momentum_minus_gravity(robot, q, qdot_v, qddot_v):
+    """F^S about a fixed world point = dh/dt − weight moment, by central differences."""
+    q, qdot_v, qddot_v = (np.array(x, dtype=float) for x in (q, qdot_v, qddot_v))
+    plant = robot.plant
+    point = np.array([0.3, -0.4, 0.0])  # fixed in the world
+    qdot = nonholonomic_map(q, robot.geometry) @ qdot_v
+    qddot = nonholonomic_map(q, robot.geometry) @ qddot_v
+    qddot[:3] += base_acceleration_bias(q[2], qdot_v, robot.geometry)
+
+    def momentum(h):
+        q_h = q + h * qdot + 0.5 * h * h * qddot
+        context = plant_context_at(robot, q_h, qdot_v + h * qddot_v)
+        return plant.CalcSpatialMomentumInWorldAboutPoint(context, point).get_coeffs()
+
+    h = 1e-4
+    h_dot = (momentum(h) - momentum(-h)) / (2 * h)  # [angular; linear] about the point, world frame
+    context = plant_context_at(robot, q, qdot_v)
+    mass = plant.CalcTotalMass(context)
+    com = plant.CalcCenterOfMassPositionInWorld(context)
+    weight = np.array([0, 0, -mass * GRAVITY])
+    expected_force_W = h_dot[3:] - weight
+    expected_moment_W = h_dot[:3] - np.cross(com - point, weight)
+
+    reading = ZmpMonitor(robot).evaluate(context, q, qdot_v, qddot_v)
+    R_WT = robot.trunk_pose(q).rotation()
+    force_W = R_WT @ reading.force
+    moment_about_point_W = R_WT @ reading.moment + np.cross(
+        robot.trunk_pose(q).translation() - point, force_W)
+    np.testing.assert_allclose(force_W, expected_force_W, rtol=1e-6, atol=1e-5)
+    np.testing.assert_allclose(moment_about_point_W, expected_moment_W, rtol=1e-6, atol=1e-5)
+
+
+@pytest.mark.parametrize("q", CONFIGURATIONS)
+def test_wheels_roll_without_slipping(robot, q):
+    """The plant velocity from K(q) leaves each wheel's ground contact point at rest."""
+    plant = robot.plant
+    qdot_v = np.array([2.0, -1.0, 0.3, 0.2, -0.1])
+    context = plant_context_at(robot, q, qdot_v)
+    for joint in robot.wheel_joints:
+        wheel = joint.child_body()
+        X_WW = wheel.EvalPoseInWorld(context)
+        contact_W = X_WW.translation() - np.array([0, 0, robot.geometry.wheel_radius])
+        V = wheel.EvalSpatialVelocityInWorld(context)
+        velocity = V.translational() + np.cross(V.rotational(), contact_W - X_WW.translation())
+        np.testing.assert_allclose(velocity, 0.0, atol=1e-14)
+        assert contact_W[2] == pytest.approx(0.0, abs=1e-15)  # the wheel touches the ground
+
+
+def test_controller_linearisation_is_exact_at_a_steady_command(robot):
+    """With q̇_v = q̇_v,prev (q̈_v = 0) the predicted twists equal the monitor's."""
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    context = robot.plant.CreateDefaultContext()
+    q = np.array(CONFIGURATIONS[2])
+    command = np.array([3.0, 1.0, 0.5, -0.4, 0.3])
+    terms = controller.linearisation(context, q, command)
+    predicted = terms["A_T"] @ command + terms["B_T"]
+    actual = ZmpMonitor(robot).evaluate(context, q, command, np.zeros(5)).twists
+    np.testing.assert_allclose(predicted, actual, rtol=1e-10, atol=1e-9)
+
+
+def test_controller_linearisation_is_exact_from_rest(robot):
+    """From rest, q̇_v over one period means q̈_v = q̇_v/Δt and no velocity terms."""
+    config = ControllerConfig()
+    controller = StcQpController(robot, config, duration=10.0)
+    context = robot.plant.CreateDefaultContext()
+    q = np.array(CONFIGURATIONS[1])
+    command = np.array([-2.0, 4.0, -1.0, 1.0, 2.0]) * 0.01
+    terms = controller.linearisation(context, q, np.zeros(5))
+    predicted = terms["A_T"] @ command + terms["B_T"]
+    actual = ZmpMonitor(robot).evaluate(context, q, np.zeros(5), command / config.period).twists
+    np.testing.assert_allclose(predicted, actual, rtol=1e-10, atol=1e-9)
+
+
+def test_end_effector_jacobian_through_the_nonholonomic_map(robot):
+    """J_v q̇_v is the end effector's velocity when the robot moves by q̇ = K q̇_v."""
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    q = np.array(CONFIGURATIONS[3])
+    qdot_v = np.array([1.0, 2.0, -0.5, 0.4, 0.3])
+    terms = controller.linearisation(robot.plant.CreateDefaultContext(), q, np.zeros(5))
+    qdot = nonholonomic_map(q, robot.geometry) @ qdot_v
+    h = 1e-6
+
+    def ee(q_at):
+        return robot.end_effector_position(plant_context_at(robot, q_at, np.zeros(5)))
+    finite_difference = (ee(q + h * qdot) - ee(q - h * qdot)) / (2 * h)
+    np.testing.assert_allclose(terms["J_v"] @ qdot_v, finite_difference, atol=1e-8)
