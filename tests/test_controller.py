@@ -1,0 +1,134 @@
+"""The STC-QP controller: structure, constraints of every solve, failure handling."""
+
+import numpy as np
+import pytest
+from pydrake.solvers import ClarabelSolver
+from pydrake.systems.analysis import Simulator
+
+from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQpController
+from stc_drake.diagram import build_diagram
+
+Q_SIM2 = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
+
+
+def make_controller(robot, **overrides):
+    return StcQpController(robot, ControllerConfig(**overrides), duration=10.0)
+
+
+def test_no_output_has_direct_feedthrough(robot):
+    controller = make_controller(robot)
+    for i in range(controller.num_input_ports()):
+        for o in range(controller.num_output_ports()):
+            assert not controller.HasDirectFeedthrough(i, o), (
+                controller.get_input_port(i).get_name(), controller.get_output_port(o).get_name())
+
+
+def test_stability_weight_schedule(robot):
+    controller = make_controller(robot, stability_weight=0.005)
+    assert controller.stability_weight(5.0) == pytest.approx(0.005)
+    assert controller.stability_weight(2.5) == pytest.approx(0.005 * np.sin(np.pi / 4))
+    assert controller.stability_weight(0.0) == 0.0
+    assert controller.stability_weight(10.5) == 0.0
+
+
+def solution_vector(controller, context):
+    command = controller.get_velocity_command_output_port().Eval(context)
+    twists = controller.get_predicted_stability_twists_output_port().Eval(context)
+    return np.concatenate([command, twists])
+
+
+@pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2", "paper_sim2_no_stc"])
+def test_every_solved_qp_satisfies_its_constraints(paper_scenario, name):
+    diagram = build_diagram(paper_scenario(name))
+    simulator = Simulator(diagram)
+    controller = diagram.controller
+    context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
+    program = controller.program
+    period = controller.config.period
+    for k in range(int(round(10.0 / period))):
+        simulator.AdvanceTo((k + 0.5) * period)  # just after the update at k·Δt
+        assert controller.get_status_output_port().Eval(context)[0] == ControllerStatus.OK
+        x = solution_vector(controller, context)
+        for binding in program.GetAllConstraints():
+            value = binding.evaluator().Eval(x[_indices(program, binding)])
+            assert np.all(value >= binding.evaluator().lower_bound() - CONSTRAINT_TOLERANCE), binding
+            assert np.all(value <= binding.evaluator().upper_bound() + CONSTRAINT_TOLERANCE), binding
+
+
+def _indices(program, binding):
+    return [program.FindDecisionVariableIndex(v) for v in binding.variables()]
+
+
+def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
+    """After a solve, Clarabel on the same program finds the same optimum."""
+    diagram = build_diagram(paper_scenario("paper_sim1"))
+    simulator = Simulator(diagram)
+    controller = diagram.controller
+    for t in (2.51, 5.01, 7.51):
+        simulator.AdvanceTo(t)
+        context = controller.GetMyContextFromRoot(simulator.get_context())
+        reference = ClarabelSolver().Solve(controller.program)
+        assert reference.is_success()
+        x = solution_vector(controller, context)
+        nv = controller.robot.reduced_velocity_count
+        np.testing.assert_allclose(x[:nv], reference.GetSolution(controller.program.decision_variables())[:nv],
+                                   atol=1e-4)
+
+
+def fixed_input_context(controller, q, desired_position, desired_velocity, previous):
+    context = controller.CreateDefaultContext()
+    controller.get_configuration_input_port().FixValue(context, q)
+    controller.get_end_effector_desired_position_input_port().FixValue(context, desired_position)
+    controller.get_end_effector_desired_velocity_input_port().FixValue(context, desired_velocity)
+    context.SetDiscreteState(0, previous)
+    return context
+
+
+def test_solver_failure_decelerates_within_the_acceleration_limits(robot):
+    """A request far beyond the velocity limits is infeasible: the robot slows down."""
+    controller = make_controller(robot)
+    plant_context = robot.plant.CreateDefaultContext()
+    robot.set_state(plant_context, Q_SIM2, np.zeros(5))
+    here = robot.end_effector_position(plant_context)
+    previous = np.array([1.0, -0.05, 0.5, -0.3, 0.01])
+    context = fixed_input_context(controller, Q_SIM2, here, [50.0, 0.0, 0.0], previous)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    command = update.get_vector(0).get_value()
+    status = update.get_vector(3).get_value()[0]
+    assert status == ControllerStatus.SOLVER_FAILED
+    step = 0.02 * np.array([6.0, 6.0, 2.0, 2.0, 2.5])  # Δt α q̈_max
+    expected = np.sign(previous) * np.maximum(np.abs(previous) - step, 0.0)
+    np.testing.assert_allclose(command, expected)
+    np.testing.assert_allclose(update.get_vector(1).get_value(), (expected - previous) / 0.02)
+    assert np.all(np.isfinite(update.get_vector(2).get_value()))
+
+
+def test_a_feasible_request_is_met_exactly(robot):
+    controller = make_controller(robot)
+    plant_context = robot.plant.CreateDefaultContext()
+    robot.set_state(plant_context, Q_SIM2, np.zeros(5))
+    here = robot.end_effector_position(plant_context)
+    velocity = np.array([0.01, 0.0, 0.005])
+    context = fixed_input_context(controller, Q_SIM2, here, velocity, np.zeros(5))
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    assert update.get_vector(3).get_value()[0] == ControllerStatus.OK
+    terms = controller.linearisation(plant_context, Q_SIM2, np.zeros(5))
+    np.testing.assert_allclose(terms["J_v"] @ update.get_vector(0).get_value(), velocity, atol=1e-6)
+
+
+def test_non_finite_input_names_the_port(robot):
+    controller = make_controller(robot)
+    context = fixed_input_context(controller, Q_SIM2, [np.nan, 0, 0], [0, 0, 0], np.zeros(5))
+    with pytest.raises(ValueError, match="end_effector_desired_position"):
+        controller.EvalUniquePeriodicDiscreteUpdate(context)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"period": 0.0}, "period"),
+    ({"acceleration_scale": [1.0, 1.0, 1.5, 1.0, 1.0]}, "acceleration_scale"),
+    ({"acceleration_scale": [1.0, 1.0]}, "5 entries"),
+    ({"stability_weight": -1.0}, "stability_weight"),
+])
+def test_bad_configuration_is_rejected(robot, overrides, message):
+    with pytest.raises(ValueError, match=message):
+        make_controller(robot, **overrides)

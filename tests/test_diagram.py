@@ -1,0 +1,88 @@
+"""Structural promises of the diagram, the result file and the command line."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from stc_drake.cli import main
+from stc_drake.diagram import build_diagram
+from stc_drake.simulation import SimulationResult, collect_result, simulate
+
+NAMES = ["scene_graph", "end_effector_path", "stc_controller", "base", "arm", "zmp_monitor"]
+
+
+def test_diagram_has_the_named_systems(paper_scenario):
+    diagram = build_diagram(paper_scenario("paper_sim1"))
+    for name in NAMES:
+        assert diagram.HasSubsystemNamed(name)
+    assert {diagram.GetSubsystemByName(f"log_{signal}").get_name() for signal in diagram.loggers} \
+        == {f"log_{signal}" for signal in diagram.loggers}
+
+
+def test_default_context_holds_the_initial_state(paper_scenario):
+    scenario = paper_scenario("paper_sim1")
+    diagram = build_diagram(scenario)
+    context = diagram.CreateDefaultContext()
+    np.testing.assert_allclose(diagram.GetOutputPort("q").Eval(context),
+                               np.radians([0, 0, 180, -120, -30, -100]), atol=1e-15)
+    np.testing.assert_allclose(diagram.GetOutputPort("qdot_v").Eval(context), 0.0)
+    # The path starts where the end effector is.
+    plant_context = diagram.plant.CreateDefaultContext()
+    diagram.robot.set_state(plant_context, scenario.initial_configuration(), np.zeros(5))
+    np.testing.assert_allclose(diagram.GetOutputPort("ee_desired").Eval(context),
+                               diagram.robot.end_effector_position(plant_context), atol=1e-15)
+
+
+def test_both_initial_configurations_put_the_end_effector_at_the_same_place(paper_run):
+    """ROBOT.md: θ_t + q_m1 = 60° in both paper runs."""
+    np.testing.assert_allclose(paper_run("paper_sim1").ee_desired[0],
+                               paper_run("paper_sim2").ee_desired[0], atol=1e-12)
+
+
+def test_two_contexts_advanced_alternately_match_one_uninterrupted_run(paper_scenario):
+    scenario = paper_scenario("paper_sim2")
+    diagram = build_diagram(scenario)
+    reference = simulate(scenario, diagram)
+    simulators = [Simulator(diagram, diagram.CreateDefaultContext()) for _ in range(2)]
+    for t in np.arange(0.37, 10.0, 0.37).tolist() + [10.0]:
+        for simulator in simulators:
+            simulator.AdvanceTo(t)
+    for simulator in simulators:
+        result = collect_result(diagram, simulator.get_context())
+        np.testing.assert_array_equal(result.q, reference.q)
+        np.testing.assert_array_equal(result.qdot_v, reference.qdot_v)
+        np.testing.assert_array_equal(result.u, reference.u)
+
+
+def test_result_round_trips_through_npz(paper_run, tmp_path):
+    result = paper_run("paper_sim1")
+    result.save(tmp_path / "result.npz")
+    with np.load(tmp_path / "result.npz") as data:
+        for name in ["t", "q", "qdot_v", "u", "zmp", "margin", "ee", "ee_desired", "status"]:
+            np.testing.assert_array_equal(data[name], getattr(result, name))
+    again = SimulationResult.load(tmp_path / "result.npz")
+    assert again.summary() == result.summary()
+
+
+def test_cli_simulate_writes_the_result_and_a_summary(tmp_path, capsys):
+    assert main(["simulate", "paper_sim1", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    for label in ["max u", "min margin", "max tracking err", "final heading"]:
+        assert label in printed
+    result = SimulationResult.load(tmp_path / "result.npz")
+    assert result.t.size == 501
+    assert f"{result.summary()['final_heading_deg']:9.2f} deg" in printed
+
+
+def test_cli_names_a_missing_scenario(tmp_path, capsys):
+    assert main(["simulate", "no_such_scenario", "--out", str(tmp_path)]) == 2
+    assert "paper_sim1" in capsys.readouterr().err
+    assert not (tmp_path / "result.npz").exists()
+
+
+def test_scenario_typos_fail_with_the_key_name(tmp_path):
+    from stc_drake.scenario import load_scenario
+    path = tmp_path / "typo.yaml"
+    path.write_text("controller:\n  stability_wieght: 0.1\n")
+    with pytest.raises(RuntimeError, match="stability_wieght"):
+        load_scenario(path)
