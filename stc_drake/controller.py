@@ -6,7 +6,8 @@ stability twists ū of the support polygon's edges,
     minimise    q̇_vᵀ M_v q̇_v + λ(t) ūᵀ A ū                     (eq. 14)
     subject to  J_v q̇_v = ẋ_d + k_p (x_d − x)                     (eq. 15, task)
                 ū = A_T q̇_v + B_T                                (eq. 15, twists)
-                joint position, velocity, acceleration limits    (eqs. 10–11)
+                joint position, velocity, acceleration limits    (eqs. 10–11, the
+                                     position bound tightened by the braking distance)
                 ū ≤ 0                              (eq. 16, when STC is on)
 
 with M_v = Kᵀ M K the inertia seen by q̇_v, A of eq. 13, λ(t) = λ0 sin(πt/T)
@@ -22,6 +23,7 @@ from pydrake.multibody.tree import MultibodyForces
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.stability import variance_matrix
 
 
@@ -58,6 +60,20 @@ OSQP_OPTIONS = {
     "warm_starting": True,
 }
 CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
+
+
+def braking_speed(distance, deceleration, dt):
+    """The largest speed v (rad/s) with v·Δt + v²/(2a) ≤ distance: moving at v for one
+    period and then braking at a (rad/s²) per period stops within `distance` (rad).
+
+    The bound holds again after each braking step, so it never leaves the joint
+    without a feasible command; beyond the limit (distance < 0) it asks to move
+    back within one period.
+    """
+    distance = np.asarray(distance, dtype=float)
+    inside = np.maximum(distance, 0.0)
+    stopping = deceleration * (np.sqrt(dt * dt + 2.0 * inside / deceleration) - dt)
+    return np.where(distance >= 0.0, stopping, distance / dt)
 
 
 class StcQpController(LeafSystem):
@@ -153,8 +169,9 @@ class StcQpController(LeafSystem):
         self._velocity_bounds = prog.AddBoundingBoxConstraint(*self._velocity_limits, self._qdot)
         self._acceleration_bounds = prog.AddBoundingBoxConstraint(
             -np.ones(nv), np.ones(nv), self._qdot)
+        arm_count = nv - WHEEL_COUNT
         self._position_bounds = prog.AddBoundingBoxConstraint(
-            -np.ones(nv - 2), np.ones(nv - 2), self._qdot[2:])
+            -np.ones(arm_count), np.ones(arm_count), self._qdot[WHEEL_COUNT:])
         self._stc = None
         if self.config.enforce_stc:
             self._stc = prog.AddBoundingBoxConstraint(np.full(ne, -np.inf), np.zeros(ne), self._twists)
@@ -191,15 +208,23 @@ class StcQpController(LeafSystem):
         }
 
     def velocity_bounds(self, q, previous_command):
-        """Lower and upper q̇_v of eqs. 10–11: (velocity, acceleration, arm position) pairs."""
+        """Lower and upper q̇_v of eqs. 10–11: (velocity, acceleration, arm position) pairs.
+
+        The position pair is eq. 11's (q_l − q)/Δt ≤ q̇_m ≤ (q_u − q)/Δt tightened
+        by the braking distance: a joint only moves as fast as it can still stop
+        before its limit at the scaled acceleration limit, so that a limit is
+        never met at speed (where eq. 11 alone leaves no feasible command).
+        """
         dt, alpha = self._dt, self._alpha
         acc_lower, acc_upper = self._acceleration_limits
         pos_lower, pos_upper = self._position_limits
-        arm = q[3:]
+        arm = q[BASE_POSE_SIZE:]
+        arm_alpha = alpha[WHEEL_COUNT:]
         return (
             self._velocity_limits,
             (previous_command + dt * alpha * acc_lower, previous_command + dt * alpha * acc_upper),
-            ((pos_lower - arm) / dt, (pos_upper - arm) / dt),
+            (-braking_speed(arm - pos_lower, arm_alpha * acc_upper[WHEEL_COUNT:], dt),
+             braking_speed(pos_upper - arm, -arm_alpha * acc_lower[WHEEL_COUNT:], dt)),
         )
 
     def _update(self, context, discrete_state):

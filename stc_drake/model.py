@@ -25,14 +25,17 @@ def register_package(parser):
 
 
 def add_robot(plant, url=REFERENCE_ROBOT_URL, parser=None):
-    """Adds the robot model at `url` (default: the reference robot) to `plant`.
-
-    Returns its ModelInstanceIndex. The plant is not finalized here.
+    """Adds the robot model at `url` to `plant`: a `package://` or `file://` URL, or a
+    file path (default: the reference robot). Returns its ModelInstanceIndex; the
+    plant is not finalized here.
     """
     parser = parser or Parser(plant)
     register_package(parser)
     try:
-        (instance,) = parser.AddModels(url=url)
+        if "://" in url:
+            (instance,) = parser.AddModels(url=url)
+        else:
+            (instance,) = parser.AddModels(file_name=str(Path(url).resolve()))
     except RuntimeError as error:
         raise ValueError(f"could not load the robot model '{url}': {error}") from None
     return instance

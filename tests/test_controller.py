@@ -2,10 +2,18 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pydrake.solvers import ClarabelSolver
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQpController
+from stc_drake.controller import (
+    CONSTRAINT_TOLERANCE,
+    ControllerConfig,
+    ControllerStatus,
+    StcQpController,
+    braking_speed,
+)
 from stc_drake.diagram import build_diagram
 
 Q_SIM2 = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
@@ -132,3 +140,18 @@ def test_non_finite_input_names_the_port(robot):
 def test_bad_configuration_is_rejected(robot, overrides, message):
     with pytest.raises(ValueError, match=message):
         make_controller(robot, **overrides)
+
+
+@settings(max_examples=200)
+@given(st.floats(0.0, 5.0), st.floats(0.1, 10.0), st.floats(0.001, 0.1))
+def test_braking_speed_stops_in_time_and_stays_feasible(distance, deceleration, dt):
+    v = float(braking_speed(distance, deceleration, dt))
+    assert v * dt + v * v / (2 * deceleration) == pytest.approx(distance, rel=1e-9, abs=1e-12)
+    assert v <= distance / dt + 1e-12  # never looser than eq. 11
+    # One period at v, then one braking step: the slower speed is allowed at the new distance.
+    slower = max(v - deceleration * dt, 0.0)
+    assert slower <= braking_speed(distance - v * dt, deceleration, dt) + 1e-9
+
+
+def test_braking_speed_beyond_the_limit_moves_back():
+    assert braking_speed(-0.01, 2.0, 0.02) == pytest.approx(-0.5)
