@@ -50,7 +50,9 @@ class PlantPositions(LeafSystem):
         self._robot = robot
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._wheel_input = self.DeclareVectorInputPort("wheel_angles", WHEEL_COUNT)
-        self.DeclareVectorOutputPort("positions", robot.plant.num_positions(), self._calc)
+        self.DeclareVectorOutputPort(
+            "positions", robot.plant.num_positions(), self._calc,
+            prerequisites_of_calc={self._configuration_input.ticket(), self._wheel_input.ticket()})
 
     def _calc(self, context, output):
         output.SetFromVector(self._robot.plant_positions(

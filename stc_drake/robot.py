@@ -18,7 +18,7 @@ from stc_drake.kinematics import (
     WHEEL_COUNT,
     DifferentialDriveGeometry,
     base_acceleration_bias,
-    base_velocity_matrix,
+    nonholonomic_map,
 )
 from stc_drake.stability import SupportPolygon
 
@@ -92,7 +92,12 @@ class RobotModel:
         self._joint_positions = np.array([j.position_start() for j in joints])
         self._joint_velocities = np.array([j.velocity_start() for j in joints])
         self._velocity_map = np.zeros((plant.num_velocities(), self.reduced_velocity_count))
-        self._velocity_map[self._joint_velocities, np.arange(self.reduced_velocity_count)] = 1.0
+        self._velocity_map[self._joint_velocities[:WHEEL_COUNT], np.arange(WHEEL_COUNT)] = 1.0
+        # Plant velocity rows of (ẋ_t, ẏ_t, θ̇_t, q̇_m…); a floating body's velocity is
+        # [ω; v] in the world frame, so ẋ_t, ẏ_t, θ̇_t are its v_x, v_y and ω_z.
+        base = self._base_velocities
+        self._configuration_rows = np.concatenate([
+            [base + 3, base + 4, base + 2], self._joint_velocities[WHEEL_COUNT:]])
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
@@ -124,11 +129,13 @@ class RobotModel:
         return positions
 
     def velocity_map(self, q):
-        """K_plant(q): the plant's generalized velocities per unit q̇_v."""
+        """K_plant(q): the plant's generalized velocities per unit q̇_v.
+
+        The rows of K(q) (paper eq. 3) put in the plant's order; the wheel
+        joints turn at their own rates.
+        """
         K = self._velocity_map.copy()
-        # Drake's floating-body velocity is [ω; v] in the world frame: rows ω_z, v_x, v_y.
-        rows = self._base_velocities + np.array([3, 4, 2])
-        K[rows, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
+        K[self._configuration_rows] = nonholonomic_map(q, self.geometry)
         return K
 
     def velocity_map_bias(self, q, qdot_v):
