@@ -1,34 +1,58 @@
-"""The `stc-drake` command line."""
+"""The `stc-drake` command line: simulate, compare, diagram."""
 
 import argparse
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
-
+from stc_drake import plotting
+from stc_drake.diagram import build_diagram, load_robot
+from stc_drake.report import comparison_csv, comparison_table, format_summary
 from stc_drake.scenario import bundled_scenarios_directory, load_scenario
-from stc_drake.simulation import simulate
+from stc_drake.simulation import ProgressReport, simulate
+from stc_drake.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
+
+GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: "
+                 "`sudo apt-get install graphviz`, macOS: `brew install graphviz`, conda: "
+                 "`conda install graphviz`) and run this again, or draw the .dot file yourself")
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(
-        prog="stc-drake", description="Tip-over-safe planning for mobile manipulators.")
-    commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("simulate", help="run a scenario and save its result")
-    run.add_argument("scenario", help="a scenario YAML file, or the name of a bundled one "
-                                      "(paper_sim1, paper_sim2, paper_sim1_no_stc, paper_sim2_no_stc)")
-    run.add_argument("--out", type=Path, required=True, help="folder for result.npz")
-    args = parser.parse_args(argv)
+    args = _parser().parse_args(argv)
     try:
-        scenario = load_scenario(resolve_scenario(args.scenario))
-        result = simulate(scenario)
+        return args.run(args)
     except (ValueError, RuntimeError, OSError) as error:
         print(f"stc-drake: error: {error}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    result.save(args.out / "result.npz")
-    print(format_summary(result.summary()))
-    print(f"wrote {args.out / 'result.npz'}")
-    return 0
+
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog="stc-drake", description="Tip-over-safe planning for mobile manipulators.")
+    commands = parser.add_subparsers(dest="command", required=True)
+    scenario_help = ("a scenario YAML file, or the name of a bundled one "
+                     "(paper_sim1, paper_sim2, paper_sim1_no_stc, paper_sim2_no_stc)")
+
+    run = commands.add_parser("simulate", help="run a scenario; write result.npz, figure.png, recording.html")
+    run.add_argument("scenario", help=scenario_help)
+    run.add_argument("--out", type=Path, required=True, help="folder for the outputs")
+    run.add_argument("--meshcat", action="store_true",
+                     help="watch the run live in Meshcat (paced at real time) instead of recording it")
+    run.set_defaults(run=_simulate)
+
+    compare = commands.add_parser("compare", help="run two scenarios of one robot and overlay them")
+    compare.add_argument("first", help=scenario_help)
+    compare.add_argument("second", help=scenario_help)
+    compare.add_argument("--out", type=Path, required=True,
+                         help="folder for comparison.png, comparison.txt and comparison.csv")
+    compare.set_defaults(run=_compare)
+
+    draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz")
+    draw.add_argument("scenario", help=scenario_help)
+    draw.add_argument("--out", type=Path, required=True, help="the picture, e.g. diagrams/NAME.svg")
+    draw.set_defaults(run=_diagram)
+    return parser
 
 
 def resolve_scenario(name):
@@ -43,14 +67,75 @@ def resolve_scenario(name):
     raise ValueError(f"no scenario file '{name}' (bundled scenarios: {', '.join(known)})")
 
 
-def format_summary(summary):
-    return "\n".join([
-        f"max u             {summary['max_u']:9.3f} N·m   (≤ 0: ZMP inside the support polygon)",
-        f"min margin        {summary['min_margin'] * 1e3:9.2f} mm",
-        f"max tracking err  {summary['max_tracking_error'] * 1e3:9.3f} mm",
-        f"final heading     {summary['final_heading_deg']:9.2f} deg",
-        f"failed periods    {summary['failed_periods']:9d}",
-    ])
+def _simulate(args):
+    scenario = load_scenario(resolve_scenario(args.scenario))
+    meshcat = start_meshcat()
+    duration = scenario.path.duration
+    if args.meshcat:
+        print(f"watch at {meshcat.web_url()}", flush=True)
+        result = simulate(scenario, meshcat=meshcat, realtime_rate=1.0, progress=ProgressReport(duration))
+    else:
+        meshcat.StartRecording(set_visualizations_while_recording=False)
+        result = simulate(scenario, meshcat=meshcat, progress=ProgressReport(duration))
+    draw_path(meshcat, "end_effector_path", result.ee, ACTUAL_PATH_COLOUR)
+    robot = load_robot(scenario)
+    args.out.mkdir(parents=True, exist_ok=True)
+    written = [args.out / "result.npz", args.out / "figure.png"]
+    result.save(written[0])
+    plotting.save(plotting.run_figure(result, robot, Path(args.scenario).stem), written[1])
+    if not args.meshcat:
+        written.append(args.out / "recording.html")
+        write_recording(meshcat, written[-1])
+    print(format_summary(result, robot))
+    print("wrote " + ", ".join(str(path) for path in written))
+    if args.meshcat and sys.stdin.isatty():
+        input("press Enter to close Meshcat ")
+    return 0
+
+
+def _compare(args):
+    scenarios = {Path(name).stem: load_scenario(resolve_scenario(name)) for name in (args.first, args.second)}
+    if len(scenarios) < 2:
+        raise ValueError("compare needs two different scenarios")
+    (label_a, a), (label_b, b) = scenarios.items()
+    if (a.model_url, a.robot) != (b.model_url, b.robot):
+        raise ValueError(f"'{label_a}' and '{label_b}' describe different robots "
+                         f"({_robot_difference(a, b)}): compare runs of one robot")
+    results = {label: simulate(scenario, progress=ProgressReport(scenario.path.duration))
+               for label, scenario in scenarios.items()}
+    robot = load_robot(a)
+    args.out.mkdir(parents=True, exist_ok=True)
+    table = comparison_table(results, robot)
+    (args.out / "comparison.txt").write_text(table + "\n", encoding="utf-8")
+    (args.out / "comparison.csv").write_text(comparison_csv(results, robot), encoding="utf-8")
+    plotting.save(plotting.comparison_figure(results, robot, f"{label_a} vs {label_b}"),
+                  args.out / "comparison.png")
+    print(table)
+    print(f"wrote {args.out / 'comparison.png'}, {args.out / 'comparison.txt'}, {args.out / 'comparison.csv'}")
+    return 0
+
+
+def _robot_difference(a, b):
+    if a.model_url != b.model_url:
+        return f"model_url {a.model_url} vs {b.model_url}"
+    differing = [name for name in vars(a.robot) if getattr(a.robot, name) != getattr(b.robot, name)]
+    return ", ".join(f"robot.{name} {getattr(a.robot, name)} vs {getattr(b.robot, name)}" for name in differing)
+
+
+def _diagram(args):
+    scenario = load_scenario(resolve_scenario(args.scenario))
+    dot_text = build_diagram(scenario).GetGraphvizString(max_depth=1)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    dot = shutil.which("dot")
+    if dot is None:
+        dot_file = args.out.with_suffix(".dot")
+        dot_file.write_text(dot_text, encoding="utf-8")
+        print(f"stc-drake: {GRAPHVIZ_HINT}; wrote {dot_file}", file=sys.stderr)
+        return 1
+    picture_format = args.out.suffix.lstrip(".") or "svg"
+    subprocess.run([dot, f"-T{picture_format}", "-o", str(args.out)], input=dot_text.encode(), check=True)
+    print(f"wrote {args.out}")
+    return 0
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ free-falling robot beside the planned motion.
 """
 
 import numpy as np
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer
@@ -27,8 +27,11 @@ from stc_drake.integrators import JointIntegrator
 from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.model import add_robot
 from stc_drake.monitor import ZmpMonitor
-from stc_drake.path import EndEffectorPathSource
+from stc_drake.path import CosinePath, EndEffectorPathSource
 from stc_drake.robot import RobotModel
+from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
+
+PATH_DRAWING_SAMPLES = 200
 
 
 def load_robot(scenario, scene_graph=None):
@@ -64,10 +67,11 @@ class StcDiagram(Diagram):
 
     Attributes: scenario, robot (RobotModel), plant, scene_graph, and the
     named subsystems path, controller, base, arm, monitor; `loggers` maps a
-    signal name to its VectorLogSink.
+    signal name to its VectorLogSink. Given a Meshcat, the diagram also draws
+    the robot, its support polygon, the ZMP and the desired end-effector path.
     """
 
-    def __init__(self, scenario):
+    def __init__(self, scenario, meshcat=None):
         super().__init__()
         self.scenario = scenario
         builder = DiagramBuilder()
@@ -138,7 +142,21 @@ class StcDiagram(Diagram):
             self.loggers[name] = logger
             builder.ExportOutput(port, name)
         builder.ExportOutput(self.scene_graph.get_query_output_port(), "query_object")
+        if meshcat is not None:
+            self._add_meshcat(builder, meshcat, configuration, start)
         builder.BuildInto(self)
+
+    def _add_meshcat(self, builder, meshcat, configuration, start):
+        period = self.scenario.log_period
+        MeshcatVisualizer.AddToBuilder(
+            builder, self.scene_graph, meshcat, MeshcatVisualizerParams(publish_period=period))
+        stability = builder.AddNamedSystem(
+            "stability_visualizer", StabilityVisualizer(meshcat, self.robot, period))
+        builder.Connect(configuration, stability.get_configuration_input_port())
+        builder.Connect(self.monitor.get_zmp_output_port(), stability.get_zmp_input_port())
+        path = CosinePath(self.scenario.path, start)
+        times = np.linspace(0.0, path.duration, PATH_DRAWING_SAMPLES)
+        draw_path(meshcat, "desired_path", [path.position(t) for t in times], DESIRED_PATH_COLOUR)
 
     def _plant_context_at(self, q):
         plant_context = self.plant.CreateDefaultContext()
@@ -146,6 +164,9 @@ class StcDiagram(Diagram):
         return plant_context
 
 
-def build_diagram(scenario):
-    """The StcDiagram of `scenario`; its default context holds the initial state."""
-    return StcDiagram(scenario)
+def build_diagram(scenario, meshcat=None):
+    """The StcDiagram of `scenario`; its default context holds the initial state.
+
+    Pass a Meshcat to watch the run or record it.
+    """
+    return StcDiagram(scenario, meshcat)

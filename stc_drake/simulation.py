@@ -1,9 +1,12 @@
 """Running a scenario and collecting its logs as numpy arrays."""
 
+import sys
+import time
 from dataclasses import dataclass, fields
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
 
 from stc_drake.diagram import build_diagram
 
@@ -58,10 +61,43 @@ class SimulationResult:
         }
 
 
-def simulate(scenario, diagram=None):
-    """Runs `scenario` for its path duration and returns the SimulationResult."""
-    diagram = diagram or build_diagram(scenario)
+class ProgressReport:
+    """A Simulator monitor that reports on runs that take long.
+
+    Silent for the first `delay` seconds of wall time, then one line every
+    `interval` seconds to `stream`.
+    """
+
+    def __init__(self, duration, delay=10.0, interval=5.0, stream=None, clock=time.monotonic):
+        self._duration = duration
+        self._delay, self._interval = delay, interval
+        self._stream = stream or sys.stderr
+        self._clock = clock
+        self._start = clock()
+        self._next_report = self._start + delay
+
+    def __call__(self, context):
+        now = self._clock()
+        if now >= self._next_report:
+            t = context.get_time()
+            print(f"  simulated {t:.2f} of {self._duration:.2f} s ({100 * t / self._duration:.0f} %), "
+                  f"{now - self._start:.0f} s elapsed", file=self._stream, flush=True)
+            self._next_report = now + self._interval
+        return EventStatus.Succeeded()
+
+
+def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=None):
+    """Runs `scenario` for its path duration and returns the SimulationResult.
+
+    meshcat: draw the run there (see `build_diagram`). realtime_rate: pace the
+    run against the wall clock (0 runs as fast as possible). progress: a
+    Simulator monitor, such as ProgressReport, called every step.
+    """
+    diagram = diagram or build_diagram(scenario, meshcat)
     simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(realtime_rate)
+    if progress is not None:
+        simulator.set_monitor(progress)
     simulator.AdvanceTo(scenario.path.duration)
     return collect_result(diagram, simulator.get_context())
 

@@ -1,0 +1,153 @@
+"""Figures of a run: the panels of the paper's Fig. 3/4, and two runs overlaid."""
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: figures are written to files
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from stc_drake.kinematics import WHEEL_COUNT  # noqa: E402
+
+FIGURE_SIZE = (12.0, 13.5)  # inches
+DPI = 100
+SNAPSHOT_COUNT = 6
+TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.115, 0.10]])  # m
+
+
+def run_figure(result, robot, title=""):
+    """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path."""
+    figure, axes = plt.subplots(3, 2, figsize=FIGURE_SIZE, dpi=DPI, constrained_layout=True)
+    (wheels, arm), (twists, zmp), (snapshots, zmp_path) = axes
+    _wheel_panel(wheels, robot, [(result, "", "-")])
+    _arm_panel(arm, robot, [(result, "", "-")])
+    _twist_panel(twists, [(result, "", "-")])
+    _zmp_time_panel(zmp, [(result, "", "-")])
+    _snapshot_panel(snapshots, result, robot)
+    _zmp_path_panel(zmp_path, robot, [(result, "", "-")])
+    if title:
+        figure.suptitle(title)
+    return figure
+
+
+def comparison_figure(runs, robot, title=""):
+    """Several runs overlaid; `runs` maps a label to a SimulationResult."""
+    styles = ["-", "--", ":", "-."]
+    labelled = [(result, label, styles[i % len(styles)]) for i, (label, result) in enumerate(runs.items())]
+    figure, axes = plt.subplots(3, 2, figsize=FIGURE_SIZE, dpi=DPI, constrained_layout=True)
+    (wheels, arm), (twists, zmp), (margin, zmp_path) = axes
+    _wheel_panel(wheels, robot, labelled)
+    _arm_panel(arm, robot, labelled)
+    _twist_panel(twists, labelled)
+    _zmp_time_panel(zmp, labelled)
+    for result, label, style in labelled:
+        margin.plot(result.t, 1e3 * result.margin, style, label=label)
+    margin.axhline(0.0, color="k", lw=0.8)
+    margin.set(title="(e) stability margin (ZMP to nearest edge)", xlabel="t (s)", ylabel="margin (mm)")
+    margin.legend(loc="best", fontsize="small")
+    _zmp_path_panel(zmp_path, robot, labelled)
+    if title:
+        figure.suptitle(title)
+    return figure
+
+
+def save(figure, path):
+    figure.savefig(path, dpi=DPI)
+    plt.close(figure)
+
+
+def _label(run_label, name):
+    return f"{name} ({run_label})" if run_label else name
+
+
+def _limit_lines(ax, lower, upper, color):
+    for value in (lower, upper):
+        if np.isfinite(value):
+            ax.axhline(value, color=color, ls="--", lw=0.8)
+
+
+def _wheel_panel(ax, robot, runs):
+    lower, upper = robot.velocity_limits()
+    for result, label, style in runs:
+        for i, name in enumerate(["ω_L", "ω_R"]):
+            ax.plot(result.t, result.qdot_v[:, i], style, color=f"C{i}", label=_label(label, name))
+    _limit_lines(ax, lower[0], upper[0], "grey")
+    ax.set(title="(a) wheel rotation velocities (limits dashed)", xlabel="t (s)", ylabel="rad/s")
+    ax.legend(loc="best", fontsize="small")
+
+
+def _arm_panel(ax, robot, runs):
+    lower, upper = robot.velocity_limits()
+    names = robot.description.arm_joints
+    for result, label, style in runs:
+        for j, name in enumerate(names):
+            ax.plot(result.t, result.qdot_v[:, WHEEL_COUNT + j], style, color=f"C{j}",
+                    label=_label(label, name))
+    for j in range(len(names)):
+        _limit_lines(ax, lower[WHEEL_COUNT + j], upper[WHEEL_COUNT + j], f"C{j}")
+    ax.set(title="(b) arm joint velocities (limits dashed)", xlabel="t (s)", ylabel="rad/s")
+    ax.legend(loc="best", fontsize="small", ncol=2)
+
+
+def _twist_panel(ax, runs):
+    for result, label, style in runs:
+        for i in range(result.u.shape[1]):
+            ax.plot(result.t, result.u[:, i], style, color=f"C{i}", lw=1.0,
+                    label=_label(label, f"u_{i + 1}"))
+        ax.plot(result.t, np.linalg.norm(result.u, axis=1), style, color="k",
+                label=_label(label, "‖u‖"))
+    ax.axhline(0.0, color="r", lw=0.8)
+    ax.set(title="(c) stability twists u_i (≤ 0: stable) and ‖u‖", xlabel="t (s)", ylabel="N·m")
+    ax.legend(loc="best", fontsize="small", ncol=2)
+
+
+def _zmp_time_panel(ax, runs):
+    for result, label, style in runs:
+        ax.plot(result.t, 1e3 * result.zmp[:, 0], style, color="C0", label=_label(label, "X"))
+        ax.plot(result.t, 1e3 * result.zmp[:, 1], style, color="C1", label=_label(label, "Y"))
+    ax.set(title="(d) ZMP in the trunk frame", xlabel="t (s)", ylabel="mm")
+    ax.legend(loc="best", fontsize="small")
+
+
+def _closed(points):
+    return np.vstack([points, points[:1]])
+
+
+def _zmp_path_panel(ax, robot, runs):
+    polygon = robot.polygon
+    ax.plot(*_closed(polygon.vertices[:, :2]).T * 1e3, "k-", label="support polygon")
+    centre = polygon.chebyshev_centre()
+    ax.plot(*centre * 1e3, "k+", ms=12, mew=2, label="incentre")
+    for i, (result, label, style) in enumerate(runs):
+        ax.plot(*result.zmp.T * 1e3, style, color=f"C{i}", label=_label(label, "ZMP"))
+        ax.plot(*result.zmp[0] * 1e3, "o", color=f"C{i}", ms=5)
+    ax.set(title="ZMP path in the support polygon (trunk frame, ● start)",
+           xlabel="x (mm)", ylabel="y (mm)", aspect="equal")
+    ax.legend(loc="best", fontsize="small")
+
+
+def _snapshot_panel(ax, result, robot):
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    frames = [joint.child_body().body_frame() for joint in robot.arm_joints] + [robot.end_effector_frame]
+    ax.plot(*result.ee_desired[:, :2].T, "k--", lw=1.0, label="desired end-effector path")
+    ax.plot(*result.ee[:, :2].T, "C3-", lw=1.0, label="end-effector path")
+    ax.plot(*result.q[:, :2].T, "C0:", lw=1.0, label="trunk origin")
+    indices = np.linspace(0, result.t.size - 1, SNAPSHOT_COUNT).astype(int)
+    shades = plt.cm.viridis(np.linspace(0.0, 0.85, indices.size))
+    for k, shade in zip(indices, shades):
+        q = result.q[k]
+        X_WT = robot.trunk_pose(q)
+        to_world = lambda points: (X_WT.rotation().matrix()[:2, :2] @ points.T).T + q[:2]  # noqa: E731
+        ax.fill(*to_world(TRUNK_FOOTPRINT).T, color=shade, alpha=0.15)
+        ax.plot(*_closed(to_world(robot.polygon.vertices[:, :2])).T, color=shade, lw=1.0)
+        heading = q[:2] + 0.15 * np.array([np.cos(q[2]), np.sin(q[2])])
+        ax.annotate("", heading, q[:2], arrowprops=dict(arrowstyle="->", color=shade))
+        plant.SetPositions(context, robot.plant_positions(q))
+        arm = np.array([frame.CalcPoseInWorld(context).translation()[:2] for frame in frames])
+        ax.plot(*np.vstack([q[:2], arm]).T, "o-", color=shade, ms=3, lw=2,
+                label=f"t = {result.t[k]:.1f} s")
+    ax.set(title="(e) top view: base, support polygon, arm", xlabel="x (m)", ylabel="y (m)",
+           aspect="equal")
+    ax.legend(loc="best", fontsize="x-small", ncol=2)
+

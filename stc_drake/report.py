@@ -1,0 +1,55 @@
+"""Text summaries of runs: one run's headline numbers, and runs side by side."""
+
+import numpy as np
+
+from stc_drake.kinematics import WHEEL_COUNT
+
+
+def run_metrics(result, robot):
+    """(label, unit, value) rows describing one run."""
+    rows = [
+        ("max u", "N·m", float(np.max(result.u))),
+        ("min margin", "mm", 1e3 * float(np.min(result.margin))),
+        ("max tracking error", "mm", 1e3 * float(np.max(result.tracking_error()))),
+        ("peak wheel speed", "rad/s", float(np.max(np.abs(result.qdot_v[:, :WHEEL_COUNT])))),
+    ]
+    for j, name in enumerate(robot.description.arm_joints):
+        rows.append((f"peak {name} speed", "rad/s", float(np.max(np.abs(result.qdot_v[:, WHEEL_COUNT + j])))))
+    rows += [
+        ("final heading", "deg", float(np.degrees(result.q[-1, 2]))),
+        ("failed periods", "", int(np.count_nonzero(result.status))),
+    ]
+    return rows
+
+
+def format_summary(result, robot):
+    lines = []
+    for label, unit, value in run_metrics(result, robot):
+        number = f"{value:10d}" if isinstance(value, int) else f"{value:10.3f}"
+        lines.append(f"{label:<24}{number} {unit}".rstrip())
+    return "\n".join(lines)
+
+
+def comparison_table(results, robot):
+    """Runs side by side: `results` maps a label to a SimulationResult. Returns text."""
+    labels = list(results)
+    columns = [run_metrics(results[label], robot) for label in labels]
+    width = max(12, *(len(label) + 2 for label in labels))
+    header = f"{'':<32}" + "".join(f"{label:>{width}}" for label in labels)
+    lines = [header]
+    for i, (name, unit, _) in enumerate(columns[0]):
+        cells = []
+        for column in columns:
+            value = column[i][2]
+            cells.append(f"{value:>{width}d}" if isinstance(value, int) else f"{value:>{width}.3f}")
+        lines.append(f"{name + (f' ({unit})' if unit else ''):<32}" + "".join(cells))
+    return "\n".join(lines)
+
+
+def comparison_csv(results, robot):
+    labels = list(results)
+    columns = [run_metrics(results[label], robot) for label in labels]
+    lines = ["metric,unit," + ",".join(labels)]
+    for i, (name, unit, _) in enumerate(columns[0]):
+        lines.append(f"{name},{unit}," + ",".join(repr(column[i][2]) for column in columns))
+    return "\n".join(lines) + "\n"

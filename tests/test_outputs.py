@@ -1,0 +1,120 @@
+"""What the command line writes: figures, the Meshcat recording, comparisons, diagram pictures."""
+
+import base64
+import io
+import re
+
+import matplotlib
+import matplotlib.image
+import numpy as np
+import pytest
+
+from stc_drake import cli, plotting
+from stc_drake.simulation import ProgressReport, SimulationResult
+
+SHORT_SCENARIO = """
+initial_heading_deg: 0.0
+initial_arm_deg: [60.0, -30.0, -100.0]
+path: {duration: 1.0, displacement: [0.05, 0.0, 0.0], lift: 0.01}
+"""
+
+
+@pytest.fixture
+def short_scenario(tmp_path):
+    path = tmp_path / "short.yaml"
+    path.write_text(SHORT_SCENARIO)
+    return path
+
+
+def meshcat_commands(html):
+    """The msgpack commands a StaticHtml page replays, concatenated."""
+    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)", html)
+    return b"".join(base64.b64decode(blob) for blob in blobs)
+
+
+def test_simulate_writes_result_figure_and_recording(short_scenario, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["simulate", str(short_scenario), "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    assert "max u" in printed.out
+    assert printed.err == ""  # a short run prints only its summary
+
+    result = SimulationResult.load(out / "result.npz")
+    assert result.t.size == 51
+
+    image = matplotlib.image.imread(out / "figure.png")
+    width, height = plotting.FIGURE_SIZE
+    assert image.shape[:2] == (round(height * plotting.DPI), round(width * plotting.DPI))
+    assert image[..., :3].std() > 0.05  # not a blank canvas
+
+    commands = meshcat_commands((out / "recording.html").read_text())
+    assert b"set_animation" in commands
+    for path in [b"/stc/support/zmp", b"/stc/desired_path", b"/stc/end_effector_path", b"link3"]:
+        assert path in commands
+
+
+def test_plotting_is_headless():
+    assert matplotlib.get_backend().lower() == "agg"
+
+
+def test_compare_overlays_two_runs(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert cli.main(["compare", "paper_sim1", "paper_sim1_no_stc", "--out", str(out)]) == 0
+    table = (out / "comparison.txt").read_text()
+    assert table.strip() == capsys.readouterr().out.split("\nwrote")[0].strip()
+    header, *rows = table.splitlines()
+    assert "paper_sim1" in header and "paper_sim1_no_stc" in header
+    max_u = next(row for row in rows if row.startswith("max u")).split()[-2:]
+    assert float(max_u[0]) < 0 < float(max_u[1])  # STC keeps u ≤ 0, the baseline does not
+    csv = (out / "comparison.csv").read_text().splitlines()
+    assert csv[0] == "metric,unit,paper_sim1,paper_sim1_no_stc"
+    assert matplotlib.image.imread(out / "comparison.png").shape[0] == round(plotting.FIGURE_SIZE[1] * plotting.DPI)
+
+
+def test_compare_rejects_scenarios_of_different_robots(tmp_path, capsys):
+    other = tmp_path / "other_robot.yaml"
+    other.write_text("robot: {half_track: 0.15}\n")
+    assert cli.main(["compare", "paper_sim1", str(other), "--out", str(tmp_path / "x")]) == 2
+    message = capsys.readouterr().err
+    assert "different robots" in message and "half_track" in message
+    assert not (tmp_path / "x").exists()
+
+
+def test_diagram_is_drawn_with_graphviz(tmp_path):
+    if cli.shutil.which("dot") is None:
+        pytest.skip("Graphviz is not installed")
+    out = tmp_path / "paper_sim1.svg"
+    assert cli.main(["diagram", "paper_sim1", "--out", str(out)]) == 0
+    svg = out.read_text()
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg
+    assert "stc_controller" in svg and "zmp_monitor" in svg
+
+
+def test_diagram_without_graphviz_writes_the_dot_text(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cli.shutil, "which", lambda name: None)
+    out = tmp_path / "paper_sim1.svg"
+    assert cli.main(["diagram", "paper_sim1", "--out", str(out)]) == 1
+    assert "install" in capsys.readouterr().err
+    assert not out.exists()
+    dot = (tmp_path / "paper_sim1.dot").read_text()
+    assert dot.startswith("digraph") and "stc_controller" in dot
+
+
+class FakeContext:
+    def __init__(self, t):
+        self.t = t
+
+    def get_time(self):
+        return self.t
+
+
+def test_progress_is_reported_only_for_long_runs():
+    clock = iter([0.0, 1.0, 9.0, 10.5, 12.0, 16.0]).__next__
+    stream = io.StringIO()
+    report = ProgressReport(10.0, delay=10.0, interval=5.0, stream=stream, clock=clock)
+    for t in [1.0, 2.0, 3.0, 4.0, 5.0]:
+        report(FakeContext(t))
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 2  # at 10.5 s and 16 s of wall time, not before
+    assert "3.00 of 10.00 s (30 %)" in lines[0]
+    assert "5.00 of 10.00 s (50 %)" in lines[1]
