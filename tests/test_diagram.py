@@ -71,7 +71,8 @@ def test_cli_simulate_writes_the_result_and_a_summary(tmp_path, capsys):
         assert label in printed
     result = SimulationResult.load(tmp_path / "result.npz")
     assert result.t.size == 501
-    assert f"{result.summary()['final_heading_deg']:9.2f} deg" in printed
+    heading = next(line for line in printed.splitlines() if line.startswith("final heading"))
+    assert float(heading.split()[-2]) == pytest.approx(np.degrees(result.q[-1, 2]), abs=1e-3)
 
 
 def test_cli_names_a_missing_scenario(tmp_path, capsys):
