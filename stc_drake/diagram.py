@@ -32,6 +32,7 @@ from stc_drake.robot import RobotModel
 from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
 
 PATH_DRAWING_SAMPLES = 200
+CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 
 def load_robot(scenario, scene_graph=None):
@@ -156,7 +157,10 @@ class StcDiagram(Diagram):
         builder.Connect(self.monitor.get_zmp_output_port(), stability.get_zmp_input_port())
         path = CosinePath(self.scenario.path, start)
         times = np.linspace(0.0, path.duration, PATH_DRAWING_SAMPLES)
-        draw_path(meshcat, "desired_path", [path.position(t) for t in times], DESIRED_PATH_COLOUR)
+        points = np.array([path.position(t) for t in times])
+        draw_path(meshcat, "desired_path", points, DESIRED_PATH_COLOUR)
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        meshcat.SetCameraPose(centre + CAMERA_OFFSET, [centre[0], centre[1], 0.3])
 
     def _plant_context_at(self, q):
         plant_context = self.plant.CreateDefaultContext()

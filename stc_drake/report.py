@@ -1,23 +1,20 @@
 """Text summaries of runs: one run's headline numbers, and runs side by side."""
 
-import numpy as np
-
-from stc_drake.kinematics import WHEEL_COUNT
-
 
 def run_metrics(result, robot):
     """(label, unit, value) rows describing one run."""
+    summary = result.summary()
     rows = [
-        ("max u", "N·m", float(np.max(result.u))),
-        ("min margin", "mm", 1e3 * float(np.min(result.margin))),
-        ("max tracking error", "mm", 1e3 * float(np.max(result.tracking_error()))),
-        ("peak wheel speed", "rad/s", float(np.max(np.abs(result.qdot_v[:, :WHEEL_COUNT])))),
+        ("max u", "N·m", summary["max_u"]),
+        ("min margin", "mm", 1e3 * summary["min_margin"]),
+        ("max tracking error", "mm", 1e3 * summary["max_tracking_error"]),
+        ("peak wheel speed", "rad/s", summary["peak_wheel_speed"]),
     ]
-    for j, name in enumerate(robot.description.arm_joints):
-        rows.append((f"peak {name} speed", "rad/s", float(np.max(np.abs(result.qdot_v[:, WHEEL_COUNT + j])))))
+    for name, speed in zip(robot.description.arm_joints, summary["peak_arm_speeds"]):
+        rows.append((f"peak {name} speed", "rad/s", speed))
     rows += [
-        ("final heading", "deg", float(np.degrees(result.q[-1, 2]))),
-        ("failed periods", "", int(np.count_nonzero(result.status))),
+        ("final heading", "deg", summary["final_heading_deg"]),
+        ("failed periods", "", summary["failed_periods"]),
     ]
     return rows
 

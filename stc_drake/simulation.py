@@ -9,6 +9,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
 from stc_drake.diagram import build_diagram
+from stc_drake.kinematics import WHEEL_COUNT
 
 
 @dataclass
@@ -51,11 +52,13 @@ class SimulationResult:
         return np.linalg.norm(self.ee - self.ee_desired, axis=1)
 
     def summary(self):
-        """The headline numbers of the run, as a dict."""
+        """The headline numbers of the run (SI units but for degrees), as a dict."""
         return {
             "max_u": float(np.max(self.u)),
             "min_margin": float(np.min(self.margin)),
             "max_tracking_error": float(np.max(self.tracking_error())),
+            "peak_wheel_speed": float(np.max(np.abs(self.qdot_v[:, :WHEEL_COUNT]))),
+            "peak_arm_speeds": np.max(np.abs(self.qdot_v[:, WHEEL_COUNT:]), axis=0).tolist(),
             "final_heading_deg": float(np.degrees(self.q[-1, 2])),
             "failed_periods": int(np.count_nonzero(self.status)),
         }
