@@ -48,6 +48,13 @@ def _parser():
                          help="folder for comparison.png, comparison.txt and comparison.csv")
     compare.set_defaults(run=_compare)
 
+    bench = commands.add_parser("bench", help="time the control loop on the paper scenarios")
+    bench.add_argument("--runs", type=int, default=5, help="simulations (and constructions) per scenario")
+    bench.add_argument("--scaling", action="store_true",
+                       help="also time support polygons of 3-8 vertices and arms of 3-7 joints")
+    bench.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    bench.set_defaults(run=_bench)
+
     draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz")
     draw.add_argument("scenario", help=scenario_help)
     draw.add_argument("--out", type=Path, required=True, help="the picture, e.g. diagrams/NAME.svg")
@@ -120,6 +127,27 @@ def _robot_difference(a, b):
         return f"model_url {a.model_url} vs {b.model_url}"
     differing = [name for name in vars(a.robot) if getattr(a.robot, name) != getattr(b.robot, name)]
     return ", ".join(f"robot.{name} {getattr(a.robot, name)} vs {getattr(b.robot, name)}" for name in differing)
+
+
+def _bench(args):
+    import json
+
+    from stc_drake import bench
+    if args.runs < 1:
+        raise ValueError(f"--runs must be at least 1, got {args.runs}")
+    names = ["paper_sim1", "paper_sim2"]
+    scenarios = {name: load_scenario(resolve_scenario(name)) for name in names}
+    figures = {"machine": bench.machine_description(), "runs": args.runs,
+               "scenarios": {name: bench.benchmark_scenario(s, args.runs) for name, s in scenarios.items()}}
+    if args.scaling:
+        figures["scaling"] = bench.scaling_rows(scenarios["paper_sim2"], range(3, 9), range(3, 8), args.runs)
+    figures["peak_memory_mb"] = bench.peak_memory_mb()
+    print(figures["machine"])
+    print(bench.format_report(figures))
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.json}")
+    return 0
 
 
 def _diagram(args):

@@ -15,6 +15,7 @@ and the twists linearised in q̇_v through q̈_v ≈ (q̇_v − q̇_v,prev)/Δt.
 """
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,6 +102,12 @@ class StcQpController(LeafSystem):
         self._acceleration_limits = robot.acceleration_limits()
         self._position_limits = robot.arm_position_limits()
         self._variance = variance_matrix(ne)
+        acc_lower, acc_upper = self._acceleration_limits
+        # Largest change of q̇_v in one period (eq. 11), and the arm's braking rates.
+        self._step_lower = self._dt * self._alpha * acc_lower
+        self._step_upper = self._dt * self._alpha * acc_upper
+        self._arm_braking = np.concatenate([  # towards the upper, then the lower limit
+            -self._step_lower[WHEEL_COUNT:] / self._dt, self._step_upper[WHEEL_COUNT:] / self._dt])
 
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._position_input = self.DeclareVectorInputPort("end_effector_desired_position", 3)
@@ -148,11 +155,17 @@ class StcQpController(LeafSystem):
     def get_status_output_port(self):
         return self._status_output
 
+    def set_previous_command(self, context, command, twists=None):
+        """Sets the command of the last period (rad/s) and, as a warm start, its twists (N·m)."""
+        context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
+        if twists is not None:
+            context.SetDiscreteState(self._twist_state, np.asarray(twists, dtype=float))
+
     def stability_weight(self, t):
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside."""
         if not 0.0 <= t <= self.duration:
             return 0.0
-        return self.config.stability_weight * np.sin(np.pi * t / self.duration)
+        return self.config.stability_weight * math.sin(math.pi * t / self.duration)
 
     # The program: built once, its numbers changed every period.
 
@@ -164,14 +177,11 @@ class StcQpController(LeafSystem):
         self._cost = prog.AddQuadraticCost(
             np.eye(nv + ne), np.zeros(nv + ne), all_variables, is_convex=True)
         self._task = prog.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self._qdot)
-        self._twist_definition = prog.AddLinearEqualityConstraint(
-            np.hstack([np.zeros((ne, nv)), np.eye(ne)]), np.zeros(ne), all_variables)
-        self._velocity_bounds = prog.AddBoundingBoxConstraint(*self._velocity_limits, self._qdot)
-        self._acceleration_bounds = prog.AddBoundingBoxConstraint(
-            -np.ones(nv), np.ones(nv), self._qdot)
-        arm_count = nv - WHEEL_COUNT
-        self._position_bounds = prog.AddBoundingBoxConstraint(
-            -np.ones(arm_count), np.ones(arm_count), self._qdot[WHEEL_COUNT:])
+        self._twist_rows = np.hstack([np.zeros((ne, nv)), np.eye(ne)])  # [−A_T, I] with A_T to fill in
+        self._twist_definition = prog.AddLinearEqualityConstraint(self._twist_rows, np.zeros(ne), all_variables)
+        # Eqs. 10–11 bound each entry of q̇_v three times (velocity, acceleration,
+        # position); one box holding their intersection is the same feasible set.
+        self._joint_box = prog.AddBoundingBoxConstraint(*self._velocity_limits, self._qdot)
         self._stc = None
         if self.config.enforce_stc:
             self._stc = prog.AddBoundingBoxConstraint(np.full(ne, -np.inf), np.zeros(ne), self._twists)
@@ -188,49 +198,49 @@ class StcQpController(LeafSystem):
         A_T (ne × nv) and B_T (ne) with ū = A_T q̇_v + B_T.
         """
         robot, plant, dt = self.robot, self.robot.plant, self._dt
-        robot.set_state(plant_context, q, previous_command)
-        K = robot.velocity_map(q)
-        M = plant.CalcMassMatrix(plant_context)
+        K = robot.set_state(plant_context, q, previous_command)
+        MK = plant.CalcMassMatrix(plant_context) @ K
         # F^S = M v̇ + C(q, v) v − τ_g on the trunk's rows (paper eq. 5), with
         # v̇ = K q̈_v + K̇ q̇_v and q̈_v = (q̇_v − q̇_v,prev)/Δt; C and K̇ at the previous command.
         vdot_at_zero_command = robot.velocity_map_bias(q, previous_command) - K @ previous_command / dt
         bias = (plant.CalcInverseDynamics(plant_context, vdot_at_zero_command, self._no_forces)
                 - plant.CalcGravityGeneralizedForces(plant_context))
-        wrench_gain = robot.trunk_wrench_matrix(q, M @ K / dt)
-        wrench_bias = robot.trunk_wrench_matrix(q, bias[:, np.newaxis])[:, 0]
-        twist_matrix = robot.polygon.twist_matrix
+        twists = robot.polygon.twist_matrix @ robot.trunk_wrench_matrix(
+            q, np.column_stack([MK / dt, bias]))
         return {
-            "M_v": K.T @ M @ K,
+            "M_v": K.T @ MK,
             "J_v": robot.end_effector_jacobian(plant_context) @ K,
             "x": robot.end_effector_position(plant_context),
-            "A_T": twist_matrix @ wrench_gain,
-            "B_T": twist_matrix @ wrench_bias,
+            "A_T": twists[:, :-1],
+            "B_T": twists[:, -1],
         }
 
-    def velocity_bounds(self, q, previous_command):
-        """Lower and upper q̇_v of eqs. 10–11: (velocity, acceleration, arm position) pairs.
+    def joint_box(self, q, previous_command):
+        """Lower and upper q̇_v allowed by the joint limits (eqs. 10–11).
 
-        The position pair is eq. 11's (q_l − q)/Δt ≤ q̇_m ≤ (q_u − q)/Δt tightened
-        by the braking distance: a joint only moves as fast as it can still stop
+        The intersection of the velocity limits, the acceleration limits
+        q̇_v,prev + Δt α q̈_l ≤ q̇_v ≤ q̇_v,prev + Δt α q̈_u, and for the arm the
+        position limits. The position bound is eq. 11's (q_u − q)/Δt tightened by
+        the braking distance: a joint only moves as fast as it can still stop
         before its limit at the scaled acceleration limit, so that a limit is
         never met at speed (where eq. 11 alone leaves no feasible command).
         """
-        dt, alpha = self._dt, self._alpha
-        acc_lower, acc_upper = self._acceleration_limits
-        pos_lower, pos_upper = self._position_limits
+        lower = np.maximum(self._velocity_limits[0], previous_command + self._step_lower)
+        upper = np.minimum(self._velocity_limits[1], previous_command + self._step_upper)
         arm = q[BASE_POSE_SIZE:]
-        arm_alpha = alpha[WHEEL_COUNT:]
-        return (
-            self._velocity_limits,
-            (previous_command + dt * alpha * acc_lower, previous_command + dt * alpha * acc_upper),
-            (-braking_speed(arm - pos_lower, arm_alpha * acc_upper[WHEEL_COUNT:], dt),
-             braking_speed(pos_upper - arm, -arm_alpha * acc_lower[WHEEL_COUNT:], dt)),
-        )
+        pos_lower, pos_upper = self._position_limits
+        n = arm.size
+        speeds = braking_speed(np.concatenate([pos_upper - arm, arm - pos_lower]), self._arm_braking, self._dt)
+        upper[WHEEL_COUNT:] = np.minimum(upper[WHEEL_COUNT:], speeds[:n])
+        lower[WHEEL_COUNT:] = np.maximum(lower[WHEEL_COUNT:], -speeds[n:])
+        return lower, upper
 
     def _update(self, context, discrete_state):
-        q = self._finite_input(self._configuration_input, context)
-        desired_position = self._finite_input(self._position_input, context)
-        desired_velocity = self._finite_input(self._velocity_input, context)
+        q = self._configuration_input.Eval(context)
+        desired_position = self._position_input.Eval(context)
+        desired_velocity = self._velocity_input.Eval(context)
+        if not np.isfinite(q.sum() + desired_position.sum() + desired_velocity.sum()):
+            self._reject_non_finite_input(context)
         previous = context.get_discrete_state(self._command_state).get_value()
         previous_twists = context.get_discrete_state(self._twist_state).get_value()
         plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
@@ -244,17 +254,19 @@ class StcQpController(LeafSystem):
         self._cost.evaluator().UpdateCoefficients(hessian, np.zeros(nv + ne), 0.0, True)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - terms["x"])
         self._task.evaluator().UpdateCoefficients(terms["J_v"], task_velocity)
-        self._twist_definition.evaluator().UpdateCoefficients(
-            np.hstack([-terms["A_T"], np.eye(ne)]), terms["B_T"])
-        velocity, acceleration, position = self.velocity_bounds(q, previous)
-        self._velocity_bounds.evaluator().set_bounds(*velocity)
-        self._acceleration_bounds.evaluator().set_bounds(*acceleration)
-        self._position_bounds.evaluator().set_bounds(*position)
+        twist_rows = self._twist_rows.copy()
+        twist_rows[:, :nv] = -terms["A_T"]
+        self._twist_definition.evaluator().UpdateCoefficients(twist_rows, terms["B_T"])
+        lower, upper = self.joint_box(q, previous)
 
-        result = self._solver.Solve(
-            self.program, np.concatenate([previous, previous_twists]), self._options)
-        command = result.GetSolution(self._qdot) if result.is_success() else None
-        if command is not None and np.all(np.isfinite(command)):
+        command = None
+        if np.all(lower <= upper):  # else the limits alone leave no command
+            self._joint_box.evaluator().set_bounds(lower, upper)
+            result = self._solver.Solve(
+                self.program, np.concatenate([previous, previous_twists]), self._options)
+            if result.is_success():
+                command = result.GetSolution(self._qdot)
+        if command is not None and np.isfinite(command.sum()):
             status = ControllerStatus.OK
         else:
             command = self._decelerate(previous)
@@ -268,17 +280,14 @@ class StcQpController(LeafSystem):
 
     def _decelerate(self, previous):
         """The command one period closer to rest, within the scaled acceleration limits."""
-        acc_lower, acc_upper = self._acceleration_limits
-        step_down = -self._dt * self._alpha * acc_lower  # how much a positive rate may shrink
-        step_up = self._dt * self._alpha * acc_upper  # how much a negative rate may grow
-        return np.where(previous > 0, np.maximum(previous - step_down, 0.0),
-                        np.minimum(previous + step_up, 0.0))
+        return np.where(previous > 0, np.maximum(previous + self._step_lower, 0.0),
+                        np.minimum(previous + self._step_upper, 0.0))
 
-    def _finite_input(self, port, context):
-        value = port.Eval(context)
-        if not np.all(np.isfinite(value)):
-            raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {value}")
-        return value
+    def _reject_non_finite_input(self, context):
+        for port in (self._configuration_input, self._position_input, self._velocity_input):
+            value = port.Eval(context)
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {value}")
 
     def _validate(self):
         config, nv = self.config, self.robot.reduced_velocity_count

@@ -7,7 +7,8 @@ their outputs follow the motion exactly, for the current (held) input.
 """
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 
 class HeldRateIntegrator(LeafSystem):
@@ -26,8 +27,14 @@ class HeldRateIntegrator(LeafSystem):
         self._sample_time_state = self.DeclareDiscreteState(1)
         self.DeclareInitializationDiscreteUpdateEvent(self._start)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._sample)
-        self._value_ticket = [self.input_port_ticket(self._rate_input.get_index()),
-                              self.all_state_ticket(), self.time_ticket()]
+        size = len(initial_value)
+        self._current_value_cache = self.DeclareCacheEntry(
+            "current value", ValueProducer(
+                allocate=lambda: AbstractValue.Make(np.zeros(size)),
+                calc=lambda context, value: value.set_value(self._calc_current_value(context))),
+            {self.input_port_ticket(self._rate_input.get_index()), self.all_state_ticket(),
+             self.time_ticket()})
+        self._value_ticket = [self._current_value_cache.ticket()]
 
     def advance(self, value, rate, duration):
         """The value after `duration` seconds at the constant `rate`."""
@@ -42,6 +49,9 @@ class HeldRateIntegrator(LeafSystem):
 
     def current_value(self, context):
         """The integrated value at the context's time."""
+        return self._current_value_cache.Eval(context)
+
+    def _calc_current_value(self, context):
         value = context.get_discrete_state(self._value_state).get_value()
         elapsed = context.get_time() - context.get_discrete_state(self._sample_time_state)[0]
         return self.advance(value, self._rate_input.Eval(context), elapsed)

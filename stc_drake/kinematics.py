@@ -6,6 +6,7 @@ Reduced velocity q̇_v = (ω_L, ω_R, q̇_m1 … q̇_mn): left and right wheel r
 about their +y axes (rad/s, positive drives forward) and the arm joint rates.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +77,7 @@ def base_acceleration_bias(theta, wheel_rates, geometry):
     """
     v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
-    c, s = np.cos(theta), np.sin(theta)
+    c, s = math.cos(theta), math.sin(theta)
     return np.array([
         yaw_rate * (-s * v + c * d * yaw_rate),
         yaw_rate * (c * v + s * d * yaw_rate),
@@ -93,16 +94,17 @@ def advance_base_pose(pose, wheel_rates, duration, geometry):
     x, y, theta = pose
     v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
-    turn = yaw_rate * duration
-    # Chord of the arc: v·τ·sinc(turn/2) along the mean heading; np.sinc(x) = sin(πx)/(πx).
-    chord = v * duration * np.sinc(turn / (2.0 * np.pi))
-    mean_heading = theta + 0.5 * turn
-    new_theta = theta + turn
-    axle_x = x + d * np.cos(theta) + chord * np.cos(mean_heading)
-    axle_y = y + d * np.sin(theta) + chord * np.sin(mean_heading)
+    half_turn = 0.5 * yaw_rate * duration
+    # Chord of the arc: v·τ·sin(φ)/φ along the mean heading, φ half the turn.
+    sinc = math.sin(half_turn) / half_turn if abs(half_turn) > 1e-8 else 1.0 - half_turn * half_turn / 6.0
+    chord = v * duration * sinc
+    mean_heading = theta + half_turn
+    new_theta = theta + 2.0 * half_turn
+    axle_x = x + d * math.cos(theta) + chord * math.cos(mean_heading)
+    axle_y = y + d * math.sin(theta) + chord * math.sin(mean_heading)
     return np.array([
-        axle_x - d * np.cos(new_theta),
-        axle_y - d * np.sin(new_theta),
+        axle_x - d * math.cos(new_theta),
+        axle_y - d * math.sin(new_theta),
         new_theta,
     ])
 
@@ -110,11 +112,12 @@ def advance_base_pose(pose, wheel_rates, duration, geometry):
 def base_velocity_matrix(theta, geometry):
     """The 3 × 2 block of K(q) from wheel rates to world (ẋ_t, ẏ_t, θ̇_t)."""
     r, b, d = geometry.wheel_radius, geometry.half_track, geometry.axle_offset
-    c, s = np.cos(theta), np.sin(theta)
-    forward = 0.5 * r * np.array([c, s])  # per unit of (ω_L + ω_R)
-    sideways = 0.5 * r * d / b * np.array([s, -c])  # per unit of (ω_R − ω_L)
-    rows = np.empty((3, 2))
-    rows[:2, 0] = forward - sideways
-    rows[:2, 1] = forward + sideways
-    rows[2] = 0.5 * r / b * np.array([-1.0, 1.0])
-    return rows
+    c, s = math.cos(theta), math.sin(theta)
+    forward_x, forward_y = 0.5 * r * c, 0.5 * r * s  # per unit of (ω_L + ω_R)
+    sideways_x, sideways_y = 0.5 * r * d / b * s, -0.5 * r * d / b * c  # per unit of (ω_R − ω_L)
+    yaw = 0.5 * r / b
+    return np.array([
+        [forward_x - sideways_x, forward_x + sideways_x],
+        [forward_y - sideways_y, forward_y + sideways_y],
+        [-yaw, yaw],
+    ])

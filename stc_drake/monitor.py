@@ -124,12 +124,12 @@ class ZmpMonitor(LeafSystem):
             zmp=zmp, margin=robot.polygon.margin(zmp))
 
     def _calc_reading(self, context, value):
-        inputs = []
-        for port in (self._configuration_input, self._velocity_input, self._acceleration_input):
-            vector = port.Eval(context)
-            if not np.all(np.isfinite(vector)):
-                raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {vector}")
-            inputs.append(vector)
+        ports = (self._configuration_input, self._velocity_input, self._acceleration_input)
+        inputs = [port.Eval(context) for port in ports]
+        if not np.isfinite(sum(vector.sum() for vector in inputs)):
+            for port, vector in zip(ports, inputs):
+                if not np.all(np.isfinite(vector)):
+                    raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {vector}")
         plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
             context).GetMutableValueOrThrow()
         value.set_value(self.evaluate(plant_context, *inputs))

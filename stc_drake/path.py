@@ -6,6 +6,7 @@ fall of height h on the way. Before 0 the path rests at p0, after T at p0 + d.
 With d = (6T/(25π), 0, 0) and h = T/(20π) this is the paper's x(t), z(t).
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,21 +43,25 @@ class CosinePath:
 
     def position(self, t):
         """p(t) in the world frame (m)."""
+        return self.start + self.offset(t)
+
+    def offset(self, t):
+        """p(t) − p0 (m)."""
         phase = self._phase(t)
-        return (self.start + self.displacement * 0.5 * (1.0 - np.cos(phase))
-                + np.array([0.0, 0.0, self.lift * 0.5 * (1.0 - np.cos(2.0 * phase))]))
+        return (self.displacement * (0.5 * (1.0 - math.cos(phase)))
+                + np.array([0.0, 0.0, self.lift * 0.5 * (1.0 - math.cos(2.0 * phase))]))
 
     def velocity(self, t):
         """ṗ(t) in the world frame (m/s)."""
         if not 0.0 < t < self.duration:
             return np.zeros(3)
         phase = self._phase(t)
-        rate = np.pi / self.duration
-        return (self.displacement * 0.5 * rate * np.sin(phase)
-                + np.array([0.0, 0.0, self.lift * rate * np.sin(2.0 * phase)]))
+        rate = math.pi / self.duration
+        return (self.displacement * (0.5 * rate * math.sin(phase))
+                + np.array([0.0, 0.0, self.lift * rate * math.sin(2.0 * phase)]))
 
     def _phase(self, t):
-        return np.pi * min(max(t, 0.0), self.duration) / self.duration
+        return math.pi * min(max(t, 0.0), self.duration) / self.duration
 
 
 class EndEffectorPathSource(LeafSystem):
@@ -68,8 +73,7 @@ class EndEffectorPathSource(LeafSystem):
 
     def __init__(self, config, start=(0.0, 0.0, 0.0)):
         super().__init__()
-        self._config = config
-        CosinePath(config, start)  # validates the configuration
+        self._path = CosinePath(config, np.zeros(3))  # the shape; the start lives in the context
         self._start_parameter = self.DeclareNumericParameter(BasicVector(np.asarray(start, dtype=float)))
         self._position_output = self.DeclareVectorOutputPort(
             "position", 3, self._calc_position,
@@ -78,9 +82,9 @@ class EndEffectorPathSource(LeafSystem):
             "velocity", 3, self._calc_velocity,
             prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
 
-    def path(self, context):
-        """The CosinePath this context describes."""
-        return CosinePath(self._config, context.get_numeric_parameter(self._start_parameter).get_value())
+    def start(self, context):
+        """The path's start point p0 in this context (world frame, m)."""
+        return context.get_numeric_parameter(self._start_parameter).get_value()
 
     def set_start(self, context, start):
         """Sets the path's start point p0 (world frame, m) in `context`."""
@@ -93,7 +97,7 @@ class EndEffectorPathSource(LeafSystem):
         return self._velocity_output
 
     def _calc_position(self, context, output):
-        output.SetFromVector(self.path(context).position(context.get_time()))
+        output.SetFromVector(self.start(context) + self._path.offset(context.get_time()))
 
     def _calc_velocity(self, context, output):
-        output.SetFromVector(self.path(context).velocity(context.get_time()))
+        output.SetFromVector(self._path.velocity(context.get_time()))

@@ -7,6 +7,7 @@ the ground plane as the nonholonomic base dictates: the plant's generalized
 velocities are v = K_plant(q) q̇_v.
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,7 @@ from stc_drake.kinematics import (
     WHEEL_COUNT,
     DifferentialDriveGeometry,
     base_acceleration_bias,
-    nonholonomic_map,
+    base_velocity_matrix,
 )
 from stc_drake.stability import SupportPolygon
 
@@ -91,13 +92,15 @@ class RobotModel:
         joints = self.wheel_joints + self.arm_joints
         self._joint_positions = np.array([j.position_start() for j in joints])
         self._joint_velocities = np.array([j.velocity_start() for j in joints])
-        self._velocity_map = np.zeros((plant.num_velocities(), self.reduced_velocity_count))
-        self._velocity_map[self._joint_velocities[:WHEEL_COUNT], np.arange(WHEEL_COUNT)] = 1.0
-        # Plant velocity rows of (ẋ_t, ẏ_t, θ̇_t, q̇_m…); a floating body's velocity is
-        # [ω; v] in the world frame, so ẋ_t, ẏ_t, θ̇_t are its v_x, v_y and ω_z.
+        # K(q) of eq. 3 in the plant's velocity order. A floating body's velocity is
+        # [ω; v] in the world frame, so ẋ_t, ẏ_t, θ̇_t are its v_x, v_y and ω_z; the arm
+        # rows of K are the identity, and the wheel joints turn at their own rates.
         base = self._base_velocities
-        self._configuration_rows = np.concatenate([
-            [base + 3, base + 4, base + 2], self._joint_velocities[WHEEL_COUNT:]])
+        self._base_rows = np.array([base + 3, base + 4, base + 2])
+        self._velocity_map = np.zeros((plant.num_velocities(), self.reduced_velocity_count))
+        self._velocity_map[self._joint_velocities, np.arange(self.reduced_velocity_count)] = 1.0
+        self._velocity_map[self._base_rows, :WHEEL_COUNT] = 0.0
+        self.configuration_rows = np.concatenate([self._base_rows, self._joint_velocities[WHEEL_COUNT:]])
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
@@ -123,19 +126,19 @@ class RobotModel:
         positions = np.zeros(self.plant.num_positions())
         x, y, theta = q[:BASE_POSE_SIZE]
         start = self._base_positions
-        positions[start:start + 4] = (np.cos(0.5 * theta), 0.0, 0.0, np.sin(0.5 * theta))
-        positions[start + 4:start + 7] = (x, y, self.trunk_height)
+        positions[start:start + 7] = (
+            math.cos(0.5 * theta), 0.0, 0.0, math.sin(0.5 * theta), x, y, self.trunk_height)
         positions[self._joint_positions] = np.concatenate([wheel_angles, q[BASE_POSE_SIZE:]])
         return positions
 
     def velocity_map(self, q):
         """K_plant(q): the plant's generalized velocities per unit q̇_v.
 
-        The rows of K(q) (paper eq. 3) put in the plant's order; the wheel
-        joints turn at their own rates.
+        Its rows `configuration_rows` are K(q) of paper eq. 3; the wheel joints
+        turn at their own rates.
         """
         K = self._velocity_map.copy()
-        K[self._configuration_rows] = nonholonomic_map(q, self.geometry)
+        K[self._base_rows, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
         return K
 
     def velocity_map_bias(self, q, qdot_v):
@@ -147,9 +150,14 @@ class RobotModel:
         return bias
 
     def set_state(self, plant_context, q, qdot_v):
-        """Puts configuration q and reduced velocity q̇_v into a plant context."""
-        self.plant.SetPositions(plant_context, self.plant_positions(q))
-        self.plant.SetVelocities(plant_context, self.velocity_map(q) @ np.asarray(qdot_v, dtype=float))
+        """Puts configuration q and reduced velocity q̇_v into a plant context.
+
+        Returns K_plant(q), the velocity map used.
+        """
+        K = self.velocity_map(q)
+        self.plant.SetPositionsAndVelocities(
+            plant_context, np.concatenate([self.plant_positions(q), K @ np.asarray(qdot_v, dtype=float)]))
+        return K
 
     # From the plant back to the trunk frame.
 
@@ -159,16 +167,14 @@ class RobotModel:
         Drake orders a floating body's generalized forces as [τ; f], a moment
         about the body origin and a force, both in the world frame.
         """
-        start = self._base_velocities
-        R_TW = RotationMatrix.MakeZRotation(q[2]).inverse()
-        moment = R_TW @ generalized_forces[start:start + 3]
-        force = R_TW @ generalized_forces[start + 3:start + 6]
-        return force, moment
+        wrench = self.trunk_wrench_matrix(q, np.asarray(generalized_forces)[:, np.newaxis])[:, 0]
+        return wrench[:3], wrench[3:]
 
     def trunk_wrench_matrix(self, q, generalized_force_matrix):
-        """The same map as `trunk_wrench` applied to each column: (6 × k) rows [f; τ]."""
+        """The map of `trunk_wrench` applied to each column: (6 × k) rows [f; τ]."""
         start = self._base_velocities
-        R_TW = RotationMatrix.MakeZRotation(q[2]).inverse().matrix()
+        c, s = math.cos(q[2]), math.sin(q[2])
+        R_TW = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world to trunk, a yaw by −θ
         rows = generalized_force_matrix[start:start + 6]
         return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
 

@@ -1,0 +1,260 @@
+"""`stc-drake bench`: what one control period costs, and how it compares.
+
+Per-period costs are measured by replaying each period of a finished run: the
+controller's update and the monitor's evaluation get exactly the inputs and
+state they had in the simulation, and only the call itself is timed.
+"""
+
+import resource
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsParameters,
+    DoDifferentialInverseKinematics,
+)
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
+from pydrake.systems.analysis import Simulator
+
+from stc_drake.diagram import build_diagram
+from stc_drake.kinematics import WHEEL_COUNT
+from stc_drake.model import register_package
+from stc_drake.path import CosinePath
+from stc_drake.simulation import collect_result
+from stc_drake.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
+
+REPLAY_TOLERANCE = 1e-9  # rad/s, a replayed solve must reproduce the simulation's command
+
+
+def percentiles(runs):
+    """Median and 95th percentile (µs) of each run's samples, each the median over the runs.
+
+    This machine's speed drifts from run to run, so each run is summarised on
+    its own and the summaries are combined.
+    """
+    return {"median_us": float(np.median([np.median(samples) for samples in runs])),
+            "p95_us": float(np.median([np.percentile(samples, 95) for samples in runs]))}
+
+
+def controller_update_times(diagram, result):
+    """µs per controller update, replaying every period of `result`."""
+    controller = diagram.controller
+    path = CosinePath(diagram.scenario.path, result.ee_desired[0])
+    context = controller.CreateDefaultContext()
+    times = []
+    for k in range(result.t.size - 1):
+        t = result.t[k]
+        context.SetTime(t)
+        controller.get_configuration_input_port().FixValue(context, result.q[k])
+        controller.get_end_effector_desired_position_input_port().FixValue(context, result.ee_desired[k])
+        controller.get_end_effector_desired_velocity_input_port().FixValue(context, path.velocity(t))
+        controller.set_previous_command(context, result.qdot_v[k], result.u_predicted[k])
+        start = time.perf_counter()
+        update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+        times.append(time.perf_counter() - start)
+        command = update.get_vector(0).get_value()
+        if not np.allclose(command, result.qdot_v[k + 1], rtol=0, atol=REPLAY_TOLERANCE):
+            raise RuntimeError(f"replaying period {k} gave another command than the simulation")
+    return 1e6 * np.array(times)
+
+
+def monitor_update_times(diagram, result):
+    """µs per monitor evaluation, at every logged sample of `result`."""
+    monitor, period = diagram.monitor, diagram.scenario.controller.period
+    context = monitor.CreateDefaultContext()
+    times = []
+    for k in range(1, result.t.size):
+        monitor.get_configuration_input_port().FixValue(context, result.q[k])
+        monitor.get_velocity_input_port().FixValue(context, result.qdot_v[k])
+        monitor.get_acceleration_input_port().FixValue(
+            context, (result.qdot_v[k] - result.qdot_v[k - 1]) / period)
+        start = time.perf_counter()
+        monitor.reading(context)
+        times.append(time.perf_counter() - start)
+    return 1e6 * np.array(times)
+
+
+def simulation_times(diagram, runs):
+    """Wall time (s) of each of `runs` simulations of the diagram, construction excluded."""
+    walls = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        simulator = Simulator(diagram)
+        simulator.AdvanceTo(diagram.scenario.path.duration)
+        walls.append(time.perf_counter() - start)
+    return np.array(walls), collect_result(diagram, simulator.get_context())
+
+
+def construction_times(scenario, runs):
+    walls = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        build_diagram(scenario)
+        walls.append(time.perf_counter() - start)
+    return np.array(walls)
+
+
+def holonomic_surrogate(scenario):
+    """The robot on a planar x-y-yaw joint instead of wheels, with the same arm and limits.
+
+    Returns the plant, its end-effector frame and DifferentialInverseKinematicsParameters.
+    """
+    plant = MultibodyPlant(time_step=0.0)
+    parser = Parser(plant)
+    register_package(parser)
+    parser.AddModels(url=scenario.model_url)
+    robot = scenario.robot
+    ground = plant.AddFrame(FixedOffsetFrame(
+        "trunk_height", plant.world_frame(), RigidTransform([0, 0, -robot.support_polygon[0][2]])))
+    plant.AddJoint(PlanarJoint("planar_base", ground, plant.GetFrameByName(robot.base_body), np.zeros(3)))
+    plant.Finalize()
+    r, b = robot.wheel_radius, robot.half_track
+    nq = plant.num_positions()
+    lower_q, upper_q = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    lower_v, upper_v = plant.GetVelocityLowerLimits(), plant.GetVelocityUpperLimits()
+    lower_a, upper_a = plant.GetAccelerationLowerLimits(), plant.GetAccelerationUpperLimits()
+    base = plant.GetJointByName("planar_base").velocity_start()
+    wheel = plant.GetJointByName(robot.wheel_joints[0])
+    wheel_speed, wheel_acceleration = wheel.velocity_upper_limits()[0], wheel.acceleration_upper_limits()[0]
+    # The base moves as fast as the wheels allow: forward r·ω, turning r·ω/b.
+    base_speed = np.array([r * wheel_speed, r * wheel_speed, r * wheel_speed / b])
+    base_acceleration = np.array([r, r, r / b]) * wheel_acceleration
+    upper_v[base:base + 3], lower_v[base:base + 3] = base_speed, -base_speed
+    upper_a[base:base + 3], lower_a[base:base + 3] = base_acceleration, -base_acceleration
+    params = DifferentialInverseKinematicsParameters(nq, plant.num_velocities())
+    params.set_time_step(scenario.controller.period)
+    params.set_joint_position_limits((lower_q, upper_q))
+    params.set_joint_velocity_limits((lower_v, upper_v))
+    params.set_joint_acceleration_limits((lower_a, upper_a))
+    params.set_end_effector_velocity_flag([False, False, False, True, True, True])
+    return plant, plant.GetFrameByName(robot.end_effector_frame), params
+
+
+def differential_ik_times(scenario, result):
+    """µs per DoDifferentialInverseKinematics call on the holonomic surrogate, same task."""
+    plant, frame, params = holonomic_surrogate(scenario)
+    context = plant.CreateDefaultContext()
+    q0 = scenario.initial_configuration()
+    positions = np.zeros(plant.num_positions())
+    base = plant.GetJointByName("planar_base").position_start()
+    positions[base:base + 3] = q0[:3]
+    for name, value in zip(scenario.robot.arm_joints, q0[3:]):
+        positions[plant.GetJointByName(name).position_start()] = value
+    velocities = np.zeros(plant.num_velocities())
+    path = CosinePath(scenario.path, result.ee_desired[0])
+    gain, dt = scenario.controller.position_gain, scenario.controller.period
+    times = []
+    for t in result.t[:-1]:
+        start = time.perf_counter()
+        plant.SetPositionsAndVelocities(context, np.concatenate([positions, velocities]))
+        here = frame.CalcPoseInWorld(context).translation()
+        task = np.concatenate([np.zeros(3), path.velocity(t) + gain * (path.position(t) - here)])
+        answer = DoDifferentialInverseKinematics(plant, context, task, frame, params)
+        times.append(time.perf_counter() - start)
+        if answer.joint_velocities is not None:
+            velocities = answer.joint_velocities
+        positions = positions + dt * velocities
+    return 1e6 * np.array(times)
+
+
+def peak_memory_mb():
+    """Peak resident memory of this process so far (MB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def benchmark_scenario(scenario, runs):
+    """The figures of one scenario, as a dict."""
+    construction = construction_times(scenario, runs)
+    diagram = build_diagram(scenario)
+    walls, result = simulation_times(diagram, runs)
+    controller, monitor, diff_ik = [], [], []
+    for _ in range(runs):  # interleaved, so that a slow spell of the machine hits all three
+        controller.append(controller_update_times(diagram, result))
+        monitor.append(monitor_update_times(diagram, result))
+        diff_ik.append(differential_ik_times(scenario, result))
+    duration = scenario.path.duration
+    ratios = [np.median(c) / np.median(d) for c, d in zip(controller, diff_ik)]
+    return {
+        "controller": percentiles(controller),
+        "monitor": percentiles(monitor),
+        "differential_ik": percentiles(diff_ik),
+        "controller_over_differential_ik": float(np.median(ratios)),
+        "simulation_wall_s": float(np.median(walls)),
+        "real_time_factor": float(duration / np.median(walls)),
+        "construction_s": float(np.median(construction)),
+        "control_periods": int(result.t.size),
+        "failed_periods": int(np.count_nonzero(result.status)),
+    }
+
+
+def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duration=2.0):
+    """Per-period controller and monitor cost for other polygons and arms."""
+    short = replace(base_scenario, path=replace(
+        base_scenario.path, duration=duration,
+        displacement=list(np.asarray(base_scenario.path.displacement) * duration / base_scenario.path.duration),
+        lift=base_scenario.path.lift * duration / base_scenario.path.duration))
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        cases = [(n, 3) for n in vertex_counts] + [(3, n) for n in arm_joint_counts if n != 3]
+        for vertices, joints in cases:
+            model = Path(folder) / f"arm_{joints}.urdf"
+            model.write_text(synthetic_robot_urdf(joints))
+            robot = replace(short.robot, arm_joints=[f"arm_joint_{i + 1}" for i in range(joints)],
+                            support_polygon=regular_support_polygon(vertices))
+            scenario = replace(
+                short, model_url=str(model), robot=robot, initial_arm_deg=synthetic_initial_arm_deg(joints),
+                controller=replace(short.controller, acceleration_scale=[1.0] * (WHEEL_COUNT + joints)))
+            diagram = build_diagram(scenario)
+            _, result = simulation_times(diagram, 1)
+            rows.append({
+                "polygon_vertices": vertices, "arm_joints": joints,
+                "controller": percentiles([controller_update_times(diagram, result) for _ in range(runs)]),
+                "monitor": percentiles([monitor_update_times(diagram, result) for _ in range(runs)]),
+                "failed_periods": int(np.count_nonzero(result.status)),
+            })
+    return rows
+
+
+def machine_description():
+    import os
+    import platform
+    from importlib.metadata import version
+
+    cpu = "unknown processor"
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, Drake {version('drake')}"
+
+
+def format_report(figures):
+    lines = [f"{'':34}" + "".join(f"{name:>14}" for name in figures["scenarios"])]
+
+    def row(label, pick, fmt):
+        lines.append(f"{label:34}" + "".join(f"{fmt.format(pick(v)):>14}" for v in figures["scenarios"].values()))
+    row("controller update median (µs)", lambda v: v["controller"]["median_us"], "{:.0f}")
+    row("controller update p95 (µs)", lambda v: v["controller"]["p95_us"], "{:.0f}")
+    row("monitor update median (µs)", lambda v: v["monitor"]["median_us"], "{:.0f}")
+    row("monitor update p95 (µs)", lambda v: v["monitor"]["p95_us"], "{:.0f}")
+    row("Drake diff IK median (µs)", lambda v: v["differential_ik"]["median_us"], "{:.0f}")
+    row("controller / diff IK", lambda v: v["controller_over_differential_ik"], "{:.2f}")
+    row("simulation wall time (s)", lambda v: v["simulation_wall_s"], "{:.3f}")
+    row("real-time factor", lambda v: v["real_time_factor"], "{:.0f}")
+    row("diagram construction (s)", lambda v: v["construction_s"], "{:.3f}")
+    lines.append(f"{'peak memory (MB)':34}{figures['peak_memory_mb']:>14.0f}")
+    for entry in figures.get("scaling", []):
+        if entry is figures["scaling"][0]:
+            lines += ["", f"{'vertices':>8} {'arm joints':>10} {'controller median/p95 (µs)':>28} "
+                          f"{'monitor median/p95 (µs)':>25} {'failed':>7}"]
+        c, m = entry["controller"], entry["monitor"]
+        lines.append(f"{entry['polygon_vertices']:>8} {entry['arm_joints']:>10} "
+                     f"{c['median_us']:>18.0f} / {c['p95_us']:<7.0f} {m['median_us']:>15.0f} / {m['p95_us']:<7.0f}"
+                     f"{entry['failed_periods']:>7}")
+    return "\n".join(lines)

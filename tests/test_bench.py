@@ -1,0 +1,88 @@
+"""The benchmark's machinery (its timings are reported by `stc-drake bench`, never asserted)."""
+
+import json
+
+import numpy as np
+import pytest
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+
+from stc_drake import bench, cli
+from stc_drake.path import PathConfig
+from stc_drake.stability import SupportPolygon
+from stc_drake.synthetic import regular_support_polygon, synthetic_robot_urdf
+
+
+@pytest.fixture
+def short_scenario(paper_scenario):
+    scenario = paper_scenario("paper_sim2")
+    scenario.path = PathConfig(duration=1.0, displacement=[0.05, 0.0, 0.0], lift=0.01)
+    return scenario
+
+
+def test_benchmark_of_a_scenario_reports_every_figure(short_scenario):
+    figures = bench.benchmark_scenario(short_scenario, runs=1)
+    for part in ("controller", "monitor", "differential_ik"):
+        assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]
+    assert figures["control_periods"] == 51
+    assert figures["real_time_factor"] == pytest.approx(1.0 / figures["simulation_wall_s"])
+    assert figures["failed_periods"] == 0
+
+
+def test_replay_reproduces_the_simulation(paper_scenario):
+    """The replayed controller updates must give the simulated commands, or timing them means nothing."""
+    from stc_drake.diagram import build_diagram
+    diagram = build_diagram(paper_scenario("paper_sim1"))
+    _, result = bench.simulation_times(diagram, 1)
+    result.qdot_v[200] += 0.01  # a command the controller did not give
+    with pytest.raises(RuntimeError, match="period 199"):
+        bench.controller_update_times(diagram, result)
+
+
+def test_holonomic_surrogate_tracks_the_same_task(short_scenario):
+    plant, frame, params = bench.holonomic_surrogate(short_scenario)
+    assert plant.num_velocities() == 3 + 2 + 3
+    base = plant.GetJointByName("planar_base").velocity_start()
+    lower, upper = params.get_joint_velocity_limits()
+    np.testing.assert_allclose(upper[base:base + 3], [0.4, 0.4, 0.4 / 0.12])
+    np.testing.assert_allclose(lower[base:base + 3], [-0.4, -0.4, -0.4 / 0.12])
+    assert frame.name() == "end_effector"
+
+
+@pytest.mark.parametrize("joints", [1, 3, 5, 7])
+def test_synthetic_arm_keeps_the_reference_reach_and_mass(joints, tmp_path):
+    model = tmp_path / "arm.urdf"
+    model.write_text(synthetic_robot_urdf(joints))
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(file_name=str(model))
+    plant.Finalize()
+    assert plant.num_velocities() == 6 + 2 + joints
+    context = plant.CreateDefaultContext()
+    reach = plant.GetFrameByName("end_effector").CalcPoseInWorld(context).translation()[2]
+    assert reach == pytest.approx(0.05 + 0.20 + 0.60 if joints > 1 else 0.25)
+    arm_mass = plant.CalcTotalMass(context) - 10.23 - 0.4
+    assert arm_mass == pytest.approx(2.321 + 2.15 + 2.923)
+
+
+@pytest.mark.parametrize("vertices", range(3, 9))
+def test_regular_support_polygons_are_valid(vertices):
+    polygon = SupportPolygon(regular_support_polygon(vertices))
+    assert polygon.vertex_count == vertices
+    assert polygon.margin((-0.035, 0.0)) == pytest.approx(0.13 * np.cos(np.pi / vertices))
+
+
+def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
+    short = PathConfig(duration=0.5, displacement=[0.02, 0.0, 0.0], lift=0.0)
+    original = cli.load_scenario
+
+    def load_short(path):
+        scenario = original(path)
+        scenario.path = short
+        return scenario
+    monkeypatch.setattr(cli, "load_scenario", load_short)
+    out = tmp_path / "bench.json"
+    assert cli.main(["bench", "--runs", "1", "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    assert set(figures["scenarios"]) == {"paper_sim1", "paper_sim2"}
+    assert figures["peak_memory_mb"] > 0
+    assert "controller update median" in capsys.readouterr().out
