@@ -54,7 +54,7 @@ def controller_update_times(diagram, result):
         controller.get_configuration_input_port().FixValue(context, result.q[k])
         controller.get_end_effector_desired_position_input_port().FixValue(context, result.ee_desired[k])
         controller.get_end_effector_desired_velocity_input_port().FixValue(context, path.velocity(t))
-        controller.set_previous_command(context, result.qdot_v[k], result.u_predicted[k])
+        controller.set_previous_command(context, result.qdot_v[k])
         start = time.perf_counter()
         update = controller.EvalUniquePeriodicDiscreteUpdate(context)
         times.append(time.perf_counter() - start)

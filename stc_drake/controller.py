@@ -12,6 +12,13 @@ stability twists ū of the support polygon's edges,
 
 with M_v = Kᵀ M K the inertia seen by q̇_v, A of eq. 13, λ(t) = λ0 sin(πt/T)
 and the twists linearised in q̇_v through q̈_v ≈ (q̇_v − q̇_v,prev)/Δt.
+
+The program handed to OSQP has ū eliminated through its defining equality:
+
+    minimise    q̇_vᵀ (M_v + λ A_Tᵀ A A_T) q̇_v + 2λ B_Tᵀ A A_T q̇_v
+    subject to  the task, the joint limits, and A_T q̇_v ≤ −B_T (STC),
+
+the same problem with half the solve time; ū = A_T q̇_v + B_T afterwards.
 """
 
 import enum
@@ -130,6 +137,7 @@ class StcQpController(LeafSystem):
                 calc=lambda context, value: None),
             {self.nothing_ticket()})
         self._no_forces = MultibodyForces(plant)
+        self._no_lower_bound = np.full(ne, -np.inf)
         self._build_program(nv, ne)
 
     # Ports.
@@ -155,11 +163,9 @@ class StcQpController(LeafSystem):
     def get_status_output_port(self):
         return self._status_output
 
-    def set_previous_command(self, context, command, twists=None):
-        """Sets the command of the last period (rad/s) and, as a warm start, its twists (N·m)."""
+    def set_previous_command(self, context, command):
+        """Sets the command of the last period (rad/s), from which the next one starts."""
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
-        if twists is not None:
-            context.SetDiscreteState(self._twist_state, np.asarray(twists, dtype=float))
 
     def stability_weight(self, t):
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside."""
@@ -172,19 +178,15 @@ class StcQpController(LeafSystem):
     def _build_program(self, nv, ne):
         prog = MathematicalProgram()
         self._qdot = prog.NewContinuousVariables(nv, "qdot_v")
-        self._twists = prog.NewContinuousVariables(ne, "u")
-        all_variables = np.concatenate([self._qdot, self._twists])
-        self._cost = prog.AddQuadraticCost(
-            np.eye(nv + ne), np.zeros(nv + ne), all_variables, is_convex=True)
+        self._cost = prog.AddQuadraticCost(np.eye(nv), np.zeros(nv), self._qdot, is_convex=True)
         self._task = prog.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self._qdot)
-        self._twist_rows = np.hstack([np.zeros((ne, nv)), np.eye(ne)])  # [−A_T, I] with A_T to fill in
-        self._twist_definition = prog.AddLinearEqualityConstraint(self._twist_rows, np.zeros(ne), all_variables)
         # Eqs. 10–11 bound each entry of q̇_v three times (velocity, acceleration,
         # position); one box holding their intersection is the same feasible set.
         self._joint_box = prog.AddBoundingBoxConstraint(*self._velocity_limits, self._qdot)
         self._stc = None
-        if self.config.enforce_stc:
-            self._stc = prog.AddBoundingBoxConstraint(np.full(ne, -np.inf), np.zeros(ne), self._twists)
+        if self.config.enforce_stc:  # ū = A_T q̇_v + B_T ≤ 0
+            self._stc = prog.AddLinearConstraint(
+                np.zeros((ne, nv)), np.full(ne, -np.inf), np.zeros(ne), self._qdot)
         self.program = prog
         self._solver = OsqpSolver()
         self._options = SolverOptions()
@@ -242,30 +244,26 @@ class StcQpController(LeafSystem):
         if not np.isfinite(q.sum() + desired_position.sum() + desired_velocity.sum()):
             self._reject_non_finite_input(context)
         previous = context.get_discrete_state(self._command_state).get_value()
-        previous_twists = context.get_discrete_state(self._twist_state).get_value()
         plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
             context).GetMutableValueOrThrow()
 
         terms = self.linearisation(plant_context, q, previous)
-        nv, ne = previous.size, previous_twists.size
-        hessian = np.zeros((nv + ne, nv + ne))
-        hessian[:nv, :nv] = 2.0 * terms["M_v"]
-        hessian[nv:, nv:] = 2.0 * self.stability_weight(context.get_time()) * self._variance
-        self._cost.evaluator().UpdateCoefficients(hessian, np.zeros(nv + ne), 0.0, True)
+        A_T, B_T = terms["A_T"], terms["B_T"]
+        weighted = self.stability_weight(context.get_time()) * (A_T.T @ self._variance)
+        self._cost.evaluator().UpdateCoefficients(
+            2.0 * (terms["M_v"] + weighted @ A_T), 2.0 * (weighted @ B_T), 0.0, True)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - terms["x"])
         self._task.evaluator().UpdateCoefficients(terms["J_v"], task_velocity)
-        twist_rows = self._twist_rows.copy()
-        twist_rows[:, :nv] = -terms["A_T"]
-        self._twist_definition.evaluator().UpdateCoefficients(twist_rows, terms["B_T"])
+        if self._stc is not None:
+            self._stc.evaluator().UpdateCoefficients(A_T, self._no_lower_bound, -B_T)
         lower, upper = self.joint_box(q, previous)
 
         command = None
         if np.all(lower <= upper):  # else the limits alone leave no command
             self._joint_box.evaluator().set_bounds(lower, upper)
-            result = self._solver.Solve(
-                self.program, np.concatenate([previous, previous_twists]), self._options)
+            result = self._solver.Solve(self.program, previous, self._options)
             if result.is_success():
-                command = result.GetSolution(self._qdot)
+                command = result.get_x_val()  # the program's only variables are q̇_v
         if command is not None and np.isfinite(command.sum()):
             status = ControllerStatus.OK
         else:
@@ -274,8 +272,7 @@ class StcQpController(LeafSystem):
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(
             (command - previous) / self._dt)
-        discrete_state.get_mutable_vector(self._twist_state).SetFromVector(
-            terms["A_T"] @ command + terms["B_T"])
+        discrete_state.get_mutable_vector(self._twist_state).SetFromVector(A_T @ command + B_T)
         discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(status))
 
     def _decelerate(self, previous):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from pydrake.solvers import ClarabelSolver
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.controller import (
@@ -15,7 +15,11 @@ from stc_drake.controller import (
     braking_speed,
 )
 from stc_drake.diagram import build_diagram
+from stc_drake.stability import variance_matrix
 
+TIGHT_CLARABEL = SolverOptions()
+for _name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
+    TIGHT_CLARABEL.SetOption(ClarabelSolver.id(), _name, 1e-12)
 Q_SIM2 = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
 
 
@@ -40,9 +44,7 @@ def test_stability_weight_schedule(robot):
 
 
 def solution_vector(controller, context):
-    command = controller.get_velocity_command_output_port().Eval(context)
-    twists = controller.get_predicted_stability_twists_output_port().Eval(context)
-    return np.concatenate([command, twists])
+    return controller.get_velocity_command_output_port().Eval(context)
 
 
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2", "paper_sim2_no_stc"])
@@ -75,12 +77,48 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
     for t in (2.51, 5.01, 7.51):
         simulator.AdvanceTo(t)
         context = controller.GetMyContextFromRoot(simulator.get_context())
-        reference = ClarabelSolver().Solve(controller.program)
+        reference = ClarabelSolver().Solve(controller.program, None, TIGHT_CLARABEL)
         assert reference.is_success()
         x = solution_vector(controller, context)
-        nv = controller.robot.reduced_velocity_count
-        np.testing.assert_allclose(x[:nv], reference.GetSolution(controller.program.decision_variables())[:nv],
-                                   atol=1e-4)
+        np.testing.assert_allclose(x, reference.GetSolution(controller.program.decision_variables()),
+                                   atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
+def test_solution_is_that_of_the_papers_program_with_twist_variables(paper_scenario, name):
+    """Eqs. 14–16 as written, with ū as variables, give the controller's command."""
+    diagram = build_diagram(paper_scenario(name))
+    simulator = Simulator(diagram)
+    controller = diagram.controller
+    context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
+    plant_context = controller.robot.plant.CreateDefaultContext()
+    period, nv, ne = controller.config.period, 5, 3
+    for k in (1, 120, 250, 380):
+        simulator.AdvanceTo(k * period)  # just before the update at kΔt
+        q = controller.get_configuration_input_port().Eval(context)
+        previous = controller.get_velocity_command_output_port().Eval(context)
+        desired_position = controller.get_end_effector_desired_position_input_port().Eval(context)
+        desired_velocity = controller.get_end_effector_desired_velocity_input_port().Eval(context)
+        terms = controller.linearisation(plant_context, q, previous)
+        prog = MathematicalProgram()
+        qdot, u = prog.NewContinuousVariables(nv, "qdot"), prog.NewContinuousVariables(ne, "u")
+        weight = controller.stability_weight(k * period)
+        both = np.concatenate([qdot, u])
+        hessian = np.zeros((nv + ne, nv + ne))  # [q̇; ū]ᵀ diag(M_v, λA) [q̇; ū] = ½ xᵀ (2·diag) x
+        hessian[:nv, :nv], hessian[nv:, nv:] = 2 * terms["M_v"], 2 * weight * variance_matrix(ne)
+        prog.AddQuadraticCost(hessian, np.zeros(nv + ne), both, is_convex=True)
+        prog.AddLinearEqualityConstraint(
+            terms["J_v"], desired_velocity + 5.0 * (desired_position - terms["x"]), qdot)
+        prog.AddLinearEqualityConstraint(np.hstack([-terms["A_T"], np.eye(ne)]), terms["B_T"], both)
+        prog.AddBoundingBoxConstraint(*controller.joint_box(q, previous), qdot)
+        prog.AddBoundingBoxConstraint(np.full(ne, -np.inf), np.zeros(ne), u)
+        reference = ClarabelSolver().Solve(prog, None, TIGHT_CLARABEL)
+        assert reference.is_success()
+        simulator.AdvanceTo(k * period + 1e-6)  # just after it
+        np.testing.assert_allclose(controller.get_velocity_command_output_port().Eval(context),
+                                   reference.GetSolution(qdot), atol=1e-6)
+        np.testing.assert_allclose(controller.get_predicted_stability_twists_output_port().Eval(context),
+                                   reference.GetSolution(u), atol=1e-4)
 
 
 def fixed_input_context(controller, q, desired_position, desired_velocity, previous):
