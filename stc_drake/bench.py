@@ -189,7 +189,7 @@ def benchmark_scenario(scenario, runs):
         "real_time_factor": float(duration / np.median(walls)),
         "construction_s": float(np.median(construction)),
         "control_periods": int(result.t.size),
-        "failed_periods": int(np.count_nonzero(result.status)),
+        "periods_not_ok": int(np.count_nonzero(result.status)),
     }
 
 
@@ -216,7 +216,7 @@ def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duratio
                 "polygon_vertices": vertices, "arm_joints": joints,
                 "controller": percentiles([controller_update_times(diagram, result) for _ in range(runs)]),
                 "monitor": percentiles([monitor_update_times(diagram, result) for _ in range(runs)]),
-                "failed_periods": int(np.count_nonzero(result.status)),
+                "periods_not_ok": int(np.count_nonzero(result.status)),
             })
     return rows
 
@@ -252,9 +252,9 @@ def format_report(figures):
     for entry in figures.get("scaling", []):
         if entry is figures["scaling"][0]:
             lines += ["", f"{'vertices':>8} {'arm joints':>10} {'controller median/p95 (µs)':>28} "
-                          f"{'monitor median/p95 (µs)':>25} {'failed':>7}"]
+                          f"{'monitor median/p95 (µs)':>25} {'not ok':>7}"]
         c, m = entry["controller"], entry["monitor"]
         lines.append(f"{entry['polygon_vertices']:>8} {entry['arm_joints']:>10} "
                      f"{c['median_us']:>18.0f} / {c['p95_us']:<7.0f} {m['median_us']:>15.0f} / {m['p95_us']:<7.0f}"
-                     f"{entry['failed_periods']:>7}")
+                     f"{entry['periods_not_ok']:>7}")
     return "\n".join(lines)

@@ -2,12 +2,13 @@
 
 import argparse
 import shutil
+import warnings
 import subprocess
 import sys
 from pathlib import Path
 
 from stc_drake import plotting
-from stc_drake.diagram import build_diagram, load_robot
+from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
 from stc_drake.report import comparison_csv, comparison_table, format_summary
 from stc_drake.scenario import bundled_scenarios_directory, load_scenario
 from stc_drake.simulation import ProgressReport, simulate
@@ -20,11 +21,16 @@ GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: 
 
 def main(argv=None):
     args = _parser().parse_args(argv)
-    try:
-        return args.run(args)
-    except (ValueError, RuntimeError, OSError) as error:
-        print(f"stc-drake: error: {error}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnstableStartWarning)
+        try:
+            return args.run(args)
+        except (ValueError, RuntimeError, OSError) as error:
+            print(f"stc-drake: error: {error}", file=sys.stderr)
+            return 2
+        finally:
+            for warning in caught:
+                print(f"stc-drake: warning: {warning.message}", file=sys.stderr)
 
 
 def _parser():

@@ -19,6 +19,13 @@ The program handed to OSQP has ū eliminated through its defining equality:
     subject to  the task, the joint limits, and A_T q̇_v ≤ −B_T (STC),
 
 the same problem with half the solve time; ū = A_T q̇_v + B_T afterwards.
+
+When no command meets the task within the hard constraints (joint limits and,
+with STC, ū ≤ 0), a second program drops the task equality and minimises
+‖J_v q̇_v − ẋ_task‖² + ε (the cost above) instead: the task gives way, the hard
+constraints do not. Every solution is checked against the hard constraints
+before it is used; if neither program yields one, the robot decelerates within
+the acceleration limits.
 """
 
 import enum
@@ -38,8 +45,11 @@ from stc_drake.stability import variance_matrix
 class ControllerStatus(enum.IntEnum):
     """What the controller did in a control period."""
 
-    OK = 0  # the QP solved; the command is its solution
-    SOLVER_FAILED = 1  # the QP did not solve; the command decelerates within the limits
+    OK = 0  # the QP solved: the command tracks the path within every limit
+    TASK_RELAXED = 1  # the path could not be tracked within the limits (and ū ≤ 0): the
+    # command follows it as closely as they allow
+    SAFE_STOP = 2  # no command satisfies the limits and ū ≤ 0, or the solver failed: the
+    # command decelerates towards rest within the acceleration limits
 
 
 @dataclass
@@ -68,6 +78,7 @@ OSQP_OPTIONS = {
     "warm_starting": True,
 }
 CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
+RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
 
 
 def braking_speed(distance, deceleration, dt):
@@ -82,6 +93,41 @@ def braking_speed(distance, deceleration, dt):
     inside = np.maximum(distance, 0.0)
     stopping = deceleration * (np.sqrt(dt * dt + 2.0 * inside / deceleration) - dt)
     return np.where(distance >= 0.0, stopping, distance / dt)
+
+
+def _osqp_options(values):
+    options = SolverOptions()
+    for name, value in values.items():
+        options.SetOption(OsqpSolver.id(), name, value)
+    return options
+
+
+class _HardConstrainedProgram:
+    """A QP over q̇_v with the hard constraints: the joint box and, with STC, ū ≤ 0.
+
+    Built once; its cost (and task, if it has one) are updated in place.
+    """
+
+    def __init__(self, nv, ne, enforce_stc, velocity_limits, with_task):
+        self.program = MathematicalProgram()
+        qdot = self.program.NewContinuousVariables(nv, "qdot_v")
+        self.cost = self.program.AddQuadraticCost(np.eye(nv), np.zeros(nv), qdot, is_convex=True)
+        self.task = None
+        if with_task:
+            self.task = self.program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), qdot)
+        # Eqs. 10–11 bound each entry of q̇_v three times (velocity, acceleration,
+        # position); one box holding their intersection is the same feasible set.
+        self.box = self.program.AddBoundingBoxConstraint(*velocity_limits, qdot)
+        self.stc = None
+        if enforce_stc:  # ū = A_T q̇_v + B_T ≤ 0
+            self.stc = self.program.AddLinearConstraint(
+                np.zeros((ne, nv)), np.full(ne, -np.inf), np.zeros(ne), qdot)
+        self._no_lower_bound = np.full(ne, -np.inf)
+
+    def set_hard_constraints(self, lower, upper, A_T, B_T):
+        self.box.evaluator().set_bounds(lower, upper)
+        if self.stc is not None:
+            self.stc.evaluator().UpdateCoefficients(A_T, self._no_lower_bound, -B_T)
 
 
 class StcQpController(LeafSystem):
@@ -137,7 +183,6 @@ class StcQpController(LeafSystem):
                 calc=lambda context, value: None),
             {self.nothing_ticket()})
         self._no_forces = MultibodyForces(plant)
-        self._no_lower_bound = np.full(ne, -np.inf)
         self._build_program(nv, ne)
 
     # Ports.
@@ -176,22 +221,14 @@ class StcQpController(LeafSystem):
     # The program: built once, its numbers changed every period.
 
     def _build_program(self, nv, ne):
-        prog = MathematicalProgram()
-        self._qdot = prog.NewContinuousVariables(nv, "qdot_v")
-        self._cost = prog.AddQuadraticCost(np.eye(nv), np.zeros(nv), self._qdot, is_convex=True)
-        self._task = prog.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self._qdot)
-        # Eqs. 10–11 bound each entry of q̇_v three times (velocity, acceleration,
-        # position); one box holding their intersection is the same feasible set.
-        self._joint_box = prog.AddBoundingBoxConstraint(*self._velocity_limits, self._qdot)
-        self._stc = None
-        if self.config.enforce_stc:  # ū = A_T q̇_v + B_T ≤ 0
-            self._stc = prog.AddLinearConstraint(
-                np.zeros((ne, nv)), np.full(ne, -np.inf), np.zeros(ne), self._qdot)
-        self.program = prog
+        self._main = _HardConstrainedProgram(nv, ne, self.config.enforce_stc, self._velocity_limits, True)
+        self._relaxed = _HardConstrainedProgram(nv, ne, self.config.enforce_stc, self._velocity_limits, False)
+        self.program = self._main.program
         self._solver = OsqpSolver()
-        self._options = SolverOptions()
-        for name, value in OSQP_OPTIONS.items():
-            self._options.SetOption(OsqpSolver.id(), name, value)
+        self._options = _osqp_options(OSQP_OPTIONS)
+        # Polishing a solution with no active constraint makes this OSQP build print to
+        # stdout whatever `verbose` says; without the task equality that can happen.
+        self._relaxed_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
 
     def linearisation(self, plant_context, q, previous_command):
         """The task and twist matrices of the QP at configuration q.
@@ -249,31 +286,46 @@ class StcQpController(LeafSystem):
 
         terms = self.linearisation(plant_context, q, previous)
         A_T, B_T = terms["A_T"], terms["B_T"]
-        weighted = self.stability_weight(context.get_time()) * (A_T.T @ self._variance)
-        self._cost.evaluator().UpdateCoefficients(
-            2.0 * (terms["M_v"] + weighted @ A_T), 2.0 * (weighted @ B_T), 0.0, True)
-        task_velocity = desired_velocity + self.config.position_gain * (desired_position - terms["x"])
-        self._task.evaluator().UpdateCoefficients(terms["J_v"], task_velocity)
-        if self._stc is not None:
-            self._stc.evaluator().UpdateCoefficients(A_T, self._no_lower_bound, -B_T)
         lower, upper = self.joint_box(q, previous)
-
-        command = None
+        command, status = None, ControllerStatus.SAFE_STOP
         if np.all(lower <= upper):  # else the limits alone leave no command
-            self._joint_box.evaluator().set_bounds(lower, upper)
-            result = self._solver.Solve(self.program, previous, self._options)
-            if result.is_success():
-                command = result.get_x_val()  # the program's only variables are q̇_v
-        if command is not None and np.isfinite(command.sum()):
+            weighted = self.stability_weight(context.get_time()) * (A_T.T @ self._variance)
+            hessian = 2.0 * (terms["M_v"] + weighted @ A_T)
+            gradient = 2.0 * (weighted @ B_T)
+            task_velocity = desired_velocity + self.config.position_gain * (desired_position - terms["x"])
+            main = self._main
+            main.cost.evaluator().UpdateCoefficients(hessian, gradient, 0.0, True)
+            main.task.evaluator().UpdateCoefficients(terms["J_v"], task_velocity)
+            command = self._solve(main, lower, upper, A_T, B_T, previous, self._options)
             status = ControllerStatus.OK
-        else:
-            command = self._decelerate(previous)
-            status = ControllerStatus.SOLVER_FAILED
+            if command is None:
+                J = terms["J_v"]
+                self._relaxed.cost.evaluator().UpdateCoefficients(
+                    2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian,
+                    -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient, 0.0, True)
+                command = self._solve(self._relaxed, lower, upper, A_T, B_T, previous, self._relaxed_options)
+                status = ControllerStatus.TASK_RELAXED
+        if command is None:
+            command, status = self._decelerate(previous), ControllerStatus.SAFE_STOP
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(
             (command - previous) / self._dt)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(A_T @ command + B_T)
         discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(status))
+
+    def _solve(self, qp, lower, upper, A_T, B_T, initial_guess, options):
+        """The solution of `qp` if it solved and meets the hard constraints, else None."""
+        qp.set_hard_constraints(lower, upper, A_T, B_T)
+        result = self._solver.Solve(qp.program, initial_guess, options)
+        if not result.is_success():
+            return None
+        command = result.get_x_val()  # the program's only variables are q̇_v
+        if not np.isfinite(command.sum()):
+            return None
+        inside = np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
+        if qp.stc is not None:
+            inside = inside and np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
+        return command if inside else None
 
     def _decelerate(self, previous):
         """The command one period closer to rest, within the scaled acceleration limits."""

@@ -14,6 +14,8 @@ geometry; it has no state of its own in the diagram, so nothing integrates a
 free-falling robot beside the planned motion.
 """
 
+import warnings
+
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
@@ -29,21 +31,38 @@ from stc_drake.model import add_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import CosinePath, EndEffectorPathSource
 from stc_drake.robot import RobotModel
+from stc_drake.validation import ScenarioError, check_against_model, check_scenario_values
 from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
 
 PATH_DRAWING_SAMPLES = 200
+
+
+class UnstableStartWarning(UserWarning):
+    """The scenario starts with the zero-moment point outside the support polygon."""
+
+
 CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 
 def load_robot(scenario, scene_graph=None):
-    """A finalized plant of the scenario's robot and its RobotModel."""
+    """A finalized plant of the scenario's robot and its RobotModel.
+
+    Raises ScenarioError if the model cannot be loaded or does not match the
+    scenario's robot description.
+    """
     plant = MultibodyPlant(time_step=0.0)
     plant.set_name("plant")
     if scene_graph is not None:
         plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_robot(plant, scenario.model_url)
+    try:
+        add_robot(plant, scenario.model_url)
+    except ValueError as error:
+        raise ScenarioError(f"model_url: {error}") from None
     plant.Finalize()
-    return RobotModel(plant, scenario.robot)
+    try:
+        return RobotModel(plant, scenario.robot)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
 
 
 class PlantPositions(LeafSystem):
@@ -74,27 +93,39 @@ class StcDiagram(Diagram):
 
     def __init__(self, scenario, meshcat=None):
         super().__init__()
+        check_scenario_values(scenario)
         self.scenario = scenario
         builder = DiagramBuilder()
         self.scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
         self.robot = load_robot(scenario, self.scene_graph)
         self.plant = self.robot.plant
         robot, period = self.robot, scenario.controller.period
+        check_against_model(scenario, robot)
         q0 = scenario.initial_configuration()
-        if q0.size != robot.configuration_size:
-            raise ValueError(
-                f"initial_arm_deg has {q0.size - BASE_POSE_SIZE} entries but the robot has "
-                f"{robot.arm_joint_count} arm joints {robot.description.arm_joints}")
 
-        start = robot.end_effector_position(self._plant_context_at(q0))
-        self.path = builder.AddNamedSystem(
-            "end_effector_path", EndEffectorPathSource(scenario.path, start))
-        self.controller = builder.AddNamedSystem(
-            "stc_controller", StcQpController(robot, scenario.controller, scenario.path.duration))
+        plant_context = self._plant_context_at(q0)
+        start = robot.end_effector_position(plant_context)
+        try:
+            path = EndEffectorPathSource(scenario.path, start)
+            controller = StcQpController(robot, scenario.controller, scenario.path.duration)
+            monitor = ZmpMonitor(robot, scenario.monitor)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
+        self.initial_margin = monitor.evaluate(plant_context, q0, *np.zeros((2, robot.reduced_velocity_count))).margin
+        if self.initial_margin <= 0:
+            warnings.warn(UnstableStartWarning(
+                f"the initial configuration is not stable: its zero-moment point lies "
+                f"{-1e3 * self.initial_margin:.1f} mm outside the support polygon, and ū ≤ 0 "
+                "may have no solution from there (expect SAFE_STOP periods)"
+                if scenario.controller.enforce_stc else
+                f"the initial configuration is not stable: its zero-moment point lies "
+                f"{-1e3 * self.initial_margin:.1f} mm outside the support polygon"), stacklevel=3)
+        self.path = builder.AddNamedSystem("end_effector_path", path)
+        self.controller = builder.AddNamedSystem("stc_controller", controller)
         self.base = builder.AddNamedSystem(
             "base", NonholonomicBase(robot.geometry, q0[:BASE_POSE_SIZE], period))
         self.arm = builder.AddNamedSystem("arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
-        self.monitor = builder.AddNamedSystem("zmp_monitor", ZmpMonitor(robot, scenario.monitor))
+        self.monitor = builder.AddNamedSystem("zmp_monitor", monitor)
         split = builder.AddNamedSystem(
             "split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))
         mux = builder.AddNamedSystem(
@@ -118,6 +149,7 @@ class StcDiagram(Diagram):
         builder.Connect(configuration, monitor.get_configuration_input_port())
         builder.Connect(command, monitor.get_velocity_input_port())
         builder.Connect(controller.get_acceleration_output_port(), monitor.get_acceleration_input_port())
+        builder.Connect(controller.get_status_output_port(), monitor.get_controller_status_input_port())
         builder.Connect(configuration, positions.get_input_port(0))
         builder.Connect(self.base.get_wheel_angles_output_port(), positions.get_input_port(1))
         builder.Connect(positions.get_output_port(0), geometry.get_input_port())

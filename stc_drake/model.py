@@ -2,6 +2,7 @@
 
 import importlib.util
 from pathlib import Path
+from xml.etree import ElementTree
 
 from pydrake.multibody.parsing import Parser
 
@@ -32,10 +33,36 @@ def add_robot(plant, url=REFERENCE_ROBOT_URL, parser=None):
     parser = parser or Parser(plant)
     register_package(parser)
     try:
-        if "://" in url:
-            (instance,) = parser.AddModels(url=url)
-        else:
-            (instance,) = parser.AddModels(file_name=str(Path(url).resolve()))
+        path = parser.package_map().ResolveUrl(url) if "://" in url else str(Path(url).resolve())
+    except RuntimeError as error:
+        raise ValueError(f"could not find the robot model '{url}': {error}") from None
+    if path.endswith(".urdf"):
+        check_urdf_limits(path)
+    try:
+        (instance,) = parser.AddModels(file_name=path)
     except RuntimeError as error:
         raise ValueError(f"could not load the robot model '{url}': {error}") from None
     return instance
+
+
+def check_urdf_limits(path):
+    """Raises ValueError for a joint whose <limit> lower exceeds its upper.
+
+    Drake stops the whole process on such a joint, so the file is read first.
+    """
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError) as error:
+        raise ValueError(f"could not read the robot model '{path}': {error}") from None
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if limit is None or "lower" not in limit.attrib or "upper" not in limit.attrib:
+            continue
+        try:
+            lower, upper = float(limit.get("lower")), float(limit.get("upper"))
+        except ValueError:
+            raise ValueError(f"joint '{joint.get('name')}' in '{path}': its <limit> lower and upper "
+                             "must be numbers") from None
+        if lower > upper:
+            raise ValueError(f"joint '{joint.get('name')}' in '{path}': <limit> lower = {lower:.6g} is "
+                             f"above upper = {upper:.6g}")

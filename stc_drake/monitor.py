@@ -37,10 +37,11 @@ class ZmpMonitor(LeafSystem):
     """Watches the support wrench, the ZMP and the stability margin.
 
     Inputs: `configuration` q (m, rad), `velocity` q̇_v (rad/s) and
-    `acceleration` q̈_v (rad/s²). Outputs, in the trunk frame:
-    `support_wrench` [f; τ] (N, N·m about the trunk origin),
-    `stability_twists` u (N·m), `zmp` (x, y) (m), `margin` (m, positive
-    inside), and `replan` (1 when the margin is below the threshold, else 0).
+    `acceleration` q̈_v (rad/s²); optionally `controller_status` (a
+    ControllerStatus). Outputs, in the trunk frame: `support_wrench` [f; τ]
+    (N, N·m about the trunk origin), `stability_twists` u (N·m), `zmp` (x, y)
+    (m), `margin` (m, positive inside), and `replan`: 1 when the margin is
+    below the threshold or the controller reports anything but OK, else 0.
     """
 
     def __init__(self, robot, config=None):
@@ -55,6 +56,7 @@ class ZmpMonitor(LeafSystem):
         self._acceleration_input = self.DeclareVectorInputPort("acceleration", robot.reduced_velocity_count)
         inputs = {self.input_port_ticket(port.get_index()) for port in
                   (self._configuration_input, self._velocity_input, self._acceleration_input)}
+        self._status_input = self.DeclareVectorInputPort("controller_status", 1)
 
         plant = robot.plant
         self._plant_context_cache = self.DeclareCacheEntry(
@@ -76,7 +78,7 @@ class ZmpMonitor(LeafSystem):
         self._margin_output = self.DeclareVectorOutputPort(
             "margin", 1, self._output(lambda r: [r.margin]), ticket)
         self._replan_output = self.DeclareVectorOutputPort(
-            "replan", 1, self._output(lambda r: [float(r.margin < self.config.replan_margin)]), ticket)
+            "replan", 1, self._calc_replan, {*ticket, self._status_input.ticket()})
         self._no_forces = MultibodyForces(plant)
 
     def get_configuration_input_port(self):
@@ -87,6 +89,9 @@ class ZmpMonitor(LeafSystem):
 
     def get_acceleration_input_port(self):
         return self._acceleration_input
+
+    def get_controller_status_input_port(self):
+        return self._status_input
 
     def get_support_wrench_output_port(self):
         return self._wrench_output
@@ -133,6 +138,11 @@ class ZmpMonitor(LeafSystem):
         plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
             context).GetMutableValueOrThrow()
         value.set_value(self.evaluate(plant_context, *inputs))
+
+    def _calc_replan(self, context, output):
+        unstable = self.reading(context).margin < self.config.replan_margin
+        struggling = self._status_input.HasValue(context) and self._status_input.Eval(context)[0] != 0
+        output.SetAtIndex(0, float(unstable or struggling))
 
     def _output(self, select):
         def calc(context, output):

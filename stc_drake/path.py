@@ -32,13 +32,13 @@ class CosinePath:
     def __init__(self, config, start):
         self.duration = float(config.duration)
         if not (np.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"path duration must be positive and finite, got {config.duration}")
+            raise ValueError(f"path.duration must be positive and finite, got {config.duration}")
         self.displacement = np.asarray(config.displacement, dtype=float)
         if self.displacement.shape != (3,) or not np.all(np.isfinite(self.displacement)):
-            raise ValueError(f"path displacement must be 3 finite numbers, got {config.displacement}")
+            raise ValueError(f"path.displacement must be 3 finite numbers (m, world frame), got {config.displacement}")
         self.lift = float(config.lift)
         if not np.isfinite(self.lift):
-            raise ValueError(f"path lift must be finite, got {config.lift}")
+            raise ValueError(f"path.lift must be finite, got {config.lift}")
         self.start = np.asarray(start, dtype=float)
 
     def position(self, t):

@@ -14,7 +14,8 @@ def run_metrics(result, robot):
         rows.append((f"peak {name} speed", "rad/s", speed))
     rows += [
         ("final heading", "deg", summary["final_heading_deg"]),
-        ("failed periods", "", summary["failed_periods"]),
+        ("task relaxed periods", "", summary["task_relaxed_periods"]),
+        ("safe stop periods", "", summary["safe_stop_periods"]),
     ]
     return rows
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex
 
 from stc_drake.kinematics import (
     BASE_POSE_SIZE,
@@ -23,6 +23,7 @@ from stc_drake.kinematics import (
 )
 from stc_drake.stability import SupportPolygon
 
+PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
 GEOMETRY_TOLERANCE = 1e-9  # m, agreement between the model's wheel joints and the base geometry
 
 
@@ -64,24 +65,30 @@ class RobotModel:
             raise ValueError("the MultibodyPlant must be finalized before building a RobotModel")
         self.plant = plant
         self.description = description
-        self.geometry = DifferentialDriveGeometry(
-            description.wheel_radius, description.half_track, description.axle_offset)
-        self.polygon = SupportPolygon(description.support_polygon)
-        self.base_body = _find(plant.GetBodyByName, "body", description.base_body, plant)
+        try:
+            self.geometry = DifferentialDriveGeometry(
+                description.wheel_radius, description.half_track, description.axle_offset)
+        except ValueError as error:
+            raise ValueError(f"robot.{error}") from None
+        try:
+            self.polygon = SupportPolygon(description.support_polygon)
+        except ValueError as error:
+            raise ValueError(f"robot.support_polygon: {error}") from None
+        self.base_body = self._find("base_body", "body", description.base_body)
         if not self.base_body.is_floating_base_body() or not self.base_body.has_quaternion_dofs():
             raise ValueError(
-                f"base body '{description.base_body}' must be a free body of the plant "
+                f"robot.base_body: '{description.base_body}' must be a free body of the plant "
                 "(no joint to the world), so that the support wrench can be computed")
         if len(description.wheel_joints) != WHEEL_COUNT:
-            raise ValueError(
-                f"wheel_joints must name the left and the right wheel joint, got {description.wheel_joints}")
-        self.wheel_joints = [self._one_dof_joint(name) for name in description.wheel_joints]
-        self.arm_joints = [self._one_dof_joint(name) for name in description.arm_joints]
-        if not self.arm_joints:
-            raise ValueError("arm_joints must name at least one joint")
-        self.end_effector_frame = _find(
-            plant.GetFrameByName, "frame", description.end_effector_frame, plant)
+            raise ValueError("robot.wheel_joints: must name the left and the right wheel joint, "
+                             f"got {description.wheel_joints}")
+        if not description.arm_joints:
+            raise ValueError("robot.arm_joints: must name at least one joint")
+        self.wheel_joints = [self._one_dof_joint("wheel_joints", name) for name in description.wheel_joints]
+        self.arm_joints = [self._one_dof_joint("arm_joints", name) for name in description.arm_joints]
+        self.end_effector_frame = self._find("end_effector_frame", "frame", description.end_effector_frame)
         self._check_wheel_placement()
+        self._check_limits()
 
         self.arm_joint_count = len(self.arm_joints)
         self.reduced_velocity_count = WHEEL_COUNT + self.arm_joint_count
@@ -193,36 +200,62 @@ class RobotModel:
         """World pose of the trunk frame for configuration q."""
         return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], self.trunk_height])
 
-    def _one_dof_joint(self, name):
-        joint = _find(self.plant.GetJointByName, "joint", name, self.plant)
+    def _find(self, field, kind, name):
+        plant = self.plant
+        if kind == "joint":
+            lookup, count, get = plant.GetJointByName, plant.num_joints(), plant.get_joint
+            index = JointIndex
+        elif kind == "body":
+            lookup, count, get, index = plant.GetBodyByName, plant.num_bodies(), plant.get_body, BodyIndex
+        else:
+            lookup, count, get, index = plant.GetFrameByName, plant.num_frames(), plant.get_frame, FrameIndex
+        names = [get(index(i)).name() for i in range(count)]
+        if name not in names:
+            raise ValueError(f"robot.{field}: the model has no {kind} named '{name}'; "
+                             f"its {PLURALS[kind]} are {', '.join(sorted(set(names)))}")
+        return lookup(name)
+
+    def _one_dof_joint(self, field, name):
+        joint = self._find(field, "joint", name)
         if joint.num_velocities() != 1:
-            raise ValueError(f"joint '{name}' must have one degree of freedom, "
+            raise ValueError(f"robot.{field}: joint '{name}' must have one degree of freedom, "
                              f"it has {joint.num_velocities()}")
         return joint
+
+    def _check_limits(self):
+        """Every wheel and arm joint needs finite velocity and acceleration limits around 0."""
+        for joint in self.wheel_joints + self.arm_joints:
+            low, high = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+            if not low <= high:
+                raise ValueError(f"joint '{joint.name()}' of the model: position lower limit {low:.6g} "
+                                 f"is above the upper limit {high:.6g}")
+            for kind, limits in (("velocity", (joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])),
+                                 ("acceleration", (joint.acceleration_lower_limits()[0],
+                                                   joint.acceleration_upper_limits()[0]))):
+                low, high = limits
+                if not (np.isfinite(low) and np.isfinite(high) and low < 0 < high):
+                    where = "<limit velocity>" if kind == "velocity" else "drake:acceleration"
+                    raise ValueError(
+                        f"joint '{joint.name()}' of the model: {kind} limits must be finite with "
+                        f"lower < 0 < upper, got [{low:.6g}, {high:.6g}] (set {where} in the model file)")
 
     def _check_wheel_placement(self):
         body = self.base_body
         expected = {0: self.geometry.half_track, 1: -self.geometry.half_track}
         for index, joint in enumerate(self.wheel_joints):
             if joint.parent_body().index() != body.index():
-                raise ValueError(f"wheel joint '{joint.name()}' must hang from the base body "
+                raise ValueError(f"robot.wheel_joints: '{joint.name()}' must hang from the base body "
                                  f"'{body.name()}'")
             X_BJ = joint.frame_on_parent().GetFixedPoseInBodyFrame()
             x, y = X_BJ.translation()[:2]
             if (abs(x - self.geometry.axle_offset) > GEOMETRY_TOLERANCE
                     or abs(y - expected[index]) > GEOMETRY_TOLERANCE):
                 raise ValueError(
-                    f"wheel joint '{joint.name()}' sits at x = {x:.6g}, y = {y:.6g} m in "
+                    f"robot.half_track, robot.axle_offset: wheel joint '{joint.name()}' sits at "
+                    f"x = {x:.6g}, y = {y:.6g} m in "
                     f"'{body.name()}', but the base geometry puts it at "
                     f"x = {self.geometry.axle_offset:.6g}, y = {expected[index]:.6g} m "
                     "(axle_offset, ±half_track; the left wheel first)")
-
-
-def _find(lookup, kind, name, plant):
-    try:
-        return lookup(name)
-    except RuntimeError as error:
-        raise ValueError(f"the model has no {kind} named '{name}': {error}") from None
 
 
 def _limits(joints, lower_name, upper_name):

@@ -10,13 +10,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from stc_drake.controller import ControllerConfig
 from stc_drake.model import REFERENCE_ROBOT_URL
 from stc_drake.monitor import MonitorConfig
 from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
+from stc_drake.validation import ScenarioError, check_yaml_against_schema
 
 
 @dataclass
@@ -49,8 +50,28 @@ class Scenario:
 
 
 def load_scenario(path, defaults=None):
-    """Reads a scenario file; keys it leaves out come from `defaults` (a Scenario)."""
-    return yaml_load_typed(schema=Scenario, filename=str(path), defaults=defaults or Scenario())
+    """Reads a scenario file; keys it leaves out come from `defaults` (a Scenario).
+
+    Raises ScenarioError (a ValueError) naming the file and the offending key.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError(f"scenario file '{path}': cannot be read ({error.strerror})") from None
+    try:
+        data = yaml_load(data=text) if text.strip() else {}
+    except Exception as error:  # the YAML parser's own error types
+        raise ScenarioError(f"scenario file '{path}': not valid YAML: {_first_line(error)}") from None
+    try:
+        check_yaml_against_schema(data if data is not None else {}, Scenario)
+    except ScenarioError as error:
+        raise ScenarioError(f"scenario file '{path}': {error}") from None
+    return yaml_load_typed(schema=Scenario, data=text or "{}", defaults=defaults or Scenario())
+
+
+def _first_line(error):
+    return " ".join(str(error).split())
 
 
 def bundled_scenarios_directory():

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
+from stc_drake.controller import ControllerStatus
 from stc_drake.diagram import build_diagram
 from stc_drake.kinematics import WHEEL_COUNT
 
@@ -21,8 +22,8 @@ class SimulationResult:
     the command the robot moved with up to t; u: the monitor's stability twists
     (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
     the trunk frame (m); margin (m, positive inside); replan (0 or 1);
-    ee, ee_desired: end-effector positions (m); status: ControllerStatus codes;
-    wheel_angles (rad).
+    ee, ee_desired: end-effector positions (m); status: the ControllerStatus of
+    the period up to t (0 ok, 1 task relaxed, 2 safe stop); wheel_angles (rad).
     """
 
     t: np.ndarray
@@ -60,7 +61,8 @@ class SimulationResult:
             "peak_wheel_speed": float(np.max(np.abs(self.qdot_v[:, :WHEEL_COUNT]))),
             "peak_arm_speeds": np.max(np.abs(self.qdot_v[:, WHEEL_COUNT:]), axis=0).tolist(),
             "final_heading_deg": float(np.degrees(self.q[-1, 2])),
-            "failed_periods": int(np.count_nonzero(self.status)),
+            "task_relaxed_periods": int(np.count_nonzero(self.status == ControllerStatus.TASK_RELAXED)),
+            "safe_stop_periods": int(np.count_nonzero(self.status == ControllerStatus.SAFE_STOP)),
         }
 
 

@@ -32,3 +32,8 @@ def paper_run(paper_scenario):
             results[name] = simulate(paper_scenario(name))
         return results[name]
     return run
+
+
+def pytest_addoption(parser):
+    parser.addoption("--soak-scenarios", type=int, default=200,
+                     help="how many random scenarios the soak test runs (default 200)")

@@ -26,7 +26,7 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario):
         assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]
     assert figures["control_periods"] == 51
     assert figures["real_time_factor"] == pytest.approx(1.0 / figures["simulation_wall_s"])
-    assert figures["failed_periods"] == 0
+    assert figures["periods_not_ok"] == 0
 
 
 def test_replay_reproduces_the_simulation(paper_scenario):

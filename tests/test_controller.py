@@ -130,25 +130,6 @@ def fixed_input_context(controller, q, desired_position, desired_velocity, previ
     return context
 
 
-def test_solver_failure_decelerates_within_the_acceleration_limits(robot):
-    """A request far beyond the velocity limits is infeasible: the robot slows down."""
-    controller = make_controller(robot)
-    plant_context = robot.plant.CreateDefaultContext()
-    robot.set_state(plant_context, Q_SIM2, np.zeros(5))
-    here = robot.end_effector_position(plant_context)
-    previous = np.array([1.0, -0.05, 0.5, -0.3, 0.01])
-    context = fixed_input_context(controller, Q_SIM2, here, [50.0, 0.0, 0.0], previous)
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    command = update.get_vector(0).get_value()
-    status = update.get_vector(3).get_value()[0]
-    assert status == ControllerStatus.SOLVER_FAILED
-    step = 0.02 * np.array([6.0, 6.0, 2.0, 2.0, 2.5])  # Δt α q̈_max
-    expected = np.sign(previous) * np.maximum(np.abs(previous) - step, 0.0)
-    np.testing.assert_allclose(command, expected)
-    np.testing.assert_allclose(update.get_vector(1).get_value(), (expected - previous) / 0.02)
-    assert np.all(np.isfinite(update.get_vector(2).get_value()))
-
-
 def test_a_feasible_request_is_met_exactly(robot):
     controller = make_controller(robot)
     plant_context = robot.plant.CreateDefaultContext()

@@ -79,11 +79,3 @@ def test_cli_names_a_missing_scenario(tmp_path, capsys):
     assert main(["simulate", "no_such_scenario", "--out", str(tmp_path)]) == 2
     assert "paper_sim1" in capsys.readouterr().err
     assert not (tmp_path / "result.npz").exists()
-
-
-def test_scenario_typos_fail_with_the_key_name(tmp_path):
-    from stc_drake.scenario import load_scenario
-    path = tmp_path / "typo.yaml"
-    path.write_text("controller:\n  stability_wieght: 0.1\n")
-    with pytest.raises(RuntimeError, match="stability_wieght"):
-        load_scenario(path)

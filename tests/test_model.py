@@ -76,5 +76,5 @@ def test_model_loads_through_any_parsers_package_map():
 
 
 def test_missing_model_is_a_clear_error():
-    with pytest.raises(ValueError, match="could not load the robot model"):
+    with pytest.raises(ValueError, match="could not find the robot model.*no_such_robot.urdf"):
         add_robot(MultibodyPlant(0.0), "package://stc_drake/no_such_robot.urdf")

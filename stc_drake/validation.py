@@ -1,0 +1,95 @@
+"""Checks of a scenario, each failing with one message that names the field.
+
+The YAML text is checked against the Scenario schema (unknown keys, wrong
+types, non-finite numbers) before it is read; the values are checked by the
+systems they configure, and against the loaded robot model (names, limits, the
+initial configuration).
+"""
+
+import dataclasses
+import difflib
+import math
+import typing
+
+import numpy as np
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run; the message names the offending field."""
+
+
+def check_yaml_against_schema(data, schema, path=""):
+    """Raises ScenarioError for the first key or value of `data` that `schema` does not admit."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path or 'the scenario'}: expected a mapping of keys, got {_shown(data)}")
+    hints = typing.get_type_hints(schema)
+    names = [f.name for f in dataclasses.fields(schema)]
+    for key, value in data.items():
+        where = f"{path}.{key}" if path else str(key)
+        if key not in names:
+            close = difflib.get_close_matches(str(key), names, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else f"; the keys here are {', '.join(names)}"
+            raise ScenarioError(f"{where}: unknown key{hint}")
+        _check_value(value, hints[key], where)
+
+
+def _check_value(value, kind, where):
+    if dataclasses.is_dataclass(kind):
+        check_yaml_against_schema(value, kind, where)
+    elif kind is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where}: expected true or false, got {_shown(value)}")
+    elif kind is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{where}: expected text, got {_shown(value)}")
+    elif kind in (float, int):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{where}: expected a number, got {_shown(value)}")
+        if not math.isfinite(value):
+            raise ScenarioError(f"{where}: must be finite, got {value}")
+    elif typing.get_origin(kind) is list:
+        if not isinstance(value, list):
+            raise ScenarioError(f"{where}: expected a list, got {_shown(value)}")
+        (item_kind,) = typing.get_args(kind)
+        for i, item in enumerate(value):
+            _check_value(item, item_kind, f"{where}[{i}]")
+    else:
+        raise TypeError(f"{where}: the schema has an unsupported type {kind}")
+
+
+def _shown(value):
+    return f"{type(value).__name__} {value!r}"
+
+
+def check_scenario_values(scenario):
+    """Raises ScenarioError for a scenario-level value that cannot be simulated.
+
+    The systems check their own parameters (controller.*, path.*, monitor.*,
+    robot.*) when they are built, with messages that name the same fields.
+    """
+    _require(scenario.log_period > 0, "log_period", f"must be positive, got {scenario.log_period}")
+    _require_size(scenario.initial_base_position, 2, "initial_base_position", "(x_t, y_t) in metres")
+    arm = len(scenario.robot.arm_joints)
+    _require_size(scenario.initial_arm_deg, arm, "initial_arm_deg",
+                  f"one angle per arm joint ({', '.join(scenario.robot.arm_joints)})")
+
+
+def check_against_model(scenario, robot):
+    """Raises ScenarioError where the scenario and its loaded robot model disagree."""
+    q0 = scenario.initial_configuration()
+    lower, upper = robot.arm_position_limits()
+    for joint, value, low, high in zip(robot.arm_joints, q0[3:], lower, upper):
+        if not low <= value <= high:
+            raise ScenarioError(
+                f"initial_arm_deg: joint '{joint.name()}' starts at {np.degrees(value):.6g}°, outside its "
+                f"limits [{np.degrees(low):.6g}°, {np.degrees(high):.6g}°]")
+
+
+def _require(condition, name, message):
+    if not condition:
+        raise ScenarioError(f"{name}: {message}")
+
+
+def _require_size(values, size, name, meaning):
+    if len(values) != size:
+        raise ScenarioError(f"{name}: needs {size} entries ({meaning}), got {len(values)}")

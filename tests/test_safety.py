@@ -1,0 +1,135 @@
+"""Infeasible requests at run time: the hard constraints hold, the task gives way."""
+
+import warnings
+
+import numpy as np
+import pytest
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
+
+from stc_drake import cli
+from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQpController
+from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
+from stc_drake.monitor import ZmpMonitor
+from stc_drake.path import PathConfig
+from stc_drake.robot import RobotDescription
+from stc_drake.scenario import Scenario
+from stc_drake.simulation import simulate
+
+Q = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
+FAR_AWAY_POLYGON = [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]  # ZMP ~0.48 m off
+
+
+def controller_context(controller, q, desired_velocity, previous):
+    robot = controller.robot
+    plant_context = robot.plant.CreateDefaultContext()
+    robot.set_state(plant_context, q, np.zeros(robot.reduced_velocity_count))
+    context = controller.CreateDefaultContext()
+    controller.get_configuration_input_port().FixValue(context, q)
+    controller.get_end_effector_desired_position_input_port().FixValue(
+        context, robot.end_effector_position(plant_context))
+    controller.get_end_effector_desired_velocity_input_port().FixValue(context, desired_velocity)
+    controller.set_previous_command(context, previous)
+    return context, plant_context
+
+
+def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
+    """50 m/s is far beyond the wheels: the command comes as close as the limits allow."""
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    previous = np.array([1.0, -0.5, 0.5, -0.3, 0.2])
+    request = np.array([50.0, 0.0, 0.0])
+    context, plant_context = controller_context(controller, Q, request, previous)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    command = update.get_vector(0).get_value()
+    assert update.get_vector(3).get_value()[0] == ControllerStatus.TASK_RELAXED
+
+    lower, upper = controller.joint_box(Q, previous)
+    assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
+    terms = controller.linearisation(plant_context, Q, previous)
+    assert np.all(terms["A_T"] @ command + terms["B_T"] <= CONSTRAINT_TOLERANCE)
+    np.testing.assert_allclose(update.get_vector(2).get_value(), terms["A_T"] @ command + terms["B_T"])
+
+    # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints.
+    prog = MathematicalProgram()
+    qdot = prog.NewContinuousVariables(5)
+    J = terms["J_v"]
+    prog.AddQuadraticCost(2 * J.T @ J, -2 * J.T @ request, qdot, is_convex=True)
+    prog.AddBoundingBoxConstraint(lower, upper, qdot)
+    prog.AddLinearConstraint(terms["A_T"], np.full(3, -np.inf), -terms["B_T"], qdot)
+    options = SolverOptions()
+    for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
+        options.SetOption(ClarabelSolver.id(), name, 1e-12)
+    best = ClarabelSolver().Solve(prog, None, options)
+    assert best.is_success()
+    best_residual = np.linalg.norm(J @ best.GetSolution(qdot) - request)
+    # The effort term (weight 1e-3 /kg) may cost at most a sliver of tracking.
+    assert np.linalg.norm(J @ command - request) == pytest.approx(best_residual, rel=1e-4)
+
+
+def test_no_command_within_the_hard_constraints_is_a_safe_stop():
+    """The ZMP half a metre outside the polygon: no command makes ū ≤ 0; the robot slows down."""
+    robot = load_robot(Scenario(robot=RobotDescription(support_polygon=FAR_AWAY_POLYGON)))
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    previous = np.array([1.0, -0.05, 0.5, -0.3, 0.01])
+    context, _ = controller_context(controller, Q, np.zeros(3), previous)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    assert update.get_vector(3).get_value()[0] == ControllerStatus.SAFE_STOP
+    step = 0.02 * np.array([6.0, 6.0, 2.0, 2.0, 2.5])  # Δt α q̈_max
+    expected = np.sign(previous) * np.maximum(np.abs(previous) - step, 0.0)
+    np.testing.assert_allclose(update.get_vector(0).get_value(), expected)
+    np.testing.assert_allclose(update.get_vector(1).get_value(), (expected - previous) / 0.02)
+    assert np.all(np.isfinite(update.get_vector(2).get_value()))
+
+
+@pytest.mark.parametrize("status, margin_threshold, replan", [
+    (ControllerStatus.OK, 0.01, 0.0),
+    (ControllerStatus.TASK_RELAXED, 0.01, 1.0),
+    (ControllerStatus.SAFE_STOP, 0.01, 1.0),
+    (ControllerStatus.OK, 0.05, 1.0),  # the margin at this pose is about 18 mm
+])
+def test_replan_rises_when_the_controller_struggles_or_the_margin_is_small(robot, status, margin_threshold, replan):
+    from stc_drake.monitor import MonitorConfig
+    monitor = ZmpMonitor(robot, MonitorConfig(replan_margin=margin_threshold))
+    context = monitor.CreateDefaultContext()
+    monitor.get_configuration_input_port().FixValue(context, Q)
+    monitor.get_velocity_input_port().FixValue(context, np.zeros(5))
+    monitor.get_acceleration_input_port().FixValue(context, np.zeros(5))
+    monitor.get_controller_status_input_port().FixValue(context, [float(status)])
+    assert monitor.get_margin_output_port().Eval(context)[0] == pytest.approx(0.0183, abs=5e-4)
+    assert monitor.get_replan_output_port().Eval(context)[0] == replan
+
+
+def test_an_unstable_start_is_reported(tmp_path, capsys):
+    scenario = Scenario(robot=RobotDescription(support_polygon=FAR_AWAY_POLYGON),
+                        path=PathConfig(duration=0.2, displacement=[0.01, 0, 0], lift=0))
+    with pytest.warns(UnstableStartWarning, match="outside the support polygon"):
+        diagram = build_diagram(scenario)
+    assert diagram.initial_margin < 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstableStartWarning)
+        result = simulate(scenario)
+    assert np.min(np.linalg.norm(result.zmp - np.array(FAR_AWAY_POLYGON)[1, :2], axis=1)) > 0.4
+    assert np.all(result.status[1:] == ControllerStatus.SAFE_STOP)
+    assert np.all(result.replan == 1)
+    assert np.all(result.qdot_v == 0)  # at rest, and held there
+
+    path = tmp_path / "unstable.yaml"
+    path.write_text("robot: {support_polygon: [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]}\n"
+                    "path: {duration: 0.2}\n")
+    assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    assert "stc-drake: warning: the initial configuration is not stable" in capsys.readouterr().err
+
+
+def test_a_path_out_of_reach_is_followed_as_far_as_the_limits_allow(robot, paper_scenario):
+    """3 m in 3 s needs the base at 1.6 m/s; its wheels give 0.4 m/s."""
+    scenario = paper_scenario("paper_sim2")
+    scenario.path = PathConfig(duration=3.0, displacement=[3.0, 0.0, 0.0], lift=0.0)
+    result = simulate(scenario)
+    assert np.any(result.status == ControllerStatus.TASK_RELAXED)
+    relaxed = result.status == ControllerStatus.TASK_RELAXED
+    assert np.all(result.replan[relaxed] == 1)
+    lower, upper = robot.velocity_limits()
+    assert np.all(result.qdot_v >= lower - CONSTRAINT_TOLERANCE)
+    assert np.all(result.qdot_v <= upper + CONSTRAINT_TOLERANCE)
+    solved = result.status != ControllerStatus.SAFE_STOP
+    assert np.all(result.u_predicted[solved] <= CONSTRAINT_TOLERANCE)
+    assert np.all(np.isfinite(result.ee)) and np.all(np.isfinite(result.u))

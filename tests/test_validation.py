@@ -1,0 +1,118 @@
+"""Bad scenarios: one clear message naming the field, from the API and the command line."""
+
+import numpy as np
+import pytest
+
+from stc_drake import cli
+from stc_drake.diagram import build_diagram
+from stc_drake.model import models_directory
+from stc_drake.scenario import Scenario, load_scenario
+from stc_drake.validation import ScenarioError
+
+BAD_FILES = [  # (YAML text, words the message must contain)
+    ("controller:\n  stability_wieght: 0.1\n", ["controller.stability_wieght", "stability_weight"]),
+    ("initial_heading: 90\n", ["initial_heading", "initial_heading_deg"]),
+    ("path: {duration: ten}\n", ["path.duration", "number"]),
+    ("path: {displacement: 0.5}\n", ["path.displacement", "list"]),
+    ("path: {displacement: [0.5, 0]}\n", ["path.displacement", "3"]),
+    ("initial_arm_deg: [1, 2]\n", ["initial_arm_deg", "3 entries"]),
+    ("initial_base_position: [0, 0, 0]\n", ["initial_base_position", "2 entries"]),
+    ("controller: {enforce_stc: 1}\n", ["controller.enforce_stc", "true or false"]),
+    ("path: {lift: .nan}\n", ["path.lift", "finite"]),
+    ("controller: {period: .inf}\n", ["controller.period", "finite"]),
+    ("controller: {period: 0}\n", ["controller.period", "positive"]),
+    ("path: {duration: -1}\n", ["path.duration", "positive"]),
+    ("log_period: 0\n", ["log_period", "positive"]),
+    ("controller: {acceleration_scale: [1, 1, 1.2, 1, 1]}\n", ["controller.acceleration_scale", "(0, 1]"]),
+    ("controller: {acceleration_scale: [1, 1, 0, 1, 1]}\n", ["controller.acceleration_scale", "(0, 1]"]),
+    ("controller: {acceleration_scale: [1, 1]}\n", ["controller.acceleration_scale", "5 entries"]),
+    ("robot: {support_polygon: [[0.07, 0.12, -0.1], [-0.14, 0, -0.1], [0.07, -0.12, -0.1]]}\n",
+     ["robot.support_polygon", "counter-clockwise"]),
+    ("robot: {support_polygon: [[0, 0, -0.1], [0.1, 0, -0.1], [0.2, 0, -0.1]]}\n",
+     ["robot.support_polygon", "convex"]),
+    ("robot: {support_polygon: [[0.07, -0.12, -0.1], [-0.14, 0, -0.1]]}\n",
+     ["robot.support_polygon", "at least 3"]),
+    ("robot: {support_polygon: [[0.07, -0.12, -0.1], [-0.14, 0, -0.2], [0.07, 0.12, -0.1]]}\n",
+     ["robot.support_polygon", "one height"]),
+    ("robot: {support_polygon: [[0.07, -0.12], [-0.14, 0], [0.07, 0.12]]}\n",
+     ["robot.support_polygon", "3 coordinates"]),
+    ("robot: {wheel_radius: 0}\n", ["robot.wheel_radius", "positive"]),
+    ("robot: {half_track: 0.15}\n", ["robot.half_track", "left_wheel_joint"]),
+    ("robot: {arm_joints: [arm_joint_1, arm_joint_two, arm_joint_3]}\n",
+     ["robot.arm_joints", "arm_joint_two", "arm_joint_2"]),
+    ("robot: {end_effector_frame: gripper}\n", ["robot.end_effector_frame", "gripper", "end_effector"]),
+    ("robot: {base_body: chassis}\n", ["robot.base_body", "chassis", "base_link"]),
+    ("robot: {wheel_joints: [left_wheel_joint]}\n", ["robot.wheel_joints", "left and the right"]),
+    ("initial_arm_deg: [0, 95, 0]\n", ["initial_arm_deg", "arm_joint_2", "95"]),
+    ("monitor: {replan_margin: .inf}\n", ["monitor.replan_margin", "finite"]),
+    ("model_url: package://stc_drake/missing.urdf\n", ["model_url", "missing.urdf"]),
+    ("controller: [1, 2\n", ["not valid YAML"]),
+    ("- 1\n- 2\n", ["mapping"]),
+]
+
+
+@pytest.mark.parametrize("text, words", BAD_FILES)
+def test_bad_scenario_file_is_rejected_with_the_field_named(tmp_path, text, words, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as api_error:
+        build_diagram(load_scenario(path))
+    message = str(api_error.value)
+    for word in words:
+        assert word in message
+    assert isinstance(api_error.value, ValueError)
+
+    out = tmp_path / "out"
+    assert cli.main(["simulate", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()  # nothing is written for a rejected scenario
+
+
+def test_model_file_that_does_not_parse(tmp_path):
+    broken = tmp_path / "broken.urdf"
+    broken.write_text("<robot name='x'><link name='a'>")
+    with pytest.raises(ScenarioError, match="model_url.*broken.urdf"):
+        build_diagram(Scenario(model_url=str(broken)))
+
+
+def model_with(tmp_path, old, new):
+    text = (models_directory() / "stc_robot.urdf").read_text()
+    assert old in text
+    path = tmp_path / "edited.urdf"
+    path.write_text(text.replace(old, new))
+    return str(path)
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ('velocity="2" drake:acceleration="2"/>\n  </joint>\n\n  <joint name="arm_joint_3"',
+     'velocity="0" drake:acceleration="2"/>\n  </joint>\n\n  <joint name="arm_joint_3"',
+     ["arm_joint_2", "velocity"]),
+    ('velocity="3" drake:acceleration="2.5"/>', 'velocity="3"/>', ["arm_joint_3", "acceleration", "drake:acceleration"]),
+    ('<limit lower="-1.5707963267948966" upper="1.5707963267948966"', '<limit lower="1" upper="-1"',
+     ["model_url", "arm_joint_2", "lower = 1 is above upper = -1"]),
+])
+def test_bad_limits_in_the_model_are_rejected(tmp_path, old, new, words):
+    with pytest.raises(ScenarioError) as error:
+        build_diagram(Scenario(model_url=model_with(tmp_path, old, new)))
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_missing_scenario_file():
+    with pytest.raises(ScenarioError, match="no_such.yaml.*cannot be read"):
+        load_scenario("no_such.yaml")
+
+
+def test_api_scenario_values_are_checked_too():
+    scenario = Scenario()
+    scenario.controller.period = -0.02
+    with pytest.raises(ScenarioError, match="controller.period"):
+        build_diagram(scenario)
+
+
+def test_valid_bundled_scenarios_pass():
+    for name in ("paper_sim1", "paper_sim2", "paper_sim1_no_stc", "paper_sim2_no_stc"):
+        scenario = load_scenario(cli.resolve_scenario(name))
+        assert build_diagram(scenario).initial_margin > 0
+        assert np.isfinite(scenario.initial_configuration()).all()
