@@ -33,10 +33,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 
 from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.stability import variance_matrix
@@ -177,11 +176,7 @@ class StcQpController(LeafSystem):
         self._status_output = self.DeclareStateOutputPort("status", self._status_state)
 
         plant = robot.plant
-        self._plant_context_cache = self.DeclareCacheEntry(
-            "plant context", ValueProducer(
-                allocate=lambda: AbstractValue.Make(plant.CreateDefaultContext()),
-                calc=lambda context, value: None),
-            {self.nothing_ticket()})
+        self._plant_context_cache = robot.declare_plant_context_cache(self)
         self._no_forces = MultibodyForces(plant)
         self._build_program(nv, ne)
 
@@ -281,8 +276,7 @@ class StcQpController(LeafSystem):
         if not np.isfinite(q.sum() + desired_position.sum() + desired_velocity.sum()):
             self._reject_non_finite_input(context)
         previous = context.get_discrete_state(self._command_state).get_value()
-        plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
-            context).GetMutableValueOrThrow()
+        plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
 
         terms = self.linearisation(plant_context, q, previous)
         A_T, B_T = terms["A_T"], terms["B_T"]

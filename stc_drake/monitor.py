@@ -59,11 +59,7 @@ class ZmpMonitor(LeafSystem):
         self._status_input = self.DeclareVectorInputPort("controller_status", 1)
 
         plant = robot.plant
-        self._plant_context_cache = self.DeclareCacheEntry(
-            "plant context", ValueProducer(
-                allocate=lambda: AbstractValue.Make(plant.CreateDefaultContext()),
-                calc=lambda context, value: None),
-            {self.nothing_ticket()})
+        self._plant_context_cache = robot.declare_plant_context_cache(self)
         self._reading_cache = self.DeclareCacheEntry(
             "stability reading", ValueProducer(
                 allocate=lambda: AbstractValue.Make(StabilityReading(None, None, None, None, 0.0)),
@@ -135,8 +131,7 @@ class ZmpMonitor(LeafSystem):
             for port, vector in zip(ports, inputs):
                 if not np.all(np.isfinite(vector)):
                     raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {vector}")
-        plant_context = self._plant_context_cache.get_mutable_cache_entry_value(
-            context).GetMutableValueOrThrow()
+        plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
         value.set_value(self.evaluate(plant_context, *inputs))
 
     def _calc_replan(self, context, output):

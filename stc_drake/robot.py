@@ -11,8 +11,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex
+from pydrake.systems.framework import ValueProducer
 
 from stc_drake.kinematics import (
     BASE_POSE_SIZE,
@@ -124,6 +126,23 @@ class RobotModel:
         """Lower and upper q̈_v (rad/s²)."""
         return _limits(self.wheel_joints + self.arm_joints,
                        "acceleration_lower_limits", "acceleration_upper_limits")
+
+    def declare_plant_context_cache(self, system):
+        """Declares on `system` a cache entry holding a scratch context of this plant.
+
+        One per system context, as Drake's differential-IK integrator keeps its
+        robot context; `scratch_plant_context` fetches it.
+        """
+        return system.DeclareCacheEntry(
+            "plant context", ValueProducer(
+                allocate=lambda: AbstractValue.Make(self.plant.CreateDefaultContext()),
+                calc=lambda context, value: None),
+            {system.nothing_ticket()})
+
+    @staticmethod
+    def scratch_plant_context(cache_entry, context):
+        """The plant context of `declare_plant_context_cache` for a system context."""
+        return cache_entry.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
 
     # From (q, q̇_v) to the plant.
 

@@ -6,7 +6,6 @@ import re
 
 import matplotlib
 import matplotlib.image
-import numpy as np
 import pytest
 
 from stc_drake import cli, plotting

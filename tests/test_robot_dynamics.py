@@ -82,7 +82,6 @@ def test_support_wrench_is_the_rate_of_change_of_momentum_minus_gravity(robot, q
 @pytest.mark.parametrize("q", CONFIGURATIONS)
 def test_wheels_roll_without_slipping(robot, q):
     """The plant velocity from K(q) leaves each wheel's ground contact point at rest."""
-    plant = robot.plant
     qdot_v = np.array([2.0, -1.0, 0.3, 0.2, -0.1])
     context = plant_context_at(robot, q, qdot_v)
     for joint in robot.wheel_joints:

@@ -4,7 +4,6 @@
 """
 
 import numpy as np
-import pytest
 
 from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerStatus
 from stc_drake.diagram import build_diagram
