@@ -23,7 +23,6 @@ from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.diagram import build_diagram
-from stc_drake.kinematics import WHEEL_COUNT
 from stc_drake.model import register_package
 from stc_drake.path import CosinePath
 from stc_drake.simulation import collect_result
@@ -208,8 +207,7 @@ def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duratio
             robot = replace(short.robot, arm_joints=[f"arm_joint_{i + 1}" for i in range(joints)],
                             support_polygon=regular_support_polygon(vertices))
             scenario = replace(
-                short, model_url=str(model), robot=robot, initial_arm_deg=synthetic_initial_arm_deg(joints),
-                controller=replace(short.controller, acceleration_scale=[1.0] * (WHEEL_COUNT + joints)))
+                short, model_url=str(model), robot=robot, initial_arm_deg=synthetic_initial_arm_deg(joints))
             diagram = build_diagram(scenario)
             _, result = simulation_times(diagram, 1)
             rows.append({

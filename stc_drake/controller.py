@@ -58,14 +58,14 @@ class ControllerConfig:
     period: control period Δt (s). stability_weight: λ0 of λ(t) = λ0 sin(πt/T)
     (the weight of the twists' variance against the kinetic energy).
     enforce_stc: impose ū ≤ 0. acceleration_scale: α_i in (0, 1] per entry of
-    q̇_v (eq. 11). position_gain: k_p (1/s) on the end-effector position error;
+    q̇_v (eq. 11), the wheels first; empty means 1 for all. position_gain: k_p (1/s) on the end-effector position error;
     0 gives the paper's open-loop form.
     """
 
     period: float = 0.02
     stability_weight: float = 0.005
     enforce_stc: bool = True
-    acceleration_scale: list[float] = field(default_factory=lambda: [1.0] * 5)
+    acceleration_scale: list[float] = field(default_factory=list)
     position_gain: float = 5.0
 
 
@@ -149,7 +149,7 @@ class StcQpController(LeafSystem):
         nv = robot.reduced_velocity_count
         ne = robot.polygon.vertex_count
         self._dt = float(config.period)
-        self._alpha = np.asarray(config.acceleration_scale, dtype=float)
+        self._alpha = np.asarray(config.acceleration_scale or [1.0] * nv, dtype=float)
         self._velocity_limits = robot.velocity_limits()
         self._acceleration_limits = robot.acceleration_limits()
         self._position_limits = robot.arm_position_limits()
@@ -341,7 +341,7 @@ class StcQpController(LeafSystem):
                 f"controller.stability_weight must be finite and ≥ 0, got {config.stability_weight}")
         if not (np.isfinite(config.position_gain) and config.position_gain >= 0):
             raise ValueError(f"controller.position_gain must be finite and ≥ 0, got {config.position_gain}")
-        alpha = np.asarray(config.acceleration_scale, dtype=float)
+        alpha = np.asarray(config.acceleration_scale or [1.0] * nv, dtype=float)
         if alpha.shape != (nv,):
             raise ValueError(f"controller.acceleration_scale needs {nv} entries (one per wheel and "
                              f"arm joint), got {len(config.acceleration_scale)}")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stc_drake.controller import ControllerConfig, ControllerStatus
+from stc_drake.controller import ControllerStatus
 from stc_drake.model import models_directory
 from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
@@ -44,8 +44,7 @@ def four_joint_scenario(tmp_path):
             end_effector_frame="tool"),
         initial_heading_deg=0.0,
         initial_arm_deg=[60.0, -30.0, -100.0, 20.0],
-        path=PathConfig(duration=4.0, displacement=[0.3, 0.1, 0.0], lift=0.05),
-        controller=ControllerConfig(acceleration_scale=[1.0] * 6))
+        path=PathConfig(duration=4.0, displacement=[0.3, 0.1, 0.0], lift=0.05))
 
 
 def test_four_joint_arm(four_joint_scenario):
