@@ -35,13 +35,11 @@ from stc_drake.validation import ScenarioError, check_against_model, check_scena
 from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
 
 PATH_DRAWING_SAMPLES = 200
+CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 
 class UnstableStartWarning(UserWarning):
     """The scenario starts with the zero-moment point outside the support polygon."""
-
-
-CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 
 def load_robot(scenario, scene_graph=None):
@@ -111,15 +109,10 @@ class StcDiagram(Diagram):
             monitor = ZmpMonitor(robot, scenario.monitor)
         except ValueError as error:
             raise ScenarioError(str(error)) from None
-        self.initial_margin = monitor.evaluate(plant_context, q0, *np.zeros((2, robot.reduced_velocity_count))).margin
+        at_rest = np.zeros(robot.reduced_velocity_count)
+        self.initial_margin = monitor.evaluate(plant_context, q0, at_rest, at_rest).margin
         if self.initial_margin <= 0:
-            warnings.warn(UnstableStartWarning(
-                f"the initial configuration is not stable: its zero-moment point lies "
-                f"{-1e3 * self.initial_margin:.1f} mm outside the support polygon, and ū ≤ 0 "
-                "may have no solution from there (expect SAFE_STOP periods)"
-                if scenario.controller.enforce_stc else
-                f"the initial configuration is not stable: its zero-moment point lies "
-                f"{-1e3 * self.initial_margin:.1f} mm outside the support polygon"), stacklevel=3)
+            self._report_unstable_start()
         self.path = builder.AddNamedSystem("end_effector_path", path)
         self.controller = builder.AddNamedSystem("stc_controller", controller)
         self.base = builder.AddNamedSystem(
@@ -193,6 +186,13 @@ class StcDiagram(Diagram):
         draw_path(meshcat, "desired_path", points, DESIRED_PATH_COLOUR)
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
         meshcat.SetCameraPose(centre + CAMERA_OFFSET, [centre[0], centre[1], 0.3])
+
+    def _report_unstable_start(self):
+        message = ("the initial configuration is not stable: its zero-moment point lies outside "
+                   f"the support polygon (stability margin {1e3 * self.initial_margin:.1f} mm)")
+        if self.scenario.controller.enforce_stc:
+            message += ", and ū ≤ 0 may have no solution from there (expect SAFE_STOP periods)"
+        warnings.warn(UnstableStartWarning(message), stacklevel=4)
 
     def _plant_context_at(self, q):
         plant_context = self.plant.CreateDefaultContext()
