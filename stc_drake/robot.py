@@ -108,7 +108,6 @@ class RobotModel:
         self._base_rows = np.array([base + 3, base + 4, base + 2])
         self._velocity_map = np.zeros((plant.num_velocities(), self.reduced_velocity_count))
         self._velocity_map[self._joint_velocities, np.arange(self.reduced_velocity_count)] = 1.0
-        self._velocity_map[self._base_rows, :WHEEL_COUNT] = 0.0
         self.configuration_rows = np.concatenate([self._base_rows, self._joint_velocities[WHEEL_COUNT:]])
 
     # Limits, in the order of q̇_v (wheels, then arm joints).

@@ -132,3 +132,14 @@ def test_end_effector_jacobian_through_the_nonholonomic_map(robot):
         return robot.end_effector_position(plant_context_at(robot, q_at, np.zeros(5)))
     finite_difference = (ee(q + h * qdot) - ee(q - h * qdot)) / (2 * h)
     np.testing.assert_allclose(terms["J_v"] @ qdot_v, finite_difference, atol=1e-8)
+
+
+@pytest.mark.parametrize("q", CONFIGURATIONS)
+def test_plant_velocity_map_is_the_papers_K_in_the_plants_order(robot, q):
+    K_plant = robot.velocity_map(q)
+    np.testing.assert_array_equal(K_plant[robot.configuration_rows], nonholonomic_map(q, robot.geometry))
+    # The wheel joints turn at their own rates, and nothing else moves the plant.
+    wheel_rows = [joint.velocity_start() for joint in robot.wheel_joints]
+    np.testing.assert_array_equal(K_plant[wheel_rows], np.eye(2, 5))
+    other = np.setdiff1d(np.arange(K_plant.shape[0]), np.concatenate([robot.configuration_rows, wheel_rows]))
+    np.testing.assert_array_equal(K_plant[other], 0.0)
