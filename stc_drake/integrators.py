@@ -54,7 +54,10 @@ class HeldRateIntegrator(LeafSystem):
     def _calc_current_value(self, context):
         value = context.get_discrete_state(self._value_state).get_value()
         elapsed = context.get_time() - context.get_discrete_state(self._sample_time_state)[0]
-        return self.advance(value, self._rate_input.Eval(context), elapsed)
+        rate = self._rate_input.Eval(context)
+        if not np.isfinite(rate.sum()):
+            raise ValueError(f"{self.get_name()}: input '{self._rate_input.get_name()}' is not finite: {rate}")
+        return self.advance(value, rate, elapsed)
 
     def _declare_slice_output(self, name, start, size):
         def calc(context, output):

@@ -101,3 +101,12 @@ def test_base_velocity_output_is_the_world_frame_rate():
 def test_geometry_rejects_a_non_positive_radius():
     with pytest.raises(ValueError, match="wheel_radius"):
         DifferentialDriveGeometry(wheel_radius=0.0)
+
+
+def test_a_non_finite_wheel_rate_is_rejected_by_name():
+    base = NonholonomicBase(GEOMETRY, (0, 0, 0), period=0.02)
+    base.set_name("base")
+    context = base.CreateDefaultContext()
+    base.get_wheel_velocities_input_port().FixValue(context, [np.nan, 1.0])
+    with pytest.raises(ValueError, match="base: input 'wheel_velocities' is not finite"):
+        base.get_pose_output_port().Eval(context)
