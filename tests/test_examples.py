@@ -1,17 +1,29 @@
-"""The README's example of composing the systems into one's own diagram."""
+"""The scripts in examples/."""
 
 import importlib.util
 from pathlib import Path
 
 import numpy as np
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "compose_your_own_diagram.py"
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def load_example(name):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    return example
 
 
 def test_composed_diagram_keeps_the_zmp_inside():
-    spec = importlib.util.spec_from_file_location("compose_your_own_diagram", EXAMPLE)
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    margin = example.main()
+    margin = load_example("compose_your_own_diagram").main()
     assert margin.size == 201
     assert np.all(margin > 0)
+
+
+def test_paper_simulations_script(tmp_path, capsys):
+    results = load_example("run_paper_simulations").main(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{name}.npz" for name in results)
+    assert results["paper_sim1"].u.max() < 0 < results["paper_sim1_no_stc"].u.max()
+    header = capsys.readouterr().out.splitlines()[0]
+    assert all(name in header for name in results)
