@@ -6,7 +6,7 @@ Manipulators Based on Stability Twist Constraint", as Drake systems.
 
 from stc_drake.base import NonholonomicBase
 from stc_drake.controller import ControllerConfig, ControllerStatus, StcQpController
-from stc_drake.diagram import StcDiagram, build_diagram, load_robot
+from stc_drake.diagram import StcDiagram, UnstableStartWarning, build_diagram, load_robot
 from stc_drake.integrators import JointIntegrator
 from stc_drake.kinematics import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
 from stc_drake.model import add_robot, register_package
@@ -16,12 +16,13 @@ from stc_drake.robot import RobotDescription, RobotModel
 from stc_drake.scenario import Scenario, load_scenario
 from stc_drake.simulation import SimulationResult, simulate
 from stc_drake.stability import SupportPolygon, stability_twists, zero_moment_point
+from stc_drake.validation import ScenarioError
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
     "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase",
-    "PathConfig", "RobotDescription", "RobotModel", "Scenario", "SimulationResult",
-    "StcDiagram", "StcQpController", "SupportPolygon", "ZmpMonitor", "add_robot",
+    "PathConfig", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationResult",
+    "StcDiagram", "StcQpController", "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_robot",
     "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
     "nonholonomic_map", "register_package", "simulate", "stability_twists",
     "zero_moment_point",
