@@ -60,14 +60,16 @@ def load_scenario(path, defaults=None):
     except OSError as error:
         raise ScenarioError(f"scenario file '{path}': cannot be read ({error.strerror})") from None
     try:
-        data = yaml_load(data=text) if text.strip() else {}
+        data = yaml_load(data=text) if text.strip() else None
     except Exception as error:  # the YAML parser's own error types
         raise ScenarioError(f"scenario file '{path}': not valid YAML: {_first_line(error)}") from None
+    if data is None:  # nothing but comments: every key keeps its default
+        data, text = {}, "{}"
     try:
-        check_yaml_against_schema(data if data is not None else {}, Scenario)
+        check_yaml_against_schema(data, Scenario)
     except ScenarioError as error:
         raise ScenarioError(f"scenario file '{path}': {error}") from None
-    return yaml_load_typed(schema=Scenario, data=text or "{}", defaults=defaults or Scenario())
+    return yaml_load_typed(schema=Scenario, data=text, defaults=defaults or Scenario())
 
 
 def _first_line(error):

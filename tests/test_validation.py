@@ -116,3 +116,19 @@ def test_valid_bundled_scenarios_pass():
         scenario = load_scenario(cli.resolve_scenario(name))
         assert build_diagram(scenario).initial_margin > 0
         assert np.isfinite(scenario.initial_configuration()).all()
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n"])
+def test_an_empty_scenario_file_keeps_every_default(tmp_path, text):
+    path = tmp_path / "empty.yaml"
+    path.write_text(text)
+    assert load_scenario(path) == Scenario()
+
+
+def test_a_scenario_file_overrides_another(tmp_path):
+    base, change = tmp_path / "base.yaml", tmp_path / "change.yaml"
+    base.write_text("initial_heading_deg: 180\ncontroller: {stability_weight: 0.01}\n")
+    change.write_text("controller: {enforce_stc: false}\n")
+    combined = load_scenario(change, defaults=load_scenario(base))
+    assert combined.initial_heading_deg == 180
+    assert combined.controller.stability_weight == 0.01 and not combined.controller.enforce_stc
