@@ -107,9 +107,13 @@ def _simulate(args):
 
 
 def _compare(args):
-    scenarios = {Path(name).stem: load_scenario(resolve_scenario(name)) for name in (args.first, args.second)}
-    if len(scenarios) < 2:
+    names = (args.first, args.second)
+    labels = [Path(name).stem for name in names]
+    if labels[0] == labels[1]:
+        labels = list(names)
+    if labels[0] == labels[1]:
         raise ValueError("compare needs two different scenarios")
+    scenarios = {label: load_scenario(resolve_scenario(name)) for label, name in zip(labels, names)}
     (label_a, a), (label_b, b) = scenarios.items()
     if (a.model_url, a.robot) != (b.model_url, b.robot):
         raise ValueError(f"'{label_a}' and '{label_b}' describe different robots "
