@@ -6,6 +6,7 @@ import re
 
 import matplotlib
 import matplotlib.image
+import numpy as np
 import pytest
 
 from stc_drake import cli, plotting
@@ -117,3 +118,9 @@ def test_progress_is_reported_only_for_long_runs():
     assert len(lines) == 2  # at 10.5 s and 16 s of wall time, not before
     assert "3.00 of 10.00 s (30 %)" in lines[0]
     assert "5.00 of 10.00 s (50 %)" in lines[1]
+
+
+def test_snapshots_place_trunk_points_by_the_heading():
+    """A point 1 m ahead of a trunk at (1, 2) facing +y is at (1, 3) in the world."""
+    points = plotting._trunk_to_world(np.array([1.0, 2.0, np.pi / 2]), np.array([[1.0, 0.0], [0.0, 1.0]]))
+    np.testing.assert_allclose(points, [[1.0, 3.0], [0.0, 2.0]], atol=1e-15)
