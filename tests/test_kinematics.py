@@ -110,3 +110,13 @@ def test_a_non_finite_wheel_rate_is_rejected_by_name():
     base.get_wheel_velocities_input_port().FixValue(context, [np.nan, 1.0])
     with pytest.raises(ValueError, match="base: input 'wheel_velocities' is not finite"):
         base.get_pose_output_port().Eval(context)
+
+
+def test_set_pose_moves_the_base_in_its_context():
+    base = NonholonomicBase(GEOMETRY, (0, 0, 0), period=0.02)
+    context = base.CreateDefaultContext()
+    base.get_wheel_velocities_input_port().FixValue(context, [0.0, 0.0])
+    base.set_pose(context, (1.0, -2.0, 0.5), wheel_angles=(0.1, 0.2))
+    np.testing.assert_array_equal(base.get_pose_output_port().Eval(context), [1.0, -2.0, 0.5])
+    np.testing.assert_array_equal(base.get_wheel_angles_output_port().Eval(context), [0.1, 0.2])
+    assert np.all(base.get_pose_output_port().Eval(base.CreateDefaultContext()) == 0)  # others untouched

@@ -143,3 +143,19 @@ def test_plant_velocity_map_is_the_papers_K_in_the_plants_order(robot, q):
     np.testing.assert_array_equal(K_plant[wheel_rows], np.eye(2, 5))
     other = np.setdiff1d(np.arange(K_plant.shape[0]), np.concatenate([robot.configuration_rows, wheel_rows]))
     np.testing.assert_array_equal(K_plant[other], 0.0)
+
+
+def test_support_wrench_port_is_force_then_moment_in_the_trunk_frame(robot):
+    """At rest with heading θ: f = (0, 0, mg) and τ = c_T × f, whatever θ is."""
+    monitor = ZmpMonitor(robot)
+    context = monitor.CreateDefaultContext()
+    q = np.array(CONFIGURATIONS[2])
+    monitor.get_configuration_input_port().FixValue(context, q)
+    monitor.get_velocity_input_port().FixValue(context, np.zeros(5))
+    monitor.get_acceleration_input_port().FixValue(context, np.zeros(5))
+    wrench = monitor.get_support_wrench_output_port().Eval(context)
+    plant_context = plant_context_at(robot, q, np.zeros(5))
+    weight = robot.plant.CalcTotalMass(plant_context) * GRAVITY
+    com_T = trunk_frame_point(robot, q, robot.plant.CalcCenterOfMassPositionInWorld(plant_context))
+    np.testing.assert_allclose(wrench[:3], [0, 0, weight], atol=1e-9)
+    np.testing.assert_allclose(wrench[3:], np.cross(com_T, [0, 0, weight]), atol=1e-9)
