@@ -119,4 +119,6 @@ def test_set_pose_moves_the_base_in_its_context():
     base.set_pose(context, (1.0, -2.0, 0.5), wheel_angles=(0.1, 0.2))
     np.testing.assert_array_equal(base.get_pose_output_port().Eval(context), [1.0, -2.0, 0.5])
     np.testing.assert_array_equal(base.get_wheel_angles_output_port().Eval(context), [0.1, 0.2])
-    assert np.all(base.get_pose_output_port().Eval(base.CreateDefaultContext()) == 0)  # others untouched
+    other = base.CreateDefaultContext()
+    base.get_wheel_velocities_input_port().FixValue(other, [0.0, 0.0])
+    assert np.all(base.get_pose_output_port().Eval(other) == 0)  # another context is untouched
