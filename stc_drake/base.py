@@ -31,7 +31,7 @@ class NonholonomicBase(HeldRateIntegrator):
             "wheel_angles", BASE_POSE_SIZE, WHEEL_COUNT)
         self._velocity_output = self.DeclareVectorOutputPort(
             "velocity", BASE_POSE_SIZE, self._calc_velocity,
-            prerequisites_of_calc={*self._value_ticket, self._rate_input.ticket()})
+            prerequisites_of_calc={self._current_value_cache.ticket(), self._rate_input.ticket()})
 
     def advance(self, value, rate, duration):
         pose = advance_base_pose(value[:BASE_POSE_SIZE], rate, duration, self.geometry)

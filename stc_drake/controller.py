@@ -38,6 +38,7 @@ from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import LeafSystem
 
 from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.ports import eval_finite_inputs
 from stc_drake.stability import variance_matrix
 
 
@@ -138,6 +139,10 @@ class StcQpController(LeafSystem):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
     last step (rad/s²), `predicted_stability_twists` ū (N·m) and `status`
     (a ControllerStatus).
+
+    `program` is the QP as built once; every period overwrites all its
+    coefficients before solving, so between updates it shows the last period's
+    problem (for inspection only; nothing carries over from it).
     """
 
     def __init__(self, robot, config, duration):
@@ -270,11 +275,8 @@ class StcQpController(LeafSystem):
         return lower, upper
 
     def _update(self, context, discrete_state):
-        q = self._configuration_input.Eval(context)
-        desired_position = self._position_input.Eval(context)
-        desired_velocity = self._velocity_input.Eval(context)
-        if not np.isfinite(q.sum() + desired_position.sum() + desired_velocity.sum()):
-            self._reject_non_finite_input(context)
+        q, desired_position, desired_velocity = eval_finite_inputs(
+            self, context, (self._configuration_input, self._position_input, self._velocity_input))
         previous = context.get_discrete_state(self._command_state).get_value()
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
 
@@ -325,12 +327,6 @@ class StcQpController(LeafSystem):
         """The command one period closer to rest, within the scaled acceleration limits."""
         return np.where(previous > 0, np.maximum(previous + self._step_lower, 0.0),
                         np.minimum(previous + self._step_upper, 0.0))
-
-    def _reject_non_finite_input(self, context):
-        for port in (self._configuration_input, self._position_input, self._velocity_input):
-            value = port.Eval(context)
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {value}")
 
     def _validate(self):
         config, nv = self.config, self.robot.reduced_velocity_count

@@ -10,12 +10,17 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from stc_drake.ports import eval_finite_inputs
+
 
 class HeldRateIntegrator(LeafSystem):
     """Integrates an input rate that is constant between periodic samples.
 
     State: the integrated value at the last sample and that sample's time (s).
-    Subclasses say how a value advances at a constant rate (`advance`).
+    The rate must change only at sample instants, after the sample (as a
+    controller's state output at the same period does): the outputs apply the
+    current rate to the whole time since the last sample. Subclasses say how a
+    value advances at a constant rate (`advance`).
     """
 
     def __init__(self, rate_name, rate_size, initial_value, period):
@@ -34,7 +39,6 @@ class HeldRateIntegrator(LeafSystem):
                 calc=lambda context, value: value.set_value(self._calc_current_value(context))),
             {self.input_port_ticket(self._rate_input.get_index()), self.all_state_ticket(),
              self.time_ticket()})
-        self._value_ticket = [self._current_value_cache.ticket()]
 
     def advance(self, value, rate, duration):
         """The value after `duration` seconds at the constant `rate`."""
@@ -54,16 +58,14 @@ class HeldRateIntegrator(LeafSystem):
     def _calc_current_value(self, context):
         value = context.get_discrete_state(self._value_state).get_value()
         elapsed = context.get_time() - context.get_discrete_state(self._sample_time_state)[0]
-        rate = self._rate_input.Eval(context)
-        if not np.isfinite(rate.sum()):
-            raise ValueError(f"{self.get_name()}: input '{self._rate_input.get_name()}' is not finite: {rate}")
+        (rate,) = eval_finite_inputs(self, context, (self._rate_input,))
         return self.advance(value, rate, elapsed)
 
     def _declare_slice_output(self, name, start, size):
         def calc(context, output):
             output.SetFromVector(self.current_value(context)[start:start + size])
         return self.DeclareVectorOutputPort(
-            name, size, calc, prerequisites_of_calc=set(self._value_ticket))
+            name, size, calc, prerequisites_of_calc={self._current_value_cache.ticket()})
 
     def _start(self, context, discrete_state):
         discrete_state.get_mutable_vector(self._sample_time_state).SetAtIndex(0, context.get_time())

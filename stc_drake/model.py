@@ -10,12 +10,17 @@ PACKAGE_NAME = "stc_drake"
 REFERENCE_ROBOT_URL = f"package://{PACKAGE_NAME}/stc_robot.urdf"
 
 
-def models_directory():
-    """The folder holding `package.xml` and the robot files."""
-    spec = importlib.util.find_spec("stc_drake.models")
+def package_data_directory(subpackage, source_folder):
+    """Where the installed `stc_drake.<subpackage>` data lives, else `source_folder` of a checkout."""
+    spec = importlib.util.find_spec(f"stc_drake.{subpackage}")
     if spec is not None and spec.submodule_search_locations:
         return Path(list(spec.submodule_search_locations)[0])
-    return Path(__file__).resolve().parent.parent / "models"  # a source checkout
+    return Path(__file__).resolve().parent.parent / source_folder
+
+
+def models_directory():
+    """The folder holding `package.xml` and the robot files."""
+    return package_data_directory("models", "models")
 
 
 def register_package(parser):

@@ -12,6 +12,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from stc_drake.ports import eval_finite_inputs
 from stc_drake.stability import stability_twists, zero_moment_point
 
 
@@ -111,8 +112,8 @@ class ZmpMonitor(LeafSystem):
     def evaluate(self, plant_context, q, qdot_v, qddot_v):
         """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch."""
         robot = self.robot
-        robot.set_state(plant_context, q, qdot_v)
-        vdot = robot.velocity_map(q) @ qddot_v + robot.velocity_map_bias(q, qdot_v)
+        K = robot.set_state(plant_context, q, qdot_v)
+        vdot = K @ qddot_v + robot.velocity_map_bias(q, qdot_v)
         plant = robot.plant
         # Inverse dynamics leaves gravity out: τ = M v̇ + C v − τ_g.
         generalized_forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
@@ -125,12 +126,8 @@ class ZmpMonitor(LeafSystem):
             zmp=zmp, margin=robot.polygon.margin(zmp))
 
     def _calc_reading(self, context, value):
-        ports = (self._configuration_input, self._velocity_input, self._acceleration_input)
-        inputs = [port.Eval(context) for port in ports]
-        if not np.isfinite(sum(vector.sum() for vector in inputs)):
-            for port, vector in zip(ports, inputs):
-                if not np.all(np.isfinite(vector)):
-                    raise ValueError(f"{self.get_name()}: input '{port.get_name()}' is not finite: {vector}")
+        inputs = eval_finite_inputs(
+            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input))
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
         value.set_value(self.evaluate(plant_context, *inputs))
 

@@ -126,10 +126,10 @@ def _zmp_path_panel(ax, robot, runs):
     ax.legend(loc="best", fontsize="small")
 
 
-def _trunk_to_world(q, points_xy):
+def _trunk_to_world(robot, q, points_xy):
     """Ground-plane points from the trunk frame to the world (m)."""
-    c, s = np.cos(q[2]), np.sin(q[2])
-    return points_xy @ np.array([[c, s], [-s, c]]) + q[:2]
+    X_WT = robot.trunk_pose(q)
+    return points_xy @ X_WT.rotation().matrix()[:2, :2].T + X_WT.translation()[:2]
 
 
 def _snapshot_panel(ax, result, robot):
@@ -143,8 +143,8 @@ def _snapshot_panel(ax, result, robot):
     shades = plt.cm.viridis(np.linspace(0.0, 0.85, indices.size))
     for k, shade in zip(indices, shades):
         q = result.q[k]
-        ax.fill(*_trunk_to_world(q, TRUNK_FOOTPRINT).T, color=shade, alpha=0.15)
-        ax.plot(*_closed(_trunk_to_world(q, robot.polygon.vertices[:, :2])).T, color=shade, lw=1.0)
+        ax.fill(*_trunk_to_world(robot, q, TRUNK_FOOTPRINT).T, color=shade, alpha=0.15)
+        ax.plot(*_closed(_trunk_to_world(robot, q, robot.polygon.vertices[:, :2])).T, color=shade, lw=1.0)
         heading = q[:2] + 0.15 * np.array([np.cos(q[2]), np.sin(q[2])])
         ax.annotate("", heading, q[:2], arrowprops=dict(arrowstyle="->", color=shade))
         plant.SetPositions(context, robot.plant_positions(q))

@@ -13,7 +13,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from stc_drake.controller import ControllerConfig
-from stc_drake.model import REFERENCE_ROBOT_URL
+from stc_drake.model import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
 from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
@@ -78,9 +78,4 @@ def _first_line(error):
 
 def bundled_scenarios_directory():
     """The folder of the scenario files shipped with stc_drake (the paper's runs)."""
-    import importlib.util
-
-    spec = importlib.util.find_spec("stc_drake.scenarios")
-    if spec is not None and spec.submodule_search_locations:
-        return Path(list(spec.submodule_search_locations)[0])
-    return Path(__file__).resolve().parent.parent / "diagrams"
+    return package_data_directory("scenarios", "diagrams")
