@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.base import NonholonomicBase
+from stc_drake.integrators import JointIntegrator
 from stc_drake.kinematics import (
     DifferentialDriveGeometry,
     advance_base_pose,
@@ -122,3 +123,32 @@ def test_set_pose_moves_the_base_in_its_context():
     other = base.CreateDefaultContext()
     base.get_wheel_velocities_input_port().FixValue(other, [0.0, 0.0])
     assert np.all(base.get_pose_output_port().Eval(other) == 0)  # another context is untouched
+
+
+def test_joint_integrator_is_exact_for_a_command_held_between_samples():
+    """Rate 1.5 rad/s until t = 0.4 s, then −2 rad/s: the position is the integral, at any time."""
+    arm = JointIntegrator([0.3], period=0.02)
+    context = arm.CreateDefaultContext()
+    simulator = Simulator(arm, context)
+    arm.get_velocity_input_port().FixValue(context, [1.5])
+    # Change the rate just after the sample at 0.4 s, as the controller's command does;
+    # a change before it would count from the previous sample at 0.38 s.
+    simulator.AdvanceTo(0.4 + 1e-9)
+    arm.get_velocity_input_port().FixValue(context, [-2.0])
+    for t in (0.41, 0.437, 1.0):
+        simulator.AdvanceTo(t)
+        expected = 0.3 + 1.5 * 0.4 - 2.0 * (t - 0.4)
+        assert arm.get_position_output_port().Eval(context)[0] == pytest.approx(expected, abs=1e-12)
+
+
+def test_finite_input_check_names_the_port_and_ignores_mere_overflow():
+    from stc_drake.ports import eval_finite_inputs
+    arm = JointIntegrator([0.0, 0.0], period=0.02)
+    arm.set_name("arm")
+    context = arm.CreateDefaultContext()
+    port = arm.get_velocity_input_port()
+    port.FixValue(context, [1e308, 1e308])  # finite, though their sum overflows
+    np.testing.assert_array_equal(eval_finite_inputs(arm, context, (port,))[0], [1e308, 1e308])
+    port.FixValue(context, [1.0, np.inf])
+    with pytest.raises(ValueError, match="arm: input 'velocity' is not finite"):
+        eval_finite_inputs(arm, context, (port,))

@@ -120,7 +120,8 @@ def test_progress_is_reported_only_for_long_runs():
     assert "5.00 of 10.00 s (50 %)" in lines[1]
 
 
-def test_snapshots_place_trunk_points_by_the_heading():
+def test_snapshots_place_trunk_points_by_the_heading(robot):
     """A point 1 m ahead of a trunk at (1, 2) facing +y is at (1, 3) in the world."""
-    points = plotting._trunk_to_world(np.array([1.0, 2.0, np.pi / 2]), np.array([[1.0, 0.0], [0.0, 1.0]]))
+    q = np.array([1.0, 2.0, np.pi / 2, 0.0, 0.0, 0.0])
+    points = plotting._trunk_to_world(robot, q, np.array([[1.0, 0.0], [0.0, 1.0]]))
     np.testing.assert_allclose(points, [[1.0, 3.0], [0.0, 2.0]], atol=1e-15)
