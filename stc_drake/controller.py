@@ -1,31 +1,33 @@
-"""The STC-QP planner of the paper (eqs. 10–16) as a discrete Drake system.
+"""The STC-QP planner of the paper (eqs. 10–16), made viable, as a discrete Drake system.
 
-Every control period Δt it solves, for the reduced velocity q̇_v and the
-stability twists ū of the support polygon's edges,
+Every control period Δt it solves, for the reduced velocity v = q̇_v,
 
-    minimise    q̇_vᵀ M_v q̇_v + λ(t) ūᵀ A ū                     (eq. 14)
-    subject to  J_v q̇_v = ẋ_d + k_p (x_d − x)                     (eq. 15, task)
-                ū = A_T q̇_v + B_T                                (eq. 15, twists)
-                joint position, velocity, acceleration limits    (eqs. 10–11, the
-                                     position bound tightened by the braking distance)
-                ū ≤ 0                              (eq. 16, when STC is on)
+    minimise    vᵀ M_v v + λ(t) ū_restᵀ Â ū_rest                (eq. 14)
+    subject to  J_v v = ẋ_d + k_p (x_d − x)                       (eq. 15, task)
+                joint velocity and acceleration limits           (eqs. 10–11)
+                ū_i + δ f_z ≤ 0 over this period                  (eq. 16, backed off by δ)
+                the brake after v keeps the ZMP δ inside, and its rest
+                configuration keeps the centre of mass s inside   (`viability`)
 
-with M_v = Kᵀ M K the inertia seen by q̇_v, A of eq. 13, λ(t) = λ0 sin(πt/T)
-and the twists linearised in q̇_v through q̈_v ≈ (q̇_v − q̇_v,prev)/Δt.
+with M_v = Kᵀ M K the inertia seen by q̇_v, the twists linearised in v through
+q̈_v ≈ (v − v_prev)/Δt, and the brake that certifies v the geometric one of
+`viability`: every rate decays with the time constant T_b (s), which also
+bounds |v| by α q̈_max T_b and each arm joint's travel v·T_b by the distance to
+its position limit. The variance term is taken at the brake's rest
+configuration, Â = (3/n)² A of eq. 13 so that λ weighs 9 × the variance for
+any number of edges n, with λ(t) = λ0 sin(πt/T) while the path asks the end
+effector to move and 0 while it asks it to stay ("if the robot is static, λ
+will be zero").
 
-The program handed to OSQP has ū eliminated through its defining equality:
-
-    minimise    q̇_vᵀ (M_v + λ A_Tᵀ A A_T) q̇_v + 2λ B_Tᵀ A A_T q̇_v
-    subject to  the task, the joint limits, and A_T q̇_v ≤ −B_T (STC),
-
-the same problem with half the solve time; ū = A_T q̇_v + B_T afterwards.
-
-When no command meets the task within the hard constraints (joint limits and,
-with STC, ū ≤ 0), a second program drops the task equality and minimises
-‖J_v q̇_v − ẋ_task‖² + ε (the cost above) instead: the task gives way, the hard
-constraints do not. Every solution is checked against the hard constraints
-before it is used; if neither program yields one, the robot decelerates within
-the acceleration limits.
+The program handed to OSQP has ū eliminated; ū = A_T v + B_T afterwards. When
+no command meets the task within the hard constraints, a second program drops
+the task equality and follows it in least squares (TASK_RELAXED); when no
+command keeps the brake certified either, a third brakes towards rest as fast
+as the limits allow with the ZMP δ inside (SAFE_STOP); if even that cannot be,
+a fourth brakes with the smallest largest twist (LEAST_TIPPING_STOP). Every
+solution is checked against its constraints before it is used; an OSQP solve
+that stops at its iteration limit is used if it meets them, and otherwise the
+same program goes to Clarabel.
 """
 
 import enum
@@ -33,41 +35,59 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.multibody.tree import MultibodyForces
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.math import RotationMatrix
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
 from pydrake.systems.framework import LeafSystem
 
 from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.ports import eval_finite_inputs
-from stc_drake.stability import variance_matrix
+from stc_drake.stability import normalised_variance_matrix
+from stc_drake.viability import (
+    Linearisation,
+    ViabilitySettings,
+    margin_twist_matrix,
+    rest_twists,
+    stability_rows,
+)
 
 
 class ControllerStatus(enum.IntEnum):
     """What the controller did in a control period."""
 
-    OK = 0  # the QP solved: the command tracks the path within every limit
-    TASK_RELAXED = 1  # the path could not be tracked within the limits (and ū ≤ 0): the
-    # command follows it as closely as they allow
-    SAFE_STOP = 2  # no command satisfies the limits and ū ≤ 0, or the solver failed: the
-    # command decelerates towards rest within the acceleration limits
+    OK = 0  # the QP solved: the command tracks the path within every limit, and can stop safely
+    TASK_RELAXED = 1  # the path could not be tracked within the hard constraints: the command
+    # follows it as closely as they allow, and can still stop safely
+    SAFE_STOP = 2  # no command keeps a safe stop in reach: the command brakes towards rest as
+    # fast as the acceleration limits allow with the ZMP at least δ inside
+    LEAST_TIPPING_STOP = 3  # not even that: the command brakes with the smallest largest twist
 
 
 @dataclass
 class ControllerConfig:
-    """Parameters of the STC-QP controller.
+    """Parameters of the STC-QP controller (SI units).
 
-    period: control period Δt (s). stability_weight: λ0 of λ(t) = λ0 sin(πt/T)
-    (the weight of the twists' variance against the kinetic energy).
-    enforce_stc: impose ū ≤ 0. acceleration_scale: α_i in (0, 1] per entry of
-    q̇_v (eq. 11), the wheels first; empty means 1 for all. position_gain: k_p (1/s) on the end-effector position error;
-    0 gives the paper's open-loop form.
+    period: control period Δt (s). stability_weight: λ0 of λ(t) = λ0 sin(πt/T),
+    the weight of 9 × the variance of the twists against the kinetic energy.
+    enforce_stc: impose the stability conditions (the ZMP inside, a safe stop
+    in reach). acceleration_scale: α_i in (0, 1] per entry of q̇_v (eq. 11), the
+    wheels first; empty means 1 for all. position_gain: k_p (1/s) on the
+    end-effector position error; 0 gives the paper's open-loop form.
+    zmp_margin: δ (m), how far inside every edge the ZMP keeps.
+    static_margin: s (m) ≥ δ, how far inside every edge the centre of mass
+    keeps at rest. braking_time: T_b (s) of the brake that certifies each
+    command; 0 takes the longest any joint needs to stop from its velocity
+    limit, so that the brake never limits a speed the joints allow.
     """
 
     period: float = 0.02
-    stability_weight: float = 0.005
+    stability_weight: float = 0.05
     enforce_stc: bool = True
     acceleration_scale: list[float] = field(default_factory=list)
     position_gain: float = 5.0
+    zmp_margin: float = 0.002
+    static_margin: float = 0.01
+    braking_time: float = 0.0
 
 
 OSQP_OPTIONS = {
@@ -79,20 +99,9 @@ OSQP_OPTIONS = {
 }
 CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
-
-
-def braking_speed(distance, deceleration, dt):
-    """The largest speed v (rad/s) with v·Δt + v²/(2a) ≤ distance: moving at v for one
-    period and then braking at a (rad/s²) per period stops within `distance` (rad).
-
-    The bound holds again after each braking step, so it never leaves the joint
-    without a feasible command; beyond the limit (distance < 0) it asks to move
-    back within one period.
-    """
-    distance = np.asarray(distance, dtype=float)
-    inside = np.maximum(distance, 0.0)
-    stopping = deceleration * (np.sqrt(dt * dt + 2.0 * inside / deceleration) - dt)
-    return np.where(distance >= 0.0, stopping, distance / dt)
+TIPPING_EFFORT_WEIGHT = 1e-3  # N·m/(kg·m²): the kinetic energy's weight in the least-tipping stop
+ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
+PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
 
 
 def _osqp_options(values):
@@ -102,32 +111,53 @@ def _osqp_options(values):
     return options
 
 
-class _HardConstrainedProgram:
-    """A QP over q̇_v with the hard constraints: the joint box and, with STC, ū ≤ 0.
+class _Program:
+    """A QP over x = (v, extra…), built once, with its numbers changed in place.
 
-    Built once; its cost (and task, if it has one) are updated in place.
+    Its constraints are a box on x, optionally the task J v = b and rows
+    G x ≤ h. The numbers last set are kept, so that a solution can be checked.
     """
 
-    def __init__(self, nv, ne, enforce_stc, velocity_limits, with_task):
+    def __init__(self, nv, rows, with_task, extra=0):
         self.program = MathematicalProgram()
-        qdot = self.program.NewContinuousVariables(nv, "qdot_v")
-        self.cost = self.program.AddQuadraticCost(np.eye(nv), np.zeros(nv), qdot, is_convex=True)
+        size = nv + extra
+        self.x = self.program.NewContinuousVariables(size, "x")
+        self.cost = self.program.AddQuadraticCost(np.eye(size), np.zeros(size), self.x, is_convex=True)
         self.task = None
         if with_task:
-            self.task = self.program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), qdot)
-        # Eqs. 10–11 bound each entry of q̇_v three times (velocity, acceleration,
-        # position); one box holding their intersection is the same feasible set.
-        self.box = self.program.AddBoundingBoxConstraint(*velocity_limits, qdot)
-        self.stc = None
-        if enforce_stc:  # ū = A_T q̇_v + B_T ≤ 0
-            self.stc = self.program.AddLinearConstraint(
-                np.zeros((ne, nv)), np.full(ne, -np.inf), np.zeros(ne), qdot)
-        self._no_lower_bound = np.full(ne, -np.inf)
+            self.task = self.program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self.x[:nv])
+        self.box = self.program.AddBoundingBoxConstraint(np.full(size, -np.inf), np.full(size, np.inf), self.x)
+        self.rows = None
+        if rows:
+            self.rows = self.program.AddLinearConstraint(
+                np.zeros((rows, size)), np.full(rows, -np.inf), np.zeros(rows), self.x)
+            self._no_lower_bound = np.full(rows, -np.inf)
+        self._numbers = {}
 
-    def set_hard_constraints(self, lower, upper, A_T, B_T):
+    def set(self, hessian, gradient, lower, upper, rows=None, task=None):
+        self.cost.evaluator().UpdateCoefficients(hessian, gradient, 0.0, True)
         self.box.evaluator().set_bounds(lower, upper)
-        if self.stc is not None:
-            self.stc.evaluator().UpdateCoefficients(A_T, self._no_lower_bound, -B_T)
+        if self.rows is not None:
+            self.rows.evaluator().UpdateCoefficients(rows[0], self._no_lower_bound, rows[1])
+        if self.task is not None:
+            self.task.evaluator().UpdateCoefficients(*task)
+        self._numbers = {"box": (lower, upper), "rows": rows, "task": task}
+
+    def onto_box(self, x):
+        """x with the solver's last digits inside its box: the limits hold exactly."""
+        return np.clip(x, *self._numbers["box"])
+
+    def meets(self, x, tolerance=CONSTRAINT_TOLERANCE):
+        """Whether x meets every constraint last set, within `tolerance` (False for NaN)."""
+        lower, upper = self._numbers["box"]
+        ok = bool(np.all(x >= lower - tolerance) and np.all(x <= upper + tolerance))
+        if ok and self.rows is not None:
+            G, h = self._numbers["rows"]
+            ok = bool(np.all(G @ x <= h + tolerance))
+        if ok and self.task is not None:
+            J, b = self._numbers["task"]
+            ok = bool(np.all(np.abs(J @ x[:J.shape[1]] - b) <= tolerance))
+        return ok
 
 
 class StcQpController(LeafSystem):
@@ -137,10 +167,11 @@ class StcQpController(LeafSystem):
     `end_effector_desired_position` (m) and `end_effector_desired_velocity`
     (m/s), world frame. Outputs, all from state (no direct feedthrough):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
-    last step (rad/s²), `predicted_stability_twists` ū (N·m) and `status`
-    (a ControllerStatus).
+    last step (rad/s²), `predicted_stability_twists` ū (N·m), `status` (a
+    ControllerStatus) and `periods_by_status`: how many periods so far ended
+    in each status, in the order of ControllerStatus.
 
-    `program` is the QP as built once; every period overwrites all its
+    `program` is the main QP as built once; every period overwrites all its
     coefficients before solving, so between updates it shows the last period's
     problem (for inspection only; nothing carries over from it).
     """
@@ -150,7 +181,6 @@ class StcQpController(LeafSystem):
         self.robot = robot
         self.config = config
         self.duration = float(duration)
-        self._validate()
         nv = robot.reduced_velocity_count
         ne = robot.polygon.vertex_count
         self._dt = float(config.period)
@@ -158,13 +188,17 @@ class StcQpController(LeafSystem):
         self._velocity_limits = robot.velocity_limits()
         self._acceleration_limits = robot.acceleration_limits()
         self._position_limits = robot.arm_position_limits()
-        self._variance = variance_matrix(ne)
+        self._validate()
+        self._variance = normalised_variance_matrix(ne)
         acc_lower, acc_upper = self._acceleration_limits
-        # Largest change of q̇_v in one period (eq. 11), and the arm's braking rates.
+        # Largest change of q̇_v in one period (eq. 11).
         self._step_lower = self._dt * self._alpha * acc_lower
         self._step_upper = self._dt * self._alpha * acc_upper
-        self._arm_braking = np.concatenate([  # towards the upper, then the lower limit
-            -self._step_lower[WHEEL_COUNT:] / self._dt, self._step_upper[WHEEL_COUNT:] / self._dt])
+        self.braking_time = self._braking_time()
+        self._viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin)
+        # The brake decelerates by |v|/T_b: within the limits while |v| ≤ α q̈_max T_b.
+        self._brake_speed_lower = self._alpha * acc_upper * -self.braking_time
+        self._brake_speed_upper = self._alpha * -acc_lower * self.braking_time
 
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._position_input = self.DeclareVectorInputPort("end_effector_desired_position", 3)
@@ -174,16 +208,19 @@ class StcQpController(LeafSystem):
         self._acceleration_state = self.DeclareDiscreteState(nv)
         self._twist_state = self.DeclareDiscreteState(ne)
         self._status_state = self.DeclareDiscreteState(1)
+        self._status_count_state = self.DeclareDiscreteState(len(ControllerStatus))
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
         self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
         self._twist_output = self.DeclareStateOutputPort("predicted_stability_twists", self._twist_state)
         self._status_output = self.DeclareStateOutputPort("status", self._status_state)
+        self._status_count_output = self.DeclareStateOutputPort("periods_by_status", self._status_count_state)
 
         plant = robot.plant
         self._plant_context_cache = robot.declare_plant_context_cache(self)
         self._no_forces = MultibodyForces(plant)
-        self._build_program(nv, ne)
+        self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
+        self._build_programs(nv, ne)
 
     # Ports.
 
@@ -208,125 +245,215 @@ class StcQpController(LeafSystem):
     def get_status_output_port(self):
         return self._status_output
 
+    def get_periods_by_status_output_port(self):
+        return self._status_count_output
+
     def set_previous_command(self, context, command):
         """Sets the command of the last period (rad/s), from which the next one starts."""
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
-    def stability_weight(self, t):
-        """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside."""
+    def stability_weight(self, t, desired_velocity=None):
+        """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` is zero."""
         if not 0.0 <= t <= self.duration:
+            return 0.0
+        if desired_velocity is not None and not np.any(desired_velocity):
             return 0.0
         return self.config.stability_weight * math.sin(math.pi * t / self.duration)
 
-    # The program: built once, its numbers changed every period.
+    # The programs: built once, their numbers changed every period.
 
-    def _build_program(self, nv, ne):
-        self._main = _HardConstrainedProgram(nv, ne, self.config.enforce_stc, self._velocity_limits, True)
-        self._relaxed = _HardConstrainedProgram(nv, ne, self.config.enforce_stc, self._velocity_limits, False)
+    def _build_programs(self, nv, ne):
+        rows = 4 * ne if self.config.enforce_stc else 0
+        self._main = _Program(nv, rows, with_task=True)
+        self._relaxed = _Program(nv, rows, with_task=False)
+        self._stop = _Program(nv, ne if self.config.enforce_stc else 0, with_task=False)
+        self._tipping = _Program(nv, ne, with_task=False, extra=1) if self.config.enforce_stc else None
         self.program = self._main.program
         self._solver = OsqpSolver()
+        self._fallback_solver = ClarabelSolver()
         self._options = _osqp_options(OSQP_OPTIONS)
         # Polishing a solution with no active constraint makes this OSQP build print to
         # stdout whatever `verbose` says; without the task equality that can happen.
-        self._relaxed_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
+        self._unpolished_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
+        self._tipping_gradient = np.concatenate([np.zeros(nv), [1.0]])
+        self._free = np.array([[-np.inf], [np.inf]])
 
     def linearisation(self, plant_context, q, previous_command):
-        """The task and twist matrices of the QP at configuration q.
-
-        Returns a dict: M_v (nv × nv), J_v (3 × nv), x (end-effector position, m),
-        A_T (ne × nv) and B_T (ne) with ū = A_T q̇_v + B_T.
-        """
+        """The robot at configuration q after the previous command, as a Linearisation."""
         robot, plant, dt = self.robot, self.robot.plant, self._dt
         K = robot.set_state(plant_context, q, previous_command)
         MK = plant.CalcMassMatrix(plant_context) @ K
+        gravity = plant.CalcGravityGeneralizedForces(plant_context)
         # F^S = M v̇ + C(q, v) v − τ_g on the trunk's rows (paper eq. 5), with
-        # v̇ = K q̈_v + K̇ q̇_v and q̈_v = (q̇_v − q̇_v,prev)/Δt; C and K̇ at the previous command.
-        vdot_at_zero_command = robot.velocity_map_bias(q, previous_command) - K @ previous_command / dt
-        bias = (plant.CalcInverseDynamics(plant_context, vdot_at_zero_command, self._no_forces)
-                - plant.CalcGravityGeneralizedForces(plant_context))
-        twists = robot.polygon.twist_matrix @ robot.trunk_wrench_matrix(
-            q, np.column_stack([MK / dt, bias]))
-        return {
-            "M_v": K.T @ MK,
-            "J_v": robot.end_effector_jacobian(plant_context) @ K,
-            "x": robot.end_effector_position(plant_context),
-            "A_T": twists[:, :-1],
-            "B_T": twists[:, -1],
-        }
+        # v̇ = K q̈_v + K̇ q̇_v; C and K̇ at the previous command.
+        velocity_terms = plant.CalcInverseDynamics(
+            plant_context, robot.velocity_map_bias(q, previous_command), self._no_forces)
+        wrenches = robot.trunk_wrench_matrix(q, np.column_stack([MK, velocity_terms - gravity, -gravity]))
+        nv = robot.reduced_velocity_count
+        # The wrench at rest is m g (0, 0, 1, c_y, −c_x, 0) for the centre of mass c in the
+        # trunk frame, which only the arm joints move.
+        world = plant.world_frame()
+        com_jacobian = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, world, world)
+        com_rate = RotationMatrix.MakeZRotation(-q[2]).matrix() @ com_jacobian[:, self._arm_velocities]
+        weight = wrenches[2, nv + 1]
+        static_rate = np.zeros((6, nv))
+        static_rate[3, WHEEL_COUNT:] = weight * com_rate[1]
+        static_rate[4, WHEEL_COUNT:] = -weight * com_rate[0]
+        return Linearisation(
+            mass_matrix=K.T @ MK,
+            task_jacobian=robot.end_effector_jacobian(plant_context) @ K,
+            end_effector=robot.end_effector_position(plant_context),
+            inertia=wrenches[:, :nv],
+            bias=wrenches[:, nv],
+            static=wrenches[:, nv + 1],
+            static_rate=static_rate,
+            previous=np.array(previous_command, dtype=float),
+            period=dt,
+        )
+
+    def command_twists(self, linearisation):
+        """(A_T, B_T) with ū = A_T v + B_T over this period (N·m)."""
+        matrix, offset = linearisation.command_wrench()
+        twist_rows = self.robot.polygon.twist_matrix
+        return twist_rows @ matrix, twist_rows @ offset
 
     def joint_box(self, q, previous_command):
-        """Lower and upper q̇_v allowed by the joint limits (eqs. 10–11).
+        """Lower and upper q̇_v allowed by the joint limits (eqs. 10–11) and the brake.
 
         The intersection of the velocity limits, the acceleration limits
-        q̇_v,prev + Δt α q̈_l ≤ q̇_v ≤ q̇_v,prev + Δt α q̈_u, and for the arm the
-        position limits. The position bound is eq. 11's (q_u − q)/Δt tightened by
-        the braking distance: a joint only moves as fast as it can still stop
-        before its limit at the scaled acceleration limit, so that a limit is
-        never met at speed (where eq. 11 alone leaves no feasible command).
+        q̇_v,prev + Δt α q̈_l ≤ q̇_v ≤ q̇_v,prev + Δt α q̈_u, the speeds the brake can
+        take off within them (|q̇_v| ≤ α q̈_max T_b), and for the arm the
+        position limits: the brake moves a joint by q̇·T_b in all, so
+        (q_l − q)/T_b ≤ q̇ ≤ (q_u − q)/T_b. Eq. 11's (q_u − q)/Δt would let a
+        joint meet its limit at speed, where no command is left.
         """
-        lower = np.maximum(self._velocity_limits[0], previous_command + self._step_lower)
-        upper = np.minimum(self._velocity_limits[1], previous_command + self._step_upper)
+        lower = np.maximum.reduce([self._velocity_limits[0], previous_command + self._step_lower,
+                                   self._brake_speed_lower])
+        upper = np.minimum.reduce([self._velocity_limits[1], previous_command + self._step_upper,
+                                   self._brake_speed_upper])
         arm = q[BASE_POSE_SIZE:]
         pos_lower, pos_upper = self._position_limits
-        n = arm.size
-        speeds = braking_speed(np.concatenate([pos_upper - arm, arm - pos_lower]), self._arm_braking, self._dt)
-        upper[WHEEL_COUNT:] = np.minimum(upper[WHEEL_COUNT:], speeds[:n])
-        lower[WHEEL_COUNT:] = np.maximum(lower[WHEEL_COUNT:], -speeds[n:])
+        upper[WHEEL_COUNT:] = np.minimum(upper[WHEEL_COUNT:], (pos_upper - arm) / self.braking_time)
+        lower[WHEEL_COUNT:] = np.maximum(lower[WHEEL_COUNT:], (pos_lower - arm) / self.braking_time)
         return lower, upper
+
+    def braking_box(self, previous_command):
+        """The q̇_v a stop may command: within the velocity and acceleration limits, and no
+        joint faster than before or turned round."""
+        lower = np.maximum.reduce([self._velocity_limits[0], previous_command + self._step_lower,
+                                   np.minimum(previous_command, 0.0)])
+        upper = np.minimum.reduce([self._velocity_limits[1], previous_command + self._step_upper,
+                                   np.maximum(previous_command, 0.0)])
+        return lower, upper
+
+    def plan(self, linearisation, q, task_velocity, weight):
+        """The command (rad/s) and ControllerStatus for one period.
+
+        task_velocity: the end-effector velocity asked of J_v v (m/s, world).
+        weight: λ of this period.
+        """
+        lin, previous = linearisation, linearisation.previous
+        stc = self.config.enforce_stc
+        rows = stability_rows(lin, self.robot.polygon, self._viability) if stc else None
+        rest, rest_offset = rest_twists(lin, self.robot.polygon, self.braking_time)
+        weighted = weight * (rest.T @ self._variance)
+        hessian = 2.0 * (lin.mass_matrix + weighted @ rest)
+        gradient = 2.0 * (weighted @ rest_offset)
+        lower, upper = self.joint_box(q, previous)
+        if np.all(lower <= upper):  # else the limits alone leave no command
+            self._main.set(hessian, gradient, lower, upper, rows, (lin.task_jacobian, task_velocity))
+            command = self._solve(self._main, previous, self._options)
+            if command is not None:
+                return command, ControllerStatus.OK
+            J = lin.task_jacobian
+            self._relaxed.set(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian,
+                              -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient, lower, upper, rows)
+            command = self._solve(self._relaxed, previous, self._unpolished_options)
+            if command is not None:
+                return command, ControllerStatus.TASK_RELAXED
+        return self.stop(lin)
+
+    def stop(self, linearisation):
+        """The command (rad/s) and status of a stop from the previous command.
+
+        SAFE_STOP: the smallest kinetic energy within the braking box with the
+        ZMP δ inside over the period. LEAST_TIPPING_STOP when no braking
+        command keeps that: the one with the smallest largest twist (or, should
+        even the braking box be empty, each joint braked on its own).
+        """
+        lin, previous = linearisation, linearisation.previous
+        lower, upper = self.braking_box(previous)
+        if not np.all(lower <= upper):
+            return self._decelerate(previous), ControllerStatus.LEAST_TIPPING_STOP
+        now = None
+        if self.config.enforce_stc:
+            margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
+            matrix, offset = lin.command_wrench()
+            now = (margin_rows @ matrix, -margin_rows @ offset)
+        self._stop.set(2.0 * lin.mass_matrix, np.zeros(previous.size), lower, upper, now)
+        command = self._solve(self._stop, previous, self._unpolished_options)
+        if command is not None:
+            return command, ControllerStatus.SAFE_STOP
+        if self._tipping is None:
+            return self._decelerate(previous), ControllerStatus.SAFE_STOP
+        nv = previous.size
+        hessian = np.zeros((nv + 1, nv + 1))
+        hessian[:nv, :nv] = 2.0 * TIPPING_EFFORT_WEIGHT * lin.mass_matrix
+        tipping_rows = (np.hstack([now[0], -np.ones((now[0].shape[0], 1))]), now[1])
+        self._tipping.set(hessian, self._tipping_gradient, np.append(lower, -np.inf), np.append(upper, np.inf),
+                          tipping_rows)
+        solution = self._solve(self._tipping, np.append(previous, 0.0), self._unpolished_options)
+        command = solution[:nv] if solution is not None else self._decelerate(previous)
+        return command, ControllerStatus.LEAST_TIPPING_STOP
 
     def _update(self, context, discrete_state):
         q, desired_position, desired_velocity = eval_finite_inputs(
             self, context, (self._configuration_input, self._position_input, self._velocity_input))
         previous = context.get_discrete_state(self._command_state).get_value()
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
-
-        terms = self.linearisation(plant_context, q, previous)
-        A_T, B_T = terms["A_T"], terms["B_T"]
-        lower, upper = self.joint_box(q, previous)
-        command, status = None, ControllerStatus.SAFE_STOP
-        if np.all(lower <= upper):  # else the limits alone leave no command
-            weighted = self.stability_weight(context.get_time()) * (A_T.T @ self._variance)
-            hessian = 2.0 * (terms["M_v"] + weighted @ A_T)
-            gradient = 2.0 * (weighted @ B_T)
-            task_velocity = desired_velocity + self.config.position_gain * (desired_position - terms["x"])
-            main = self._main
-            main.cost.evaluator().UpdateCoefficients(hessian, gradient, 0.0, True)
-            main.task.evaluator().UpdateCoefficients(terms["J_v"], task_velocity)
-            command = self._solve(main, lower, upper, A_T, B_T, previous, self._options)
-            status = ControllerStatus.OK
-            if command is None:
-                J = terms["J_v"]
-                self._relaxed.cost.evaluator().UpdateCoefficients(
-                    2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian,
-                    -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient, 0.0, True)
-                command = self._solve(self._relaxed, lower, upper, A_T, B_T, previous, self._relaxed_options)
-                status = ControllerStatus.TASK_RELAXED
-        if command is None:
-            command, status = self._decelerate(previous), ControllerStatus.SAFE_STOP
+        lin = self.linearisation(plant_context, q, previous)
+        task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
+        weight = self.stability_weight(context.get_time(), desired_velocity)
+        command, status = self.plan(lin, q, task_velocity, weight)
+        A_T, B_T = self.command_twists(lin)
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(
             (command - previous) / self._dt)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(A_T @ command + B_T)
         discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(status))
+        counts = discrete_state.get_mutable_vector(self._status_count_state)
+        counts.SetAtIndex(int(status), counts.GetAtIndex(int(status)) + 1.0)
 
-    def _solve(self, qp, lower, upper, A_T, B_T, initial_guess, options):
-        """The solution of `qp` if it solved and meets the hard constraints, else None."""
-        qp.set_hard_constraints(lower, upper, A_T, B_T)
+    def _solve(self, qp, initial_guess, options):
+        """The solution of `qp` if a solver finds one that meets its constraints, else None.
+
+        OSQP first; its answer is used if it meets the constraints, even when it
+        stopped at its iteration limit. Unless OSQP proved the program
+        infeasible, Clarabel then solves the same program.
+        """
         result = self._solver.Solve(qp.program, initial_guess, options)
-        if not result.is_success():
+        outcome = result.get_solution_result()
+        if outcome in ACCEPTED_OSQP_OUTCOMES and qp.meets(result.get_x_val()):
+            return qp.onto_box(result.get_x_val())
+        if outcome in PROVEN_INFEASIBLE:
             return None
-        command = result.get_x_val()  # the program's only variables are q̇_v
-        if not np.isfinite(command.sum()):
-            return None
-        inside = np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
-        if qp.stc is not None:
-            inside = inside and np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
-        return command if inside else None
+        result = self._fallback_solver.Solve(qp.program)
+        if result.is_success() and qp.meets(result.get_x_val()):
+            return qp.onto_box(result.get_x_val())
+        return None
 
     def _decelerate(self, previous):
-        """The command one period closer to rest, within the scaled acceleration limits."""
+        """The command one period closer to rest, each joint braked on its own."""
         return np.where(previous > 0, np.maximum(previous + self._step_lower, 0.0),
                         np.minimum(previous + self._step_upper, 0.0))
+
+    def _braking_time(self):
+        """T_b (s): the configured one, or the longest any joint takes to stop from its velocity limit."""
+        if self.config.braking_time > 0:
+            return float(self.config.braking_time)
+        (v_lower, v_upper), (a_lower, a_upper) = self._velocity_limits, self._acceleration_limits
+        return float(np.max(np.maximum(v_upper / (self._alpha * -a_lower), -v_lower / (self._alpha * a_upper))))
 
     def _validate(self):
         config, nv = self.config, self.robot.reduced_velocity_count
@@ -343,5 +470,16 @@ class StcQpController(LeafSystem):
                              f"arm joint), got {len(config.acceleration_scale)}")
         if not np.all((alpha > 0) & (alpha <= 1)):
             raise ValueError(f"controller.acceleration_scale entries must lie in (0, 1], got {alpha.tolist()}")
+        if not (np.isfinite(config.zmp_margin) and config.zmp_margin >= 0):
+            raise ValueError(f"controller.zmp_margin must be finite and ≥ 0 (m), got {config.zmp_margin}")
+        if not (np.isfinite(config.static_margin) and config.static_margin >= config.zmp_margin):
+            raise ValueError(f"controller.static_margin must be finite and at least controller.zmp_margin "
+                             f"({config.zmp_margin} m), got {config.static_margin}")
+        if not (np.isfinite(config.braking_time) and config.braking_time >= 0):
+            raise ValueError(f"controller.braking_time must be finite and ≥ 0 (s; 0 picks it from the "
+                             f"joint limits), got {config.braking_time}")
+        if 0 < config.braking_time <= 2 * config.period:
+            raise ValueError(f"controller.braking_time must exceed two control periods "
+                             f"({2 * config.period} s), got {config.braking_time}")
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"the path duration must be positive and finite, got {self.duration}")

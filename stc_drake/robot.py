@@ -214,6 +214,15 @@ class RobotModel:
             plant_context, JacobianWrtVariable.kV, self.end_effector_frame,
             np.zeros(3), world, world)
 
+    def centre_of_mass_in_trunk(self, plant_context, q):
+        """The whole robot's centre of mass in the trunk frame (m), for a plant context at configuration q."""
+        return self.trunk_pose(q).inverse() @ self.plant.CalcCenterOfMassPositionInWorld(plant_context)
+
+    def static_margin(self, plant_context, q):
+        """How far inside the support polygon the centre of mass lies (m, positive inside): the
+        stability margin at rest, for a plant context at configuration q."""
+        return self.polygon.margin(self.centre_of_mass_in_trunk(plant_context, q)[:2])
+
     def trunk_pose(self, q):
         """World pose of the trunk frame for configuration q."""
         return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], self.trunk_height])

@@ -12,6 +12,8 @@ from stc_drake.controller import ControllerStatus
 from stc_drake.diagram import build_diagram
 from stc_drake.kinematics import WHEEL_COUNT
 
+ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
+
 
 @dataclass
 class SimulationResult:
@@ -23,7 +25,11 @@ class SimulationResult:
     (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
     the trunk frame (m); margin (m, positive inside); replan (0 or 1);
     ee, ee_desired: end-effector positions (m); status: the ControllerStatus of
-    the period up to t (0 ok, 1 task relaxed, 2 safe stop); wheel_angles (rad).
+    the period up to t (0 ok, 1 task relaxed, 2 safe stop, 3 least-tipping
+    stop); wheel_angles (rad); static_margin: how far the centre of mass lies
+    inside the support polygon (m, positive inside), the margin the robot would
+    have at rest in the configuration q. periods_by_status: how many control
+    periods ended in each ControllerStatus, counted by the controller.
     """
 
     t: np.ndarray
@@ -38,6 +44,8 @@ class SimulationResult:
     ee_desired: np.ndarray
     status: np.ndarray
     wheel_angles: np.ndarray
+    static_margin: np.ndarray
+    periods_by_status: np.ndarray
 
     def save(self, path):
         """Writes the arrays to an `.npz` file under their field names."""
@@ -61,9 +69,22 @@ class SimulationResult:
             "peak_wheel_speed": float(np.max(np.abs(self.qdot_v[:, :WHEEL_COUNT]))),
             "peak_arm_speeds": np.max(np.abs(self.qdot_v[:, WHEEL_COUNT:]), axis=0).tolist(),
             "final_heading_deg": float(np.degrees(self.q[-1, 2])),
-            "task_relaxed_periods": int(np.count_nonzero(self.status == ControllerStatus.TASK_RELAXED)),
-            "safe_stop_periods": int(np.count_nonzero(self.status == ControllerStatus.SAFE_STOP)),
+            "final_static_margin": float(self.static_margin[-1]),
+            "control_periods": int(np.sum(self.periods_by_status)),
+            **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
+               if status != ControllerStatus.OK},
         }
+
+    def excursions(self):
+        """Where the ZMP left the support polygon: (first time (s), time outside (s), depth (m)),
+        or None if it never did. The time outside counts the samples outside, each for
+        a log period."""
+        outside = self.margin < 0
+        if not np.any(outside):
+            return None
+        sample_period = float(np.median(np.diff(self.t))) if self.t.size > 1 else 0.0
+        return (float(self.t[outside][0]), np.count_nonzero(outside) * sample_period,
+                float(-np.min(self.margin)))
 
 
 class ProgressReport:
@@ -103,24 +124,47 @@ def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=N
     simulator.set_target_realtime_rate(realtime_rate)
     if progress is not None:
         simulator.set_monitor(progress)
-    simulator.AdvanceTo(scenario.path.duration)
+    run_to(simulator, diagram, scenario.path.duration)
     return collect_result(diagram, simulator.get_context())
+
+
+def run_to(simulator, diagram, end):
+    """Advances `simulator` to `end` (s) and logs a last sample there.
+
+    The loggers sample on the grid of the log period; when `end` falls off it
+    in floating point (10.2 s at 0.02 s), a forced publish adds the sample at
+    `end`, so that every result ends at t = end.
+    """
+    simulator.AdvanceTo(end)
+    context = simulator.get_context()
+    last = diagram.loggers["q"].FindLog(context).sample_times()
+    if last.size == 0 or last[-1] != end:
+        diagram.ForcedPublish(context)
 
 
 def collect_result(diagram, context):
     """The SimulationResult held by the loggers in a diagram's `context`."""
     logs = {name: logger.FindLog(context) for name, logger in diagram.loggers.items()}
     data = {name: log.data().T.copy() for name, log in logs.items()}
+    t = logs["q"].sample_times().copy()
+    # A forced last sample a hair after the grid's (an end just past a grid point) replaces it.
+    keep = np.append(np.diff(t) > ON_THE_SAME_INSTANT * max(1.0, abs(t[-1])), True)
+    t, data = t[keep], {name: values[keep] for name, values in data.items()}
     q = data["q"]
     robot = diagram.robot
     plant_context = robot.plant.CreateDefaultContext()
     ee = np.empty((q.shape[0], 3))
+    static_margin = np.empty(q.shape[0])
     for k, q_k in enumerate(q):
         robot.plant.SetPositions(plant_context, robot.plant_positions(q_k))
         ee[k] = robot.end_effector_position(plant_context)
+        static_margin[k] = robot.static_margin(plant_context, q_k)
+    controller = diagram.controller
+    periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
     return SimulationResult(
-        t=logs["q"].sample_times().copy(),
+        t=t,
         q=q, qdot_v=data["qdot_v"], u=data["u"], u_predicted=data["u_predicted"],
         zmp=data["zmp"], margin=data["margin"][:, 0], replan=data["replan"][:, 0],
         ee=ee, ee_desired=data["ee_desired"], status=data["status"][:, 0].astype(int),
-        wheel_angles=data["wheel_angles"])
+        wheel_angles=data["wheel_angles"], static_margin=static_margin,
+        periods_by_status=np.round(periods).astype(int))

@@ -110,9 +110,21 @@ def zero_moment_point(force, moment, plane_height):
     ])
 
 
+PAPER_VERTEX_COUNT = 3  # the paper's triangle, for which the normalised variance is its ūᵀAū
+
+
 def variance_matrix(edge_count):
-    """A of paper eq. 13: ūᵀ A ū = n · Σ (u_i − mean u)²."""
+    """A of paper eq. 13: ūᵀ A ū = n · Σ (u_i − mean u)² = n² · variance of u."""
     return edge_count * np.eye(edge_count) - np.ones((edge_count, edge_count))
+
+
+def normalised_variance_matrix(edge_count):
+    """(3/n)² A: ūᵀ(·)ū = 9 · variance of u for any n, the paper's ūᵀAū for its triangle.
+
+    The variance itself does not grow with the number of edges, so a weight on
+    it means the same for a triangle and for a 64-gon.
+    """
+    return (PAPER_VERTEX_COUNT / edge_count) ** 2 * variance_matrix(edge_count)
 
 
 def _largest_inscribed_circle_centre(polygon):

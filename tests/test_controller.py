@@ -12,10 +12,10 @@ from stc_drake.controller import (
     ControllerConfig,
     ControllerStatus,
     StcQpController,
-    braking_speed,
 )
 from stc_drake.diagram import build_diagram
-from stc_drake.stability import variance_matrix
+from stc_drake.stability import normalised_variance_matrix
+from stc_drake.viability import geometric_brake, stability_rows
 
 TIGHT_CLARABEL = SolverOptions()
 for _name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
@@ -41,6 +41,9 @@ def test_stability_weight_schedule(robot):
     assert controller.stability_weight(2.5) == pytest.approx(0.005 * np.sin(np.pi / 4))
     assert controller.stability_weight(0.0) == 0.0
     assert controller.stability_weight(10.5) == 0.0
+    # "If the robot is static, λ will be zero": a path that asks the end effector to stay.
+    assert controller.stability_weight(5.0, np.zeros(3)) == 0.0
+    assert controller.stability_weight(5.0, [0.0, 1e-9, 0.0]) == pytest.approx(0.005)
 
 
 def solution_vector(controller, context):
@@ -85,13 +88,15 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
 
 
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
-def test_solution_is_that_of_the_papers_program_with_twist_variables(paper_scenario, name):
-    """Eqs. 14–16 as written, with ū as variables, give the controller's command."""
+def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, name):
+    """Eq. 14's cost with the twists at rest after the brake as variables, the task, the
+    joint box and the stability rows give the controller's command."""
     diagram = build_diagram(paper_scenario(name))
     simulator = Simulator(diagram)
     controller = diagram.controller
+    robot = controller.robot
     context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
-    plant_context = controller.robot.plant.CreateDefaultContext()
+    plant_context = robot.plant.CreateDefaultContext()
     period, nv, ne = controller.config.period, 5, 3
     for k in (1, 120, 250, 380):
         simulator.AdvanceTo(k * period)  # just before the update at kΔt
@@ -99,26 +104,31 @@ def test_solution_is_that_of_the_papers_program_with_twist_variables(paper_scena
         previous = controller.get_velocity_command_output_port().Eval(context)
         desired_position = controller.get_end_effector_desired_position_input_port().Eval(context)
         desired_velocity = controller.get_end_effector_desired_velocity_input_port().Eval(context)
-        terms = controller.linearisation(plant_context, q, previous)
+        lin = controller.linearisation(plant_context, q, previous)
         prog = MathematicalProgram()
-        qdot, u = prog.NewContinuousVariables(nv, "qdot"), prog.NewContinuousVariables(ne, "u")
-        weight = controller.stability_weight(k * period)
+        qdot, u = prog.NewContinuousVariables(nv, "qdot"), prog.NewContinuousVariables(ne, "u_rest")
+        weight = controller.stability_weight(k * period, desired_velocity)
         both = np.concatenate([qdot, u])
-        hessian = np.zeros((nv + ne, nv + ne))  # [q̇; ū]ᵀ diag(M_v, λA) [q̇; ū] = ½ xᵀ (2·diag) x
-        hessian[:nv, :nv], hessian[nv:, nv:] = 2 * terms["M_v"], 2 * weight * variance_matrix(ne)
+        hessian = np.zeros((nv + ne, nv + ne))  # [q̇; ū]ᵀ diag(M_v, λÂ) [q̇; ū] = ½ xᵀ (2·diag) x
+        hessian[:nv, :nv], hessian[nv:, nv:] = 2 * lin.mass_matrix, 2 * weight * normalised_variance_matrix(ne)
         prog.AddQuadraticCost(hessian, np.zeros(nv + ne), both, is_convex=True)
         prog.AddLinearEqualityConstraint(
-            terms["J_v"], desired_velocity + 5.0 * (desired_position - terms["x"]), qdot)
-        prog.AddLinearEqualityConstraint(np.hstack([-terms["A_T"], np.eye(ne)]), terms["B_T"], both)
+            lin.task_jacobian, desired_velocity + 5.0 * (desired_position - lin.end_effector), qdot)
+        # ū at rest after the brake: the wrench at rest at q + q̇·T_b.
+        twist = robot.polygon.twist_matrix
+        rest = twist @ lin.static_rate * controller.braking_time
+        prog.AddLinearEqualityConstraint(np.hstack([-rest, np.eye(ne)]), twist @ lin.static, both)
         prog.AddBoundingBoxConstraint(*controller.joint_box(q, previous), qdot)
-        prog.AddBoundingBoxConstraint(np.full(ne, -np.inf), np.zeros(ne), u)
+        G, h = stability_rows(lin, robot.polygon, controller._viability)
+        prog.AddLinearConstraint(G, np.full(h.size, -np.inf), h, qdot)
         reference = ClarabelSolver().Solve(prog, None, TIGHT_CLARABEL)
         assert reference.is_success()
         simulator.AdvanceTo(k * period + 1e-6)  # just after it
         np.testing.assert_allclose(controller.get_velocity_command_output_port().Eval(context),
                                    reference.GetSolution(qdot), atol=1e-6)
+        A_T, B_T = controller.command_twists(lin)
         np.testing.assert_allclose(controller.get_predicted_stability_twists_output_port().Eval(context),
-                                   reference.GetSolution(u), atol=1e-4)
+                                   A_T @ reference.GetSolution(qdot) + B_T, atol=1e-4)
 
 
 def fixed_input_context(controller, q, desired_position, desired_velocity, previous):
@@ -139,8 +149,8 @@ def test_a_feasible_request_is_met_exactly(robot):
     context = fixed_input_context(controller, Q_SIM2, here, velocity, np.zeros(5))
     update = controller.EvalUniquePeriodicDiscreteUpdate(context)
     assert update.get_vector(3).get_value()[0] == ControllerStatus.OK
-    terms = controller.linearisation(plant_context, Q_SIM2, np.zeros(5))
-    np.testing.assert_allclose(terms["J_v"] @ update.get_vector(0).get_value(), velocity, atol=1e-6)
+    lin = controller.linearisation(plant_context, Q_SIM2, np.zeros(5))
+    np.testing.assert_allclose(lin.task_jacobian @ update.get_vector(0).get_value(), velocity, atol=1e-6)
 
 
 def test_non_finite_input_names_the_port(robot):
@@ -155,22 +165,40 @@ def test_non_finite_input_names_the_port(robot):
     ({"acceleration_scale": [1.0, 1.0, 1.5, 1.0, 1.0]}, "acceleration_scale"),
     ({"acceleration_scale": [1.0, 1.0]}, "5 entries"),
     ({"stability_weight": -1.0}, "stability_weight"),
+    ({"zmp_margin": -0.001}, "zmp_margin"),
+    ({"static_margin": 0.001}, "static_margin"),
+    ({"braking_time": 0.03}, "braking_time"),
+    ({"braking_time": np.inf}, "braking_time"),
 ])
 def test_bad_configuration_is_rejected(robot, overrides, message):
     with pytest.raises(ValueError, match=message):
         make_controller(robot, **overrides)
 
 
-@settings(max_examples=200)
-@given(st.floats(0.0, 5.0), st.floats(0.1, 10.0), st.floats(0.001, 0.1))
-def test_braking_speed_stops_in_time_and_stays_feasible(distance, deceleration, dt):
-    v = float(braking_speed(distance, deceleration, dt))
-    assert v * dt + v * v / (2 * deceleration) == pytest.approx(distance, rel=1e-9, abs=1e-12)
-    assert v <= distance / dt + 1e-12  # never looser than eq. 11
-    # One period at v, then one braking step: the slower speed is allowed at the new distance.
-    slower = max(v - deceleration * dt, 0.0)
-    assert slower <= braking_speed(distance - v * dt, deceleration, dt) + 1e-9
+def test_braking_time_defaults_to_the_slowest_stop_from_a_velocity_limit(robot):
+    """The wheels: 8 rad/s at 6 rad/s² take 4/3 s, longer than any arm joint (at most 1.25 s)."""
+    assert make_controller(robot).braking_time == pytest.approx(8.0 / 6.0)
+    assert make_controller(robot, acceleration_scale=[1, 1, 0.5, 1, 1]).braking_time == pytest.approx(2.5)
+    assert make_controller(robot, braking_time=2.0).braking_time == 2.0
 
 
-def test_braking_speed_beyond_the_limit_moves_back():
-    assert braking_speed(-0.01, 2.0, 0.02) == pytest.approx(-0.5)
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=5, max_size=5), st.lists(st.floats(0, 1), min_size=3, max_size=3),
+       st.sampled_from([0.001, 0.005, 0.02, 0.05]))
+def test_the_brake_stays_within_the_joint_box(robot, fractions, arm_fractions, period):
+    """A command in the box leaves the geometric brake after it in the box, period after period:
+    within the velocity and acceleration limits and short of every position limit."""
+    controller = make_controller(robot, period=period)
+    lower_q, upper_q = robot.arm_position_limits()
+    q = np.concatenate([[0.0, 0.0, 0.3], lower_q + np.array(arm_fractions) * (upper_q - lower_q)])
+    lower, upper = controller.joint_box(q, np.zeros(5))
+    # Reach a command of the box in steps within the acceleration limits, then brake.
+    command = np.where(np.array(fractions) > 0, upper, -lower) * np.array(fractions)
+    command = np.clip(command, lower, upper)
+    steps = int(np.ceil(3 * controller.braking_time / period))
+    for brake in geometric_brake(command, period, controller.braking_time, steps):
+        lower, upper = controller.joint_box(q, command)
+        assert np.all(brake >= lower - 1e-12) and np.all(brake <= upper + 1e-12)
+        q = q + period * np.concatenate([[0.0, 0.0, 0.0], command[2:]])
+        command = brake
+    assert np.all(q[3:] <= upper_q + 1e-12) and np.all(q[3:] >= lower_q - 1e-12)

@@ -58,21 +58,6 @@ def test_four_joint_arm(four_joint_scenario):
     np.testing.assert_allclose(result.ee_desired[-1] - result.ee_desired[0], [0.3, 0.1, 0.0], atol=1e-12)
 
 
-def test_a_joint_driven_into_its_limit_brakes_in_time(four_joint_scenario):
-    """With λ0 > 0 the light fourth link is driven at full speed into its limit.
-
-    Eq. 11 alone would meet the limit at 2 rad/s and leave no feasible command;
-    the braking-distance bound stops the joint at the limit and every QP solves.
-    """
-    result = simulate(four_joint_scenario)
-    upper = 2.8  # rad, the fourth joint's limit
-    assert np.max(np.abs(result.qdot_v[:, 5])) == pytest.approx(2.0, abs=1e-4)  # at full speed
-    assert np.max(result.q[:, 6]) <= upper + 1e-6
-    assert np.max(result.q[:, 6]) > upper - 0.01  # it did reach the limit
-    assert np.all(result.status == ControllerStatus.OK)
-    assert np.all(result.u <= 0)
-
-
 def test_rectangular_support(paper_scenario):
     scenario = paper_scenario("paper_sim2")
     scenario.robot.support_polygon = RECTANGLE

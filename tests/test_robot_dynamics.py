@@ -100,10 +100,9 @@ def test_controller_linearisation_is_exact_at_a_steady_command(robot):
     context = robot.plant.CreateDefaultContext()
     q = np.array(CONFIGURATIONS[2])
     command = np.array([3.0, 1.0, 0.5, -0.4, 0.3])
-    terms = controller.linearisation(context, q, command)
-    predicted = terms["A_T"] @ command + terms["B_T"]
+    A_T, B_T = controller.command_twists(controller.linearisation(context, q, command))
     actual = ZmpMonitor(robot).evaluate(context, q, command, np.zeros(5)).twists
-    np.testing.assert_allclose(predicted, actual, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(A_T @ command + B_T, actual, rtol=1e-10, atol=1e-9)
 
 
 def test_controller_linearisation_is_exact_from_rest(robot):
@@ -113,10 +112,49 @@ def test_controller_linearisation_is_exact_from_rest(robot):
     context = robot.plant.CreateDefaultContext()
     q = np.array(CONFIGURATIONS[1])
     command = np.array([-2.0, 4.0, -1.0, 1.0, 2.0]) * 0.01
-    terms = controller.linearisation(context, q, np.zeros(5))
-    predicted = terms["A_T"] @ command + terms["B_T"]
+    A_T, B_T = controller.command_twists(controller.linearisation(context, q, np.zeros(5)))
     actual = ZmpMonitor(robot).evaluate(context, q, np.zeros(5), command / config.period).twists
-    np.testing.assert_allclose(predicted, actual, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(A_T @ command + B_T, actual, rtol=1e-10, atol=1e-9)
+
+
+@pytest.mark.parametrize("q", CONFIGURATIONS)
+def test_linearised_wrenches_are_the_monitors(robot, q):
+    """The linearisation's wrench at rest, its bias and its inertia against exact inverse dynamics."""
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    monitor = ZmpMonitor(robot)
+    context = robot.plant.CreateDefaultContext()
+    previous = np.array([3.0, 1.0, 0.5, -0.4, 0.3])
+    lin = controller.linearisation(context, np.array(q), previous)
+
+    def wrench(velocity, acceleration):
+        reading = monitor.evaluate(context, np.array(q), velocity, acceleration)
+        return np.concatenate([reading.force, reading.moment])
+    zero = np.zeros(5)
+    np.testing.assert_allclose(lin.static, wrench(zero, zero), atol=1e-9)
+    np.testing.assert_allclose(lin.bias, wrench(previous, zero), atol=1e-9)
+    acceleration = np.array([2.0, -1.0, 1.0, 0.5, -2.0])
+    np.testing.assert_allclose(lin.inertia @ acceleration, wrench(previous, acceleration) - lin.bias, atol=1e-9)
+
+
+@pytest.mark.parametrize("q", CONFIGURATIONS)
+def test_static_rate_is_the_derivative_of_the_wrench_at_rest(robot, q):
+    """static_rate·q̇_v against central differences of the monitor's wrench at rest, moving
+    the whole configuration by K q̇_v: only the arm changes it, the base's motion does not."""
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    monitor = ZmpMonitor(robot)
+    context = robot.plant.CreateDefaultContext()
+    q = np.array(q)
+    qdot_v = np.array([2.0, -1.0, 0.3, 0.2, -0.1])
+    lin = controller.linearisation(context, q, np.zeros(5))
+    qdot = nonholonomic_map(q, robot.geometry) @ qdot_v
+    zero, h = np.zeros(5), 1e-6
+
+    def at_rest(q_at):
+        reading = monitor.evaluate(context, q_at, zero, zero)
+        return np.concatenate([reading.force, reading.moment])
+    finite_difference = (at_rest(q + h * qdot) - at_rest(q - h * qdot)) / (2 * h)
+    np.testing.assert_allclose(lin.static_rate @ qdot_v, finite_difference, atol=1e-6)
+    np.testing.assert_array_equal(lin.static_rate[:, :2], 0.0)
 
 
 def test_end_effector_jacobian_through_the_nonholonomic_map(robot):
@@ -124,14 +162,14 @@ def test_end_effector_jacobian_through_the_nonholonomic_map(robot):
     controller = StcQpController(robot, ControllerConfig(), duration=10.0)
     q = np.array(CONFIGURATIONS[3])
     qdot_v = np.array([1.0, 2.0, -0.5, 0.4, 0.3])
-    terms = controller.linearisation(robot.plant.CreateDefaultContext(), q, np.zeros(5))
+    lin = controller.linearisation(robot.plant.CreateDefaultContext(), q, np.zeros(5))
     qdot = nonholonomic_map(q, robot.geometry) @ qdot_v
     h = 1e-6
 
     def ee(q_at):
         return robot.end_effector_position(plant_context_at(robot, q_at, np.zeros(5)))
     finite_difference = (ee(q + h * qdot) - ee(q - h * qdot)) / (2 * h)
-    np.testing.assert_allclose(terms["J_v"] @ qdot_v, finite_difference, atol=1e-8)
+    np.testing.assert_allclose(lin.task_jacobian @ qdot_v, finite_difference, atol=1e-8)
 
 
 @pytest.mark.parametrize("q", CONFIGURATIONS)

@@ -14,6 +14,7 @@ from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
+from stc_drake.viability import margin_twist_matrix, stability_rows
 
 Q = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
 FAR_AWAY_POLYGON = [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]  # ZMP ~0.48 m off
@@ -35,7 +36,7 @@ def controller_context(controller, q, desired_velocity, previous):
 def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     """50 m/s is far beyond the wheels: the command comes as close as the limits allow."""
     controller = StcQpController(robot, ControllerConfig(), duration=10.0)
-    previous = np.array([1.0, -0.5, 0.5, -0.3, 0.2])
+    previous = np.array([0.2, 0.1, 0.05, -0.03, 0.02])
     request = np.array([50.0, 0.0, 0.0])
     context, plant_context = controller_context(controller, Q, request, previous)
     update = controller.EvalUniquePeriodicDiscreteUpdate(context)
@@ -44,17 +45,20 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
 
     lower, upper = controller.joint_box(Q, previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
-    terms = controller.linearisation(plant_context, Q, previous)
-    assert np.all(terms["A_T"] @ command + terms["B_T"] <= CONSTRAINT_TOLERANCE)
-    np.testing.assert_allclose(update.get_vector(2).get_value(), terms["A_T"] @ command + terms["B_T"])
+    lin = controller.linearisation(plant_context, Q, previous)
+    A_T, B_T = controller.command_twists(lin)
+    assert np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
+    np.testing.assert_allclose(update.get_vector(2).get_value(), A_T @ command + B_T)
+    G, h = stability_rows(lin, robot.polygon, controller._viability)
+    assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
 
     # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints.
     prog = MathematicalProgram()
     qdot = prog.NewContinuousVariables(5)
-    J = terms["J_v"]
+    J = lin.task_jacobian
     prog.AddQuadraticCost(2 * J.T @ J, -2 * J.T @ request, qdot, is_convex=True)
     prog.AddBoundingBoxConstraint(lower, upper, qdot)
-    prog.AddLinearConstraint(terms["A_T"], np.full(3, -np.inf), -terms["B_T"], qdot)
+    prog.AddLinearConstraint(G, np.full(h.size, -np.inf), h, qdot)
     options = SolverOptions()
     for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
         options.SetOption(ClarabelSolver.id(), name, 1e-12)
@@ -65,19 +69,34 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     assert np.linalg.norm(J @ command - request) == pytest.approx(best_residual, rel=1e-4)
 
 
-def test_no_command_within_the_hard_constraints_is_a_safe_stop():
-    """The ZMP half a metre outside the polygon: no command makes ū ≤ 0; the robot slows down."""
+def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop():
+    """The ZMP half a metre outside the polygon: no command makes ū ≤ 0; the robot brakes with
+    the smallest largest twist, which Clarabel confirms on the same problem."""
     robot = load_robot(Scenario(robot=RobotDescription(support_polygon=FAR_AWAY_POLYGON)))
     controller = StcQpController(robot, ControllerConfig(), duration=10.0)
     previous = np.array([1.0, -0.05, 0.5, -0.3, 0.01])
-    context, _ = controller_context(controller, Q, np.zeros(3), previous)
+    context, plant_context = controller_context(controller, Q, np.zeros(3), previous)
     update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    assert update.get_vector(3).get_value()[0] == ControllerStatus.SAFE_STOP
-    step = 0.02 * np.array([6.0, 6.0, 2.0, 2.0, 2.5])  # Δt α q̈_max
-    expected = np.sign(previous) * np.maximum(np.abs(previous) - step, 0.0)
-    np.testing.assert_allclose(update.get_vector(0).get_value(), expected)
-    np.testing.assert_allclose(update.get_vector(1).get_value(), (expected - previous) / 0.02)
-    assert np.all(np.isfinite(update.get_vector(2).get_value()))
+    assert update.get_vector(3).get_value()[0] == ControllerStatus.LEAST_TIPPING_STOP
+    command = update.get_vector(0).get_value()
+    lower, upper = controller.braking_box(previous)
+    assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
+    assert np.all(np.abs(command) <= np.abs(previous) + CONSTRAINT_TOLERANCE)  # braking, never speeding up
+    np.testing.assert_allclose(update.get_vector(1).get_value(), (command - previous) / 0.02)
+
+    lin = controller.linearisation(plant_context, Q, previous)
+    rows = margin_twist_matrix(robot.polygon, controller.config.zmp_margin)
+    matrix, offset = lin.command_wrench()
+    prog = MathematicalProgram()
+    qdot, worst = prog.NewContinuousVariables(5), prog.NewContinuousVariables(1)[0]
+    prog.AddLinearCost(worst)
+    prog.AddBoundingBoxConstraint(lower, upper, qdot)
+    prog.AddLinearConstraint(np.hstack([rows @ matrix, -np.ones((3, 1))]), np.full(3, -np.inf), -rows @ offset,
+                             np.append(qdot, worst))
+    best = ClarabelSolver().Solve(prog)
+    assert best.is_success()
+    achieved = np.max(rows @ (matrix @ command + offset))
+    assert achieved == pytest.approx(best.GetSolution(worst), abs=1e-3)  # N·m; the effort term costs a sliver
 
 
 @pytest.mark.parametrize("status, margin_threshold, replan", [
@@ -108,7 +127,7 @@ def test_an_unstable_start_is_reported(tmp_path, capsys):
         warnings.simplefilter("ignore", UnstableStartWarning)
         result = simulate(scenario)
     assert np.min(np.linalg.norm(result.zmp - np.array(FAR_AWAY_POLYGON)[1, :2], axis=1)) > 0.4
-    assert np.all(result.status[1:] == ControllerStatus.SAFE_STOP)
+    assert np.all(result.status[1:] == ControllerStatus.LEAST_TIPPING_STOP)
     assert np.all(result.replan == 1)
     assert np.all(result.qdot_v == 0)  # at rest, and held there
 
@@ -130,6 +149,25 @@ def test_a_path_out_of_reach_is_followed_as_far_as_the_limits_allow(robot, paper
     lower, upper = robot.velocity_limits()
     assert np.all(result.qdot_v >= lower - CONSTRAINT_TOLERANCE)
     assert np.all(result.qdot_v <= upper + CONSTRAINT_TOLERANCE)
-    solved = result.status != ControllerStatus.SAFE_STOP
+    solved = np.isin(result.status, [ControllerStatus.OK, ControllerStatus.TASK_RELAXED])
     assert np.all(result.u_predicted[solved] <= CONSTRAINT_TOLERANCE)
     assert np.all(np.isfinite(result.ee)) and np.all(np.isfinite(result.u))
+    assert np.min(result.margin) > 0 and result.static_margin[-1] > 0
+
+
+def test_a_joint_asked_past_its_limit_stops_short_of_it(robot):
+    """Reaching 0.3 m down with joint 2 at 80° asks it past 90°. The brake's bound
+    q̇ ≤ (q_u − q)/T_b lets the joint close in on its limit exponentially, with time
+    constant T_b, and never reach it; the task gives way instead."""
+    scenario = Scenario(initial_arm_deg=[60.0, 80.0, 100.0],
+                        path=PathConfig(duration=3.0, displacement=[0.0, 0.0, -0.3], lift=0.0))
+    result = simulate(scenario)
+    upper = robot.arm_position_limits()[1][1]
+    gap = upper - result.q[:, 4]
+    assert np.all(gap > 0)
+    start_gap = upper - np.radians(80.0)
+    braking_time = build_diagram(scenario).controller.braking_time
+    assert np.min(gap) < start_gap * np.exp(-1.0)  # it closes in, at best as e^(−t/T_b) over the 3 s
+    assert np.min(gap) > start_gap * np.exp(-3.0 / braking_time) - 1e-9
+    assert np.any(result.status == ControllerStatus.TASK_RELAXED)
+    assert np.min(result.margin) > 0

@@ -1,69 +1,113 @@
-"""A randomised soak: whatever is asked, outputs stay finite and the hard constraints hold.
+"""A randomised soak: whatever is asked, at any period, on any polygon, the robot stays upright.
 
-`pytest tests/test_soak.py --soak-scenarios 2000` runs a larger soak.
+Random stable starts, random and often infeasible paths, control periods from
+1 to 50 ms, support polygons of 3 to 32 vertices (regular and random convex)
+and λ0 of 0, the default and ten times it. In every sample of every run the
+ZMP stays inside, no limit is exceeded, nothing is non-finite, and the run ends
+statically stable. `pytest tests/test_soak.py --soak-scenarios 1000 -s` runs a
+larger soak and prints its counts.
 """
+
+import time
 
 import numpy as np
 
-from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerStatus
-from stc_drake.diagram import build_diagram
+from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
+from stc_drake.diagram import load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import PathConfig
+from stc_drake.robot import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
+from stc_drake.synthetic import regular_support_polygon
 
-SEED = 20261213
+SEED = 20261214
 STABLE_MARGIN = 0.005  # m: starts closer to the edge than this are drawn again
+PERIODS = [0.001, 0.002, 0.005, 0.01, 0.02, 0.05]  # s
+WEIGHTS = [0.0, ControllerConfig.stability_weight, 10 * ControllerConfig.stability_weight]
+POLYGON_CENTRE = np.array([-0.035, 0.0])  # m, in the trunk frame
 
 
-def random_scenarios(robot, count):
+def random_polygon(rng):
+    """Clockwise vertices (m, trunk frame) of a regular or a random convex polygon of 3–32 vertices."""
+    count = int(rng.integers(3, 33))
+    if rng.random() < 0.5:
+        return regular_support_polygon(count, radius=rng.uniform(0.10, 0.20))
+    # Distinct angles on an ellipse: always strictly convex.
+    angles = np.sort(rng.choice(np.arange(720), size=count, replace=False))[::-1] * np.pi / 360
+    axes = rng.uniform(0.10, 0.20, size=2)
+    return [[POLYGON_CENTRE[0] + axes[0] * np.cos(a), POLYGON_CENTRE[1] + axes[1] * np.sin(a), -0.1]
+            for a in angles]
+
+
+def random_scenarios(count):
     rng = np.random.default_rng(SEED)
-    monitor = ZmpMonitor(robot)
-    plant_context = robot.plant.CreateDefaultContext()
-    lower, upper = np.degrees(robot.arm_position_limits())
-    zero = np.zeros(robot.reduced_velocity_count)
     scenarios = []
     while len(scenarios) < count:
+        polygon = random_polygon(rng)
+        robot = load_robot(Scenario(robot=RobotDescription(support_polygon=polygon)))
+        monitor = ZmpMonitor(robot)
+        plant_context = robot.plant.CreateDefaultContext()
+        lower, upper = np.degrees(robot.arm_position_limits())
+        zero = np.zeros(robot.reduced_velocity_count)
         heading = rng.uniform(-180, 180)
         arm = rng.uniform(lower, upper)
         q0 = np.concatenate([[0.0, 0.0, np.radians(heading)], np.radians(arm)])
         if monitor.evaluate(plant_context, q0, zero, zero).margin < STABLE_MARGIN:
             continue
+        period = float(rng.choice(PERIODS))
         direction = rng.uniform(0, 2 * np.pi)
         distance = rng.uniform(0, 2.0)
         scenarios.append(Scenario(
+            robot=RobotDescription(support_polygon=polygon),
             initial_heading_deg=heading, initial_arm_deg=arm.tolist(),
-            path=PathConfig(duration=rng.uniform(2, 20),
-                            displacement=[distance * np.cos(direction), distance * np.sin(direction), 0.0],
-                            lift=rng.uniform(0, 0.5))))
+            path=PathConfig(duration=rng.uniform(1, 6),
+                            displacement=[distance * np.cos(direction), distance * np.sin(direction),
+                                          rng.uniform(-0.3, 0.3)],
+                            lift=rng.uniform(0, 0.5)),
+            controller=ControllerConfig(period=period, stability_weight=float(rng.choice(WEIGHTS))),
+            log_period=period))
     return scenarios
 
 
-def test_soak(robot, request):
-    count = request.config.getoption("--soak-scenarios")
+def check_run(scenario, result, robot, where):
+    """The promises of one run, sample by sample; returns the counts of periods by status."""
+    period = scenario.controller.period
+    for name in ("q", "qdot_v", "u", "u_predicted", "zmp", "margin", "static_margin", "ee", "ee_desired",
+                 "replan"):
+        assert np.all(np.isfinite(getattr(result, name))), f"{name} not finite in {where}"
+    assert result.t[-1] == scenario.path.duration, where
+    assert np.all(np.isin(result.status, list(ControllerStatus))), where
     velocity_lower, velocity_upper = robot.velocity_limits()
     acceleration_lower, acceleration_upper = robot.acceleration_limits()
     position_lower, position_upper = robot.arm_position_limits()
-    statuses = np.zeros(3, dtype=int)
-    for i, scenario in enumerate(random_scenarios(robot, count)):
-        result = simulate(scenario, build_diagram(scenario))
-        period = scenario.controller.period
-        where = f"scenario {i}: {scenario}"
-        for name in ("q", "qdot_v", "u", "u_predicted", "zmp", "margin", "ee", "ee_desired", "replan"):
-            assert np.all(np.isfinite(getattr(result, name))), f"{name} not finite in {where}"
-        assert np.all(np.isin(result.status, list(ControllerStatus))), where
-        assert result.status.size == int(np.floor(scenario.path.duration / period + 1e-9)) + 1, where
-        assert np.all(result.qdot_v >= velocity_lower - CONSTRAINT_TOLERANCE), where
-        assert np.all(result.qdot_v <= velocity_upper + CONSTRAINT_TOLERANCE), where
-        acceleration = np.diff(result.qdot_v, axis=0) / period
-        assert np.all(acceleration >= acceleration_lower - CONSTRAINT_TOLERANCE / period), where
-        assert np.all(acceleration <= acceleration_upper + CONSTRAINT_TOLERANCE / period), where
-        arm = result.q[:, 3:]
-        assert np.all(arm >= position_lower - CONSTRAINT_TOLERANCE * period), where
-        assert np.all(arm <= position_upper + CONSTRAINT_TOLERANCE * period), where
-        solved = result.status != ControllerStatus.SAFE_STOP
-        assert np.all(result.u_predicted[solved] <= CONSTRAINT_TOLERANCE), where
-        statuses += np.bincount(result.status, minlength=3)
-    print(f"\n{count} scenarios, periods: {statuses[0]} ok, {statuses[1]} task relaxed, "
-          f"{statuses[2]} safe stop")
-    assert statuses[1] > 0  # the soak does reach requests beyond the limits
+    assert np.all(result.qdot_v >= velocity_lower - CONSTRAINT_TOLERANCE), where
+    assert np.all(result.qdot_v <= velocity_upper + CONSTRAINT_TOLERANCE), where
+    # The command changes once a period, also before a last sample at T off the grid.
+    acceleration = np.diff(result.qdot_v, axis=0) / period
+    assert np.all(acceleration >= acceleration_lower - CONSTRAINT_TOLERANCE / period), where
+    assert np.all(acceleration <= acceleration_upper + CONSTRAINT_TOLERANCE / period), where
+    arm = result.q[:, 3:]
+    assert np.all(arm >= position_lower - CONSTRAINT_TOLERANCE * period), where
+    assert np.all(arm <= position_upper + CONSTRAINT_TOLERANCE * period), where
+    assert np.min(result.margin) >= 0.0, f"the ZMP left the polygon ({np.min(result.margin):.4g} m) in {where}"
+    assert result.static_margin[-1] > 0.0, f"ends statically unstable in {where}"
+    return result.periods_by_status
+
+
+def test_soak(request):
+    count = request.config.getoption("--soak-scenarios")
+    start = time.perf_counter()
+    statuses = np.zeros(len(ControllerStatus), dtype=int)
+    least_margin = np.inf
+    for i, scenario in enumerate(random_scenarios(count)):
+        result = simulate(scenario)
+        robot = load_robot(scenario)
+        where = (f"soak scenario {i} (period {scenario.controller.period} s, "
+                 f"{len(scenario.robot.support_polygon)} vertices, λ0 {scenario.controller.stability_weight})")
+        statuses += check_run(scenario, result, robot, where)
+        least_margin = min(least_margin, float(np.min(result.margin)))
+    print(f"\n{count} scenarios in {time.perf_counter() - start:.0f} s, none tipped (least margin "
+          f"{1e3 * least_margin:.2f} mm); periods: " + ", ".join(
+              f"{n} {status.name.lower()}" for n, status in zip(statuses, ControllerStatus)))
+    assert statuses[ControllerStatus.TASK_RELAXED] > 0  # the soak does reach requests beyond the limits

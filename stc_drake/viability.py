@@ -1,0 +1,123 @@
+"""The conditions under which a command leaves the robot able to stop without tipping.
+
+Pure numpy. Everything is affine in the command v = q̇_v that the controller
+holds over the next period Δt, linearised at the configuration q where the
+period starts. Wrenches are support wrenches [f; τ] in the trunk frame (N, and
+N·m about the trunk origin), as in `stability`.
+
+The backup that certifies a command is a *geometric brake*: after v, every
+joint rate shrinks by the factor (1 − Δt/T_b) each period, a deceleration of
+|v|/T_b with the time constant T_b (s). Its flow from the state the command
+reaches is, at the k-th period of braking with ρ = (1 − Δt/T_b)^k,
+
+    f^S(ρ) = ρ·[−M_K v/T_b + S(q + vΔt)] + ρ²·P + (1 − ρ)·S(q + v T_b)
+
+with M_K the wrench per unit q̈_v, S the wrench at rest and P the velocity
+products (Coriolis, centripetal, K̇ q̇_v). The ZMP conditions are linear in
+f^S, so the whole flow keeps them when three states do: the start of braking
+with the velocity products and without them (ρP lies between 0 and P), and the
+rest configuration q + v T_b. The brake moves each joint by v·T_b in all, and is
+the same brake from every state it passes through, so a command it certifies
+leaves the same brake certified a period later.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """The robot at configuration q, affine in the next command v = q̇_v (rad/s).
+
+    mass_matrix: M_v = Kᵀ M K (kg·m², per q̇_v). task_jacobian: J_v, world
+    velocity of the end effector per q̇_v (3 × nv). end_effector: its world
+    position (m). inertia: support wrench per unit q̈_v (6 × nv). bias: the
+    support wrench at the previous command with q̈_v = 0 (6): gravity and the
+    velocity products. static: the support wrench at rest at q (6).
+    static_rate: the change of the wrench at rest per unit of q̇_v held for one
+    second (6 × nv; the wheels' columns are zero, since the base's pose does
+    not move the centre of mass in the trunk frame). previous: the previous
+    command (rad/s). period: Δt (s).
+    """
+
+    mass_matrix: np.ndarray
+    task_jacobian: np.ndarray
+    end_effector: np.ndarray
+    inertia: np.ndarray
+    bias: np.ndarray
+    static: np.ndarray
+    static_rate: np.ndarray
+    previous: np.ndarray
+    period: float
+
+    def command_wrench(self):
+        """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt."""
+        matrix = self.inertia / self.period
+        return matrix, self.bias - matrix @ self.previous
+
+    @property
+    def weight(self):
+        """The robot's weight m·g (N): f_z at rest."""
+        return float(self.static[FORCE_Z])
+
+
+@dataclass(frozen=True)
+class ViabilitySettings:
+    """braking_time: T_b of the geometric brake (s). zmp_margin: δ, how far (m)
+    the ZMP keeps inside every edge while moving. static_margin: s, how far (m)
+    the centre of mass keeps inside every edge at rest (never less than δ).
+    """
+
+    braking_time: float
+    zmp_margin: float
+    static_margin: float
+
+
+def margin_twist_matrix(polygon, margin):
+    """(n × 6) rows of u_i + δ·f_z: ≤ 0 exactly when the ZMP is δ or more inside edge i."""
+    rows = np.array(polygon.twist_matrix)
+    rows[:, FORCE_Z] += margin
+    return rows
+
+
+def stability_rows(linearisation, polygon, settings):
+    """(G, h) with G v ≤ h: the ZMP conditions on this period and on the brake after it.
+
+    Four blocks of n rows: this period's ZMP at least δ inside (the paper's
+    STC, backed off); the brake's start with and without the velocity
+    products, δ inside; and the rest configuration's centre of mass at least
+    min(s, its distance now) inside each edge, so that a robot nearer an edge
+    than s is never moved nearer.
+    """
+    lin, brake, dt = linearisation, settings.braking_time, linearisation.period
+    margin_rows = margin_twist_matrix(polygon, settings.zmp_margin)
+    twist_rows = polygon.twist_matrix
+    now_matrix, now_offset = lin.command_wrench()
+    braking = -lin.inertia / brake + lin.static_rate * dt
+    rest_matrix = twist_rows @ lin.static_rate * brake
+    static_twists = twist_rows @ lin.static
+    distances_now = -static_twists / lin.weight
+    kept = np.minimum(settings.static_margin, distances_now)
+    G = np.vstack([margin_rows @ now_matrix, margin_rows @ braking, margin_rows @ braking, rest_matrix])
+    h = -np.concatenate([
+        margin_rows @ now_offset,
+        margin_rows @ lin.bias,
+        margin_rows @ lin.static,
+        static_twists + lin.weight * kept,
+    ])
+    return G, h
+
+
+def rest_twists(linearisation, polygon, braking_time):
+    """(matrix, offset) of the twists ū at rest after the brake, affine in v (N·m)."""
+    twist_rows = polygon.twist_matrix
+    return (twist_rows @ linearisation.static_rate * braking_time, twist_rows @ linearisation.static)
+
+
+def geometric_brake(command, period, braking_time, steps):
+    """The commands of the brake after `command`: v (1 − Δt/T_b)^k for k = 1 … steps (rad/s)."""
+    factors = (1.0 - period / braking_time) ** np.arange(1, steps + 1)
+    return factors[:, np.newaxis] * np.asarray(command, dtype=float)[np.newaxis, :]
