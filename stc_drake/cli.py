@@ -9,11 +9,12 @@ from pathlib import Path
 
 from stc_drake import plotting
 from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
-from stc_drake.report import comparison_csv, comparison_table, format_summary
+from stc_drake.report import comparison_csv, comparison_table, format_summary, tipping_warnings
 from stc_drake.scenario import bundled_scenarios_directory, load_scenario
 from stc_drake.simulation import ProgressReport, simulate
 from stc_drake.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
 
+TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
 GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: "
                  "`sudo apt-get install graphviz`, macOS: `brew install graphviz`, conda: "
                  "`conda install graphviz`) and run this again, or draw the .dot file yourself")
@@ -45,6 +46,9 @@ def _parser():
     run.add_argument("--out", type=Path, required=True, help="folder for the outputs")
     run.add_argument("--meshcat", action="store_true",
                      help="watch the run live in Meshcat (paced at real time) instead of recording it")
+    run.add_argument("--fail-on-tip", action="store_true",
+                     help=f"exit with {TIPPED_EXIT_CODE} if the ZMP left the support polygon or the run "
+                          "ends statically unstable")
     run.set_defaults(run=_simulate)
 
     compare = commands.add_parser("compare", help="run two scenarios of one robot and overlay them")
@@ -52,6 +56,8 @@ def _parser():
     compare.add_argument("second", help=scenario_help)
     compare.add_argument("--out", type=Path, required=True,
                          help="folder for comparison.png, comparison.txt and comparison.csv")
+    compare.add_argument("--fail-on-tip", action="store_true",
+                         help=f"exit with {TIPPED_EXIT_CODE} if either robot tipped")
     compare.set_defaults(run=_compare)
 
     bench = commands.add_parser("bench", help="time the control loop on the paper scenarios")
@@ -101,9 +107,20 @@ def _simulate(args):
         write_recording(meshcat, written[-1])
     print(format_summary(result, robot))
     print("wrote " + ", ".join(str(path) for path in written))
+    tipped = _warn_of_tipping({Path(args.scenario).stem: result})
     if args.meshcat and sys.stdin.isatty():
         input("press Enter to close Meshcat ")
-    return 0
+    return TIPPED_EXIT_CODE if tipped and args.fail_on_tip else 0
+
+
+def _warn_of_tipping(results):
+    """Prints a warning line on stderr for each way each run tipped; returns whether any did."""
+    tipped = False
+    for label, result in results.items():
+        for line in tipping_warnings(result):
+            print(f"stc-drake: warning: {label}: {line}", file=sys.stderr)
+            tipped = True
+    return tipped
 
 
 def _compare(args):
@@ -129,7 +146,8 @@ def _compare(args):
                   args.out / "comparison.png")
     print(table)
     print(f"wrote {args.out / 'comparison.png'}, {args.out / 'comparison.txt'}, {args.out / 'comparison.csv'}")
-    return 0
+    tipped = _warn_of_tipping(results)
+    return TIPPED_EXIT_CODE if tipped and args.fail_on_tip else 0
 
 
 def _robot_difference(a, b):

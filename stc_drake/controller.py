@@ -57,7 +57,8 @@ class ControllerStatus(enum.IntEnum):
 
     OK = 0  # the QP solved: the command tracks the path within every limit, and can stop safely
     TASK_RELAXED = 1  # the path could not be tracked within the hard constraints: the command
-    # follows it as closely as they allow, and can still stop safely
+    # follows it as closely as they allow, and can still stop safely (the centre of mass's rest
+    # margin giving way as little as it can where the linearisation falls behind a fast arm)
     SAFE_STOP = 2  # no command keeps a safe stop in reach: the command brakes towards rest as
     # fast as the acceleration limits allow with the ZMP at least δ inside
     LEAST_TIPPING_STOP = 3  # not even that: the command brakes with the smallest largest twist
@@ -99,6 +100,8 @@ OSQP_OPTIONS = {
 }
 CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
+REST_SLACK_PENALTY = 1e3  # (m/s)² per N·m: what giving way on the rest rows costs the relaxed program,
+REST_SLACK_CURVATURE = 1e3  # and per (N·m)²; far above any tracking gain, so σ > 0 only where needed
 TIPPING_EFFORT_WEIGHT = 1e-3  # N·m/(kg·m²): the kinetic energy's weight in the least-tipping stop
 ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
 PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
@@ -265,7 +268,8 @@ class StcQpController(LeafSystem):
     def _build_programs(self, nv, ne):
         rows = 4 * ne if self.config.enforce_stc else 0
         self._main = _Program(nv, rows, with_task=True)
-        self._relaxed = _Program(nv, rows, with_task=False)
+        # The relaxed program's last variable lets the rest rows give way, at a cost.
+        self._relaxed = _Program(nv, rows, with_task=False, extra=1 if rows else 0)
         self._stop = _Program(nv, ne if self.config.enforce_stc else 0, with_task=False)
         self._tipping = _Program(nv, ne, with_task=False, extra=1) if self.config.enforce_stc else None
         self.program = self._main.program
@@ -366,13 +370,35 @@ class StcQpController(LeafSystem):
             command = self._solve(self._main, previous, self._options)
             if command is not None:
                 return command, ControllerStatus.OK
-            J = lin.task_jacobian
-            self._relaxed.set(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian,
-                              -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient, lower, upper, rows)
-            command = self._solve(self._relaxed, previous, self._unpolished_options)
+            command = self._solve_relaxed(lin, task_velocity, hessian, gradient, lower, upper, rows)
             if command is not None:
                 return command, ControllerStatus.TASK_RELAXED
         return self.stop(lin)
+
+    def _solve_relaxed(self, lin, task_velocity, hessian, gradient, lower, upper, rows):
+        """The command closest to the task within the hard constraints, or None.
+
+        With the stability conditions on, the rest rows may give way by a slack
+        σ ≥ 0 at a steep cost: when the arm has moved faster than the
+        linearisation of its rest configuration can follow, the centre of mass's
+        rest margin gives way as little as it can, while the ZMP's do not.
+        """
+        J = lin.task_jacobian
+        tracking_hessian = 2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian
+        tracking_gradient = -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient
+        if rows is None:
+            self._relaxed.set(tracking_hessian, tracking_gradient, lower, upper)
+            return self._solve(self._relaxed, lin.previous, self._unpolished_options)
+        nv, (G, h) = lower.size, rows
+        slack_column = np.zeros((G.shape[0], 1))
+        slack_column[-self.robot.polygon.vertex_count:] = -1.0
+        full_hessian = np.zeros((nv + 1, nv + 1))
+        full_hessian[:nv, :nv] = tracking_hessian
+        full_hessian[nv, nv] = 2.0 * REST_SLACK_CURVATURE
+        self._relaxed.set(full_hessian, np.append(tracking_gradient, REST_SLACK_PENALTY),
+                          np.append(lower, 0.0), np.append(upper, np.inf), (np.hstack([G, slack_column]), h))
+        solution = self._solve(self._relaxed, np.append(lin.previous, 0.0), self._unpolished_options)
+        return None if solution is None else solution[:nv]
 
     def stop(self, linearisation):
         """The command (rad/s) and status of a stop from the previous command.

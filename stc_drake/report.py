@@ -14,17 +14,34 @@ def run_metrics(result, robot):
         rows.append((f"peak {name} speed", "rad/s", speed))
     rows += [
         ("final heading", "deg", summary["final_heading_deg"]),
+        ("final static margin", "mm", 1e3 * summary["final_static_margin"]),
+        ("control periods", "", summary["control_periods"]),
         ("task relaxed periods", "", summary["task_relaxed_periods"]),
         ("safe stop periods", "", summary["safe_stop_periods"]),
+        ("least-tipping stop periods", "", summary["least_tipping_stop_periods"]),
     ]
     return rows
+
+
+def tipping_warnings(result):
+    """One line for each way the run tipped: the ZMP outside the polygon, an unstable end."""
+    lines = []
+    excursion = result.excursions()
+    if excursion is not None:
+        first, duration, depth = excursion
+        lines.append(f"the zero-moment point left the support polygon at t = {first:.3f} s, for "
+                     f"{duration:.3f} s in all, at most {1e3 * depth:.1f} mm outside: the robot tips over")
+    if result.static_margin[-1] <= 0:
+        lines.append(f"the run ends statically unstable: at rest its centre of mass lies "
+                     f"{-1e3 * result.static_margin[-1]:.1f} mm outside the support polygon")
+    return lines
 
 
 def format_summary(result, robot):
     lines = []
     for label, unit, value in run_metrics(result, robot):
         number = f"{value:10d}" if isinstance(value, int) else f"{value:10.3f}"
-        lines.append(f"{label:<24}{number} {unit}".rstrip())
+        lines.append(f"{label:<28}{number} {unit}".rstrip())
     return "\n".join(lines)
 
 

@@ -1,0 +1,198 @@
+"""Tip-over safety off the paper's settings: other periods, fine polygons, a still target,
+a run past the path's end, a path too fast to follow, and the brake that certifies it all."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
+from pydrake.systems.analysis import Simulator
+
+from stc_drake import cli
+from stc_drake.controller import (
+    CONSTRAINT_TOLERANCE,
+    OSQP_OPTIONS,
+    ControllerConfig,
+    ControllerStatus,
+    StcQpController,
+    _osqp_options,
+)
+from stc_drake.diagram import build_diagram
+from stc_drake.kinematics import advance_base_pose
+from stc_drake.path import PathConfig
+from stc_drake.simulation import SimulationResult, collect_result, run_to, simulate
+from stc_drake.synthetic import regular_support_polygon
+from stc_drake.viability import geometric_brake, margin_twist_matrix
+
+BASE_DRIFT = 0.01  # m, the most a still target may move the base
+
+
+def assert_upright(result):
+    """The monitor's margin ≥ 0 in every sample, and the run ends statically stable."""
+    assert np.min(result.margin) >= 0.0, f"the ZMP left the polygon by {-np.min(result.margin):.4g} m"
+    assert result.static_margin[-1] > 0.0
+
+
+@pytest.mark.parametrize("period", [0.001, 0.0015])
+def test_paper_sim2_at_a_fast_control_rate(paper_scenario, period):
+    scenario = paper_scenario("paper_sim2")
+    scenario.controller.period = scenario.log_period = period
+    result = simulate(scenario)
+    assert_upright(result)
+    assert result.t[-1] == 10.0
+    assert np.sum(result.periods_by_status) == round(10.0 / period)
+    assert np.max(result.tracking_error()) < 1e-3
+
+
+@pytest.mark.parametrize("vertices", [24, 64])
+def test_a_fine_polygon_at_the_default_weight(paper_scenario, vertices):
+    scenario = paper_scenario("paper_sim2")
+    scenario.robot.support_polygon = regular_support_polygon(vertices)
+    result = simulate(scenario)
+    assert_upright(result)
+    assert np.all(result.status == ControllerStatus.OK)
+    assert np.max(result.tracking_error()) < 1e-3
+
+
+def test_a_constant_target_leaves_the_robot_still(robot, paper_scenario):
+    scenario = paper_scenario("paper_sim2")
+    scenario.path = PathConfig(duration=3.0, displacement=[0.0, 0.0, 0.0], lift=0.0)
+    result = simulate(scenario)
+    assert_upright(result)
+    assert np.max(np.linalg.norm(result.q[:, :2] - result.q[0, :2], axis=1)) < BASE_DRIFT
+    lower, upper = robot.arm_position_limits()
+    assert np.all(result.q[:, 3:] > lower + 0.1) and np.all(result.q[:, 3:] < upper - 0.1)  # rad
+    assert np.min(result.margin) >= result.margin[0] - 1e-9
+    assert np.all(result.status == ControllerStatus.OK)
+
+
+def test_a_run_past_the_paths_end_holds_its_last_point(paper_scenario):
+    scenario = paper_scenario("paper_sim2")
+    diagram = build_diagram(scenario)
+    simulator = Simulator(diagram)
+    run_to(simulator, diagram, scenario.path.duration + 4.0)
+    result = collect_result(diagram, simulator.get_context())
+    assert_upright(result)
+    after = result.t > scenario.path.duration + 1.0
+    assert np.max(result.tracking_error()[after]) < 1e-3
+    assert np.max(np.abs(result.qdot_v[result.t > scenario.path.duration + 3.0])) < 1e-3  # come to rest
+
+
+def test_a_path_too_fast_to_follow_keeps_the_robot_upright(paper_scenario):
+    """The paper's move in 3 s from simulation 2's start: beyond the joint and twist limits."""
+    scenario = paper_scenario("paper_sim2")
+    scenario.path = PathConfig(duration=3.0, displacement=scenario.path.displacement, lift=scenario.path.lift)
+    result = simulate(scenario)
+    assert_upright(result)
+    assert result.periods_by_status[ControllerStatus.TASK_RELAXED] > 0
+
+
+@pytest.mark.parametrize("name, duration", [("paper_sim2", 0.3), ("paper_sim2", 1.5), ("paper_sim1", 2.0)])
+def test_the_brake_after_a_command_keeps_the_zmp_inside(paper_scenario, name, duration):
+    """From states of a hard run, brake as the certificate assumes: rates shrinking by
+    (1 − Δt/T_b) a period, integrated exactly; the monitor's exact margin stays ≥ 0 until rest."""
+    scenario = paper_scenario(name)
+    scenario.path = PathConfig(duration=duration, displacement=scenario.path.displacement,
+                               lift=scenario.path.lift)
+    diagram = build_diagram(scenario)
+    result = simulate(scenario, diagram)
+    robot, monitor, controller = diagram.robot, diagram.monitor, diagram.controller
+    period, braking_time = controller.config.period, controller.braking_time
+    plant_context = robot.plant.CreateDefaultContext()
+    steps = int(5 * braking_time / period)
+    least = np.inf
+    for k in range(1, result.t.size - 1, 5):
+        q, command = result.q[k].copy(), result.qdot_v[k + 1]  # the command chosen at t_k
+        for brake in geometric_brake(command, period, braking_time, steps):
+            q = np.concatenate([advance_base_pose(q[:3], command[:2], period, robot.geometry),
+                                q[3:] + period * command[2:]])
+            least = min(least, monitor.evaluate(plant_context, q, brake, (brake - command) / period).margin)
+            command = brake
+    assert least >= 0.0
+
+
+def test_an_iteration_limited_solve_is_used_or_handed_to_clarabel(paper_scenario):
+    """With OSQP stopped after 3 iterations, the run is that of the converged solver."""
+    scenario = paper_scenario("paper_sim1")
+    scenario.path = PathConfig(duration=1.0, displacement=[0.1, 0.0, 0.0], lift=0.02)
+    reference = simulate(scenario)
+    diagram = build_diagram(scenario)
+    diagram.controller._options = _osqp_options({**OSQP_OPTIONS, "max_iter": 3})
+    result = simulate(scenario, diagram)
+    assert np.all(result.status == ControllerStatus.OK)
+    np.testing.assert_allclose(result.qdot_v, reference.qdot_v, atol=1e-5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3), st.lists(st.floats(-1, 1), min_size=5, max_size=5),
+       st.floats(-np.pi, np.pi))
+def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(robot, arm, speeds, heading):
+    """Random states and commands: the stop commands a braking q̇_v within the acceleration
+    limits that keeps the ZMP δ inside whenever Clarabel finds one on the same problem, and
+    the least-tipping brake (as Clarabel's) otherwise."""
+    controller = StcQpController(robot, ControllerConfig(), duration=10.0)
+    lower_q, upper_q = robot.arm_position_limits()
+    q = np.concatenate([[0.0, 0.0, heading], lower_q + np.array(arm) * (upper_q - lower_q)])
+    v_lower, v_upper = robot.velocity_limits()
+    previous = np.where(np.array(speeds) > 0, v_upper, -v_lower) * np.array(speeds)
+    lin = controller.linearisation(robot.plant.CreateDefaultContext(), q, previous)
+    command, status = controller.stop(lin)
+
+    lower, upper = controller.braking_box(previous)
+    assert np.all(command >= lower) and np.all(command <= upper)
+    step = (command - previous) / controller.config.period
+    a_lower, a_upper = robot.acceleration_limits()
+    assert np.all(step >= a_lower - 1e-6) and np.all(step <= a_upper + 1e-6)
+    rows = margin_twist_matrix(robot.polygon, controller.config.zmp_margin)
+    matrix, offset = lin.command_wrench()
+    prog = MathematicalProgram()
+    qdot, worst = prog.NewContinuousVariables(5), prog.NewContinuousVariables(1)[0]
+    prog.AddLinearCost(worst)
+    prog.AddBoundingBoxConstraint(lower, upper, qdot)
+    prog.AddLinearConstraint(np.hstack([rows @ matrix, -np.ones((3, 1))]), np.full(3, -np.inf), -rows @ offset,
+                             np.append(qdot, worst))
+    best = ClarabelSolver().Solve(prog)
+    assert best.is_success()
+    achieved = np.max(rows @ (matrix @ command + offset))
+    if best.GetSolution(worst) < -1e-4:  # N·m: a braking command keeps the ZMP δ inside
+        assert status == ControllerStatus.SAFE_STOP
+        assert achieved <= CONSTRAINT_TOLERANCE
+    elif best.GetSolution(worst) > 1e-4:
+        assert status == ControllerStatus.LEAST_TIPPING_STOP
+        assert achieved == pytest.approx(best.GetSolution(worst), abs=1e-3)
+
+
+@pytest.mark.parametrize("duration", [10.2, 14.7, 6.1])
+def test_the_result_ends_at_the_paths_end(paper_scenario, duration):
+    """T/Δt not exact in floating point: the last sample is still at t = T."""
+    scenario = paper_scenario("paper_sim2")
+    scenario.path = PathConfig(duration=duration, displacement=[0.2, 0.0, 0.0], lift=0.05)
+    result = simulate(scenario)
+    assert result.t[-1] == duration
+    assert np.all(np.diff(result.t) > 1e-6)
+    assert np.sum(result.periods_by_status) == int(np.ceil(duration / 0.02 - 1e-9))
+
+
+def test_the_summary_counts_control_periods_not_log_samples(paper_scenario):
+    scenario = paper_scenario("paper_sim2")
+    scenario.path = PathConfig(duration=1.0, displacement=[0.1, 0.0, 0.0], lift=0.0)
+    scenario.log_period = 0.05
+    result = simulate(scenario)
+    assert result.t.size == 21
+    assert result.summary()["control_periods"] == 50
+
+
+def test_the_cli_warns_of_a_tip_and_fails_on_it_when_asked(tmp_path, capsys):
+    assert cli.main(["simulate", "paper_sim2_no_stc", "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    warning = [line for line in err.splitlines() if "left the support polygon" in line]
+    assert len(warning) == 1
+    result = SimulationResult.load(tmp_path / "a" / "result.npz")
+    first, duration, depth = result.excursions()
+    assert f"t = {first:.3f} s" in warning[0] and f"{1e3 * depth:.1f} mm outside" in warning[0]
+    assert first > 7.0 and duration > 0.5  # the ZMP leaves through the front edge after 7.5 s
+    assert "ends statically unstable" in err
+    assert cli.main(["simulate", "paper_sim2_no_stc", "--out", str(tmp_path / "b"), "--fail-on-tip"]) == 3
+    capsys.readouterr()
+    assert cli.main(["simulate", "paper_sim2", "--out", str(tmp_path / "c"), "--fail-on-tip"]) == 0
+    assert "warning" not in capsys.readouterr().err
