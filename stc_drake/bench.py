@@ -188,7 +188,7 @@ def benchmark_scenario(scenario, runs):
         "real_time_factor": float(duration / np.median(walls)),
         "construction_s": float(np.median(construction)),
         "control_periods": int(result.t.size),
-        "periods_not_ok": int(np.count_nonzero(result.status)),
+        "periods_not_ok": int(np.sum(result.periods_by_status[1:])),
     }
 
 
@@ -214,7 +214,7 @@ def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duratio
                 "polygon_vertices": vertices, "arm_joints": joints,
                 "controller": percentiles([controller_update_times(diagram, result) for _ in range(runs)]),
                 "monitor": percentiles([monitor_update_times(diagram, result) for _ in range(runs)]),
-                "periods_not_ok": int(np.count_nonzero(result.status)),
+                "periods_not_ok": int(np.sum(result.periods_by_status[1:])),
             })
     return rows
 

@@ -114,11 +114,37 @@ def _osqp_options(values):
     return options
 
 
+@dataclass(frozen=True)
+class _Constraints:
+    """The numbers of a program's constraints for one period: a box on x, rows G x ≤ h
+    (or None) and the task J v = b (or None)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    rows: tuple = None
+    task: tuple = None
+
+    def onto_box(self, x):
+        """x with the solver's last digits inside its box: the limits hold exactly."""
+        return np.clip(x, self.lower, self.upper)
+
+    def met_by(self, x, tolerance=CONSTRAINT_TOLERANCE):
+        """Whether x meets them all within `tolerance` (False for NaN)."""
+        ok = bool(np.all(x >= self.lower - tolerance) and np.all(x <= self.upper + tolerance))
+        if ok and self.rows is not None:
+            G, h = self.rows
+            ok = bool(np.all(G @ x <= h + tolerance))
+        if ok and self.task is not None:
+            J, b = self.task
+            ok = bool(np.all(np.abs(J @ x[:J.shape[1]] - b) <= tolerance))
+        return ok
+
+
 class _Program:
     """A QP over x = (v, extra…), built once, with its numbers changed in place.
 
     Its constraints are a box on x, optionally the task J v = b and rows
-    G x ≤ h. The numbers last set are kept, so that a solution can be checked.
+    G x ≤ h.
     """
 
     def __init__(self, nv, rows, with_task, extra=0):
@@ -135,32 +161,16 @@ class _Program:
             self.rows = self.program.AddLinearConstraint(
                 np.zeros((rows, size)), np.full(rows, -np.inf), np.zeros(rows), self.x)
             self._no_lower_bound = np.full(rows, -np.inf)
-        self._numbers = {}
 
     def set(self, hessian, gradient, lower, upper, rows=None, task=None):
+        """Overwrites every number of the program; returns its _Constraints, to check a solution by."""
         self.cost.evaluator().UpdateCoefficients(hessian, gradient, 0.0, True)
         self.box.evaluator().set_bounds(lower, upper)
         if self.rows is not None:
             self.rows.evaluator().UpdateCoefficients(rows[0], self._no_lower_bound, rows[1])
         if self.task is not None:
             self.task.evaluator().UpdateCoefficients(*task)
-        self._numbers = {"box": (lower, upper), "rows": rows, "task": task}
-
-    def onto_box(self, x):
-        """x with the solver's last digits inside its box: the limits hold exactly."""
-        return np.clip(x, *self._numbers["box"])
-
-    def meets(self, x, tolerance=CONSTRAINT_TOLERANCE):
-        """Whether x meets every constraint last set, within `tolerance` (False for NaN)."""
-        lower, upper = self._numbers["box"]
-        ok = bool(np.all(x >= lower - tolerance) and np.all(x <= upper + tolerance))
-        if ok and self.rows is not None:
-            G, h = self._numbers["rows"]
-            ok = bool(np.all(G @ x <= h + tolerance))
-        if ok and self.task is not None:
-            J, b = self._numbers["task"]
-            ok = bool(np.all(np.abs(J @ x[:J.shape[1]] - b) <= tolerance))
-        return ok
+        return _Constraints(lower, upper, rows if self.rows is not None else None, task)
 
 
 class StcQpController(LeafSystem):
@@ -198,7 +208,10 @@ class StcQpController(LeafSystem):
         self._step_lower = self._dt * self._alpha * acc_lower
         self._step_upper = self._dt * self._alpha * acc_upper
         self.braking_time = self._braking_time()
-        self._viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin)
+        if not self.braking_time > self._dt:
+            raise ValueError(f"controller.braking_time must exceed the control period ({self._dt} s), "
+                             f"got {self.braking_time} s")
+        self.viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin)
         # The brake decelerates by |v|/T_b: within the limits while |v| ≤ α q̈_max T_b.
         self._brake_speed_lower = self._alpha * acc_upper * -self.braking_time
         self._brake_speed_upper = self._alpha * -acc_lower * self.braking_time
@@ -280,7 +293,6 @@ class StcQpController(LeafSystem):
         # stdout whatever `verbose` says; without the task equality that can happen.
         self._unpolished_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
         self._tipping_gradient = np.concatenate([np.zeros(nv), [1.0]])
-        self._free = np.array([[-np.inf], [np.inf]])
 
     def linearisation(self, plant_context, q, previous_command):
         """The robot at configuration q after the previous command, as a Linearisation."""
@@ -359,15 +371,15 @@ class StcQpController(LeafSystem):
         """
         lin, previous = linearisation, linearisation.previous
         stc = self.config.enforce_stc
-        rows = stability_rows(lin, self.robot.polygon, self._viability) if stc else None
+        rows = stability_rows(lin, self.robot.polygon, self.viability) if stc else None
         rest, rest_offset = rest_twists(lin, self.robot.polygon, self.braking_time)
         weighted = weight * (rest.T @ self._variance)
         hessian = 2.0 * (lin.mass_matrix + weighted @ rest)
         gradient = 2.0 * (weighted @ rest_offset)
         lower, upper = self.joint_box(q, previous)
         if np.all(lower <= upper):  # else the limits alone leave no command
-            self._main.set(hessian, gradient, lower, upper, rows, (lin.task_jacobian, task_velocity))
-            command = self._solve(self._main, previous, self._options)
+            constraints = self._main.set(hessian, gradient, lower, upper, rows, (lin.task_jacobian, task_velocity))
+            command = self._solve(self._main, constraints, previous, self._options)
             if command is not None:
                 return command, ControllerStatus.OK
             command = self._solve_relaxed(lin, task_velocity, hessian, gradient, lower, upper, rows)
@@ -387,17 +399,18 @@ class StcQpController(LeafSystem):
         tracking_hessian = 2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian
         tracking_gradient = -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient
         if rows is None:
-            self._relaxed.set(tracking_hessian, tracking_gradient, lower, upper)
-            return self._solve(self._relaxed, lin.previous, self._unpolished_options)
+            constraints = self._relaxed.set(tracking_hessian, tracking_gradient, lower, upper)
+            return self._solve(self._relaxed, constraints, lin.previous, self._unpolished_options)
         nv, (G, h) = lower.size, rows
         slack_column = np.zeros((G.shape[0], 1))
         slack_column[-self.robot.polygon.vertex_count:] = -1.0
         full_hessian = np.zeros((nv + 1, nv + 1))
         full_hessian[:nv, :nv] = tracking_hessian
         full_hessian[nv, nv] = 2.0 * REST_SLACK_CURVATURE
-        self._relaxed.set(full_hessian, np.append(tracking_gradient, REST_SLACK_PENALTY),
-                          np.append(lower, 0.0), np.append(upper, np.inf), (np.hstack([G, slack_column]), h))
-        solution = self._solve(self._relaxed, np.append(lin.previous, 0.0), self._unpolished_options)
+        constraints = self._relaxed.set(
+            full_hessian, np.append(tracking_gradient, REST_SLACK_PENALTY),
+            np.append(lower, 0.0), np.append(upper, np.inf), (np.hstack([G, slack_column]), h))
+        solution = self._solve(self._relaxed, constraints, np.append(lin.previous, 0.0), self._unpolished_options)
         return None if solution is None else solution[:nv]
 
     def stop(self, linearisation):
@@ -417,8 +430,8 @@ class StcQpController(LeafSystem):
             margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
             matrix, offset = lin.command_wrench()
             now = (margin_rows @ matrix, -margin_rows @ offset)
-        self._stop.set(2.0 * lin.mass_matrix, np.zeros(previous.size), lower, upper, now)
-        command = self._solve(self._stop, previous, self._unpolished_options)
+        constraints = self._stop.set(2.0 * lin.mass_matrix, np.zeros(previous.size), lower, upper, now)
+        command = self._solve(self._stop, constraints, previous, self._unpolished_options)
         if command is not None:
             return command, ControllerStatus.SAFE_STOP
         if self._tipping is None:
@@ -427,9 +440,9 @@ class StcQpController(LeafSystem):
         hessian = np.zeros((nv + 1, nv + 1))
         hessian[:nv, :nv] = 2.0 * TIPPING_EFFORT_WEIGHT * lin.mass_matrix
         tipping_rows = (np.hstack([now[0], -np.ones((now[0].shape[0], 1))]), now[1])
-        self._tipping.set(hessian, self._tipping_gradient, np.append(lower, -np.inf), np.append(upper, np.inf),
-                          tipping_rows)
-        solution = self._solve(self._tipping, np.append(previous, 0.0), self._unpolished_options)
+        constraints = self._tipping.set(hessian, self._tipping_gradient, np.append(lower, -np.inf),
+                                        np.append(upper, np.inf), tipping_rows)
+        solution = self._solve(self._tipping, constraints, np.append(previous, 0.0), self._unpolished_options)
         command = solution[:nv] if solution is not None else self._decelerate(previous)
         return command, ControllerStatus.LEAST_TIPPING_STOP
 
@@ -451,8 +464,8 @@ class StcQpController(LeafSystem):
         counts = discrete_state.get_mutable_vector(self._status_count_state)
         counts.SetAtIndex(int(status), counts.GetAtIndex(int(status)) + 1.0)
 
-    def _solve(self, qp, initial_guess, options):
-        """The solution of `qp` if a solver finds one that meets its constraints, else None.
+    def _solve(self, qp, constraints, initial_guess, options):
+        """The solution of `qp` if a solver finds one that meets its `constraints`, else None.
 
         OSQP first; its answer is used if it meets the constraints, even when it
         stopped at its iteration limit. Unless OSQP proved the program
@@ -460,13 +473,13 @@ class StcQpController(LeafSystem):
         """
         result = self._solver.Solve(qp.program, initial_guess, options)
         outcome = result.get_solution_result()
-        if outcome in ACCEPTED_OSQP_OUTCOMES and qp.meets(result.get_x_val()):
-            return qp.onto_box(result.get_x_val())
+        if outcome in ACCEPTED_OSQP_OUTCOMES and constraints.met_by(result.get_x_val()):
+            return constraints.onto_box(result.get_x_val())
         if outcome in PROVEN_INFEASIBLE:
             return None
         result = self._fallback_solver.Solve(qp.program)
-        if result.is_success() and qp.meets(result.get_x_val()):
-            return qp.onto_box(result.get_x_val())
+        if result.is_success() and constraints.met_by(result.get_x_val()):
+            return constraints.onto_box(result.get_x_val())
         return None
 
     def _decelerate(self, previous):
@@ -504,8 +517,5 @@ class StcQpController(LeafSystem):
         if not (np.isfinite(config.braking_time) and config.braking_time >= 0):
             raise ValueError(f"controller.braking_time must be finite and ≥ 0 (s; 0 picks it from the "
                              f"joint limits), got {config.braking_time}")
-        if 0 < config.braking_time <= 2 * config.period:
-            raise ValueError(f"controller.braking_time must exceed two control periods "
-                             f"({2 * config.period} s), got {config.braking_time}")
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"the path duration must be positive and finite, got {self.duration}")

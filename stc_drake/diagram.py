@@ -191,7 +191,8 @@ class StcDiagram(Diagram):
         message = ("the initial configuration is not stable: its zero-moment point lies outside "
                    f"the support polygon (stability margin {1e3 * self.initial_margin:.1f} mm)")
         if self.scenario.controller.enforce_stc:
-            message += ", and ū ≤ 0 may have no solution from there (expect SAFE_STOP periods)"
+            message += (", and no command keeps the ZMP inside from there: the controller brakes with the "
+                        "least tipping (expect LEAST_TIPPING_STOP periods)")
         warnings.warn(UnstableStartWarning(message), stacklevel=4)
 
     def _plant_context_at(self, q):

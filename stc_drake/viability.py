@@ -6,19 +6,21 @@ period starts. Wrenches are support wrenches [f; τ] in the trunk frame (N, and
 N·m about the trunk origin), as in `stability`.
 
 The backup that certifies a command is a *geometric brake*: after v, every
-joint rate shrinks by the factor (1 − Δt/T_b) each period, a deceleration of
-|v|/T_b with the time constant T_b (s). Its flow from the state the command
-reaches is, at the k-th period of braking with ρ = (1 − Δt/T_b)^k,
+joint rate shrinks by the factor γ = 1 − Δt/T_b each period, a deceleration of
+|v|/T_b with the time constant T_b (s). In its k-th period (k ≥ 1) the rate is
+ρv with ρ = γ^k, the joints have moved by v·T_b·(1 − ρ), and the support wrench
+is, with the wrench at rest S linear in the arm's displacement,
 
-    f^S(ρ) = ρ·[−M_K v/T_b + S(q + vΔt)] + ρ²·P + (1 − ρ)·S(q + v T_b)
+    f^S(ρ) = −ρ M_K v/T_b + S(q + v T_b (1 − ρ)) + ρ² P
+           = ρ·[−M_K v/T_b + S(q) + ρP] + (1 − ρ)·S(q + v T_b)
 
-with M_K the wrench per unit q̈_v, S the wrench at rest and P the velocity
-products (Coriolis, centripetal, K̇ q̇_v). The ZMP conditions are linear in
-f^S, so the whole flow keeps them when three states do: the start of braking
-with the velocity products and without them (ρP lies between 0 and P), and the
-rest configuration q + v T_b. The brake moves each joint by v·T_b in all, and is
-the same brake from every state it passes through, so a command it certifies
-leaves the same brake certified a period later.
+with M_K the wrench per unit q̈_v and P the velocity products (Coriolis,
+centripetal, K̇ q̇_v). Since ρP lies between 0 and P, f^S stays in the convex
+hull of three wrenches: −M_K v/T_b + S(q) with and without P, and the wrench at
+rest at q + v T_b. The ZMP conditions are linear in the wrench, so the whole
+brake keeps them when those three do. The brake moves each joint by v·T_b in
+all, and it is the same brake from every state it passes through, so a command
+it certifies leaves braking certified a period later.
 """
 
 from dataclasses import dataclass
@@ -87,16 +89,17 @@ def stability_rows(linearisation, polygon, settings):
     """(G, h) with G v ≤ h: the ZMP conditions on this period and on the brake after it.
 
     Four blocks of n rows: this period's ZMP at least δ inside (the paper's
-    STC, backed off); the brake's start with and without the velocity
-    products, δ inside; and the rest configuration's centre of mass at least
-    min(s, its distance now) inside each edge, so that a robot nearer an edge
-    than s is never moved nearer.
+    STC, backed off); the brake's two braking wrenches (module docstring),
+    with and without the velocity products, δ inside; and at the brake's rest
+    configuration, where the ZMP is the centre of mass, the centre of mass at
+    least min(s, its distance now) inside each edge, so that a robot nearer an
+    edge than s is never moved nearer (s ≥ δ).
     """
-    lin, brake, dt = linearisation, settings.braking_time, linearisation.period
+    lin, brake = linearisation, settings.braking_time
     margin_rows = margin_twist_matrix(polygon, settings.zmp_margin)
     twist_rows = polygon.twist_matrix
     now_matrix, now_offset = lin.command_wrench()
-    braking = -lin.inertia / brake + lin.static_rate * dt
+    braking = -lin.inertia / brake
     rest_matrix = twist_rows @ lin.static_rate * brake
     static_twists = twist_rows @ lin.static
     distances_now = -static_twists / lin.weight

@@ -119,7 +119,7 @@ def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, na
         rest = twist @ lin.static_rate * controller.braking_time
         prog.AddLinearEqualityConstraint(np.hstack([-rest, np.eye(ne)]), twist @ lin.static, both)
         prog.AddBoundingBoxConstraint(*controller.joint_box(q, previous), qdot)
-        G, h = stability_rows(lin, robot.polygon, controller._viability)
+        G, h = stability_rows(lin, robot.polygon, controller.viability)
         prog.AddLinearConstraint(G, np.full(h.size, -np.inf), h, qdot)
         reference = ClarabelSolver().Solve(prog, None, TIGHT_CLARABEL)
         assert reference.is_success()
@@ -167,7 +167,7 @@ def test_non_finite_input_names_the_port(robot):
     ({"stability_weight": -1.0}, "stability_weight"),
     ({"zmp_margin": -0.001}, "zmp_margin"),
     ({"static_margin": 0.001}, "static_margin"),
-    ({"braking_time": 0.03}, "braking_time"),
+    ({"braking_time": 0.02}, "braking_time"),
     ({"braking_time": np.inf}, "braking_time"),
 ])
 def test_bad_configuration_is_rejected(robot, overrides, message):

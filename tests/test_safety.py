@@ -49,7 +49,7 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     A_T, B_T = controller.command_twists(lin)
     assert np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
     np.testing.assert_allclose(update.get_vector(2).get_value(), A_T @ command + B_T)
-    G, h = stability_rows(lin, robot.polygon, controller._viability)
+    G, h = stability_rows(lin, robot.polygon, controller.viability)
     assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
 
     # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints.
