@@ -48,6 +48,7 @@ from stc_drake.viability import (
     ViabilitySettings,
     margin_twist_matrix,
     rest_twists,
+    STABILITY_ROW_BLOCKS,
     stability_rows,
 )
 
@@ -279,7 +280,7 @@ class StcQpController(LeafSystem):
     # The programs: built once, their numbers changed every period.
 
     def _build_programs(self, nv, ne):
-        rows = 4 * ne if self.config.enforce_stc else 0
+        rows = STABILITY_ROW_BLOCKS * ne if self.config.enforce_stc else 0
         self._main = _Program(nv, rows, with_task=True)
         # The relaxed program's last variable lets the rest rows give way, at a cost.
         self._relaxed = _Program(nv, rows, with_task=False, extra=1 if rows else 0)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
+STABILITY_ROW_BLOCKS = 5  # blocks of n rows in `stability_rows`; the last is the rest configuration's
 
 
 @dataclass(frozen=True)
@@ -88,8 +89,9 @@ def margin_twist_matrix(polygon, margin):
 def stability_rows(linearisation, polygon, settings):
     """(G, h) with G v ≤ h: the ZMP conditions on this period and on the brake after it.
 
-    Four blocks of n rows: this period's ZMP at least δ inside (the paper's
-    STC, backed off); the brake's two braking wrenches (module docstring),
+    Five blocks of n rows: this period's ZMP at least δ inside (the paper's
+    STC, backed off) at its start and at its end, where the arm has moved by
+    vΔt; the brake's two braking wrenches (module docstring),
     with and without the velocity products, δ inside; and at the brake's rest
     configuration, where the ZMP is the centre of mass, the centre of mass at
     least min(s, its distance now) inside each edge, so that a robot nearer an
@@ -104,8 +106,11 @@ def stability_rows(linearisation, polygon, settings):
     static_twists = twist_rows @ lin.static
     distances_now = -static_twists / lin.weight
     kept = np.minimum(settings.static_margin, distances_now)
-    G = np.vstack([margin_rows @ now_matrix, margin_rows @ braking, margin_rows @ braking, rest_matrix])
+    period_end = now_matrix + lin.static_rate * lin.period
+    G = np.vstack([margin_rows @ now_matrix, margin_rows @ period_end, margin_rows @ braking,
+                   margin_rows @ braking, rest_matrix])
     h = -np.concatenate([
+        margin_rows @ now_offset,
         margin_rows @ now_offset,
         margin_rows @ lin.bias,
         margin_rows @ lin.static,

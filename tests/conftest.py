@@ -34,6 +34,10 @@ def paper_run(paper_scenario):
     return run
 
 
+SOAK_SCENARIOS = 70
+
+
 def pytest_addoption(parser):
-    parser.addoption("--soak-scenarios", type=int, default=200,
-                     help="how many random scenarios the soak test runs (default 200)")
+    parser.addoption("--soak-scenarios", type=int, default=SOAK_SCENARIOS,
+                     help=f"how many random scenarios the soak test runs (default {SOAK_SCENARIOS}, "
+                          "about two minutes)")

@@ -6,7 +6,13 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from matplotlib.path import Path
 
-from stc_drake.stability import SupportPolygon, stability_twists, variance_matrix, zero_moment_point
+from stc_drake.stability import (
+    SupportPolygon,
+    normalised_variance_matrix,
+    stability_twists,
+    variance_matrix,
+    zero_moment_point,
+)
 
 REFERENCE = [[0.07, -0.12, -0.1], [-0.14, 0.0, -0.1], [0.07, 0.12, -0.1]]
 
@@ -95,6 +101,15 @@ def test_variance_matrix_is_n_times_the_sum_of_squared_deviations(u):
     u = np.array(u)
     value = u @ variance_matrix(u.size) @ u
     assert value == pytest.approx(u.size * np.sum((u - u.mean()) ** 2), rel=1e-9, abs=1e-6)
+
+
+@given(st.lists(st.floats(-100, 100), min_size=3, max_size=64))
+def test_normalised_variance_is_nine_times_the_variance_for_any_vertex_count(u):
+    u = np.array(u)
+    value = u @ normalised_variance_matrix(u.size) @ u
+    assert value == pytest.approx(9 * np.var(u), rel=1e-9, abs=1e-6)
+    if u.size == 3:  # the paper's triangle keeps its ūᵀAū
+        assert value == pytest.approx(u @ variance_matrix(3) @ u, rel=1e-12, abs=1e-9)
 
 
 @pytest.mark.parametrize("vertices, message", [
