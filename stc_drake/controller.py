@@ -302,7 +302,7 @@ class StcQpController(LeafSystem):
         MK = plant.CalcMassMatrix(plant_context) @ K
         gravity = plant.CalcGravityGeneralizedForces(plant_context)
         # F^S = M v̇ + C(q, v) v − τ_g on the trunk's rows (paper eq. 5), with
-        # v̇ = K q̈_v + K̇ q̇_v; C and K̇ at the previous command.
+        # v̇ = K q̈_v + K̇ q̇_v; C and K̇ at the previous command, and their change with q̇_v below.
         velocity_terms = plant.CalcInverseDynamics(
             plant_context, robot.velocity_map_bias(q, previous_command), self._no_forces)
         wrenches = robot.trunk_wrench_matrix(q, np.column_stack([MK, velocity_terms - gravity, -gravity]))
@@ -317,10 +317,13 @@ class StcQpController(LeafSystem):
         static_rate = np.zeros((6, nv))
         static_rate[3, WHEEL_COUNT:] = weight * com_rate[1]
         static_rate[4, WHEEL_COUNT:] = -weight * com_rate[0]
+        end_effector_jacobian = robot.end_effector_jacobian(plant_context) @ K
+        end_effector = robot.end_effector_position(plant_context)
         return Linearisation(
+            products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
             mass_matrix=K.T @ MK,
-            task_jacobian=robot.end_effector_jacobian(plant_context) @ K,
-            end_effector=robot.end_effector_position(plant_context),
+            task_jacobian=end_effector_jacobian,
+            end_effector=end_effector,
             inertia=wrenches[:, :nv],
             bias=wrenches[:, nv],
             static=wrenches[:, nv + 1],
@@ -328,6 +331,23 @@ class StcQpController(LeafSystem):
             previous=np.array(previous_command, dtype=float),
             period=dt,
         )
+
+    def _products_rate(self, plant_context, q, K, previous_command):
+        """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv).
+
+        They are quadratic in q̇_v, so a central difference of any step is exact.
+        """
+        robot, plant = self.robot, self.robot.plant
+        columns = []
+        for step in np.eye(robot.reduced_velocity_count):
+            sides = []
+            for velocity in (previous_command + step, previous_command - step):
+                plant.SetVelocities(plant_context, K @ velocity)
+                sides.append(plant.CalcInverseDynamics(
+                    plant_context, robot.velocity_map_bias(q, velocity), self._no_forces))
+            columns.append(0.5 * (sides[0] - sides[1]))
+        plant.SetVelocities(plant_context, K @ previous_command)
+        return np.column_stack(columns)
 
     def command_twists(self, linearisation):
         """(A_T, B_T) with ū = A_T v + B_T over this period (N·m)."""

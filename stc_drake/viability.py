@@ -39,7 +39,10 @@ class Linearisation:
     velocity of the end effector per q̇_v (3 × nv). end_effector: its world
     position (m). inertia: support wrench per unit q̈_v (6 × nv). bias: the
     support wrench at the previous command with q̈_v = 0 (6): gravity and the
-    velocity products. static: the support wrench at rest at q (6).
+    velocity products. products_rate: the velocity products' wrench per unit
+    change of q̇_v from the previous command (6 × nv); they are quadratic in
+    q̇_v, so bias + products_rate (v − v_prev) misses them by exactly the
+    products of v − v_prev. static: the support wrench at rest at q (6).
     static_rate: the change of the wrench at rest per unit of q̇_v held for one
     second (6 × nv; the wheels' columns are zero, since the base's pose does
     not move the centre of mass in the trunk frame). previous: the previous
@@ -51,6 +54,7 @@ class Linearisation:
     end_effector: np.ndarray
     inertia: np.ndarray
     bias: np.ndarray
+    products_rate: np.ndarray
     static: np.ndarray
     static_rate: np.ndarray
     previous: np.ndarray
@@ -58,8 +62,14 @@ class Linearisation:
 
     def command_wrench(self):
         """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt."""
-        matrix = self.inertia / self.period
+        matrix = self.inertia / self.period + self.products_rate
         return matrix, self.bias - matrix @ self.previous
+
+    def braking_wrench(self, braking_time):
+        """(matrix, offset) of the support wrench as the brake starts from v: q̈_v = −v/T_b, the
+        velocity products those of v."""
+        matrix = -self.inertia / braking_time + self.products_rate
+        return matrix, self.bias - self.products_rate @ self.previous
 
     @property
     def weight(self):
@@ -101,18 +111,19 @@ def stability_rows(linearisation, polygon, settings):
     margin_rows = margin_twist_matrix(polygon, settings.zmp_margin)
     twist_rows = polygon.twist_matrix
     now_matrix, now_offset = lin.command_wrench()
-    braking = -lin.inertia / brake
+    braking, braking_offset = lin.braking_wrench(brake)
+    without_products = -lin.inertia / brake
     rest_matrix = twist_rows @ lin.static_rate * brake
     static_twists = twist_rows @ lin.static
     distances_now = -static_twists / lin.weight
     kept = np.minimum(settings.static_margin, distances_now)
     period_end = now_matrix + lin.static_rate * lin.period
     G = np.vstack([margin_rows @ now_matrix, margin_rows @ period_end, margin_rows @ braking,
-                   margin_rows @ braking, rest_matrix])
+                   margin_rows @ without_products, rest_matrix])
     h = -np.concatenate([
         margin_rows @ now_offset,
         margin_rows @ now_offset,
-        margin_rows @ lin.bias,
+        margin_rows @ braking_offset,
         margin_rows @ lin.static,
         static_twists + lin.weight * kept,
     ])

@@ -72,12 +72,14 @@ def test_without_stc_the_zmp_leaves_the_polygon(paper_run, name):
 
 
 @pytest.mark.parametrize("name", STC_RUNS)
-def test_predicted_twists_are_the_exact_model_with_velocity_terms_frozen(paper_run, paper_scenario, name):
+def test_predicted_twists_are_the_exact_model_but_for_the_products_of_the_change(
+        paper_run, paper_scenario, name):
     """Two independent computations of u, compared at each solve instant.
 
-    The controller evaluates the velocity-product terms (Coriolis, K̇ q̇_v) at the
-    previous command v0 instead of the new one v1, and is otherwise exact, so
-    u_monitor(q, v1, a) − u_predicted = u_monitor(q, v1, 0) − u_monitor(q, v0, 0).
+    The controller linearises the velocity products (Coriolis, K̇ q̇_v), which are
+    quadratic in q̇_v, at the previous command v0, and is otherwise exact, so it
+    misses exactly the products of v1 − v0:
+    u_monitor(q, v1, a) − u_predicted = u_monitor(q, v1 − v0, 0) − u_monitor(q, 0, 0).
     """
     result = paper_run(name)
     diagram = build_diagram(paper_scenario(name))
@@ -91,5 +93,5 @@ def test_predicted_twists_are_the_exact_model_with_velocity_terms_frozen(paper_r
         q, v0, v1 = result.q[k], result.qdot_v[k], result.qdot_v[k + 1]  # solve k: q(kΔt), v0 → v1
         predicted = result.u_predicted[k + 1]
         actual = twists(q, v1, (v1 - v0) / period)
-        frozen_error = twists(q, v1, zero) - twists(q, v0, zero)
-        np.testing.assert_allclose(actual - predicted, frozen_error, atol=1e-9)
+        products_of_the_change = twists(q, v1 - v0, zero) - twists(q, zero, zero)
+        np.testing.assert_allclose(actual - predicted, products_of_the_change, atol=1e-9)

@@ -134,6 +134,10 @@ def test_linearised_wrenches_are_the_monitors(robot, q):
     np.testing.assert_allclose(lin.bias, wrench(previous, zero), atol=1e-9)
     acceleration = np.array([2.0, -1.0, 1.0, 0.5, -2.0])
     np.testing.assert_allclose(lin.inertia @ acceleration, wrench(previous, acceleration) - lin.bias, atol=1e-9)
+    # The products' rate against a central difference in q̇_v of the monitor's wrench.
+    step, h = np.array([0.4, -1.0, 0.2, 0.7, -0.3]), 1e-4
+    finite_difference = (wrench(previous + h * step, zero) - wrench(previous - h * step, zero)) / (2 * h)
+    np.testing.assert_allclose(lin.products_rate @ step, finite_difference, atol=1e-6)
 
 
 @pytest.mark.parametrize("q", CONFIGURATIONS)
