@@ -2,7 +2,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import numpy as np
 import pytest
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
 from stc_drake.diagram import load_robot
 from stc_drake.scenario import Scenario, bundled_scenarios_directory, load_scenario
@@ -32,6 +34,29 @@ def paper_run(paper_scenario):
             results[name] = simulate(paper_scenario(name))
         return results[name]
     return run
+
+
+@pytest.fixture(scope="session")
+def least_tipping_reference():
+    """Clarabel's braking command with the smallest largest margin twist u_i + δ f_z (N·m).
+
+    Called with a controller, its linearisation and the braking box; returns
+    (that smallest largest twist, a function giving the largest twist of a command).
+    """
+    def solve(controller, lin, lower, upper):
+        from stc_drake.viability import margin_twist_matrix
+        rows = margin_twist_matrix(controller.robot.polygon, controller.config.zmp_margin)
+        matrix, offset = lin.command_wrench()
+        prog = MathematicalProgram()
+        qdot, worst = prog.NewContinuousVariables(lower.size), prog.NewContinuousVariables(1)[0]
+        prog.AddLinearCost(worst)
+        prog.AddBoundingBoxConstraint(lower, upper, qdot)
+        prog.AddLinearConstraint(np.hstack([rows @ matrix, -np.ones((rows.shape[0], 1))]),
+                                 np.full(rows.shape[0], -np.inf), -rows @ offset, np.append(qdot, worst))
+        best = ClarabelSolver().Solve(prog)
+        assert best.is_success()
+        return best.GetSolution(worst), lambda command: np.max(rows @ (matrix @ command + offset))
+    return solve
 
 
 SOAK_SCENARIOS = 70

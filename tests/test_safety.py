@@ -14,7 +14,7 @@ from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
-from stc_drake.viability import margin_twist_matrix, stability_rows
+from stc_drake.viability import stability_rows
 
 Q = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
 FAR_AWAY_POLYGON = [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]  # ZMP ~0.48 m off
@@ -69,7 +69,7 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     assert np.linalg.norm(J @ command - request) == pytest.approx(best_residual, rel=1e-4)
 
 
-def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop():
+def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop(least_tipping_reference):
     """The ZMP half a metre outside the polygon: no command makes ū ≤ 0; the robot brakes with
     the smallest largest twist, which Clarabel confirms on the same problem."""
     robot = load_robot(Scenario(robot=RobotDescription(support_polygon=FAR_AWAY_POLYGON)))
@@ -85,18 +85,9 @@ def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop(
     np.testing.assert_allclose(update.get_vector(1).get_value(), (command - previous) / 0.02)
 
     lin = controller.linearisation(plant_context, Q, previous)
-    rows = margin_twist_matrix(robot.polygon, controller.config.zmp_margin)
-    matrix, offset = lin.command_wrench()
-    prog = MathematicalProgram()
-    qdot, worst = prog.NewContinuousVariables(5), prog.NewContinuousVariables(1)[0]
-    prog.AddLinearCost(worst)
-    prog.AddBoundingBoxConstraint(lower, upper, qdot)
-    prog.AddLinearConstraint(np.hstack([rows @ matrix, -np.ones((3, 1))]), np.full(3, -np.inf), -rows @ offset,
-                             np.append(qdot, worst))
-    best = ClarabelSolver().Solve(prog)
-    assert best.is_success()
-    achieved = np.max(rows @ (matrix @ command + offset))
-    assert achieved == pytest.approx(best.GetSolution(worst), abs=1e-3)  # N·m; the effort term costs a sliver
+    best, largest_twist = least_tipping_reference(controller, lin, lower, upper)
+    assert best > 0  # no braking command keeps the ZMP inside
+    assert largest_twist(command) == pytest.approx(best, abs=1e-3)  # N·m; the effort term costs a sliver
 
 
 @pytest.mark.parametrize("status, margin_threshold, replan", [

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.systems.analysis import Simulator
 
 from stc_drake import cli
@@ -22,7 +21,7 @@ from stc_drake.kinematics import advance_base_pose
 from stc_drake.path import PathConfig
 from stc_drake.simulation import SimulationResult, collect_result, run_to, simulate
 from stc_drake.synthetic import regular_support_polygon
-from stc_drake.viability import geometric_brake, margin_twist_matrix
+from stc_drake.viability import geometric_brake
 
 BASE_DRIFT = 0.01  # m, the most a still target may move the base
 
@@ -126,7 +125,8 @@ def test_an_iteration_limited_solve_is_used_or_handed_to_clarabel(paper_scenario
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3), st.lists(st.floats(-1, 1), min_size=5, max_size=5),
        st.floats(-np.pi, np.pi))
-def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(robot, arm, speeds, heading):
+def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(
+        robot, least_tipping_reference, arm, speeds, heading):
     """Random states and commands: the stop commands a braking q̇_v within the acceleration
     limits that keeps the ZMP δ inside whenever Clarabel finds one on the same problem, and
     the least-tipping brake (as Clarabel's) otherwise."""
@@ -143,23 +143,13 @@ def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(robot, arm
     step = (command - previous) / controller.config.period
     a_lower, a_upper = robot.acceleration_limits()
     assert np.all(step >= a_lower - 1e-6) and np.all(step <= a_upper + 1e-6)
-    rows = margin_twist_matrix(robot.polygon, controller.config.zmp_margin)
-    matrix, offset = lin.command_wrench()
-    prog = MathematicalProgram()
-    qdot, worst = prog.NewContinuousVariables(5), prog.NewContinuousVariables(1)[0]
-    prog.AddLinearCost(worst)
-    prog.AddBoundingBoxConstraint(lower, upper, qdot)
-    prog.AddLinearConstraint(np.hstack([rows @ matrix, -np.ones((3, 1))]), np.full(3, -np.inf), -rows @ offset,
-                             np.append(qdot, worst))
-    best = ClarabelSolver().Solve(prog)
-    assert best.is_success()
-    achieved = np.max(rows @ (matrix @ command + offset))
-    if best.GetSolution(worst) < -1e-4:  # N·m: a braking command keeps the ZMP δ inside
+    best, largest_twist = least_tipping_reference(controller, lin, lower, upper)
+    if best < -1e-4:  # N·m: a braking command keeps the ZMP δ inside
         assert status == ControllerStatus.SAFE_STOP
-        assert achieved <= CONSTRAINT_TOLERANCE
-    elif best.GetSolution(worst) > 1e-4:
+        assert largest_twist(command) <= CONSTRAINT_TOLERANCE
+    elif best > 1e-4:
         assert status == ControllerStatus.LEAST_TIPPING_STOP
-        assert achieved == pytest.approx(best.GetSolution(worst), abs=1e-3)
+        assert largest_twist(command) == pytest.approx(best, abs=1e-3)
 
 
 @pytest.mark.parametrize("duration", [10.2, 14.7, 6.1])
