@@ -33,7 +33,7 @@ def assert_upright(result):
 
 
 @pytest.mark.parametrize("period", [0.001, 0.0015])
-def test_paper_sim2_at_a_fast_control_rate(paper_scenario, period):
+def test_paper_sim2_at_a_fast_control_rate(paper_scenario, paper_run, period):
     scenario = paper_scenario("paper_sim2")
     scenario.controller.period = scenario.log_period = period
     result = simulate(scenario)
@@ -41,6 +41,10 @@ def test_paper_sim2_at_a_fast_control_rate(paper_scenario, period):
     assert result.t[-1] == 10.0
     assert np.sum(result.periods_by_status) == round(10.0 / period)
     assert np.max(result.tracking_error()) < 1e-3
+    # Everything is set in seconds: the run is the 20 ms one, up to the discretisation.
+    at_20_ms = paper_run("paper_sim2")
+    assert np.degrees(abs(result.q[-1, 2] - at_20_ms.q[-1, 2])) < 0.1
+    assert abs(result.static_margin[-1] - at_20_ms.static_margin[-1]) < 1e-3  # m
 
 
 @pytest.mark.parametrize("vertices", [24, 64])
