@@ -365,10 +365,7 @@ class StcQpController(LeafSystem):
         (q_l − q)/T_b ≤ q̇ ≤ (q_u − q)/T_b. Eq. 11's (q_u − q)/Δt would let a
         joint meet its limit at speed, where no command is left.
         """
-        lower = np.maximum.reduce([self._velocity_limits[0], previous_command + self._step_lower,
-                                   self._brake_speed_lower])
-        upper = np.minimum.reduce([self._velocity_limits[1], previous_command + self._step_upper,
-                                   self._brake_speed_upper])
+        lower, upper = self._limit_box(previous_command, self._brake_speed_lower, self._brake_speed_upper)
         arm = q[BASE_POSE_SIZE:]
         pos_lower, pos_upper = self._position_limits
         upper[WHEEL_COUNT:] = np.minimum(upper[WHEEL_COUNT:], (pos_upper - arm) / self.braking_time)
@@ -378,10 +375,13 @@ class StcQpController(LeafSystem):
     def braking_box(self, previous_command):
         """The q̇_v a stop may command: within the velocity and acceleration limits, and no
         joint faster than before or turned round."""
-        lower = np.maximum.reduce([self._velocity_limits[0], previous_command + self._step_lower,
-                                   np.minimum(previous_command, 0.0)])
-        upper = np.minimum.reduce([self._velocity_limits[1], previous_command + self._step_upper,
-                                   np.maximum(previous_command, 0.0)])
+        return self._limit_box(previous_command, np.minimum(previous_command, 0.0),
+                               np.maximum(previous_command, 0.0))
+
+    def _limit_box(self, previous_command, lower_bound, upper_bound):
+        """The velocity limits ∩ the acceleration limits from the previous command ∩ [lower_bound, upper_bound]."""
+        lower = np.maximum.reduce([self._velocity_limits[0], previous_command + self._step_lower, lower_bound])
+        upper = np.minimum.reduce([self._velocity_limits[1], previous_command + self._step_upper, upper_bound])
         return lower, upper
 
     def plan(self, linearisation, q, task_velocity, weight):
