@@ -4,9 +4,15 @@
 
   base_link (the trunk frame O_t): origin 0.10 m above the ground, x forward
   towards the driven wheels, y to the left, z up. The trunk is a free body in
-  this file; stc-drake moves it kinematically in the ground plane, and a
-  dynamic simulation can let it rest on its three support contacts: the two
-  wheels and the frictionless caster ball.
+  this file; stc-drake moves it kinematically in the ground plane, and its
+  contact mode lets it rest on its three support contacts: the two wheels
+  (collision spheres of the wheel radius, so each touches the ground at one
+  point under its axle) and the frictionless caster ball. The trunk and the
+  arm links have collision shapes too, so a robot that tips over lands on them.
+
+  Every wheel and arm joint has an actuator with the joint's effort limit (N·m)
+  and the PD gains (N·m/rad, N·m·s/rad) with which a discrete plant makes it
+  track a desired state.
 
   Joint limits are those of the paper's Table 1 ("grad" read as rad):
   position and velocity in <limit>, acceleration in drake:acceleration.
@@ -32,6 +38,10 @@
       <geometry><sphere radius="0.025"/></geometry>
       <material name="wheel_black"/>
     </visual>
+    <collision name="trunk">
+      <origin xyz="-0.035 0 0.01"/>
+      <geometry><box size="0.30 0.20 0.08"/></geometry>
+    </collision>
     <!-- Passive caster: a frictionless ball touching the ground at (-0.14, 0, -0.10). -->
     <collision name="caster">
       <origin xyz="-0.14 0 -0.075"/>
@@ -54,8 +64,7 @@
       <material name="wheel_black"/>
     </visual>
     <collision name="left_wheel_tyre">
-      <origin rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.02"/></geometry>
+      <geometry><sphere radius="0.05"/></geometry>
     </collision>
   </link>
 
@@ -70,8 +79,7 @@
       <material name="wheel_black"/>
     </visual>
     <collision name="right_wheel_tyre">
-      <origin rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.02"/></geometry>
+      <geometry><sphere radius="0.05"/></geometry>
     </collision>
   </link>
 
@@ -103,6 +111,10 @@
       <geometry><cylinder radius="0.035" length="0.20"/></geometry>
       <material name="arm_orange"/>
     </visual>
+    <collision name="link1">
+      <origin xyz="0 0 0.10"/>
+      <geometry><cylinder radius="0.035" length="0.20"/></geometry>
+    </collision>
   </link>
 
   <link name="link2">
@@ -116,6 +128,10 @@
       <geometry><cylinder radius="0.03" length="0.30"/></geometry>
       <material name="arm_orange"/>
     </visual>
+    <collision name="link2">
+      <origin xyz="0 0 0.15"/>
+      <geometry><cylinder radius="0.03" length="0.30"/></geometry>
+    </collision>
   </link>
 
   <link name="link3">
@@ -129,6 +145,10 @@
       <geometry><cylinder radius="0.025" length="0.30"/></geometry>
       <material name="arm_orange"/>
     </visual>
+    <collision name="link3">
+      <origin xyz="0 0 0.15"/>
+      <geometry><cylinder radius="0.025" length="0.30"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0.30"/>
       <geometry><sphere radius="0.03"/></geometry>
@@ -166,6 +186,33 @@
     <limit lower="-2.792526803190927" upper="2.792526803190927" effort="100"
            velocity="3" drake:acceleration="2.5"/>
   </joint>
+
+  <!-- Actuators, in the order of the reduced velocity: wheels (left, right), then the arm. -->
+  <transmission name="left_wheel_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="left_wheel_joint"/>
+    <actuator name="left_wheel_motor"><drake:controller_gains p="200" d="20"/></actuator>
+  </transmission>
+  <transmission name="right_wheel_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="right_wheel_joint"/>
+    <actuator name="right_wheel_motor"><drake:controller_gains p="200" d="20"/></actuator>
+  </transmission>
+  <transmission name="arm_1_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="arm_joint_1"/>
+    <actuator name="arm_1_motor"><drake:controller_gains p="2000" d="200"/></actuator>
+  </transmission>
+  <transmission name="arm_2_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="arm_joint_2"/>
+    <actuator name="arm_2_motor"><drake:controller_gains p="2000" d="200"/></actuator>
+  </transmission>
+  <transmission name="arm_3_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="arm_joint_3"/>
+    <actuator name="arm_3_motor"><drake:controller_gains p="2000" d="200"/></actuator>
+  </transmission>
 
   <frame name="end_effector" link="link3" xyz="0 0 0.30" rpy="0 0 0"/>
 </robot>

@@ -180,7 +180,7 @@ def _bench(args):
 
 def _diagram(args):
     scenario = load_scenario(resolve_scenario(args.scenario))
-    dot_text = build_diagram(scenario).GetGraphvizString(max_depth=1)
+    dot_text = build_diagram(scenario).GetGraphvizString(max_depth=2)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     dot = shutil.which("dot")
     if dot is None:

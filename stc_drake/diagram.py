@@ -1,17 +1,14 @@
 """The STC-QP planner and the robot it moves, wired into one Drake Diagram.
 
-    end_effector_path ──▶ stc_controller ──▶ split ──▶ base ─┐
-                               ▲     │         └──▶ arm ─────┤
-                               │     ▼                        ▼
-                               └── configuration ◀──────── (mux)
-                                        │
-                          zmp_monitor ◀─┴─▶ plant_positions ─▶ geometry ─▶ scene_graph
+    stc_planner (path, controller, monitor) ──velocity_command──▶ robot
+          ▲                                                          │
+          └────────── configuration, velocity ◀─────────────────────┘
 
-The motion is kinematic: the base and the arm integrate the controller's
-held velocity command exactly. The MultibodyPlant (`StcDiagram.plant`) is the
-robot's model for the controller and the monitor and the source of its
-geometry; it has no state of its own in the diagram, so nothing integrates a
-free-falling robot beside the planned motion.
+The robot is kinematic (`kinematic_robot`: the held command integrated
+exactly) or, in contact mode, a dynamic plant standing on the ground
+(`contact_robot`). The planner's MultibodyPlant (`StcDiagram.plant`) is the
+robot's model for the controller and the monitor; in kinematic mode it is also
+the source of the robot's geometry.
 """
 
 import warnings
@@ -19,17 +16,15 @@ import warnings
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer
-from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
-from stc_drake.base import NonholonomicBase
-from stc_drake.controller import StcQpController
-from stc_drake.integrators import JointIntegrator
-from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.contact import check_simulation_config
+from stc_drake.contact_robot import add_contact_robot
+from stc_drake.kinematic_robot import add_kinematic_robot
 from stc_drake.model import add_robot
-from stc_drake.monitor import ZmpMonitor
-from stc_drake.path import CosinePath, EndEffectorPathSource
+from stc_drake.path import CosinePath
+from stc_drake.planner import add_stc_planner
 from stc_drake.robot import RobotModel
 from stc_drake.validation import ScenarioError, check_against_model, check_scenario_values
 from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
@@ -63,23 +58,6 @@ def load_robot(scenario, scene_graph=None):
         raise ScenarioError(str(error)) from None
 
 
-class PlantPositions(LeafSystem):
-    """The plant's position vector from `configuration` q and `wheel_angles` (rad)."""
-
-    def __init__(self, robot):
-        super().__init__()
-        self._robot = robot
-        self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
-        self._wheel_input = self.DeclareVectorInputPort("wheel_angles", WHEEL_COUNT)
-        self.DeclareVectorOutputPort(
-            "positions", robot.plant.num_positions(), self._calc,
-            prerequisites_of_calc={self._configuration_input.ticket(), self._wheel_input.ticket()})
-
-    def _calc(self, context, output):
-        output.SetFromVector(self._robot.plant_positions(
-            self._configuration_input.Eval(context), self._wheel_input.Eval(context)))
-
-
 class StcDiagram(Diagram):
     """The whole planner for one scenario; `Simulator(diagram).AdvanceTo(T)` runs it.
 
@@ -92,74 +70,60 @@ class StcDiagram(Diagram):
     def __init__(self, scenario, meshcat=None):
         super().__init__()
         check_scenario_values(scenario)
+        try:
+            check_simulation_config(scenario.simulation, scenario.controller.period)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
         self.scenario = scenario
+        contact = scenario.simulation.contact
         builder = DiagramBuilder()
-        self.scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        self.scene_graph = None if contact else builder.AddNamedSystem("scene_graph", SceneGraph())
         self.robot = load_robot(scenario, self.scene_graph)
         self.plant = self.robot.plant
-        robot, period = self.robot, scenario.controller.period
+        robot = self.robot
         check_against_model(scenario, robot)
         q0 = scenario.initial_configuration()
 
         plant_context = self._plant_context_at(q0)
         start = robot.end_effector_position(plant_context)
         try:
-            path = EndEffectorPathSource(scenario.path, start)
-            controller = StcQpController(robot, scenario.controller, scenario.path.duration)
-            monitor = ZmpMonitor(robot, scenario.monitor)
+            self.planner = add_stc_planner(builder, robot, scenario.controller, scenario.monitor,
+                                           scenario.path, start)
         except ValueError as error:
             raise ScenarioError(str(error)) from None
+        self.path, self.controller, self.monitor = self.planner.path, self.planner.controller, self.planner.monitor
         at_rest = np.zeros(robot.reduced_velocity_count)
-        self.initial_margin = monitor.evaluate(plant_context, q0, at_rest, at_rest).margin
+        self.initial_margin = self.monitor.evaluate(plant_context, q0, at_rest, at_rest).margin
         if self.initial_margin <= 0:
             self._report_unstable_start()
-        self.path = builder.AddNamedSystem("end_effector_path", path)
-        self.controller = builder.AddNamedSystem("stc_controller", controller)
-        self.base = builder.AddNamedSystem(
-            "base", NonholonomicBase(robot.geometry, q0[:BASE_POSE_SIZE], period))
-        self.arm = builder.AddNamedSystem("arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
-        self.monitor = builder.AddNamedSystem("zmp_monitor", monitor)
-        split = builder.AddNamedSystem(
-            "split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))
-        mux = builder.AddNamedSystem(
-            "configuration", Multiplexer([BASE_POSE_SIZE, robot.arm_joint_count]))
-        positions = builder.AddNamedSystem("plant_positions", PlantPositions(robot))
-        geometry = builder.AddNamedSystem("geometry_poses", MultibodyPositionToGeometryPose(self.plant))
 
-        controller, monitor = self.controller, self.monitor
-        command = controller.get_velocity_command_output_port()
-        configuration = mux.get_output_port(0)
-        builder.Connect(self.path.get_position_output_port(),
-                        controller.get_end_effector_desired_position_input_port())
-        builder.Connect(self.path.get_velocity_output_port(),
-                        controller.get_end_effector_desired_velocity_input_port())
-        builder.Connect(command, split.get_input_port(0))
-        builder.Connect(split.get_output_port(0), self.base.get_wheel_velocities_input_port())
-        builder.Connect(split.get_output_port(1), self.arm.get_velocity_input_port())
-        builder.Connect(self.base.get_pose_output_port(), mux.get_input_port(0))
-        builder.Connect(self.arm.get_position_output_port(), mux.get_input_port(1))
-        builder.Connect(configuration, controller.get_configuration_input_port())
-        builder.Connect(configuration, monitor.get_configuration_input_port())
-        builder.Connect(command, monitor.get_velocity_input_port())
-        builder.Connect(controller.get_acceleration_output_port(), monitor.get_acceleration_input_port())
-        builder.Connect(controller.get_status_output_port(), monitor.get_controller_status_input_port())
-        builder.Connect(configuration, positions.get_input_port(0))
-        builder.Connect(self.base.get_wheel_angles_output_port(), positions.get_input_port(1))
-        builder.Connect(positions.get_output_port(0), geometry.get_input_port())
-        builder.Connect(geometry.get_output_port(),
-                        self.scene_graph.get_source_pose_port(self.plant.get_source_id()))
+        planner = self.planner
+        command = planner.get_velocity_command_output_port()
+        self.base = self.arm = self.contact_plant = None
+        if contact:
+            try:
+                ports, self.contact_plant, self.scene_graph = add_contact_robot(
+                    builder, scenario, robot, command, planner.get_acceleration_output_port())
+            except ValueError as error:
+                raise ScenarioError(str(error)) from None
+        else:
+            ports, self.base, self.arm = add_kinematic_robot(
+                builder, robot, self.scene_graph, q0, scenario.controller.period, command)
+        builder.Connect(ports.configuration, planner.get_configuration_input_port())
+        builder.Connect(ports.velocity, planner.get_velocity_input_port())
 
         signals = {
-            "q": configuration,
+            "q": ports.configuration,
             "qdot_v": command,
-            "u": monitor.get_stability_twists_output_port(),
-            "u_predicted": controller.get_predicted_stability_twists_output_port(),
-            "zmp": monitor.get_zmp_output_port(),
-            "margin": monitor.get_margin_output_port(),
-            "replan": monitor.get_replan_output_port(),
-            "status": controller.get_status_output_port(),
-            "ee_desired": self.path.get_position_output_port(),
-            "wheel_angles": self.base.get_wheel_angles_output_port(),
+            "u": planner.get_stability_twists_output_port(),
+            "u_predicted": planner.get_predicted_stability_twists_output_port(),
+            "zmp": planner.get_zmp_output_port(),
+            "margin": planner.get_margin_output_port(),
+            "replan": planner.get_replan_output_port(),
+            "status": planner.get_status_output_port(),
+            "ee_desired": planner.get_end_effector_desired_position_output_port(),
+            "wheel_angles": ports.wheel_angles,
+            **ports.signals,
         }
         self.loggers = {}
         for name, port in signals.items():
@@ -169,7 +133,7 @@ class StcDiagram(Diagram):
             builder.ExportOutput(port, name)
         builder.ExportOutput(self.scene_graph.get_query_output_port(), "query_object")
         if meshcat is not None:
-            self._add_meshcat(builder, meshcat, configuration, start)
+            self._add_meshcat(builder, meshcat, ports.configuration, start)
         builder.BuildInto(self)
 
     def _add_meshcat(self, builder, meshcat, configuration, start):
@@ -179,7 +143,7 @@ class StcDiagram(Diagram):
         stability = builder.AddNamedSystem(
             "stability_visualizer", StabilityVisualizer(meshcat, self.robot, period))
         builder.Connect(configuration, stability.get_configuration_input_port())
-        builder.Connect(self.monitor.get_zmp_output_port(), stability.get_zmp_input_port())
+        builder.Connect(self.planner.get_zmp_output_port(), stability.get_zmp_input_port())
         path = CosinePath(self.scenario.path, start)
         times = np.linspace(0.0, path.duration, PATH_DRAWING_SAMPLES)
         points = np.array([path.position(t) for t in times])

@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from stc_drake.ports import eval_finite_inputs
@@ -59,7 +58,6 @@ class ZmpMonitor(LeafSystem):
                   (self._configuration_input, self._velocity_input, self._acceleration_input)}
         self._status_input = self.DeclareVectorInputPort("controller_status", 1)
 
-        plant = robot.plant
         self._plant_context_cache = robot.declare_plant_context_cache(self)
         self._reading_cache = self.DeclareCacheEntry(
             "stability reading", ValueProducer(
@@ -76,7 +74,6 @@ class ZmpMonitor(LeafSystem):
             "margin", 1, self._output(lambda r: [r.margin]), ticket)
         self._replan_output = self.DeclareVectorOutputPort(
             "replan", 1, self._calc_replan, {*ticket, self._status_input.ticket()})
-        self._no_forces = MultibodyForces(plant)
 
     def get_configuration_input_port(self):
         return self._configuration_input
@@ -112,12 +109,7 @@ class ZmpMonitor(LeafSystem):
     def evaluate(self, plant_context, q, qdot_v, qddot_v):
         """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch."""
         robot = self.robot
-        K = robot.set_state(plant_context, q, qdot_v)
-        vdot = K @ qddot_v + robot.velocity_map_bias(q, qdot_v)
-        plant = robot.plant
-        # Inverse dynamics leaves gravity out: τ = M v̇ + C v − τ_g.
-        generalized_forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
-                              - plant.CalcGravityGeneralizedForces(plant_context))
+        generalized_forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
         force, moment = robot.trunk_wrench(q, generalized_forces)
         zmp = zero_moment_point(force, moment, robot.polygon.height)
         return StabilityReading(

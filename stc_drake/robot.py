@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex
+from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex, MultibodyForces
 from pydrake.systems.framework import ValueProducer
 
 from stc_drake.kinematics import (
@@ -109,6 +110,7 @@ class RobotModel:
         self._velocity_map = np.zeros((plant.num_velocities(), self.reduced_velocity_count))
         self._velocity_map[self._joint_velocities, np.arange(self.reduced_velocity_count)] = 1.0
         self.configuration_rows = np.concatenate([self._base_rows, self._joint_velocities[WHEEL_COUNT:]])
+        self._no_forces = MultibodyForces(plant)  # no applied forces: a constant, never written
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
@@ -183,6 +185,52 @@ class RobotModel:
         self.plant.SetPositionsAndVelocities(
             plant_context, np.concatenate([self.plant_positions(q), K @ np.asarray(qdot_v, dtype=float)]))
         return K
+
+    def configuration_from_plant(self, positions, heading_near=0.0):
+        """q = (x_t, y_t, θ_t, q_m…) of a plant position vector: the trunk origin's ground
+        position, the heading of its x axis (rad) on the branch nearest `heading_near`,
+        and the arm joints. Undoes `plant_positions` for any heading."""
+        positions = np.asarray(positions, dtype=float)
+        start = self._base_positions
+        w, x, y, z = positions[start:start + 4]
+        # The trunk x axis in the world, from the (unnormalised) quaternion.
+        heading = math.atan2(2.0 * (x * y + w * z), w * w + x * x - y * y - z * z)
+        heading += 2.0 * math.pi * round((heading_near - heading) / (2.0 * math.pi))
+        return np.concatenate([positions[start + 4:start + 6], [heading],
+                               positions[self._joint_positions[WHEEL_COUNT:]]])
+
+    def trunk_pose_from_plant(self, positions):
+        """World pose of the trunk frame in a plant position vector (tilted or not)."""
+        start = self._base_positions
+        quaternion = np.asarray(positions[start:start + 4], dtype=float)
+        return RigidTransform(Quaternion(quaternion / np.linalg.norm(quaternion)), positions[start + 4:start + 7])
+
+    def trunk_tilt_from_plant(self, positions):
+        """The angle (rad) between the trunk's z axis and the vertical, in a plant position vector."""
+        w, x, y, z = np.asarray(positions[self._base_positions:self._base_positions + 4], dtype=float)
+        cosine = (w * w - x * x - y * y + z * z) / (w * w + x * x + y * y + z * z)
+        return math.acos(min(1.0, max(-1.0, cosine)))
+
+    def wheel_angles_from_plant(self, positions):
+        """The wheel joints' angles (rad), left then right, of a plant position vector."""
+        return np.asarray(positions, dtype=float)[self._joint_positions[:WHEEL_COUNT]]
+
+    def reduced_velocity_from_plant(self, velocities):
+        """q̇_v = (ω_L, ω_R, q̇_m…) (rad/s) of a plant velocity vector: the joints' own rates."""
+        return np.asarray(velocities, dtype=float)[self._joint_velocities]
+
+    def joint_generalized_forces(self, generalized_forces):
+        """The wheel and arm joints' rows of a generalized force vector, in the order of q̇_v (N·m)."""
+        return np.asarray(generalized_forces)[self._joint_velocities]
+
+    def inverse_dynamics(self, plant_context, q, qdot_v, qddot_v):
+        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included:
+        M v̇ + C v − τ_g, with v = K q̇_v and v̇ = K q̈_v + K̇ q̇_v. `plant_context` is scratch."""
+        K = self.set_state(plant_context, q, qdot_v)
+        vdot = K @ np.asarray(qddot_v, dtype=float) + self.velocity_map_bias(q, qdot_v)
+        # Inverse dynamics leaves gravity out: τ = M v̇ + C v − τ_g.
+        return (self.plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
+                - self.plant.CalcGravityGeneralizedForces(plant_context))
 
     # From the plant back to the trunk frame.
 

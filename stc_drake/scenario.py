@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
+from stc_drake.contact import SimulationConfig
 from stc_drake.controller import ControllerConfig
 from stc_drake.model import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
@@ -28,6 +29,7 @@ class Scenario:
     initial_base_position: trunk origin (x_t, y_t) in the world (m).
     initial_heading_deg: θ_t (degrees). initial_arm_deg: arm joints (degrees).
     log_period: sample period of the logs (s).
+    simulation: kinematic (the default) or on contact physics; see SimulationConfig.
     """
 
     model_url: str = REFERENCE_ROBOT_URL
@@ -39,6 +41,12 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     log_period: float = 0.02
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    @property
+    def end_time(self):
+        """When a run ends (s): the path's end, and in contact mode the hold after it."""
+        return self.path.duration + (self.simulation.hold if self.simulation.contact else 0.0)
 
     def initial_configuration(self):
         """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad."""

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
+from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
 from stc_drake.controller import ControllerStatus
 from stc_drake.diagram import build_diagram
 from stc_drake.kinematics import WHEEL_COUNT
@@ -30,6 +31,13 @@ class SimulationResult:
     inside the support polygon (m, positive inside), the margin the robot would
     have at rest in the configuration q. periods_by_status: how many control
     periods ended in each ControllerStatus, counted by the controller.
+
+    Contact mode only (None in kinematic mode), where q is the measured robot
+    and the run goes on to the end of the hold: normal_forces (N, one column
+    per support polygon vertex), centre_of_pressure (x, y) of the ground
+    contact forces in the trunk frame (m), tilt of the trunk from the vertical
+    (rad), and tipped: the tilt passed 20°, or a support carries no load
+    (below 1 N) at the end.
     """
 
     t: np.ndarray
@@ -46,15 +54,45 @@ class SimulationResult:
     wheel_angles: np.ndarray
     static_margin: np.ndarray
     periods_by_status: np.ndarray
+    normal_forces: np.ndarray | None = None
+    centre_of_pressure: np.ndarray | None = None
+    tilt: np.ndarray | None = None
+    tipped: bool | None = None
+
+    @property
+    def contact(self):
+        """Whether this is a contact-mode run."""
+        return self.normal_forces is not None
 
     def save(self, path):
-        """Writes the arrays to an `.npz` file under their field names."""
-        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+        """Writes the arrays to an `.npz` file under their field names (those that are set)."""
+        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
 
     @classmethod
     def load(cls, path):
         with np.load(path) as data:
-            return cls(**{f.name: data[f.name] for f in fields(cls)})
+            values = {f.name: data[f.name] for f in fields(cls) if f.name in data}
+        if "tipped" in values:
+            values["tipped"] = bool(values["tipped"])
+        return cls(**values)
+
+    def all_supports_loaded(self):
+        """At each sample, whether every support carries at least 1 N (contact mode)."""
+        return np.all(self.normal_forces >= LOADED_FORCE, axis=1)
+
+    def lift_off_time(self):
+        """The first time (s) a support carried less than 1 N, or None (contact mode)."""
+        lifted = ~self.all_supports_loaded()
+        return float(self.t[lifted][0]) if np.any(lifted) else None
+
+    def centre_of_pressure_error(self):
+        """RMS distance (m) from the contact forces' centre of pressure to the monitor's ZMP,
+        over the samples with every support loaded (contact mode)."""
+        loaded = self.all_supports_loaded()
+        if not np.any(loaded):
+            return float("inf")
+        distance = np.linalg.norm(self.centre_of_pressure[loaded] - self.zmp[loaded], axis=1)
+        return float(np.sqrt(np.mean(distance ** 2)))
 
     def tracking_error(self):
         """|ee − ee_desired| at each sample (m)."""
@@ -73,6 +111,16 @@ class SimulationResult:
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
                if status != ControllerStatus.OK},
+            **(self._contact_summary() if self.contact else {}),
+        }
+
+    def _contact_summary(self):
+        return {
+            "min_normal_forces": np.min(self.normal_forces, axis=0).tolist(),
+            "lift_off_time": self.lift_off_time(),
+            "max_tilt_deg": float(np.degrees(np.max(self.tilt))),
+            "tipped": bool(self.tipped),
+            "centre_of_pressure_rms": self.centre_of_pressure_error(),
         }
 
     def excursions(self):
@@ -113,7 +161,8 @@ class ProgressReport:
 
 
 def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=None):
-    """Runs `scenario` for its path duration and returns the SimulationResult.
+    """Runs `scenario` to its end time (the path's end; in contact mode, and the hold)
+    and returns the SimulationResult.
 
     meshcat: draw the run there (see `build_diagram`). realtime_rate: pace the
     run against the wall clock (0 runs as fast as possible). progress: a
@@ -124,7 +173,7 @@ def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=N
     simulator.set_target_realtime_rate(realtime_rate)
     if progress is not None:
         simulator.set_monitor(progress)
-    run_to(simulator, diagram, scenario.path.duration)
+    run_to(simulator, diagram, scenario.end_time)
     return collect_result(diagram, simulator.get_context())
 
 
@@ -167,4 +216,12 @@ def collect_result(diagram, context):
         zmp=data["zmp"], margin=data["margin"][:, 0], replan=data["replan"][:, 0],
         ee=ee, ee_desired=data["ee_desired"], status=data["status"][:, 0].astype(int),
         wheel_angles=data["wheel_angles"], static_margin=static_margin,
-        periods_by_status=np.round(periods).astype(int))
+        periods_by_status=np.round(periods).astype(int),
+        **(_contact_fields(data) if "tilt" in data else {}))
+
+
+def _contact_fields(data):
+    normal_forces, tilt = data["normal_forces"], data["tilt"][:, 0]
+    tipped = bool(np.max(tilt) > TIPPED_TILT or np.min(normal_forces[-1]) < LOADED_FORCE)
+    return {"normal_forces": normal_forces, "centre_of_pressure": data["centre_of_pressure"],
+            "tilt": tilt, "tipped": tipped}

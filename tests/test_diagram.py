@@ -8,13 +8,16 @@ from stc_drake.cli import main
 from stc_drake.diagram import build_diagram
 from stc_drake.simulation import SimulationResult, collect_result, simulate
 
-NAMES = ["scene_graph", "end_effector_path", "stc_controller", "base", "arm", "zmp_monitor"]
+NAMES = ["scene_graph", "stc_planner", "base", "arm"]
+PLANNER_NAMES = ["end_effector_path", "stc_controller", "zmp_monitor"]
 
 
 def test_diagram_has_the_named_systems(paper_scenario):
     diagram = build_diagram(paper_scenario("paper_sim1"))
     for name in NAMES:
         assert diagram.HasSubsystemNamed(name)
+    for name in PLANNER_NAMES:
+        assert diagram.planner.HasSubsystemNamed(name)
     assert {diagram.GetSubsystemByName(f"log_{signal}").get_name() for signal in diagram.loggers} \
         == {f"log_{signal}" for signal in diagram.loggers}
 

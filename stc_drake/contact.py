@@ -1,0 +1,394 @@
+"""The robot as a dynamic plant on the ground: contact, actuators and what they measure.
+
+A discrete MultibodyPlant (SAP, point contact) holds the robot with its trunk
+floating over a ground half-space. Every wheel and arm joint has an actuator
+whose PD gains (declared in the model) make it track a desired state; the
+planner's velocity command is integrated into the desired positions. The
+systems here turn the plant's state into what the planner reads, and its
+contact forces into per-support normal forces, the centre of pressure and the
+trunk's tilt.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, HalfSpace, ProximityProperties, Role
+from pydrake.geometry import AddContactMaterial, RoleAssign
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    ContactResults,
+    CoulombFriction,
+    MultibodyPlantConfig,
+)
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
+from pydrake.systems.primitives import Adder, ConstantVectorSource, DiscreteTimeIntegrator, Gain
+from pydrake.systems.primitives import MatrixGain, Multiplexer
+
+from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.ports import eval_finite_inputs
+
+MODES = ("kinematic", "contact")
+# Ground contact: a stiff point contact (N/m, combined k₁k₂/(k₁+k₂) = 5e5 N/m) sinks the
+# robot by about 0.2 mm. SAP's near-rigid regime would otherwise soften the wheels'
+# contacts to about 6e4 N/m, because its estimate of the Delassus operator sees the
+# light wheels (tilting the trunk by 0.3° at rest); 0.1 keeps that regime for
+# stiffer contacts only.
+POINT_CONTACT_STIFFNESS = 1.0e6
+NEAR_RIGID_THRESHOLD = 0.1
+SETTLING_TIME = 0.5  # s the robot rests on the ground before a run starts
+SUPPORT_MATCH_TOLERANCE = 0.005  # m, from a support polygon vertex to its contact point
+LOADED_FORCE = 1.0  # N: a support carrying less than this is unloaded (lifted off)
+TIPPED_TILT = math.radians(20.0)  # rad: a trunk tilted further than this has tipped over
+
+
+@dataclass
+class SimulationConfig:
+    """How a scenario moves the robot.
+
+    mode: "kinematic" integrates the command exactly; "contact" drives a dynamic
+    plant standing on the ground. The rest applies to contact mode only:
+    time_step of the plant (s, at most the control period); friction, the
+    Coulomb coefficient between the ground and the robot (the caster stays
+    frictionless); hold: how long the run goes on after the path ends (s), the
+    planner braking to rest; feedforward: add the inverse-dynamics torques of
+    the commanded motion to the actuators' PD.
+    """
+
+    mode: str = "kinematic"
+    time_step: float = 0.001
+    friction: float = 0.9
+    hold: float = 1.0
+    feedforward: bool = True
+
+    @property
+    def contact(self):
+        return self.mode == "contact"
+
+
+def check_simulation_config(config, period):
+    """Raises ValueError naming the first field of `config` (a SimulationConfig) out of range."""
+    if config.mode not in MODES:
+        raise ValueError(f"simulation.mode must be one of {', '.join(MODES)}, got '{config.mode}'")
+    if not (np.isfinite(config.time_step) and 0.0 < config.time_step <= period):
+        raise ValueError(f"simulation.time_step must be positive and at most the control period "
+                         f"controller.period = {period} s, got {config.time_step}")
+    if not (np.isfinite(config.friction) and config.friction >= 0.0):
+        raise ValueError(f"simulation.friction must be a finite number ≥ 0, got {config.friction}")
+    if not (np.isfinite(config.hold) and config.hold >= 0.0):
+        raise ValueError(f"simulation.hold must be a finite duration ≥ 0 (s), got {config.hold}")
+
+
+def add_contact_plant(builder, model_loader, config):
+    """Adds a discrete SAP MultibodyPlant and its SceneGraph to `builder`: the ground, and
+    the robot that `model_loader(plant)` adds (returning its model instance).
+
+    The ground and every robot geometry with friction get `config.friction`,
+    so that their combined coefficient is exactly that; the robot's own
+    geometries do not collide with one another. Returns (plant, scene_graph,
+    model instance), the plant not yet finalized.
+    """
+    plant_config = MultibodyPlantConfig(
+        time_step=config.time_step, discrete_contact_approximation="sap", contact_model="point",
+        sap_near_rigid_threshold=NEAR_RIGID_THRESHOLD,
+        use_sampled_output_ports=False)
+    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+    instance = model_loader(plant)
+    friction = CoulombFriction(config.friction, config.friction)
+    ground = ProximityProperties()
+    AddContactMaterial(point_stiffness=POINT_CONTACT_STIFFNESS, friction=friction, properties=ground)
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
+
+    inspector = scene_graph.model_inspector()
+    robot_geometries = [geometry for body in plant.GetBodyIndices(instance)
+                        for geometry in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
+    for geometry in robot_geometries:
+        properties = ProximityProperties(inspector.GetProximityProperties(geometry))
+        if properties.GetProperty("material", "coulomb_friction").dynamic_friction() > 0.0:
+            properties.UpdateProperty("material", "coulomb_friction", friction)
+        properties.UpdateProperty("material", "point_contact_stiffness", POINT_CONTACT_STIFFNESS)
+        scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_geometries)))
+    return plant, scene_graph, instance
+
+
+def actuator_order(robot, plant):
+    """P with (actuator inputs) = P · (q̇_v-ordered values): the plant's actuators against
+    the wheel and arm joints. Raises ValueError for a joint without exactly one actuator."""
+    joints = robot.wheel_joints + robot.arm_joints
+    actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
+    P = np.zeros((len(actuators), len(joints)))
+    for column, joint in enumerate(joints):
+        driving = [row for row, actuator in enumerate(actuators) if actuator.joint().index() == joint.index()]
+        if len(driving) != 1:
+            raise ValueError(f"joint '{joint.name()}' needs one actuator for contact mode, the model has "
+                             f"{len(driving)} (declare a <transmission> with <drake:controller_gains>)")
+        if not actuators[driving[0]].has_controller():
+            raise ValueError(f"the actuator of joint '{joint.name()}' has no PD gains for contact mode "
+                             "(add <drake:controller_gains p=... d=.../> to its <actuator>)")
+        P[driving[0], column] = 1.0
+    return P
+
+
+class JointReference(Diagram):
+    """The actuators' desired state: the motion the planner commands.
+
+    Input `acceleration` (rad/s², order of q̇_v): the planner's q̈_v, held over
+    each control period, which takes the joint rates from the last command to
+    the new one at constant acceleration. The desired rates integrate it from
+    rest and the desired positions integrate them from `initial_positions`
+    (rad), each one plant step ahead, since the plant's implicit PD compares
+    them with the state at the end of its step. (A rate reference that jumps
+    to each new command would make the robot's acceleration an impulse at the
+    start of every period, unlike the planned motion its ZMP was computed for.)
+    Output `desired_state` [q_d; v_d] in the plant's actuator order. Built of
+    Drake primitives only, so nothing of it runs in Python at each plant step.
+    """
+
+    def __init__(self, initial_positions, time_step, actuator_matrix):
+        super().__init__()
+        initial_positions = np.asarray(initial_positions, dtype=float)
+        n = initial_positions.size
+        builder = DiagramBuilder()
+        rates = builder.AddNamedSystem("rates", DiscreteTimeIntegrator(n, time_step))
+        positions = builder.AddNamedSystem("positions", DiscreteTimeIntegrator(n, time_step))
+        rate_step = builder.AddNamedSystem("rate_step_ahead", Gain(time_step, n))
+        position_step = builder.AddNamedSystem("position_step_ahead", Gain(time_step, n))
+        start = builder.AddNamedSystem("initial_positions", ConstantVectorSource(initial_positions))
+        desired_rates = builder.AddNamedSystem("desired_rates", Adder(2, n))
+        desired_positions = builder.AddNamedSystem("desired_positions", Adder(3, n))
+        state = builder.AddNamedSystem("state", Multiplexer([n, n]))
+        to_actuators = builder.AddNamedSystem("to_actuators", MatrixGain(np.kron(np.eye(2), actuator_matrix)))
+        acceleration = builder.ExportInput(rates.get_input_port(), "acceleration")
+        builder.ConnectInput(acceleration, rate_step.get_input_port())
+        builder.Connect(rates.get_output_port(), positions.get_input_port())
+        builder.Connect(rates.get_output_port(), position_step.get_input_port())
+        builder.Connect(rates.get_output_port(), desired_rates.get_input_port(0))
+        builder.Connect(rate_step.get_output_port(), desired_rates.get_input_port(1))
+        builder.Connect(start.get_output_port(), desired_positions.get_input_port(0))
+        builder.Connect(positions.get_output_port(), desired_positions.get_input_port(1))
+        builder.Connect(position_step.get_output_port(), desired_positions.get_input_port(2))
+        builder.Connect(desired_positions.get_output_port(), state.get_input_port(0))
+        builder.Connect(desired_rates.get_output_port(), state.get_input_port(1))
+        builder.Connect(state.get_output_port(), to_actuators.get_input_port())
+        builder.ExportOutput(to_actuators.get_output_port(), "desired_state")
+        builder.BuildInto(self)
+
+    def get_acceleration_input_port(self):
+        return self.GetInputPort("acceleration")
+
+    def get_desired_state_output_port(self):
+        return self.GetOutputPort("desired_state")
+
+
+class PlantStateAdapter(LeafSystem):
+    """The planner's view of a plant's state.
+
+    Input `plant_state` [positions; velocities] of the plant `robot` (a
+    RobotModel of it) describes. Outputs `configuration` q = (x_t, y_t, θ_t,
+    q_m…) (m, rad), `velocity` q̇_v (rad/s) and `wheel_angles` (rad). The
+    heading is the trunk x axis's, on the branch that the wheels' odometry from
+    `initial_heading` (rad) points to, so it runs on past ±π as the planner's
+    does, whatever the wheels slip (up to half a turn).
+    """
+
+    def __init__(self, robot, initial_heading=0.0, initial_wheel_angles=(0.0, 0.0)):
+        super().__init__()
+        self._robot = robot
+        self._initial_heading = float(initial_heading)
+        self._initial_wheel_angles = np.asarray(initial_wheel_angles, dtype=float)
+        plant = robot.plant
+        self._state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        self._positions = plant.num_positions()
+        ticket = {self._state_input.ticket()}
+        self.DeclareVectorOutputPort("configuration", robot.configuration_size, self._calc_configuration, ticket)
+        self.DeclareVectorOutputPort("velocity", robot.reduced_velocity_count, self._calc_velocity, ticket)
+        self.DeclareVectorOutputPort("wheel_angles", WHEEL_COUNT, self._calc_wheel_angles, ticket)
+
+    def get_plant_state_input_port(self):
+        return self._state_input
+
+    def get_configuration_output_port(self):
+        return self.GetOutputPort("configuration")
+
+    def get_velocity_output_port(self):
+        return self.GetOutputPort("velocity")
+
+    def get_wheel_angles_output_port(self):
+        return self.GetOutputPort("wheel_angles")
+
+    def configuration(self, positions):
+        """q of a plant position vector."""
+        robot = self._robot
+        turned = robot.wheel_angles_from_plant(positions) - self._initial_wheel_angles
+        geometry = robot.geometry
+        odometry = self._initial_heading + geometry.wheel_radius * (turned[1] - turned[0]) / (2 * geometry.half_track)
+        return robot.configuration_from_plant(positions, heading_near=odometry)
+
+    def _state(self, context):
+        (state,) = eval_finite_inputs(self, context, (self._state_input,))
+        return state
+
+    def _calc_configuration(self, context, output):
+        output.SetFromVector(self.configuration(self._state(context)[:self._positions]))
+
+    def _calc_velocity(self, context, output):
+        output.SetFromVector(self._robot.reduced_velocity_from_plant(self._state(context)[self._positions:]))
+
+    def _calc_wheel_angles(self, context, output):
+        output.SetFromVector(self._robot.wheel_angles_from_plant(self._state(context)[:self._positions]))
+
+
+class InverseDynamicsFeedforward(LeafSystem):
+    """Actuator torques (N·m, the plant's actuator order) for the commanded motion.
+
+    Inputs `configuration` q (m, rad) of the robot as it is, and the planner's
+    `velocity_command` (rad/s) and `acceleration` (rad/s²). Every control
+    period, one plant step after the planner's update so that it sees the new
+    command, the output `actuation` is set to the joint rows of the whole
+    robot's inverse dynamics, gravity included, and held.
+    """
+
+    def __init__(self, robot, actuator_matrix, period, time_step):
+        super().__init__()
+        self._robot = robot
+        self._actuator_matrix = np.asarray(actuator_matrix, dtype=float)
+        nv = robot.reduced_velocity_count
+        self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
+        self._velocity_input = self.DeclareVectorInputPort("velocity_command", nv)
+        self._acceleration_input = self.DeclareVectorInputPort("acceleration", nv)
+        self._torque_state = self.DeclareDiscreteState(self._actuator_matrix.shape[0])
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, time_step, self._update)
+        self.DeclareStateOutputPort("actuation", self._torque_state)
+        self._plant_context_cache = robot.declare_plant_context_cache(self)
+
+    def get_configuration_input_port(self):
+        return self._configuration_input
+
+    def get_velocity_command_input_port(self):
+        return self._velocity_input
+
+    def get_acceleration_input_port(self):
+        return self._acceleration_input
+
+    def get_actuation_output_port(self):
+        return self.GetOutputPort("actuation")
+
+    def torques(self, plant_context, q, qdot_v, qddot_v):
+        """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v)."""
+        robot = self._robot
+        forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
+        return self._actuator_matrix @ robot.joint_generalized_forces(forces)
+
+    def _update(self, context, discrete_state):
+        q, qdot_v, qddot_v = eval_finite_inputs(
+            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input))
+        plant_context = self._robot.scratch_plant_context(self._plant_context_cache, context)
+        discrete_state.get_mutable_vector(self._torque_state).SetFromVector(
+            self.torques(plant_context, q, qdot_v, qddot_v))
+
+
+class SupportContacts(LeafSystem):
+    """What the ground does to the robot, support by support.
+
+    Inputs: the plant's `contact_results` and `plant_state`. `support_geometries`
+    lists, per support polygon vertex, the collision geometry that touches the
+    ground there. Outputs: `normal_forces` (N, one per support, in the polygon's
+    order), `centre_of_pressure` of all ground contact forces (x, y) in the
+    trunk frame (m; the trunk origin while nothing touches), and `tilt`: the
+    angle between the trunk's z axis and the vertical (rad).
+    """
+
+    def __init__(self, robot, support_geometries):
+        super().__init__()
+        self._robot = robot
+        self._supports = {geometry: i for i, geometry in enumerate(support_geometries)}
+        plant = robot.plant
+        self._positions = plant.num_positions()
+        self._trunk = robot.base_body.floating_positions_start()
+        self._contacts_input = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self._state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        self._summary_cache = self.DeclareCacheEntry(
+            "contact summary", ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(0)),
+                                             calc=self._calc_summary),
+            {self._contacts_input.ticket()})
+        ne = len(support_geometries)
+        self.DeclareVectorOutputPort("normal_forces", ne, self._calc_normal_forces, {self._summary_cache.ticket()})
+        self.DeclareVectorOutputPort("centre_of_pressure", 2, self._calc_centre_of_pressure,
+                                     {self._summary_cache.ticket(), self._state_input.ticket()})
+        self.DeclareVectorOutputPort("tilt", 1, self._calc_tilt, {self._state_input.ticket()})
+
+    def get_contact_results_input_port(self):
+        return self._contacts_input
+
+    def get_plant_state_input_port(self):
+        return self._state_input
+
+    def get_normal_forces_output_port(self):
+        return self.GetOutputPort("normal_forces")
+
+    def get_centre_of_pressure_output_port(self):
+        return self.GetOutputPort("centre_of_pressure")
+
+    def get_tilt_output_port(self):
+        return self.GetOutputPort("tilt")
+
+    def _calc_summary(self, context, value):
+        """[normal force per support (N); total normal force (N); Σ f_n p (N·m, world)]."""
+        results = self._contacts_input.Eval(context)
+        forces, total, moment = np.zeros(len(self._supports)), 0.0, np.zeros(3)
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            pair = info.point_pair()
+            normal = abs(float(info.contact_force() @ pair.nhat_BA_W))
+            support = self._supports.get(pair.id_A, self._supports.get(pair.id_B))
+            if support is not None:
+                forces[support] += normal
+            total += normal
+            moment += normal * info.contact_point()
+        value.set_value(np.concatenate([forces, [total], moment]))
+
+    def _calc_normal_forces(self, context, output):
+        output.SetFromVector(self._summary_cache.Eval(context)[:len(self._supports)])
+
+    def _calc_centre_of_pressure(self, context, output):
+        summary = self._summary_cache.Eval(context)
+        total, moment = summary[len(self._supports)], summary[len(self._supports) + 1:]
+        if total <= 0.0:
+            output.SetFromVector(np.zeros(2))
+            return
+        positions = self._state_input.Eval(context)[:self._positions]
+        X_WT = self._robot.trunk_pose_from_plant(positions)
+        output.SetFromVector((X_WT.inverse() @ (moment / total))[:2])
+
+    def _calc_tilt(self, context, output):
+        output.SetAtIndex(0, self._robot.trunk_tilt_from_plant(self._state_input.Eval(context)[:self._positions]))
+
+
+def support_geometries(robot, plant, scene_graph, plant_context, query_object):
+    """Per support polygon vertex, the robot's collision geometry nearest to it (a GeometryId).
+
+    Read at a configuration in `plant_context` with the SceneGraph's
+    `query_object`; raises ValueError for a vertex that no geometry touches
+    within SUPPORT_MATCH_TOLERANCE.
+    """
+    X_WT = robot.trunk_pose_from_plant(plant.GetPositions(plant_context))
+    inspector = scene_graph.model_inspector()
+    robot_geometries = set(inspector.GetAllGeometryIds(Role.kProximity)) - set(
+        plant.GetCollisionGeometriesForBody(plant.world_body()))
+    found = []
+    for i, vertex in enumerate(robot.polygon.vertices):
+        distances = [d for d in query_object.ComputeSignedDistanceToPoint(X_WT @ vertex)
+                     if d.id_G in robot_geometries]
+        nearest = min(distances, key=lambda d: abs(d.distance), default=None)
+        if nearest is None or abs(nearest.distance) > SUPPORT_MATCH_TOLERANCE:
+            raise ValueError(
+                f"robot.support_polygon: vertex {i + 1} at {np.round(vertex, 4).tolist()} m (trunk frame) "
+                f"touches no collision geometry of the model within {SUPPORT_MATCH_TOLERANCE * 1e3:g} mm; "
+                "contact mode needs a collision shape at each support")
+        found.append(nearest.id_G)
+    return found

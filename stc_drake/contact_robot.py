@@ -1,0 +1,123 @@
+"""The robot on contact physics, wired for the planner.
+
+        acceleration ─▶ joint_reference ─▶ plant (desired state) ◀── feedforward ◀─ configuration,
+                                            │  SAP, ground, actuators            command, acceleration
+                                            ├─▶ plant_state_adapter ─▶ configuration, velocity, wheel_angles
+                                            └─▶ support_contacts ─▶ normal_forces, centre_of_pressure, tilt
+
+Before the run the robot settles on the ground for SETTLING_TIME at the
+scenario's initial pose, its joints held there; the run starts from that
+state, which is the diagram's default.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from stc_drake.contact import (
+    SETTLING_TIME,
+    InverseDynamicsFeedforward,
+    JointReference,
+    PlantStateAdapter,
+    SupportContacts,
+    actuator_order,
+    add_contact_plant,
+    support_geometries,
+)
+from stc_drake.kinematic_robot import RobotPorts
+from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.model import add_robot
+from stc_drake.robot import RobotModel
+
+
+@dataclass
+class SettledRobot:
+    """The contact plant's positions after settling, and the names of the collision
+    geometries that carry the support polygon's vertices, in its order."""
+
+    positions: np.ndarray
+    support_names: list
+
+
+def contact_plant(builder, scenario):
+    """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
+    model instance, RobotModel of it, actuator matrix P of `actuator_order`)."""
+    plant, scene_graph, instance = add_contact_plant(
+        builder, lambda plant: add_robot(plant, scenario.model_url), scenario.simulation)
+    plant.Finalize()
+    robot = RobotModel(plant, scenario.robot)
+    return plant, scene_graph, instance, robot, actuator_order(robot, plant)
+
+
+def settle(scenario, model):
+    """The SettledRobot of `scenario`: its robot standing at the initial pose, joints held by
+    their PD (with the gravity feed-forward of `model`, the planner's RobotModel, if the
+    scenario asks for feed-forward), for SETTLING_TIME."""
+    builder = DiagramBuilder()
+    plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)
+    q0 = scenario.initial_configuration()
+    joints = np.concatenate([np.zeros(WHEEL_COUNT), q0[BASE_POSE_SIZE:]])
+    desired = builder.AddSystem(ConstantVectorSource(np.kron(np.eye(2), P) @ np.concatenate(
+        [joints, np.zeros_like(joints)])))
+    builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
+    rest = np.zeros_like(joints)
+    torques = (P @ model.joint_generalized_forces(model.inverse_dynamics(
+        model.plant.CreateDefaultContext(), q0, rest, rest)) if scenario.simulation.feedforward
+        else np.zeros(P.shape[0]))
+    feedforward = builder.AddSystem(ConstantVectorSource(torques))
+    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositions(plant_context, robot.plant_positions(q0))
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    supports = support_geometries(robot, plant, scene_graph, plant_context, query)
+    names = [scene_graph.model_inspector().GetName(geometry) for geometry in supports]
+    Simulator(diagram, context).AdvanceTo(SETTLING_TIME)
+    return SettledRobot(positions=plant.GetPositions(plant_context), support_names=names)
+
+
+def add_contact_robot(builder, scenario, model, command, acceleration):
+    """Adds the contact plant of `scenario`, settled, driven by the planner's `command` and
+    `acceleration` (output ports) through its actuators. `model` is the planner's
+    RobotModel. Returns (RobotPorts, plant, scene_graph)."""
+    config, period = scenario.simulation, scenario.controller.period
+    settled = settle(scenario, model)
+    plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)
+    plant.SetDefaultPositions(settled.positions)
+    q0 = scenario.initial_configuration()
+    wheel_angles = robot.wheel_angles_from_plant(settled.positions)
+
+    reference = builder.AddNamedSystem("joint_reference", JointReference(
+        np.concatenate([wheel_angles, q0[BASE_POSE_SIZE:]]), config.time_step, P))
+    adapter = builder.AddNamedSystem("plant_state_adapter", PlantStateAdapter(robot, q0[2], wheel_angles))
+    inspector = scene_graph.model_inspector()
+    by_name = {inspector.GetName(geometry): geometry for geometry in inspector.GetAllGeometryIds()}
+    supports = builder.AddNamedSystem(
+        "support_contacts", SupportContacts(robot, [by_name[name] for name in settled.support_names]))
+    builder.Connect(acceleration, reference.get_acceleration_input_port())
+    builder.Connect(reference.get_desired_state_output_port(), plant.get_desired_state_input_port(instance))
+    builder.Connect(plant.get_state_output_port(), adapter.get_plant_state_input_port())
+    builder.Connect(plant.get_state_output_port(), supports.get_plant_state_input_port())
+    builder.Connect(plant.get_contact_results_output_port(), supports.get_contact_results_input_port())
+    if config.feedforward:
+        feedforward = builder.AddNamedSystem(
+            "feedforward", InverseDynamicsFeedforward(model, P, period, config.time_step))
+        builder.Connect(adapter.get_configuration_output_port(), feedforward.get_configuration_input_port())
+        builder.Connect(command, feedforward.get_velocity_command_input_port())
+        builder.Connect(acceleration, feedforward.get_acceleration_input_port())
+        actuation = feedforward.get_actuation_output_port()
+    else:
+        actuation = builder.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(P.shape[0]))) \
+            .get_output_port()
+    builder.Connect(actuation, plant.get_actuation_input_port(instance))
+    ports = RobotPorts(
+        configuration=adapter.get_configuration_output_port(), velocity=adapter.get_velocity_output_port(),
+        wheel_angles=adapter.get_wheel_angles_output_port(),
+        signals={"normal_forces": supports.get_normal_forces_output_port(),
+                 "centre_of_pressure": supports.get_centre_of_pressure_output_port(),
+                 "tilt": supports.get_tilt_output_port()})
+    return ports, plant, scene_graph

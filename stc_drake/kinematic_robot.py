@@ -1,0 +1,71 @@
+"""The robot moved kinematically: the held velocity command integrated exactly.
+
+    velocity_command ─▶ split ─▶ base ─┐
+                          └──▶ arm ────┴─▶ configuration ─▶ plant_positions ─▶ geometry ─▶ scene_graph
+
+The MultibodyPlant here is the robot's model and the source of its geometry;
+it has no state of its own in the diagram, so nothing integrates a free-falling
+robot beside the planned motion.
+"""
+
+from dataclasses import dataclass
+
+from pydrake.systems.framework import LeafSystem, OutputPort
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+
+from stc_drake.base import NonholonomicBase
+from stc_drake.integrators import JointIntegrator
+from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+
+
+@dataclass
+class RobotPorts:
+    """What a simulated robot offers the planner and the logs: its `configuration` q,
+    `velocity` q̇_v and `wheel_angles` outputs, and further `signals` to log by name."""
+
+    configuration: OutputPort
+    velocity: OutputPort
+    wheel_angles: OutputPort
+    signals: dict
+
+
+class PlantPositions(LeafSystem):
+    """The plant's position vector from `configuration` q and `wheel_angles` (rad)."""
+
+    def __init__(self, robot):
+        super().__init__()
+        self._robot = robot
+        self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
+        self._wheel_input = self.DeclareVectorInputPort("wheel_angles", WHEEL_COUNT)
+        self.DeclareVectorOutputPort(
+            "positions", robot.plant.num_positions(), self._calc,
+            prerequisites_of_calc={self._configuration_input.ticket(), self._wheel_input.ticket()})
+
+    def _calc(self, context, output):
+        output.SetFromVector(self._robot.plant_positions(
+            self._configuration_input.Eval(context), self._wheel_input.Eval(context)))
+
+
+def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
+    """Adds the base and arm integrators that move `robot` (a RobotModel whose plant is
+    registered with `scene_graph`) from q0 with the held `command` (an output port),
+    and the plant's geometry poses. Returns (RobotPorts, base, arm)."""
+    base = builder.AddNamedSystem("base", NonholonomicBase(robot.geometry, q0[:BASE_POSE_SIZE], period))
+    arm = builder.AddNamedSystem("arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
+    split = builder.AddNamedSystem("split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))
+    mux = builder.AddNamedSystem("configuration", Multiplexer([BASE_POSE_SIZE, robot.arm_joint_count]))
+    positions = builder.AddNamedSystem("plant_positions", PlantPositions(robot))
+    geometry = builder.AddNamedSystem("geometry_poses", MultibodyPositionToGeometryPose(robot.plant))
+    builder.Connect(command, split.get_input_port(0))
+    builder.Connect(split.get_output_port(0), base.get_wheel_velocities_input_port())
+    builder.Connect(split.get_output_port(1), arm.get_velocity_input_port())
+    builder.Connect(base.get_pose_output_port(), mux.get_input_port(0))
+    builder.Connect(arm.get_position_output_port(), mux.get_input_port(1))
+    builder.Connect(mux.get_output_port(0), positions.get_input_port(0))
+    builder.Connect(base.get_wheel_angles_output_port(), positions.get_input_port(1))
+    builder.Connect(positions.get_output_port(0), geometry.get_input_port())
+    builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(robot.plant.get_source_id()))
+    ports = RobotPorts(configuration=mux.get_output_port(0), velocity=command,
+                       wheel_angles=base.get_wheel_angles_output_port(), signals={})
+    return ports, base, arm

@@ -1,0 +1,141 @@
+"""The STC-QP planner as one composable unit: path, controller and ZMP monitor.
+
+    (end_effector_desired_position, end_effector_desired_velocity) ─┐  or the path source
+    configuration ──┬──────────────────────────────▶ stc_controller ─▶ velocity_command, …
+                    └─▶ zmp_monitor ◀── velocity, acceleration, status ─▶ zmp, margin, …
+
+`add_stc_planner(builder, robot, config)` adds it to a user's DiagramBuilder, in
+the manner of manipulation's `AddIiwaDifferentialIK`, and returns it; the
+caller connects the robot's configuration and reduced velocity, from
+kinematic integrators or from a plant, and takes the command.
+"""
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import PassThrough
+
+from stc_drake.controller import StcQpController
+from stc_drake.monitor import ZmpMonitor
+from stc_drake.path import EndEffectorPathSource
+
+
+class StcPlanner(Diagram):
+    """The controller, the monitor and, given a path, its source, wired together.
+
+    Inputs: `configuration` q = (x_t, y_t, θ_t, q_m…) (m, rad) and `velocity`
+    q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), both of the robot as it is; without a
+    path, also `end_effector_desired_position` (m) and
+    `end_effector_desired_velocity` (m/s), world frame.
+    Outputs: the controller's `velocity_command` (rad/s), `acceleration`
+    (rad/s²), `predicted_stability_twists` (N·m), `status`,
+    `periods_by_status`; the monitor's `support_wrench`, `stability_twists`,
+    `zmp`, `margin` and `replan` (trunk frame; see ZmpMonitor); with a path,
+    `end_effector_desired_position` (m).
+
+    Attributes: controller (StcQpController), monitor (ZmpMonitor) and path
+    (EndEffectorPathSource or None).
+    """
+
+    def __init__(self, robot, controller_config, monitor_config=None, path=None, start=None, duration=None):
+        super().__init__()
+        self.set_name("stc_planner")
+        if path is None and duration is None:
+            raise ValueError("the planner needs the path's duration (s) for λ(t) when it has no path of its own")
+        duration = path.duration if path is not None else duration
+        builder = DiagramBuilder()
+        self.path = None if path is None else builder.AddNamedSystem(
+            "end_effector_path", EndEffectorPathSource(path, np.zeros(3) if start is None else start))
+        self.controller = builder.AddNamedSystem(
+            "stc_controller", StcQpController(robot, controller_config, duration))
+        self.monitor = builder.AddNamedSystem("zmp_monitor", ZmpMonitor(robot, monitor_config))
+        configuration = builder.AddNamedSystem("configuration", PassThrough(robot.configuration_size))
+        controller, monitor = self.controller, self.monitor
+
+        builder.Connect(configuration.get_output_port(), controller.get_configuration_input_port())
+        builder.Connect(configuration.get_output_port(), monitor.get_configuration_input_port())
+        builder.Connect(controller.get_acceleration_output_port(), monitor.get_acceleration_input_port())
+        builder.Connect(controller.get_status_output_port(), monitor.get_controller_status_input_port())
+        builder.ExportInput(configuration.get_input_port(), "configuration")
+        builder.ExportInput(monitor.get_velocity_input_port(), "velocity")
+        if path is None:
+            builder.ExportInput(controller.get_end_effector_desired_position_input_port(),
+                                "end_effector_desired_position")
+            builder.ExportInput(controller.get_end_effector_desired_velocity_input_port(),
+                                "end_effector_desired_velocity")
+        else:
+            builder.Connect(self.path.get_position_output_port(),
+                            controller.get_end_effector_desired_position_input_port())
+            builder.Connect(self.path.get_velocity_output_port(),
+                            controller.get_end_effector_desired_velocity_input_port())
+            builder.ExportOutput(self.path.get_position_output_port(), "end_effector_desired_position")
+
+        for port in (controller.get_velocity_command_output_port(), controller.get_acceleration_output_port(),
+                     controller.get_predicted_stability_twists_output_port(), controller.get_status_output_port(),
+                     controller.get_periods_by_status_output_port(), monitor.get_support_wrench_output_port(),
+                     monitor.get_stability_twists_output_port(), monitor.get_zmp_output_port(),
+                     monitor.get_margin_output_port(), monitor.get_replan_output_port()):
+            builder.ExportOutput(port, port.get_name())
+        builder.BuildInto(self)
+
+    # Inputs.
+
+    def get_configuration_input_port(self):
+        return self.GetInputPort("configuration")
+
+    def get_velocity_input_port(self):
+        return self.GetInputPort("velocity")
+
+    def get_end_effector_desired_position_input_port(self):
+        return self.GetInputPort("end_effector_desired_position")
+
+    def get_end_effector_desired_velocity_input_port(self):
+        return self.GetInputPort("end_effector_desired_velocity")
+
+    # Outputs.
+
+    def get_velocity_command_output_port(self):
+        return self.GetOutputPort("velocity_command")
+
+    def get_acceleration_output_port(self):
+        return self.GetOutputPort("acceleration")
+
+    def get_predicted_stability_twists_output_port(self):
+        return self.GetOutputPort("predicted_stability_twists")
+
+    def get_status_output_port(self):
+        return self.GetOutputPort("status")
+
+    def get_periods_by_status_output_port(self):
+        return self.GetOutputPort("periods_by_status")
+
+    def get_support_wrench_output_port(self):
+        return self.GetOutputPort("support_wrench")
+
+    def get_stability_twists_output_port(self):
+        return self.GetOutputPort("stability_twists")
+
+    def get_zmp_output_port(self):
+        return self.GetOutputPort("zmp")
+
+    def get_margin_output_port(self):
+        return self.GetOutputPort("margin")
+
+    def get_replan_output_port(self):
+        return self.GetOutputPort("replan")
+
+    def get_end_effector_desired_position_output_port(self):
+        return self.GetOutputPort("end_effector_desired_position")
+
+
+def add_stc_planner(builder, robot, controller_config, monitor_config=None, path=None, start=None,
+                    duration=None):
+    """Adds an StcPlanner for `robot` (a RobotModel) to `builder` and returns it.
+
+    path: a PathConfig for the planner's own end-effector path source,
+    starting at `start` (world frame, m); without one, connect the desired
+    end-effector position and velocity inputs and give the path's `duration`
+    (s), which shapes λ(t). Connect the robot's configuration and reduced
+    velocity (for a kinematic robot, the planner's own command) to the inputs
+    of the same names.
+    """
+    return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path, start, duration))
