@@ -5,6 +5,8 @@ Manipulators Based on Stability Twist Constraint", as Drake systems.
 """
 
 from stc_drake.base import NonholonomicBase
+from stc_drake.contact import SimulationConfig
+from stc_drake.contact_robot import add_contact_robot
 from stc_drake.controller import ControllerConfig, ControllerStatus, StcQpController
 from stc_drake.diagram import StcDiagram, UnstableStartWarning, build_diagram, load_robot
 from stc_drake.integrators import JointIntegrator
@@ -12,6 +14,7 @@ from stc_drake.kinematics import DifferentialDriveGeometry, nonholonomic_constra
 from stc_drake.model import add_robot, register_package
 from stc_drake.monitor import MonitorConfig, ZmpMonitor
 from stc_drake.path import CosinePath, EndEffectorPathSource, PathConfig
+from stc_drake.planner import StcPlanner, add_stc_planner
 from stc_drake.robot import RobotDescription, RobotModel
 from stc_drake.scenario import Scenario, load_scenario
 from stc_drake.simulation import SimulationResult, simulate
@@ -21,8 +24,9 @@ from stc_drake.validation import ScenarioError
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
     "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase",
-    "PathConfig", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationResult",
-    "StcDiagram", "StcQpController", "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_robot",
+    "PathConfig", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
+    "SimulationResult", "StcDiagram", "StcPlanner", "StcQpController", "SupportPolygon", "UnstableStartWarning",
+    "ZmpMonitor", "add_contact_robot", "add_robot", "add_stc_planner",
     "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
     "nonholonomic_map", "register_package", "simulate", "stability_twists",
     "zero_moment_point",

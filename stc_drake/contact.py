@@ -27,7 +27,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Value
 from pydrake.systems.primitives import Adder, ConstantVectorSource, DiscreteTimeIntegrator, Gain
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
-from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.kinematics import WHEEL_COUNT
 from stc_drake.ports import eval_finite_inputs
 
 MODES = ("kinematic", "contact")

@@ -1,0 +1,166 @@
+"""Contact mode: the planner driving a dynamic plant that stands on, and can fall to, the ground."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from stc_drake import ScenarioError, add_stc_planner, build_diagram, load_robot
+from stc_drake.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
+from stc_drake.contact_robot import add_contact_robot, contact_plant
+from stc_drake.scenario import Scenario, load_scenario
+from stc_drake.simulation import simulate
+from pydrake.systems.framework import DiagramBuilder as Builder
+
+GRAVITY = 9.81  # m/s², Drake's default
+ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, ROBOT.md
+# Point contact of stiffness 5e5 N/m sinks the trunk by ~0.2 mm under the robot's weight;
+# the centre of pressure and the ZMP are compared on planes that far apart.
+SINKING = 3e-4  # m
+
+
+def contact(scenario):
+    scenario.simulation = SimulationConfig(mode="contact")
+    return scenario
+
+
+@pytest.fixture(scope="module")
+def contact_run(paper_scenario):
+    results = {}
+
+    def run(name):
+        if name not in results:
+            results[name] = simulate(contact(paper_scenario(name)))
+        return results[name]
+    return run
+
+
+@pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
+def test_with_stc_the_robot_stays_on_all_three_supports(contact_run, name):
+    result = contact_run(name)
+    assert result.t[-1] == pytest.approx(11.0)  # T and the 1 s hold
+    assert np.min(result.normal_forces) > 10.0
+    assert np.max(result.tilt) < math.radians(0.5)
+    assert np.max(result.tracking_error()) < 0.002
+    assert result.tipped is False
+    summary = result.summary()
+    assert summary["lift_off_time"] is None and summary["tipped"] is False
+
+
+@pytest.mark.parametrize("name", ["paper_sim1_no_stc", "paper_sim2_no_stc"])
+def test_without_stc_the_robot_falls_over(contact_run, name):
+    result = contact_run(name)
+    assert result.tipped is True
+    # Fallen: simulation 1's robot ends on its left wheel and its arm, 40° over;
+    # simulation 2's on its back, 140° over.
+    assert result.tilt[-1] > math.radians(30.0)
+    assert np.min(result.normal_forces[-1]) < LOADED_FORCE
+    # The fall starts where the ZMP leaves the polygon in the kinematic run (6.8 s, 7.4 s).
+    assert 5.0 < result.lift_off_time() < result.t[-1] - 1.0
+
+
+@pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2", "paper_sim1_no_stc"])
+def test_centre_of_pressure_is_the_monitors_zmp_while_all_supports_are_loaded(contact_run, name):
+    result = contact_run(name)
+    assert np.count_nonzero(result.all_supports_loaded()) > 300
+    assert result.centre_of_pressure_error() < 0.001
+
+
+@pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
+def test_robot_at_rest_stands_on_its_weight_under_its_centre_of_mass(contact_run, paper_scenario, name):
+    """After the hold the ground carries m g, its centre of pressure under the centre of mass
+    computed by hand from the measured configuration; the run started at the initial one."""
+    scenario = paper_scenario(name)
+    result = contact_run(name)
+    robot = load_robot(scenario)
+    context = robot.plant.CreateDefaultContext()
+    q_end = result.q[-1]
+    robot.plant.SetPositions(context, robot.plant_positions(q_end))
+    assert np.max(np.abs(result.qdot_v[-1])) < 1e-4  # rad/s: braked to rest
+    assert np.sum(result.normal_forces[-1]) == pytest.approx(ROBOT_MASS * GRAVITY, rel=1e-5)
+    centre_of_mass = robot.centre_of_mass_in_trunk(context, q_end)[:2]
+    np.testing.assert_allclose(result.centre_of_pressure[-1], centre_of_mass, atol=SINKING / 10)
+    np.testing.assert_allclose(result.q[0], scenario.initial_configuration(), atol=SINKING)
+
+
+@pytest.fixture(scope="module")
+def adapter():
+    builder = Builder()
+    plant, _, _, robot, _ = contact_plant(builder, contact(Scenario()))
+    return PlantStateAdapter(robot, initial_heading=0.3), robot
+
+
+def test_plant_state_adapter_round_trips_the_configuration(adapter):
+    adapter, robot = adapter
+    geometry = robot.geometry
+    rng = np.random.default_rng(7)
+    context = adapter.CreateDefaultContext()
+    for heading in [-7.0, -math.pi - 0.1, -1.0, 0.0, 2.0, math.pi + 0.2, 9.5, 40.0]:
+        q = np.concatenate([rng.uniform(-5, 5, 2), [heading], rng.uniform(-1.5, 1.5, robot.arm_joint_count)])
+        left = rng.uniform(-100, 100)
+        # Wheel angles that turned the robot from 0.3 rad to the heading, give or take a slip.
+        right = left + (heading - 0.3) * 2 * geometry.half_track / geometry.wheel_radius + rng.uniform(-10, 10)
+        qdot_v = rng.uniform(-2, 2, robot.reduced_velocity_count)
+        state = np.concatenate([robot.plant_positions(q, (left, right)), robot.velocity_map(q) @ qdot_v])
+        adapter.get_plant_state_input_port().FixValue(context, state)
+        np.testing.assert_allclose(adapter.get_configuration_output_port().Eval(context), q, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(adapter.get_velocity_output_port().Eval(context), qdot_v)
+        np.testing.assert_array_equal(adapter.get_wheel_angles_output_port().Eval(context), [left, right])
+
+
+def test_compose_the_planner_with_your_own_path_and_the_contact_plant():
+    """A user's diagram: add_stc_planner, a TrajectorySource for the path, the contact robot."""
+    scenario = contact(Scenario())
+    duration, q0 = 3.0, scenario.initial_configuration()
+    robot = load_robot(scenario)
+    context = robot.plant.CreateDefaultContext()
+    robot.plant.SetPositions(context, robot.plant_positions(q0))
+    start = robot.end_effector_position(context)
+    goal = start + [0.15, -0.05, 0.0]
+    path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        [0.0, duration], np.column_stack([start, goal]), np.zeros(3), np.zeros(3))
+
+    builder = DiagramBuilder()
+    source = builder.AddSystem(TrajectorySource(path, output_derivative_order=1))
+    split = builder.AddSystem(Demultiplexer([3, 3]))
+    planner = add_stc_planner(builder, robot, scenario.controller, duration=duration)
+    ports, plant, _ = add_contact_robot(builder, scenario, robot, planner.get_velocity_command_output_port(),
+                                        planner.get_acceleration_output_port())
+    builder.Connect(source.get_output_port(), split.get_input_port())
+    builder.Connect(split.get_output_port(0), planner.get_end_effector_desired_position_input_port())
+    builder.Connect(split.get_output_port(1), planner.get_end_effector_desired_velocity_input_port())
+    builder.Connect(ports.configuration, planner.get_configuration_input_port())
+    builder.Connect(ports.velocity, planner.get_velocity_input_port())
+    forces = LogVectorOutput(ports.signals["normal_forces"], builder, 0.02)
+    margin = LogVectorOutput(planner.get_margin_output_port(), builder, 0.02)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(duration + 0.5)
+
+    root = simulator.get_context()
+    positions = plant.GetPositions(plant.GetMyContextFromRoot(root))
+    robot.plant.SetPositions(context, positions)
+    assert np.linalg.norm(robot.end_effector_position(context) - goal) < 0.002
+    assert np.min(forces.FindLog(root).data()) > LOADED_FORCE
+    assert np.min(margin.FindLog(root).data()) > 0.0
+
+
+@pytest.mark.parametrize("text, words", [
+    ("simulation: {mode: contact, time_step: 0}\n", ["simulation.time_step", "positive"]),
+    ("simulation: {mode: contact, time_step: -0.001}\n", ["simulation.time_step"]),
+    ("simulation: {mode: contact, time_step: 0.05}\n", ["simulation.time_step", "controller.period"]),
+    ("simulation: {mode: contact, friction: -0.1}\n", ["simulation.friction", "≥ 0"]),
+    ("simulation: {mode: contact, hold: -1}\n", ["simulation.hold"]),
+    ("simulation: {mode: dynamic}\n", ["simulation.mode", "kinematic, contact"]),
+])
+def test_bad_contact_settings_are_rejected_with_the_field_named(tmp_path, text, words):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as error:
+        build_diagram(load_scenario(path))
+    for word in words:
+        assert word in str(error.value)
