@@ -15,6 +15,8 @@ from stc_drake.simulation import ProgressReport, simulate
 from stc_drake.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
 
 TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
+CONTACT_HELP = ("run on contact physics: the robot as a dynamic plant standing on the ground, "
+                "its actuators tracking the plan (the scenario's simulation section, mode contact)")
 GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: "
                  "`sudo apt-get install graphviz`, macOS: `brew install graphviz`, conda: "
                  "`conda install graphviz`) and run this again, or draw the .dot file yourself")
@@ -47,8 +49,9 @@ def _parser():
     run.add_argument("--meshcat", action="store_true",
                      help="watch the run live in Meshcat (paced at real time) instead of recording it")
     run.add_argument("--fail-on-tip", action="store_true",
-                     help=f"exit with {TIPPED_EXIT_CODE} if the ZMP left the support polygon or the run "
-                          "ends statically unstable")
+                     help=f"exit with {TIPPED_EXIT_CODE} if the ZMP left the support polygon, the run "
+                          "ends statically unstable, or (with --contact) the robot fell over")
+    run.add_argument("--contact", action="store_true", help=CONTACT_HELP)
     run.set_defaults(run=_simulate)
 
     compare = commands.add_parser("compare", help="run two scenarios of one robot and overlay them")
@@ -58,6 +61,7 @@ def _parser():
                          help="folder for comparison.png, comparison.txt and comparison.csv")
     compare.add_argument("--fail-on-tip", action="store_true",
                          help=f"exit with {TIPPED_EXIT_CODE} if either robot tipped")
+    compare.add_argument("--contact", action="store_true", help=CONTACT_HELP)
     compare.set_defaults(run=_compare)
 
     bench = commands.add_parser("bench", help="time the control loop on the paper scenarios")
@@ -70,6 +74,7 @@ def _parser():
     draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz")
     draw.add_argument("scenario", help=scenario_help)
     draw.add_argument("--out", type=Path, required=True, help="the picture, e.g. diagrams/NAME.svg")
+    draw.add_argument("--contact", action="store_true", help="draw the scenario's contact-mode diagram")
     draw.set_defaults(run=_diagram)
     return parser
 
@@ -86,10 +91,18 @@ def resolve_scenario(name):
     raise ValueError(f"no scenario file '{name}' (bundled scenarios: {', '.join(known)})")
 
 
+def load_run(name, contact=False):
+    """The scenario `name` (see `resolve_scenario`), switched to contact mode if asked."""
+    scenario = load_scenario(resolve_scenario(name))
+    if contact:
+        scenario.simulation.mode = "contact"
+    return scenario
+
+
 def _simulate(args):
-    scenario = load_scenario(resolve_scenario(args.scenario))
+    scenario = load_run(args.scenario, args.contact)
     meshcat = start_meshcat()
-    duration = scenario.path.duration
+    duration = scenario.end_time
     if args.meshcat:
         print(f"watch at {meshcat.web_url()}", flush=True)
         result = simulate(scenario, meshcat=meshcat, realtime_rate=1.0, progress=ProgressReport(duration))
@@ -130,12 +143,15 @@ def _compare(args):
         labels = list(names)
     if labels[0] == labels[1]:
         raise ValueError("compare needs two different scenarios")
-    scenarios = {label: load_scenario(resolve_scenario(name)) for label, name in zip(labels, names)}
+    scenarios = {label: load_run(name, args.contact) for label, name in zip(labels, names)}
     (label_a, a), (label_b, b) = scenarios.items()
+    if a.simulation.mode != b.simulation.mode:
+        raise ValueError(f"'{label_a}' runs in {a.simulation.mode} mode and '{label_b}' in {b.simulation.mode} "
+                         "mode: compare runs of one mode (--contact runs both on contact physics)")
     if (a.model_url, a.robot) != (b.model_url, b.robot):
         raise ValueError(f"'{label_a}' and '{label_b}' describe different robots "
                          f"({_robot_difference(a, b)}): compare runs of one robot")
-    results = {label: simulate(scenario, progress=ProgressReport(scenario.path.duration))
+    results = {label: simulate(scenario, progress=ProgressReport(scenario.end_time))
                for label, scenario in scenarios.items()}
     robot = load_robot(a)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -179,7 +195,7 @@ def _bench(args):
 
 
 def _diagram(args):
-    scenario = load_scenario(resolve_scenario(args.scenario))
+    scenario = load_run(args.scenario, args.contact)
     dot_text = build_diagram(scenario).GetGraphvizString(max_depth=2)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     dot = shutil.which("dot")

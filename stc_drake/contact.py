@@ -9,6 +9,8 @@ contact forces into per-support normal forces, the centre of pressure and the
 trunk's tilt.
 """
 
+import contextlib
+import logging
 import math
 from dataclasses import dataclass
 
@@ -113,6 +115,19 @@ def add_contact_plant(builder, model_loader, config):
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_geometries)))
     return plant, scene_graph, instance
+
+
+@contextlib.contextmanager
+def deformable_warning_silenced():
+    """Within: Drake does not warn that deformable bodies cannot touch a half space; a
+    contact plant has no deformable bodies."""
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        drake_log.setLevel(level)
 
 
 def actuator_order(robot, plant):

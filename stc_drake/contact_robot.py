@@ -25,6 +25,7 @@ from stc_drake.contact import (
     SupportContacts,
     actuator_order,
     add_contact_plant,
+    deformable_warning_silenced,
     support_geometries,
 )
 from stc_drake.kinematic_robot import RobotPorts
@@ -70,7 +71,8 @@ def settle(scenario, model):
     feedforward = builder.AddSystem(ConstantVectorSource(torques))
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
     diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
+    with deformable_warning_silenced():  # Drake says it once, at the first context of a contact plant
+        context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, robot.plant_positions(q0))
     query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))

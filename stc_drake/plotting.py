@@ -10,6 +10,7 @@ import numpy as np  # noqa: E402
 from stc_drake.kinematics import WHEEL_COUNT  # noqa: E402
 
 FIGURE_SIZE = (12.0, 13.5)  # inches
+CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels
 DPI = 100
 SNAPSHOT_COUNT = 6
 TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.115, 0.10]])  # m
@@ -17,14 +18,17 @@ TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.
 
 def run_figure(result, robot, title=""):
     """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path."""
-    figure, axes = plt.subplots(3, 2, figsize=FIGURE_SIZE, dpi=DPI, constrained_layout=True)
-    (wheels, arm), (twists, zmp), (snapshots, zmp_path) = axes
-    _wheel_panel(wheels, robot, [(result, "", "-")])
-    _arm_panel(arm, robot, [(result, "", "-")])
-    _twist_panel(twists, [(result, "", "-")])
-    _zmp_time_panel(zmp, [(result, "", "-")])
+    figure, axes = _panels(result.contact)
+    (wheels, arm), (twists, zmp), (snapshots, zmp_path) = axes[:3]
+    runs = [(result, "", "-")]
+    _wheel_panel(wheels, robot, runs)
+    _arm_panel(arm, robot, runs)
+    _twist_panel(twists, runs)
+    _zmp_time_panel(zmp, runs)
     _snapshot_panel(snapshots, result, robot)
-    _zmp_path_panel(zmp_path, robot, [(result, "", "-")])
+    _zmp_path_panel(zmp_path, robot, runs)
+    if result.contact:
+        _contact_panels(axes[3], robot, runs)
     if title:
         figure.suptitle(title)
     return figure
@@ -34,8 +38,9 @@ def comparison_figure(runs, robot, title=""):
     """Several runs overlaid; `runs` maps a label to a SimulationResult."""
     styles = ["-", "--", ":", "-."]
     labelled = [(result, label, styles[i % len(styles)]) for i, (label, result) in enumerate(runs.items())]
-    figure, axes = plt.subplots(3, 2, figsize=FIGURE_SIZE, dpi=DPI, constrained_layout=True)
-    (wheels, arm), (twists, zmp), (margin, zmp_path) = axes
+    contact = all(result.contact for result in runs.values())
+    figure, axes = _panels(contact)
+    (wheels, arm), (twists, zmp), (margin, zmp_path) = axes[:3]
     _wheel_panel(wheels, robot, labelled)
     _arm_panel(arm, robot, labelled)
     _twist_panel(twists, labelled)
@@ -46,9 +51,40 @@ def comparison_figure(runs, robot, title=""):
     margin.set(title="(e) stability margin (ZMP to nearest edge)", xlabel="t (s)", ylabel="margin (mm)")
     margin.legend(loc="best", fontsize="small")
     _zmp_path_panel(zmp_path, robot, labelled)
+    if contact:
+        _contact_panels(axes[3], robot, labelled)
     if title:
         figure.suptitle(title)
     return figure
+
+
+def _panels(contact):
+    """The figure and its 3 × 2 axes, or 4 × 2 with the contact panels."""
+    rows = 4 if contact else 3
+    size = (FIGURE_SIZE[0], FIGURE_SIZE[1] + (CONTACT_ROWS_HEIGHT if contact else 0.0))
+    return plt.subplots(rows, 2, figsize=size, dpi=DPI, constrained_layout=True)
+
+
+def _contact_panels(axes, robot, runs):
+    """(f) the ground's normal force on each support, (g) the trunk's tilt: contact mode."""
+    forces, tilt = axes
+    names = _support_names(robot)
+    for result, label, style in runs:
+        for i, name in enumerate(names):
+            forces.plot(result.t, result.normal_forces[:, i], style, color=f"C{i}", label=_label(label, name))
+        tilt.plot(result.t, np.degrees(result.tilt), style, color="k", label=_label(label, "tilt"))
+    forces.axhline(0.0, color="r", lw=0.8)
+    weight = max(float(np.sum(result.normal_forces[0])) for result, _, _ in runs)
+    forces.set_ylim(-0.05 * weight, 1.05 * weight)  # a fall's impacts go off the top
+    forces.set(title="(f) normal force on each support (0: lifted off; up to the weight)",
+               xlabel="t (s)", ylabel="N")
+    forces.legend(loc="upper left", fontsize="x-small", ncol=2)
+    tilt.set(title="(g) trunk tilt from the vertical", xlabel="t (s)", ylabel="deg")
+    tilt.legend(loc="best", fontsize="small")
+
+
+def _support_names(robot):
+    return [f"p{i + 1} ({x:+.2f}, {y:+.2f}) m" for i, (x, y) in enumerate(robot.polygon.vertices[:, :2])]
 
 
 def save(figure, path):

@@ -1,5 +1,7 @@
 """Text summaries of runs: one run's headline numbers, and runs side by side."""
 
+import numpy as np
+
 
 def run_metrics(result, robot):
     """(label, unit, value) rows describing one run."""
@@ -20,6 +22,15 @@ def run_metrics(result, robot):
         ("safe stop periods", "", summary["safe_stop_periods"]),
         ("least-tipping stop periods", "", summary["least_tipping_stop_periods"]),
     ]
+    if result.contact:
+        rows += [(f"min normal force p{i + 1}", "N", force) for i, force in enumerate(summary["min_normal_forces"])]
+        lift_off = summary["lift_off_time"]
+        rows += [
+            ("lift-off time", "s", "never" if lift_off is None else lift_off),
+            ("max tilt", "deg", summary["max_tilt_deg"]),
+            ("tipped", "", "yes" if summary["tipped"] else "no"),
+            ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
+        ]
     return rows
 
 
@@ -31,6 +42,9 @@ def tipping_warnings(result):
         first, duration, depth = excursion
         lines.append(f"the zero-moment point left the support polygon at t = {first:.3f} s, for "
                      f"{duration:.3f} s in all, at most {1e3 * depth:.1f} mm outside: the robot tips over")
+    if result.contact and result.tipped:
+        lines.append(f"the robot fell over on contact physics: a support lifted off at t = "
+                     f"{result.lift_off_time():.3f} s and the trunk tilted up to {np.degrees(np.max(result.tilt)):.1f}°")
     if result.static_margin[-1] <= 0:
         lines.append(f"the run ends statically unstable: at rest its centre of mass lies "
                      f"{-1e3 * result.static_margin[-1]:.1f} mm outside the support polygon")
@@ -40,7 +54,7 @@ def tipping_warnings(result):
 def format_summary(result, robot):
     lines = []
     for label, unit, value in run_metrics(result, robot):
-        number = f"{value:10d}" if isinstance(value, int) else f"{value:10.3f}"
+        number = _cell(value, 10)
         lines.append(f"{label:<28}{number} {unit}".rstrip())
     return "\n".join(lines)
 
@@ -56,7 +70,7 @@ def comparison_table(results, robot):
         cells = []
         for column in columns:
             value = column[i][2]
-            cells.append(f"{value:>{width}d}" if isinstance(value, int) else f"{value:>{width}.3f}")
+            cells.append(_cell(value, width))
         lines.append(f"{name + (f' ({unit})' if unit else ''):<32}" + "".join(cells))
     return "\n".join(lines)
 
@@ -66,5 +80,13 @@ def comparison_csv(results, robot):
     columns = [run_metrics(results[label], robot) for label in labels]
     lines = ["metric,unit," + ",".join(labels)]
     for i, (name, unit, _) in enumerate(columns[0]):
-        lines.append(f"{name},{unit}," + ",".join(repr(column[i][2]) for column in columns))
+        lines.append(f"{name},{unit}," + ",".join(
+            value if isinstance(value, str) else repr(value) for value in (column[i][2] for column in columns)))
     return "\n".join(lines) + "\n"
+
+
+def _cell(value, width):
+    """A right-aligned table cell: text as it is, integers whole, numbers to 3 decimals."""
+    if isinstance(value, str):
+        return f"{value:>{width}}"
+    return f"{value:>{width}d}" if isinstance(value, int) else f"{value:>{width}.3f}"

@@ -13,8 +13,8 @@ from stc_drake import ScenarioError, add_stc_planner, build_diagram, load_robot
 from stc_drake.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
 from stc_drake.contact_robot import add_contact_robot, contact_plant
 from stc_drake.scenario import Scenario, load_scenario
-from stc_drake.simulation import simulate
-from pydrake.systems.framework import DiagramBuilder as Builder
+from stc_drake.cli import TIPPED_EXIT_CODE, main
+from stc_drake.simulation import SimulationResult, simulate
 
 GRAVITY = 9.81  # m/s², Drake's default
 ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, ROBOT.md
@@ -89,8 +89,8 @@ def test_robot_at_rest_stands_on_its_weight_under_its_centre_of_mass(contact_run
 
 @pytest.fixture(scope="module")
 def adapter():
-    builder = Builder()
-    plant, _, _, robot, _ = contact_plant(builder, contact(Scenario()))
+    builder = DiagramBuilder()
+    _, _, _, robot, _ = contact_plant(builder, contact(Scenario()))
     return PlantStateAdapter(robot, initial_heading=0.3), robot
 
 
@@ -164,3 +164,26 @@ def test_bad_contact_settings_are_rejected_with_the_field_named(tmp_path, text, 
         build_diagram(load_scenario(path))
     for word in words:
         assert word in str(error.value)
+
+
+def test_cli_simulate_contact_reports_the_fall_and_fails_on_it(tmp_path, capsys):
+    assert main(["simulate", "paper_sim2_no_stc", "--contact", "--fail-on-tip", "--out", str(tmp_path)]) \
+        == TIPPED_EXIT_CODE
+    captured = capsys.readouterr()
+    assert "fell over on contact physics" in captured.err
+    result = SimulationResult.load(tmp_path / "result.npz")
+    assert result.contact and result.tipped is True
+    # Summary lines: a label in 28 columns, the value, the unit.
+    printed = {line[:28].strip(): line[28:].split()[0] for line in captured.out.splitlines()
+               if line.startswith(("tipped", "lift-off time", "max tilt"))}
+    assert printed["tipped"] == "yes"
+    assert float(printed["lift-off time"]) == pytest.approx(result.lift_off_time())
+    assert float(printed["max tilt"]) == pytest.approx(np.degrees(np.max(result.tilt)), abs=1e-3)
+    assert (tmp_path / "figure.png").stat().st_size > 0 and (tmp_path / "recording.html").stat().st_size > 0
+
+
+def test_cli_compare_refuses_runs_of_two_modes(tmp_path, capsys):
+    contact_file = tmp_path / "contact.yaml"
+    contact_file.write_text("simulation: {mode: contact}\n")
+    assert main(["compare", "paper_sim2", str(contact_file), "--out", str(tmp_path / "out")]) == 2
+    assert "compare runs of one mode" in capsys.readouterr().err
