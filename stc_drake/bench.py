@@ -85,7 +85,7 @@ def simulation_times(diagram, runs):
     for _ in range(runs):
         start = time.perf_counter()
         simulator = Simulator(diagram)
-        simulator.AdvanceTo(diagram.scenario.path.duration)
+        simulator.AdvanceTo(diagram.scenario.end_time)
         walls.append(time.perf_counter() - start)
     return np.array(walls), collect_result(diagram, simulator.get_context())
 
@@ -167,6 +167,16 @@ def peak_memory_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def contact_figures(scenario, runs):
+    """Wall time and real-time factor of the scenario run in contact mode, as a dict."""
+    contact = replace(scenario, simulation=replace(scenario.simulation, mode="contact"))
+    diagram = build_diagram(contact)
+    walls, result = simulation_times(diagram, runs)
+    return {"time_step_s": contact.simulation.time_step, "simulated_s": contact.end_time,
+            "wall_s": float(np.median(walls)), "real_time_factor": float(contact.end_time / np.median(walls)),
+            "tipped": bool(result.tipped)}
+
+
 def benchmark_scenario(scenario, runs):
     """The figures of one scenario, as a dict."""
     construction = construction_times(scenario, runs)
@@ -189,6 +199,7 @@ def benchmark_scenario(scenario, runs):
         "construction_s": float(np.median(construction)),
         "control_periods": int(result.t.size),
         "periods_not_ok": int(np.sum(result.periods_by_status[1:])),
+        "contact": contact_figures(scenario, runs),
     }
 
 
@@ -246,6 +257,8 @@ def format_report(figures):
     row("simulation wall time (s)", lambda v: v["simulation_wall_s"], "{:.3f}")
     row("real-time factor", lambda v: v["real_time_factor"], "{:.0f}")
     row("diagram construction (s)", lambda v: v["construction_s"], "{:.3f}")
+    row("contact run wall time (s)", lambda v: v["contact"]["wall_s"], "{:.3f}")
+    row("contact run real-time factor", lambda v: v["contact"]["real_time_factor"], "{:.1f}")
     lines.append(f"{'peak memory (MB)':34}{figures['peak_memory_mb']:>14.0f}")
     for entry in figures.get("scaling", []):
         if entry is figures["scaling"][0]:

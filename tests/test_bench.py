@@ -27,6 +27,10 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario):
     assert figures["control_periods"] == 51
     assert figures["real_time_factor"] == pytest.approx(1.0 / figures["simulation_wall_s"])
     assert figures["periods_not_ok"] == 0
+    contact = figures["contact"]
+    assert contact["simulated_s"] == pytest.approx(1.0 + short_scenario.simulation.hold)
+    assert contact["real_time_factor"] == pytest.approx(contact["simulated_s"] / contact["wall_s"])
+    assert contact["tipped"] is False
 
 
 def test_replay_reproduces_the_simulation(paper_scenario):

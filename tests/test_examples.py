@@ -15,10 +15,11 @@ def load_example(name):
     return example
 
 
-def test_composed_diagram_keeps_the_zmp_inside():
-    margin = load_example("compose_your_own_diagram").main()
-    assert margin.size == 201
+def test_composed_diagram_keeps_the_zmp_inside_and_the_robot_on_its_supports():
+    margin, forces = load_example("compose_your_own_diagram").main()
+    assert margin.size == 201 and forces.shape == (3, 201)
     assert np.all(margin > 0)
+    assert np.all(forces > 10.0)  # N, every support loaded throughout
 
 
 def test_paper_simulations_script(tmp_path, capsys):
