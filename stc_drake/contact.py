@@ -2,11 +2,10 @@
 
 A discrete MultibodyPlant (SAP, point contact) holds the robot with its trunk
 floating over a ground half-space. Every wheel and arm joint has an actuator
-whose PD gains (declared in the model) make it track a desired state; the
-planner's velocity command is integrated into the desired positions. The
-systems here turn the plant's state into what the planner reads, and its
-contact forces into per-support normal forces, the centre of pressure and the
-trunk's tilt.
+whose PD gains (declared in the model) make it track a desired state: the
+motion the planner commands (JointReference). The systems here turn the
+plant's state into what the planner reads, and its contact forces into
+per-support normal forces, the centre of pressure and the trunk's tilt.
 """
 
 import contextlib
@@ -108,7 +107,8 @@ def add_contact_plant(builder, model_loader, config):
                         for geometry in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
     for geometry in robot_geometries:
         properties = ProximityProperties(inspector.GetProximityProperties(geometry))
-        if properties.GetProperty("material", "coulomb_friction").dynamic_friction() > 0.0:
+        if (not properties.HasProperty("material", "coulomb_friction")
+                or properties.GetProperty("material", "coulomb_friction").dynamic_friction() > 0.0):
             properties.UpdateProperty("material", "coulomb_friction", friction)
         properties.UpdateProperty("material", "point_contact_stiffness", POINT_CONTACT_STIFFNESS)
         scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)

@@ -59,12 +59,15 @@ def load_robot(scenario, scene_graph=None):
 
 
 class StcDiagram(Diagram):
-    """The whole planner for one scenario; `Simulator(diagram).AdvanceTo(T)` runs it.
+    """The whole planner for one scenario; `Simulator(diagram).AdvanceTo(scenario.end_time)`
+    runs it (`simulate` does, and collects the logs).
 
-    Attributes: scenario, robot (RobotModel), plant, scene_graph, and the
-    named subsystems path, controller, base, arm, monitor; `loggers` maps a
-    signal name to its VectorLogSink. Given a Meshcat, the diagram also draws
-    the robot, its support polygon, the ZMP and the desired end-effector path.
+    Attributes: scenario; robot (the planner's RobotModel) and its plant;
+    planner (the StcPlanner) and its path, controller and monitor; in
+    kinematic mode base and arm, in contact mode contact_plant (the dynamic
+    plant); scene_graph; `loggers` maps a signal name to its VectorLogSink.
+    Given a Meshcat, the diagram also draws the robot, its support polygon,
+    the ZMP and the desired end-effector path.
     """
 
     def __init__(self, scenario, meshcat=None):

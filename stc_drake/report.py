@@ -43,8 +43,10 @@ def tipping_warnings(result):
         lines.append(f"the zero-moment point left the support polygon at t = {first:.3f} s, for "
                      f"{duration:.3f} s in all, at most {1e3 * depth:.1f} mm outside: the robot tips over")
     if result.contact and result.tipped:
-        lines.append(f"the robot fell over on contact physics: a support lifted off at t = "
-                     f"{result.lift_off_time():.3f} s and the trunk tilted up to {np.degrees(np.max(result.tilt)):.1f}°")
+        lift_off = result.lift_off_time()
+        lifted = f"a support lifted off at t = {lift_off:.3f} s and " if lift_off is not None else ""
+        lines.append(f"the robot fell over on contact physics: {lifted}the trunk tilted up to "
+                     f"{np.degrees(np.max(result.tilt)):.1f}°")
     if result.static_margin[-1] <= 0:
         lines.append(f"the run ends statically unstable: at rest its centre of mass lies "
                      f"{-1e3 * result.static_margin[-1]:.1f} mm outside the support polygon")

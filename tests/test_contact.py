@@ -1,6 +1,7 @@
 """Contact mode: the planner driving a dynamic plant that stands on, and can fall to, the ground."""
 
 import math
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from stc_drake import ScenarioError, add_stc_planner, build_diagram, load_robot
 from stc_drake.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
 from stc_drake.contact_robot import add_contact_robot, contact_plant
+from stc_drake.model import models_directory
 from stc_drake.scenario import Scenario, load_scenario
 from stc_drake.cli import TIPPED_EXIT_CODE, main
 from stc_drake.simulation import SimulationResult, simulate
@@ -187,3 +189,31 @@ def test_cli_compare_refuses_runs_of_two_modes(tmp_path, capsys):
     contact_file.write_text("simulation: {mode: contact}\n")
     assert main(["compare", "paper_sim2", str(contact_file), "--out", str(tmp_path / "out")]) == 2
     assert "compare runs of one mode" in capsys.readouterr().err
+
+
+def test_contact_plant_takes_the_scenarios_friction_and_keeps_the_caster_frictionless():
+    scenario = contact(Scenario())
+    scenario.simulation.friction = 0.5
+    _, scene_graph, _, _, _ = contact_plant(DiagramBuilder(), scenario)
+    inspector = scene_graph.model_inspector()
+    friction = {inspector.GetName(g): inspector.GetProximityProperties(g).GetProperty(
+        "material", "coulomb_friction").dynamic_friction() for g in inspector.GetAllGeometryIds()
+        if inspector.GetProximityProperties(g) is not None}
+    assert friction["ground"] == 0.5
+    assert friction["stc_robot::left_wheel_tyre"] == friction["stc_robot::right_wheel_tyre"] == 0.5
+    assert friction["stc_robot::caster"] == 0.0
+
+
+def test_contact_mode_names_a_joint_without_an_actuator(tmp_path):
+    """The reference model with the arm's second transmission left out."""
+    ElementTree.register_namespace("drake", "http://drake.mit.edu")  # Drake reads the prefix literally
+    tree = ElementTree.parse(models_directory() / "stc_robot.urdf")
+    root = tree.getroot()
+    root.remove(next(t for t in root.iter("transmission") if t.find("joint").get("name") == "arm_joint_2"))
+    model = tmp_path / "no_arm_2_actuator.urdf"
+    tree.write(model)
+    scenario = contact(Scenario(model_url=str(model)))
+    with pytest.raises(ScenarioError, match="joint 'arm_joint_2' needs one actuator for contact mode"):
+        build_diagram(scenario)
+    scenario.simulation.mode = "kinematic"  # the kinematic planner needs no actuators
+    build_diagram(scenario)
