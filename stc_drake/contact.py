@@ -39,6 +39,7 @@ MODES = ("kinematic", "contact")
 # stiffer contacts only.
 POINT_CONTACT_STIFFNESS = 1.0e6
 NEAR_RIGID_THRESHOLD = 0.1
+PERIOD_TOLERANCE = 1e-9  # relative: a control period this close to whole plant steps is whole
 SETTLING_TIME = 0.5  # s the robot rests on the ground before a run starts
 SUPPORT_MATCH_TOLERANCE = 0.005  # m, from a support polygon vertex to its contact point
 LOADED_FORCE = 1.0  # N: a support carrying less than this is unloaded (lifted off)
@@ -51,7 +52,7 @@ class SimulationConfig:
 
     mode: "kinematic" integrates the command exactly; "contact" drives a dynamic
     plant standing on the ground. The rest applies to contact mode only:
-    time_step of the plant (s, at most the control period); friction, the
+    time_step of the plant (s; the control period is whole steps of it); friction, the
     Coulomb coefficient between the ground and the robot (the caster stays
     frictionless); hold: how long the run goes on after the path ends (s), the
     planner braking to rest; feedforward: add the inverse-dynamics torques of
@@ -70,16 +71,26 @@ class SimulationConfig:
 
 
 def check_simulation_config(config, period):
-    """Raises ValueError naming the first field of `config` (a SimulationConfig) out of range."""
+    """Raises ValueError naming the first field of `config` (a SimulationConfig) out of range.
+
+    In contact mode the control period (s) must be a whole number of plant
+    steps, so that every period's acceleration is integrated for exactly its
+    length into the actuators' reference.
+    """
     if config.mode not in MODES:
         raise ValueError(f"simulation.mode must be one of {', '.join(MODES)}, got '{config.mode}'")
-    if not (np.isfinite(config.time_step) and 0.0 < config.time_step <= period):
-        raise ValueError(f"simulation.time_step must be positive and at most the control period "
-                         f"controller.period = {period} s, got {config.time_step}")
+    if not (np.isfinite(config.time_step) and config.time_step > 0.0):
+        raise ValueError(f"simulation.time_step must be positive (s), got {config.time_step}")
     if not (np.isfinite(config.friction) and config.friction >= 0.0):
         raise ValueError(f"simulation.friction must be a finite number ≥ 0, got {config.friction}")
     if not (np.isfinite(config.hold) and config.hold >= 0.0):
         raise ValueError(f"simulation.hold must be a finite duration ≥ 0 (s), got {config.hold}")
+    if not config.contact:
+        return
+    steps = period / config.time_step
+    if steps < 1.0 - PERIOD_TOLERANCE or abs(steps - round(steps)) > PERIOD_TOLERANCE * steps:
+        raise ValueError(f"simulation.time_step must divide the control period controller.period = {period} s "
+                         f"into whole steps (and so be at most it), got {config.time_step} s")
 
 
 def add_contact_plant(builder, model_loader, config):

@@ -155,11 +155,14 @@ def test_compose_the_planner_with_your_own_path_and_the_contact_plant():
     ("simulation: {mode: contact, time_step: 0}\n", ["simulation.time_step", "positive"]),
     ("simulation: {mode: contact, time_step: -0.001}\n", ["simulation.time_step"]),
     ("simulation: {mode: contact, time_step: 0.05}\n", ["simulation.time_step", "controller.period"]),
+    ("simulation: {mode: contact, time_step: 0.003}\n", ["simulation.time_step", "whole steps"]),
+    ("simulation: {time_step: 0}\n", ["simulation.time_step", "positive"]),
     ("simulation: {mode: contact, friction: -0.1}\n", ["simulation.friction", "≥ 0"]),
     ("simulation: {mode: contact, hold: -1}\n", ["simulation.hold"]),
     ("simulation: {mode: dynamic}\n", ["simulation.mode", "kinematic, contact"]),
 ])
 def test_bad_contact_settings_are_rejected_with_the_field_named(tmp_path, text, words):
+    """One error naming the field; a kinematic scenario's values are checked too."""
     path = tmp_path / "bad.yaml"
     path.write_text(text)
     with pytest.raises(ScenarioError) as error:
@@ -217,3 +220,12 @@ def test_contact_mode_names_a_joint_without_an_actuator(tmp_path):
         build_diagram(scenario)
     scenario.simulation.mode = "kinematic"  # the kinematic planner needs no actuators
     build_diagram(scenario)
+
+
+def test_contact_settings_a_period_of_whole_steps_is_accepted():
+    scenario = contact(Scenario())
+    scenario.controller.period, scenario.simulation.time_step = 0.0015, 0.0005  # 3 steps, give or take a rounding
+    assert build_diagram(scenario).contact_plant.time_step() == 0.0005
+    kinematic = Scenario()
+    kinematic.controller.period = 0.0005  # below the unused plant step: fine in kinematic mode
+    assert build_diagram(kinematic).contact_plant is None
