@@ -53,6 +53,21 @@ def test_with_stc_the_robot_stays_on_all_three_supports(contact_run, name):
     assert summary["lift_off_time"] is None and summary["tipped"] is False
 
 
+@pytest.mark.parametrize("setting, value", [
+    ("period", 0.05), ("period", 0.005), ("time_step", 0.002), ("friction", 0.3), ("feedforward", False)])
+def test_simulation_2_stays_up_off_the_paper_settings(paper_scenario, setting, value):
+    """Other control periods and plant steps, less friction, no feed-forward: still upright."""
+    scenario = contact(paper_scenario("paper_sim2"))
+    setattr(scenario.controller if setting == "period" else scenario.simulation, setting, value)
+    result = simulate(scenario)
+    assert np.min(result.normal_forces) > 10.0
+    assert np.max(result.tilt) < math.radians(0.5)
+    assert result.tipped is False
+    # Without feed-forward the arm's PD holds gravity with a position error: 2.1 mm at the hand.
+    assert np.max(result.tracking_error()) < (0.003 if setting == "feedforward" else 0.002)
+    assert result.centre_of_pressure_error() < 0.001
+
+
 @pytest.mark.parametrize("name", ["paper_sim1_no_stc", "paper_sim2_no_stc"])
 def test_without_stc_the_robot_falls_over(contact_run, name):
     result = contact_run(name)
