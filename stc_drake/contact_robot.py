@@ -121,5 +121,6 @@ def add_contact_robot(builder, scenario, model, command, acceleration):
         wheel_angles=adapter.get_wheel_angles_output_port(),
         signals={"normal_forces": supports.get_normal_forces_output_port(),
                  "centre_of_pressure": supports.get_centre_of_pressure_output_port(),
-                 "tilt": supports.get_tilt_output_port()})
+                 "tilt": supports.get_tilt_output_port(),
+                 "plant_state": plant.get_state_output_port()})
     return ports, plant, scene_graph

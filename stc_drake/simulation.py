@@ -25,7 +25,8 @@ class SimulationResult:
     the command the robot moved with up to t; u: the monitor's stability twists
     (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
     the trunk frame (m); margin (m, positive inside); replan (0 or 1);
-    ee, ee_desired: end-effector positions (m); status: the ControllerStatus of
+    ee, ee_desired: end-effector positions (m; in contact mode, where the plant
+    puts it); status: the ControllerStatus of
     the period up to t (0 ok, 1 task relaxed, 2 safe stop, 3 least-tipping
     stop); wheel_angles (rad); static_margin: how far the centre of mass lies
     inside the support polygon (m, positive inside), the margin the robot would
@@ -204,8 +205,11 @@ def collect_result(diagram, context):
     plant_context = robot.plant.CreateDefaultContext()
     ee = np.empty((q.shape[0], 3))
     static_margin = np.empty(q.shape[0])
+    # In contact mode the plant's own positions place the end effector, tilt and all.
+    measured = data.pop("plant_state", None)
     for k, q_k in enumerate(q):
-        robot.plant.SetPositions(plant_context, robot.plant_positions(q_k))
+        positions = robot.plant_positions(q_k) if measured is None else measured[k, :robot.plant.num_positions()]
+        robot.plant.SetPositions(plant_context, positions)
         ee[k] = robot.end_effector_position(plant_context)
         static_margin[k] = robot.static_margin(plant_context, q_k)
     controller = diagram.controller

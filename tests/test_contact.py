@@ -63,7 +63,7 @@ def test_simulation_2_stays_up_off_the_paper_settings(paper_scenario, setting, v
     assert np.min(result.normal_forces) > 10.0
     assert np.max(result.tilt) < math.radians(0.5)
     assert result.tipped is False
-    # Without feed-forward the arm's PD holds gravity with a position error: 2.1 mm at the hand.
+    # Without feed-forward the arm's PD holds gravity with a position error: 2.5 mm at the hand.
     assert np.max(result.tracking_error()) < (0.003 if setting == "feedforward" else 0.002)
     assert result.centre_of_pressure_error() < 0.001
 
