@@ -25,10 +25,9 @@ class SimulationResult:
     the command the robot moved with up to t; u: the monitor's stability twists
     (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
     the trunk frame (m); margin (m, positive inside); replan (0 or 1);
-    ee, ee_desired: end-effector positions (m; in contact mode, where the plant
-    puts it); status: the ControllerStatus of
-    the period up to t (0 ok, 1 task relaxed, 2 safe stop, 3 least-tipping
-    stop); wheel_angles (rad); static_margin: how far the centre of mass lies
+    ee, ee_desired: end-effector positions (m; in contact mode, where the
+    plant puts it); status: the ControllerStatus of the period up to t (0 ok,
+    1 task relaxed, 2 safe stop, 3 least-tipping stop); wheel_angles (rad); static_margin: how far the centre of mass lies
     inside the support polygon (m, positive inside), the margin the robot would
     have at rest in the configuration q. periods_by_status: how many control
     periods ended in each ControllerStatus, counted by the controller.
