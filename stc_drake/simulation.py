@@ -27,9 +27,10 @@ class SimulationResult:
     the trunk frame (m); margin (m, positive inside); replan (0 or 1);
     ee, ee_desired: end-effector positions (m; in contact mode, where the
     plant puts it); status: the ControllerStatus of the period up to t (0 ok,
-    1 task relaxed, 2 safe stop, 3 least-tipping stop); wheel_angles (rad); static_margin: how far the centre of mass lies
-    inside the support polygon (m, positive inside), the margin the robot would
-    have at rest in the configuration q. periods_by_status: how many control
+    1 task relaxed, 2 safe stop, 3 least-tipping stop); wheel_angles (rad);
+    static_margin: how far the centre of mass lies inside the support polygon
+    (m, positive inside), the margin the robot would have at rest in the
+    configuration q. periods_by_status: how many control
     periods ended in each ControllerStatus, counted by the controller.
 
     Contact mode only (None in kinematic mode), where q is the measured robot
