@@ -1,20 +1,23 @@
 """The `stc-drake` command line: simulate, compare, diagram."""
 
 import argparse
+import os
 import shutil
-import warnings
 import subprocess
 import sys
+import warnings
+from importlib.metadata import version
 from pathlib import Path
 
 from stc_drake import plotting
 from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
 from stc_drake.report import comparison_csv, comparison_table, format_summary, tipping_warnings
-from stc_drake.scenario import bundled_scenarios_directory, load_scenario
-from stc_drake.simulation import ProgressReport, simulate
+from stc_drake.scenario import ScenarioNotice, load_scenario, scenario_label
+from stc_drake.simulation import InterruptedRun, ProgressReport, simulate
 from stc_drake.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
 
 TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
+INTERRUPTED_EXIT_CODE = 130  # Ctrl-C, as a shell reports SIGINT
 CONTACT_HELP = ("run on contact physics: the robot as a dynamic plant standing on the ground, "
                 "its actuators tracking the plan (the scenario's simulation section, mode contact)")
 GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: "
@@ -26,24 +29,34 @@ def main(argv=None):
     args = _parser().parse_args(argv)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnstableStartWarning)
+        warnings.simplefilter("always", ScenarioNotice)
         try:
             return args.run(args)
+        except (KeyboardInterrupt, InterruptedRun):
+            print("stc-drake: interrupted", file=sys.stderr)
+            return INTERRUPTED_EXIT_CODE
         except (ValueError, RuntimeError, OSError) as error:
             print(f"stc-drake: error: {error}", file=sys.stderr)
             return 2
         finally:
             for warning in caught:
-                print(f"stc-drake: warning: {warning.message}", file=sys.stderr)
+                kind = "notice" if issubclass(warning.category, ScenarioNotice) else "warning"
+                print(f"stc-drake: {kind}: {warning.message}", file=sys.stderr)
 
 
 def _parser():
+    defaults = argparse.ArgumentDefaultsHelpFormatter
     parser = argparse.ArgumentParser(
-        prog="stc-drake", description="Tip-over-safe planning for mobile manipulators.")
+        prog="stc-drake", description="Tip-over-safe planning for mobile manipulators.", formatter_class=defaults)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version('stc-drake')}")
     commands = parser.add_subparsers(dest="command", required=True)
-    scenario_help = ("a scenario YAML file, or the name of a bundled one "
-                     "(paper_sim1, paper_sim2, paper_sim1_no_stc, paper_sim2_no_stc)")
+    scenario_help = ("a scenario YAML file, FILE:NAME for one of a file's named scenarios, or the name of a "
+                     "bundled one (paper_sim1, paper_sim2, paper_sim1_no_stc, paper_sim2_no_stc)")
+    set_help = ("override a scenario key, typed and checked as in the file, e.g. --set controller.period=0.005 "
+                "(repeatable)")
 
-    run = commands.add_parser("simulate", help="run a scenario; write result.npz, figure.png, recording.html")
+    run = commands.add_parser("simulate", help="run a scenario; write result.npz, figure.png, recording.html",
+                              formatter_class=defaults)
     run.add_argument("scenario", help=scenario_help)
     run.add_argument("--out", type=Path, required=True, help="folder for the outputs")
     run.add_argument("--meshcat", action="store_true",
@@ -52,9 +65,11 @@ def _parser():
                      help=f"exit with {TIPPED_EXIT_CODE} if the ZMP left the support polygon, the run "
                           "ends statically unstable, or (with --contact) the robot fell over")
     run.add_argument("--contact", action="store_true", help=CONTACT_HELP)
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     run.set_defaults(run=_simulate)
 
-    compare = commands.add_parser("compare", help="run two scenarios of one robot and overlay them")
+    compare = commands.add_parser("compare", help="run two scenarios of one robot and overlay them",
+                                  formatter_class=defaults)
     compare.add_argument("first", help=scenario_help)
     compare.add_argument("second", help=scenario_help)
     compare.add_argument("--out", type=Path, required=True,
@@ -62,65 +77,79 @@ def _parser():
     compare.add_argument("--fail-on-tip", action="store_true",
                          help=f"exit with {TIPPED_EXIT_CODE} if either robot tipped")
     compare.add_argument("--contact", action="store_true", help=CONTACT_HELP)
+    compare.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                         help=set_help + "; applies to both")
     compare.set_defaults(run=_compare)
 
-    bench = commands.add_parser("bench", help="time the control loop on the paper scenarios")
+    bench = commands.add_parser("bench", help="time the control loop on the paper scenarios",
+                                formatter_class=defaults)
     bench.add_argument("--runs", type=int, default=5, help="simulations (and constructions) per scenario")
     bench.add_argument("--scaling", action="store_true",
                        help="also time support polygons of 3-8 vertices and arms of 3-7 joints")
     bench.add_argument("--json", type=Path, help="write the figures to this JSON file")
     bench.set_defaults(run=_bench)
 
-    draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz")
+    draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz",
+                               formatter_class=defaults)
     draw.add_argument("scenario", help=scenario_help)
     draw.add_argument("--out", type=Path, required=True, help="the picture, e.g. diagrams/NAME.svg")
     draw.add_argument("--contact", action="store_true", help="draw the scenario's contact-mode diagram")
+    draw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     draw.set_defaults(run=_diagram)
     return parser
 
 
-def resolve_scenario(name):
-    """A scenario file path: `name` itself if it exists, else a bundled scenario."""
-    path = Path(name)
-    if path.exists():
-        return path
-    bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
-    if path.suffix in ("", ".yaml") and path.parent == Path(".") and bundled.exists():
-        return bundled
-    known = sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml"))
-    raise ValueError(f"no scenario file '{name}' (bundled scenarios: {', '.join(known)})")
-
-
-def load_run(name, contact=False):
-    """The scenario `name` (see `resolve_scenario`), switched to contact mode if asked."""
-    scenario = load_scenario(resolve_scenario(name))
+def load_run(name, contact=False, overrides=()):
+    """The scenario `name` (a file, a bundled name or FILE:NAME) with the `--set`
+    overrides, switched to contact mode if asked."""
+    scenario = load_scenario(name, overrides=overrides)
     if contact:
         scenario.simulation.mode = "contact"
     return scenario
 
 
+def check_writable_folder(path, option="--out"):
+    """Raises ValueError naming `option` unless the folder `path` exists, or can be made,
+    and files can be written in it. Checked before any run; nothing is created."""
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{option}: '{path}' is a file, not a folder")
+    existing = next(folder for folder in [path, *path.absolute().parents] if folder.exists())
+    if not existing.is_dir():
+        raise ValueError(f"{option}: cannot write in '{path}' ('{existing}' is a file)")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ValueError(f"{option}: cannot write in '{path}' (permission denied in '{existing}')")
+
+
 def _simulate(args):
-    scenario = load_run(args.scenario, args.contact)
+    scenario = load_run(args.scenario, args.contact, args.set)
+    check_writable_folder(args.out)
     meshcat = start_meshcat()
     duration = scenario.end_time
-    if args.meshcat:
-        print(f"watch at {meshcat.web_url()}", flush=True)
-        result = simulate(scenario, meshcat=meshcat, realtime_rate=1.0, progress=ProgressReport(duration))
-    else:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
-        result = simulate(scenario, meshcat=meshcat, progress=ProgressReport(duration))
+    try:
+        if args.meshcat:
+            print(f"watch at {meshcat.web_url()}", flush=True)
+            result = simulate(scenario, meshcat=meshcat, realtime_rate=1.0, progress=ProgressReport(duration))
+        else:
+            meshcat.StartRecording(set_visualizations_while_recording=False)
+            result = simulate(scenario, meshcat=meshcat, progress=ProgressReport(duration))
+    except InterruptedRun as interruption:
+        args.out.mkdir(parents=True, exist_ok=True)
+        interruption.result.save(args.out / "result.npz")
+        print(f"stc-drake: {interruption}; wrote the partial result to {args.out / 'result.npz'}",
+              file=sys.stderr)
+        return INTERRUPTED_EXIT_CODE
     draw_path(meshcat, "end_effector_path", result.ee, ACTUAL_PATH_COLOUR)
     robot = load_robot(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / "result.npz", args.out / "figure.png"]
     result.save(written[0])
-    plotting.save(plotting.run_figure(result, robot, Path(args.scenario).stem), written[1])
+    plotting.save(plotting.run_figure(result, robot, scenario_label(args.scenario)), written[1])
     if not args.meshcat:
         written.append(args.out / "recording.html")
         write_recording(meshcat, written[-1])
     print(format_summary(result, robot))
     print("wrote " + ", ".join(str(path) for path in written))
-    tipped = _warn_of_tipping({Path(args.scenario).stem: result})
+    tipped = _warn_of_tipping({scenario_label(args.scenario): result})
     if args.meshcat and sys.stdin.isatty():
         input("press Enter to close Meshcat ")
     return TIPPED_EXIT_CODE if tipped and args.fail_on_tip else 0
@@ -138,12 +167,12 @@ def _warn_of_tipping(results):
 
 def _compare(args):
     names = (args.first, args.second)
-    labels = [Path(name).stem for name in names]
+    labels = [scenario_label(name) for name in names]
     if labels[0] == labels[1]:
         labels = list(names)
     if labels[0] == labels[1]:
         raise ValueError("compare needs two different scenarios")
-    scenarios = {label: load_run(name, args.contact) for label, name in zip(labels, names)}
+    scenarios = {label: load_run(name, args.contact, args.set) for label, name in zip(labels, names)}
     (label_a, a), (label_b, b) = scenarios.items()
     if a.simulation.mode != b.simulation.mode:
         raise ValueError(f"'{label_a}' runs in {a.simulation.mode} mode and '{label_b}' in {b.simulation.mode} "
@@ -151,6 +180,7 @@ def _compare(args):
     if (a.model_url, a.robot) != (b.model_url, b.robot):
         raise ValueError(f"'{label_a}' and '{label_b}' describe different robots "
                          f"({_robot_difference(a, b)}): compare runs of one robot")
+    check_writable_folder(args.out)
     results = {label: simulate(scenario, progress=ProgressReport(scenario.end_time))
                for label, scenario in scenarios.items()}
     robot = load_robot(a)
@@ -179,8 +209,12 @@ def _bench(args):
     from stc_drake import bench
     if args.runs < 1:
         raise ValueError(f"--runs must be at least 1, got {args.runs}")
+    if args.json:
+        if args.json.is_dir():
+            raise ValueError(f"--json: '{args.json}' is a folder, not a file")
+        check_writable_folder(args.json.parent, "--json")
     names = ["paper_sim1", "paper_sim2"]
-    scenarios = {name: load_scenario(resolve_scenario(name)) for name in names}
+    scenarios = {name: load_scenario(name) for name in names}
     figures = {"machine": bench.machine_description(), "runs": args.runs,
                "scenarios": {name: bench.benchmark_scenario(s, args.runs) for name, s in scenarios.items()}}
     if args.scaling:
@@ -195,7 +229,10 @@ def _bench(args):
 
 
 def _diagram(args):
-    scenario = load_run(args.scenario, args.contact)
+    scenario = load_run(args.scenario, args.contact, args.set)
+    if args.out.is_dir():
+        raise ValueError(f"--out: '{args.out}' is a folder; give the picture's file name, e.g. {args.out / 'diagram.svg'}")
+    check_writable_folder(args.out.parent)
     dot_text = build_diagram(scenario).GetGraphvizString(max_depth=2)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     dot = shutil.which("dot")

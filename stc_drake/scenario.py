@@ -6,11 +6,13 @@ robot and the paper's simulation 2 settings. Angles are in degrees here and
 in radians everywhere else.
 """
 
+import dataclasses
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 
 from stc_drake.contact import SimulationConfig
 from stc_drake.controller import ControllerConfig
@@ -18,7 +20,7 @@ from stc_drake.model import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
 from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
-from stc_drake.validation import ScenarioError, check_yaml_against_schema
+from stc_drake.validation import ScenarioError, check_yaml_against_schema, normalise_numbers
 
 
 @dataclass
@@ -57,27 +59,132 @@ class Scenario:
         ])
 
 
-def load_scenario(path, defaults=None):
-    """Reads a scenario file; keys it leaves out come from `defaults` (a Scenario).
+class ScenarioNotice(UserWarning):
+    """Something about a scenario file worth saying that is not wrong (an empty file)."""
 
+
+def load_scenario(source, defaults=None, overrides=(), name=None):
+    """The Scenario of a file, a bundled scenario's name (`paper_sim1`), or `FILE:NAME`
+    for one of the named scenarios a file holds.
+
+    Keys the file leaves out come from `defaults` (a Scenario). `overrides`
+    are `key.path=value` texts (`controller.period=0.005`), each value read as
+    YAML, typed and checked as in the file. A file holding named scenarios is a
+    mapping of names to scenarios; pick one with `name` or `FILE:NAME`.
     Raises ScenarioError (a ValueError) naming the file and the offending key.
     """
-    path = Path(path)
+    path, name = _source_and_name(source, name)
+    data = _read_yaml(path)
+    data = _select_named(data, path, name)
+    label = f"scenario file '{path}'" + (f", scenario '{name}'" if name else "")
     try:
-        text = path.read_text(encoding="utf-8")
+        check_yaml_against_schema(data, Scenario)
+    except ScenarioError as error:
+        raise ScenarioError(f"{label}: {error}") from None
+    for override in overrides:
+        _merge(data, _parse_override(override))
+    try:
+        check_yaml_against_schema(data, Scenario)
+    except ScenarioError as error:
+        raise ScenarioError(f"--set: {error}") from None
+    text = yaml_dump(normalise_numbers(data, Scenario)) if data else "{}"
+    return yaml_load_typed(schema=Scenario, data=text, defaults=defaults or Scenario())
+
+
+def resolve_scenario(name):
+    """A scenario file's path: `name` if it is a file, else the bundled scenario of that name."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
+    if path.suffix in ("", ".yaml") and path.parent == Path(".") and bundled.is_file():
+        return bundled
+    known = sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml"))
+    kind = "is a folder, not a scenario file" if path.is_dir() else "is no scenario file"
+    raise ScenarioError(f"'{name}' {kind} (bundled scenarios: {', '.join(known)})")
+
+
+def scenario_label(source):
+    """A short name for a scenario source: NAME of FILE:NAME, else the file's stem."""
+    path, name = _source_and_name(source, None)
+    return name or Path(str(source)).stem
+
+
+def _source_and_name(source, name):
+    """(path, scenario name) of `source`: a file or bundled name, or FILE:NAME."""
+    text = str(source)
+    if name is None and ":" in text and not Path(text).is_file():
+        file_part, _, name_part = text.rpartition(":")
+        try:
+            return resolve_scenario(file_part), name_part
+        except ScenarioError:
+            pass
+    return resolve_scenario(text), name
+
+
+def _read_yaml(path):
+    """The YAML data of a scenario file, {} for one with nothing but comments."""
+    try:
+        raw = path.read_bytes()
     except OSError as error:
         raise ScenarioError(f"scenario file '{path}': cannot be read ({error.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(f"scenario file '{path}': not UTF-8 text; is it a binary file?") from None
+    if "\x00" in text:
+        raise ScenarioError(f"scenario file '{path}': holds NUL bytes; is it a binary file?")
     try:
         data = yaml_load(data=text) if text.strip() else None
     except Exception as error:  # the YAML parser's own error types
         raise ScenarioError(f"scenario file '{path}': not valid YAML: {_first_line(error)}") from None
-    if data is None:  # nothing but comments: every key keeps its default
-        data, text = {}, "{}"
+    if data is None:
+        warnings.warn(ScenarioNotice(f"scenario file '{path}' is empty: every key has its default"),
+                      stacklevel=4)
+        return {}
+    return data
+
+
+def _select_named(data, path, name):
+    """The named scenario `name` of a file of named scenarios, or `data` itself."""
+    fields = {f.name for f in dataclasses.fields(Scenario)}
+    named = (isinstance(data, dict) and data and not fields & set(data)
+             and all(isinstance(value, dict) for value in data.values()))
+    if name is None:
+        if named:
+            raise ScenarioError(f"scenario file '{path}' holds named scenarios ({', '.join(data)}): "
+                                f"pick one as {path}:NAME")
+        return data
+    if not named:
+        raise ScenarioError(f"scenario file '{path}' holds one scenario, not named ones, so it has no '{name}'")
+    if name not in data:
+        raise ScenarioError(f"scenario file '{path}' has no scenario '{name}'; it has {', '.join(data)}")
+    return data[name]
+
+
+def _parse_override(text):
+    """{a: {b: value}} of the override text `a.b=value`, the value read as YAML."""
+    key, equals, value = text.partition("=")
+    if not equals or not key.strip() or any(not part for part in key.strip().split(".")):
+        raise ScenarioError(f"--set: expected KEY=VALUE with KEY like controller.period, got '{text}'")
     try:
-        check_yaml_against_schema(data, Scenario)
-    except ScenarioError as error:
-        raise ScenarioError(f"scenario file '{path}': {error}") from None
-    return yaml_load_typed(schema=Scenario, data=text, defaults=defaults or Scenario())
+        parsed = yaml_load(data=f"value: {value}")["value"] if value.strip() else None
+    except Exception as error:  # the YAML parser's own error types
+        raise ScenarioError(f"--set {key}: the value '{value}' is not valid YAML: {_first_line(error)}") from None
+    if parsed is None:
+        raise ScenarioError(f"--set {key}: needs a value")
+    nested = parsed
+    for part in reversed(key.strip().split(".")):
+        nested = {part: nested}
+    return nested
+
+
+def _merge(data, change):
+    for key, value in change.items():
+        if isinstance(value, dict) and isinstance(data.get(key), dict):
+            _merge(data[key], value)
+        else:
+            data[key] = value
 
 
 def _first_line(error):

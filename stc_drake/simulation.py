@@ -59,6 +59,7 @@ class SimulationResult:
     centre_of_pressure: np.ndarray | None = None
     tilt: np.ndarray | None = None
     tipped: bool | None = None
+    partial: bool = False  # the run was stopped (Ctrl-C) before its end
 
     @property
     def contact(self):
@@ -73,8 +74,9 @@ class SimulationResult:
     def load(cls, path):
         with np.load(path) as data:
             values = {f.name: data[f.name] for f in fields(cls) if f.name in data}
-        if "tipped" in values:
-            values["tipped"] = bool(values["tipped"])
+        for flag in ("tipped", "partial"):
+            if flag in values:
+                values[flag] = bool(values[flag])
         return cls(**values)
 
     def all_supports_loaded(self):
@@ -154,16 +156,18 @@ class ProgressReport:
     def __call__(self, context):
         now = self._clock()
         if now >= self._next_report:
-            t = context.get_time()
+            t, elapsed = context.get_time(), now - self._start
+            left = f", about {elapsed * (self._duration - t) / t:.0f} s left" if t > 0 else ""
             print(f"  simulated {t:.2f} of {self._duration:.2f} s ({100 * t / self._duration:.0f} %), "
-                  f"{now - self._start:.0f} s elapsed", file=self._stream, flush=True)
+                  f"{elapsed:.0f} s elapsed{left}", file=self._stream, flush=True)
             self._next_report = now + self._interval
         return EventStatus.Succeeded()
 
 
 def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=None):
     """Runs `scenario` to its end time (the path's end; in contact mode, and the hold)
-    and returns the SimulationResult.
+    and returns the SimulationResult. Ctrl-C raises InterruptedRun holding the
+    samples logged so far.
 
     meshcat: draw the run there (see `build_diagram`). realtime_rate: pace the
     run against the wall clock (0 runs as fast as possible). progress: a
@@ -174,8 +178,19 @@ def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=N
     simulator.set_target_realtime_rate(realtime_rate)
     if progress is not None:
         simulator.set_monitor(progress)
-    run_to(simulator, diagram, scenario.end_time)
+    try:
+        run_to(simulator, diagram, scenario.end_time)
+    except KeyboardInterrupt:
+        raise InterruptedRun(collect_result(diagram, simulator.get_context(), partial=True)) from None
     return collect_result(diagram, simulator.get_context())
+
+
+class InterruptedRun(Exception):
+    """A run stopped by Ctrl-C; `result` holds what was simulated so far, marked partial."""
+
+    def __init__(self, result):
+        super().__init__(f"interrupted at t = {result.t[-1] if result.t.size else 0.0:.2f} s")
+        self.result = result
 
 
 def run_to(simulator, diagram, end):
@@ -192,11 +207,13 @@ def run_to(simulator, diagram, end):
         diagram.ForcedPublish(context)
 
 
-def collect_result(diagram, context):
-    """The SimulationResult held by the loggers in a diagram's `context`."""
+def collect_result(diagram, context, partial=False):
+    """The SimulationResult held by the loggers in a diagram's `context`; `partial`
+    marks a run stopped before its end (the samples all loggers hold)."""
     logs = {name: logger.FindLog(context) for name, logger in diagram.loggers.items()}
-    data = {name: log.data().T.copy() for name, log in logs.items()}
-    t = logs["q"].sample_times().copy()
+    count = min(log.num_samples() for log in logs.values())  # an interrupted publish leaves some a sample ahead
+    data = {name: log.data().T[:count].copy() for name, log in logs.items()}
+    t = logs["q"].sample_times()[:count].copy()
     # A forced last sample a hair after the grid's (an end just past a grid point) replaces it.
     keep = np.append(np.diff(t) > ON_THE_SAME_INSTANT * max(1.0, abs(t[-1])), True)
     t, data = t[keep], {name: values[keep] for name, values in data.items()}
@@ -220,7 +237,7 @@ def collect_result(diagram, context):
         zmp=data["zmp"], margin=data["margin"][:, 0], replan=data["replan"][:, 0],
         ee=ee, ee_desired=data["ee_desired"], status=data["status"][:, 0].astype(int),
         wheel_angles=data["wheel_angles"], static_margin=static_margin,
-        periods_by_status=np.round(periods).astype(int),
+        periods_by_status=np.round(periods).astype(int), partial=partial,
         **(_contact_fields(data) if "tilt" in data else {}))
 
 

@@ -43,6 +43,7 @@ def _check_value(value, kind, where):
         if not isinstance(value, str):
             raise ScenarioError(f"{where}: expected text, got {_shown(value)}")
     elif kind in (float, int):
+        value = _number(value, kind)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{where}: expected a number, got {_shown(value)}")
         if not math.isfinite(value):
@@ -55,6 +56,37 @@ def _check_value(value, kind, where):
             _check_value(item, item_kind, f"{where}[{i}]")
     else:
         raise TypeError(f"{where}: the schema has an unsupported type {kind}")
+
+
+def _number(value, kind):
+    """`value`, or the number a text such as '1e-9' spells: YAML 1.1 reads exponents
+    without a decimal point as text, and Drake's typed loader reads them as numbers."""
+    if isinstance(value, str):
+        try:
+            return kind(value)
+        except ValueError:
+            return value
+    return value
+
+
+def normalise_numbers(data, schema):
+    """`data` with the texts that spell a number (see `_number`) in number fields made numbers."""
+    hints = typing.get_type_hints(schema)
+    result = {}
+    for key, value in data.items():
+        kind = hints[key]
+        if dataclasses.is_dataclass(kind):
+            result[key] = normalise_numbers(value, kind)
+        elif typing.get_origin(kind) is list and typing.get_args(kind)[0] in (float, int):
+            result[key] = [_number(item, typing.get_args(kind)[0]) for item in value]
+        elif typing.get_origin(kind) is list and typing.get_origin(typing.get_args(kind)[0]) is list:
+            (inner,) = typing.get_args(typing.get_args(kind)[0])
+            result[key] = [[_number(item, inner) for item in row] for row in value]
+        elif kind in (float, int):
+            result[key] = _number(value, kind)
+        else:
+            result[key] = value
+    return result
 
 
 def _shown(value):

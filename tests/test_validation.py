@@ -6,7 +6,7 @@ import pytest
 from stc_drake import cli
 from stc_drake.diagram import build_diagram
 from stc_drake.model import models_directory
-from stc_drake.scenario import Scenario, load_scenario
+from stc_drake.scenario import Scenario, ScenarioNotice, load_scenario
 from stc_drake.validation import ScenarioError
 
 BAD_FILES = [  # (YAML text, words the message must contain)
@@ -100,7 +100,7 @@ def test_bad_limits_in_the_model_are_rejected(tmp_path, old, new, words):
 
 
 def test_missing_scenario_file():
-    with pytest.raises(ScenarioError, match="no_such.yaml.*cannot be read"):
+    with pytest.raises(ScenarioError, match="no_such.yaml.*is no scenario file.*paper_sim1"):
         load_scenario("no_such.yaml")
 
 
@@ -113,7 +113,7 @@ def test_api_scenario_values_are_checked_too():
 
 def test_valid_bundled_scenarios_pass():
     for name in ("paper_sim1", "paper_sim2", "paper_sim1_no_stc", "paper_sim2_no_stc"):
-        scenario = load_scenario(cli.resolve_scenario(name))
+        scenario = load_scenario(name)
         assert build_diagram(scenario).initial_margin > 0
         assert np.isfinite(scenario.initial_configuration()).all()
 
@@ -122,7 +122,8 @@ def test_valid_bundled_scenarios_pass():
 def test_an_empty_scenario_file_keeps_every_default(tmp_path, text):
     path = tmp_path / "empty.yaml"
     path.write_text(text)
-    assert load_scenario(path) == Scenario()
+    with pytest.warns(ScenarioNotice):
+        assert load_scenario(path) == Scenario()
 
 
 def test_a_scenario_file_overrides_another(tmp_path):
