@@ -65,14 +65,13 @@ def controller_update_times(diagram, result):
 
 def monitor_update_times(diagram, result):
     """µs per monitor evaluation, at every logged sample of `result`."""
-    monitor, period = diagram.monitor, diagram.scenario.controller.period
+    monitor = diagram.monitor
     context = monitor.CreateDefaultContext()
     times = []
     for k in range(1, result.t.size):
         monitor.get_configuration_input_port().FixValue(context, result.q[k])
         monitor.get_velocity_input_port().FixValue(context, result.qdot_v[k])
-        monitor.get_acceleration_input_port().FixValue(
-            context, (result.qdot_v[k] - result.qdot_v[k - 1]) / period)
+        monitor.get_acceleration_input_port().FixValue(context, result.qddot_v[k])
         start = time.perf_counter()
         monitor.reading(context)
         times.append(time.perf_counter() - start)
@@ -178,8 +177,10 @@ def contact_figures(scenario, runs):
 
 
 def benchmark_scenario(scenario, runs):
-    """The figures of one scenario, as a dict."""
+    """The figures of one scenario, as a dict. The replays need a sample at every control
+    period, so the timed runs log at the control period whatever `scenario.log_period` says."""
     construction = construction_times(scenario, runs)
+    scenario = replace(scenario, log_period=scenario.controller.period)
     diagram = build_diagram(scenario)
     walls, result = simulation_times(diagram, runs)
     controller, monitor, diff_ik = [], [], []
@@ -205,7 +206,7 @@ def benchmark_scenario(scenario, runs):
 
 def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duration=2.0):
     """Per-period controller and monitor cost for other polygons and arms."""
-    short = replace(base_scenario, path=replace(
+    short = replace(base_scenario, log_period=base_scenario.controller.period, path=replace(
         base_scenario.path, duration=duration,
         displacement=list(np.asarray(base_scenario.path.displacement) * duration / base_scenario.path.duration),
         lift=base_scenario.path.lift * duration / base_scenario.path.duration))

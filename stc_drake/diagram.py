@@ -118,6 +118,7 @@ class StcDiagram(Diagram):
         signals = {
             "q": ports.configuration,
             "qdot_v": command,
+            "qddot_v": planner.get_acceleration_output_port(),
             "u": planner.get_stability_twists_output_port(),
             "u_predicted": planner.get_predicted_stability_twists_output_port(),
             "zmp": planner.get_zmp_output_port(),

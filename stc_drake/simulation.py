@@ -22,7 +22,8 @@ class SimulationResult:
     unless said otherwise).
 
     t (s); q = (x_t, y_t, θ_t, q_m…) (m, rad); qdot_v = (ω_L, ω_R, q̇_m…) (rad/s),
-    the command the robot moved with up to t; u: the monitor's stability twists
+    the controller's command at t; qddot_v (rad/s²), the controller's
+    acceleration at t: its last command's change over the control period; u: the monitor's stability twists
     (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
     the trunk frame (m); margin (m, positive inside); replan (0 or 1);
     ee, ee_desired: end-effector positions (m; in contact mode, where the
@@ -44,6 +45,7 @@ class SimulationResult:
     t: np.ndarray
     q: np.ndarray
     qdot_v: np.ndarray
+    qddot_v: np.ndarray
     u: np.ndarray
     u_predicted: np.ndarray
     zmp: np.ndarray
@@ -233,7 +235,7 @@ def collect_result(diagram, context, partial=False):
     periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
     return SimulationResult(
         t=t,
-        q=q, qdot_v=data["qdot_v"], u=data["u"], u_predicted=data["u_predicted"],
+        q=q, qdot_v=data["qdot_v"], qddot_v=data["qddot_v"], u=data["u"], u_predicted=data["u_predicted"],
         zmp=data["zmp"], margin=data["margin"][:, 0], replan=data["replan"][:, 0],
         ee=ee, ee_desired=data["ee_desired"], status=data["status"][:, 0].astype(int),
         wheel_angles=data["wheel_angles"], static_margin=static_margin,

@@ -20,7 +20,10 @@ def short_scenario(paper_scenario):
     return scenario
 
 
-def test_benchmark_of_a_scenario_reports_every_figure(short_scenario):
+@pytest.mark.parametrize("log_ratio", [1.0, 0.5, 2.0])
+def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio):
+    """Whatever the scenario's log period, the replays see every control period."""
+    short_scenario.log_period = log_ratio * short_scenario.controller.period
     figures = bench.benchmark_scenario(short_scenario, runs=1)
     for part in ("controller", "monitor", "differential_ik"):
         assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]

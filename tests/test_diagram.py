@@ -82,3 +82,18 @@ def test_cli_names_a_missing_scenario(tmp_path, capsys):
     assert main(["simulate", "no_such_scenario", "--out", str(tmp_path)]) == 2
     assert "paper_sim1" in capsys.readouterr().err
     assert not (tmp_path / "result.npz").exists()
+
+
+@pytest.mark.parametrize("ratio", [0.5, 2.0])
+def test_a_log_period_of_half_or_twice_the_control_period_logs_the_same_run(paper_scenario, paper_run, robot, ratio):
+    scenario = paper_scenario("paper_sim2")
+    scenario.log_period = ratio * scenario.controller.period
+    result, reference = simulate(scenario), paper_run("paper_sim2")
+    assert result.t.size == round(10.0 / scenario.log_period) + 1 and result.t[-1] == 10.0
+    assert np.sum(result.periods_by_status) == 500  # the controller's own count, unchanged
+    ours, theirs = np.nonzero(np.isclose(result.t[:, None], reference.t[None, :], rtol=0, atol=1e-9))
+    assert ours.size == min(result.t.size, reference.t.size)
+    for name in ("q", "qdot_v", "qddot_v", "zmp", "margin", "ee"):
+        np.testing.assert_allclose(getattr(result, name)[ours], getattr(reference, name)[theirs], rtol=0, atol=1e-9)
+    lower, upper = robot.acceleration_limits()
+    assert np.all((lower - 1e-6 <= result.qddot_v) & (result.qddot_v <= upper + 1e-6))

@@ -39,9 +39,8 @@ def test_every_joint_stays_within_its_limits(robot, paper_scenario, paper_run, n
     position_lower, position_upper = robot.arm_position_limits()
     assert np.all(result.qdot_v >= velocity_lower - CONSTRAINT_TOLERANCE)
     assert np.all(result.qdot_v <= velocity_upper + CONSTRAINT_TOLERANCE)
-    acceleration = np.diff(result.qdot_v, axis=0) / period
-    assert np.all(acceleration >= acceleration_lower - CONSTRAINT_TOLERANCE / period)
-    assert np.all(acceleration <= acceleration_upper + CONSTRAINT_TOLERANCE / period)
+    assert np.all(result.qddot_v >= acceleration_lower - CONSTRAINT_TOLERANCE / period)
+    assert np.all(result.qddot_v <= acceleration_upper + CONSTRAINT_TOLERANCE / period)
     arm = result.q[:, 3:]
     assert np.all(arm >= position_lower - CONSTRAINT_TOLERANCE * period)
     assert np.all(arm <= position_upper + CONSTRAINT_TOLERANCE * period)
@@ -83,7 +82,7 @@ def test_predicted_twists_are_the_exact_model_but_for_the_products_of_the_change
     """
     result = paper_run(name)
     diagram = build_diagram(paper_scenario(name))
-    monitor, period = diagram.monitor, diagram.controller.config.period
+    monitor = diagram.monitor
     plant_context = diagram.plant.CreateDefaultContext()
 
     def twists(q, velocity, acceleration):
@@ -92,6 +91,6 @@ def test_predicted_twists_are_the_exact_model_but_for_the_products_of_the_change
     for k in range(0, result.t.size - 1, 7):
         q, v0, v1 = result.q[k], result.qdot_v[k], result.qdot_v[k + 1]  # solve k: q(kΔt), v0 → v1
         predicted = result.u_predicted[k + 1]
-        actual = twists(q, v1, (v1 - v0) / period)
+        actual = twists(q, v1, result.qddot_v[k + 1])
         products_of_the_change = twists(q, v1 - v0, zero) - twists(q, zero, zero)
         np.testing.assert_allclose(actual - predicted, products_of_the_change, atol=1e-9)

@@ -84,9 +84,8 @@ def check_run(scenario, result, robot, where):
     assert np.all(result.qdot_v >= velocity_lower - CONSTRAINT_TOLERANCE), where
     assert np.all(result.qdot_v <= velocity_upper + CONSTRAINT_TOLERANCE), where
     # The command changes once a period, also before a last sample at T off the grid.
-    acceleration = np.diff(result.qdot_v, axis=0) / period
-    assert np.all(acceleration >= acceleration_lower - CONSTRAINT_TOLERANCE / period), where
-    assert np.all(acceleration <= acceleration_upper + CONSTRAINT_TOLERANCE / period), where
+    assert np.all(result.qddot_v >= acceleration_lower - CONSTRAINT_TOLERANCE / period), where
+    assert np.all(result.qddot_v <= acceleration_upper + CONSTRAINT_TOLERANCE / period), where
     arm = result.q[:, 3:]
     assert np.all(arm >= position_lower - CONSTRAINT_TOLERANCE * period), where
     assert np.all(arm <= position_upper + CONSTRAINT_TOLERANCE * period), where
