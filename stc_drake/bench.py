@@ -57,7 +57,7 @@ def controller_update_times(diagram, result):
         start = time.perf_counter()
         update = controller.EvalUniquePeriodicDiscreteUpdate(context)
         times.append(time.perf_counter() - start)
-        command = update.get_vector(0).get_value()
+        command = controller.update_of(update).command
         if not np.allclose(command, result.qdot_v[k + 1], rtol=0, atol=REPLAY_TOLERANCE):
             raise RuntimeError(f"replaying period {k} gave another command than the simulation")
     return 1e6 * np.array(times)

@@ -174,6 +174,17 @@ class _Program:
         return _Constraints(lower, upper, rows if self.rows is not None else None, task)
 
 
+@dataclass(frozen=True)
+class ControllerUpdate:
+    """One period's decision: the velocity command q̇_v (rad/s), its acceleration q̈_v
+    (rad/s²), the predicted stability twists ū (N·m) and the ControllerStatus."""
+
+    command: np.ndarray
+    acceleration: np.ndarray
+    predicted_stability_twists: np.ndarray
+    status: ControllerStatus
+
+
 class StcQpController(LeafSystem):
     """Tracks an end-effector path with reduced velocities that keep the ZMP inside.
 
@@ -264,6 +275,18 @@ class StcQpController(LeafSystem):
 
     def get_periods_by_status_output_port(self):
         return self._status_count_output
+
+    def next_update(self, context):
+        """What the next periodic update of `context` would set, as a ControllerUpdate."""
+        return self.update_of(self.EvalUniquePeriodicDiscreteUpdate(context))
+
+    def update_of(self, values):
+        """The ControllerUpdate held by this controller's DiscreteValues `values`."""
+        return ControllerUpdate(
+            command=values.get_vector(self._command_state).get_value().copy(),
+            acceleration=values.get_vector(self._acceleration_state).get_value().copy(),
+            predicted_stability_twists=values.get_vector(self._twist_state).get_value().copy(),
+            status=ControllerStatus(int(values.get_vector(self._status_state).GetAtIndex(0))))
 
     def set_previous_command(self, context, command):
         """Sets the command of the last period (rad/s), from which the next one starts."""

@@ -147,10 +147,10 @@ def test_a_feasible_request_is_met_exactly(robot):
     here = robot.end_effector_position(plant_context)
     velocity = np.array([0.01, 0.0, 0.005])
     context = fixed_input_context(controller, Q_SIM2, here, velocity, np.zeros(5))
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    assert update.get_vector(3).get_value()[0] == ControllerStatus.OK
+    update = controller.next_update(context)
+    assert update.status == ControllerStatus.OK
     lin = controller.linearisation(plant_context, Q_SIM2, np.zeros(5))
-    np.testing.assert_allclose(lin.task_jacobian @ update.get_vector(0).get_value(), velocity, atol=1e-6)
+    np.testing.assert_allclose(lin.task_jacobian @ update.command, velocity, atol=1e-6)
 
 
 def test_non_finite_input_names_the_port(robot):

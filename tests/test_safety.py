@@ -39,16 +39,16 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     previous = np.array([0.2, 0.1, 0.05, -0.03, 0.02])
     request = np.array([50.0, 0.0, 0.0])
     context, plant_context = controller_context(controller, Q, request, previous)
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    command = update.get_vector(0).get_value()
-    assert update.get_vector(3).get_value()[0] == ControllerStatus.TASK_RELAXED
+    update = controller.next_update(context)
+    command = update.command
+    assert update.status == ControllerStatus.TASK_RELAXED
 
     lower, upper = controller.joint_box(Q, previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
     lin = controller.linearisation(plant_context, Q, previous)
     A_T, B_T = controller.command_twists(lin)
     assert np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
-    np.testing.assert_allclose(update.get_vector(2).get_value(), A_T @ command + B_T)
+    np.testing.assert_allclose(update.predicted_stability_twists, A_T @ command + B_T)
     G, h = stability_rows(lin, robot.polygon, controller.viability)
     assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
 
@@ -76,13 +76,13 @@ def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop(
     controller = StcQpController(robot, ControllerConfig(), duration=10.0)
     previous = np.array([1.0, -0.05, 0.5, -0.3, 0.01])
     context, plant_context = controller_context(controller, Q, np.zeros(3), previous)
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    assert update.get_vector(3).get_value()[0] == ControllerStatus.LEAST_TIPPING_STOP
-    command = update.get_vector(0).get_value()
+    update = controller.next_update(context)
+    assert update.status == ControllerStatus.LEAST_TIPPING_STOP
+    command = update.command
     lower, upper = controller.braking_box(previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
     assert np.all(np.abs(command) <= np.abs(previous) + CONSTRAINT_TOLERANCE)  # braking, never speeding up
-    np.testing.assert_allclose(update.get_vector(1).get_value(), (command - previous) / 0.02)
+    np.testing.assert_allclose(update.acceleration, (command - previous) / 0.02)
 
     lin = controller.linearisation(plant_context, Q, previous)
     best, largest_twist = least_tipping_reference(controller, lin, lower, upper)
