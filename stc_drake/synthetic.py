@@ -4,6 +4,8 @@ For benchmarks and tests of how the planner scales; the reference trunk and
 wheels stay, the arm keeps the reference arm's mass and reach.
 """
 
+from xml.etree import ElementTree
+
 import numpy as np
 
 from stc_drake.model import models_directory
@@ -12,6 +14,67 @@ ARM_MASS = 2.321 + 2.15 + 2.923  # kg, the reference arm's
 FIRST_LINK_LENGTH = 0.20  # m
 REACH_AFTER_FIRST_LINK = 0.60  # m
 LINK_RADIUS = 0.03  # m, for the inertia of a slender rod
+ARM_GAINS = {"p": "2000", "d": "200"}  # N·m/rad, N·m·s/rad: the reference arm's actuators
+DRAKE_NAMESPACE = "http://drake.mit.edu"
+ACCELERATION = f"{{{DRAKE_NAMESPACE}}}acceleration"  # the drake:acceleration attribute
+
+
+def reference_model():
+    """The reference robot's URDF as an ElementTree, to edit through the parser; its
+    drake: attributes and elements keep their prefix when written."""
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)
+    return ElementTree.parse(models_directory() / "stc_robot.urdf")
+
+
+def joint_limit(tree, joint_name):
+    """The <limit> element of the joint `joint_name` in a model tree."""
+    return tree.getroot().find(f"joint[@name='{joint_name}']/limit")
+
+
+def write_model(tree, path):
+    """Writes a model tree to `path`; returns the path as text."""
+    tree.write(path, encoding="unicode", xml_declaration=True)
+    return str(path)
+
+
+def add_arm_joint(root, name, parent, child, origin_z, axis, limit, length, mass, gains=ARM_GAINS):
+    """Adds a link `child` (a slender rod of `length` (m) and `mass` (kg) along its z), the
+    revolute joint `name` from `parent` at height `origin_z` (m) about `axis`, ±`limit`
+    (rad), and its actuator with PD `gains`."""
+    rod = mass * length**2 / 12 + mass * LINK_RADIUS**2 / 4
+    link = ElementTree.SubElement(root, "link", name=child)
+    inertial = ElementTree.SubElement(link, "inertial")
+    ElementTree.SubElement(inertial, "origin", xyz=f"0 0 {length / 2}")
+    ElementTree.SubElement(inertial, "mass", value=f"{mass}")
+    ElementTree.SubElement(inertial, "inertia", ixx=f"{rod}", iyy=f"{rod}", izz=f"{mass * LINK_RADIUS**2 / 2}",
+                           ixy="0", ixz="0", iyz="0")
+    joint = ElementTree.SubElement(root, "joint", name=name, type="revolute")
+    ElementTree.SubElement(joint, "parent", link=parent)
+    ElementTree.SubElement(joint, "child", link=child)
+    ElementTree.SubElement(joint, "origin", xyz=f"0 0 {origin_z}")
+    ElementTree.SubElement(joint, "axis", xyz=" ".join(str(v) for v in axis))
+    ElementTree.SubElement(joint, "limit", {"lower": f"{-limit}", "upper": f"{limit}", "effort": "100",
+                                            "velocity": "2.5", ACCELERATION: "2"})
+    transmission = ElementTree.SubElement(root, "transmission", name=f"{name}_transmission")
+    ElementTree.SubElement(transmission, "type").text = "transmission_interface/SimpleTransmission"
+    ElementTree.SubElement(transmission, "joint", name=name)
+    actuator = ElementTree.SubElement(transmission, "actuator", name=f"{name}_motor")
+    ElementTree.SubElement(actuator, f"{{{DRAKE_NAMESPACE}}}controller_gains", gains)
+
+
+def without_arm(tree):
+    """The model tree with the reference arm (its links, joints, actuators and end-effector
+    frame) taken off, the trunk and wheels kept."""
+    root = tree.getroot()
+    arm_joints = {j.get("name") for j in root.findall("joint") if j.get("name").startswith("arm_joint_")}
+    arm_links = {root.find(f"joint[@name='{name}']/child").get("link") for name in arm_joints}
+    for element in list(root):
+        name = element.get("name")
+        if ((element.tag == "link" and name in arm_links) or (element.tag == "joint" and name in arm_joints)
+                or (element.tag == "frame" and element.get("link") in arm_links)
+                or (element.tag == "transmission" and element.find("joint").get("name") in arm_joints)):
+            root.remove(element)
+    return tree
 
 
 def synthetic_robot_urdf(arm_joint_count):
@@ -19,38 +82,22 @@ def synthetic_robot_urdf(arm_joint_count):
 
     Joint 1 turns about z like the reference arm; every third joint after it
     turns about z too, the others about y. The end-effector frame is
-    `end_effector`, the joints `arm_joint_1` … `arm_joint_n`.
+    `end_effector`, the joints `arm_joint_1` … `arm_joint_n`, each with an actuator.
     """
     if arm_joint_count < 1:
         raise ValueError(f"an arm needs at least one joint, got {arm_joint_count}")
-    reference = (models_directory() / "stc_robot.urdf").read_text()
-    base = reference[:reference.index('  <link name="link1">')]
+    tree = without_arm(reference_model())
+    root = tree.getroot()
     lengths = [FIRST_LINK_LENGTH] + [REACH_AFTER_FIRST_LINK / max(arm_joint_count - 1, 1)] * (arm_joint_count - 1)
     masses = np.array(lengths) / sum(lengths) * ARM_MASS
-    parts = [base]
     parent, offset = "base_link", 0.05
     for i, (length, mass) in enumerate(zip(lengths, masses), start=1):
         about_z = i == 1 or (i - 1) % 3 == 0
-        rod = mass * length**2 / 12 + mass * LINK_RADIUS**2 / 4
-        limit = np.radians(350 if about_z else 160)
-        parts.append(f"""  <link name="link{i}">
-    <inertial>
-      <origin xyz="0 0 {length / 2}"/>
-      <mass value="{mass}"/>
-      <inertia ixx="{rod}" iyy="{rod}" izz="{mass * LINK_RADIUS**2 / 2}" ixy="0" ixz="0" iyz="0"/>
-    </inertial>
-  </link>
-  <joint name="arm_joint_{i}" type="revolute">
-    <parent link="{parent}"/>
-    <child link="link{i}"/>
-    <origin xyz="0 0 {offset}"/>
-    <axis xyz="{'0 0 1' if about_z else '0 1 0'}"/>
-    <limit lower="{-limit}" upper="{limit}" effort="100" velocity="2.5" drake:acceleration="2"/>
-  </joint>
-""")
+        add_arm_joint(root, f"arm_joint_{i}", parent, f"link{i}", offset, (0, 0, 1) if about_z else (0, 1, 0),
+                      np.radians(350 if about_z else 160), length, mass)
         parent, offset = f"link{i}", length
-    parts.append(f'  <frame name="end_effector" link="{parent}" xyz="0 0 {offset}" rpy="0 0 0"/>\n</robot>\n')
-    return "".join(parts)
+    ElementTree.SubElement(root, "frame", name="end_effector", link=parent, xyz=f"0 0 {offset}", rpy="0 0 0")
+    return ElementTree.tostring(root, encoding="unicode", xml_declaration=True)
 
 
 def synthetic_initial_arm_deg(arm_joint_count):

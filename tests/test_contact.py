@@ -1,7 +1,6 @@
 """Contact mode: the planner driving a dynamic plant that stands on, and can fall to, the ground."""
 
 import math
-from xml.etree import ElementTree
 
 import numpy as np
 import pytest
@@ -13,10 +12,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from stc_drake import ScenarioError, add_stc_planner, build_diagram, load_robot
 from stc_drake.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
 from stc_drake.contact_robot import add_contact_robot, contact_plant
-from stc_drake.model import models_directory
 from stc_drake.scenario import Scenario, load_scenario
 from stc_drake.cli import TIPPED_EXIT_CODE, main
 from stc_drake.simulation import SimulationResult, simulate
+from stc_drake.synthetic import reference_model, write_model
 
 GRAVITY = 9.81  # m/s², Drake's default
 ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, ROBOT.md
@@ -224,13 +223,11 @@ def test_contact_plant_takes_the_scenarios_friction_and_keeps_the_caster_frictio
 
 def test_contact_mode_names_a_joint_without_an_actuator(tmp_path):
     """The reference model with the arm's second transmission left out."""
-    ElementTree.register_namespace("drake", "http://drake.mit.edu")  # Drake reads the prefix literally
-    tree = ElementTree.parse(models_directory() / "stc_robot.urdf")
+    tree = reference_model()
     root = tree.getroot()
     root.remove(next(t for t in root.iter("transmission") if t.find("joint").get("name") == "arm_joint_2"))
-    model = tmp_path / "no_arm_2_actuator.urdf"
-    tree.write(model)
-    scenario = contact(Scenario(model_url=str(model)))
+    model = write_model(tree, tmp_path / "no_arm_2_actuator.urdf")
+    scenario = contact(Scenario(model_url=model))
     with pytest.raises(ScenarioError, match="joint 'arm_joint_2' needs one actuator for contact mode"):
         build_diagram(scenario)
     scenario.simulation.mode = "kinematic"  # the kinematic planner needs no actuators

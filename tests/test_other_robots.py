@@ -1,44 +1,30 @@
 """Nothing assumes three arm joints or a triangle of supports."""
 
+from xml.etree import ElementTree
+
 import numpy as np
 import pytest
 
+from stc_drake.contact import SimulationConfig
 from stc_drake.controller import ControllerStatus
-from stc_drake.model import models_directory
 from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
+from stc_drake.synthetic import add_arm_joint, reference_model, synthetic_initial_arm_deg, synthetic_robot_urdf, write_model
 
-FOURTH_LINK = """
-  <link name="link4">
-    <inertial>
-      <origin xyz="0 0 0.05"/>
-      <mass value="0.5"/>
-      <inertia ixx="0.001" iyy="0.001" izz="0.0005" ixy="0" ixz="0" iyz="0"/>
-    </inertial>
-  </link>
-  <joint name="arm_joint_4" type="revolute">
-    <parent link="link3"/>
-    <child link="link4"/>
-    <origin xyz="0 0 0.30"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-2.8" upper="2.8" effort="100" velocity="2" drake:acceleration="2"/>
-  </joint>
-  <frame name="tool" link="link4" xyz="0 0 0.10" rpy="0 0 0"/>
-</robot>
-"""
 # Two casters at the back: a rectangle, clockwise seen from above.
 RECTANGLE = [[0.07, -0.12, -0.1], [-0.14, -0.12, -0.1], [-0.14, 0.12, -0.1], [0.07, 0.12, -0.1]]
 
 
 @pytest.fixture
 def four_joint_scenario(tmp_path):
-    urdf = (models_directory() / "stc_robot.urdf").read_text().replace("</robot>", FOURTH_LINK)
-    model = tmp_path / "four_joint_robot.urdf"
-    model.write_text(urdf)
+    tree = reference_model()
+    add_arm_joint(tree.getroot(), "arm_joint_4", "link3", "link4", origin_z=0.30, axis=(0, 1, 0), limit=2.8,
+                  length=0.10, mass=0.5)
+    ElementTree.SubElement(tree.getroot(), "frame", name="tool", link="link4", xyz="0 0 0.10", rpy="0 0 0")
     return Scenario(
-        model_url=str(model),
+        model_url=write_model(tree, tmp_path / "four_joint_robot.urdf"),
         robot=RobotDescription(
             arm_joints=["arm_joint_1", "arm_joint_2", "arm_joint_3", "arm_joint_4"],
             end_effector_frame="tool"),
@@ -82,3 +68,18 @@ def test_base_geometry_must_match_the_models_wheels(four_joint_scenario):
     four_joint_scenario.robot.half_track = 0.15
     with pytest.raises(ValueError, match="left_wheel_joint.*half_track"):
         simulate(four_joint_scenario)
+
+
+def test_a_synthesised_arm_is_a_whole_model_that_stands_on_contact_physics(tmp_path):
+    """Generated through the URDF parser: actuators and limits come with every joint."""
+    model = tmp_path / "arm_5.urdf"
+    model.write_text(synthetic_robot_urdf(5))
+    scenario = Scenario(
+        model_url=str(model), robot=RobotDescription(arm_joints=[f"arm_joint_{i}" for i in range(1, 6)]),
+        initial_arm_deg=synthetic_initial_arm_deg(5),
+        path=PathConfig(duration=2.0, displacement=[0.1, 0.0, 0.0], lift=0.02),
+        simulation=SimulationConfig(mode="contact"))
+    result = simulate(scenario)
+    assert result.q.shape[1] == 3 + 5 and result.qdot_v.shape[1] == 2 + 5
+    assert result.lift_off_time() is None and not result.tipped  # it starts with 10.7 N on its left wheel
+    assert np.max(result.tracking_error()) < 2e-3

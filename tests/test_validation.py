@@ -5,8 +5,8 @@ import pytest
 
 from stc_drake import cli
 from stc_drake.diagram import build_diagram
-from stc_drake.model import models_directory
 from stc_drake.scenario import Scenario, ScenarioNotice, load_scenario
+from stc_drake.synthetic import ACCELERATION, joint_limit, reference_model, write_model
 from stc_drake.validation import ScenarioError
 
 BAD_FILES = [  # (YAML text, words the message must contain)
@@ -76,25 +76,27 @@ def test_model_file_that_does_not_parse(tmp_path):
         build_diagram(Scenario(model_url=str(broken)))
 
 
-def model_with(tmp_path, old, new):
-    text = (models_directory() / "stc_robot.urdf").read_text()
-    assert old in text
-    path = tmp_path / "edited.urdf"
-    path.write_text(text.replace(old, new))
-    return str(path)
+def model_with(tmp_path, joint, **limit):
+    """The reference model with these attributes of `joint`'s <limit> set (None removes one)."""
+    tree = reference_model()
+    element = joint_limit(tree, joint)
+    for name, value in limit.items():
+        name = ACCELERATION if name == "acceleration" else name
+        if value is None:
+            del element.attrib[name]
+        else:
+            element.set(name, value)
+    return write_model(tree, tmp_path / "edited.urdf")
 
 
-@pytest.mark.parametrize("old, new, words", [
-    ('velocity="2" drake:acceleration="2"/>\n  </joint>\n\n  <joint name="arm_joint_3"',
-     'velocity="0" drake:acceleration="2"/>\n  </joint>\n\n  <joint name="arm_joint_3"',
-     ["arm_joint_2", "velocity"]),
-    ('velocity="3" drake:acceleration="2.5"/>', 'velocity="3"/>', ["arm_joint_3", "acceleration", "drake:acceleration"]),
-    ('<limit lower="-1.5707963267948966" upper="1.5707963267948966"', '<limit lower="1" upper="-1"',
-     ["model_url", "arm_joint_2", "lower = 1 is above upper = -1"]),
+@pytest.mark.parametrize("joint, limit, words", [
+    ("arm_joint_2", {"velocity": "0"}, ["arm_joint_2", "velocity"]),
+    ("arm_joint_3", {"acceleration": None}, ["arm_joint_3", "acceleration", "drake:acceleration"]),
+    ("arm_joint_2", {"lower": "1", "upper": "-1"}, ["model_url", "arm_joint_2", "lower = 1 is above upper = -1"]),
 ])
-def test_bad_limits_in_the_model_are_rejected(tmp_path, old, new, words):
+def test_bad_limits_in_the_model_are_rejected(tmp_path, joint, limit, words):
     with pytest.raises(ScenarioError) as error:
-        build_diagram(Scenario(model_url=model_with(tmp_path, old, new)))
+        build_diagram(Scenario(model_url=model_with(tmp_path, joint, **limit)))
     for word in words:
         assert word in str(error.value)
 
