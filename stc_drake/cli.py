@@ -9,6 +9,8 @@ import warnings
 from importlib.metadata import version
 from pathlib import Path
 
+import matplotlib
+
 from stc_drake import plotting
 from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
 from stc_drake.report import comparison_csv, comparison_table, format_summary, tipping_warnings
@@ -27,6 +29,7 @@ GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: 
 
 def main(argv=None):
     args = _parser().parse_args(argv)
+    matplotlib.use("Agg")  # the command line only writes figures to files
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnstableStartWarning)
         warnings.simplefilter("always", ScenarioNotice)

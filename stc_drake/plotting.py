@@ -1,13 +1,13 @@
-"""Figures of a run: the panels of the paper's Fig. 3/4, and two runs overlaid."""
+"""Figures of a run: the panels of the paper's Fig. 3/4, and two runs overlaid.
 
-import matplotlib
+Importing this module leaves matplotlib's backend alone (a notebook keeps its
+own); the command line chooses Agg, since it only writes files.
+"""
 
-matplotlib.use("Agg")  # headless: figures are written to files
+import matplotlib.pyplot as plt
+import numpy as np
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from stc_drake.kinematics import WHEEL_COUNT  # noqa: E402
+from stc_drake.kinematics import WHEEL_COUNT
 
 FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels

@@ -125,3 +125,13 @@ def test_snapshots_place_trunk_points_by_the_heading(robot):
     q = np.array([1.0, 2.0, np.pi / 2, 0.0, 0.0, 0.0])
     points = plotting._trunk_to_world(robot, q, np.array([[1.0, 0.0], [0.0, 1.0]]))
     np.testing.assert_allclose(points, [[1.0, 3.0], [0.0, 2.0]], atol=1e-15)
+
+
+def test_importing_the_plots_leaves_the_backend_alone():
+    """A notebook's interactive backend survives `import stc_drake.plotting`; the CLI picks Agg."""
+    import subprocess
+    import sys
+    code = ("import matplotlib; matplotlib.use('svg'); import stc_drake.plotting; import stc_drake.cli; "
+            "print(matplotlib.get_backend())")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() \
+        == "svg"
