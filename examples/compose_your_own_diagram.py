@@ -25,9 +25,7 @@ SCENARIO = Scenario(  # the reference robot, where it starts and how it is simul
 def build():
     """Returns the diagram and its margin and normal-force loggers."""
     robot = load_robot(SCENARIO)  # the planner's model of the robot (a RobotModel)
-    context = robot.plant.CreateDefaultContext()
-    robot.plant.SetPositions(context, robot.plant_positions(SCENARIO.initial_configuration()))
-    start = robot.end_effector_position(context)
+    start = robot.end_effector_position_at(SCENARIO.initial_configuration())
     path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         [0.0, DURATION], np.column_stack([start, start + [0.0, 0.3, 0.0]]), np.zeros(3), np.zeros(3))
 

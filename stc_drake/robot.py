@@ -251,8 +251,14 @@ class RobotModel:
         rows = generalized_force_matrix[start:start + 6]
         return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
 
+    def end_effector_position_at(self, q):
+        """World position of the end-effector frame's origin (m) at configuration q."""
+        plant_context = self.plant.CreateDefaultContext()
+        self.plant.SetPositions(plant_context, self.plant_positions(q))
+        return self.end_effector_position(plant_context)
+
     def end_effector_position(self, plant_context):
-        """World position of the end-effector frame's origin (m)."""
+        """World position of the end-effector frame's origin (m) in a plant context."""
         return self.end_effector_frame.CalcPoseInWorld(plant_context).translation()
 
     def end_effector_jacobian(self, plant_context):

@@ -133,9 +133,7 @@ def test_compose_the_planner_with_your_own_path_and_the_contact_plant():
     scenario = contact(Scenario())
     duration, q0 = 3.0, scenario.initial_configuration()
     robot = load_robot(scenario)
-    context = robot.plant.CreateDefaultContext()
-    robot.plant.SetPositions(context, robot.plant_positions(q0))
-    start = robot.end_effector_position(context)
+    start = robot.end_effector_position_at(q0)
     goal = start + [0.15, -0.05, 0.0]
     path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         [0.0, duration], np.column_stack([start, goal]), np.zeros(3), np.zeros(3))
@@ -158,8 +156,8 @@ def test_compose_the_planner_with_your_own_path_and_the_contact_plant():
     simulator.AdvanceTo(duration + 0.5)
 
     root = simulator.get_context()
-    positions = plant.GetPositions(plant.GetMyContextFromRoot(root))
-    robot.plant.SetPositions(context, positions)
+    context = robot.plant.CreateDefaultContext()
+    robot.plant.SetPositions(context, plant.GetPositions(plant.GetMyContextFromRoot(root)))  # as the plant has it
     assert np.linalg.norm(robot.end_effector_position(context) - goal) < 0.002
     assert np.min(forces.FindLog(root).data()) > LOADED_FORCE
     assert np.min(margin.FindLog(root).data()) > 0.0

@@ -30,10 +30,8 @@ def test_default_context_holds_the_initial_state(paper_scenario):
                                np.radians([0, 0, 180, -120, -30, -100]), atol=1e-15)
     np.testing.assert_allclose(diagram.GetOutputPort("qdot_v").Eval(context), 0.0)
     # The path starts where the end effector is.
-    plant_context = diagram.plant.CreateDefaultContext()
-    diagram.robot.set_state(plant_context, scenario.initial_configuration(), np.zeros(5))
     np.testing.assert_allclose(diagram.GetOutputPort("ee_desired").Eval(context),
-                               diagram.robot.end_effector_position(plant_context), atol=1e-15)
+                               diagram.robot.end_effector_position_at(scenario.initial_configuration()), atol=1e-15)
 
 
 def test_both_initial_configurations_put_the_end_effector_at_the_same_place(paper_run):

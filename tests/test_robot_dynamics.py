@@ -171,7 +171,7 @@ def test_end_effector_jacobian_through_the_nonholonomic_map(robot):
     h = 1e-6
 
     def ee(q_at):
-        return robot.end_effector_position(plant_context_at(robot, q_at, np.zeros(5)))
+        return robot.end_effector_position_at(q_at)
     finite_difference = (ee(q + h * qdot) - ee(q - h * qdot)) / (2 * h)
     np.testing.assert_allclose(lin.task_jacobian @ qdot_v, finite_difference, atol=1e-8)
 

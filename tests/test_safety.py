@@ -26,8 +26,7 @@ def controller_context(controller, q, desired_velocity, previous):
     robot.set_state(plant_context, q, np.zeros(robot.reduced_velocity_count))
     context = controller.CreateDefaultContext()
     controller.get_configuration_input_port().FixValue(context, q)
-    controller.get_end_effector_desired_position_input_port().FixValue(
-        context, robot.end_effector_position(plant_context))
+    controller.get_end_effector_desired_position_input_port().FixValue(context, robot.end_effector_position_at(q))
     controller.get_end_effector_desired_velocity_input_port().FixValue(context, desired_velocity)
     controller.set_previous_command(context, previous)
     return context, plant_context
