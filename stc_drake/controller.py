@@ -321,14 +321,11 @@ class StcQpController(LeafSystem):
     def linearisation(self, plant_context, q, previous_command):
         """The robot at configuration q after the previous command, as a Linearisation."""
         robot, plant, dt = self.robot, self.robot.plant, self._dt
-        K = robot.set_state(plant_context, q, previous_command)
-        MK = plant.CalcMassMatrix(plant_context) @ K
-        gravity = plant.CalcGravityGeneralizedForces(plant_context)
-        # F^S = M v̇ + C(q, v) v − τ_g on the trunk's rows (paper eq. 5), with
-        # v̇ = K q̈_v + K̇ q̇_v; C and K̇ at the previous command, and their change with q̇_v below.
-        velocity_terms = plant.CalcInverseDynamics(
-            plant_context, robot.velocity_map_bias(q, previous_command), self._no_forces)
-        wrenches = robot.trunk_wrench_matrix(q, np.column_stack([MK, velocity_terms - gravity, -gravity]))
+        # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
+        # previous command; their change with q̇_v is `products_rate` below.
+        terms = robot.dynamics_terms(plant_context, q, previous_command)
+        inertia, products, weight = robot.support_wrench_terms(q, terms)
+        K = robot.velocity_map(q)
         nv = robot.reduced_velocity_count
         # The wrench at rest is m g (0, 0, 1, c_y, −c_x, 0) for the centre of mass c in the
         # trunk frame, which only the arm joints move.
@@ -336,20 +333,19 @@ class StcQpController(LeafSystem):
         com_jacobian = plant.CalcJacobianCenterOfMassTranslationalVelocity(
             plant_context, JacobianWrtVariable.kV, world, world)
         com_rate = RotationMatrix.MakeZRotation(-q[2]).matrix() @ com_jacobian[:, self._arm_velocities]
-        weight = wrenches[2, nv + 1]
         static_rate = np.zeros((6, nv))
-        static_rate[3, WHEEL_COUNT:] = weight * com_rate[1]
-        static_rate[4, WHEEL_COUNT:] = -weight * com_rate[0]
+        static_rate[3, WHEEL_COUNT:] = weight[2] * com_rate[1]
+        static_rate[4, WHEEL_COUNT:] = -weight[2] * com_rate[0]
         end_effector_jacobian = robot.end_effector_jacobian(plant_context) @ K
         end_effector = robot.end_effector_position(plant_context)
         return Linearisation(
             products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
-            mass_matrix=K.T @ MK,
+            mass_matrix=K.T @ terms[0],
             task_jacobian=end_effector_jacobian,
             end_effector=end_effector,
-            inertia=wrenches[:, :nv],
-            bias=wrenches[:, nv],
-            static=wrenches[:, nv + 1],
+            inertia=inertia,
+            bias=products + weight,
+            static=weight,
             static_rate=static_rate,
             previous=np.array(previous_command, dtype=float),
             period=dt,

@@ -1,8 +1,9 @@
 """The zero-moment point and stability margin of the robot's actual motion.
 
 Independent of the controller's linearisation: the support wrench is what the
-plant's inverse dynamics demands of the trunk's free joint for the motion
-(q, q̇_v, q̈_v), with v = K q̇_v and v̇ = K q̈_v + K̇ q̇_v exactly.
+plant's equations of motion demand of the trunk's free joint for the motion
+(q, q̇_v, q̈_v), with v = K q̇_v and v̇ = K q̈_v + K̇ q̇_v exactly
+(`RobotModel.support_wrench`).
 """
 
 from dataclasses import dataclass
@@ -109,8 +110,7 @@ class ZmpMonitor(LeafSystem):
     def evaluate(self, plant_context, q, qdot_v, qddot_v):
         """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch."""
         robot = self.robot
-        generalized_forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
-        force, moment = robot.trunk_wrench(q, generalized_forces)
+        force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v)
         zmp = zero_moment_point(force, moment, robot.polygon.height)
         return StabilityReading(
             force=force, moment=moment,

@@ -223,28 +223,44 @@ class RobotModel:
         """The wheel and arm joints' rows of a generalized force vector, in the order of q̇_v (N·m)."""
         return np.asarray(generalized_forces)[self._joint_velocities]
 
-    def inverse_dynamics(self, plant_context, q, qdot_v, qddot_v):
-        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included:
-        M v̇ + C v − τ_g, with v = K q̇_v and v̇ = K q̈_v + K̇ q̇_v. `plant_context` is scratch."""
+    def dynamics_terms(self, plant_context, q, qdot_v):
+        """The plant's generalized forces for the motion (q, q̇_v, q̈_v) as M K q̈_v + p − τ_g:
+        returns (M K (plant velocities × nv), the velocity products p = M K̇ q̇_v + C v, and
+        the gravity forces τ_g), with v = K q̇_v. Sets the state of `plant_context` (scratch).
+        The one place where stc-drake writes the equations of motion."""
         K = self.set_state(plant_context, q, qdot_v)
-        vdot = K @ np.asarray(qddot_v, dtype=float) + self.velocity_map_bias(q, qdot_v)
-        # Inverse dynamics leaves gravity out: τ = M v̇ + C v − τ_g.
-        return (self.plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
-                - self.plant.CalcGravityGeneralizedForces(plant_context))
+        plant = self.plant
+        # Inverse dynamics of v̇ = K̇ q̇_v, without gravity, is M K̇ q̇_v + C v.
+        products = plant.CalcInverseDynamics(plant_context, self.velocity_map_bias(q, qdot_v), self._no_forces)
+        return plant.CalcMassMatrix(plant_context) @ K, products, plant.CalcGravityGeneralizedForces(plant_context)
+
+    def inverse_dynamics(self, plant_context, q, qdot_v, qddot_v):
+        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m)."""
+        MK, products, gravity = self.dynamics_terms(plant_context, q, qdot_v)
+        return MK @ np.asarray(qddot_v, dtype=float) + products - gravity
+
+    def support_wrench_terms(self, q, dynamics_terms):
+        """The support wrench F^S = inertia q̈_v + products + weight (paper eq. 5) from the
+        `dynamics_terms` at (q, q̇_v): returns (inertia (6 × nv), products (6), weight (6):
+        the wrench at rest), rows [f; τ] in the trunk frame (N, N·m about the trunk origin)."""
+        MK, products, gravity = dynamics_terms
+        wrenches = self.trunk_wrench_matrix(q, np.column_stack([MK, products, -gravity]))
+        nv = self.reduced_velocity_count
+        return wrenches[:, :nv], wrenches[:, nv], wrenches[:, nv + 1]
+
+    def support_wrench(self, plant_context, q, qdot_v, qddot_v):
+        """(f, τ) in the trunk frame (N, N·m about the trunk origin) that the ground must supply
+        for the motion (q, q̇_v, q̈_v)."""
+        inertia, products, weight = self.support_wrench_terms(q, self.dynamics_terms(plant_context, q, qdot_v))
+        wrench = inertia @ np.asarray(qddot_v, dtype=float) + products + weight
+        return wrench[:3], wrench[3:]
 
     # From the plant back to the trunk frame.
 
-    def trunk_wrench(self, q, generalized_forces):
-        """(f, τ) in the trunk frame from the base body's rows of generalized forces.
-
-        Drake orders a floating body's generalized forces as [τ; f], a moment
-        about the body origin and a force, both in the world frame.
-        """
-        wrench = self.trunk_wrench_matrix(q, np.asarray(generalized_forces)[:, np.newaxis])[:, 0]
-        return wrench[:3], wrench[3:]
-
     def trunk_wrench_matrix(self, q, generalized_force_matrix):
-        """The map of `trunk_wrench` applied to each column: (6 × k) rows [f; τ]."""
+        """(f, τ) in the trunk frame of each column of the base body's generalized forces:
+        (6 × k) rows [f; τ]. Drake orders a floating body's generalized forces as [τ; f],
+        a moment about the body origin and a force, both in the world frame."""
         start = self._base_velocities
         c, s = math.cos(q[2]), math.sin(q[2])
         R_TW = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world to trunk, a yaw by −θ
