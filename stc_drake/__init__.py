@@ -7,7 +7,8 @@ Manipulators Based on Stability Twist Constraint", as Drake systems.
 from stc_drake.base import NonholonomicBase
 from stc_drake.contact import SimulationConfig
 from stc_drake.contact_robot import add_contact_robot
-from stc_drake.controller import ControllerConfig, ControllerStatus, ControllerUpdate, StcQpController
+from stc_drake.controller import StcQpController
+from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
 from stc_drake.diagram import StcDiagram, UnstableStartWarning, build_diagram, load_robot
 from stc_drake.integrators import JointIntegrator
 from stc_drake.kinematics import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
@@ -22,12 +23,11 @@ from stc_drake.stability import SupportPolygon, stability_twists, zero_moment_po
 from stc_drake.validation import ScenarioError
 
 __all__ = [
-    "ControllerConfig", "ControllerStatus", "ControllerUpdate", "CosinePath", "DifferentialDriveGeometry",
-    "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase",
-    "PathConfig", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
-    "SimulationResult", "StcDiagram", "StcPlanner", "StcQpController", "SupportPolygon", "UnstableStartWarning",
-    "ZmpMonitor", "add_contact_robot", "add_robot", "add_stc_planner",
-    "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
-    "nonholonomic_map", "register_package", "simulate", "stability_twists",
-    "zero_moment_point",
+    "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
+    "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase", "PathConfig",
+    "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
+    "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
+    "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_robot",
+    "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
+    "nonholonomic_map", "register_package", "simulate", "stability_twists", "zero_moment_point",
 ]

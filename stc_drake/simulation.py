@@ -9,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
 from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
-from stc_drake.controller import ControllerStatus
+from stc_drake.stc_qp import ControllerStatus
 from stc_drake.diagram import build_diagram
 from stc_drake.kinematics import WHEEL_COUNT
 

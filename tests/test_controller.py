@@ -7,12 +7,8 @@ from hypothesis import strategies as st
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.controller import (
-    CONSTRAINT_TOLERANCE,
-    ControllerConfig,
-    ControllerStatus,
-    StcQpController,
-)
+from stc_drake.controller import StcQpController
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQp
 from stc_drake.diagram import build_diagram
 from stc_drake.stability import normalised_variance_matrix
 from stc_drake.viability import geometric_brake, stability_rows
@@ -37,13 +33,13 @@ def test_no_output_has_direct_feedthrough(robot):
 
 def test_stability_weight_schedule(robot):
     controller = make_controller(robot, stability_weight=0.005)
-    assert controller.stability_weight(5.0) == pytest.approx(0.005)
-    assert controller.stability_weight(2.5) == pytest.approx(0.005 * np.sin(np.pi / 4))
-    assert controller.stability_weight(0.0) == 0.0
-    assert controller.stability_weight(10.5) == 0.0
+    assert controller.qp.stability_weight(5.0) == pytest.approx(0.005)
+    assert controller.qp.stability_weight(2.5) == pytest.approx(0.005 * np.sin(np.pi / 4))
+    assert controller.qp.stability_weight(0.0) == 0.0
+    assert controller.qp.stability_weight(10.5) == 0.0
     # "If the robot is static, λ will be zero": a path that asks the end effector to stay.
-    assert controller.stability_weight(5.0, np.zeros(3)) == 0.0
-    assert controller.stability_weight(5.0, [0.0, 1e-9, 0.0]) == pytest.approx(0.005)
+    assert controller.qp.stability_weight(5.0, np.zeros(3)) == 0.0
+    assert controller.qp.stability_weight(5.0, [0.0, 1e-9, 0.0]) == pytest.approx(0.005)
 
 
 def solution_vector(controller, context):
@@ -56,7 +52,7 @@ def test_every_solved_qp_satisfies_its_constraints(paper_scenario, name):
     simulator = Simulator(diagram)
     controller = diagram.controller
     context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
-    program = controller.program
+    program = controller.qp.program
     period = controller.config.period
     for k in range(int(round(10.0 / period))):
         simulator.AdvanceTo((k + 0.5) * period)  # just after the update at k·Δt
@@ -80,10 +76,10 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
     for t in (2.51, 5.01, 7.51):
         simulator.AdvanceTo(t)
         context = controller.GetMyContextFromRoot(simulator.get_context())
-        reference = ClarabelSolver().Solve(controller.program, None, TIGHT_CLARABEL)
+        reference = ClarabelSolver().Solve(controller.qp.program, None, TIGHT_CLARABEL)
         assert reference.is_success()
         x = solution_vector(controller, context)
-        np.testing.assert_allclose(x, reference.GetSolution(controller.program.decision_variables()),
+        np.testing.assert_allclose(x, reference.GetSolution(controller.qp.program.decision_variables()),
                                    atol=1e-6)
 
 
@@ -104,10 +100,10 @@ def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, na
         previous = controller.get_velocity_command_output_port().Eval(context)
         desired_position = controller.get_end_effector_desired_position_input_port().Eval(context)
         desired_velocity = controller.get_end_effector_desired_velocity_input_port().Eval(context)
-        lin = controller.linearisation(plant_context, q, previous)
+        lin = controller.qp.linearisation(plant_context, q, previous)
         prog = MathematicalProgram()
         qdot, u = prog.NewContinuousVariables(nv, "qdot"), prog.NewContinuousVariables(ne, "u_rest")
-        weight = controller.stability_weight(k * period, desired_velocity)
+        weight = controller.qp.stability_weight(k * period, desired_velocity)
         both = np.concatenate([qdot, u])
         hessian = np.zeros((nv + ne, nv + ne))  # [q̇; ū]ᵀ diag(M_v, λÂ) [q̇; ū] = ½ xᵀ (2·diag) x
         hessian[:nv, :nv], hessian[nv:, nv:] = 2 * lin.mass_matrix, 2 * weight * normalised_variance_matrix(ne)
@@ -116,17 +112,17 @@ def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, na
             lin.task_jacobian, desired_velocity + 5.0 * (desired_position - lin.end_effector), qdot)
         # ū at rest after the brake: the wrench at rest at q + q̇·T_b.
         twist = robot.polygon.twist_matrix
-        rest = twist @ lin.static_rate * controller.braking_time
+        rest = twist @ lin.static_rate * controller.qp.braking_time
         prog.AddLinearEqualityConstraint(np.hstack([-rest, np.eye(ne)]), twist @ lin.static, both)
-        prog.AddBoundingBoxConstraint(*controller.joint_box(q, previous), qdot)
-        G, h = stability_rows(lin, robot.polygon, controller.viability)
+        prog.AddBoundingBoxConstraint(*controller.qp.joint_box(q, previous), qdot)
+        G, h = stability_rows(lin, robot.polygon, controller.qp.viability)
         prog.AddLinearConstraint(G, np.full(h.size, -np.inf), h, qdot)
         reference = ClarabelSolver().Solve(prog, None, TIGHT_CLARABEL)
         assert reference.is_success()
         simulator.AdvanceTo(k * period + 1e-6)  # just after it
         np.testing.assert_allclose(controller.get_velocity_command_output_port().Eval(context),
                                    reference.GetSolution(qdot), atol=1e-6)
-        A_T, B_T = controller.command_twists(lin)
+        A_T, B_T = controller.qp.command_twists(lin)
         np.testing.assert_allclose(controller.get_predicted_stability_twists_output_port().Eval(context),
                                    A_T @ reference.GetSolution(qdot) + B_T, atol=1e-4)
 
@@ -136,7 +132,7 @@ def fixed_input_context(controller, q, desired_position, desired_velocity, previ
     controller.get_configuration_input_port().FixValue(context, q)
     controller.get_end_effector_desired_position_input_port().FixValue(context, desired_position)
     controller.get_end_effector_desired_velocity_input_port().FixValue(context, desired_velocity)
-    context.SetDiscreteState(0, previous)
+    controller.set_previous_command(context, previous)
     return context
 
 
@@ -149,7 +145,7 @@ def test_a_feasible_request_is_met_exactly(robot):
     context = fixed_input_context(controller, Q_SIM2, here, velocity, np.zeros(5))
     update = controller.next_update(context)
     assert update.status == ControllerStatus.OK
-    lin = controller.linearisation(plant_context, Q_SIM2, np.zeros(5))
+    lin = controller.qp.linearisation(plant_context, Q_SIM2, np.zeros(5))
     np.testing.assert_allclose(lin.task_jacobian @ update.command, velocity, atol=1e-6)
 
 
@@ -177,9 +173,9 @@ def test_bad_configuration_is_rejected(robot, overrides, message):
 
 def test_braking_time_defaults_to_the_slowest_stop_from_a_velocity_limit(robot):
     """The wheels: 8 rad/s at 6 rad/s² take 4/3 s, longer than any arm joint (at most 1.25 s)."""
-    assert make_controller(robot).braking_time == pytest.approx(8.0 / 6.0)
-    assert make_controller(robot, acceleration_scale=[1, 1, 0.5, 1, 1]).braking_time == pytest.approx(2.5)
-    assert make_controller(robot, braking_time=2.0).braking_time == 2.0
+    assert make_controller(robot).qp.braking_time == pytest.approx(8.0 / 6.0)
+    assert make_controller(robot, acceleration_scale=[1, 1, 0.5, 1, 1]).qp.braking_time == pytest.approx(2.5)
+    assert make_controller(robot, braking_time=2.0).qp.braking_time == 2.0
 
 
 @settings(max_examples=200, deadline=None)
@@ -191,14 +187,36 @@ def test_the_brake_stays_within_the_joint_box(robot, fractions, arm_fractions, p
     controller = make_controller(robot, period=period)
     lower_q, upper_q = robot.arm_position_limits()
     q = np.concatenate([[0.0, 0.0, 0.3], lower_q + np.array(arm_fractions) * (upper_q - lower_q)])
-    lower, upper = controller.joint_box(q, np.zeros(5))
+    lower, upper = controller.qp.joint_box(q, np.zeros(5))
     # Reach a command of the box in steps within the acceleration limits, then brake.
     command = np.where(np.array(fractions) > 0, upper, -lower) * np.array(fractions)
     command = np.clip(command, lower, upper)
-    steps = int(np.ceil(3 * controller.braking_time / period))
-    for brake in geometric_brake(command, period, controller.braking_time, steps):
-        lower, upper = controller.joint_box(q, command)
+    steps = int(np.ceil(3 * controller.qp.braking_time / period))
+    for brake in geometric_brake(command, period, controller.qp.braking_time, steps):
+        lower, upper = controller.qp.joint_box(q, command)
         assert np.all(brake >= lower - 1e-12) and np.all(brake <= upper + 1e-12)
         q = q + period * np.concatenate([[0.0, 0.0, 0.0], command[2:]])
         command = brake
     assert np.all(q[3:] <= upper_q + 1e-12) and np.all(q[3:] >= lower_q - 1e-12)
+
+
+@pytest.mark.parametrize("enforce_stc, previous, status", [
+    (True, np.zeros(5), ControllerStatus.OK), (False, np.zeros(5), ControllerStatus.OK),
+    (True, np.array([0.4, 0.3, 0.1, -0.05, 0.02]), ControllerStatus.TASK_RELAXED),  # too fast to turn round
+])
+def test_the_qp_on_its_own_decides_as_the_system_does(robot, enforce_stc, previous, status):
+    """StcQp without the systems framework, against the controller's update for the same inputs."""
+    controller = make_controller(robot, enforce_stc=enforce_stc)
+    qp = StcQp(robot, controller.config, controller.duration)
+    here = robot.end_effector_position_at(Q_SIM2)
+    desired, velocity = here + [2e-4, -1e-4, 0.0], np.array([0.01, 0.0, 0.005])
+    context = fixed_input_context(controller, Q_SIM2, desired, velocity, previous)
+    context.SetTime(3.0)
+    system = controller.next_update(context)
+    alone = qp.solve(robot.plant.CreateDefaultContext(), 3.0, Q_SIM2, previous, desired, velocity)
+    assert alone.status == system.status == status
+    np.testing.assert_allclose(alone.command, system.command, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(alone.acceleration, (alone.command - previous) / controller.config.period)
+    np.testing.assert_allclose(alone.predicted_stability_twists, system.predicted_stability_twists, atol=1e-12)
+    np.testing.assert_allclose(alone.linearisation.end_effector, here, atol=1e-15)
+    assert system.linearisation is None

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stc_drake.contact import SimulationConfig
-from stc_drake.controller import ControllerStatus
+from stc_drake.stc_qp import ControllerStatus
 from stc_drake.path import PathConfig
 from stc_drake.robot import RobotDescription
 from stc_drake.scenario import Scenario

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerStatus
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerStatus
 from stc_drake.diagram import build_diagram
 
 STC_RUNS = ["paper_sim1", "paper_sim2"]

@@ -7,7 +7,8 @@ import pytest
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 
 from stc_drake import cli
-from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQpController
+from stc_drake.controller import StcQpController
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
 from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import PathConfig
@@ -42,13 +43,13 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     command = update.command
     assert update.status == ControllerStatus.TASK_RELAXED
 
-    lower, upper = controller.joint_box(Q, previous)
+    lower, upper = controller.qp.joint_box(Q, previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
-    lin = controller.linearisation(plant_context, Q, previous)
-    A_T, B_T = controller.command_twists(lin)
+    lin = controller.qp.linearisation(plant_context, Q, previous)
+    A_T, B_T = controller.qp.command_twists(lin)
     assert np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
     np.testing.assert_allclose(update.predicted_stability_twists, A_T @ command + B_T)
-    G, h = stability_rows(lin, robot.polygon, controller.viability)
+    G, h = stability_rows(lin, robot.polygon, controller.qp.viability)
     assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
 
     # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints.
@@ -78,12 +79,12 @@ def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop(
     update = controller.next_update(context)
     assert update.status == ControllerStatus.LEAST_TIPPING_STOP
     command = update.command
-    lower, upper = controller.braking_box(previous)
+    lower, upper = controller.qp.braking_box(previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
     assert np.all(np.abs(command) <= np.abs(previous) + CONSTRAINT_TOLERANCE)  # braking, never speeding up
     np.testing.assert_allclose(update.acceleration, (command - previous) / 0.02)
 
-    lin = controller.linearisation(plant_context, Q, previous)
+    lin = controller.qp.linearisation(plant_context, Q, previous)
     best, largest_twist = least_tipping_reference(controller, lin, lower, upper)
     assert best > 0  # no braking command keeps the ZMP inside
     assert largest_twist(command) == pytest.approx(best, abs=1e-3)  # N·m; the effort term costs a sliver
@@ -156,7 +157,7 @@ def test_a_joint_asked_past_its_limit_stops_short_of_it(robot):
     gap = upper - result.q[:, 4]
     assert np.all(gap > 0)
     start_gap = upper - np.radians(80.0)
-    braking_time = build_diagram(scenario).controller.braking_time
+    braking_time = build_diagram(scenario).controller.qp.braking_time
     assert np.min(gap) < start_gap * np.exp(-1.0)  # it closes in, at best as e^(−t/T_b) over the 3 s
     assert np.min(gap) > start_gap * np.exp(-3.0 / braking_time) - 1e-9
     assert np.any(result.status == ControllerStatus.TASK_RELAXED)

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from stc_drake.controller import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
 from stc_drake.diagram import load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import PathConfig

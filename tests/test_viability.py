@@ -8,14 +8,8 @@ from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 
 from stc_drake import cli
-from stc_drake.controller import (
-    CONSTRAINT_TOLERANCE,
-    OSQP_OPTIONS,
-    ControllerConfig,
-    ControllerStatus,
-    StcQpController,
-    _osqp_options,
-)
+from stc_drake.controller import StcQpController
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, OSQP_OPTIONS, ControllerConfig, ControllerStatus, _osqp_options
 from stc_drake.diagram import build_diagram
 from stc_drake.kinematics import advance_base_pose
 from stc_drake.path import PathConfig
@@ -100,7 +94,7 @@ def test_the_brake_after_a_command_keeps_the_zmp_inside(paper_scenario, name, du
     diagram = build_diagram(scenario)
     result = simulate(scenario, diagram)
     robot, monitor, controller = diagram.robot, diagram.monitor, diagram.controller
-    period, braking_time = controller.config.period, controller.braking_time
+    period, braking_time = controller.config.period, controller.qp.braking_time
     plant_context = robot.plant.CreateDefaultContext()
     steps = int(5 * braking_time / period)
     least = np.inf
@@ -120,7 +114,7 @@ def test_an_iteration_limited_solve_is_used_or_handed_to_clarabel(paper_scenario
     scenario.path = PathConfig(duration=1.0, displacement=[0.1, 0.0, 0.0], lift=0.02)
     reference = simulate(scenario)
     diagram = build_diagram(scenario)
-    diagram.controller._options = _osqp_options({**OSQP_OPTIONS, "max_iter": 3})
+    diagram.controller.qp._options = _osqp_options({**OSQP_OPTIONS, "max_iter": 3})
     result = simulate(scenario, diagram)
     assert np.all(result.status == ControllerStatus.OK)
     np.testing.assert_allclose(result.qdot_v, reference.qdot_v, atol=1e-5)
@@ -139,10 +133,10 @@ def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(
     q = np.concatenate([[0.0, 0.0, heading], lower_q + np.array(arm) * (upper_q - lower_q)])
     v_lower, v_upper = robot.velocity_limits()
     previous = np.where(np.array(speeds) > 0, v_upper, -v_lower) * np.array(speeds)
-    lin = controller.linearisation(robot.plant.CreateDefaultContext(), q, previous)
-    command, status = controller.stop(lin)
+    lin = controller.qp.linearisation(robot.plant.CreateDefaultContext(), q, previous)
+    command, status = controller.qp.stop(lin)
 
-    lower, upper = controller.braking_box(previous)
+    lower, upper = controller.qp.braking_box(previous)
     assert np.all(command >= lower) and np.all(command <= upper)
     step = (command - previous) / controller.config.period
     a_lower, a_upper = robot.acceleration_limits()
