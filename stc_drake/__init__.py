@@ -4,22 +4,21 @@ The planner of Qiu et al., "On-line Planning of Nonholonomic Mobile
 Manipulators Based on Stability Twist Constraint", as Drake systems.
 """
 
-from stc_drake.base import NonholonomicBase
 from stc_drake.contact import SimulationConfig
 from stc_drake.contact_robot import add_contact_robot
 from stc_drake.controller import StcQpController
-from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
-from stc_drake.diagram import StcDiagram, UnstableStartWarning, build_diagram, load_robot
-from stc_drake.integrators import JointIntegrator
-from stc_drake.kinematics import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
-from stc_drake.model import add_robot, register_package
+from stc_drake.diagram import StcDiagram, UnstableStartWarning, build_diagram
+from stc_drake.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
+from stc_drake.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.model_files import add_robot, load_robot, register_package
 from stc_drake.monitor import MonitorConfig, ZmpMonitor
 from stc_drake.path import CosinePath, EndEffectorPathSource, PathConfig
 from stc_drake.planner import StcPlanner, add_stc_planner
-from stc_drake.robot import RobotDescription, RobotModel
+from stc_drake.robot_model import RobotDescription, RobotModel
 from stc_drake.scenario import Scenario, load_scenario
 from stc_drake.simulation import SimulationResult, simulate
 from stc_drake.stability import SupportPolygon, stability_twists, zero_moment_point
+from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
 from stc_drake.validation import ScenarioError
 
 __all__ = [

@@ -23,7 +23,7 @@ from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.diagram import build_diagram
-from stc_drake.model import register_package
+from stc_drake.model_files import register_package
 from stc_drake.path import CosinePath
 from stc_drake.simulation import collect_result
 from stc_drake.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf

@@ -12,7 +12,8 @@ from pathlib import Path
 import matplotlib
 
 from stc_drake import plotting
-from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
+from stc_drake.diagram import UnstableStartWarning, build_diagram
+from stc_drake.model_files import load_robot
 from stc_drake.report import comparison_csv, comparison_table, format_summary, tipping_warnings
 from stc_drake.scenario import ScenarioNotice, load_scenario, scenario_label
 from stc_drake.simulation import InterruptedRun, ProgressReport, simulate

@@ -28,7 +28,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Value
 from pydrake.systems.primitives import Adder, ConstantVectorSource, DiscreteTimeIntegrator, Gain
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
-from stc_drake.kinematics import WHEEL_COUNT
+from stc_drake.differential_drive import WHEEL_COUNT
 from stc_drake.ports import eval_finite_inputs
 
 MODES = ("kinematic", "contact")

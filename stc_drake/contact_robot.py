@@ -18,20 +18,21 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from stc_drake.contact import (
-    SETTLING_TIME,
     InverseDynamicsFeedforward,
     JointReference,
     PlantStateAdapter,
+    SETTLING_TIME,
     SupportContacts,
     actuator_order,
     add_contact_plant,
     deformable_warning_silenced,
     support_geometries,
 )
+from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.kinematic_robot import RobotPorts
-from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
-from stc_drake.model import add_robot
-from stc_drake.robot import RobotModel
+from stc_drake.model_files import add_robot
+from stc_drake.robot_model import RobotModel
+from stc_drake.signals import PLANT_STATE
 
 
 @dataclass
@@ -122,5 +123,5 @@ def add_contact_robot(builder, scenario, model, command, acceleration):
         signals={"normal_forces": supports.get_normal_forces_output_port(),
                  "centre_of_pressure": supports.get_centre_of_pressure_output_port(),
                  "tilt": supports.get_tilt_output_port(),
-                 "plant_state": plant.get_state_output_port()})
+                 PLANT_STATE: plant.get_state_output_port()})
     return ports, plant, scene_graph

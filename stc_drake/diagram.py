@@ -15,17 +15,16 @@ import warnings
 
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from stc_drake.contact import check_simulation_config
 from stc_drake.contact_robot import add_contact_robot
 from stc_drake.kinematic_robot import add_kinematic_robot
-from stc_drake.model import add_robot
+from stc_drake.model_files import load_robot
 from stc_drake.path import CosinePath
 from stc_drake.planner import add_stc_planner
-from stc_drake.robot import RobotModel
+from stc_drake.signals import PLANT_STATE, signals
 from stc_drake.validation import ScenarioError, check_against_model, check_scenario_values
 from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
 
@@ -35,27 +34,6 @@ CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 class UnstableStartWarning(UserWarning):
     """The scenario starts with the zero-moment point outside the support polygon."""
-
-
-def load_robot(scenario, scene_graph=None):
-    """A finalized plant of the scenario's robot and its RobotModel.
-
-    Raises ScenarioError if the model cannot be loaded or does not match the
-    scenario's robot description.
-    """
-    plant = MultibodyPlant(time_step=0.0)
-    plant.set_name("plant")
-    if scene_graph is not None:
-        plant.RegisterAsSourceForSceneGraph(scene_graph)
-    try:
-        add_robot(plant, scenario.model_url)
-    except ValueError as error:
-        raise ScenarioError(f"model_url: {error}") from None
-    plant.Finalize()
-    try:
-        return RobotModel(plant, scenario.robot)
-    except ValueError as error:
-        raise ScenarioError(str(error)) from None
 
 
 class StcDiagram(Diagram):
@@ -115,7 +93,7 @@ class StcDiagram(Diagram):
         builder.Connect(ports.configuration, planner.get_configuration_input_port())
         builder.Connect(ports.velocity, planner.get_velocity_input_port())
 
-        signals = {
+        ports_by_signal = {
             "q": ports.configuration,
             "qdot_v": command,
             "qddot_v": planner.get_acceleration_output_port(),
@@ -130,7 +108,8 @@ class StcDiagram(Diagram):
             **ports.signals,
         }
         self.loggers = {}
-        for name, port in signals.items():
+        for name in [signal.name for signal in signals(contact)] + ([PLANT_STATE] if contact else []):
+            port = ports_by_signal[name]
             logger = LogVectorOutput(port, builder, scenario.log_period)
             logger.set_name(f"log_{name}")
             self.loggers[name] = logger

@@ -7,7 +7,7 @@ own); the command line chooses Agg, since it only writes files.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stc_drake.kinematics import WHEEL_COUNT
+from stc_drake.differential_drive import WHEEL_COUNT
 
 FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels

@@ -15,11 +15,11 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 
 from stc_drake.contact import SimulationConfig
-from stc_drake.stc_qp import ControllerConfig
-from stc_drake.model import REFERENCE_ROBOT_URL, package_data_directory
+from stc_drake.model_files import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
 from stc_drake.path import PathConfig
-from stc_drake.robot import RobotDescription
+from stc_drake.robot_model import RobotDescription
+from stc_drake.stc_qp import ControllerConfig
 from stc_drake.validation import ScenarioError, check_yaml_against_schema, normalise_numbers
 
 

@@ -9,9 +9,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
 from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
-from stc_drake.stc_qp import ControllerStatus
 from stc_drake.diagram import build_diagram
-from stc_drake.kinematics import WHEEL_COUNT
+from stc_drake.signals import PLANT_STATE, SIGNALS, as_result_field
+from stc_drake.differential_drive import WHEEL_COUNT
+from stc_drake.stc_qp import ControllerStatus
 
 ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
 
@@ -219,13 +220,14 @@ def collect_result(diagram, context, partial=False):
     # A forced last sample a hair after the grid's (an end just past a grid point) replaces it.
     keep = np.append(np.diff(t) > ON_THE_SAME_INSTANT * max(1.0, abs(t[-1])), True)
     t, data = t[keep], {name: values[keep] for name, values in data.items()}
-    q = data["q"]
     robot = diagram.robot
+    # In contact mode the plant's own positions place the end effector, tilt and all.
+    measured = data.pop(PLANT_STATE, None)
+    fields = {signal.name: as_result_field(signal, data[signal.name]) for signal in SIGNALS if signal.name in data}
+    q = fields["q"]
     plant_context = robot.plant.CreateDefaultContext()
     ee = np.empty((q.shape[0], 3))
     static_margin = np.empty(q.shape[0])
-    # In contact mode the plant's own positions place the end effector, tilt and all.
-    measured = data.pop("plant_state", None)
     for k, q_k in enumerate(q):
         positions = robot.plant_positions(q_k) if measured is None else measured[k, :robot.plant.num_positions()]
         robot.plant.SetPositions(plant_context, positions)
@@ -233,18 +235,8 @@ def collect_result(diagram, context, partial=False):
         static_margin[k] = robot.static_margin(plant_context, q_k)
     controller = diagram.controller
     periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
-    return SimulationResult(
-        t=t,
-        q=q, qdot_v=data["qdot_v"], qddot_v=data["qddot_v"], u=data["u"], u_predicted=data["u_predicted"],
-        zmp=data["zmp"], margin=data["margin"][:, 0], replan=data["replan"][:, 0],
-        ee=ee, ee_desired=data["ee_desired"], status=data["status"][:, 0].astype(int),
-        wheel_angles=data["wheel_angles"], static_margin=static_margin,
-        periods_by_status=np.round(periods).astype(int), partial=partial,
-        **(_contact_fields(data) if "tilt" in data else {}))
-
-
-def _contact_fields(data):
-    normal_forces, tilt = data["normal_forces"], data["tilt"][:, 0]
-    tipped = bool(np.max(tilt) > TIPPED_TILT or np.min(normal_forces[-1]) < LOADED_FORCE)
-    return {"normal_forces": normal_forces, "centre_of_pressure": data["centre_of_pressure"],
-            "tilt": tilt, "tipped": tipped}
+    if "tilt" in fields:
+        fields["tipped"] = bool(np.max(fields["tilt"]) > TIPPED_TILT
+                                or np.min(fields["normal_forces"][-1]) < LOADED_FORCE)
+    return SimulationResult(t=t, ee=ee, static_margin=static_margin, periods_by_status=np.round(periods).astype(int),
+                            partial=partial, **fields)

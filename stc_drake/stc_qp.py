@@ -39,7 +39,7 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
 
-from stc_drake.kinematics import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.stability import normalised_variance_matrix
 from stc_drake.viability import (
     Linearisation,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
-from stc_drake.diagram import load_robot
+from stc_drake.model_files import load_robot
 from stc_drake.scenario import Scenario, bundled_scenarios_directory, load_scenario
 from stc_drake.simulation import simulate
 

@@ -10,10 +10,10 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Trajector
 from pydrake.trajectories import PiecewisePolynomial
 
 from stc_drake import ScenarioError, add_stc_planner, build_diagram, load_robot
+from stc_drake.cli import TIPPED_EXIT_CODE, main
 from stc_drake.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
 from stc_drake.contact_robot import add_contact_robot, contact_plant
 from stc_drake.scenario import Scenario, load_scenario
-from stc_drake.cli import TIPPED_EXIT_CODE, main
 from stc_drake.simulation import SimulationResult, simulate
 from stc_drake.synthetic import reference_model, write_model
 

@@ -8,9 +8,9 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.controller import StcQpController
-from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQp
 from stc_drake.diagram import build_diagram
 from stc_drake.stability import normalised_variance_matrix
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQp
 from stc_drake.viability import geometric_brake, stability_rows
 
 TIGHT_CLARABEL = SolverOptions()

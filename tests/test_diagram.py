@@ -95,3 +95,21 @@ def test_a_log_period_of_half_or_twice_the_control_period_logs_the_same_run(pape
         np.testing.assert_allclose(getattr(result, name)[ours], getattr(reference, name)[theirs], rtol=0, atol=1e-9)
     lower, upper = robot.acceleration_limits()
     assert np.all((lower - 1e-6 <= result.qddot_v) & (result.qddot_v <= upper + 1e-6))
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "contact"])
+def test_the_signal_table_is_what_is_logged_exported_and_held(paper_scenario, mode):
+    from dataclasses import fields
+    from pathlib import Path
+
+    from stc_drake.signals import PLANT_STATE, signals
+    scenario = paper_scenario("paper_sim2")
+    scenario.simulation.mode = mode
+    diagram = build_diagram(scenario)
+    names = [signal.name for signal in signals(mode == "contact")]
+    assert list(diagram.loggers) == names + ([PLANT_STATE] if mode == "contact" else [])
+    exported = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
+    assert set(names) <= exported
+    assert set(names) <= {field.name for field in fields(SimulationResult)}
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    assert all(f"`{name}`" in readme for name in names)

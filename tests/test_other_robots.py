@@ -6,12 +6,18 @@ import numpy as np
 import pytest
 
 from stc_drake.contact import SimulationConfig
-from stc_drake.stc_qp import ControllerStatus
 from stc_drake.path import PathConfig
-from stc_drake.robot import RobotDescription
+from stc_drake.robot_model import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
-from stc_drake.synthetic import add_arm_joint, reference_model, synthetic_initial_arm_deg, synthetic_robot_urdf, write_model
+from stc_drake.stc_qp import ControllerStatus
+from stc_drake.synthetic import (
+    add_arm_joint,
+    reference_model,
+    synthetic_initial_arm_deg,
+    synthetic_robot_urdf,
+    write_model,
+)
 
 # Two casters at the back: a rectangle, clockwise seen from above.
 RECTANGLE = [[0.07, -0.12, -0.1], [-0.14, -0.12, -0.1], [-0.14, 0.12, -0.1], [0.07, 0.12, -0.1]]

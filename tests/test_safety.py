@@ -8,13 +8,14 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 
 from stc_drake import cli
 from stc_drake.controller import StcQpController
-from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
-from stc_drake.diagram import UnstableStartWarning, build_diagram, load_robot
+from stc_drake.diagram import UnstableStartWarning, build_diagram
+from stc_drake.model_files import load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import PathConfig
-from stc_drake.robot import RobotDescription
+from stc_drake.robot_model import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
 from stc_drake.viability import stability_rows
 
 Q = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])

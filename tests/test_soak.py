@@ -12,13 +12,13 @@ import time
 
 import numpy as np
 
-from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
-from stc_drake.diagram import load_robot
+from stc_drake.model_files import load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import PathConfig
-from stc_drake.robot import RobotDescription
+from stc_drake.robot_model import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
+from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
 from stc_drake.synthetic import regular_support_polygon
 
 SEED = 20261214

@@ -9,11 +9,17 @@ from pydrake.systems.analysis import Simulator
 
 from stc_drake import cli
 from stc_drake.controller import StcQpController
-from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, OSQP_OPTIONS, ControllerConfig, ControllerStatus, _osqp_options
 from stc_drake.diagram import build_diagram
-from stc_drake.kinematics import advance_base_pose
+from stc_drake.differential_drive import advance_base_pose
 from stc_drake.path import PathConfig
 from stc_drake.simulation import SimulationResult, collect_result, run_to, simulate
+from stc_drake.stc_qp import (
+    CONSTRAINT_TOLERANCE,
+    ControllerConfig,
+    ControllerStatus,
+    OSQP_OPTIONS,
+    _osqp_options,
+)
 from stc_drake.synthetic import regular_support_polygon
 from stc_drake.viability import geometric_brake
 

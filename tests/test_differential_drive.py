@@ -6,15 +6,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.base import NonholonomicBase
-from stc_drake.integrators import JointIntegrator
-from stc_drake.kinematics import (
+from stc_drake.differential_drive import (
     DifferentialDriveGeometry,
     advance_base_pose,
     base_acceleration_bias,
     nonholonomic_constraint,
     nonholonomic_map,
 )
+from stc_drake.integrators import JointIntegrator, NonholonomicBase
 
 GEOMETRY = DifferentialDriveGeometry(wheel_radius=0.05, half_track=0.12, axle_offset=0.07)
 angles = st.floats(-10.0, 10.0)

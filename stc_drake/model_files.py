@@ -1,10 +1,15 @@
-"""Loading the reference robot into a MultibodyPlant through its package map."""
+"""Finding and loading robot model files: the package map, the URDF checks, and a
+scenario's robot as a finalized plant with its RobotModel (`load_robot`)."""
 
 import importlib.util
 from pathlib import Path
 from xml.etree import ElementTree
 
 from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+
+from stc_drake.robot_model import RobotModel
+from stc_drake.validation import ScenarioError
 
 PACKAGE_NAME = "stc_drake"
 REFERENCE_ROBOT_URL = f"package://{PACKAGE_NAME}/stc_robot.urdf"
@@ -71,3 +76,24 @@ def check_urdf_limits(path):
         if lower > upper:
             raise ValueError(f"joint '{joint.get('name')}' in '{path}': <limit> lower = {lower:.6g} is "
                              f"above upper = {upper:.6g}")
+
+
+def load_robot(scenario, scene_graph=None):
+    """A finalized plant of the scenario's robot and its RobotModel.
+
+    Raises ScenarioError if the model cannot be loaded or does not match the
+    scenario's robot description.
+    """
+    plant = MultibodyPlant(time_step=0.0)
+    plant.set_name("plant")
+    if scene_graph is not None:
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
+    try:
+        add_robot(plant, scenario.model_url)
+    except ValueError as error:
+        raise ScenarioError(f"model_url: {error}") from None
+    plant.Finalize()
+    try:
+        return RobotModel(plant, scenario.robot)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None

@@ -17,7 +17,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex, MultibodyForces
 from pydrake.systems.framework import ValueProducer
 
-from stc_drake.kinematics import (
+from stc_drake.differential_drive import (
     BASE_POSE_SIZE,
     WHEEL_COUNT,
     DifferentialDriveGeometry,

@@ -1,0 +1,54 @@
+"""The logged signals of a run, in one table.
+
+The diagram exports and logs exactly these, `SimulationResult` holds them under
+the same names (the npz keys too), and `collect_result` reads them back by this
+table: a scalar signal becomes one value per sample, a status an integer.
+"""
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A logged signal: its `name`, what it means with its unit and frame, and its form
+    in a result (`vector`, `scalar` or `status`)."""
+
+    name: str
+    meaning: str
+    form: str = "vector"
+    contact_only: bool = False
+
+
+SIGNALS = (
+    Signal("q", "configuration (x_t, y_t, θ_t, q_m…) (m, rad); in contact mode, of the measured robot"),
+    Signal("qdot_v", "the controller's command (ω_L, ω_R, q̇_m…) (rad/s)"),
+    Signal("qddot_v", "the controller's acceleration: its command's change over the period (rad/s²)"),
+    Signal("u", "the monitor's stability twists (N·m, ≤ 0 inside the polygon)"),
+    Signal("u_predicted", "the controller's predicted stability twists ū (N·m)"),
+    Signal("zmp", "the monitor's zero-moment point (x, y), trunk frame (m)"),
+    Signal("margin", "the ZMP's distance inside the nearest edge (m, positive inside)", "scalar"),
+    Signal("replan", "1 when the monitor asks for re-planning, else 0", "scalar"),
+    Signal("status", "the ControllerStatus of the controller's last period", "status"),
+    Signal("ee_desired", "the desired end-effector position, world frame (m)"),
+    Signal("wheel_angles", "the wheel joints' angles, left then right (rad)"),
+    Signal("normal_forces", "the ground's normal force on each support polygon vertex (N)", contact_only=True),
+    Signal("centre_of_pressure", "the ground contact forces' centre of pressure (x, y), trunk frame (m)",
+           contact_only=True),
+    Signal("tilt", "the trunk's z axis from the vertical (rad)", "scalar", contact_only=True),
+)
+# Logged for collect_result only: the contact plant's state, which places the end effector.
+PLANT_STATE = "plant_state"
+
+
+def signals(contact):
+    """The signals a kinematic (contact False) or contact-mode run logs."""
+    return [signal for signal in SIGNALS if contact or not signal.contact_only]
+
+
+def as_result_field(signal, samples):
+    """The logged samples (samples × size) of `signal` in the form SimulationResult holds."""
+    if signal.form == "scalar":
+        return samples[:, 0]
+    if signal.form == "status":
+        return samples[:, 0].astype(int)
+    return samples
