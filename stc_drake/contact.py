@@ -172,6 +172,14 @@ class JointReference(Diagram):
     start of every period, unlike the planned motion its ZMP was computed for.)
     Output `desired_state` [q_d; v_d] in the plant's actuator order. Built of
     Drake primitives only, so nothing of it runs in Python at each plant step.
+
+    .. pydrake_system::
+
+        name: JointReference
+        input_ports:
+        - acceleration
+        output_ports:
+        - desired_state
     """
 
     def __init__(self, initial_positions, time_step, actuator_matrix):
@@ -219,6 +227,16 @@ class PlantStateAdapter(LeafSystem):
     heading is the trunk x axis's, on the branch that the wheels' odometry from
     `initial_heading` (rad) points to, so it runs on past ±π as the planner's
     does, whatever the wheels slip (up to half a turn).
+
+    .. pydrake_system::
+
+        name: PlantStateAdapter
+        input_ports:
+        - plant_state
+        output_ports:
+        - configuration
+        - velocity
+        - wheel_angles
     """
 
     def __init__(self, robot, initial_heading=0.0, initial_wheel_angles=(0.0, 0.0)):
@@ -276,6 +294,16 @@ class InverseDynamicsFeedforward(LeafSystem):
     period, one plant step after the planner's update so that it sees the new
     command, the output `actuation` is set to the joint rows of the whole
     robot's inverse dynamics, gravity included, and held.
+
+    .. pydrake_system::
+
+        name: InverseDynamicsFeedforward
+        input_ports:
+        - configuration
+        - velocity_command
+        - acceleration
+        output_ports:
+        - actuation
     """
 
     def __init__(self, robot, actuator_matrix, period, time_step):
@@ -327,6 +355,17 @@ class SupportContacts(LeafSystem):
     order), `centre_of_pressure` of all ground contact forces (x, y) in the
     trunk frame (m; the trunk origin while nothing touches), and `tilt`: the
     angle between the trunk's z axis and the vertical (rad).
+
+    .. pydrake_system::
+
+        name: SupportContacts
+        input_ports:
+        - contact_results
+        - plant_state
+        output_ports:
+        - normal_forces
+        - centre_of_pressure
+        - tilt
     """
 
     def __init__(self, robot, support_geometries):

@@ -22,6 +22,20 @@ class StcQpController(LeafSystem):
 
     A thin periodic wrapper: the maths is `qp`, an StcQp, which plans every
     period from the inputs and the last command held in the state.
+
+    .. pydrake_system::
+
+        name: StcQpController
+        input_ports:
+        - configuration
+        - end_effector_desired_position
+        - end_effector_desired_velocity
+        output_ports:
+        - velocity_command
+        - acceleration
+        - predicted_stability_twists
+        - status
+        - periods_by_status
     """
 
     def __init__(self, robot, config, duration):

@@ -46,6 +46,27 @@ class StcDiagram(Diagram):
     plant); scene_graph; `loggers` maps a signal name to its VectorLogSink.
     Given a Meshcat, the diagram also draws the robot, its support polygon,
     the ZMP and the desired end-effector path.
+
+    .. pydrake_system::
+
+        name: StcDiagram
+        output_ports:
+        - q
+        - qdot_v
+        - qddot_v
+        - u
+        - u_predicted
+        - zmp
+        - margin
+        - replan
+        - status
+        - ee_desired
+        - wheel_angles
+        - normal_forces (optional)
+        - centre_of_pressure (optional)
+        - tilt (optional)
+        - plant_state (optional)
+        - query_object
     """
 
     def __init__(self, scenario, meshcat=None):

@@ -87,6 +87,14 @@ class JointIntegrator(HeldRateIntegrator):
     """Joint positions (rad) from held joint velocities (rad/s).
 
     Input `velocity`, output `position`.
+
+    .. pydrake_system::
+
+        name: JointIntegrator
+        input_ports:
+        - velocity
+        output_ports:
+        - position
     """
 
     def __init__(self, initial_positions, period):
@@ -112,6 +120,16 @@ class NonholonomicBase(HeldRateIntegrator):
     and the heading (rad); `wheel_angles` (rad); `velocity` (ẋ_t, ẏ_t, θ̇_t) in
     the world frame (m/s, rad/s). The axle centre never moves sideways (paper
     eq. 1); the pose follows the exact arc for wheel rates held between samples.
+
+    .. pydrake_system::
+
+        name: NonholonomicBase
+        input_ports:
+        - wheel_velocities
+        output_ports:
+        - pose
+        - wheel_angles
+        - velocity
     """
 
     def __init__(self, geometry=None, initial_pose=(0.0, 0.0, 0.0), period=0.02):

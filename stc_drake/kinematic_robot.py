@@ -30,7 +30,17 @@ class RobotPorts:
 
 
 class PlantPositions(LeafSystem):
-    """The plant's position vector from `configuration` q and `wheel_angles` (rad)."""
+    """The plant's position vector from `configuration` q and `wheel_angles` (rad).
+
+    .. pydrake_system::
+
+        name: PlantPositions
+        input_ports:
+        - configuration
+        - wheel_angles
+        output_ports:
+        - positions
+    """
 
     def __init__(self, robot):
         super().__init__()

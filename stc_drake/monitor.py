@@ -43,6 +43,21 @@ class ZmpMonitor(LeafSystem):
     (N, N·m about the trunk origin), `stability_twists` u (N·m), `zmp` (x, y)
     (m), `margin` (m, positive inside), and `replan`: 1 when the margin is
     below the threshold or the controller reports anything but OK, else 0.
+
+    .. pydrake_system::
+
+        name: ZmpMonitor
+        input_ports:
+        - configuration
+        - velocity
+        - acceleration
+        - controller_status
+        output_ports:
+        - support_wrench
+        - stability_twists
+        - zmp
+        - margin
+        - replan
     """
 
     def __init__(self, robot, config=None):

@@ -69,6 +69,13 @@ class EndEffectorPathSource(LeafSystem):
 
     The path's start point is a numeric parameter of the context (`set_start`),
     so one diagram can serve several initial configurations.
+
+    .. pydrake_system::
+
+        name: EndEffectorPathSource
+        output_ports:
+        - position
+        - velocity
     """
 
     def __init__(self, config, start=(0.0, 0.0, 0.0)):

@@ -34,6 +34,27 @@ class StcPlanner(Diagram):
 
     Attributes: controller (StcQpController), monitor (ZmpMonitor) and path
     (EndEffectorPathSource or None).
+
+    .. pydrake_system::
+
+        name: StcPlanner
+        input_ports:
+        - configuration
+        - velocity
+        - end_effector_desired_position (optional)
+        - end_effector_desired_velocity (optional)
+        output_ports:
+        - velocity_command
+        - acceleration
+        - predicted_stability_twists
+        - status
+        - periods_by_status
+        - support_wrench
+        - stability_twists
+        - zmp
+        - margin
+        - replan
+        - end_effector_desired_position (optional)
     """
 
     def __init__(self, robot, controller_config, monitor_config=None, path=None, start=None, duration=None):

@@ -235,9 +235,14 @@ class RobotModel:
         return plant.CalcMassMatrix(plant_context) @ K, products, plant.CalcGravityGeneralizedForces(plant_context)
 
     def inverse_dynamics(self, plant_context, q, qdot_v, qddot_v):
-        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m)."""
-        MK, products, gravity = self.dynamics_terms(plant_context, q, qdot_v)
-        return MK @ np.asarray(qddot_v, dtype=float) + products - gravity
+        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m):
+        M v̇ + C v − τ_g with v̇ = K q̈_v + K̇ q̇_v, the `dynamics_terms` evaluated at q̈_v in
+        one inverse-dynamics call, without forming the mass matrix."""
+        K = self.set_state(plant_context, q, qdot_v)
+        vdot = K @ np.asarray(qddot_v, dtype=float) + self.velocity_map_bias(q, qdot_v)
+        plant = self.plant
+        return (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
+                - plant.CalcGravityGeneralizedForces(plant_context))
 
     def support_wrench_terms(self, q, dynamics_terms):
         """The support wrench F^S = inertia q̈_v + products + weight (paper eq. 5) from the
@@ -250,9 +255,9 @@ class RobotModel:
 
     def support_wrench(self, plant_context, q, qdot_v, qddot_v):
         """(f, τ) in the trunk frame (N, N·m about the trunk origin) that the ground must supply
-        for the motion (q, q̇_v, q̈_v)."""
-        inertia, products, weight = self.support_wrench_terms(q, self.dynamics_terms(plant_context, q, qdot_v))
-        wrench = inertia @ np.asarray(qddot_v, dtype=float) + products + weight
+        for the motion (q, q̇_v, q̈_v): `support_wrench_terms` evaluated at q̈_v."""
+        wrench = self.trunk_wrench_matrix(
+            q, self.inverse_dynamics(plant_context, q, qdot_v, qddot_v)[:, np.newaxis])[:, 0]
         return wrench[:3], wrench[3:]
 
     # From the plant back to the trunk frame.

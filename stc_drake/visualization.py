@@ -42,6 +42,13 @@ class StabilityVisualizer(LeafSystem):
 
     Inputs: `configuration` q (m, rad) and `zmp` (x, y) in the trunk frame (m).
     Publishes every `period` seconds; while Meshcat records, into the recording.
+
+    .. pydrake_system::
+
+        name: StabilityVisualizer
+        input_ports:
+        - configuration
+        - zmp
     """
 
     def __init__(self, meshcat, robot, period):

@@ -1,0 +1,78 @@
+"""Each system's docstring lists its ports, as Drake's `.. pydrake_system::` blocks do."""
+
+import re
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+
+from stc_drake.contact import InverseDynamicsFeedforward, JointReference, PlantStateAdapter, SimulationConfig
+from stc_drake.contact import SupportContacts
+from stc_drake.contact_robot import contact_plant
+from stc_drake.controller import StcQpController
+from stc_drake.diagram import StcDiagram
+from stc_drake.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.kinematic_robot import PlantPositions
+from stc_drake.monitor import ZmpMonitor
+from stc_drake.path import EndEffectorPathSource, PathConfig
+from stc_drake.planner import StcPlanner
+from stc_drake.scenario import Scenario
+from stc_drake.stc_qp import ControllerConfig
+from stc_drake.visualization import StabilityVisualizer, start_meshcat
+
+
+def systems(robot):
+    """One instance of every system stc-drake defines."""
+    contact = Scenario(simulation=SimulationConfig(mode="contact"))
+    _, _, _, contact_robot, P = contact_plant(DiagramBuilder(), contact)
+    return [
+        StcQpController(robot, ControllerConfig(), 10.0),
+        ZmpMonitor(robot),
+        EndEffectorPathSource(PathConfig()),
+        JointIntegrator(np.zeros(3), 0.02),
+        NonholonomicBase(robot.geometry),
+        PlantPositions(robot),
+        StcPlanner(robot, ControllerConfig(), path=PathConfig()),
+        StcPlanner(robot, ControllerConfig(), duration=10.0),
+        JointReference(np.zeros(5), 0.001, P),
+        PlantStateAdapter(contact_robot),
+        InverseDynamicsFeedforward(robot, P, 0.02, 0.001),
+        SupportContacts(contact_robot, [None, None, None]),
+        StcDiagram(Scenario()),
+        StcDiagram(contact),
+        StabilityVisualizer(start_meshcat(), robot, 0.02),
+    ]
+
+
+def documented_ports(system):
+    """(input ports, output ports) of the `.. pydrake_system::` block in the class docstring."""
+    doc = type(system).__doc__ or ""
+    block = re.search(r"\.\. pydrake_system::\n(.*)", doc, re.S)
+    assert block, f"{type(system).__name__} has no pydrake_system block"
+    lists = {"input_ports": [], "output_ports": []}
+    current = None
+    for line in block.group(1).splitlines():
+        stripped = line.strip()
+        if stripped in ("input_ports:", "output_ports:"):
+            current = lists[stripped[:-1]]
+        elif stripped.startswith("- ") and current is not None:
+            current.append(stripped[2:].split()[0])
+        elif stripped and not stripped.startswith("name:"):
+            current = None
+    assert lists["input_ports"] or lists["output_ports"], f"{type(system).__name__}: an empty block"
+    return lists["input_ports"], lists["output_ports"]
+
+
+def test_every_system_documents_its_ports(robot):
+    for system in systems(robot):
+        inputs = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
+        outputs = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
+        documented_inputs, documented_outputs = documented_ports(system)
+        # A block may mark ports that only some instances have with "(optional)"; all must be listed.
+        assert set(inputs) <= set(documented_inputs), (type(system).__name__, inputs)
+        assert set(outputs) <= set(documented_outputs), (type(system).__name__, outputs)
+        assert set(documented_inputs) | set(documented_outputs) <= set(inputs) | set(outputs) | optional(system)
+
+
+def optional(system):
+    doc = type(system).__doc__
+    return set(re.findall(r"- (\w+) \(optional\)", doc))
