@@ -11,22 +11,48 @@ per-support normal forces, the centre of pressure and the trunk's tilt.
 import contextlib
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, HalfSpace, ProximityProperties, Role
-from pydrake.geometry import AddContactMaterial, RoleAssign
+from pydrake.geometry import (
+    AddContactMaterial,
+    CollisionFilterDeclaration,
+    GeometrySet,
+    HalfSpace,
+    ProximityProperties,
+    QueryObject,
+    Role,
+    RoleAssign,
+    SceneGraph,
+)
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
     ContactResults,
     CoulombFriction,
+    MultibodyPlant,
     MultibodyPlantConfig,
 )
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
-from pydrake.systems.primitives import Adder, ConstantVectorSource, DiscreteTimeIntegrator, Gain
-from pydrake.systems.primitives import MatrixGain, Multiplexer
+from pydrake.systems.framework import (
+    Context,
+    Diagram,
+    DiagramBuilder,
+    InputPort,
+    LeafSystem,
+    OutputPort,
+    ValueProducer,
+)
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    DiscreteTimeIntegrator,
+    Gain,
+    MatrixGain,
+    Multiplexer,
+)
 
 from stc_drake.differential_drive import WHEEL_COUNT
 from stc_drake.ports import eval_finite_inputs
@@ -66,11 +92,11 @@ class SimulationConfig:
     feedforward: bool = True
 
     @property
-    def contact(self):
+    def contact(self) -> bool:
         return self.mode == "contact"
 
 
-def check_simulation_config(config, period):
+def check_simulation_config(config: SimulationConfig, period: float) -> None:
     """Raises ValueError naming the first field of `config` (a SimulationConfig) out of range.
 
     In contact mode the control period (s) must be a whole number of plant
@@ -93,7 +119,7 @@ def check_simulation_config(config, period):
                          f"into whole steps (and so be at most it), got {config.time_step} s")
 
 
-def add_contact_plant(builder, model_loader, config):
+def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: SimulationConfig):
     """Adds a discrete SAP MultibodyPlant and its SceneGraph to `builder`: the ground, and
     the robot that `model_loader(plant)` adds (returning its model instance).
 
@@ -141,7 +167,7 @@ def deformable_warning_silenced():
         drake_log.setLevel(level)
 
 
-def actuator_order(robot, plant):
+def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
     """P with (actuator inputs) = P · (q̇_v-ordered values): the plant's actuators against
     the wheel and arm joints. Raises ValueError for a joint without exactly one actuator."""
     joints = robot.wheel_joints + robot.arm_joints
@@ -182,7 +208,7 @@ class JointReference(Diagram):
         - desired_state
     """
 
-    def __init__(self, initial_positions, time_step, actuator_matrix):
+    def __init__(self, initial_positions: ArrayLike, time_step: float, actuator_matrix: ArrayLike):
         super().__init__()
         initial_positions = np.asarray(initial_positions, dtype=float)
         n = initial_positions.size
@@ -211,10 +237,10 @@ class JointReference(Diagram):
         builder.ExportOutput(to_actuators.get_output_port(), "desired_state")
         builder.BuildInto(self)
 
-    def get_acceleration_input_port(self):
+    def get_acceleration_input_port(self) -> InputPort:
         return self.GetInputPort("acceleration")
 
-    def get_desired_state_output_port(self):
+    def get_desired_state_output_port(self) -> OutputPort:
         return self.GetOutputPort("desired_state")
 
 
@@ -239,7 +265,7 @@ class PlantStateAdapter(LeafSystem):
         - wheel_angles
     """
 
-    def __init__(self, robot, initial_heading=0.0, initial_wheel_angles=(0.0, 0.0)):
+    def __init__(self, robot, initial_heading: float = 0.0, initial_wheel_angles: ArrayLike = (0.0, 0.0)):
         super().__init__()
         self._robot = robot
         self._initial_heading = float(initial_heading)
@@ -252,19 +278,19 @@ class PlantStateAdapter(LeafSystem):
         self.DeclareVectorOutputPort("velocity", robot.reduced_velocity_count, self._calc_velocity, ticket)
         self.DeclareVectorOutputPort("wheel_angles", WHEEL_COUNT, self._calc_wheel_angles, ticket)
 
-    def get_plant_state_input_port(self):
+    def get_plant_state_input_port(self) -> InputPort:
         return self._state_input
 
-    def get_configuration_output_port(self):
+    def get_configuration_output_port(self) -> OutputPort:
         return self.GetOutputPort("configuration")
 
-    def get_velocity_output_port(self):
+    def get_velocity_output_port(self) -> OutputPort:
         return self.GetOutputPort("velocity")
 
-    def get_wheel_angles_output_port(self):
+    def get_wheel_angles_output_port(self) -> OutputPort:
         return self.GetOutputPort("wheel_angles")
 
-    def configuration(self, positions):
+    def configuration(self, positions: ArrayLike) -> np.ndarray:
         """q of a plant position vector."""
         robot = self._robot
         turned = robot.wheel_angles_from_plant(positions) - self._initial_wheel_angles
@@ -306,7 +332,7 @@ class InverseDynamicsFeedforward(LeafSystem):
         - actuation
     """
 
-    def __init__(self, robot, actuator_matrix, period, time_step):
+    def __init__(self, robot, actuator_matrix: ArrayLike, period: float, time_step: float):
         super().__init__()
         self._robot = robot
         self._actuator_matrix = np.asarray(actuator_matrix, dtype=float)
@@ -320,19 +346,19 @@ class InverseDynamicsFeedforward(LeafSystem):
         self.DeclareStateOutputPort("actuation", self._torque_state)
         self._plant_context_cache = robot.declare_plant_context_cache(self)
 
-    def get_configuration_input_port(self):
+    def get_configuration_input_port(self) -> InputPort:
         return self._configuration_input
 
-    def get_velocity_command_input_port(self):
+    def get_velocity_command_input_port(self) -> InputPort:
         return self._velocity_input
 
-    def get_acceleration_input_port(self):
+    def get_acceleration_input_port(self) -> InputPort:
         return self._acceleration_input
 
-    def get_actuation_output_port(self):
+    def get_actuation_output_port(self) -> OutputPort:
         return self.GetOutputPort("actuation")
 
-    def torques(self, plant_context, q, qdot_v, qddot_v):
+    def torques(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
         """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v)."""
         robot = self._robot
         forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
@@ -368,7 +394,7 @@ class SupportContacts(LeafSystem):
         - tilt
     """
 
-    def __init__(self, robot, support_geometries):
+    def __init__(self, robot, support_geometries: list):
         super().__init__()
         self._robot = robot
         self._supports = {geometry: i for i, geometry in enumerate(support_geometries)}
@@ -387,19 +413,19 @@ class SupportContacts(LeafSystem):
                                      {self._summary_cache.ticket(), self._state_input.ticket()})
         self.DeclareVectorOutputPort("tilt", 1, self._calc_tilt, {self._state_input.ticket()})
 
-    def get_contact_results_input_port(self):
+    def get_contact_results_input_port(self) -> InputPort:
         return self._contacts_input
 
-    def get_plant_state_input_port(self):
+    def get_plant_state_input_port(self) -> InputPort:
         return self._state_input
 
-    def get_normal_forces_output_port(self):
+    def get_normal_forces_output_port(self) -> OutputPort:
         return self.GetOutputPort("normal_forces")
 
-    def get_centre_of_pressure_output_port(self):
+    def get_centre_of_pressure_output_port(self) -> OutputPort:
         return self.GetOutputPort("centre_of_pressure")
 
-    def get_tilt_output_port(self):
+    def get_tilt_output_port(self) -> OutputPort:
         return self.GetOutputPort("tilt")
 
     def _calc_summary(self, context, value):
@@ -434,7 +460,8 @@ class SupportContacts(LeafSystem):
         output.SetAtIndex(0, self._robot.trunk_tilt_from_plant(self._state_input.Eval(context)[:self._positions]))
 
 
-def support_geometries(robot, plant, scene_graph, plant_context, query_object):
+def support_geometries(robot, plant: MultibodyPlant, scene_graph: SceneGraph, plant_context: Context,
+                       query_object: QueryObject) -> list:
     """Per support polygon vertex, the robot's collision geometry nearest to it (a GeometryId).
 
     Read at a configuration in `plant_context` with the SceneGraph's

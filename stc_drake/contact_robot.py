@@ -13,8 +13,10 @@ state, which is the diagram's default.
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import SceneGraph
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
 from stc_drake.contact import (
@@ -32,6 +34,7 @@ from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.kinematic_robot import RobotPorts
 from stc_drake.model_files import add_robot
 from stc_drake.robot_model import RobotModel
+from stc_drake.scenario import Scenario
 from stc_drake.signals import PLANT_STATE
 
 
@@ -44,7 +47,7 @@ class SettledRobot:
     support_names: list
 
 
-def contact_plant(builder, scenario):
+def contact_plant(builder: DiagramBuilder, scenario: Scenario):
     """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
     model instance, RobotModel of it, actuator matrix P of `actuator_order`)."""
     plant, scene_graph, instance = add_contact_plant(
@@ -54,7 +57,7 @@ def contact_plant(builder, scenario):
     return plant, scene_graph, instance, robot, actuator_order(robot, plant)
 
 
-def settle(scenario, model):
+def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     """The SettledRobot of `scenario`: its robot standing at the initial pose, joints held by
     their PD (with the gravity feed-forward of `model`, the planner's RobotModel, if the
     scenario asks for feed-forward), for SETTLING_TIME."""
@@ -83,7 +86,8 @@ def settle(scenario, model):
     return SettledRobot(positions=plant.GetPositions(plant_context), support_names=names)
 
 
-def add_contact_robot(builder, scenario, model, command, acceleration):
+def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotModel, command: OutputPort,
+                      acceleration: OutputPort) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
     """Adds the contact plant of `scenario`, settled, driven by the planner's `command` and
     `acceleration` (output ports) through its actuators. `model` is the planner's
     RobotModel. Returns (RobotPorts, plant, scene_graph)."""

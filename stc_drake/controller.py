@@ -3,10 +3,12 @@ StcQp (`stc_drake.stc_qp`, where the maths and its description live) on its inpu
 """
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
 from stc_drake.ports import eval_finite_inputs
-from stc_drake.stc_qp import ControllerStatus, StcQp, StcQpResult
+from stc_drake.robot_model import RobotModel
+from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
 
 
 class StcQpController(LeafSystem):
@@ -38,7 +40,7 @@ class StcQpController(LeafSystem):
         - periods_by_status
     """
 
-    def __init__(self, robot, config, duration):
+    def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float):
         super().__init__()
         self.qp = StcQp(robot, config, duration)
         self.robot, self.config, self.duration = robot, config, self.qp.duration
@@ -64,35 +66,35 @@ class StcQpController(LeafSystem):
 
     # Ports.
 
-    def get_configuration_input_port(self):
+    def get_configuration_input_port(self) -> InputPort:
         return self._configuration_input
 
-    def get_end_effector_desired_position_input_port(self):
+    def get_end_effector_desired_position_input_port(self) -> InputPort:
         return self._position_input
 
-    def get_end_effector_desired_velocity_input_port(self):
+    def get_end_effector_desired_velocity_input_port(self) -> InputPort:
         return self._velocity_input
 
-    def get_velocity_command_output_port(self):
+    def get_velocity_command_output_port(self) -> OutputPort:
         return self._command_output
 
-    def get_acceleration_output_port(self):
+    def get_acceleration_output_port(self) -> OutputPort:
         return self._acceleration_output
 
-    def get_predicted_stability_twists_output_port(self):
+    def get_predicted_stability_twists_output_port(self) -> OutputPort:
         return self._twist_output
 
-    def get_status_output_port(self):
+    def get_status_output_port(self) -> OutputPort:
         return self._status_output
 
-    def get_periods_by_status_output_port(self):
+    def get_periods_by_status_output_port(self) -> OutputPort:
         return self._status_count_output
 
-    def next_update(self, context):
+    def next_update(self, context: Context) -> StcQpResult:
         """What the next periodic update of `context` would set, as an StcQpResult."""
         return self.update_of(self.EvalUniquePeriodicDiscreteUpdate(context))
 
-    def update_of(self, values):
+    def update_of(self, values: DiscreteValues) -> StcQpResult:
         """The StcQpResult held by this controller's DiscreteValues `values`."""
         return StcQpResult(
             command=values.get_vector(self._command_state).get_value().copy(),
@@ -100,7 +102,7 @@ class StcQpController(LeafSystem):
             predicted_stability_twists=values.get_vector(self._twist_state).get_value().copy(),
             status=ControllerStatus(int(values.get_vector(self._status_state).GetAtIndex(0))))
 
-    def set_previous_command(self, context, command):
+    def set_previous_command(self, context: Context, command: ArrayLike) -> None:
         """Sets the command of the last period (rad/s), from which the next one starts."""
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 

@@ -14,7 +14,7 @@ the source of the robot's geometry.
 import warnings
 
 import numpy as np
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
@@ -24,6 +24,7 @@ from stc_drake.kinematic_robot import add_kinematic_robot
 from stc_drake.model_files import load_robot
 from stc_drake.path import CosinePath
 from stc_drake.planner import add_stc_planner
+from stc_drake.scenario import Scenario
 from stc_drake.signals import PLANT_STATE, signals
 from stc_drake.validation import ScenarioError, check_against_model, check_scenario_values
 from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
@@ -69,7 +70,7 @@ class StcDiagram(Diagram):
         - query_object
     """
 
-    def __init__(self, scenario, meshcat=None):
+    def __init__(self, scenario: Scenario, meshcat: Meshcat | None = None):
         super().__init__()
         check_scenario_values(scenario)
         try:
@@ -169,7 +170,7 @@ class StcDiagram(Diagram):
         return plant_context
 
 
-def build_diagram(scenario, meshcat=None):
+def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> StcDiagram:
     """The StcDiagram of `scenario`; its default context holds the initial state.
 
     Pass a Meshcat to watch the run or record it.

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 BASE_POSE_SIZE = 3
 WHEEL_COUNT = 2
@@ -42,7 +43,7 @@ class DifferentialDriveGeometry:
         return 0.5 * r * (left + right), 0.5 * r * (right - left) / b
 
 
-def nonholonomic_constraint(q, geometry):
+def nonholonomic_constraint(q: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
     """A(q) (1 × len(q)) of paper eq. 1: A(q) q̇ = 0 forbids sideways axle motion."""
     q = np.asarray(q, dtype=float)
     theta = q[2]
@@ -51,7 +52,7 @@ def nonholonomic_constraint(q, geometry):
     return row
 
 
-def nonholonomic_map(q, geometry):
+def nonholonomic_map(q: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
     """K(q) of paper eq. 3, mapping q̇_v to q̇; A(q) K(q) = 0.
 
     Shape (3 + n) × (2 + n) for an arm of n joints.
@@ -64,12 +65,12 @@ def nonholonomic_map(q, geometry):
     return K
 
 
-def base_velocity(theta, wheel_rates, geometry):
+def base_velocity(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
     """World-frame (ẋ_t, ẏ_t, θ̇_t) of the trunk origin for the given wheel rates."""
     return base_velocity_matrix(theta, geometry) @ np.asarray(wheel_rates, dtype=float)[:WHEEL_COUNT]
 
 
-def base_acceleration_bias(theta, wheel_rates, geometry):
+def base_acceleration_bias(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
     """K̇ q̇_v for the base rows: (ẍ_t, ÿ_t, θ̈_t) at zero wheel acceleration.
 
     The trunk origin moves with (v, −d θ̇) in the trunk frame; turning that
@@ -85,7 +86,8 @@ def base_acceleration_bias(theta, wheel_rates, geometry):
     ])
 
 
-def advance_base_pose(pose, wheel_rates, duration, geometry):
+def advance_base_pose(pose: ArrayLike, wheel_rates: ArrayLike, duration: float,
+                      geometry: DifferentialDriveGeometry) -> np.ndarray:
     """The exact pose after `duration` seconds at constant wheel rates.
 
     The axle centre runs along a circular arc (a straight line when the wheel
@@ -109,7 +111,7 @@ def advance_base_pose(pose, wheel_rates, duration, geometry):
     ])
 
 
-def base_velocity_matrix(theta, geometry):
+def base_velocity_matrix(theta: float, geometry: DifferentialDriveGeometry) -> np.ndarray:
     """The 3 × 2 block of K(q) from wheel rates to world (ẋ_t, ẏ_t, θ̇_t)."""
     r, b, d = geometry.wheel_radius, geometry.half_track, geometry.axle_offset
     c, s = math.cos(theta), math.sin(theta)

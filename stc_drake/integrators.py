@@ -8,13 +8,14 @@ their outputs follow the motion exactly, for the current (held) input.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
 from stc_drake.differential_drive import (
     BASE_POSE_SIZE,
-    WHEEL_COUNT,
     DifferentialDriveGeometry,
+    WHEEL_COUNT,
     advance_base_pose,
     base_velocity,
 )
@@ -31,7 +32,7 @@ class HeldRateIntegrator(LeafSystem):
     value advances at a constant rate (`advance`).
     """
 
-    def __init__(self, rate_name, rate_size, initial_value, period):
+    def __init__(self, rate_name: str, rate_size: int, initial_value: ArrayLike, period: float):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
             raise ValueError(f"the sample period must be positive and finite, got {period}")
@@ -52,14 +53,14 @@ class HeldRateIntegrator(LeafSystem):
         """The value after `duration` seconds at the constant `rate`."""
         raise NotImplementedError
 
-    def get_rate_input_port(self):
+    def get_rate_input_port(self) -> InputPort:
         return self._rate_input
 
-    def set_value(self, context, value):
+    def set_value(self, context: Context, value: ArrayLike) -> None:
         """Sets the integrated value (at the last sample) in `context`."""
         context.SetDiscreteState(self._value_state, np.asarray(value, dtype=float))
 
-    def current_value(self, context):
+    def current_value(self, context: Context) -> np.ndarray:
         """The integrated value at the context's time."""
         return self._current_value_cache.Eval(context)
 
@@ -97,7 +98,7 @@ class JointIntegrator(HeldRateIntegrator):
         - position
     """
 
-    def __init__(self, initial_positions, period):
+    def __init__(self, initial_positions: ArrayLike, period: float):
         initial_positions = np.asarray(initial_positions, dtype=float)
         super().__init__("velocity", initial_positions.size, initial_positions, period)
         self._position_output = self._declare_slice_output("position", 0, initial_positions.size)
@@ -105,10 +106,10 @@ class JointIntegrator(HeldRateIntegrator):
     def advance(self, value, rate, duration):
         return value + duration * rate
 
-    def get_velocity_input_port(self):
+    def get_velocity_input_port(self) -> InputPort:
         return self.get_rate_input_port()
 
-    def get_position_output_port(self):
+    def get_position_output_port(self) -> OutputPort:
         return self._position_output
 
 
@@ -132,7 +133,8 @@ class NonholonomicBase(HeldRateIntegrator):
         - velocity
     """
 
-    def __init__(self, geometry=None, initial_pose=(0.0, 0.0, 0.0), period=0.02):
+    def __init__(self, geometry: DifferentialDriveGeometry | None = None, initial_pose: ArrayLike = (0.0, 0.0, 0.0),
+                 period: float = 0.02):
         self.geometry = geometry or DifferentialDriveGeometry()
         initial = np.concatenate([np.asarray(initial_pose, dtype=float), np.zeros(WHEEL_COUNT)])
         super().__init__("wheel_velocities", WHEEL_COUNT, initial, period)
@@ -147,20 +149,20 @@ class NonholonomicBase(HeldRateIntegrator):
         pose = advance_base_pose(value[:BASE_POSE_SIZE], rate, duration, self.geometry)
         return np.concatenate([pose, value[BASE_POSE_SIZE:] + duration * rate])
 
-    def set_pose(self, context, pose, wheel_angles=(0.0, 0.0)):
+    def set_pose(self, context: Context, pose: ArrayLike, wheel_angles: ArrayLike = (0.0, 0.0)) -> None:
         """Sets the base pose (x_t, y_t, θ_t) and wheel angles at the last sample."""
         self.set_value(context, np.concatenate([pose, wheel_angles]))
 
-    def get_wheel_velocities_input_port(self):
+    def get_wheel_velocities_input_port(self) -> InputPort:
         return self.get_rate_input_port()
 
-    def get_pose_output_port(self):
+    def get_pose_output_port(self) -> OutputPort:
         return self._pose_output
 
-    def get_wheel_angles_output_port(self):
+    def get_wheel_angles_output_port(self) -> OutputPort:
         return self._wheel_angle_output
 
-    def get_velocity_output_port(self):
+    def get_velocity_output_port(self) -> OutputPort:
         return self._velocity_output
 
     def _calc_velocity(self, context, output):

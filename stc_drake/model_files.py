@@ -3,19 +3,25 @@ scenario's robot as a finalized plant with its RobotModel (`load_robot`)."""
 
 import importlib.util
 from pathlib import Path
+from typing import TYPE_CHECKING
 from xml.etree import ElementTree
 
+from pydrake.geometry import SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
 
 from stc_drake.robot_model import RobotModel
 from stc_drake.validation import ScenarioError
+
+if TYPE_CHECKING:  # scenario.py imports this module
+    from stc_drake.scenario import Scenario
 
 PACKAGE_NAME = "stc_drake"
 REFERENCE_ROBOT_URL = f"package://{PACKAGE_NAME}/stc_robot.urdf"
 
 
-def package_data_directory(subpackage, source_folder):
+def package_data_directory(subpackage: str, source_folder: str) -> Path:
     """Where the installed `stc_drake.<subpackage>` data lives, else `source_folder` of a checkout."""
     spec = importlib.util.find_spec(f"stc_drake.{subpackage}")
     if spec is not None and spec.submodule_search_locations:
@@ -23,19 +29,19 @@ def package_data_directory(subpackage, source_folder):
     return Path(__file__).resolve().parent.parent / source_folder
 
 
-def models_directory():
+def models_directory() -> Path:
     """The folder holding `package.xml` and the robot files."""
     return package_data_directory("models", "models")
 
 
-def register_package(parser):
+def register_package(parser: Parser) -> None:
     """Makes `package://stc_drake/...` resolve in this parser's package map."""
     package_map = parser.package_map()
     if not package_map.Contains(PACKAGE_NAME):
         package_map.AddPackageXml(str(models_directory() / "package.xml"))
 
 
-def add_robot(plant, url=REFERENCE_ROBOT_URL, parser=None):
+def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Parser | None = None) -> ModelInstanceIndex:
     """Adds the robot model at `url` to `plant`: a `package://` or `file://` URL, or a
     file path (default: the reference robot). Returns its ModelInstanceIndex; the
     plant is not finalized here.
@@ -55,7 +61,7 @@ def add_robot(plant, url=REFERENCE_ROBOT_URL, parser=None):
     return instance
 
 
-def check_urdf_limits(path):
+def check_urdf_limits(path: str | Path) -> None:
     """Raises ValueError for a joint whose <limit> lower exceeds its upper.
 
     Drake stops the whole process on such a joint, so the file is read first.
@@ -78,7 +84,7 @@ def check_urdf_limits(path):
                              f"above upper = {upper:.6g}")
 
 
-def load_robot(scenario, scene_graph=None):
+def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> RobotModel:
     """A finalized plant of the scenario's robot and its RobotModel.
 
     Raises ScenarioError if the model cannot be loaded or does not match the

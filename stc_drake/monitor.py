@@ -9,10 +9,12 @@ plant's equations of motion demand of the trunk's free joint for the motion
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
 from stc_drake.ports import eval_finite_inputs
+from stc_drake.robot_model import RobotModel
 from stc_drake.stability import stability_twists, zero_moment_point
 
 
@@ -60,7 +62,7 @@ class ZmpMonitor(LeafSystem):
         - replan
     """
 
-    def __init__(self, robot, config=None):
+    def __init__(self, robot: RobotModel, config: MonitorConfig | None = None):
         super().__init__()
         self.robot = robot
         self.config = config or MonitorConfig()
@@ -91,38 +93,38 @@ class ZmpMonitor(LeafSystem):
         self._replan_output = self.DeclareVectorOutputPort(
             "replan", 1, self._calc_replan, {*ticket, self._status_input.ticket()})
 
-    def get_configuration_input_port(self):
+    def get_configuration_input_port(self) -> InputPort:
         return self._configuration_input
 
-    def get_velocity_input_port(self):
+    def get_velocity_input_port(self) -> InputPort:
         return self._velocity_input
 
-    def get_acceleration_input_port(self):
+    def get_acceleration_input_port(self) -> InputPort:
         return self._acceleration_input
 
-    def get_controller_status_input_port(self):
+    def get_controller_status_input_port(self) -> InputPort:
         return self._status_input
 
-    def get_support_wrench_output_port(self):
+    def get_support_wrench_output_port(self) -> OutputPort:
         return self._wrench_output
 
-    def get_stability_twists_output_port(self):
+    def get_stability_twists_output_port(self) -> OutputPort:
         return self._twist_output
 
-    def get_zmp_output_port(self):
+    def get_zmp_output_port(self) -> OutputPort:
         return self._zmp_output
 
-    def get_margin_output_port(self):
+    def get_margin_output_port(self) -> OutputPort:
         return self._margin_output
 
-    def get_replan_output_port(self):
+    def get_replan_output_port(self) -> OutputPort:
         return self._replan_output
 
-    def reading(self, context):
+    def reading(self, context: Context) -> StabilityReading:
         """The StabilityReading for this context's inputs."""
         return self._reading_cache.Eval(context)
 
-    def evaluate(self, plant_context, q, qdot_v, qddot_v):
+    def evaluate(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> StabilityReading:
         """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch."""
         robot = self.robot
         force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v)

@@ -10,7 +10,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, OutputPort
 
 PAPER_DURATION = 10.0  # s
 PAPER_DISPLACEMENT = 6.0 * PAPER_DURATION / (25.0 * np.pi)  # m, along world x
@@ -29,7 +30,7 @@ class PathConfig:
 class CosinePath:
     """The path of `PathConfig`, starting at `start` (world frame, m)."""
 
-    def __init__(self, config, start):
+    def __init__(self, config: PathConfig, start: ArrayLike):
         self.duration = float(config.duration)
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"path.duration must be positive and finite, got {config.duration}")
@@ -41,17 +42,17 @@ class CosinePath:
             raise ValueError(f"path.lift must be finite, got {config.lift}")
         self.start = np.asarray(start, dtype=float)
 
-    def position(self, t):
+    def position(self, t: float) -> np.ndarray:
         """p(t) in the world frame (m)."""
         return self.start + self.offset(t)
 
-    def offset(self, t):
+    def offset(self, t: float) -> np.ndarray:
         """p(t) − p0 (m)."""
         phase = self._phase(t)
         return (self.displacement * (0.5 * (1.0 - math.cos(phase)))
                 + np.array([0.0, 0.0, self.lift * 0.5 * (1.0 - math.cos(2.0 * phase))]))
 
-    def velocity(self, t):
+    def velocity(self, t: float) -> np.ndarray:
         """ṗ(t) in the world frame (m/s)."""
         if not 0.0 < t < self.duration:
             return np.zeros(3)
@@ -78,7 +79,7 @@ class EndEffectorPathSource(LeafSystem):
         - velocity
     """
 
-    def __init__(self, config, start=(0.0, 0.0, 0.0)):
+    def __init__(self, config: PathConfig, start: ArrayLike = (0.0, 0.0, 0.0)):
         super().__init__()
         self._path = CosinePath(config, np.zeros(3))  # the shape; the start lives in the context
         self._start_parameter = self.DeclareNumericParameter(BasicVector(np.asarray(start, dtype=float)))
@@ -89,18 +90,18 @@ class EndEffectorPathSource(LeafSystem):
             "velocity", 3, self._calc_velocity,
             prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
 
-    def start(self, context):
+    def start(self, context: Context) -> np.ndarray:
         """The path's start point p0 in this context (world frame, m)."""
         return context.get_numeric_parameter(self._start_parameter).get_value()
 
-    def set_start(self, context, start):
+    def set_start(self, context: Context, start: ArrayLike) -> None:
         """Sets the path's start point p0 (world frame, m) in `context`."""
         context.get_mutable_numeric_parameter(self._start_parameter).SetFromVector(start)
 
-    def get_position_output_port(self):
+    def get_position_output_port(self) -> OutputPort:
         return self._position_output
 
-    def get_velocity_output_port(self):
+    def get_velocity_output_port(self) -> OutputPort:
         return self._velocity_output
 
     def _calc_position(self, context, output):

@@ -11,12 +11,15 @@ kinematic integrators or from a plant, and takes the command.
 """
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from numpy.typing import ArrayLike
+from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import PassThrough
 
 from stc_drake.controller import StcQpController
-from stc_drake.monitor import ZmpMonitor
-from stc_drake.path import EndEffectorPathSource
+from stc_drake.monitor import MonitorConfig, ZmpMonitor
+from stc_drake.path import EndEffectorPathSource, PathConfig
+from stc_drake.robot_model import RobotModel
+from stc_drake.stc_qp import ControllerConfig
 
 
 class StcPlanner(Diagram):
@@ -57,7 +60,8 @@ class StcPlanner(Diagram):
         - end_effector_desired_position (optional)
     """
 
-    def __init__(self, robot, controller_config, monitor_config=None, path=None, start=None, duration=None):
+    def __init__(self, robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig | None = None,
+                 path: PathConfig | None = None, start: ArrayLike | None = None, duration: float | None = None):
         super().__init__()
         self.set_name("stc_planner")
         if path is None and duration is None:
@@ -100,56 +104,57 @@ class StcPlanner(Diagram):
 
     # Inputs.
 
-    def get_configuration_input_port(self):
+    def get_configuration_input_port(self) -> InputPort:
         return self.GetInputPort("configuration")
 
-    def get_velocity_input_port(self):
+    def get_velocity_input_port(self) -> InputPort:
         return self.GetInputPort("velocity")
 
-    def get_end_effector_desired_position_input_port(self):
+    def get_end_effector_desired_position_input_port(self) -> InputPort:
         return self.GetInputPort("end_effector_desired_position")
 
-    def get_end_effector_desired_velocity_input_port(self):
+    def get_end_effector_desired_velocity_input_port(self) -> InputPort:
         return self.GetInputPort("end_effector_desired_velocity")
 
     # Outputs.
 
-    def get_velocity_command_output_port(self):
+    def get_velocity_command_output_port(self) -> OutputPort:
         return self.GetOutputPort("velocity_command")
 
-    def get_acceleration_output_port(self):
+    def get_acceleration_output_port(self) -> OutputPort:
         return self.GetOutputPort("acceleration")
 
-    def get_predicted_stability_twists_output_port(self):
+    def get_predicted_stability_twists_output_port(self) -> OutputPort:
         return self.GetOutputPort("predicted_stability_twists")
 
-    def get_status_output_port(self):
+    def get_status_output_port(self) -> OutputPort:
         return self.GetOutputPort("status")
 
-    def get_periods_by_status_output_port(self):
+    def get_periods_by_status_output_port(self) -> OutputPort:
         return self.GetOutputPort("periods_by_status")
 
-    def get_support_wrench_output_port(self):
+    def get_support_wrench_output_port(self) -> OutputPort:
         return self.GetOutputPort("support_wrench")
 
-    def get_stability_twists_output_port(self):
+    def get_stability_twists_output_port(self) -> OutputPort:
         return self.GetOutputPort("stability_twists")
 
-    def get_zmp_output_port(self):
+    def get_zmp_output_port(self) -> OutputPort:
         return self.GetOutputPort("zmp")
 
-    def get_margin_output_port(self):
+    def get_margin_output_port(self) -> OutputPort:
         return self.GetOutputPort("margin")
 
-    def get_replan_output_port(self):
+    def get_replan_output_port(self) -> OutputPort:
         return self.GetOutputPort("replan")
 
-    def get_end_effector_desired_position_output_port(self):
+    def get_end_effector_desired_position_output_port(self) -> OutputPort:
         return self.GetOutputPort("end_effector_desired_position")
 
 
-def add_stc_planner(builder, robot, controller_config, monitor_config=None, path=None, start=None,
-                    duration=None):
+def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig,
+                    monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
+                    start: ArrayLike | None = None, duration: float | None = None) -> StcPlanner:
     """Adds an StcPlanner for `robot` (a RobotModel) to `builder` and returns it.
 
     path: a PathConfig for the planner's own end-effector path source,

@@ -11,16 +11,18 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue
+from numpy.typing import ArrayLike
 from pydrake.common.eigen_geometry import Quaternion
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex, MultibodyForces
-from pydrake.systems.framework import ValueProducer
+from pydrake.systems.framework import Context, ValueProducer
 
 from stc_drake.differential_drive import (
     BASE_POSE_SIZE,
-    WHEEL_COUNT,
     DifferentialDriveGeometry,
+    WHEEL_COUNT,
     base_acceleration_bias,
     base_velocity_matrix,
 )
@@ -62,7 +64,7 @@ class RobotModel:
     works on.
     """
 
-    def __init__(self, plant, description=None):
+    def __init__(self, plant: MultibodyPlant, description: RobotDescription | None = None):
         description = description or RobotDescription()
         if not plant.is_finalized():
             raise ValueError("the MultibodyPlant must be finalized before building a RobotModel")
@@ -147,7 +149,7 @@ class RobotModel:
 
     # From (q, q̇_v) to the plant.
 
-    def plant_positions(self, q, wheel_angles=(0.0, 0.0)):
+    def plant_positions(self, q: ArrayLike, wheel_angles: ArrayLike = (0.0, 0.0)) -> np.ndarray:
         """The plant's position vector for configuration q and the wheel angles (rad)."""
         q = np.asarray(q, dtype=float)
         positions = np.zeros(self.plant.num_positions())
@@ -158,7 +160,7 @@ class RobotModel:
         positions[self._joint_positions] = np.concatenate([wheel_angles, q[BASE_POSE_SIZE:]])
         return positions
 
-    def velocity_map(self, q):
+    def velocity_map(self, q: ArrayLike) -> np.ndarray:
         """K_plant(q): the plant's generalized velocities per unit q̇_v.
 
         Its rows `configuration_rows` are K(q) of paper eq. 3; the wheel joints
@@ -176,7 +178,7 @@ class RobotModel:
         bias[self._base_velocities + 4] = y_ddot
         return bias
 
-    def set_state(self, plant_context, q, qdot_v):
+    def set_state(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike) -> np.ndarray:
         """Puts configuration q and reduced velocity q̇_v into a plant context.
 
         Returns K_plant(q), the velocity map used.
@@ -186,7 +188,7 @@ class RobotModel:
             plant_context, np.concatenate([self.plant_positions(q), K @ np.asarray(qdot_v, dtype=float)]))
         return K
 
-    def configuration_from_plant(self, positions, heading_near=0.0):
+    def configuration_from_plant(self, positions: ArrayLike, heading_near: float = 0.0) -> np.ndarray:
         """q = (x_t, y_t, θ_t, q_m…) of a plant position vector: the trunk origin's ground
         position, the heading of its x axis (rad) on the branch nearest `heading_near`,
         and the arm joints. Undoes `plant_positions` for any heading."""
@@ -234,7 +236,7 @@ class RobotModel:
         products = plant.CalcInverseDynamics(plant_context, self.velocity_map_bias(q, qdot_v), self._no_forces)
         return plant.CalcMassMatrix(plant_context) @ K, products, plant.CalcGravityGeneralizedForces(plant_context)
 
-    def inverse_dynamics(self, plant_context, q, qdot_v, qddot_v):
+    def inverse_dynamics(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
         """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m):
         M v̇ + C v − τ_g with v̇ = K q̈_v + K̇ q̇_v, the `dynamics_terms` evaluated at q̈_v in
         one inverse-dynamics call, without forming the mass matrix."""
@@ -253,7 +255,8 @@ class RobotModel:
         nv = self.reduced_velocity_count
         return wrenches[:, :nv], wrenches[:, nv], wrenches[:, nv + 1]
 
-    def support_wrench(self, plant_context, q, qdot_v, qddot_v):
+    def support_wrench(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
+                       qddot_v: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(f, τ) in the trunk frame (N, N·m about the trunk origin) that the ground must supply
         for the motion (q, q̇_v, q̈_v): `support_wrench_terms` evaluated at q̈_v."""
         wrench = self.trunk_wrench_matrix(
@@ -272,13 +275,13 @@ class RobotModel:
         rows = generalized_force_matrix[start:start + 6]
         return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
 
-    def end_effector_position_at(self, q):
+    def end_effector_position_at(self, q: ArrayLike) -> np.ndarray:
         """World position of the end-effector frame's origin (m) at configuration q."""
         plant_context = self.plant.CreateDefaultContext()
         self.plant.SetPositions(plant_context, self.plant_positions(q))
         return self.end_effector_position(plant_context)
 
-    def end_effector_position(self, plant_context):
+    def end_effector_position(self, plant_context: Context) -> np.ndarray:
         """World position of the end-effector frame's origin (m) in a plant context."""
         return self.end_effector_frame.CalcPoseInWorld(plant_context).translation()
 
@@ -293,12 +296,12 @@ class RobotModel:
         """The whole robot's centre of mass in the trunk frame (m), for a plant context at configuration q."""
         return self.trunk_pose(q).inverse() @ self.plant.CalcCenterOfMassPositionInWorld(plant_context)
 
-    def static_margin(self, plant_context, q):
+    def static_margin(self, plant_context: Context, q: ArrayLike) -> float:
         """How far inside the support polygon the centre of mass lies (m, positive inside): the
         stability margin at rest, for a plant context at configuration q."""
         return self.polygon.margin(self.centre_of_mass_in_trunk(plant_context, q)[:2])
 
-    def trunk_pose(self, q):
+    def trunk_pose(self, q: ArrayLike) -> RigidTransform:
         """World pose of the trunk frame for configuration q."""
         return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], self.trunk_height])
 

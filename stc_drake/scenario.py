@@ -8,6 +8,7 @@ in radians everywhere else.
 
 import dataclasses
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -46,11 +47,11 @@ class Scenario:
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
     @property
-    def end_time(self):
+    def end_time(self) -> float:
         """When a run ends (s): the path's end, and in contact mode the hold after it."""
         return self.path.duration + (self.simulation.hold if self.simulation.contact else 0.0)
 
-    def initial_configuration(self):
+    def initial_configuration(self) -> np.ndarray:
         """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad."""
         return np.concatenate([
             np.asarray(self.initial_base_position, dtype=float),
@@ -63,7 +64,8 @@ class ScenarioNotice(UserWarning):
     """Something about a scenario file worth saying that is not wrong (an empty file)."""
 
 
-def load_scenario(source, defaults=None, overrides=(), name=None):
+def load_scenario(source: str | Path, defaults: Scenario | None = None, overrides: Iterable[str] = (),
+                  name: str | None = None) -> Scenario:
     """The Scenario of a file, a bundled scenario's name (`paper_sim1`), or `FILE:NAME`
     for one of the named scenarios a file holds.
 
@@ -91,7 +93,7 @@ def load_scenario(source, defaults=None, overrides=(), name=None):
     return yaml_load_typed(schema=Scenario, data=text, defaults=defaults or Scenario())
 
 
-def resolve_scenario(name):
+def resolve_scenario(name: str | Path) -> Path:
     """A scenario file's path: `name` if it is a file, else the bundled scenario of that name."""
     path = Path(name)
     if path.is_file():
@@ -104,7 +106,7 @@ def resolve_scenario(name):
     raise ScenarioError(f"'{name}' {kind} (bundled scenarios: {', '.join(known)})")
 
 
-def scenario_label(source):
+def scenario_label(source: str | Path) -> str:
     """A short name for a scenario source: NAME of FILE:NAME, else the file's stem."""
     path, name = _source_and_name(source, None)
     return name or Path(str(source)).stem
@@ -191,6 +193,6 @@ def _first_line(error):
     return " ".join(str(error).split())
 
 
-def bundled_scenarios_directory():
+def bundled_scenarios_directory() -> Path:
     """The folder of the scenario files shipped with stc_drake (the paper's runs)."""
     return package_data_directory("scenarios", "diagrams")

@@ -2,16 +2,21 @@
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import TextIO
 
 import numpy as np
+from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
+from pydrake.systems.framework import Context, EventStatus
 
 from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
-from stc_drake.diagram import build_diagram
-from stc_drake.signals import PLANT_STATE, SIGNALS, as_result_field
+from stc_drake.diagram import StcDiagram, build_diagram
 from stc_drake.differential_drive import WHEEL_COUNT
+from stc_drake.scenario import Scenario
+from stc_drake.signals import PLANT_STATE, SIGNALS, as_result_field
 from stc_drake.stc_qp import ControllerStatus
 
 ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
@@ -65,16 +70,16 @@ class SimulationResult:
     partial: bool = False  # the run was stopped (Ctrl-C) before its end
 
     @property
-    def contact(self):
+    def contact(self) -> bool:
         """Whether this is a contact-mode run."""
         return self.normal_forces is not None
 
-    def save(self, path):
+    def save(self, path: str | Path) -> None:
         """Writes the arrays to an `.npz` file under their field names (those that are set)."""
         np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | Path) -> "SimulationResult":
         with np.load(path) as data:
             values = {f.name: data[f.name] for f in fields(cls) if f.name in data}
         for flag in ("tipped", "partial"):
@@ -82,16 +87,16 @@ class SimulationResult:
                 values[flag] = bool(values[flag])
         return cls(**values)
 
-    def all_supports_loaded(self):
+    def all_supports_loaded(self) -> np.ndarray:
         """At each sample, whether every support carries at least 1 N (contact mode)."""
         return np.all(self.normal_forces >= LOADED_FORCE, axis=1)
 
-    def lift_off_time(self):
+    def lift_off_time(self) -> float | None:
         """The first time (s) a support carried less than 1 N, or None (contact mode)."""
         lifted = ~self.all_supports_loaded()
         return float(self.t[lifted][0]) if np.any(lifted) else None
 
-    def centre_of_pressure_error(self):
+    def centre_of_pressure_error(self) -> float:
         """RMS distance (m) from the contact forces' centre of pressure to the monitor's ZMP,
         over the samples with every support loaded (contact mode)."""
         loaded = self.all_supports_loaded()
@@ -100,11 +105,11 @@ class SimulationResult:
         distance = np.linalg.norm(self.centre_of_pressure[loaded] - self.zmp[loaded], axis=1)
         return float(np.sqrt(np.mean(distance ** 2)))
 
-    def tracking_error(self):
+    def tracking_error(self) -> np.ndarray:
         """|ee − ee_desired| at each sample (m)."""
         return np.linalg.norm(self.ee - self.ee_desired, axis=1)
 
-    def summary(self):
+    def summary(self) -> dict:
         """The headline numbers of the run (SI units but for degrees), as a dict."""
         return {
             "max_u": float(np.max(self.u)),
@@ -129,7 +134,7 @@ class SimulationResult:
             "centre_of_pressure_rms": self.centre_of_pressure_error(),
         }
 
-    def excursions(self):
+    def excursions(self) -> tuple[float, float, float] | None:
         """Where the ZMP left the support polygon: (first time (s), time outside (s), depth (m)),
         or None if it never did. The time outside counts the samples outside, each for
         a log period."""
@@ -148,7 +153,8 @@ class ProgressReport:
     `interval` seconds to `stream`.
     """
 
-    def __init__(self, duration, delay=10.0, interval=5.0, stream=None, clock=time.monotonic):
+    def __init__(self, duration: float, delay: float = 10.0, interval: float = 5.0, stream: TextIO | None = None,
+                 clock: Callable[[], float] = time.monotonic):
         self._duration = duration
         self._delay, self._interval = delay, interval
         self._stream = stream or sys.stderr
@@ -167,7 +173,8 @@ class ProgressReport:
         return EventStatus.Succeeded()
 
 
-def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=None):
+def simulate(scenario: Scenario, diagram: StcDiagram | None = None, meshcat: Meshcat | None = None,
+             realtime_rate: float = 0.0, progress: Callable | None = None) -> SimulationResult:
     """Runs `scenario` to its end time (the path's end; in contact mode, and the hold)
     and returns the SimulationResult. Ctrl-C raises InterruptedRun holding the
     samples logged so far.
@@ -191,12 +198,12 @@ def simulate(scenario, diagram=None, meshcat=None, realtime_rate=0.0, progress=N
 class InterruptedRun(Exception):
     """A run stopped by Ctrl-C; `result` holds what was simulated so far, marked partial."""
 
-    def __init__(self, result):
+    def __init__(self, result: SimulationResult):
         super().__init__(f"interrupted at t = {result.t[-1] if result.t.size else 0.0:.2f} s")
         self.result = result
 
 
-def run_to(simulator, diagram, end):
+def run_to(simulator: Simulator, diagram: StcDiagram, end: float) -> None:
     """Advances `simulator` to `end` (s) and logs a last sample there.
 
     The loggers sample on the grid of the log period; when `end` falls off it
@@ -210,7 +217,7 @@ def run_to(simulator, diagram, end):
         diagram.ForcedPublish(context)
 
 
-def collect_result(diagram, context, partial=False):
+def collect_result(diagram: StcDiagram, context: Context, partial: bool = False) -> SimulationResult:
     """The SimulationResult held by the loggers in a diagram's `context`; `partial`
     marks a run stopped before its end (the samples all loggers hold)."""
     logs = {name: logger.FindLog(context) for name, logger in diagram.loggers.items()}

@@ -8,6 +8,7 @@ exactly when the zero-moment point (ZMP) lies inside the polygon.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 PLANE_TOLERANCE = 1e-9  # m, how far the vertices may stray from one horizontal plane
 
@@ -18,7 +19,7 @@ class SupportPolygon:
     `vertices` is an (n, 3) array-like in metres, n ≥ 3, all at one height.
     """
 
-    def __init__(self, vertices):
+    def __init__(self, vertices: ArrayLike):
         points = np.array(vertices, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 3:
             raise ValueError(
@@ -69,17 +70,17 @@ class SupportPolygon:
         """(n, 6) matrix Ξ with u = Ξ [f; τ]."""
         return self._twist_matrix
 
-    def edge_distances(self, point_xy):
+    def edge_distances(self, point_xy: ArrayLike) -> np.ndarray:
         """Signed distance (m) of a ground point from each edge's line, positive inside."""
         offset = np.asarray(point_xy, dtype=float)[:2] - self._vertices[:, :2]
         # The interior lies to the right of each edge for a clockwise polygon.
         return self._unit_edges[:, 1] * offset[:, 0] - self._unit_edges[:, 0] * offset[:, 1]
 
-    def margin(self, point_xy):
+    def margin(self, point_xy: ArrayLike) -> float:
         """Signed distance (m) from a ground point to the nearest edge line, positive inside."""
         return float(np.min(self.edge_distances(point_xy)))
 
-    def chebyshev_centre(self):
+    def chebyshev_centre(self) -> np.ndarray:
         """The ground point farthest from all edges (the incentre for a triangle), (x, y) in m."""
         if self.vertex_count == 3:
             a = self._vertices[:, :2]
@@ -88,12 +89,12 @@ class SupportPolygon:
         return _largest_inscribed_circle_centre(self)
 
 
-def stability_twists(polygon, force, moment):
+def stability_twists(polygon: SupportPolygon, force: ArrayLike, moment: ArrayLike) -> np.ndarray:
     """u_i = ê_i · (τ − p_i × f) (N·m) for the support wrench (f, τ) about the trunk origin."""
     return polygon.twist_matrix @ np.concatenate([force, moment])
 
 
-def zero_moment_point(force, moment, plane_height):
+def zero_moment_point(force: ArrayLike, moment: ArrayLike, plane_height: float) -> np.ndarray:
     """(x, y) where the support wrench has no moment about horizontal axes (m).
 
     The point lies in the plane z = plane_height of the trunk frame. It exists
@@ -113,12 +114,12 @@ def zero_moment_point(force, moment, plane_height):
 PAPER_VERTEX_COUNT = 3  # the paper's triangle, for which the normalised variance is its ūᵀAū
 
 
-def variance_matrix(edge_count):
+def variance_matrix(edge_count: int) -> np.ndarray:
     """A of paper eq. 13: ūᵀ A ū = n · Σ (u_i − mean u)² = n² · variance of u."""
     return edge_count * np.eye(edge_count) - np.ones((edge_count, edge_count))
 
 
-def normalised_variance_matrix(edge_count):
+def normalised_variance_matrix(edge_count: int) -> np.ndarray:
     """(3/n)² A: ūᵀ(·)ū = 9 · variance of u for any n, the paper's ūᵀAū for its triangle.
 
     The variance itself does not grow with the number of edges, so a weight on

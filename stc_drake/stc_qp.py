@@ -35,18 +35,21 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
+from pydrake.systems.framework import Context
 
 from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.robot_model import RobotModel
 from stc_drake.stability import normalised_variance_matrix
 from stc_drake.viability import (
     Linearisation,
+    STABILITY_ROW_BLOCKS,
     ViabilitySettings,
     margin_twist_matrix,
     rest_twists,
-    STABILITY_ROW_BLOCKS,
     stability_rows,
 )
 
@@ -197,7 +200,7 @@ class StcQp:
     QP as last solved (for inspection).
     """
 
-    def __init__(self, robot, config, duration):
+    def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float):
         self.robot = robot
         self.config = config
         self.duration = float(duration)
@@ -226,7 +229,8 @@ class StcQp:
         self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
         self._build_programs(nv, ne)
 
-    def solve(self, plant_context, t, q, previous_command, desired_position, desired_velocity):
+    def solve(self, plant_context: Context, t: float, q: ArrayLike, previous_command: ArrayLike,
+              desired_position: ArrayLike, desired_velocity: ArrayLike) -> StcQpResult:
         """The StcQpResult of one control period at time t (s): configuration q (m, rad),
         the previous command (rad/s), the desired end-effector position (m) and velocity
         (m/s), world frame. `plant_context` is scratch (its state is overwritten)."""
@@ -237,7 +241,7 @@ class StcQp:
         return StcQpResult(command=command, acceleration=(command - previous_command) / self._dt,
                            predicted_stability_twists=A_T @ command + B_T, status=status, linearisation=lin)
 
-    def stability_weight(self, t, desired_velocity=None):
+    def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` is zero."""
         if not 0.0 <= t <= self.duration:
             return 0.0
@@ -263,7 +267,7 @@ class StcQp:
         self._unpolished_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
         self._tipping_gradient = np.concatenate([np.zeros(nv), [1.0]])
 
-    def linearisation(self, plant_context, q, previous_command):
+    def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike) -> Linearisation:
         """The robot at configuration q after the previous command, as a Linearisation."""
         robot, plant, dt = self.robot, self.robot.plant, self._dt
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
@@ -313,13 +317,13 @@ class StcQp:
         plant.SetVelocities(plant_context, K @ previous_command)
         return np.column_stack(columns)
 
-    def command_twists(self, linearisation):
+    def command_twists(self, linearisation: Linearisation) -> tuple[np.ndarray, np.ndarray]:
         """(A_T, B_T) with ū = A_T v + B_T over this period (N·m)."""
         matrix, offset = linearisation.command_wrench()
         twist_rows = self.robot.polygon.twist_matrix
         return twist_rows @ matrix, twist_rows @ offset
 
-    def joint_box(self, q, previous_command):
+    def joint_box(self, q: ArrayLike, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper q̇_v allowed by the joint limits (eqs. 10–11) and the brake.
 
         The intersection of the velocity limits, the acceleration limits
@@ -336,7 +340,7 @@ class StcQp:
         lower[WHEEL_COUNT:] = np.maximum(lower[WHEEL_COUNT:], (pos_lower - arm) / self.braking_time)
         return lower, upper
 
-    def braking_box(self, previous_command):
+    def braking_box(self, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """The q̇_v a stop may command: within the velocity and acceleration limits, and no
         joint faster than before or turned round."""
         return self._limit_box(previous_command, np.minimum(previous_command, 0.0),
@@ -348,7 +352,8 @@ class StcQp:
         upper = np.minimum.reduce([self._velocity_limits[1], previous_command + self._step_upper, upper_bound])
         return lower, upper
 
-    def plan(self, linearisation, q, task_velocity, weight):
+    def plan(self, linearisation: Linearisation, q: ArrayLike, task_velocity: ArrayLike,
+             weight: float) -> tuple[np.ndarray, ControllerStatus]:
         """The command (rad/s) and ControllerStatus for one period.
 
         task_velocity: the end-effector velocity asked of J_v v (m/s, world).
@@ -398,7 +403,7 @@ class StcQp:
         solution = self._solve(self._relaxed, constraints, np.append(lin.previous, 0.0), self._unpolished_options)
         return None if solution is None else solution[:nv]
 
-    def stop(self, linearisation):
+    def stop(self, linearisation: Linearisation) -> tuple[np.ndarray, ControllerStatus]:
         """The command (rad/s) and status of a stop from the previous command.
 
         SAFE_STOP: the smallest kinetic energy within the braking box with the

@@ -9,7 +9,7 @@ import logging
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, Rgba, Sphere
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem
 
 ROOT = "/stc"
 SUPPORT = f"{ROOT}/support"
@@ -64,10 +64,10 @@ class StabilityVisualizer(LeafSystem):
         meshcat.SetLine(f"{SUPPORT}/polygon", np.vstack([polygon, polygon[:1]]).T, 3.0, POLYGON_COLOUR)
         meshcat.SetObject(f"{SUPPORT}/zmp", Sphere(ZMP_RADIUS), ZMP_COLOUR)
 
-    def get_configuration_input_port(self):
+    def get_configuration_input_port(self) -> InputPort:
         return self._configuration_input
 
-    def get_zmp_input_port(self):
+    def get_zmp_input_port(self) -> InputPort:
         return self._zmp_input
 
     def _publish(self, context):

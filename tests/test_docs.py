@@ -76,3 +76,23 @@ def test_every_system_documents_its_ports(robot):
 def optional(system):
     doc = type(system).__doc__
     return set(re.findall(r"- (\w+) \(optional\)", doc))
+
+
+def test_the_public_api_is_typed():
+    """Every function and constructor that `stc_drake` exports has annotated parameters."""
+    import enum
+    import inspect
+
+    import stc_drake
+    missing = []
+    for name in stc_drake.__all__:
+        item = getattr(stc_drake, name)
+        function = item.__init__ if inspect.isclass(item) else item
+        if not inspect.isfunction(function) or (inspect.isclass(item) and issubclass(item, enum.Enum)):
+            continue  # an enum's or a pybind base's constructor
+        for parameter in list(inspect.signature(function).parameters.values())[1 if inspect.isclass(item) else 0:]:
+            if parameter.annotation is inspect.Parameter.empty and parameter.kind is not parameter.VAR_KEYWORD:
+                missing.append(f"{name}({parameter.name})")
+        if not inspect.isclass(item) and inspect.signature(function).return_annotation is inspect.Signature.empty:
+            missing.append(f"{name} -> ?")
+    assert not missing, missing
