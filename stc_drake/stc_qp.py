@@ -306,15 +306,17 @@ class StcQp:
         They are quadratic in q̇_v, so a central difference of any step is exact.
         """
         robot, plant = self.robot, self.robot.plant
+        v0 = K @ previous_command
+        bias0 = robot.velocity_map_bias(q, previous_command)  # K̇ q̇_v depends on the wheel rates only
         columns = []
-        for step in np.eye(robot.reduced_velocity_count):
+        for k, step in enumerate(np.eye(robot.reduced_velocity_count)):
             sides = []
-            for velocity in (previous_command + step, previous_command - step):
-                plant.SetVelocities(plant_context, K @ velocity)
-                sides.append(plant.CalcInverseDynamics(
-                    plant_context, robot.velocity_map_bias(q, velocity), self._no_forces))
+            for sign in (1.0, -1.0):
+                bias = robot.velocity_map_bias(q, previous_command + sign * step) if k < WHEEL_COUNT else bias0
+                plant.SetVelocities(plant_context, v0 + sign * K[:, k])
+                sides.append(plant.CalcInverseDynamics(plant_context, bias, self._no_forces))
             columns.append(0.5 * (sides[0] - sides[1]))
-        plant.SetVelocities(plant_context, K @ previous_command)
+        plant.SetVelocities(plant_context, v0)
         return np.column_stack(columns)
 
     def command_twists(self, linearisation: Linearisation) -> tuple[np.ndarray, np.ndarray]:
