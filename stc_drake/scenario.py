@@ -7,6 +7,7 @@ in radians everywhere else.
 """
 
 import dataclasses
+import difflib
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -149,9 +150,10 @@ def _read_yaml(path):
 
 def _select_named(data, path, name):
     """The named scenario `name` of a file of named scenarios, or `data` itself."""
-    fields = {f.name for f in dataclasses.fields(Scenario)}
-    named = (isinstance(data, dict) and data and not fields & set(data)
-             and all(isinstance(value, dict) for value in data.values()))
+    fields = [f.name for f in dataclasses.fields(Scenario)]
+    # A misspelt key (contoller) is a scenario's, to be reported as such, not a scenario's name.
+    named = (isinstance(data, dict) and data and all(isinstance(value, dict) for value in data.values())
+             and not any(difflib.get_close_matches(str(key), fields, n=1, cutoff=0.8) for key in data))
     if name is None:
         if named:
             raise ScenarioError(f"scenario file '{path}' holds named scenarios ({', '.join(data)}): "

@@ -181,3 +181,10 @@ def test_version_and_defaults_in_help(capsys):
     with pytest.raises(SystemExit):
         cli.main(["bench", "--help"])
     assert "(default: 5)" in capsys.readouterr().out
+
+
+def test_a_misspelt_section_is_named_as_a_typo_not_as_a_scenario(tmp_path):
+    path = tmp_path / "typo.yaml"
+    path.write_text("contoller: {period: 0.01}\n")
+    with pytest.raises(ScenarioError, match="contoller: unknown key; did you mean 'controller'"):
+        load_scenario(path)
