@@ -185,6 +185,14 @@ def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
     return P
 
 
+def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
+                     qddot_v: ArrayLike) -> np.ndarray:
+    """The torques (N·m, the plant's actuator order P of `actuator_order`) that the motion
+    (q, q̇_v, q̈_v) of `robot` (a RobotModel) needs at its joints, gravity included."""
+    forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
+    return np.asarray(actuator_matrix) @ robot.joint_generalized_forces(forces)
+
+
 class JointReference(Diagram):
     """The actuators' desired state: the motion the planner commands.
 
@@ -360,9 +368,7 @@ class InverseDynamicsFeedforward(LeafSystem):
 
     def torques(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
         """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v)."""
-        robot = self._robot
-        forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
-        return self._actuator_matrix @ robot.joint_generalized_forces(forces)
+        return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v)
 
     def _update(self, context, discrete_state):
         q, qdot_v, qddot_v = eval_finite_inputs(

@@ -26,6 +26,7 @@ from stc_drake.contact import (
     SETTLING_TIME,
     SupportContacts,
     actuator_order,
+    actuator_torques,
     add_contact_plant,
     deformable_warning_silenced,
     support_geometries,
@@ -69,9 +70,8 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
         [joints, np.zeros_like(joints)])))
     builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
     rest = np.zeros_like(joints)
-    torques = (P @ model.joint_generalized_forces(model.inverse_dynamics(
-        model.plant.CreateDefaultContext(), q0, rest, rest)) if scenario.simulation.feedforward
-        else np.zeros(P.shape[0]))
+    torques = (actuator_torques(model, P, model.plant.CreateDefaultContext(), q0, rest, rest)
+               if scenario.simulation.feedforward else np.zeros(P.shape[0]))
     feedforward = builder.AddSystem(ConstantVectorSource(torques))
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
     diagram = builder.Build()

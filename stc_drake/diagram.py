@@ -18,7 +18,6 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from stc_drake.contact import check_simulation_config
 from stc_drake.contact_robot import add_contact_robot
 from stc_drake.kinematic_robot import add_kinematic_robot
 from stc_drake.model_files import load_robot
@@ -73,10 +72,6 @@ class StcDiagram(Diagram):
     def __init__(self, scenario: Scenario, meshcat: Meshcat | None = None):
         super().__init__()
         check_scenario_values(scenario)
-        try:
-            check_simulation_config(scenario.simulation, scenario.controller.period)
-        except ValueError as error:
-            raise ScenarioError(str(error)) from None
         self.scenario = scenario
         contact = scenario.simulation.contact
         builder = DiagramBuilder()

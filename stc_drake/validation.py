@@ -13,6 +13,8 @@ import typing
 
 import numpy as np
 
+from stc_drake.contact import check_simulation_config
+
 
 class ScenarioError(ValueError):
     """A scenario that cannot be run; the message names the offending field."""
@@ -97,9 +99,14 @@ def check_scenario_values(scenario):
     """Raises ScenarioError for a scenario-level value that cannot be simulated.
 
     The systems check their own parameters (controller.*, path.*, monitor.*,
-    robot.*) when they are built, with messages that name the same fields.
+    robot.*) when they are built, with messages that name the same fields; the
+    simulation section is checked here, against the control period.
     """
     _require(scenario.log_period > 0, "log_period", f"must be positive, got {scenario.log_period}")
+    try:
+        check_simulation_config(scenario.simulation, scenario.controller.period)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
     _require_size(scenario.initial_base_position, 2, "initial_base_position", "(x_t, y_t) in metres")
     arm = len(scenario.robot.arm_joints)
     _require_size(scenario.initial_arm_deg, arm, "initial_arm_deg",

@@ -26,13 +26,17 @@ def paper_scenario():
 
 @pytest.fixture(scope="session")
 def paper_run(paper_scenario):
-    """SimulationResult of a bundled scenario, run once per test session."""
+    """SimulationResult of a bundled scenario, run once per test session; `contact=True` runs
+    it on contact physics."""
     results = {}
 
-    def run(name):
-        if name not in results:
-            results[name] = simulate(paper_scenario(name))
-        return results[name]
+    def run(name, contact=False):
+        if (name, contact) not in results:
+            scenario = paper_scenario(name)
+            if contact:
+                scenario.simulation.mode = "contact"
+            results[name, contact] = simulate(scenario)
+        return results[name, contact]
     return run
 
 

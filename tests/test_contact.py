@@ -14,6 +14,7 @@ from stc_drake.cli import TIPPED_EXIT_CODE, main
 from stc_drake.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
 from stc_drake.contact_robot import add_contact_robot, contact_plant
 from stc_drake.scenario import Scenario, load_scenario
+from stc_drake.stc_qp import ControllerStatus
 from stc_drake.simulation import SimulationResult, simulate
 from stc_drake.synthetic import reference_model, write_model
 
@@ -29,15 +30,10 @@ def contact(scenario):
     return scenario
 
 
-@pytest.fixture(scope="module")
-def contact_run(paper_scenario):
-    results = {}
-
-    def run(name):
-        if name not in results:
-            results[name] = simulate(contact(paper_scenario(name)))
-        return results[name]
-    return run
+@pytest.fixture
+def contact_run(paper_run):
+    """The paper run `name` on contact physics (run once per session)."""
+    return lambda name: paper_run(name, contact=True)
 
 
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
@@ -65,6 +61,19 @@ def test_simulation_2_stays_up_off_the_paper_settings(paper_scenario, setting, v
     # Without feed-forward the arm's PD holds gravity with a position error: 2.5 mm at the hand.
     assert np.max(result.tracking_error()) < (0.003 if setting == "feedforward" else 0.002)
     assert result.centre_of_pressure_error() < 0.001
+
+
+@pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
+def test_an_infeasible_path_on_contact_physics_relaxes_the_task_and_stays_up(name):
+    """The paper path in 2 s instead of 10 is beyond the joints: the task gives way, the robot
+    stays level. (Simulation 2's lightly loaded left wheel slips as it brakes hard, and its
+    contact force then alternates between 0 and about 60 N from one plant step to the next
+    while the trunk stays still; see the README.)"""
+    scenario = load_scenario(name, overrides=["path.duration=2.0", "simulation.mode=contact"])
+    result = simulate(scenario)
+    assert result.periods_by_status[ControllerStatus.TASK_RELAXED] > 100
+    assert not result.tipped and np.max(result.tilt) < math.radians(0.5)
+    assert np.min(result.margin) > scenario.controller.zmp_margin
 
 
 @pytest.mark.parametrize("name", ["paper_sim1_no_stc", "paper_sim2_no_stc"])
@@ -239,3 +248,24 @@ def test_contact_settings_a_period_of_whole_steps_is_accepted():
     kinematic = Scenario()
     kinematic.controller.period = 0.0005  # below the unused plant step: fine in kinematic mode
     assert build_diagram(kinematic).contact_plant is None
+
+
+def test_tilt_and_heading_of_a_tilted_trunk_against_its_rotation_matrix(robot):
+    """Quaternion formulas (unnormalised quaternions too) against Drake's RotationMatrix:
+    the tilt is the angle of the trunk's z axis from the world's, the heading that of its x
+    axis projected onto the ground."""
+    from pydrake.math import RollPitchYaw, RotationMatrix
+    rng = np.random.default_rng(3)
+    positions = robot.plant_positions(np.zeros(robot.configuration_size))
+    start = robot.base_body.floating_positions_start()
+    for _ in range(50):
+        roll, pitch, yaw = rng.uniform(-1.5, 1.5), rng.uniform(-1.2, 1.2), rng.uniform(-np.pi, np.pi)
+        R = RotationMatrix(RollPitchYaw(roll, pitch, yaw)).matrix()
+        quaternion = RotationMatrix(R).ToQuaternion().wxyz() * rng.uniform(0.5, 2.0) * rng.choice([-1, 1])
+        positions[start:start + 4] = quaternion
+        expected_tilt = np.arccos(np.clip(R[2, 2], -1, 1))
+        assert robot.trunk_tilt_from_plant(positions) == pytest.approx(expected_tilt, abs=1e-9)
+        expected_heading = np.arctan2(R[1, 0], R[0, 0])
+        assert robot.configuration_from_plant(positions)[2] == pytest.approx(expected_heading, abs=1e-9)
+        pose = robot.trunk_pose_from_plant(positions)
+        np.testing.assert_allclose(pose.rotation().matrix(), R, atol=1e-12)
