@@ -17,7 +17,10 @@ from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 from stc_drake.contact import (
     InverseDynamicsFeedforward,
@@ -33,7 +36,7 @@ from stc_drake.contact import (
 )
 from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.kinematic_robot import RobotPorts
-from stc_drake.model_files import add_robot
+from stc_drake.model_files import add_scenario_robot
 from stc_drake.robot_model import RobotModel
 from stc_drake.scenario import Scenario
 from stc_drake.signals import PLANT_STATE
@@ -52,7 +55,7 @@ def contact_plant(builder: DiagramBuilder, scenario: Scenario):
     """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
     model instance, RobotModel of it, actuator matrix P of `actuator_order`)."""
     plant, scene_graph, instance = add_contact_plant(
-        builder, lambda plant: add_robot(plant, scenario.model_url), scenario.simulation)
+        builder, lambda plant: add_scenario_robot(plant, scenario), scenario.simulation)
     plant.Finalize()
     robot = RobotModel(plant, scenario.robot)
     return plant, scene_graph, instance, robot, actuator_order(robot, plant)
@@ -74,6 +77,7 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
                if scenario.simulation.feedforward else np.zeros(P.shape[0]))
     feedforward = builder.AddSystem(ConstantVectorSource(torques))
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
+    push_end_effector(builder, plant, robot, scenario.external_force)
     diagram = builder.Build()
     with deformable_warning_silenced():  # Drake says it once, at the first context of a contact plant
         context = diagram.CreateDefaultContext()
@@ -84,6 +88,20 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     names = [scene_graph.model_inspector().GetName(geometry) for geometry in supports]
     Simulator(diagram, context).AdvanceTo(SETTLING_TIME)
     return SettledRobot(positions=plant.GetPositions(plant_context), support_names=names)
+
+
+def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: RobotModel, force) -> None:
+    """Applies the constant world-frame `force` (N) to `robot`'s end effector, at its origin, in
+    the contact `plant`; nothing for a zero force."""
+    if not np.any(force):
+        return
+    frame = robot.end_effector_frame
+    push = ExternallyAppliedSpatialForce()
+    push.body_index = frame.body().index()
+    push.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
+    push.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(force, dtype=float))
+    source = builder.AddNamedSystem("end_effector_push", ConstantValueSource(AbstractValue.Make([push])))
+    builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
 
 
 def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotModel, command: OutputPort,
@@ -121,6 +139,7 @@ def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotM
         actuation = builder.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(P.shape[0]))) \
             .get_output_port()
     builder.Connect(actuation, plant.get_actuation_input_port(instance))
+    push_end_effector(builder, plant, robot, scenario.external_force)
     ports = RobotPorts(
         configuration=adapter.get_configuration_output_port(), velocity=adapter.get_velocity_output_port(),
         wheel_angles=adapter.get_wheel_angles_output_port(),

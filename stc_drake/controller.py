@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
-from stc_drake.ports import eval_finite_inputs
+from stc_drake.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.robot_model import RobotModel
 from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
 
@@ -16,7 +16,10 @@ class StcQpController(LeafSystem):
 
     Inputs: `configuration` q = (x_t, y_t, θ_t, q_m…) (m, rad);
     `end_effector_desired_position` (m) and `end_effector_desired_velocity`
-    (m/s), world frame. Outputs, all from state (no direct feedthrough):
+    (m/s), world frame; optionally `end_effector_external_force`, a force on
+    the end effector at its origin, world frame: 3 components f (N), or 6 of a
+    spatial force [τ; f] (N·m, N) with `external_force_size=6`; unconnected, it
+    is zero. Outputs, all from state (no direct feedthrough):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
     last step (rad/s²), `predicted_stability_twists` ū (N·m), `status` (a
     ControllerStatus) and `periods_by_status`: how many periods so far ended
@@ -32,6 +35,7 @@ class StcQpController(LeafSystem):
         - configuration
         - end_effector_desired_position
         - end_effector_desired_velocity
+        - end_effector_external_force (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -40,8 +44,10 @@ class StcQpController(LeafSystem):
         - periods_by_status
     """
 
-    def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float):
+    def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float,
+                 external_force_size: int = 3):
         super().__init__()
+        check_external_force_size(external_force_size)
         self.qp = StcQp(robot, config, duration)
         self.robot, self.config, self.duration = robot, config, self.qp.duration
         nv = robot.reduced_velocity_count
@@ -50,6 +56,7 @@ class StcQpController(LeafSystem):
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._position_input = self.DeclareVectorInputPort("end_effector_desired_position", 3)
         self._velocity_input = self.DeclareVectorInputPort("end_effector_desired_velocity", 3)
+        self._force_input = self.DeclareVectorInputPort("end_effector_external_force", external_force_size)
 
         self._command_state = self.DeclareDiscreteState(nv)
         self._acceleration_state = self.DeclareDiscreteState(nv)
@@ -74,6 +81,9 @@ class StcQpController(LeafSystem):
 
     def get_end_effector_desired_velocity_input_port(self) -> InputPort:
         return self._velocity_input
+
+    def get_end_effector_external_force_input_port(self) -> InputPort:
+        return self._force_input
 
     def get_velocity_command_output_port(self) -> OutputPort:
         return self._command_output
@@ -107,11 +117,13 @@ class StcQpController(LeafSystem):
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
     def _update(self, context, discrete_state):
-        q, desired_position, desired_velocity = eval_finite_inputs(
-            self, context, (self._configuration_input, self._position_input, self._velocity_input))
+        q, desired_position, desired_velocity, *force = eval_finite_inputs(
+            self, context, (self._configuration_input, self._position_input, self._velocity_input)
+            + ((self._force_input,) if self._force_input.HasValue(context) else ()))
         previous = context.get_discrete_state(self._command_state).get_value()
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
-        result = self.qp.solve(plant_context, context.get_time(), q, previous, desired_position, desired_velocity)
+        result = self.qp.solve(plant_context, context.get_time(), q, previous, desired_position, desired_velocity,
+                               spatial_force(force[0]) if force else None)
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)

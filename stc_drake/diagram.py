@@ -16,7 +16,7 @@ import warnings
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.contact_robot import add_contact_robot
 from stc_drake.kinematic_robot import add_kinematic_robot
@@ -90,8 +90,12 @@ class StcDiagram(Diagram):
         except ValueError as error:
             raise ScenarioError(str(error)) from None
         self.path, self.controller, self.monitor = self.planner.path, self.planner.controller, self.planner.monitor
+        external_force = np.asarray(scenario.external_force, dtype=float)
+        if np.any(external_force):
+            push = builder.AddNamedSystem("end_effector_external_force", ConstantVectorSource(external_force))
+            builder.Connect(push.get_output_port(), self.planner.get_end_effector_external_force_input_port())
         at_rest = np.zeros(robot.reduced_velocity_count)
-        self.initial_margin = self.monitor.evaluate(plant_context, q0, at_rest, at_rest).margin
+        self.initial_margin = self.monitor.evaluate(plant_context, q0, at_rest, at_rest, external_force).margin
         if self.initial_margin <= 0:
             self._report_unstable_start()
 

@@ -11,6 +11,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from stc_drake.payload import add_payload
 from stc_drake.robot_model import RobotModel
 from stc_drake.validation import ScenarioError
 
@@ -84,6 +85,20 @@ def check_urdf_limits(path: str | Path) -> None:
                              f"above upper = {upper:.6g}")
 
 
+def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario") -> ModelInstanceIndex:
+    """Adds the scenario's robot model and its payload to an unfinalized plant; returns the
+    robot's ModelInstanceIndex. Raises ScenarioError naming the field at fault."""
+    try:
+        instance = add_robot(plant, scenario.model_url)
+    except ValueError as error:
+        raise ScenarioError(f"model_url: {error}") from None
+    try:
+        add_payload(plant, instance, scenario.robot.end_effector_frame, scenario.payload)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
+    return instance
+
+
 def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> RobotModel:
     """A finalized plant of the scenario's robot and its RobotModel.
 
@@ -94,10 +109,7 @@ def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> R
     plant.set_name("plant")
     if scene_graph is not None:
         plant.RegisterAsSourceForSceneGraph(scene_graph)
-    try:
-        add_robot(plant, scenario.model_url)
-    except ValueError as error:
-        raise ScenarioError(f"model_url: {error}") from None
+    add_scenario_robot(plant, scenario)
     plant.Finalize()
     try:
         return RobotModel(plant, scenario.robot)

@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
-from stc_drake.ports import eval_finite_inputs
+from stc_drake.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.robot_model import RobotModel
 from stc_drake.stability import stability_twists, zero_moment_point
 
@@ -41,7 +41,9 @@ class ZmpMonitor(LeafSystem):
 
     Inputs: `configuration` q (m, rad), `velocity` q̇_v (rad/s) and
     `acceleration` q̈_v (rad/s²); optionally `controller_status` (a
-    ControllerStatus). Outputs, in the trunk frame: `support_wrench` [f; τ]
+    ControllerStatus) and `end_effector_external_force` (world frame, at the
+    end effector's origin: f in N, or [τ; f] with `external_force_size=6`;
+    unconnected, zero). Outputs, in the trunk frame: `support_wrench` [f; τ]
     (N, N·m about the trunk origin), `stability_twists` u (N·m), `zmp` (x, y)
     (m), `margin` (m, positive inside), and `replan`: 1 when the margin is
     below the threshold or the controller reports anything but OK, else 0.
@@ -54,6 +56,7 @@ class ZmpMonitor(LeafSystem):
         - velocity
         - acceleration
         - controller_status
+        - end_effector_external_force (optional)
         output_ports:
         - support_wrench
         - stability_twists
@@ -62,8 +65,9 @@ class ZmpMonitor(LeafSystem):
         - replan
     """
 
-    def __init__(self, robot: RobotModel, config: MonitorConfig | None = None):
+    def __init__(self, robot: RobotModel, config: MonitorConfig | None = None, external_force_size: int = 3):
         super().__init__()
+        check_external_force_size(external_force_size)
         self.robot = robot
         self.config = config or MonitorConfig()
         if not np.isfinite(self.config.replan_margin):
@@ -72,8 +76,9 @@ class ZmpMonitor(LeafSystem):
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._velocity_input = self.DeclareVectorInputPort("velocity", robot.reduced_velocity_count)
         self._acceleration_input = self.DeclareVectorInputPort("acceleration", robot.reduced_velocity_count)
+        self._force_input = self.DeclareVectorInputPort("end_effector_external_force", external_force_size)
         inputs = {self.input_port_ticket(port.get_index()) for port in
-                  (self._configuration_input, self._velocity_input, self._acceleration_input)}
+                  (self._configuration_input, self._velocity_input, self._acceleration_input, self._force_input)}
         self._status_input = self.DeclareVectorInputPort("controller_status", 1)
 
         self._plant_context_cache = robot.declare_plant_context_cache(self)
@@ -105,6 +110,9 @@ class ZmpMonitor(LeafSystem):
     def get_controller_status_input_port(self) -> InputPort:
         return self._status_input
 
+    def get_end_effector_external_force_input_port(self) -> InputPort:
+        return self._force_input
+
     def get_support_wrench_output_port(self) -> OutputPort:
         return self._wrench_output
 
@@ -124,10 +132,13 @@ class ZmpMonitor(LeafSystem):
         """The StabilityReading for this context's inputs."""
         return self._reading_cache.Eval(context)
 
-    def evaluate(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> StabilityReading:
-        """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch."""
+    def evaluate(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike,
+                 external_force: ArrayLike | None = None) -> StabilityReading:
+        """The StabilityReading of the motion (q, q̇_v, q̈_v), with an optional external force
+        on the end effector (3 or 6 components, as the input port), using `plant_context` as scratch."""
         robot = self.robot
-        force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v)
+        force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v,
+                                             None if external_force is None else spatial_force(external_force))
         zmp = zero_moment_point(force, moment, robot.polygon.height)
         return StabilityReading(
             force=force, moment=moment,
@@ -136,7 +147,8 @@ class ZmpMonitor(LeafSystem):
 
     def _calc_reading(self, context, value):
         inputs = eval_finite_inputs(
-            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input))
+            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input)
+            + ((self._force_input,) if self._force_input.HasValue(context) else ()))
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
         value.set_value(self.evaluate(plant_context, *inputs))
 

@@ -28,7 +28,9 @@ class StcPlanner(Diagram):
     Inputs: `configuration` q = (x_t, y_t, θ_t, q_m…) (m, rad) and `velocity`
     q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), both of the robot as it is; without a
     path, also `end_effector_desired_position` (m) and
-    `end_effector_desired_velocity` (m/s), world frame.
+    `end_effector_desired_velocity` (m/s), world frame; optionally
+    `end_effector_external_force` (world frame, 3 or `external_force_size`
+    components; see StcQpController), to both the controller and the monitor.
     Outputs: the controller's `velocity_command` (rad/s), `acceleration`
     (rad/s²), `predicted_stability_twists` (N·m), `status`,
     `periods_by_status`; the monitor's `support_wrench`, `stability_twists`,
@@ -46,6 +48,7 @@ class StcPlanner(Diagram):
         - velocity
         - end_effector_desired_position (optional)
         - end_effector_desired_velocity (optional)
+        - end_effector_external_force (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -61,7 +64,8 @@ class StcPlanner(Diagram):
     """
 
     def __init__(self, robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig | None = None,
-                 path: PathConfig | None = None, start: ArrayLike | None = None, duration: float | None = None):
+                 path: PathConfig | None = None, start: ArrayLike | None = None, duration: float | None = None,
+                 external_force_size: int = 3):
         super().__init__()
         self.set_name("stc_planner")
         if path is None and duration is None:
@@ -71,8 +75,8 @@ class StcPlanner(Diagram):
         self.path = None if path is None else builder.AddNamedSystem(
             "end_effector_path", EndEffectorPathSource(path, np.zeros(3) if start is None else start))
         self.controller = builder.AddNamedSystem(
-            "stc_controller", StcQpController(robot, controller_config, duration))
-        self.monitor = builder.AddNamedSystem("zmp_monitor", ZmpMonitor(robot, monitor_config))
+            "stc_controller", StcQpController(robot, controller_config, duration, external_force_size))
+        self.monitor = builder.AddNamedSystem("zmp_monitor", ZmpMonitor(robot, monitor_config, external_force_size))
         configuration = builder.AddNamedSystem("configuration", PassThrough(robot.configuration_size))
         controller, monitor = self.controller, self.monitor
 
@@ -82,6 +86,8 @@ class StcPlanner(Diagram):
         builder.Connect(controller.get_status_output_port(), monitor.get_controller_status_input_port())
         builder.ExportInput(configuration.get_input_port(), "configuration")
         builder.ExportInput(monitor.get_velocity_input_port(), "velocity")
+        builder.ExportInput(controller.get_end_effector_external_force_input_port(), "end_effector_external_force")
+        builder.ConnectInput("end_effector_external_force", monitor.get_end_effector_external_force_input_port())
         if path is None:
             builder.ExportInput(controller.get_end_effector_desired_position_input_port(),
                                 "end_effector_desired_position")
@@ -115,6 +121,9 @@ class StcPlanner(Diagram):
 
     def get_end_effector_desired_velocity_input_port(self) -> InputPort:
         return self.GetInputPort("end_effector_desired_velocity")
+
+    def get_end_effector_external_force_input_port(self) -> InputPort:
+        return self.GetInputPort("end_effector_external_force")
 
     # Outputs.
 
@@ -154,7 +163,8 @@ class StcPlanner(Diagram):
 
 def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig,
                     monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
-                    start: ArrayLike | None = None, duration: float | None = None) -> StcPlanner:
+                    start: ArrayLike | None = None, duration: float | None = None,
+                    external_force_size: int = 3) -> StcPlanner:
     """Adds an StcPlanner for `robot` (a RobotModel) to `builder` and returns it.
 
     path: a PathConfig for the planner's own end-effector path source,
@@ -162,6 +172,8 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
     end-effector position and velocity inputs and give the path's `duration`
     (s), which shapes λ(t). Connect the robot's configuration and reduced
     velocity (for a kinematic robot, the planner's own command) to the inputs
-    of the same names.
+    of the same names, and any force on the end effector to
+    `end_effector_external_force`.
     """
-    return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path, start, duration))
+    return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path, start, duration,
+                                        external_force_size))

@@ -13,3 +13,18 @@ def eval_finite_inputs(system, context, ports):
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
     return values
+
+
+EXTERNAL_FORCE_SIZES = (3, 6)  # a force f, or a spatial force [τ; f]
+
+
+def check_external_force_size(size):
+    if size not in EXTERNAL_FORCE_SIZES:
+        raise ValueError(f"end_effector_external_force: takes 3 components (a force, N) or 6 (a spatial "
+                         f"force [τ; f], N·m and N), not {size}")
+
+
+def spatial_force(value):
+    """[τ; f] (world frame) of an external force input of 3 (f) or 6 ([τ; f]) components."""
+    value = np.asarray(value, dtype=float)
+    return value if value.size == 6 else np.concatenate([np.zeros(3), value])

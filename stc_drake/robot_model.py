@@ -26,7 +26,7 @@ from stc_drake.differential_drive import (
     base_acceleration_bias,
     base_velocity_matrix,
 )
-from stc_drake.stability import SupportPolygon
+from stc_drake.stability import SupportPolygon, zero_moment_point
 
 PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
 GEOMETRY_TOLERANCE = 1e-9  # m, agreement between the model's wheel joints and the base geometry
@@ -256,12 +256,43 @@ class RobotModel:
         return wrenches[:, :nv], wrenches[:, nv], wrenches[:, nv + 1]
 
     def support_wrench(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
-                       qddot_v: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+                       qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(f, τ) in the trunk frame (N, N·m about the trunk origin) that the ground must supply
-        for the motion (q, q̇_v, q̈_v): `support_wrench_terms` evaluated at q̈_v."""
-        wrench = self.trunk_wrench_matrix(
-            q, self.inverse_dynamics(plant_context, q, qdot_v, qddot_v)[:, np.newaxis])[:, 0]
+        for the motion (q, q̇_v, q̈_v): `support_wrench_terms` evaluated at q̈_v, less what an
+        `external_force` at the end effector (a spatial force [τ; f], world frame) supplies."""
+        forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
+        if external_force is not None:
+            forces = forces - self.end_effector_spatial_jacobian(plant_context).T @ external_force
+        wrench = self.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
         return wrench[:3], wrench[3:]
+
+    def external_support_terms(self, plant_context: Context, q: ArrayLike, task_jacobian: np.ndarray,
+                               external_force: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """What a constant `external_force` at the end effector (a spatial force [τ; f], world
+        frame, N·m and N) changes in the support wrench at configuration q (set in
+        `plant_context`): (its share [f; τ] in the trunk frame, and that share's rate per unit
+        of q̇_v held for one second, 6 × nv). `task_jacobian` is the end effector's world
+        velocity per q̇_v.
+
+        The ground is spared w = −[f; τ + r × f], r from the trunk origin to the end
+        effector, both world-frame; seen from the trunk, which turns at θ̇, ẇ_T = R ẇ − θ̇ ẑ × w_T
+        with ẇ = [0; f × ṙ].
+        """
+        torque, force = np.asarray(external_force[:3], dtype=float), np.asarray(external_force[3:], dtype=float)
+        K = self.velocity_map(q)
+        r = self.end_effector_position(plant_context) - np.array([q[0], q[1], self.trunk_height])
+        trunk_velocity = np.zeros((3, self.reduced_velocity_count))
+        trunk_velocity[:2] = K[self._base_rows[:2]]
+        heading_rate = K[self._base_rows[2]]
+        R_TW = RotationMatrix.MakeZRotation(-q[2]).matrix()
+        share_force, share_moment = -R_TW @ force, -R_TW @ (torque + np.cross(r, force))
+        z_cross = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+        f_cross = np.array([[0.0, -force[2], force[1]], [force[2], 0.0, -force[0]], [-force[1], force[0], 0.0]])
+        rate = np.vstack([
+            -np.outer(z_cross @ share_force, heading_rate),
+            R_TW @ f_cross @ (task_jacobian - trunk_velocity) - np.outer(z_cross @ share_moment, heading_rate),
+        ])
+        return np.concatenate([share_force, share_moment]), rate
 
     # From the plant back to the trunk frame.
 
@@ -292,14 +323,29 @@ class RobotModel:
             plant_context, JacobianWrtVariable.kV, self.end_effector_frame,
             np.zeros(3), world, world)
 
+    def end_effector_spatial_jacobian(self, plant_context):
+        """6 × plant-velocity Jacobian of the end-effector frame's spatial velocity [ω; v] in the
+        world; its transpose maps a spatial force [τ; f] at the frame's origin to generalized forces."""
+        world = self.plant.world_frame()
+        return self.plant.CalcJacobianSpatialVelocity(
+            plant_context, JacobianWrtVariable.kV, self.end_effector_frame, np.zeros(3), world, world)
+
     def centre_of_mass_in_trunk(self, plant_context, q):
         """The whole robot's centre of mass in the trunk frame (m), for a plant context at configuration q."""
         return self.trunk_pose(q).inverse() @ self.plant.CalcCenterOfMassPositionInWorld(plant_context)
 
-    def static_margin(self, plant_context: Context, q: ArrayLike) -> float:
-        """How far inside the support polygon the centre of mass lies (m, positive inside): the
-        stability margin at rest, for a plant context at configuration q."""
-        return self.polygon.margin(self.centre_of_mass_in_trunk(plant_context, q)[:2])
+    def static_margin(self, plant_context: Context, q: ArrayLike, external_force: ArrayLike | None = None) -> float:
+        """The stability margin at rest (m, positive inside), for a plant context at configuration
+        q: how far inside the support polygon the centre of mass lies, or, given a constant
+        `external_force` [τ; f] on the end effector (world frame), the zero-moment point
+        (`plant_context` then has its state set to rest at q)."""
+        if external_force is None or not np.any(external_force):
+            return self.polygon.margin(self.centre_of_mass_in_trunk(plant_context, q)[:2])
+        rest = np.zeros(self.reduced_velocity_count)
+        force, moment = self.support_wrench(plant_context, q, rest, rest, external_force)
+        if not force[2] > 0:
+            return -math.inf  # pulled off the ground: no zero-moment point, as unstable as can be
+        return self.polygon.margin(zero_moment_point(force, moment, self.polygon.height))
 
     def trunk_pose(self, q: ArrayLike) -> RigidTransform:
         """World pose of the trunk frame for configuration q."""

@@ -20,6 +20,7 @@ from stc_drake.contact import SimulationConfig
 from stc_drake.model_files import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
 from stc_drake.path import PathConfig
+from stc_drake.payload import PayloadConfig
 from stc_drake.robot_model import RobotDescription
 from stc_drake.stc_qp import ControllerConfig
 from stc_drake.validation import ScenarioError, check_yaml_against_schema, normalise_numbers
@@ -34,6 +35,8 @@ class Scenario:
     initial_heading_deg: θ_t (degrees). initial_arm_deg: arm joints (degrees).
     log_period: sample period of the logs (s).
     simulation: kinematic (the default) or on contact physics; see SimulationConfig.
+    payload: a load welded to the end-effector frame (PayloadConfig; mass 0 is none).
+    external_force: a constant force on the end effector at its origin, world frame (N).
     """
 
     model_url: str = REFERENCE_ROBOT_URL
@@ -46,6 +49,8 @@ class Scenario:
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     log_period: float = 0.02
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
+    external_force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
     @property
     def end_time(self) -> float:

@@ -14,6 +14,7 @@ from pydrake.systems.framework import Context, EventStatus
 
 from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
 from stc_drake.diagram import StcDiagram, build_diagram
+from stc_drake.ports import spatial_force
 from stc_drake.differential_drive import WHEEL_COUNT
 from stc_drake.scenario import Scenario
 from stc_drake.signals import PLANT_STATE, SIGNALS, as_result_field
@@ -35,9 +36,9 @@ class SimulationResult:
     ee, ee_desired: end-effector positions (m; in contact mode, where the
     plant puts it); status: the ControllerStatus of the period up to t (0 ok,
     1 task relaxed, 2 safe stop, 3 least-tipping stop); wheel_angles (rad);
-    static_margin: how far the centre of mass lies inside the support polygon
-    (m, positive inside), the margin the robot would have at rest in the
-    configuration q. periods_by_status: how many control
+    static_margin: how far the centre of mass (under an external force, the
+    zero-moment point) lies inside the support polygon (m, positive inside),
+    the margin the robot would have at rest in the configuration q. periods_by_status: how many control
     periods ended in each ControllerStatus, counted by the controller.
 
     Contact mode only (None in kinematic mode), where q is the measured robot
@@ -233,13 +234,14 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     fields = {signal.name: as_result_field(signal, data[signal.name]) for signal in SIGNALS if signal.name in data}
     q = fields["q"]
     plant_context = robot.plant.CreateDefaultContext()
+    external_force = spatial_force(diagram.scenario.external_force)
     ee = np.empty((q.shape[0], 3))
     static_margin = np.empty(q.shape[0])
     for k, q_k in enumerate(q):
         positions = robot.plant_positions(q_k) if measured is None else measured[k, :robot.plant.num_positions()]
         robot.plant.SetPositions(plant_context, positions)
         ee[k] = robot.end_effector_position(plant_context)
-        static_margin[k] = robot.static_margin(plant_context, q_k)
+        static_margin[k] = robot.static_margin(plant_context, q_k, external_force)
     controller = diagram.controller
     periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
     if "tilt" in fields:

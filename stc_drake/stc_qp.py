@@ -230,11 +230,14 @@ class StcQp:
         self._build_programs(nv, ne)
 
     def solve(self, plant_context: Context, t: float, q: ArrayLike, previous_command: ArrayLike,
-              desired_position: ArrayLike, desired_velocity: ArrayLike) -> StcQpResult:
+              desired_position: ArrayLike, desired_velocity: ArrayLike,
+              external_force: ArrayLike | None = None) -> StcQpResult:
         """The StcQpResult of one control period at time t (s): configuration q (m, rad),
         the previous command (rad/s), the desired end-effector position (m) and velocity
-        (m/s), world frame. `plant_context` is scratch (its state is overwritten)."""
-        lin = self.linearisation(plant_context, q, previous_command)
+        (m/s), world frame, and an optional `external_force` on the end effector, a spatial
+        force [τ; f] in the world frame at its origin (N·m, N), taken as constant over the
+        period. `plant_context` is scratch (its state is overwritten)."""
+        lin = self.linearisation(plant_context, q, previous_command, external_force)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         command, status = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity))
         A_T, B_T = self.command_twists(lin)
@@ -267,8 +270,10 @@ class StcQp:
         self._unpolished_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
         self._tipping_gradient = np.concatenate([np.zeros(nv), [1.0]])
 
-    def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike) -> Linearisation:
-        """The robot at configuration q after the previous command, as a Linearisation."""
+    def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
+                      external_force: ArrayLike | None = None) -> Linearisation:
+        """The robot at configuration q after the previous command, as a Linearisation; with
+        an `external_force` [τ; f] (world frame, at the end effector) in J(q)ᵀF of eq. 1."""
         robot, plant, dt = self.robot, self.robot.plant, self._dt
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
         # previous command; their change with q̇_v is `products_rate` below.
@@ -287,6 +292,9 @@ class StcQp:
         static_rate[4, WHEEL_COUNT:] = -weight[2] * com_rate[0]
         end_effector_jacobian = robot.end_effector_jacobian(plant_context) @ K
         end_effector = robot.end_effector_position(plant_context)
+        if external_force is not None and np.any(external_force):
+            share, share_rate = robot.external_support_terms(plant_context, q, end_effector_jacobian, external_force)
+            weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
         return Linearisation(
             products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
             mass_matrix=K.T @ terms[0],

@@ -108,6 +108,7 @@ def check_scenario_values(scenario):
     except ValueError as error:
         raise ScenarioError(str(error)) from None
     _require_size(scenario.initial_base_position, 2, "initial_base_position", "(x_t, y_t) in metres")
+    _require_size(scenario.external_force, 3, "external_force", "(f_x, f_y, f_z) in newtons, world frame")
     arm = len(scenario.robot.arm_joints)
     _require_size(scenario.initial_arm_deg, arm, "initial_arm_deg",
                   f"one angle per arm joint ({', '.join(scenario.robot.arm_joints)})")

@@ -44,8 +44,10 @@ class Linearisation:
     q̇_v, so bias + products_rate (v − v_prev) misses them by exactly the
     products of v − v_prev. static: the support wrench at rest at q (6).
     static_rate: the change of the wrench at rest per unit of q̇_v held for one
-    second (6 × nv; the wheels' columns are zero, since the base's pose does
-    not move the centre of mass in the trunk frame). previous: the previous
+    second (6 × nv; the wheels' columns are zero unless an external force
+    turns with respect to the trunk, since the base's pose does not move the
+    centre of mass in the trunk frame). An external force on the end effector
+    is part of bias, static and static_rate. previous: the previous
     command (rad/s). period: Δt (s).
     """
 
@@ -73,7 +75,7 @@ class Linearisation:
 
     @property
     def weight(self):
-        """The robot's weight m·g (N): f_z at rest."""
+        """f_z at rest (N): the robot's weight m·g, less any upward external force."""
         return float(self.static[FORCE_Z])
 
 

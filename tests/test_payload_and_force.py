@@ -1,0 +1,164 @@
+"""A payload in the hand and a force on it: the ZMP they give, checked against moment
+balances worked out by hand, and the linearisation's rates against finite differences."""
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from stc_drake import ScenarioError, add_stc_planner, load_robot, load_scenario
+from stc_drake.monitor import ZmpMonitor
+from stc_drake.payload import PayloadConfig
+from stc_drake.scenario import Scenario
+from stc_drake.simulation import simulate
+from stc_drake.stc_qp import ControllerConfig, StcQp
+
+GRAVITY = 9.81  # m/s², Drake's default
+PAYLOAD = PayloadConfig(mass=2.0, centre_of_mass=[0.03, -0.02, 0.05], inertia=[0.004, 0.005, 0.006])
+HEADING = np.radians(35.0)  # off the axes, so that frame mix-ups show
+ZMP_TOLERANCE = 1e-9  # m: the same rigid-body sums, done two ways
+
+
+def configuration(scenario, heading=HEADING):
+    q = scenario.initial_configuration()
+    q[:3] = [0.3, -0.2, heading]
+    return q
+
+
+def world_zmp(robot, q, zmp_in_trunk):
+    return robot.trunk_pose(q) @ np.array([*zmp_in_trunk, robot.polygon.height])
+
+
+def static_reading(robot, q, external_force=None):
+    rest = np.zeros(robot.reduced_velocity_count)
+    plant_context = robot.plant.CreateDefaultContext()
+    return ZmpMonitor(robot).evaluate(plant_context, q, rest, rest, external_force)
+
+
+def test_a_static_payload_puts_the_zmp_under_the_joint_centre_of_mass():
+    bare, loaded = load_robot(Scenario()), load_robot(Scenario(payload=PAYLOAD))
+    q = configuration(Scenario())
+    context = bare.plant.CreateDefaultContext()
+    bare.plant.SetPositions(context, bare.plant_positions(q))
+    robot_mass = bare.plant.CalcTotalMass(context)
+    robot_com = bare.plant.CalcCenterOfMassPositionInWorld(context)
+    payload_com = bare.end_effector_frame.CalcPoseInWorld(context) @ np.array(PAYLOAD.centre_of_mass)
+    expected = (robot_mass * robot_com + PAYLOAD.mass * payload_com) / (robot_mass + PAYLOAD.mass)
+
+    reading = static_reading(loaded, q)
+    assert reading.force[2] == pytest.approx((robot_mass + PAYLOAD.mass) * GRAVITY, rel=1e-12)
+    np.testing.assert_allclose(world_zmp(loaded, q, reading.zmp)[:2], expected[:2], atol=ZMP_TOLERANCE)
+    # The payload moved it by centimetres, not by rounding.
+    assert np.linalg.norm(reading.zmp - static_reading(bare, q).zmp) > 0.01
+
+
+@pytest.mark.parametrize("force", [[20.0, 0.0, 0.0], [0.0, -15.0, 0.0], [0.0, 0.0, -30.0], [12.0, 9.0, 25.0]])
+def test_a_static_force_on_the_hand_shifts_the_zmp_by_the_moment_balance_about_the_ground(force):
+    robot = load_robot(Scenario())
+    q = configuration(Scenario())
+    context = robot.plant.CreateDefaultContext()
+    robot.plant.SetPositions(context, robot.plant_positions(q))
+    weight = robot.plant.CalcTotalMass(context) * GRAVITY
+    c = robot.plant.CalcCenterOfMassPositionInWorld(context)
+    p = robot.end_effector_position(context)  # the ground is the plane z = 0
+    f = np.array(force)
+    # Moments about the ZMP z on the ground: weight·(c − z) − f_z·(p − z) + f_h·p_z = 0 per axis.
+    expected = (weight * c[:2] - f[2] * p[:2] + p[2] * f[:2]) / (weight - f[2])
+
+    reading = static_reading(robot, q, f)
+    assert reading.force[2] == pytest.approx(weight - f[2], rel=1e-12)
+    np.testing.assert_allclose(world_zmp(robot, q, reading.zmp)[:2], expected, atol=ZMP_TOLERANCE)
+
+
+def test_a_force_as_a_spatial_force_adds_its_moment():
+    robot = load_robot(Scenario())
+    q = configuration(Scenario())
+    moment = np.array([0.0, 3.0, 0.0])  # N·m about world y at the hand
+    plain, twisted = static_reading(robot, q), static_reading(robot, q, np.concatenate([moment, np.zeros(3)]))
+    # The ground supplies the moment's opposite; its y part in the trunk frame shifts x_zmp by τ/f_z.
+    shift = robot.trunk_pose(q).rotation().inverse() @ moment
+    np.testing.assert_allclose(twisted.zmp - plain.zmp, [shift[1], -shift[0]] / plain.force[2], atol=ZMP_TOLERANCE)
+
+
+@pytest.mark.parametrize("scenario", [Scenario(), Scenario(payload=PAYLOAD)], ids=["bare", "payload"])
+def test_the_wrench_at_rest_changes_as_its_rate_says(scenario):
+    """static_rate (gravity, payload and the force that turns with the trunk) against a central
+    difference of the wrench at rest along q̇ = K(q) q̇_v."""
+    robot = load_robot(scenario)
+    qp = StcQp(robot, ControllerConfig(), duration=10.0)
+    force = np.array([0.5, -1.0, 2.0, 18.0, -7.0, -12.0])
+    q = configuration(scenario)
+    context = robot.plant.CreateDefaultContext()
+    rest = np.zeros(robot.reduced_velocity_count)
+    lin = qp.linearisation(context, q, rest, force)
+    step = 1e-6
+    for k in range(robot.reduced_velocity_count):
+        dq = robot.velocity_map(q)[robot.configuration_rows, k]
+        sides = [qp.linearisation(context, q + sign * step * dq, rest, force).static for sign in (1.0, -1.0)]
+        np.testing.assert_allclose(lin.static_rate[:, k], (sides[0] - sides[1]) / (2 * step), atol=1e-6)
+    assert np.any(lin.static_rate[:, :2])  # the turning trunk does move the force's share
+
+
+def planner_context(robot, external_force=None):
+    builder = DiagramBuilder()
+    planner = add_stc_planner(builder, robot, ControllerConfig(), duration=10.0)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    planner_context = planner.GetMyMutableContextFromRoot(context)
+    q = Scenario().initial_configuration()
+    planner.get_configuration_input_port().FixValue(planner_context, q)
+    planner.get_velocity_input_port().FixValue(planner_context, np.zeros(robot.reduced_velocity_count))
+    start = robot.end_effector_position_at(q)
+    planner.get_end_effector_desired_position_input_port().FixValue(planner_context, start + [0.01, 0, 0])
+    planner.get_end_effector_desired_velocity_input_port().FixValue(planner_context, [0.05, 0.0, 0.0])
+    if external_force is not None:
+        planner.get_end_effector_external_force_input_port().FixValue(planner_context, external_force)
+    return planner, context
+
+
+def test_an_unconnected_force_port_is_no_force(robot):
+    unconnected = planner_context(robot)
+    zero = planner_context(robot, np.zeros(3))
+    pushed = planner_context(robot, [0.0, 0.0, -40.0])
+    commands = [p.controller.next_update(p.controller.GetMyContextFromRoot(c)).command
+                for p, c in (unconnected, zero, pushed)]
+    margins = [p.GetOutputPort("margin").Eval(p.GetMyContextFromRoot(c))[0] for p, c in (unconnected, zero, pushed)]
+    np.testing.assert_array_equal(commands[0], commands[1])
+    assert margins[0] == margins[1] != margins[2]
+    assert not np.allclose(commands[0], commands[2])
+
+
+@pytest.mark.parametrize("system", ["controller", "monitor"])
+def test_a_nan_force_is_rejected_by_name(robot, system):
+    planner, context = planner_context(robot, [np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match="end_effector_external_force"):
+        if system == "controller":
+            planner.controller.next_update(planner.controller.GetMyContextFromRoot(context))
+        else:
+            planner.GetOutputPort("margin").Eval(planner.GetMyContextFromRoot(context))
+
+
+def test_a_force_port_of_another_size_is_refused(robot):
+    with pytest.raises(ValueError, match="3 components .* or 6"):
+        ZmpMonitor(robot, external_force_size=4)
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("payload.mass=-1", "payload.mass"),
+    ("payload.inertia=[0.1,0.01,0.01]", "triangle inequality"),
+    ("payload.centre_of_mass=[0,0]", "payload.centre_of_mass"),
+    ("external_force=[1,2]", "external_force"),
+])
+def test_a_bad_payload_or_force_is_named(setting, message):
+    from stc_drake.diagram import build_diagram
+    with pytest.raises(ScenarioError, match=message):
+        build_diagram(load_scenario("paper_sim1", overrides=[setting]))
+
+
+def test_a_pushed_run_keeps_the_zmp_inside_where_the_monitor_sees_the_force():
+    scenario = load_scenario("paper_sim1", overrides=["external_force=[0,-15,0]", "path.duration=5"])
+    result = simulate(scenario)
+    assert np.min(result.margin) >= 0.0
+    robot = load_robot(scenario)
+    # The logged margin is the pushed robot's: recompute the last sample at rest by hand.
+    reading = static_reading(robot, result.q[-1], np.concatenate([np.zeros(3), scenario.external_force]))
+    assert result.static_margin[-1] == pytest.approx(robot.polygon.margin(reading.zmp), abs=1e-12)
