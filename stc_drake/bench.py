@@ -24,7 +24,9 @@ from pydrake.systems.analysis import Simulator
 
 from stc_drake.diagram import build_diagram
 from stc_drake.model_files import register_package
+from stc_drake.obstacles import ObstacleConfig
 from stc_drake.path import CosinePath
+from stc_drake.scenario import load_scenario
 from stc_drake.simulation import collect_result
 from stc_drake.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
 
@@ -231,6 +233,60 @@ def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duratio
     return rows
 
 
+OBSTACLE_COUNTS = (0, 1, 10)
+POST_RING_RADIUS = 0.85  # m, from the middle of the base's way: within the influence distance, clear of the path
+
+
+def obstacle_course(count):
+    """obstacle_course:around with `count` obstacles: none, its crate, or the crate and posts
+    in a ring round the base's way, all within reach of the dampers."""
+    scenario = load_scenario("obstacle_course:around")
+    crate = scenario.obstacles[0]
+    middle = np.array([0.25, -0.12])
+    posts = [ObstacleConfig(name=f"post{i}", shape="cylinder", size=[0.04, 0.6],
+                            position=[*(middle + POST_RING_RADIUS * np.array([np.cos(a), np.sin(a)])), 0.3])
+             for i, a in enumerate(np.linspace(0.0, 2.0 * np.pi, max(count - 1, 0), endpoint=False) + 0.3)]
+    scenario.obstacles = [] if count == 0 else [crate] + posts
+    return scenario
+
+
+def timed_solves(diagram):
+    """µs per controller solve (linearisation, distance queries and QPs) during a simulation of
+    `diagram`, and the mean number of obstacle pairs constrained per period."""
+    qp = diagram.controller.qp
+    times, pairs = [], []
+    solve, rows = qp.solve, qp.clearance.rows
+
+    def timed_solve(*args):
+        start = time.perf_counter()
+        result = solve(*args)
+        times.append(time.perf_counter() - start)
+        return result
+
+    def counted_rows(*args):
+        found = rows(*args)
+        pairs.append(len(found.pairs))
+        return found
+
+    qp.solve, qp.clearance.rows = timed_solve, counted_rows
+    try:
+        Simulator(diagram).AdvanceTo(diagram.scenario.end_time)
+    finally:
+        del qp.solve, qp.clearance.rows
+    return 1e6 * np.array(times), float(np.mean(pairs)) if pairs else 0.0
+
+
+def obstacle_rows(runs=3):
+    """The controller's cost per period on the obstacle course with 0, 1 and 10 obstacles."""
+    entries = []
+    for count in OBSTACLE_COUNTS:
+        diagram = build_diagram(obstacle_course(count))
+        samples = [timed_solves(diagram) for _ in range(runs)]
+        entries.append({"obstacles": count, "controller": percentiles([times for times, _ in samples]),
+                        "mean_pairs": samples[0][1]})
+    return entries
+
+
 def machine_description():
     import os
     import platform
@@ -269,4 +325,9 @@ def format_report(figures):
         lines.append(f"{entry['polygon_vertices']:>8} {entry['arm_joints']:>10} "
                      f"{c['median_us']:>18.0f} / {c['p95_us']:<7.0f} {m['median_us']:>15.0f} / {m['p95_us']:<7.0f}"
                      f"{entry['periods_not_ok']:>7}")
+    for entry in figures.get("obstacles", []):
+        if entry is figures["obstacles"][0]:
+            lines += ["", f"{'obstacles':>9} {'pairs constrained':>18} {'controller median/p95 (µs)':>28}"]
+        c = entry["controller"]
+        lines.append(f"{entry['obstacles']:>9} {entry['mean_pairs']:>18.1f} {c['median_us']:>18.0f} / {c['p95_us']:<7.0f}")
     return "\n".join(lines)

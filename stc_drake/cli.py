@@ -147,7 +147,7 @@ def _simulate(args):
     args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / "result.npz", args.out / "figure.png"]
     result.save(written[0])
-    plotting.save(plotting.run_figure(result, robot, scenario_label(args.scenario)), written[1])
+    plotting.save(plotting.run_figure(result, robot, scenario_label(args.scenario), scenario.obstacles), written[1])
     if not args.meshcat:
         written.append(args.out / "recording.html")
         write_recording(meshcat, written[-1])
@@ -223,6 +223,7 @@ def _bench(args):
                "scenarios": {name: bench.benchmark_scenario(s, args.runs) for name, s in scenarios.items()}}
     if args.scaling:
         figures["scaling"] = bench.scaling_rows(scenarios["paper_sim2"], range(3, 9), range(3, 8), args.runs)
+    figures["obstacles"] = bench.obstacle_rows(args.runs)
     figures["peak_memory_mb"] = bench.peak_memory_mb()
     print(figures["machine"])
     print(bench.format_report(figures))

@@ -119,6 +119,15 @@ def check_simulation_config(config: SimulationConfig, period: float) -> None:
                          f"into whole steps (and so be at most it), got {config.time_step} s")
 
 
+def contact_material(friction: float) -> ProximityProperties:
+    """The ground's contact properties: the point stiffness of this module and Coulomb
+    friction `friction`, static and dynamic; obstacles get them too."""
+    properties = ProximityProperties()
+    AddContactMaterial(point_stiffness=POINT_CONTACT_STIFFNESS, friction=CoulombFriction(friction, friction),
+                       properties=properties)
+    return properties
+
+
 def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: SimulationConfig):
     """Adds a discrete SAP MultibodyPlant and its SceneGraph to `builder`: the ground, and
     the robot that `model_loader(plant)` adds (returning its model instance).
@@ -135,8 +144,7 @@ def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: S
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     instance = model_loader(plant)
     friction = CoulombFriction(config.friction, config.friction)
-    ground = ProximityProperties()
-    AddContactMaterial(point_stiffness=POINT_CONTACT_STIFFNESS, friction=friction, properties=ground)
+    ground = contact_material(config.friction)
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
 
     inspector = scene_graph.model_inspector()

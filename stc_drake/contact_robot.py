@@ -31,6 +31,7 @@ from stc_drake.contact import (
     actuator_order,
     actuator_torques,
     add_contact_plant,
+    contact_material,
     deformable_warning_silenced,
     support_geometries,
 )
@@ -55,7 +56,8 @@ def contact_plant(builder: DiagramBuilder, scenario: Scenario):
     """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
     model instance, RobotModel of it, actuator matrix P of `actuator_order`)."""
     plant, scene_graph, instance = add_contact_plant(
-        builder, lambda plant: add_scenario_robot(plant, scenario), scenario.simulation)
+        builder, lambda plant: add_scenario_robot(plant, scenario, contact_material(scenario.simulation.friction)),
+        scenario.simulation)
     plant.Finalize()
     robot = RobotModel(plant, scenario.robot)
     return plant, scene_graph, instance, robot, actuator_order(robot, plant)

@@ -3,6 +3,8 @@ StcQp (`stc_drake.stc_qp`, where the maths and its description live) on its inpu
 """
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
@@ -19,7 +21,9 @@ class StcQpController(LeafSystem):
     (m/s), world frame; optionally `end_effector_external_force`, a force on
     the end effector at its origin, world frame: 3 components f (N), or 6 of a
     spatial force [τ; f] (N·m, N) with `external_force_size=6`; unconnected, it
-    is zero. Outputs, all from state (no direct feedthrough):
+    is zero; optionally `geometry_query`, the QueryObject of a SceneGraph in
+    which the robot's plant places its geometry at q among anchored obstacles,
+    for the velocity dampers of `clearance`. Outputs, all from state (no direct feedthrough):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
     last step (rad/s²), `predicted_stability_twists` ū (N·m), `status` (a
     ControllerStatus) and `periods_by_status`: how many periods so far ended
@@ -36,6 +40,7 @@ class StcQpController(LeafSystem):
         - end_effector_desired_position
         - end_effector_desired_velocity
         - end_effector_external_force (optional)
+        - geometry_query (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -57,6 +62,7 @@ class StcQpController(LeafSystem):
         self._position_input = self.DeclareVectorInputPort("end_effector_desired_position", 3)
         self._velocity_input = self.DeclareVectorInputPort("end_effector_desired_velocity", 3)
         self._force_input = self.DeclareVectorInputPort("end_effector_external_force", external_force_size)
+        self._query_input = self.DeclareAbstractInputPort("geometry_query", AbstractValue.Make(QueryObject()))
 
         self._command_state = self.DeclareDiscreteState(nv)
         self._acceleration_state = self.DeclareDiscreteState(nv)
@@ -84,6 +90,9 @@ class StcQpController(LeafSystem):
 
     def get_end_effector_external_force_input_port(self) -> InputPort:
         return self._force_input
+
+    def get_geometry_query_input_port(self) -> InputPort:
+        return self._query_input
 
     def get_velocity_command_output_port(self) -> OutputPort:
         return self._command_output
@@ -123,7 +132,8 @@ class StcQpController(LeafSystem):
         previous = context.get_discrete_state(self._command_state).get_value()
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
         result = self.qp.solve(plant_context, context.get_time(), q, previous, desired_position, desired_velocity,
-                               spatial_force(force[0]) if force else None)
+                               spatial_force(force[0]) if force else None,
+                               self._query_input.Eval(context) if self._query_input.HasValue(context) else None)
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)

@@ -19,7 +19,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.contact_robot import add_contact_robot
-from stc_drake.kinematic_robot import add_kinematic_robot
+from stc_drake.kinematic_robot import add_geometry_poses, add_kinematic_robot
 from stc_drake.model_files import load_robot
 from stc_drake.path import CosinePath
 from stc_drake.planner import add_stc_planner
@@ -75,8 +75,12 @@ class StcDiagram(Diagram):
         self.scenario = scenario
         contact = scenario.simulation.contact
         builder = DiagramBuilder()
-        self.scene_graph = None if contact else builder.AddNamedSystem("scene_graph", SceneGraph())
-        self.robot = load_robot(scenario, self.scene_graph)
+        # The planner's own geometry world: its model of the robot, level, among the obstacles.
+        self.planner_scene_graph = (builder.AddNamedSystem("planner_scene_graph" if contact else "scene_graph",
+                                                           SceneGraph())
+                                    if scenario.obstacles or not contact else None)
+        self.scene_graph = None if contact else self.planner_scene_graph
+        self.robot = load_robot(scenario, self.planner_scene_graph)
         self.plant = self.robot.plant
         robot = self.robot
         check_against_model(scenario, robot)
@@ -113,6 +117,11 @@ class StcDiagram(Diagram):
                 builder, robot, self.scene_graph, q0, scenario.controller.period, command)
         builder.Connect(ports.configuration, planner.get_configuration_input_port())
         builder.Connect(ports.velocity, planner.get_velocity_input_port())
+        if contact and self.planner_scene_graph is not None:
+            add_geometry_poses(builder, robot, self.planner_scene_graph, ports.configuration, ports.wheel_angles,
+                               prefix="planner_")
+        if scenario.obstacles:
+            builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.get_geometry_query_input_port())
 
         ports_by_signal = {
             "q": ports.configuration,

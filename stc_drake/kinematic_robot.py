@@ -56,6 +56,17 @@ class PlantPositions(LeafSystem):
             self._configuration_input.Eval(context), self._wheel_input.Eval(context)))
 
 
+def add_geometry_poses(builder, robot, scene_graph, configuration, wheel_angles, prefix=""):
+    """Places `robot`'s geometry in `scene_graph` (where its plant is registered) at the
+    `configuration` q and `wheel_angles` (output ports), the trunk level on the ground."""
+    positions = builder.AddNamedSystem(prefix + "plant_positions", PlantPositions(robot))
+    geometry = builder.AddNamedSystem(prefix + "geometry_poses", MultibodyPositionToGeometryPose(robot.plant))
+    builder.Connect(configuration, positions.get_input_port(0))
+    builder.Connect(wheel_angles, positions.get_input_port(1))
+    builder.Connect(positions.get_output_port(0), geometry.get_input_port())
+    builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(robot.plant.get_source_id()))
+
+
 def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
     """Adds the base and arm integrators that move `robot` (a RobotModel whose plant is
     registered with `scene_graph`) from q0 with the held `command` (an output port),
@@ -64,17 +75,12 @@ def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
     arm = builder.AddNamedSystem("arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
     split = builder.AddNamedSystem("split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))
     mux = builder.AddNamedSystem("configuration", Multiplexer([BASE_POSE_SIZE, robot.arm_joint_count]))
-    positions = builder.AddNamedSystem("plant_positions", PlantPositions(robot))
-    geometry = builder.AddNamedSystem("geometry_poses", MultibodyPositionToGeometryPose(robot.plant))
     builder.Connect(command, split.get_input_port(0))
     builder.Connect(split.get_output_port(0), base.get_wheel_velocities_input_port())
     builder.Connect(split.get_output_port(1), arm.get_velocity_input_port())
     builder.Connect(base.get_pose_output_port(), mux.get_input_port(0))
     builder.Connect(arm.get_position_output_port(), mux.get_input_port(1))
-    builder.Connect(mux.get_output_port(0), positions.get_input_port(0))
-    builder.Connect(base.get_wheel_angles_output_port(), positions.get_input_port(1))
-    builder.Connect(positions.get_output_port(0), geometry.get_input_port())
-    builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(robot.plant.get_source_id()))
+    add_geometry_poses(builder, robot, scene_graph, mux.get_output_port(0), base.get_wheel_angles_output_port())
     ports = RobotPorts(configuration=mux.get_output_port(0), velocity=command,
                        wheel_angles=base.get_wheel_angles_output_port(), signals={})
     return ports, base, arm

@@ -6,11 +6,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 from xml.etree import ElementTree
 
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import CollisionFilterDeclaration, ProximityProperties, SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from stc_drake.obstacles import add_obstacles, check_obstacles
 from stc_drake.payload import add_payload
 from stc_drake.robot_model import RobotModel
 from stc_drake.validation import ScenarioError
@@ -85,17 +86,22 @@ def check_urdf_limits(path: str | Path) -> None:
                              f"above upper = {upper:.6g}")
 
 
-def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario") -> ModelInstanceIndex:
-    """Adds the scenario's robot model and its payload to an unfinalized plant; returns the
-    robot's ModelInstanceIndex. Raises ScenarioError naming the field at fault."""
+def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
+                       obstacle_properties: ProximityProperties | None = None) -> ModelInstanceIndex:
+    """Adds the scenario's robot model and its payload to an unfinalized plant, and its
+    obstacles (with `obstacle_properties`) if the plant has a SceneGraph; returns the robot's
+    ModelInstanceIndex. Raises ScenarioError naming the field at fault."""
     try:
         instance = add_robot(plant, scenario.model_url)
     except ValueError as error:
         raise ScenarioError(f"model_url: {error}") from None
     try:
         add_payload(plant, instance, scenario.robot.end_effector_frame, scenario.payload)
+        check_obstacles(scenario.obstacles)
     except ValueError as error:
         raise ScenarioError(str(error)) from None
+    if plant.geometry_source_is_registered():
+        add_obstacles(plant, scenario.obstacles, obstacle_properties)
     return instance
 
 
@@ -109,8 +115,12 @@ def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> R
     plant.set_name("plant")
     if scene_graph is not None:
         plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_scenario_robot(plant, scenario)
+    instance = add_scenario_robot(plant, scenario)
     plant.Finalize()
+    if scene_graph is not None:  # the robot's shapes are kept apart by its joints, not by the planner
+        robot_geometries = plant.CollectRegisteredGeometries(
+            [plant.get_body(body) for body in plant.GetBodyIndices(instance)])
+        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(robot_geometries))
     try:
         return RobotModel(plant, scenario.robot)
     except ValueError as error:

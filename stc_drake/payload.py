@@ -8,13 +8,13 @@ simulation) carries it without further ado.
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import Rgba, Sphere
+from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, RotationalInertia, SpatialInertia
 
 PAYLOAD_BODY = "payload"
-PAYLOAD_COLOUR = Rgba(0.85, 0.55, 0.1, 1.0)
+PAYLOAD_COLOUR = np.array([0.85, 0.55, 0.1, 1.0])  # RGBA
 PAYLOAD_DENSITY = 1000.0  # kg/m³, for the size of the sphere drawn at its centre of mass
 
 

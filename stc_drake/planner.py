@@ -30,7 +30,9 @@ class StcPlanner(Diagram):
     path, also `end_effector_desired_position` (m) and
     `end_effector_desired_velocity` (m/s), world frame; optionally
     `end_effector_external_force` (world frame, 3 or `external_force_size`
-    components; see StcQpController), to both the controller and the monitor.
+    components; see StcQpController), to both the controller and the monitor;
+    optionally `geometry_query`, a SceneGraph's QueryObject with the robot
+    among obstacles, for the controller's velocity dampers.
     Outputs: the controller's `velocity_command` (rad/s), `acceleration`
     (rad/s²), `predicted_stability_twists` (N·m), `status`,
     `periods_by_status`; the monitor's `support_wrench`, `stability_twists`,
@@ -49,6 +51,7 @@ class StcPlanner(Diagram):
         - end_effector_desired_position (optional)
         - end_effector_desired_velocity (optional)
         - end_effector_external_force (optional)
+        - geometry_query (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -88,6 +91,7 @@ class StcPlanner(Diagram):
         builder.ExportInput(monitor.get_velocity_input_port(), "velocity")
         builder.ExportInput(controller.get_end_effector_external_force_input_port(), "end_effector_external_force")
         builder.ConnectInput("end_effector_external_force", monitor.get_end_effector_external_force_input_port())
+        builder.ExportInput(controller.get_geometry_query_input_port(), "geometry_query")
         if path is None:
             builder.ExportInput(controller.get_end_effector_desired_position_input_port(),
                                 "end_effector_desired_position")
@@ -124,6 +128,9 @@ class StcPlanner(Diagram):
 
     def get_end_effector_external_force_input_port(self) -> InputPort:
         return self.GetInputPort("end_effector_external_force")
+
+    def get_geometry_query_input_port(self) -> InputPort:
+        return self.GetInputPort("geometry_query")
 
     # Outputs.
 

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from stc_drake.differential_drive import WHEEL_COUNT
+from stc_drake.obstacles import OBSTACLE_COLOUR, footprint
 
 FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels
@@ -16,8 +17,9 @@ SNAPSHOT_COUNT = 6
 TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.115, 0.10]])  # m
 
 
-def run_figure(result, robot, title=""):
-    """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path."""
+def run_figure(result, robot, title="", obstacles=()):
+    """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path; the top
+    view (e) draws the ground shadows of `obstacles` (ObstacleConfig)."""
     figure, axes = _panels(result.contact)
     (wheels, arm), (twists, zmp), (snapshots, zmp_path) = axes[:3]
     runs = [(result, "", "-")]
@@ -25,12 +27,21 @@ def run_figure(result, robot, title=""):
     _arm_panel(arm, robot, runs)
     _twist_panel(twists, runs)
     _zmp_time_panel(zmp, runs)
-    _snapshot_panel(snapshots, result, robot)
+    _snapshot_panel(snapshots, result, robot, obstacles)
     _zmp_path_panel(zmp_path, robot, runs)
     if result.contact:
         _contact_panels(axes[3], robot, runs)
     if title:
         figure.suptitle(title)
+    return figure
+
+
+def top_view_figure(result, robot, title="", obstacles=()):
+    """The top view (e) of one run on its own: base, support polygon, arm and `obstacles`."""
+    figure, ax = plt.subplots(figsize=(9.0, 5.5), dpi=DPI, layout="constrained")
+    _snapshot_panel(ax, result, robot, obstacles)
+    if title:
+        ax.set_title(title)
     return figure
 
 
@@ -168,7 +179,15 @@ def _trunk_to_world(robot, q, points_xy):
     return points_xy @ X_WT.rotation().matrix()[:2, :2].T + X_WT.translation()[:2]
 
 
-def _snapshot_panel(ax, result, robot):
+def trunk_footprint_in_world(robot, q):
+    """(k, 2) outline of the trunk's footprint (m, world x y) at configuration q."""
+    return _trunk_to_world(robot, q, TRUNK_FOOTPRINT)
+
+
+def _snapshot_panel(ax, result, robot, obstacles=()):
+    for i, obstacle in enumerate(obstacles):
+        ax.fill(*footprint(obstacle).T, color=OBSTACLE_COLOUR[:3], alpha=0.6,
+                label="obstacle" if i == 0 else None)
     plant = robot.plant
     context = plant.CreateDefaultContext()
     frames = [joint.child_body().body_frame() for joint in robot.arm_joints] + [robot.end_effector_frame]

@@ -31,6 +31,8 @@ def run_metrics(result, robot):
             ("tipped", "", "yes" if summary["tipped"] else "no"),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
         ]
+    if "min_clearance" in summary:
+        rows.append(("least obstacle clearance", "mm", 1e3 * summary["min_clearance"]))
     return rows
 
 

@@ -19,6 +19,7 @@ from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 from stc_drake.contact import SimulationConfig
 from stc_drake.model_files import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
+from stc_drake.obstacles import ObstacleConfig
 from stc_drake.path import PathConfig
 from stc_drake.payload import PayloadConfig
 from stc_drake.robot_model import RobotDescription
@@ -37,6 +38,7 @@ class Scenario:
     simulation: kinematic (the default) or on contact physics; see SimulationConfig.
     payload: a load welded to the end-effector frame (PayloadConfig; mass 0 is none).
     external_force: a constant force on the end effector at its origin, world frame (N).
+    obstacles: anchored shapes the planner keeps clear of (ObstacleConfig).
     """
 
     model_url: str = REFERENCE_ROBOT_URL
@@ -51,6 +53,7 @@ class Scenario:
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     payload: PayloadConfig = field(default_factory=PayloadConfig)
     external_force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    obstacles: list[ObstacleConfig] = field(default_factory=list)
 
     @property
     def end_time(self) -> float:

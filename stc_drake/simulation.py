@@ -12,6 +12,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, EventStatus
 
+from stc_drake.clearance import least_clearance
 from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
 from stc_drake.diagram import StcDiagram, build_diagram
 from stc_drake.ports import spatial_force
@@ -47,6 +48,9 @@ class SimulationResult:
     contact forces in the trunk frame (m), tilt of the trunk from the vertical
     (rad), and tipped: the tilt passed 20°, or a support carries no load
     (below 1 N) at the end.
+
+    With obstacles (None without): clearance, the least signed distance from
+    the robot's shapes to any obstacle (m), at the level pose q.
     """
 
     t: np.ndarray
@@ -68,6 +72,7 @@ class SimulationResult:
     centre_of_pressure: np.ndarray | None = None
     tilt: np.ndarray | None = None
     tipped: bool | None = None
+    clearance: np.ndarray | None = None
     partial: bool = False  # the run was stopped (Ctrl-C) before its end
 
     @property
@@ -124,6 +129,7 @@ class SimulationResult:
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
                if status != ControllerStatus.OK},
             **(self._contact_summary() if self.contact else {}),
+            **({"min_clearance": float(np.min(self.clearance))} if self.clearance is not None else {}),
         }
 
     def _contact_summary(self):
@@ -247,5 +253,6 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     if "tilt" in fields:
         fields["tipped"] = bool(np.max(fields["tilt"]) > TIPPED_TILT
                                 or np.min(fields["normal_forces"][-1]) < LOADED_FORCE)
+    clearance = (least_clearance(robot, diagram.planner_scene_graph, q) if diagram.scenario.obstacles else None)
     return SimulationResult(t=t, ee=ee, static_margin=static_margin, periods_by_status=np.round(periods).astype(int),
-                            partial=partial, **fields)
+                            clearance=clearance, partial=partial, **fields)

@@ -8,9 +8,12 @@ Every control period Δt it solves, for the reduced velocity v = q̇_v,
                 ū_i + δ f_z ≤ 0 over this period                  (eq. 16, backed off by δ)
                 the brake after v keeps the ZMP δ inside, and its rest
                 configuration keeps the centre of mass s inside   (`viability`)
+                no robot shape closes in on an obstacle faster
+                than its velocity damper allows                    (`clearance`)
 
-with M_v = Kᵀ M K the inertia seen by q̇_v, the twists linearised in v through
-q̈_v ≈ (v − v_prev)/Δt, and the brake that certifies v the geometric one of
+with M_v = Kᵀ M K the inertia seen by q̇_v, an external force F on the end
+effector in the support wrench through J(q)ᵀF (eq. 1), the twists linearised
+in v through q̈_v ≈ (v − v_prev)/Δt, and the brake that certifies v the geometric one of
 `viability`: every rate decays with the time constant T_b (s), which also
 bounds |v| by α q̈_max T_b and each arm joint's travel v·T_b by the distance to
 its position limit. The variance term is taken at the brake's rest
@@ -36,11 +39,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
+from pydrake.geometry import QueryObject
 from pydrake.math import RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
 from pydrake.systems.framework import Context
 
+from stc_drake.clearance import Clearance, ObstacleAvoidanceConfig
 from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.robot_model import RobotModel
 from stc_drake.stability import normalised_variance_matrix
@@ -81,6 +86,8 @@ class ControllerConfig:
     keeps at rest. braking_time: T_b (s) of the brake that certifies each
     command; 0 takes the longest any joint needs to stop from its velocity
     limit, so that the brake never limits a speed the joints allow.
+    obstacles: the velocity dampers that keep the robot clear of obstacles
+    (ObstacleAvoidanceConfig; they act when a geometry query is given).
     """
 
     period: float = 0.02
@@ -91,6 +98,7 @@ class ControllerConfig:
     zmp_margin: float = 0.002
     static_margin: float = 0.01
     braking_time: float = 0.0
+    obstacles: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
 
 
 OSQP_OPTIONS = {
@@ -104,9 +112,53 @@ CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
 REST_SLACK_PENALTY = 1e3  # (m/s)² per N·m: what giving way on the rest rows costs the relaxed program,
 REST_SLACK_CURVATURE = 1e3  # and per (N·m)²; far above any tracking gain, so σ > 0 only where needed
+CLEARANCE_SLACK_PENALTY = 1e3  # (m/s)² per m/s: what giving way on the obstacle rows costs,
+CLEARANCE_SLACK_CURVATURE = 1e3  # and per (m/s)²; far above any tracking gain, as for the rest rows
 TIPPING_EFFORT_WEIGHT = 1e-3  # N·m/(kg·m²): the kinetic energy's weight in the least-tipping stop
 ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
 PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
+
+
+def _pair_count(linearisation):
+    """How many obstacle rows a Linearisation carries."""
+    return 0 if linearisation.clearance is None else linearisation.clearance[0].shape[0]
+
+
+def _last_rows(rows, count):
+    """The slice of the last `count` rows of (G, h)."""
+    return slice(rows[0].shape[0] - count, rows[0].shape[0])
+
+
+@dataclass(frozen=True)
+class _ProgramSet:
+    """The four programs of one row count."""
+
+    main: "_Program"
+    relaxed: "_Program"
+    stop: "_Program"
+    tipping: "_Program | None"
+
+
+def _with_slack(hessian, gradient, lower, upper, rows, row_slice, penalty, curvature):
+    """The program (hessian, gradient, lower, upper, rows) with one more variable σ ≥ 0, by
+    which the rows `row_slice` may give way at the cost penalty·σ + curvature·σ²."""
+    G, h = rows
+    size = lower.size
+    column = np.zeros((G.shape[0], 1))
+    column[row_slice] = -1.0
+    grown = np.zeros((size + 1, size + 1))
+    grown[:size, :size] = hessian
+    grown[size, size] = 2.0 * curvature
+    return (grown, np.append(gradient, penalty), np.append(lower, 0.0), np.append(upper, np.inf),
+            (np.hstack([G, column]), h))
+
+
+def _stacked(rows, more):
+    """Rows (G, h) with the rows `more` below them; either may be None or empty."""
+    blocks = [block for block in (rows, more) if block is not None and block[0].shape[0]]
+    if not blocks:
+        return None
+    return np.vstack([G for G, _ in blocks]), np.concatenate([h for _, h in blocks])
 
 
 def _osqp_options(values):
@@ -222,6 +274,10 @@ class StcQp:
             raise ValueError(f"controller.braking_time must exceed the control period ({self._dt} s), "
                              f"got {self.braking_time} s")
         self.viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin)
+        try:
+            self.clearance = Clearance(robot, config.obstacles, self.braking_time)
+        except ValueError as error:
+            raise ValueError(str(error)) from None
         # The brake decelerates by |v|/T_b: within the limits while |v| ≤ α q̈_max T_b.
         self._brake_speed_lower = self._alpha * acc_upper * -self.braking_time
         self._brake_speed_upper = self._alpha * -acc_lower * self.braking_time
@@ -231,13 +287,14 @@ class StcQp:
 
     def solve(self, plant_context: Context, t: float, q: ArrayLike, previous_command: ArrayLike,
               desired_position: ArrayLike, desired_velocity: ArrayLike,
-              external_force: ArrayLike | None = None) -> StcQpResult:
+              external_force: ArrayLike | None = None, query_object: QueryObject | None = None) -> StcQpResult:
         """The StcQpResult of one control period at time t (s): configuration q (m, rad),
         the previous command (rad/s), the desired end-effector position (m) and velocity
         (m/s), world frame, and an optional `external_force` on the end effector, a spatial
         force [τ; f] in the world frame at its origin (N·m, N), taken as constant over the
-        period. `plant_context` is scratch (its state is overwritten)."""
-        lin = self.linearisation(plant_context, q, previous_command, external_force)
+        period; `query_object`, a SceneGraph query placing the robot's geometry at q among the
+        obstacles, for the velocity dampers. `plant_context` is scratch (its state is overwritten)."""
+        lin = self.linearisation(plant_context, q, previous_command, external_force, query_object)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         command, status = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity))
         A_T, B_T = self.command_twists(lin)
@@ -255,13 +312,11 @@ class StcQp:
     # The programs: built once, their numbers changed every period.
 
     def _build_programs(self, nv, ne):
-        rows = STABILITY_ROW_BLOCKS * ne if self.config.enforce_stc else 0
-        self._main = _Program(nv, rows, with_task=True)
-        # The relaxed program's last variable lets the rest rows give way, at a cost.
-        self._relaxed = _Program(nv, rows, with_task=False, extra=1 if rows else 0)
-        self._stop = _Program(nv, ne if self.config.enforce_stc else 0, with_task=False)
-        self._tipping = _Program(nv, ne, with_task=False, extra=1) if self.config.enforce_stc else None
-        self.program = self._main.program
+        # Two sets, each built when first needed: without obstacle rows (no geometry query)
+        # and with `clearance.size` of them, so that a robot without obstacles pays nothing.
+        self._program_sets = {}
+        self._rest_rows = slice((STABILITY_ROW_BLOCKS - 1) * ne, STABILITY_ROW_BLOCKS * ne)
+        self._programs(0)
         self._solver = OsqpSolver()
         self._fallback_solver = ClarabelSolver()
         self._options = _osqp_options(OSQP_OPTIONS)
@@ -270,10 +325,28 @@ class StcQp:
         self._unpolished_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
         self._tipping_gradient = np.concatenate([np.zeros(nv), [1.0]])
 
+    def _programs(self, pairs):
+        """The programs for `pairs` obstacle rows, built on first use; `program` is their main one."""
+        if pairs not in self._program_sets:
+            nv, ne = self.robot.reduced_velocity_count, self.robot.polygon.vertex_count
+            stc = self.config.enforce_stc
+            rows = (STABILITY_ROW_BLOCKS * ne if stc else 0) + pairs
+            slack = 1 if pairs else 0  # the obstacle rows' own, in the programs that may relax them
+            self._program_sets[pairs] = _ProgramSet(
+                main=_Program(nv, rows, with_task=True),
+                # The relaxed program's extra variables let the rest rows (and obstacle rows) give way.
+                relaxed=_Program(nv, rows, with_task=False, extra=(1 if stc else 0) + slack),
+                stop=_Program(nv, (ne if stc else 0) + pairs, with_task=False, extra=slack),
+                tipping=_Program(nv, ne + pairs, with_task=False, extra=1 + slack) if stc else None)
+        programs = self._program_sets[pairs]
+        self.program = programs.main.program
+        return programs
+
     def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
-                      external_force: ArrayLike | None = None) -> Linearisation:
+                      external_force: ArrayLike | None = None, query_object: QueryObject | None = None) -> Linearisation:
         """The robot at configuration q after the previous command, as a Linearisation; with
-        an `external_force` [τ; f] (world frame, at the end effector) in J(q)ᵀF of eq. 1."""
+        an `external_force` [τ; f] (world frame, at the end effector) in J(q)ᵀF of eq. 1, and
+        the obstacle rows of `query_object` (none without one)."""
         robot, plant, dt = self.robot, self.robot.plant, self._dt
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
         # previous command; their change with q̇_v is `products_rate` below.
@@ -295,6 +368,7 @@ class StcQp:
         if external_force is not None and np.any(external_force):
             share, share_rate = robot.external_support_terms(plant_context, q, end_effector_jacobian, external_force)
             weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
+        clearance = None if query_object is None else self.clearance.rows(plant_context, K, query_object)
         return Linearisation(
             products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
             mass_matrix=K.T @ terms[0],
@@ -306,6 +380,7 @@ class StcQp:
             static_rate=static_rate,
             previous=np.array(previous_command, dtype=float),
             period=dt,
+            clearance=None if clearance is None else (clearance.matrix, clearance.bound),
         )
 
     def _products_rate(self, plant_context, q, K, previous_command):
@@ -371,15 +446,16 @@ class StcQp:
         """
         lin, previous = linearisation, linearisation.previous
         stc = self.config.enforce_stc
-        rows = stability_rows(lin, self.robot.polygon, self.viability) if stc else None
+        rows = _stacked(stability_rows(lin, self.robot.polygon, self.viability) if stc else None, lin.clearance)
+        programs = self._programs(_pair_count(lin))
         rest, rest_offset = rest_twists(lin, self.robot.polygon, self.braking_time)
         weighted = weight * (rest.T @ self._variance)
         hessian = 2.0 * (lin.mass_matrix + weighted @ rest)
         gradient = 2.0 * (weighted @ rest_offset)
         lower, upper = self.joint_box(q, previous)
         if np.all(lower <= upper):  # else the limits alone leave no command
-            constraints = self._main.set(hessian, gradient, lower, upper, rows, (lin.task_jacobian, task_velocity))
-            command = self._solve(self._main, constraints, previous, self._options)
+            constraints = programs.main.set(hessian, gradient, lower, upper, rows, (lin.task_jacobian, task_velocity))
+            command = self._solve(programs.main, constraints, previous, self._options)
             if command is not None:
                 return command, ControllerStatus.OK
             command = self._solve_relaxed(lin, task_velocity, hessian, gradient, lower, upper, rows)
@@ -390,28 +466,26 @@ class StcQp:
     def _solve_relaxed(self, lin, task_velocity, hessian, gradient, lower, upper, rows):
         """The command closest to the task within the hard constraints, or None.
 
-        With the stability conditions on, the rest rows may give way by a slack
-        σ ≥ 0 at a steep cost: when the arm has moved faster than the
-        linearisation of its rest configuration can follow, the centre of mass's
-        rest margin gives way as little as it can, while the ZMP's do not.
+        Two kinds of rows may give way, each by a slack σ ≥ 0 at a steep cost,
+        so that σ > 0 only where no command meets them: with the stability
+        conditions on, the rest rows (when the arm has moved faster than the
+        linearisation of its rest configuration can follow, the centre of
+        mass's rest margin gives way as little as it can, while the ZMP's do
+        not); and the obstacle rows (where the closest features of two shapes
+        switch, or the base turns, faster than their linearisation follows).
         """
         J = lin.task_jacobian
-        tracking_hessian = 2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian
-        tracking_gradient = -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient
-        if rows is None:
-            constraints = self._relaxed.set(tracking_hessian, tracking_gradient, lower, upper)
-            return self._solve(self._relaxed, constraints, lin.previous, self._unpolished_options)
-        nv, (G, h) = lower.size, rows
-        slack_column = np.zeros((G.shape[0], 1))
-        slack_column[-self.robot.polygon.vertex_count:] = -1.0
-        full_hessian = np.zeros((nv + 1, nv + 1))
-        full_hessian[:nv, :nv] = tracking_hessian
-        full_hessian[nv, nv] = 2.0 * REST_SLACK_CURVATURE
-        constraints = self._relaxed.set(
-            full_hessian, np.append(tracking_gradient, REST_SLACK_PENALTY),
-            np.append(lower, 0.0), np.append(upper, np.inf), (np.hstack([G, slack_column]), h))
-        solution = self._solve(self._relaxed, constraints, np.append(lin.previous, 0.0), self._unpolished_options)
-        return None if solution is None else solution[:nv]
+        problem = (2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian,
+                   -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient, lower, upper, rows)
+        if self.config.enforce_stc:
+            problem = _with_slack(*problem, self._rest_rows, REST_SLACK_PENALTY, REST_SLACK_CURVATURE)
+        pairs = _pair_count(lin)
+        if pairs:
+            problem = _with_slack(*problem, _last_rows(rows, pairs), CLEARANCE_SLACK_PENALTY, CLEARANCE_SLACK_CURVATURE)
+        relaxed = self._programs(pairs).relaxed
+        guess = np.concatenate([lin.previous, np.zeros(problem[2].size - lower.size)])
+        solution = self._solve(relaxed, relaxed.set(*problem), guess, self._unpolished_options)
+        return None if solution is None else solution[:lower.size]
 
     def stop(self, linearisation: Linearisation) -> tuple[np.ndarray, ControllerStatus]:
         """The command (rad/s) and status of a stop from the previous command.
@@ -419,9 +493,11 @@ class StcQp:
         SAFE_STOP: the smallest kinetic energy within the braking box with the
         ZMP δ inside over the period. LEAST_TIPPING_STOP when no braking
         command keeps that: the one with the smallest largest twist (or, should
-        even the braking box be empty, each joint braked on its own).
+        even the braking box be empty, each joint braked on its own). Both keep
+        the obstacle rows, which give way as in `_solve_relaxed` where they must.
         """
         lin, previous = linearisation, linearisation.previous
+        nv = previous.size
         lower, upper = self.braking_box(previous)
         if not np.all(lower <= upper):
             return self._decelerate(previous), ControllerStatus.LEAST_TIPPING_STOP
@@ -430,21 +506,32 @@ class StcQp:
             margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
             matrix, offset = lin.command_wrench()
             now = (margin_rows @ matrix, -margin_rows @ offset)
-        constraints = self._stop.set(2.0 * lin.mass_matrix, np.zeros(previous.size), lower, upper, now)
-        command = self._solve(self._stop, constraints, previous, self._unpolished_options)
+        pairs = _pair_count(lin)
+        programs = self._programs(pairs)
+        problem = (2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, _stacked(now, lin.clearance))
+        command = self._solve_stop(programs.stop, problem, previous, pairs)
         if command is not None:
             return command, ControllerStatus.SAFE_STOP
-        if self._tipping is None:
+        if programs.tipping is None:
             return self._decelerate(previous), ControllerStatus.SAFE_STOP
-        nv = previous.size
         hessian = np.zeros((nv + 1, nv + 1))
         hessian[:nv, :nv] = 2.0 * TIPPING_EFFORT_WEIGHT * lin.mass_matrix
-        tipping_rows = (np.hstack([now[0], -np.ones((now[0].shape[0], 1))]), now[1])
-        constraints = self._tipping.set(hessian, self._tipping_gradient, np.append(lower, -np.inf),
-                                        np.append(upper, np.inf), tipping_rows)
-        solution = self._solve(self._tipping, constraints, np.append(previous, 0.0), self._unpolished_options)
-        command = solution[:nv] if solution is not None else self._decelerate(previous)
-        return command, ControllerStatus.LEAST_TIPPING_STOP
+        tipping_rows = _stacked((np.hstack([now[0], -np.ones((now[0].shape[0], 1))]), now[1]),
+                                None if lin.clearance is None else
+                                (np.hstack([lin.clearance[0], np.zeros((pairs, 1))]), lin.clearance[1]))
+        problem = (hessian, self._tipping_gradient, np.append(lower, -np.inf), np.append(upper, np.inf), tipping_rows)
+        command = self._solve_stop(programs.tipping, problem, np.append(previous, 0.0), pairs)
+        return (command if command is not None else self._decelerate(previous)), ControllerStatus.LEAST_TIPPING_STOP
+
+    def _solve_stop(self, qp, problem, guess, pairs):
+        """The command part of a stop program's solution, its `pairs` obstacle rows given a slack; or None."""
+        nv = self.robot.reduced_velocity_count
+        if pairs:
+            problem = _with_slack(*problem, _last_rows(problem[4], pairs), CLEARANCE_SLACK_PENALTY,
+                                  CLEARANCE_SLACK_CURVATURE)
+        guess = np.concatenate([guess, np.zeros(problem[2].size - guess.size)])
+        solution = self._solve(qp, qp.set(*problem), guess, self._unpolished_options)
+        return None if solution is None else solution[:nv]
 
     def _solve(self, qp, constraints, initial_guess, options):
         """The solution of `qp` if a solver finds one that meets its `constraints`, else None.

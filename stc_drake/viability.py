@@ -48,7 +48,8 @@ class Linearisation:
     turns with respect to the trunk, since the base's pose does not move the
     centre of mass in the trunk frame). An external force on the end effector
     is part of bias, static and static_rate. previous: the previous
-    command (rad/s). period: Δt (s).
+    command (rad/s). period: Δt (s). clearance: (matrix, bound) of the
+    obstacle rows matrix v ≤ bound (`clearance`), or None.
     """
 
     mass_matrix: np.ndarray
@@ -61,6 +62,7 @@ class Linearisation:
     static_rate: np.ndarray
     previous: np.ndarray
     period: float
+    clearance: tuple = None
 
     def command_wrench(self):
         """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt."""

@@ -70,3 +70,53 @@ def pytest_addoption(parser):
     parser.addoption("--soak-scenarios", type=int, default=SOAK_SCENARIOS,
                      help=f"how many random scenarios the soak test runs (default {SOAK_SCENARIOS}, "
                           "about two minutes)")
+
+
+def _robot_in_scene(scenario):
+    """(RobotModel, diagram, plant, scene_graph): the scenario's robot and obstacles in a
+    plant and SceneGraph of their own."""
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    from stc_drake.model_files import add_scenario_robot
+    from stc_drake.robot_model import RobotModel
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    add_scenario_robot(plant, scenario)
+    plant.Finalize()
+    return RobotModel(plant, scenario.robot), builder.Build(), plant, scene_graph
+
+
+@pytest.fixture(scope="session")
+def robot_in_scene():
+    return _robot_in_scene
+
+
+@pytest.fixture(scope="session")
+def obstacle_clearance():
+    """The least signed distance (m) between any robot shape and any obstacle at each of the
+    configurations q (rows), from a plant and SceneGraph of its own, every pair queried on its own."""
+    from pydrake.geometry import Role
+
+    from stc_drake.obstacles import OBSTACLE_PREFIX
+
+    def clearance(scenario, configurations):
+        model, diagram, plant, scene_graph = _robot_in_scene(scenario)
+        context = diagram.CreateDefaultContext()
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        query_port = scene_graph.get_query_output_port()
+        scene_context = scene_graph.GetMyContextFromRoot(context)
+        inspector = scene_graph.model_inspector()
+        shapes = inspector.GetAllGeometryIds(Role.kProximity)
+        obstacles = [g for g in shapes if inspector.GetName(g).startswith(OBSTACLE_PREFIX)]
+        robot_shapes = [g for g in shapes if g not in obstacles]
+        assert obstacles and robot_shapes
+        least = []
+        for q in configurations:
+            plant.SetPositions(plant_context, model.plant_positions(q))
+            query = query_port.Eval(scene_context)
+            least.append(min(query.ComputeSignedDistancePairClosestPoints(a, b).distance
+                             for a in robot_shapes for b in obstacles))
+        return np.array(least)
+    return clearance

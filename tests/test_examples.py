@@ -28,3 +28,10 @@ def test_paper_simulations_script(tmp_path, capsys):
     assert results["paper_sim1"].u.max() < 0 < results["paper_sim1_no_stc"].u.max()
     header = capsys.readouterr().out.splitlines()[0]
     assert all(name in header for name in results)
+
+
+def test_obstacle_example_draws_both_runs_and_only_the_dampers_keep_clear(tmp_path, capsys):
+    steered, unaware = load_example("steer_around_an_obstacle").main(tmp_path / "top.png")
+    assert (tmp_path / "top.png").stat().st_size > 10_000
+    assert steered.summary()["min_clearance"] > 0.029 and unaware.summary()["min_clearance"] < 0
+    assert "least clearance" in capsys.readouterr().out

@@ -2,9 +2,12 @@
 
 Random stable starts, random and often infeasible paths, control periods from
 1 to 50 ms, support polygons of 3 to 32 vertices (regular and random convex)
-and λ0 of 0, the default and ten times it. In every sample of every run the
-ZMP stays inside, no limit is exceeded, nothing is non-finite, and the run ends
-statically stable. `pytest tests/test_soak.py --soak-scenarios 1000 -s` runs a
+and λ0 of 0, the default and ten times it; a third of the robots carry a
+payload of up to 2 kg, and a third of the runs have up to three random
+obstacles around the start. In every sample of every run the ZMP stays
+inside, no limit is exceeded, nothing is non-finite, no shape comes nearer an
+obstacle than the safety distance (less 1 mm), and the run ends statically
+stable. `pytest tests/test_soak.py --soak-scenarios 1000 -s` runs a
 larger soak and prints its counts.
 """
 
@@ -12,9 +15,13 @@ import time
 
 import numpy as np
 
+from stc_drake.clearance import least_clearance
+from stc_drake.diagram import build_diagram
 from stc_drake.model_files import load_robot
 from stc_drake.monitor import ZmpMonitor
+from stc_drake.obstacles import SHAPES, ObstacleConfig
 from stc_drake.path import PathConfig
+from stc_drake.payload import PayloadConfig
 from stc_drake.robot_model import RobotDescription
 from stc_drake.scenario import Scenario
 from stc_drake.simulation import simulate
@@ -40,12 +47,50 @@ def random_polygon(rng):
             for a in angles]
 
 
+def random_payload(rng):
+    """No payload, or one of up to 2 kg up to 5 cm off the end effector."""
+    if rng.random() < 2 / 3:
+        return PayloadConfig()
+    mass = rng.uniform(0.2, 2.0)
+    a, b, c = rng.uniform(0.02, 0.15, size=3)  # a solid box's edges (m)
+    moments = mass / 12 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+    return PayloadConfig(mass=mass, centre_of_mass=rng.uniform(-0.05, 0.05, size=3).tolist(), inertia=moments.tolist())
+
+
+def random_obstacles(rng):
+    """No obstacles, or one to three boxes, spheres and cylinders 0.3–1.2 m from the start."""
+    if rng.random() < 2 / 3:
+        return []
+    obstacles = []
+    for i in range(int(rng.integers(1, 4))):
+        shape = str(rng.choice(list(SHAPES)))
+        size = {"box": rng.uniform(0.05, 0.4, size=3), "sphere": rng.uniform(0.03, 0.2, size=1),
+                "cylinder": [rng.uniform(0.03, 0.2), rng.uniform(0.1, 0.8)]}[shape]
+        bearing, distance = rng.uniform(0, 2 * np.pi), rng.uniform(0.3, 1.2)
+        obstacles.append(ObstacleConfig(
+            name=f"o{i}", shape=shape, size=[float(s) for s in size],
+            position=[distance * np.cos(bearing), distance * np.sin(bearing), rng.uniform(0.0, 0.8)],
+            rpy_deg=rng.uniform(-180, 180, size=3).tolist()))
+    return obstacles
+
+
+def starts_clear(scenario):
+    """Whether the robot starts farther than the safety distance (and 1 cm) from every obstacle."""
+    if not scenario.obstacles:
+        return True
+    diagram = build_diagram(scenario)
+    start = least_clearance(diagram.robot, diagram.planner_scene_graph, [scenario.initial_configuration()])
+    return start[0] > scenario.controller.obstacles.safety_distance + 0.01
+
+
 def random_scenarios(count):
     rng = np.random.default_rng(SEED)
+    extras = np.random.default_rng(SEED + 1)  # payloads and obstacles: a stream of their own
     scenarios = []
     while len(scenarios) < count:
         polygon = random_polygon(rng)
-        robot = load_robot(Scenario(robot=RobotDescription(support_polygon=polygon)))
+        payload = random_payload(extras)
+        robot = load_robot(Scenario(robot=RobotDescription(support_polygon=polygon), payload=payload))
         monitor = ZmpMonitor(robot)
         plant_context = robot.plant.CreateDefaultContext()
         lower, upper = np.degrees(robot.arm_position_limits())
@@ -58,15 +103,17 @@ def random_scenarios(count):
         period = float(rng.choice(PERIODS))
         direction = rng.uniform(0, 2 * np.pi)
         distance = rng.uniform(0, 2.0)
-        scenarios.append(Scenario(
-            robot=RobotDescription(support_polygon=polygon),
+        scenario = Scenario(
+            robot=RobotDescription(support_polygon=polygon), payload=payload, obstacles=random_obstacles(extras),
             initial_heading_deg=heading, initial_arm_deg=arm.tolist(),
             path=PathConfig(duration=rng.uniform(1, 6),
                             displacement=[distance * np.cos(direction), distance * np.sin(direction),
                                           rng.uniform(-0.3, 0.3)],
                             lift=rng.uniform(0, 0.5)),
             controller=ControllerConfig(period=period, stability_weight=float(rng.choice(WEIGHTS))),
-            log_period=period))
+            log_period=period)
+        if starts_clear(scenario):
+            scenarios.append(scenario)
     return scenarios
 
 
@@ -91,6 +138,10 @@ def check_run(scenario, result, robot, where):
     assert np.all(arm <= position_upper + CONSTRAINT_TOLERANCE * period), where
     assert np.min(result.margin) >= 0.0, f"the ZMP left the polygon ({np.min(result.margin):.4g} m) in {where}"
     assert result.static_margin[-1] > 0.0, f"ends statically unstable in {where}"
+    if scenario.obstacles:  # the result's clearance is checked against every pair on its own in test_obstacles
+        least = np.min(result.clearance)
+        assert least >= scenario.controller.obstacles.safety_distance - 1e-3, \
+            f"came {1e3 * least:.1f} mm near an obstacle in {where}"
     return result.periods_by_status
 
 
@@ -99,14 +150,21 @@ def test_soak(request):
     start = time.perf_counter()
     statuses = np.zeros(len(ControllerStatus), dtype=int)
     least_margin = np.inf
+    payloads = obstacle_runs = 0
     for i, scenario in enumerate(random_scenarios(count)):
         result = simulate(scenario)
         robot = load_robot(scenario)
         where = (f"soak scenario {i} (period {scenario.controller.period} s, "
-                 f"{len(scenario.robot.support_polygon)} vertices, λ0 {scenario.controller.stability_weight})")
+                 f"{len(scenario.robot.support_polygon)} vertices, λ0 {scenario.controller.stability_weight}, "
+                 f"payload {scenario.payload.mass:.2f} kg, {len(scenario.obstacles)} obstacles)")
         statuses += check_run(scenario, result, robot, where)
+        payloads += scenario.payload.present
+        obstacle_runs += bool(scenario.obstacles)
         least_margin = min(least_margin, float(np.min(result.margin)))
     print(f"\n{count} scenarios in {time.perf_counter() - start:.0f} s, none tipped (least margin "
-          f"{1e3 * least_margin:.2f} mm); periods: " + ", ".join(
+          f"{1e3 * least_margin:.2f} mm; {payloads} with a payload, {obstacle_runs} among obstacles); periods: "
+          + ", ".join(
               f"{n} {status.name.lower()}" for n, status in zip(statuses, ControllerStatus)))
     assert statuses[ControllerStatus.TASK_RELAXED] > 0  # the soak does reach requests beyond the limits
+    if count >= 10:
+        assert payloads > 0 and obstacle_runs > 0

@@ -1,0 +1,158 @@
+"""Velocity dampers that keep the robot's geometry away from obstacles.
+
+For a robot geometry and an obstacle at signed distance d < d_i (the influence
+distance), the rate at which the command v = q̇_v brings their closest points
+together is bounded,
+
+    −ḋ = −n̂ᵀ J_p(q) K(q) v ≤ ξ (d − d_s)/(d_i − d_s),
+
+with n̂ the world unit normal from the obstacle to the robot, J_p the
+translational Jacobian of the robot's closest point and d_s the safety
+distance. The geometric brake that certifies every command (`viability`)
+moves the robot by v·T_b in all, so with ξ ≤ (d_i − d_s)/T_b the brake after
+an admitted command stops short of d_s too: the default ξ is that bound.
+
+An obstacle is any anchored geometry (one on the world frame) with a
+proximity role, except half-spaces, which are taken for the ground. The
+rows have a fixed count, `max_pairs`: the nearest pairs fill them, and the rest
+are 0·v ≤ 1, so the programs keep their shape.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import HalfSpace, QueryObject
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+
+
+@dataclass
+class ObstacleAvoidanceConfig:
+    """influence_distance d_i (m): pairs nearer than this are constrained.
+    safety_distance d_s (m): the least distance kept. gain ξ (m/s): the approach
+    speed allowed at d_i; 0 takes (d_i − d_s)/T_b, the most the brake honours.
+    max_pairs: how many of the nearest robot–obstacle pairs are constrained."""
+
+    influence_distance: float = 0.6
+    safety_distance: float = 0.03
+    gain: float = 0.0
+    max_pairs: int = 16
+
+
+@dataclass(frozen=True)
+class ClearanceRows:
+    """(matrix, bound) of `max_pairs` rows matrix v ≤ bound, and the pairs' signed distances
+    (m; +inf for an unused row) and names (robot geometry, obstacle)."""
+
+    matrix: np.ndarray
+    bound: np.ndarray
+    distances: np.ndarray
+    pairs: tuple
+
+
+def check_obstacle_avoidance_config(config: ObstacleAvoidanceConfig, braking_time: float) -> float:
+    """The damper gain ξ (m/s) of `config`; raises ValueError naming a bad field."""
+    d_i, d_s = config.influence_distance, config.safety_distance
+    if not (np.isfinite(d_s) and d_s >= 0):
+        raise ValueError(f"controller.obstacles.safety_distance must be finite and ≥ 0 (m), got {d_s}")
+    if not (np.isfinite(d_i) and d_i > d_s):
+        raise ValueError(f"controller.obstacles.influence_distance must be finite and above the safety "
+                         f"distance ({d_s} m), got {d_i}")
+    if not (isinstance(config.max_pairs, int) and config.max_pairs >= 0):
+        raise ValueError(f"controller.obstacles.max_pairs must be a whole number ≥ 0, got {config.max_pairs}")
+    largest = (d_i - d_s) / braking_time
+    if not (np.isfinite(config.gain) and config.gain >= 0):
+        raise ValueError(f"controller.obstacles.gain must be finite and ≥ 0 (m/s; 0 takes (d_i − d_s)/T_b), "
+                         f"got {config.gain}")
+    if config.gain > largest * (1 + 1e-12):
+        raise ValueError(
+            f"controller.obstacles.gain {config.gain} m/s is above (d_i − d_s)/T_b = {largest:.6g} m/s: the brake "
+            "that backs every command could then not keep the safety distance; raise influence_distance instead")
+    return config.gain or largest
+
+
+class Clearance:
+    """The damper rows of one robot (a RobotModel) for a fixed number of pairs."""
+
+    def __init__(self, robot, config: ObstacleAvoidanceConfig, braking_time: float):
+        self.robot = robot
+        self.config = config
+        self.gain = check_obstacle_avoidance_config(config, braking_time)
+        self.size = config.max_pairs
+        self._unused = ClearanceRows(np.zeros((self.size, robot.reduced_velocity_count)), np.ones(self.size),
+                                     np.full(self.size, np.inf), ())
+
+    def rows(self, plant_context, K, query: QueryObject) -> ClearanceRows:
+        """The damper rows for the robot as `plant_context` holds it (at the configuration whose
+        velocity map is K), its geometry placed as in `query`."""
+        if self.size == 0:
+            return self._unused
+        found = self.nearest_pairs(query)
+        if not found:
+            return self._unused
+        plant, world = self.robot.plant, self.robot.plant.world_frame()
+        d_i, d_s = self.config.influence_distance, self.config.safety_distance
+        matrix = np.zeros((self.size, self.robot.reduced_velocity_count))
+        bound = np.ones(self.size)
+        distances = np.full(self.size, np.inf)
+        by_body = {}
+        for row, (distance, body, point, normal, names) in enumerate(found):
+            by_body.setdefault(body, []).append((row, point, normal))
+            distances[row] = distance
+            bound[row] = self.gain * (distance - d_s) / (d_i - d_s)
+        for body, entries in by_body.items():
+            points = np.column_stack([point for _, point, _ in entries])
+            J = plant.CalcJacobianTranslationalVelocity(
+                plant_context, JacobianWrtVariable.kV, body.body_frame(), points, world, world) @ K
+            for k, (row, _, normal) in enumerate(entries):
+                matrix[row] = -normal @ J[3 * k:3 * k + 3]
+        return ClearanceRows(matrix, bound, distances, tuple(names for *_, names in found))
+
+    def nearest_pairs(self, query: QueryObject):
+        """`robot_obstacle_pairs` within d_i, nearest first, at most max_pairs."""
+        found = robot_obstacle_pairs(query, self.robot.plant, self.config.influence_distance)
+        found.sort(key=lambda entry: entry[0])
+        return found[:self.size]
+
+
+def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float) -> list:
+    """[(d, robot body, closest point in its frame, unit normal from obstacle to robot, names)] of
+    the pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`."""
+    inspector = query.inspector()
+    world = inspector.world_frame_id()
+    found = []
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance):
+        frame_A, frame_B = inspector.GetFrameId(pair.id_A), inspector.GetFrameId(pair.id_B)
+        if (frame_A == world) == (frame_B == world):
+            continue  # two robot shapes, or two anchored ones
+        if frame_A == world:
+            obstacle, robot_geometry, frame, p_GC, normal = pair.id_A, pair.id_B, frame_B, pair.p_BCb, -pair.nhat_BA_W
+        else:
+            obstacle, robot_geometry, frame, p_GC, normal = pair.id_B, pair.id_A, frame_A, pair.p_ACa, pair.nhat_BA_W
+        if isinstance(inspector.GetShape(obstacle), HalfSpace):
+            continue  # the ground
+        body = plant.GetBodyFromFrameId(frame)
+        if body is None:
+            continue  # another system's geometry
+        point = inspector.GetPoseInFrame(robot_geometry) @ p_GC
+        found.append((pair.distance, body, point, normal,
+                      (inspector.GetName(robot_geometry), inspector.GetName(obstacle))))
+    return found
+
+
+def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
+    """The least signed distance (m) between the robot's shapes and any obstacle at each of the
+    `configurations` q (rows), the trunk level; `scene_graph` holds the robot's plant and the
+    obstacles. +inf where there is no obstacle."""
+    plant = robot.plant
+    poses = MultibodyPositionToGeometryPose(plant)
+    poses_context = poses.CreateDefaultContext()
+    scene_context = scene_graph.CreateDefaultContext()
+    pose_port = scene_graph.get_source_pose_port(plant.get_source_id())
+    least = np.full(len(configurations), np.inf)
+    for k, q in enumerate(configurations):
+        poses.get_input_port().FixValue(poses_context, robot.plant_positions(q))
+        pose_port.FixValue(scene_context, poses.get_output_port().Eval(poses_context))
+        query = scene_graph.get_query_output_port().Eval(scene_context)
+        least[k] = min((entry[0] for entry in robot_obstacle_pairs(query, plant, np.inf)), default=np.inf)
+    return least

@@ -1,0 +1,134 @@
+"""Obstacles: the velocity dampers keep every robot shape at least the safety distance away,
+measured from the logged configurations alone; their rows are the signed distance's rate."""
+
+import numpy as np
+import pytest
+
+from stc_drake import ScenarioError, build_diagram, load_scenario
+from stc_drake.clearance import Clearance, ObstacleAvoidanceConfig
+from stc_drake.obstacles import ObstacleConfig
+from stc_drake.scenario import Scenario
+from stc_drake.simulation import simulate
+from stc_drake.stc_qp import ControllerStatus
+
+SAFETY = ObstacleAvoidanceConfig().safety_distance
+SAMPLE_TOLERANCE = 1e-3  # m: what the issue allows between control periods
+TRACKING = 1e-3  # m
+
+
+@pytest.fixture(scope="module")
+def course_runs():
+    runs = {}
+
+    def run(name, *overrides):
+        if (name, overrides) not in runs:
+            scenario = load_scenario(f"obstacle_course:{name}", overrides=overrides)
+            runs[name, overrides] = scenario, simulate(scenario)
+        return runs[name, overrides]
+    return run
+
+
+def test_the_course_is_steered_around_at_the_safety_distance_while_the_hand_tracks(course_runs, obstacle_clearance):
+    scenario, result = course_runs("around")
+    clearance = obstacle_clearance(scenario, result.q)
+    assert np.min(clearance) >= SAFETY - SAMPLE_TOLERANCE
+    np.testing.assert_allclose(result.clearance, clearance, atol=1e-9)  # the summary's own measure
+    assert np.max(np.linalg.norm(result.ee - result.ee_desired, axis=1)) < TRACKING
+    assert np.all(result.status == ControllerStatus.OK)
+    assert np.min(result.margin) >= 0.0
+
+
+def test_without_the_dampers_the_same_course_runs_into_the_crate(course_runs, obstacle_clearance):
+    scenario, result = course_runs("around", "controller.obstacles.max_pairs=0")
+    assert np.min(obstacle_clearance(scenario, result.q)) < 0.0  # the check can fail
+
+
+def test_a_target_inside_the_crate_relaxes_the_task_and_nothing_enters_it(course_runs, obstacle_clearance):
+    scenario, result = course_runs("into")
+    assert np.min(obstacle_clearance(scenario, result.q)) >= SAFETY - SAMPLE_TOLERANCE
+    assert np.count_nonzero(result.status == ControllerStatus.TASK_RELAXED) > 0
+    assert np.linalg.norm(result.ee[-1] - result.ee_desired[-1]) > 0.05  # it stopped short
+    assert np.min(result.margin) >= 0.0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_damper_row_is_minus_the_rate_of_its_signed_distance(seed, robot_in_scene):
+    """Each row against central differences of its pair's signed distance along q̇ = K q̇_v.
+
+    Drake computes the pairs with a sphere, and box–box pairs, exactly; the robot's
+    cylinders against a box or a cylinder go through an iterative (GJK) solver whose
+    witness points are approximate, so those pairs are not held to this tolerance."""
+    rng = np.random.default_rng(seed)
+    obstacles = [ObstacleConfig(name="box", size=[0.2, 0.3, 0.5], position=[0.35, 0.1, 0.25], rpy_deg=[0, 0, 20]),
+                 ObstacleConfig(name="ball", shape="sphere", size=[0.08], position=[-0.1, 0.4, 0.4]),
+                 ObstacleConfig(name="post", shape="cylinder", size=[0.05, 0.8], position=[-0.35, -0.2, 0.4])]
+    robot, diagram, plant, scene_graph = robot_in_scene(Scenario(obstacles=obstacles))
+    clearance = Clearance(robot, ObstacleAvoidanceConfig(influence_distance=2.0, max_pairs=40), braking_time=4 / 3)
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    scene_context = scene_graph.GetMyContextFromRoot(context)
+    lower, upper = robot.arm_position_limits()
+    q = np.concatenate([rng.uniform(-0.05, 0.05, 2), [rng.uniform(-np.pi, np.pi)], rng.uniform(lower, upper) * 0.8])
+
+    def distances(q):
+        plant.SetPositions(plant_context, robot.plant_positions(q))
+        found = clearance.nearest_pairs(scene_graph.get_query_output_port().Eval(scene_context))
+        return {names: distance for distance, *_, names in found}
+
+    now = distances(q)
+    rows = clearance.rows(plant_context, robot.velocity_map(q), scene_graph.get_query_output_port().Eval(scene_context))
+    exact = [row for row, names in enumerate(rows.pairs)
+             if "ball" in names[1] or "link" not in names[0] and "post" not in names[1]]
+    assert len(exact) >= 6
+    step = 1e-6
+    for k in range(robot.reduced_velocity_count):
+        dq = robot.velocity_map(q)[robot.configuration_rows, k]
+        ahead, behind = distances(q + step * dq), distances(q - step * dq)
+        for row in exact:
+            names = rows.pairs[row]
+            rate = (ahead[names] - behind[names]) / (2 * step)
+            assert -rows.matrix[row, k] == pytest.approx(rate, abs=1e-6), (names, k)
+            assert rows.distances[row] == now[names]
+    # The bound is ξ (d − d_s)/(d_i − d_s), and unused rows constrain nothing.
+    d_i, d_s = 2.0, SAFETY
+    np.testing.assert_allclose(rows.bound[:len(rows.pairs)],
+                               clearance.gain * (rows.distances[:len(rows.pairs)] - d_s) / (d_i - d_s))
+    assert np.all(rows.matrix[len(rows.pairs):] == 0) and np.all(rows.bound[len(rows.pairs):] == 1)
+
+
+def test_the_robot_does_not_see_itself_nor_the_ground_as_an_obstacle():
+    diagram = build_diagram(load_scenario("obstacle_course:around"))
+    context = diagram.CreateDefaultContext()
+    query = diagram.planner_scene_graph.get_query_output_port().Eval(
+        diagram.planner_scene_graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    names = {frozenset((inspector.GetName(p.id_A), inspector.GetName(p.id_B)))
+             for p in query.ComputeSignedDistancePairwiseClosestPoints(np.inf)}
+    assert names and all(any(name.startswith("obstacle_") for name in pair) for pair in names)
+
+
+def test_obstacles_are_drawn(tmp_path):
+    diagram = build_diagram(load_scenario("obstacle_course:around"))
+    inspector = diagram.scene_graph.model_inspector()
+    from pydrake.geometry import Role
+    illustrated = [inspector.GetName(g) for g in inspector.GetAllGeometryIds(Role.kIllustration)]
+    assert "obstacle_crate" in illustrated
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("controller.obstacles.gain=5", "gain .* above"),
+    ("controller.obstacles.influence_distance=0.01", "influence_distance"),
+    ("obstacles=[{name: a, shape: cone}]", r"obstacles\[0\].shape"),
+    ("obstacles=[{name: a, shape: sphere, size: [1, 2]}]", r"obstacles\[0\].size"),
+    ("obstacles=[{name: a}, {name: a}]", r"obstacles\[1\].name"),
+])
+def test_a_bad_obstacle_setting_is_named(setting, message):
+    with pytest.raises(ScenarioError, match=message):
+        build_diagram(load_scenario("paper_sim1", overrides=[setting]))
+
+
+def test_the_course_on_contact_physics_neither_touches_nor_tips(course_runs, obstacle_clearance):
+    scenario, result = course_runs("around", "simulation.mode=contact")
+    assert not result.tipped
+    assert np.min(obstacle_clearance(scenario, result.q)) >= SAFETY - SAMPLE_TOLERANCE
+    assert np.max(np.linalg.norm(result.ee - result.ee_desired, axis=1)) < 2 * TRACKING
