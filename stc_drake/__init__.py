@@ -4,6 +4,7 @@ The planner of Qiu et al., "On-line Planning of Nonholonomic Mobile
 Manipulators Based on Stability Twist Constraint", as Drake systems.
 """
 
+from stc_drake.clearance import ObstacleAvoidanceConfig
 from stc_drake.contact import SimulationConfig
 from stc_drake.contact_robot import add_contact_robot
 from stc_drake.controller import StcQpController
@@ -12,7 +13,9 @@ from stc_drake.differential_drive import DifferentialDriveGeometry, nonholonomic
 from stc_drake.integrators import JointIntegrator, NonholonomicBase
 from stc_drake.model_files import add_robot, load_robot, register_package
 from stc_drake.monitor import MonitorConfig, ZmpMonitor
+from stc_drake.obstacles import ObstacleConfig
 from stc_drake.path import CosinePath, EndEffectorPathSource, PathConfig
+from stc_drake.payload import PayloadConfig
 from stc_drake.planner import StcPlanner, add_stc_planner
 from stc_drake.robot_model import RobotDescription, RobotModel
 from stc_drake.scenario import Scenario, load_scenario
@@ -23,7 +26,8 @@ from stc_drake.validation import ScenarioError
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
-    "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase", "PathConfig",
+    "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase", "ObstacleAvoidanceConfig",
+    "ObstacleConfig", "PathConfig", "PayloadConfig",
     "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
     "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_robot",

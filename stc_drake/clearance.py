@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import HalfSpace, QueryObject
+from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
@@ -79,6 +80,7 @@ class Clearance:
         self.config = config
         self.gain = check_obstacle_avoidance_config(config, braking_time)
         self.size = config.max_pairs
+        self._shapes = {}  # what the model says of each geometry, by GeometryId: constants, memoised
         self._unused = ClearanceRows(np.zeros((self.size, robot.reduced_velocity_count)), np.ones(self.size),
                                      np.full(self.size, np.inf), ())
 
@@ -110,34 +112,53 @@ class Clearance:
 
     def nearest_pairs(self, query: QueryObject):
         """`robot_obstacle_pairs` within d_i, nearest first, at most max_pairs."""
-        found = robot_obstacle_pairs(query, self.robot.plant, self.config.influence_distance)
+        found = robot_obstacle_pairs(query, self.robot.plant, self.config.influence_distance, self._shapes)
         found.sort(key=lambda entry: entry[0])
         return found[:self.size]
 
 
-def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float) -> list:
+def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes: dict | None = None) -> list:
     """[(d, robot body, closest point in its frame, unit normal from obstacle to robot, names)] of
-    the pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`."""
+    the pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`.
+    `shapes` memoises what the model says of each geometry, which never changes."""
+    shapes = {} if shapes is None else shapes
     inspector = query.inspector()
-    world = inspector.world_frame_id()
     found = []
     for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance):
-        frame_A, frame_B = inspector.GetFrameId(pair.id_A), inspector.GetFrameId(pair.id_B)
-        if (frame_A == world) == (frame_B == world):
-            continue  # two robot shapes, or two anchored ones
-        if frame_A == world:
-            obstacle, robot_geometry, frame, p_GC, normal = pair.id_A, pair.id_B, frame_B, pair.p_BCb, -pair.nhat_BA_W
+        a = shapes.get(pair.id_A) or shapes.setdefault(pair.id_A, _shape_facts(inspector, plant, pair.id_A))
+        b = shapes.get(pair.id_B) or shapes.setdefault(pair.id_B, _shape_facts(inspector, plant, pair.id_B))
+        if a.kind == "robot" and b.kind == "obstacle":
+            robot_shape, obstacle, point, normal = a, b, pair.p_ACa, pair.nhat_BA_W
+        elif a.kind == "obstacle" and b.kind == "robot":
+            robot_shape, obstacle, point, normal = b, a, pair.p_BCb, -pair.nhat_BA_W
         else:
-            obstacle, robot_geometry, frame, p_GC, normal = pair.id_B, pair.id_A, frame_A, pair.p_ACa, pair.nhat_BA_W
-        if isinstance(inspector.GetShape(obstacle), HalfSpace):
-            continue  # the ground
-        body = plant.GetBodyFromFrameId(frame)
-        if body is None:
-            continue  # another system's geometry
-        point = inspector.GetPoseInFrame(robot_geometry) @ p_GC
-        found.append((pair.distance, body, point, normal,
-                      (inspector.GetName(robot_geometry), inspector.GetName(obstacle))))
+            continue  # two robot shapes, two anchored ones, the ground, or another system's geometry
+        found.append((pair.distance, robot_shape.body, robot_shape.X_BG @ point, normal,
+                      (robot_shape.name, obstacle.name)))
     return found
+
+
+@dataclass(frozen=True)
+class _ShapeFacts:
+    """kind: "robot" (on a body of the plant), "obstacle" (anchored, not a half-space) or
+    "other"; the body, the shape's pose in it, and its name."""
+
+    kind: str
+    body: object
+    X_BG: object
+    name: str
+
+
+def _shape_facts(inspector, plant, geometry):
+    frame = inspector.GetFrameId(geometry)
+    name = inspector.GetName(geometry)
+    if frame == inspector.world_frame_id():
+        kind = "other" if isinstance(inspector.GetShape(geometry), HalfSpace) else "obstacle"  # the ground
+        return _ShapeFacts(kind, None, None, name)
+    body = plant.GetBodyFromFrameId(frame)
+    # A copy: the inspector's own lives in the SceneGraph context of the query, which may go.
+    X_BG = RigidTransform(inspector.GetPoseInFrame(geometry))
+    return _ShapeFacts("robot" if body is not None else "other", body, X_BG, name)
 
 
 def least_clearance(robot, scene_graph, configurations) -> np.ndarray:

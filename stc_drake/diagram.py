@@ -18,6 +18,7 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from stc_drake.clearance import least_clearance
 from stc_drake.contact_robot import add_contact_robot
 from stc_drake.kinematic_robot import add_geometry_poses, add_kinematic_robot
 from stc_drake.model_files import load_robot
@@ -33,7 +34,8 @@ CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 
 class UnstableStartWarning(UserWarning):
-    """The scenario starts with the zero-moment point outside the support polygon."""
+    """The scenario starts with the zero-moment point outside the support polygon, or nearer an
+    obstacle than the safety distance."""
 
 
 class StcDiagram(Diagram):
@@ -102,6 +104,8 @@ class StcDiagram(Diagram):
         self.initial_margin = self.monitor.evaluate(plant_context, q0, at_rest, at_rest, external_force).margin
         if self.initial_margin <= 0:
             self._report_unstable_start()
+        if scenario.obstacles:
+            self._check_start_clearance(q0)
 
         planner = self.planner
         command = planner.get_velocity_command_output_port()
@@ -163,6 +167,17 @@ class StcDiagram(Diagram):
         draw_path(meshcat, "desired_path", points, DESIRED_PATH_COLOUR)
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
         meshcat.SetCameraPose(centre + CAMERA_OFFSET, [centre[0], centre[1], 0.3])
+
+    def _check_start_clearance(self, q0):
+        """Refuses a start inside an obstacle; warns of one nearer than the safety distance."""
+        clearance = least_clearance(self.robot, self.planner_scene_graph, [q0])[0]
+        safety = self.scenario.controller.obstacles.safety_distance
+        if clearance < 0:
+            raise ScenarioError(f"obstacles: the robot starts {-1e3 * clearance:.1f} mm inside an obstacle")
+        if clearance < safety:
+            warnings.warn(UnstableStartWarning(
+                f"the robot starts {1e3 * clearance:.1f} mm from an obstacle, inside the safety distance "
+                f"({1e3 * safety:.0f} mm): the controller moves it away first"), stacklevel=4)
 
     def _report_unstable_start(self):
         message = ("the initial configuration is not stable: its zero-moment point lies outside "

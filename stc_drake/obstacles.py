@@ -100,10 +100,13 @@ def _convex_hull(points):
     """The closed convex hull (monotone chain) of 2-D points."""
     pts = sorted(map(tuple, np.round(points, 12)))
 
+    def turn(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
     def half(sequence):
         hull = []
         for p in sequence:
-            while len(hull) >= 2 and np.cross(np.subtract(hull[-1], hull[-2]), np.subtract(p, hull[-2])) <= 0:
+            while len(hull) >= 2 and turn(hull[-2], hull[-1], p) <= 0:
                 hull.pop()
             hull.append(p)
         return hull[:-1]

@@ -15,7 +15,7 @@ from stc_drake.kinematic_robot import PlantPositions
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.path import EndEffectorPathSource, PathConfig
 from stc_drake.planner import StcPlanner
-from stc_drake.scenario import Scenario
+from stc_drake.scenario import Scenario, load_scenario
 from stc_drake.stc_qp import ControllerConfig
 from stc_drake.visualization import StabilityVisualizer, start_meshcat
 
@@ -39,6 +39,7 @@ def systems(robot):
         SupportContacts(contact_robot, [None, None, None]),
         StcDiagram(Scenario()),
         StcDiagram(contact),
+        StcDiagram(load_scenario("obstacle_course:around")),
         StabilityVisualizer(start_meshcat(), robot, 0.02),
     ]
 

@@ -132,3 +132,34 @@ def test_the_course_on_contact_physics_neither_touches_nor_tips(course_runs, obs
     assert not result.tipped
     assert np.min(obstacle_clearance(scenario, result.q)) >= SAFETY - SAMPLE_TOLERANCE
     assert np.max(np.linalg.norm(result.ee - result.ee_desired, axis=1)) < 2 * TRACKING
+
+
+def test_a_start_inside_an_obstacle_is_refused_and_one_too_near_is_warned_of():
+    from stc_drake import UnstableStartWarning
+    inside = "obstacles=[{name: wall, shape: box, size: [0.1, 1.0, 0.5], position: [0.0, 0.0, 0.25]}]"
+    with pytest.raises(ScenarioError, match="starts .* mm inside an obstacle"):
+        build_diagram(load_scenario("paper_sim1", overrides=[inside]))
+    # The trunk's back face is 0.185 m behind its origin, facing +x at 180°: 2 cm from a wall at x = 0.215 m.
+    near = "obstacles=[{name: wall, shape: box, size: [0.01, 1.0, 0.5], position: [0.210, 0.0, 0.25]}]"
+    with pytest.warns(UnstableStartWarning, match="from an obstacle, inside the safety distance"):
+        build_diagram(load_scenario("paper_sim1", overrides=[near]))
+
+
+def test_an_obstacle_footprint_is_its_shadow_on_the_ground():
+    from stc_drake.obstacles import footprint
+    box = footprint(ObstacleConfig(name="b", size=[0.2, 0.4, 0.1], position=[1.0, 2.0, 0.5], rpy_deg=[0, 0, 90]))
+    np.testing.assert_allclose(box.min(axis=0), [0.8, 1.9], atol=1e-12)
+    np.testing.assert_allclose(box.max(axis=0), [1.2, 2.1], atol=1e-12)
+    lying = footprint(ObstacleConfig(name="c", shape="cylinder", size=[0.1, 0.4], rpy_deg=[90, 0, 0]))
+    np.testing.assert_allclose(lying.max(axis=0), [0.1, 0.2], atol=1e-12)
+
+
+def test_one_diagram_simulated_again_in_fresh_contexts_repeats_its_run():
+    """Nothing the dampers keep between periods may point into a context that is gone: the
+    bench's replays, which run one diagram in one fresh Simulator after another, once found
+    fewer pairs on the second run and then NaN rows, when the shapes' poses were kept by
+    reference into the first run's SceneGraph context."""
+    from stc_drake import bench
+    diagram = build_diagram(load_scenario("obstacle_course:around"))
+    pair_counts = [bench.timed_solves(diagram)[1] for _ in range(3)]
+    assert pair_counts[0] > 5 and pair_counts[0] == pair_counts[1] == pair_counts[2]
