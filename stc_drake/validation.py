@@ -50,6 +50,8 @@ def _check_value(value, kind, where):
             raise ScenarioError(f"{where}: expected a number, got {_shown(value)}")
         if not math.isfinite(value):
             raise ScenarioError(f"{where}: must be finite, got {value}")
+        if kind is int and not float(value).is_integer():
+            raise ScenarioError(f"{where}: expected a whole number, got {value}")
     elif typing.get_origin(kind) is list:
         if not isinstance(value, list):
             raise ScenarioError(f"{where}: expected a list, got {_shown(value)}")

@@ -118,6 +118,7 @@ def test_obstacles_are_drawn(tmp_path):
 @pytest.mark.parametrize("setting, message", [
     ("controller.obstacles.gain=5", "gain .* above"),
     ("controller.obstacles.influence_distance=0.01", "influence_distance"),
+    ("controller.obstacles.max_pairs=2.5", "max_pairs: expected a whole number"),
     ("obstacles=[{name: a, shape: cone}]", r"obstacles\[0\].shape"),
     ("obstacles=[{name: a, shape: sphere, size: [1, 2]}]", r"obstacles\[0\].size"),
     ("obstacles=[{name: a}, {name: a}]", r"obstacles\[1\].name"),

@@ -135,3 +135,12 @@ def test_importing_the_plots_leaves_the_backend_alone():
             "print(matplotlib.get_backend())")
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() \
         == "svg"
+
+
+def test_the_recording_and_the_figure_draw_obstacles_and_the_payload(tmp_path, capsys):
+    out = tmp_path / "course"
+    assert cli.main(["simulate", "obstacle_course:around", "--set", "path.duration=1", "--set", "payload.mass=1",
+                     "--set", "payload.inertia=[0.001,0.001,0.001]", "--out", str(out)]) == 0
+    assert "least obstacle clearance" in capsys.readouterr().out
+    commands = meshcat_commands((out / "recording.html").read_text())
+    assert b"visualizer/obstacle_crate" in commands and b"payload" in commands

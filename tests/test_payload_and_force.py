@@ -162,3 +162,20 @@ def test_a_pushed_run_keeps_the_zmp_inside_where_the_monitor_sees_the_force():
     # The logged margin is the pushed robot's: recompute the last sample at rest by hand.
     reading = static_reading(robot, result.q[-1], np.concatenate([np.zeros(3), scenario.external_force]))
     assert result.static_margin[-1] == pytest.approx(robot.polygon.margin(reading.zmp), abs=1e-12)
+
+
+@pytest.mark.parametrize("contact", [False, True], ids=["kinematic", "contact"])
+def test_the_carried_payload_tips_the_robot_without_the_stc_and_not_with_it(paper_run, contact):
+    with_stc, without = paper_run("carry_payload", contact), paper_run("carry_payload_no_stc", contact)
+    assert np.min(with_stc.margin) >= 0.0 and np.all(with_stc.status == 0)
+    assert np.min(without.margin) < -0.01  # centimetres outside, not rounding
+    if contact:
+        assert not with_stc.tipped and np.min(with_stc.normal_forces) > 10.0  # N on every support
+        assert without.tipped
+
+
+def test_the_push_scenario_needs_the_stc(paper_scenario):
+    pushed = paper_scenario("push_force")
+    assert np.min(simulate(pushed).margin) >= 0.0
+    pushed.controller = ControllerConfig(enforce_stc=False, stability_weight=0.0)
+    assert np.min(simulate(pushed).margin) < -0.01

@@ -12,11 +12,12 @@ larger soak and prints its counts.
 """
 
 import time
+import warnings
 
 import numpy as np
 
 from stc_drake.clearance import least_clearance
-from stc_drake.diagram import build_diagram
+from stc_drake.diagram import UnstableStartWarning, build_diagram
 from stc_drake.model_files import load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.obstacles import SHAPES, ObstacleConfig
@@ -78,7 +79,9 @@ def starts_clear(scenario):
     """Whether the robot starts farther than the safety distance (and 1 cm) from every obstacle."""
     if not scenario.obstacles:
         return True
-    diagram = build_diagram(scenario)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstableStartWarning)  # a start too near is drawn again
+        diagram = build_diagram(scenario)
     start = least_clearance(diagram.robot, diagram.planner_scene_graph, [scenario.initial_configuration()])
     return start[0] > scenario.controller.obstacles.safety_distance + 0.01
 
