@@ -99,6 +99,9 @@ class Clearance:
         distances = np.full(self.size, np.inf)
         by_body = {}
         for row, (distance, body, point, normal, names) in enumerate(found):
+            if not (np.all(np.isfinite(normal)) and np.all(np.isfinite(point))):
+                raise ValueError(f"the distance query has no normal between '{names[0]}' and '{names[1]}' "
+                                 f"at d = {distance:.3g} m (the shapes touch): the robot has met an obstacle")
             by_body.setdefault(body, []).append((row, point, normal))
             distances[row] = distance
             bound[row] = self.gain * (distance - d_s) / (d_i - d_s)
