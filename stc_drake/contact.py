@@ -194,10 +194,13 @@ def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
 
 
 def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
-                     qddot_v: ArrayLike) -> np.ndarray:
+                     qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> np.ndarray:
     """The torques (N·m, the plant's actuator order P of `actuator_order`) that the motion
-    (q, q̇_v, q̈_v) of `robot` (a RobotModel) needs at its joints, gravity included."""
+    (q, q̇_v, q̈_v) of `robot` (a RobotModel) needs at its joints, gravity included, less what
+    an `external_force` [τ; f] on the end effector (world frame, at its origin) supplies."""
     forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
+    if external_force is not None and np.any(external_force):
+        forces = forces - robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force)
     return np.asarray(actuator_matrix) @ robot.joint_generalized_forces(forces)
 
 
@@ -335,7 +338,8 @@ class InverseDynamicsFeedforward(LeafSystem):
     `velocity_command` (rad/s) and `acceleration` (rad/s²). Every control
     period, one plant step after the planner's update so that it sees the new
     command, the output `actuation` is set to the joint rows of the whole
-    robot's inverse dynamics, gravity included, and held.
+    robot's inverse dynamics, gravity included, less what a constant
+    `external_force` [τ; f] on the end effector (world frame) supplies, and held.
 
     .. pydrake_system::
 
@@ -348,9 +352,11 @@ class InverseDynamicsFeedforward(LeafSystem):
         - actuation
     """
 
-    def __init__(self, robot, actuator_matrix: ArrayLike, period: float, time_step: float):
+    def __init__(self, robot, actuator_matrix: ArrayLike, period: float, time_step: float,
+                 external_force: ArrayLike | None = None):
         super().__init__()
         self._robot = robot
+        self._external_force = None if external_force is None else np.asarray(external_force, dtype=float)
         self._actuator_matrix = np.asarray(actuator_matrix, dtype=float)
         nv = robot.reduced_velocity_count
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
@@ -376,7 +382,8 @@ class InverseDynamicsFeedforward(LeafSystem):
 
     def torques(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
         """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v)."""
-        return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v)
+        return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v,
+                                self._external_force)
 
     def _update(self, context, discrete_state):
         q, qdot_v, qddot_v = eval_finite_inputs(

@@ -38,6 +38,7 @@ from stc_drake.contact import (
 from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.kinematic_robot import RobotPorts
 from stc_drake.model_files import add_scenario_robot
+from stc_drake.ports import spatial_force
 from stc_drake.robot_model import RobotModel
 from stc_drake.scenario import Scenario
 from stc_drake.signals import PLANT_STATE
@@ -75,7 +76,8 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
         [joints, np.zeros_like(joints)])))
     builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
     rest = np.zeros_like(joints)
-    torques = (actuator_torques(model, P, model.plant.CreateDefaultContext(), q0, rest, rest)
+    torques = (actuator_torques(model, P, model.plant.CreateDefaultContext(), q0, rest, rest,
+                                spatial_force(scenario.external_force))
                if scenario.simulation.feedforward else np.zeros(P.shape[0]))
     feedforward = builder.AddSystem(ConstantVectorSource(torques))
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
@@ -132,7 +134,8 @@ def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotM
     builder.Connect(plant.get_contact_results_output_port(), supports.get_contact_results_input_port())
     if config.feedforward:
         feedforward = builder.AddNamedSystem(
-            "feedforward", InverseDynamicsFeedforward(model, P, period, config.time_step))
+            "feedforward", InverseDynamicsFeedforward(model, P, period, config.time_step,
+                                                      spatial_force(scenario.external_force)))
         builder.Connect(adapter.get_configuration_output_port(), feedforward.get_configuration_input_port())
         builder.Connect(command, feedforward.get_velocity_command_input_port())
         builder.Connect(acceleration, feedforward.get_acceleration_input_port())

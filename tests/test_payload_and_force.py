@@ -179,3 +179,17 @@ def test_the_push_scenario_needs_the_stc(paper_scenario):
     assert np.min(simulate(pushed).margin) >= 0.0
     pushed.controller = ControllerConfig(enforce_stc=False, stability_weight=0.0)
     assert np.min(simulate(pushed).margin) < -0.01
+
+
+def test_on_contact_physics_the_pushed_robots_centre_of_pressure_is_the_monitors_zmp(paper_scenario):
+    """The plant, pushed for real, against the monitor's −J(q)ᵀF: where the wheels can grip
+    (μ = 2; at 0.9 the light wheel slides, which the STC does not model)."""
+    scenario = paper_scenario("push_force")
+    scenario.simulation.mode, scenario.simulation.friction = "contact", 2.0
+    result = simulate(scenario)
+    assert not result.tipped and np.min(result.normal_forces) > 10.0
+    assert result.centre_of_pressure_error() < 1e-3  # m RMS, as for the unpushed paper runs
+    # Without the force in the monitor, the same plant's centre of pressure is centimetres off.
+    robot = load_robot(scenario)
+    unpushed = [static_reading(robot, q).zmp for q in result.q[-10:]]
+    assert np.min(np.linalg.norm(result.centre_of_pressure[-10:] - unpushed, axis=1)) > 0.02
