@@ -154,6 +154,7 @@ def test_soak(request):
     statuses = np.zeros(len(ControllerStatus), dtype=int)
     least_margin = np.inf
     payloads = obstacle_runs = 0
+    least_clearance_seen = np.inf
     for i, scenario in enumerate(random_scenarios(count)):
         result = simulate(scenario)
         robot = load_robot(scenario)
@@ -163,9 +164,12 @@ def test_soak(request):
         statuses += check_run(scenario, result, robot, where)
         payloads += scenario.payload.present
         obstacle_runs += bool(scenario.obstacles)
+        if scenario.obstacles:
+            least_clearance_seen = min(least_clearance_seen, float(np.min(result.clearance)))
         least_margin = min(least_margin, float(np.min(result.margin)))
     print(f"\n{count} scenarios in {time.perf_counter() - start:.0f} s, none tipped (least margin "
-          f"{1e3 * least_margin:.2f} mm; {payloads} with a payload, {obstacle_runs} among obstacles); periods: "
+          f"{1e3 * least_margin:.2f} mm; {payloads} with a payload, {obstacle_runs} among obstacles, "
+          f"least clearance {1e3 * least_clearance_seen:.1f} mm); periods: "
           + ", ".join(
               f"{n} {status.name.lower()}" for n, status in zip(statuses, ControllerStatus)))
     assert statuses[ControllerStatus.TASK_RELAXED] > 0  # the soak does reach requests beyond the limits
