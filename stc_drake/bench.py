@@ -5,6 +5,7 @@ controller's update and the monitor's evaluation get exactly the inputs and
 state they had in the simulation, and only the call itself is timed.
 """
 
+import os
 import resource
 import tempfile
 import time
@@ -287,6 +288,43 @@ def obstacle_rows(runs=3):
     return entries
 
 
+SWEEP_RUNS = 100
+
+
+def sweep_throughput(count=SWEEP_RUNS, worker_counts=(1, 2)):
+    """Runs per second of a sweep of `count` paper-like kinematic runs (simulation 2 at other
+    start headings) on local Dask clusters of each worker count, cluster start excluded, and of
+    the same runs in a plain loop; with the engine's overhead per run at one worker."""
+    from dask.distributed import Client, LocalCluster
+
+    from stc_drake.simulation import simulate
+    from stc_drake.sweep import run_sweep
+    from stc_drake.sweep_spec import expand, parse_spec
+
+    spec = parse_spec({"scenario": "paper_sim2", "parameters": [
+        {"key": "initial_heading_deg", "linspace": [0.0, 360.0 * (count - 1) / count, count]}]})
+    start = time.perf_counter()
+    for run in expand(spec):
+        simulate(run.scenario)
+    loop = time.perf_counter() - start
+    figures = {"runs": count, "loop_runs_per_s": count / loop}
+    for workers in worker_counts:
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+                Client(cluster) as client, tempfile.TemporaryDirectory() as folder:
+            client.submit(sum, [0]).result()  # the workers are up
+            start = time.perf_counter()
+            report = run_sweep(spec, Path(folder), client=client, stream=open(os.devnull, "w"))
+            wall = time.perf_counter() - start
+        if report.failed:
+            raise RuntimeError(f"{report.failed} of the benchmark's sweep runs failed")
+        figures[f"workers_{workers}_runs_per_s"] = count / wall
+        if workers == 1:
+            figures["overhead_per_run_ms"] = 1e3 * (wall - loop) / count
+    if {1, 2} <= set(worker_counts):
+        figures["speed_up_2_workers"] = figures["workers_2_runs_per_s"] / figures["workers_1_runs_per_s"]
+    return figures
+
+
 def machine_description():
     import os
     import platform
@@ -330,4 +368,12 @@ def format_report(figures):
             lines += ["", f"{'obstacles':>9} {'pairs constrained':>18} {'controller median/p95 (µs)':>28}"]
         c = entry["controller"]
         lines.append(f"{entry['obstacles']:>9} {entry['mean_pairs']:>18.1f} {c['median_us']:>18.0f} / {c['p95_us']:<7.0f}")
+    sweep = figures.get("sweep")
+    if sweep:
+        lines += ["", f"sweep of {sweep['runs']} kinematic runs: plain loop {sweep['loop_runs_per_s']:.2f} runs/s; "
+                      + ", ".join(f"{key.split('_')[1]} worker(s) {value:.2f} runs/s" for key, value in sweep.items()
+                                  if key.startswith("workers_"))
+                      + (f"; speed-up at 2 workers {sweep['speed_up_2_workers']:.2f}×" if "speed_up_2_workers" in sweep
+                         else "")
+                      + f"; engine overhead {sweep['overhead_per_run_ms']:.0f} ms a run"]
     return "\n".join(lines)

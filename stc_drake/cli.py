@@ -90,8 +90,20 @@ def _parser():
     bench.add_argument("--runs", type=int, default=5, help="simulations (and constructions) per scenario")
     bench.add_argument("--scaling", action="store_true",
                        help="also time support polygons of 3-8 vertices and arms of 3-7 joints")
+    bench.add_argument("--sweep", action="store_true",
+                       help="also time a Dask sweep of 100 kinematic runs at 1 and 2 workers against a plain loop")
     bench.add_argument("--json", type=Path, help="write the figures to this JSON file")
     bench.set_defaults(run=_bench)
+
+    sweep = commands.add_parser("sweep", help="run a sweep spec's runs on Dask into DIR/runs.csv and DIR/map.png",
+                                formatter_class=defaults)
+    sweep.add_argument("spec", type=Path, help="the sweep spec, a YAML file (see stc_drake.sweep_spec)")
+    sweep.add_argument("--out", type=Path, required=True, help="folder for runs.csv and map.png; rerun to resume")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
+                                           "(default: a local cluster)")
+    sweep.add_argument("--workers", type=int, default=os.cpu_count(), help="worker processes of the local cluster")
+    sweep.add_argument("--keep-results", action="store_true", help="also write each run's result as DIR/HASH.npz")
+    sweep.set_defaults(run=_sweep)
 
     draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz",
                                formatter_class=defaults)
@@ -207,6 +219,24 @@ def _robot_difference(a, b):
     return ", ".join(f"robot.{name} {getattr(a.robot, name)} vs {getattr(b.robot, name)}" for name in differing)
 
 
+def _sweep(args):
+    try:
+        from stc_drake import sweep
+    except ImportError:
+        raise ValueError('sweeps need Dask: pip install "stc-drake[sweep]"') from None
+    from stc_drake.sweep_map import draw_map
+    from stc_drake.sweep_spec import load_spec
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    check_writable_folder(args.out)
+    spec = load_spec(args.spec)
+    report = sweep.run_sweep(spec, args.out, args.scheduler, args.workers, args.keep_results)
+    drawn = draw_map(spec, sweep.read_table(report.table), args.out / "map.png")
+    print(f"{report.runs} runs: {report.present} already in {report.table}, {report.submitted} run now, "
+          f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn else ""))
+    return 0
+
+
 def _bench(args):
     import json
 
@@ -224,6 +254,8 @@ def _bench(args):
     if args.scaling:
         figures["scaling"] = bench.scaling_rows(scenarios["paper_sim2"], range(3, 9), range(3, 8), args.runs)
     figures["obstacles"] = bench.obstacle_rows(args.runs)
+    if args.sweep:
+        figures["sweep"] = bench.sweep_throughput()
     figures["peak_memory_mb"] = bench.peak_memory_mb()
     print(figures["machine"])
     print(bench.format_report(figures))

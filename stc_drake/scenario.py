@@ -110,7 +110,7 @@ def resolve_scenario(name: str | Path) -> Path:
     bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
     if path.suffix in ("", ".yaml") and path.parent == Path(".") and bundled.is_file():
         return bundled
-    known = sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml"))
+    known = sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml") if not p.stem.startswith("sweep_"))
     kind = "is a folder, not a scenario file" if path.is_dir() else "is no scenario file"
     raise ScenarioError(f"'{name}' {kind} (bundled scenarios: {', '.join(known)})")
 

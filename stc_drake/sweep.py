@@ -1,0 +1,171 @@
+"""`stc-drake sweep`: many runs of one scenario on Dask, into one resumable table.
+
+Each run is a Dask task that builds its own diagram from the full scenario
+text; results stream back as they finish and each becomes a row of
+`DIR/runs.csv` at once. A row is keyed by the hash of its scenario, so a
+rerun of the same spec into the same folder submits only the runs it lacks. A
+run that raises becomes a row with its error. Dask is the optional extra
+`stc-drake[sweep]`.
+"""
+
+import csv
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stc_drake.sweep_spec import Run, SweepError, SweepSpec, expand, scenario_from_text
+
+FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "ok_periods",
+           "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods"]
+CONTACT_FIGURES = ["tipped", "max_tilt_deg", "min_normal_force"]
+TABLE = "runs.csv"
+
+
+@dataclass
+class SweepReport:
+    """What a sweep did: runs in the spec, rows already there, tasks submitted, failures."""
+
+    runs: int
+    present: int
+    submitted: int
+    failed: int
+    table: Path
+
+
+def run_figures(scenario_text: str, keep: str | None = None) -> dict:
+    """The table's figures of one run (a Dask task): its summary and wall time, or its error."""
+    start = time.perf_counter()
+    try:
+        from stc_drake.simulation import simulate
+        result = simulate(scenario_from_text(scenario_text))
+        summary = result.summary()
+        figures = {name: summary[name] for name in FIGURES if name in summary}
+        figures["ok_periods"] = int(result.periods_by_status[0])
+        if result.contact:
+            figures.update(tipped=bool(result.tipped), max_tilt_deg=summary["max_tilt_deg"],
+                           min_normal_force=float(np.min(result.normal_forces)))
+        if keep:
+            result.save(keep)
+        figures["error"] = ""
+    except Exception as error:  # a run that raises is a row, not a dead sweep
+        figures = {"error": f"{type(error).__name__}: {error}".replace("\n", " ")}
+    figures["wall_s"] = time.perf_counter() - start
+    return figures
+
+
+def columns(spec: SweepSpec) -> list[str]:
+    return [*spec.keys, "scenario_hash", *FIGURES, *CONTACT_FIGURES, "wall_s", "error"]
+
+
+def read_table(path: Path) -> list[dict]:
+    """The complete rows of a sweep table ({} if there is none); a line cut short is dropped."""
+    if not path.is_file():
+        return []
+    with path.open(newline="", encoding="utf-8") as stream:
+        rows = list(csv.DictReader(stream))
+    return [row for row in rows if row.get("error") is not None]
+
+
+def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
+              keep_results: bool = False, stream=None, client=None) -> SweepReport:
+    """Runs every run of `spec` that `out/runs.csv` lacks; returns a SweepReport.
+
+    scheduler: the address of a running Dask scheduler; else a LocalCluster of
+    `workers` processes (default: the machine's cores). `client`: a Dask Client
+    to use instead of either.
+    """
+    runs = expand(spec)  # every run checked before any task exists
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / TABLE
+    present_rows = read_table(table)
+    header = columns(spec)
+    if present_rows and list(present_rows[0]) != header:
+        raise SweepError(f"{table}: its columns are another sweep's; write this one to another folder")
+    if present_rows:  # written afresh from its complete rows: a line an interruption cut short goes
+        with table.open("w", newline="", encoding="utf-8") as file:
+            writer = csv.DictWriter(file, fieldnames=header)
+            writer.writeheader()
+            writer.writerows(present_rows)
+    present = {row["scenario_hash"] for row in present_rows}
+    todo = [run for run in runs if run.digest not in present]
+    report = SweepReport(len(runs), len(runs) - len(todo), len(todo), 0, table)
+    if todo:
+        report.failed = _submit(todo, spec, table, header, out if keep_results else None,
+                                scheduler, workers, stream or sys.stderr, client, bool(present_rows))
+    return report
+
+
+def _submit(todo, spec, table, header, keep, scheduler, workers, stream, client, appending):
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    own = client is None
+    if own:
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
+                                   processes=True, dashboard_address=":0")
+            client = Client(cluster)
+    failed = 0
+    progress = _Progress(len(todo), stream)
+    try:
+        futures = {client.submit(run_figures, run.scenario_text(),
+                                 str(keep / f"{run.digest}.npz") if keep else None,
+                                 key=f"stc-run-{run.digest}", pure=False): run for run in todo}
+        with table.open("a", newline="", encoding="utf-8") as file:
+            writer = csv.DictWriter(file, fieldnames=header, extrasaction="ignore")
+            if not appending:
+                writer.writeheader()
+            for future in as_completed(futures):
+                run = futures[future]
+                figures = future.result()
+                failed += bool(figures["error"])
+                writer.writerow(_row(run, figures))
+                file.flush()
+                progress.update(bool(figures["error"]))
+    finally:
+        if own:
+            client.close()
+            if not scheduler:
+                cluster.close()
+    return failed
+
+
+def _row(run: Run, figures: dict) -> dict:
+    row = {key: _cell(value) for key, value in run.values.items()}
+    row["scenario_hash"] = run.digest
+    row.update({name: _cell(value) for name, value in figures.items()})
+    return row
+
+
+def _cell(value):
+    """A table cell: floats at full precision (they read back exactly), the rest as text."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return repr(value)
+    return value if isinstance(value, (int, str)) else repr(value)
+
+
+class _Progress:
+    """One line to `stream`, rewritten as runs finish: done, failed, and the time left."""
+
+    def __init__(self, total, stream):
+        self.total, self.done, self.failed, self.stream = total, 0, 0, stream
+        self.start = time.monotonic()
+
+    def update(self, failed):
+        self.done += 1
+        self.failed += failed
+        elapsed = time.monotonic() - self.start
+        left = elapsed * (self.total - self.done) / self.done
+        width = 30
+        bar = "#" * round(width * self.done / self.total)
+        end = "\n" if self.done == self.total else ""
+        print(f"\r  [{bar:<{width}}] {self.done}/{self.total} runs, {self.failed} failed, "
+              f"about {math.ceil(left)} s left ", end=end, file=self.stream, flush=True)

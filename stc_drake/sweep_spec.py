@@ -1,0 +1,221 @@
+"""Sweep specifications: a base scenario, the parameters to vary, and the runs they make.
+
+A spec is YAML:
+
+    scenario: paper_sim2            # a file, a bundled name or FILE:NAME
+    parameters:
+      - {key: initial_heading_deg, linspace: [0, 330, 12]}
+      - {key: controller.stability_weight, values: [0.0, 0.05, 0.5]}
+      - {key: payload.mass, uniform: [0.0, 2.0]}
+    samples: 20                     # draws of the `uniform` parameters per grid point
+    seed: 1
+
+Keys are dotted scenario keys; `name[i]` picks one entry of a list
+(`initial_arm_deg[1]`), and `path.direction_deg` turns the path's horizontal
+displacement to that world heading (degrees), keeping its length. Every run
+is checked before any starts: its scenario must load, and the values must pass
+the checks of the fields they set.
+"""
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load, yaml_load_typed
+
+from stc_drake.path import CosinePath
+from stc_drake.scenario import Scenario, bundled_scenarios_directory, load_scenario
+from stc_drake.validation import ScenarioError, check_scenario_values
+
+DIRECTION_KEY = "path.direction_deg"
+SPEC_KEYS = ("scenario", "parameters", "samples", "seed")
+KINDS = ("values", "linspace", "uniform")
+INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
+
+
+class SweepError(ValueError):
+    """A sweep spec that cannot be run; the message names the key at fault."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One varied key: `values` on a grid, or drawn uniformly from `bounds` (lo, hi)."""
+
+    key: str
+    values: tuple = None
+    bounds: tuple = None
+
+    @property
+    def random(self) -> bool:
+        return self.bounds is not None
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep: its parameter values by key, its scenario, and the scenario's hash."""
+
+    values: dict
+    scenario: Scenario
+    digest: str
+
+    def scenario_text(self) -> str:
+        """The whole scenario as JSON text, which `scenario_from_text` reads back."""
+        return scenario_text(self.scenario)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    source: str
+    parameters: tuple
+    samples: int
+    seed: int
+
+    @property
+    def keys(self):
+        return [parameter.key for parameter in self.parameters]
+
+
+def scenario_text(scenario: Scenario) -> str:
+    return json.dumps(dataclasses.asdict(scenario), sort_keys=True)
+
+
+def scenario_from_text(text: str) -> Scenario:
+    return yaml_load_typed(schema=Scenario, data=text, defaults=Scenario())
+
+
+def scenario_digest(scenario: Scenario) -> str:
+    """A hash of the full scenario: two runs with the same one are the same run."""
+    return hashlib.sha256(scenario_text(scenario).encode()).hexdigest()[:16]
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """The SweepSpec of a YAML file, or of a bundled one by name (`sweep_heading_direction`);
+    raises SweepError naming what is wrong."""
+    path = Path(path)
+    bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
+    if not path.is_file() and path.parent == Path(".") and path.stem.startswith("sweep_") and bundled.is_file():
+        path = bundled
+    try:
+        data = yaml_load(data=path.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise SweepError(f"sweep spec '{path}': cannot be read ({error.strerror})") from None
+    except Exception as error:  # the YAML parser's own error types
+        raise SweepError(f"sweep spec '{path}': not valid YAML: {' '.join(str(error).split())}") from None
+    return parse_spec(data, str(path))
+
+
+def parse_spec(data, where="sweep spec") -> SweepSpec:
+    if not isinstance(data, dict):
+        raise SweepError(f"{where}: expected a mapping with {', '.join(SPEC_KEYS)}")
+    for key in data:
+        if key not in SPEC_KEYS:
+            raise SweepError(f"{where}: unknown key '{key}'; the keys are {', '.join(SPEC_KEYS)}")
+    if not isinstance(data.get("scenario"), str):
+        raise SweepError(f"{where}: 'scenario' must name a scenario file or bundled scenario")
+    entries = data.get("parameters")
+    if not isinstance(entries, list) or not entries:
+        raise SweepError(f"{where}: 'parameters' must be a list of {{key, values | linspace | uniform}}")
+    parameters = [_parameter(entry, f"{where}: parameters[{i}]") for i, entry in enumerate(entries)]
+    keys = [parameter.key for parameter in parameters]
+    if len(set(keys)) != len(keys):
+        raise SweepError(f"{where}: a key is varied twice in {keys}")
+    samples, seed = data.get("samples", 1), data.get("seed", 0)
+    if not (isinstance(samples, int) and not isinstance(samples, bool) and samples >= 1):
+        raise SweepError(f"{where}: 'samples' must be a whole number ≥ 1, got {samples!r}")
+    if any(p.random for p in parameters) != ("samples" in data):
+        raise SweepError(f"{where}: 'samples' goes with 'uniform' parameters, and they with it")
+    if not (isinstance(seed, int) and not isinstance(seed, bool)):
+        raise SweepError(f"{where}: 'seed' must be a whole number, got {seed!r}")
+    return SweepSpec(data["scenario"], tuple(parameters), samples, seed)
+
+
+def _parameter(entry, where):
+    if not isinstance(entry, dict) or not isinstance(entry.get("key"), str):
+        raise SweepError(f"{where}: expected {{key: NAME, values | linspace | uniform: ...}}")
+    kinds = [kind for kind in KINDS if kind in entry]
+    unknown = [k for k in entry if k not in ("key", *KINDS)]
+    if unknown or len(kinds) != 1:
+        raise SweepError(f"{where} ({entry['key']}): give exactly one of {', '.join(KINDS)}"
+                         + (f"; unknown {', '.join(map(str, unknown))}" if unknown else ""))
+    key, kind, value = entry["key"], kinds[0], entry[kinds[0]]
+    if kind == "values":
+        if not isinstance(value, list) or not value:
+            raise SweepError(f"{where} ({key}): 'values' must be a non-empty list")
+        return Parameter(key, values=tuple(value))
+    if not (isinstance(value, list) and all(_is_number(v) for v in value)):
+        raise SweepError(f"{where} ({key}): '{kind}' must be a list of numbers")
+    if kind == "linspace":
+        if len(value) != 3 or not float(value[2]).is_integer() or value[2] < 1:
+            raise SweepError(f"{where} ({key}): 'linspace' is [start, stop, count ≥ 1]")
+        return Parameter(key, values=tuple(float(v) for v in np.linspace(value[0], value[1], int(value[2]))))
+    if len(value) != 2 or not value[0] <= value[1]:
+        raise SweepError(f"{where} ({key}): 'uniform' is [low, high] with low ≤ high")
+    return Parameter(key, bounds=(float(value[0]), float(value[1])))
+
+
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def expand(spec: SweepSpec) -> list[Run]:
+    """Every run of the spec, checked; raises SweepError naming the first bad key or value."""
+    try:
+        base = load_scenario(spec.source)
+    except ScenarioError as error:
+        raise SweepError(f"scenario: {error}") from None
+    grid = [p for p in spec.parameters if not p.random]
+    drawn = [p for p in spec.parameters if p.random]
+    rng = np.random.default_rng(spec.seed)
+    runs = []
+    for point in itertools.product(*(p.values for p in grid)):
+        for _ in range(spec.samples):
+            values = dict(zip((p.key for p in grid), point))
+            values.update({p.key: float(rng.uniform(*p.bounds)) for p in drawn})
+            values = {key: values[key] for key in spec.keys}  # in the spec's order
+            scenario = _scenario_of(spec.source, base, values)
+            runs.append(Run(values, scenario, scenario_digest(scenario)))
+    return runs
+
+
+def _scenario_of(source, base, values):
+    overrides = []
+    for key, value in values.items():
+        overrides.append(_override(base, key, value))
+    try:
+        scenario = load_scenario(source, overrides=overrides)
+        check_scenario_values(scenario)
+        CosinePath(scenario.path, np.zeros(3))
+    except (ScenarioError, ValueError) as error:
+        named = ", ".join(f"{key} = {value!r}" for key, value in values.items())
+        raise SweepError(f"the run with {named}: {error}") from None
+    return scenario
+
+
+def _override(base, key, value):
+    """The `--set` text that gives `key` the `value` in the base scenario."""
+    if key == DIRECTION_KEY:
+        if not _is_number(value):
+            raise SweepError(f"{key}: must be a number of degrees, got {value!r}")
+        d = np.asarray(base.path.displacement, dtype=float)
+        length, angle = math.hypot(d[0], d[1]), math.radians(value)
+        return "path.displacement=" + json.dumps([length * math.cos(angle), length * math.sin(angle), float(d[2])])
+    match = INDEXED.match(key)
+    if match:
+        name, index = match.group(1), int(match.group(2))
+        current = base
+        for part in name.split("."):
+            if not hasattr(current, part):
+                raise SweepError(f"{key}: the scenario has no key '{name}'")
+            current = getattr(current, part)
+        if not isinstance(current, list) or index >= len(current):
+            raise SweepError(f"{key}: '{name}' is no list with an entry {index}")
+        entries = list(current)
+        entries[index] = value
+        return f"{name}={json.dumps(entries)}"
+    return f"{key}={json.dumps(value)}"

@@ -1,0 +1,155 @@
+"""Sweeps on Dask: rows equal single runs, resuming skips what is there, bad specs fail
+before any task, and a run that raises leaves an error row."""
+
+import numpy as np
+import pytest
+
+from stc_drake.simulation import simulate
+from stc_drake.sweep import FIGURES, read_table, run_sweep
+from stc_drake.sweep_map import draw_map
+from stc_drake.sweep_spec import SweepError, parse_spec
+
+distributed = pytest.importorskip("dask.distributed")
+
+SPEC = {"scenario": "paper_sim2", "parameters": [
+    {"key": "initial_heading_deg", "linspace": [0, 270, 4]},
+    {"key": "path.duration", "values": [1.0, 2.0, 3.0]}]}
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    with distributed.Client(cluster) as client:
+        yield client
+    cluster.close()
+
+
+class CountingClient:
+    """A Dask client that counts the tasks submitted to it."""
+
+    def __init__(self, client):
+        self.client, self.submitted = client, 0
+
+    def submit(self, *args, **kwargs):
+        self.submitted += 1
+        return self.client.submit(*args, **kwargs)
+
+
+def test_every_row_equals_the_same_scenario_run_alone(client, tmp_path):
+    spec = parse_spec(SPEC)
+    report = run_sweep(spec, tmp_path, client=client)
+    assert (report.runs, report.submitted, report.failed) == (12, 12, 0)
+    rows = read_table(tmp_path / "runs.csv")
+    assert len(rows) == 12 and len({row["scenario_hash"] for row in rows}) == 12
+    from stc_drake.sweep_spec import expand
+    by_hash = {run.digest: run for run in expand(spec)}
+    for row in rows:
+        run = by_hash[row["scenario_hash"]]
+        assert float(row["initial_heading_deg"]) == run.values["initial_heading_deg"]
+        alone = simulate(run.scenario)
+        summary = alone.summary()
+        for name in FIGURES:
+            expected = int(alone.periods_by_status[0]) if name == "ok_periods" else summary[name]
+            assert float(row[name]) == expected, name  # exactly: the cells hold every digit
+        assert row["error"] == ""
+    assert draw_map(spec, rows, tmp_path / "map.png") and (tmp_path / "map.png").stat().st_size > 10_000
+
+
+def test_a_rerun_submits_only_the_rows_the_table_lacks(client, tmp_path):
+    spec = parse_spec(SPEC)
+    run_sweep(spec, tmp_path, client=client)
+    table = tmp_path / "runs.csv"
+    lines = table.read_text().splitlines(keepends=True)
+    complete = {row["scenario_hash"]: row for row in read_table(table)}
+    # As if interrupted: five rows written, and a sixth cut off mid-line.
+    table.write_text("".join(lines[:6]) + lines[6][:25])
+    counting = CountingClient(client)
+    report = run_sweep(spec, tmp_path, client=counting)
+    assert (report.present, report.submitted, counting.submitted) == (5, 7, 7)
+    rows = read_table(table)
+    assert sorted(row["scenario_hash"] for row in rows) == sorted(complete)
+    for row in rows:
+        assert {k: v for k, v in row.items() if k != "wall_s"} == \
+            {k: v for k, v in complete[row["scenario_hash"]].items() if k != "wall_s"}
+    again = CountingClient(client)
+    assert run_sweep(spec, tmp_path, client=again).submitted == 0 and again.submitted == 0
+
+
+@pytest.mark.parametrize("parameter, message", [
+    ({"key": "controller.stabilty_weight", "values": [0.1]}, "stabilty_weight: unknown key; did you mean"),
+    ({"key": "path.duration", "values": [2.0, -1.0]}, r"path.duration = -1.0: path.duration must be positive"),
+    ({"key": "initial_arm_deg[5]", "values": [10.0]}, r"initial_arm_deg\[5\]: 'initial_arm_deg' is no list"),
+    ({"key": "log_period", "linspace": [0.02, 0.0, 3]}, "log_period = 0.0: log_period: must be positive"),
+])
+def test_a_bad_key_or_value_fails_before_any_task(client, tmp_path, parameter, message):
+    spec = parse_spec({"scenario": "paper_sim2", "parameters": [SPEC["parameters"][0], parameter]})
+    counting = CountingClient(client)
+    with pytest.raises(SweepError, match=message):
+        run_sweep(spec, tmp_path, client=counting)
+    assert counting.submitted == 0 and not (tmp_path / "runs.csv").exists()
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"scenario": "paper_sim2", "parameters": [{"key": "a", "values": [1], "linspace": [0, 1, 2]}]}, "exactly one"),
+    ({"scenario": "paper_sim2", "parameters": [{"key": "a", "uniform": [0, 1]}]}, "'samples' goes with"),
+    ({"scenario": "paper_sim2", "parameters": [], "seed": 1}, "'parameters' must be"),
+    ({"scenario": "paper_sim2", "paramters": []}, "unknown key 'paramters'"),
+])
+def test_a_malformed_spec_is_named(spec, message):
+    with pytest.raises(SweepError, match=message):
+        parse_spec(spec)
+
+
+def test_a_run_that_raises_is_an_error_row_and_the_others_complete(client, tmp_path):
+    spec = parse_spec({"scenario": "paper_sim2", "parameters": [
+        {"key": "model_url", "values": ["package://stc_drake/stc_robot.urdf", str(tmp_path / "missing.urdf")]},
+        {"key": "path.duration", "values": [1.0, 2.0]}]})
+    report = run_sweep(spec, tmp_path, client=client)
+    assert (report.submitted, report.failed) == (4, 2)
+    rows = read_table(tmp_path / "runs.csv")
+    failed = [row for row in rows if row["error"]]
+    assert len(failed) == 2 and all("missing.urdf" in row["error"] for row in failed)
+    for row in rows:
+        if not row["error"]:
+            assert np.isfinite(float(row["min_margin"])) and float(row["ok_periods"]) >= 1
+
+
+def test_random_parameters_are_drawn_per_grid_point_and_repeat_with_the_seed(tmp_path):
+    from stc_drake.sweep_spec import expand
+    data = {"scenario": "paper_sim2", "samples": 3, "seed": 7, "parameters": [
+        {"key": "path.duration", "values": [1.0, 2.0]}, {"key": "payload.mass", "uniform": [0.0, 2.0]},
+        {"key": "path.direction_deg", "values": [90.0]}]}
+    runs = expand(parse_spec(data))
+    assert len(runs) == 6 and len({run.digest for run in runs}) == 6
+    assert all(0.0 <= run.scenario.payload.mass <= 2.0 for run in runs)
+    np.testing.assert_allclose(runs[0].scenario.path.displacement[:2], [0.0, 6 * 10 / (25 * np.pi)], atol=1e-12)
+    assert [run.digest for run in expand(parse_spec(data))] == [run.digest for run in runs]
+
+
+def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, capsys):
+    from stc_drake import cli
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: paper_sim2\nparameters:\n  - {key: path.duration, values: [1.0, 1.5, 2.0]}\n")
+    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1", "--keep-results"]) == 0
+    captured = capsys.readouterr()
+    assert "3/3 runs, 0 failed" in captured.err
+    assert "3 runs: 0 already" in captured.out and (tmp_path / "out" / "map.png").is_file()
+    rows = read_table(tmp_path / "out" / "runs.csv")
+    assert sorted(p.stem for p in (tmp_path / "out").glob("*.npz")) == sorted(row["scenario_hash"] for row in rows)
+    # A spec with a typo fails with one line, before any cluster starts.
+    spec.write_text("scenario: paper_sim2\nparameters:\n  - {key: path.durration, values: [1.0]}\n")
+    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "bad")]) == 2
+    assert "path.durration: unknown key" in capsys.readouterr().err and not (tmp_path / "bad" / "runs.csv").exists()
+
+
+def test_the_bundled_sweeps_expand_and_check():
+    from stc_drake.sweep_spec import expand, load_spec
+    for name, count in (("sweep_heading_direction", 144), ("sweep_heading_direction_no_stc", 144),
+                        ("sweep_payload", 35)):
+        assert len(expand(load_spec(name))) == count
+
+
+def test_the_throughput_benchmark_runs_a_small_sweep():
+    from stc_drake import bench
+    figures = bench.sweep_throughput(count=4, worker_counts=(1,))
+    assert figures["runs"] == 4 and figures["workers_1_runs_per_s"] > 0 and "overhead_per_run_ms" in figures
