@@ -310,10 +310,10 @@ def sweep_throughput(count=SWEEP_RUNS, worker_counts=(1, 2)):
     figures = {"runs": count, "loop_runs_per_s": count / loop}
     for workers in worker_counts:
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
-                Client(cluster) as client, tempfile.TemporaryDirectory() as folder:
+                Client(cluster) as client, tempfile.TemporaryDirectory() as folder, open(os.devnull, "w") as quiet:
             client.submit(sum, [0]).result()  # the workers are up
             start = time.perf_counter()
-            report = run_sweep(spec, Path(folder), client=client, stream=open(os.devnull, "w"))
+            report = run_sweep(spec, Path(folder), client=client, stream=quiet)
             wall = time.perf_counter() - start
         if report.failed:
             raise RuntimeError(f"{report.failed} of the benchmark's sweep runs failed")
