@@ -193,3 +193,28 @@ def test_on_contact_physics_the_pushed_robots_centre_of_pressure_is_the_monitors
     robot = load_robot(scenario)
     unpushed = [static_reading(robot, q).zmp for q in result.q[-10:]]
     assert np.min(np.linalg.norm(result.centre_of_pressure[-10:] - unpushed, axis=1)) > 0.02
+
+
+def test_a_six_component_port_takes_a_spatial_force(robot):
+    force = np.array([4.0, -3.0, -25.0])
+    builder = DiagramBuilder()
+    planners = [add_stc_planner(builder, robot, ControllerConfig(), duration=10.0, external_force_size=size)
+                for size in (3, 6)]
+    planners[1].set_name("six_component_planner")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    q = Scenario().initial_configuration()
+    start = robot.end_effector_position_at(q)
+    readings = []
+    for planner, value in zip(planners, (force, np.concatenate([np.zeros(3), force]))):
+        planner_context = planner.GetMyMutableContextFromRoot(context)
+        planner.get_configuration_input_port().FixValue(planner_context, q)
+        planner.get_velocity_input_port().FixValue(planner_context, np.zeros(robot.reduced_velocity_count))
+        planner.get_end_effector_desired_position_input_port().FixValue(planner_context, start + [0.01, 0, 0])
+        planner.get_end_effector_desired_velocity_input_port().FixValue(planner_context, [0.05, 0.0, 0.0])
+        planner.get_end_effector_external_force_input_port().FixValue(planner_context, value)
+        controller = planner.controller
+        readings.append((controller.next_update(controller.GetMyContextFromRoot(context)).command,
+                         planner.GetOutputPort("zmp").Eval(planner_context)))
+    np.testing.assert_array_equal(readings[0][0], readings[1][0])
+    np.testing.assert_array_equal(readings[0][1], readings[1][1])
