@@ -117,7 +117,7 @@ def _submit(todo, spec, table, header, keep, scheduler, workers, stream, client,
         futures = {client.submit(run_figures, run.scenario_text(),
                                  str(keep / f"{run.digest}.npz") if keep else None,
                                  key=f"stc-run-{run.digest}", pure=False): run for run in todo}
-        with table.open("a", newline="", encoding="utf-8") as file:
+        with table.open("a" if appending else "w", newline="", encoding="utf-8") as file:
             writer = csv.DictWriter(file, fieldnames=header, extrasaction="ignore")
             if not appending:
                 writer.writeheader()

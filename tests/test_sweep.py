@@ -73,6 +73,10 @@ def test_a_rerun_submits_only_the_rows_the_table_lacks(client, tmp_path):
             {k: v for k, v in complete[row["scenario_hash"]].items() if k != "wall_s"}
     again = CountingClient(client)
     assert run_sweep(spec, tmp_path, client=again).submitted == 0 and again.submitted == 0
+    # Interrupted before its first row: a header alone, and a rerun that writes every row once.
+    table.write_text(lines[0])
+    assert run_sweep(spec, tmp_path, client=client).submitted == 12
+    assert len(read_table(table)) == 12 and table.read_text().count("scenario_hash") == 1
 
 
 @pytest.mark.parametrize("parameter, message", [
