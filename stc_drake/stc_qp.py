@@ -274,10 +274,7 @@ class StcQp:
             raise ValueError(f"controller.braking_time must exceed the control period ({self._dt} s), "
                              f"got {self.braking_time} s")
         self.viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin)
-        try:
-            self.clearance = Clearance(robot, config.obstacles, self.braking_time)
-        except ValueError as error:
-            raise ValueError(str(error)) from None
+        self.clearance = Clearance(robot, config.obstacles, self.braking_time)
         # The brake decelerates by |v|/T_b: within the limits while |v| ≤ α q̈_max T_b.
         self._brake_speed_lower = self._alpha * acc_upper * -self.braking_time
         self._brake_speed_upper = self._alpha * -acc_lower * self.braking_time
