@@ -21,9 +21,11 @@ are 0·v ≤ 1, so the programs keep their shape.
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import HalfSpace, QueryObject
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import ValueProducer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 
@@ -80,16 +82,16 @@ class Clearance:
         self.config = config
         self.gain = check_obstacle_avoidance_config(config, braking_time)
         self.size = config.max_pairs
-        self._shapes = {}  # what the model says of each geometry, by GeometryId: constants, memoised
         self._unused = ClearanceRows(np.zeros((self.size, robot.reduced_velocity_count)), np.ones(self.size),
                                      np.full(self.size, np.inf), ())
 
-    def rows(self, plant_context, K, query: QueryObject) -> ClearanceRows:
+    def rows(self, plant_context, K, query: QueryObject, shapes: dict | None = None) -> ClearanceRows:
         """The damper rows for the robot as `plant_context` holds it (at the configuration whose
-        velocity map is K), its geometry placed as in `query`."""
+        velocity map is K), its geometry placed as in `query`; `shapes` as in
+        `robot_obstacle_pairs`."""
         if self.size == 0:
             return self._unused
-        found = self.nearest_pairs(query)
+        found = self.nearest_pairs(query, shapes)
         if not found:
             return self._unused
         plant, world = self.robot.plant, self.robot.plant.world_frame()
@@ -113,9 +115,9 @@ class Clearance:
                 matrix[row] = -normal @ J[3 * k:3 * k + 3]
         return ClearanceRows(matrix, bound, distances, tuple(names for *_, names in found))
 
-    def nearest_pairs(self, query: QueryObject):
+    def nearest_pairs(self, query: QueryObject, shapes: dict | None = None):
         """`robot_obstacle_pairs` within d_i, nearest first, at most max_pairs."""
-        found = robot_obstacle_pairs(query, self.robot.plant, self.config.influence_distance, self._shapes)
+        found = robot_obstacle_pairs(query, self.robot.plant, self.config.influence_distance, shapes)
         found.sort(key=lambda entry: entry[0])
         return found[:self.size]
 
@@ -123,7 +125,8 @@ class Clearance:
 def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes: dict | None = None) -> list:
     """[(d, robot body, closest point in its frame, unit normal from obstacle to robot, names)] of
     the pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`.
-    `shapes` memoises what the model says of each geometry, which never changes."""
+    `shapes`, a dict by GeometryId, memoises what the model says of each geometry, which never
+    changes (a system keeps one in its context: `declare_shape_facts_cache`)."""
     shapes = {} if shapes is None else shapes
     inspector = query.inspector()
     found = []
@@ -162,6 +165,15 @@ def _shape_facts(inspector, plant, geometry):
     # A copy: the inspector's own lives in the SceneGraph context of the query, which may go.
     X_BG = RigidTransform(inspector.GetPoseInFrame(geometry))
     return _ShapeFacts("robot" if body is not None else "other", body, X_BG, name)
+
+
+def declare_shape_facts_cache(system):
+    """Declares on `system` a cache entry holding the `shapes` dict of `robot_obstacle_pairs`, one
+    per context: it depends on nothing, so once filled it is never recomputed."""
+    return system.DeclareCacheEntry(
+        "obstacle shape facts", ValueProducer(allocate=lambda: AbstractValue.Make({}),
+                                              calc=lambda context, value: None),
+        {system.nothing_ticket()})
 
 
 def least_clearance(robot, scene_graph, configurations) -> np.ndarray:

@@ -198,9 +198,7 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
     """The torques (N·m, the plant's actuator order P of `actuator_order`) that the motion
     (q, q̇_v, q̈_v) of `robot` (a RobotModel) needs at its joints, gravity included, less what
     an `external_force` [τ; f] on the end effector (world frame, at its origin) supplies."""
-    forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
-    if external_force is not None and np.any(external_force):
-        forces = forces - robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force)
+    forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force)
     return np.asarray(actuator_matrix) @ robot.joint_generalized_forces(forces)
 
 

@@ -8,6 +8,7 @@ from pydrake.geometry import QueryObject
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
+from stc_drake.clearance import declare_shape_facts_cache
 from stc_drake.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.robot_model import RobotModel
 from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
@@ -76,6 +77,7 @@ class StcQpController(LeafSystem):
         self._status_output = self.DeclareStateOutputPort("status", self._status_state)
         self._status_count_output = self.DeclareStateOutputPort("periods_by_status", self._status_count_state)
         self._plant_context_cache = robot.declare_plant_context_cache(self)
+        self._shape_facts_cache = declare_shape_facts_cache(self)
 
     # Ports.
 
@@ -133,7 +135,8 @@ class StcQpController(LeafSystem):
         plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
         result = self.qp.solve(plant_context, context.get_time(), q, previous, desired_position, desired_velocity,
                                spatial_force(force[0]) if force else None,
-                               self._query_input.Eval(context) if self._query_input.HasValue(context) else None)
+                               self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
+                               self._shape_facts_cache.get_mutable_cache_entry_value(context).GetMutableValueOrThrow())
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)

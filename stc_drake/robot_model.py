@@ -236,15 +236,20 @@ class RobotModel:
         products = plant.CalcInverseDynamics(plant_context, self.velocity_map_bias(q, qdot_v), self._no_forces)
         return plant.CalcMassMatrix(plant_context) @ K, products, plant.CalcGravityGeneralizedForces(plant_context)
 
-    def inverse_dynamics(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
+    def inverse_dynamics(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike,
+                         external_force: ArrayLike | None = None) -> np.ndarray:
         """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m):
-        M v̇ + C v − τ_g with v̇ = K q̈_v + K̇ q̇_v, the `dynamics_terms` evaluated at q̈_v in
-        one inverse-dynamics call, without forming the mass matrix."""
+        M v̇ + C v − τ_g − J(q)ᵀF with v̇ = K q̈_v + K̇ q̇_v, the `dynamics_terms` evaluated at
+        q̈_v in one inverse-dynamics call, without forming the mass matrix; F is an optional
+        `external_force` on the end effector, a spatial force [τ; f] (world frame, at its origin)."""
         K = self.set_state(plant_context, q, qdot_v)
         vdot = K @ np.asarray(qddot_v, dtype=float) + self.velocity_map_bias(q, qdot_v)
         plant = self.plant
-        return (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
-                - plant.CalcGravityGeneralizedForces(plant_context))
+        forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
+                  - plant.CalcGravityGeneralizedForces(plant_context))
+        if external_force is not None and np.any(external_force):
+            forces -= self.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float)
+        return forces
 
     def support_wrench_terms(self, q, dynamics_terms):
         """The support wrench F^S = inertia q̈_v + products + weight (paper eq. 5) from the
@@ -260,9 +265,7 @@ class RobotModel:
         """(f, τ) in the trunk frame (N, N·m about the trunk origin) that the ground must supply
         for the motion (q, q̇_v, q̈_v): `support_wrench_terms` evaluated at q̈_v, less what an
         `external_force` at the end effector (a spatial force [τ; f], world frame) supplies."""
-        forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v)
-        if external_force is not None:
-            forces = forces - self.end_effector_spatial_jacobian(plant_context).T @ external_force
+        forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force)
         wrench = self.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
         return wrench[:3], wrench[3:]
 
@@ -279,11 +282,11 @@ class RobotModel:
         with ẇ = [0; f × ṙ].
         """
         torque, force = np.asarray(external_force[:3], dtype=float), np.asarray(external_force[3:], dtype=float)
-        K = self.velocity_map(q)
         r = self.end_effector_position(plant_context) - np.array([q[0], q[1], self.trunk_height])
-        trunk_velocity = np.zeros((3, self.reduced_velocity_count))
-        trunk_velocity[:2] = K[self._base_rows[:2]]
-        heading_rate = K[self._base_rows[2]]
+        base = np.zeros((3, self.reduced_velocity_count))  # (ẋ_t, ẏ_t, θ̇_t) per q̇_v: the wheels' block of K(q)
+        base[:, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
+        trunk_velocity = np.vstack([base[:2], np.zeros((1, self.reduced_velocity_count))])
+        heading_rate = base[2]
         R_TW = RotationMatrix.MakeZRotation(-q[2]).matrix()
         share_force, share_moment = -R_TW @ force, -R_TW @ (torque + np.cross(r, force))
         z_cross = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])

@@ -284,14 +284,17 @@ class StcQp:
 
     def solve(self, plant_context: Context, t: float, q: ArrayLike, previous_command: ArrayLike,
               desired_position: ArrayLike, desired_velocity: ArrayLike,
-              external_force: ArrayLike | None = None, query_object: QueryObject | None = None) -> StcQpResult:
+              external_force: ArrayLike | None = None, query_object: QueryObject | None = None,
+              shape_facts: dict | None = None) -> StcQpResult:
         """The StcQpResult of one control period at time t (s): configuration q (m, rad),
         the previous command (rad/s), the desired end-effector position (m) and velocity
         (m/s), world frame, and an optional `external_force` on the end effector, a spatial
         force [τ; f] in the world frame at its origin (N·m, N), taken as constant over the
         period; `query_object`, a SceneGraph query placing the robot's geometry at q among the
-        obstacles, for the velocity dampers. `plant_context` is scratch (its state is overwritten)."""
-        lin = self.linearisation(plant_context, q, previous_command, external_force, query_object)
+        obstacles, for the velocity dampers, with `shape_facts` a dict that memoises what its model
+        says of each shape (one per context; none: looked up afresh). `plant_context` is scratch
+        (its state is overwritten)."""
+        lin = self.linearisation(plant_context, q, previous_command, external_force, query_object, shape_facts)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         command, status = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity))
         A_T, B_T = self.command_twists(lin)
@@ -309,11 +312,11 @@ class StcQp:
     # The programs: built once, their numbers changed every period.
 
     def _build_programs(self, nv, ne):
-        # Two sets, each built when first needed: without obstacle rows (no geometry query)
-        # and with `clearance.size` of them, so that a robot without obstacles pays nothing.
-        self._program_sets = {}
+        # Two sets: without obstacle rows (no geometry query), so that a robot without
+        # obstacles pays nothing for them, and with `clearance.size` of them.
         self._rest_rows = slice((STABILITY_ROW_BLOCKS - 1) * ne, STABILITY_ROW_BLOCKS * ne)
-        self._programs(0)
+        self._program_sets = {pairs: self._program_set(nv, ne, pairs) for pairs in {0, self.clearance.size}}
+        self.program = self._program_sets[0].main.program
         self._solver = OsqpSolver()
         self._fallback_solver = ClarabelSolver()
         self._options = _osqp_options(OSQP_OPTIONS)
@@ -322,25 +325,27 @@ class StcQp:
         self._unpolished_options = _osqp_options({**OSQP_OPTIONS, "polishing": False})
         self._tipping_gradient = np.concatenate([np.zeros(nv), [1.0]])
 
+    def _program_set(self, nv, ne, pairs):
+        """The four programs for `pairs` obstacle rows."""
+        stc = self.config.enforce_stc
+        rows = (STABILITY_ROW_BLOCKS * ne if stc else 0) + pairs
+        slack = 1 if pairs else 0  # the obstacle rows' own, in the programs that may relax them
+        return _ProgramSet(
+            main=_Program(nv, rows, with_task=True),
+            # The relaxed program's extra variables let the rest rows (and obstacle rows) give way.
+            relaxed=_Program(nv, rows, with_task=False, extra=(1 if stc else 0) + slack),
+            stop=_Program(nv, (ne if stc else 0) + pairs, with_task=False, extra=slack),
+            tipping=_Program(nv, ne + pairs, with_task=False, extra=1 + slack) if stc else None)
+
     def _programs(self, pairs):
-        """The programs for `pairs` obstacle rows, built on first use; `program` is their main one."""
-        if pairs not in self._program_sets:
-            nv, ne = self.robot.reduced_velocity_count, self.robot.polygon.vertex_count
-            stc = self.config.enforce_stc
-            rows = (STABILITY_ROW_BLOCKS * ne if stc else 0) + pairs
-            slack = 1 if pairs else 0  # the obstacle rows' own, in the programs that may relax them
-            self._program_sets[pairs] = _ProgramSet(
-                main=_Program(nv, rows, with_task=True),
-                # The relaxed program's extra variables let the rest rows (and obstacle rows) give way.
-                relaxed=_Program(nv, rows, with_task=False, extra=(1 if stc else 0) + slack),
-                stop=_Program(nv, (ne if stc else 0) + pairs, with_task=False, extra=slack),
-                tipping=_Program(nv, ne + pairs, with_task=False, extra=1 + slack) if stc else None)
+        """The programs for `pairs` obstacle rows; `program` becomes their main one."""
         programs = self._program_sets[pairs]
         self.program = programs.main.program
         return programs
 
     def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
-                      external_force: ArrayLike | None = None, query_object: QueryObject | None = None) -> Linearisation:
+                      external_force: ArrayLike | None = None, query_object: QueryObject | None = None,
+                      shape_facts: dict | None = None) -> Linearisation:
         """The robot at configuration q after the previous command, as a Linearisation; with
         an `external_force` [τ; f] (world frame, at the end effector) in J(q)ᵀF of eq. 1, and
         the obstacle rows of `query_object` (none without one)."""
@@ -365,7 +370,8 @@ class StcQp:
         if external_force is not None and np.any(external_force):
             share, share_rate = robot.external_support_terms(plant_context, q, end_effector_jacobian, external_force)
             weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
-        clearance = None if query_object is None else self.clearance.rows(plant_context, K, query_object)
+        clearance = (None if query_object is None
+                     else self.clearance.rows(plant_context, K, query_object, shape_facts))
         return Linearisation(
             products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
             mass_matrix=K.T @ terms[0],

@@ -218,3 +218,21 @@ def test_a_six_component_port_takes_a_spatial_force(robot):
                          planner.GetOutputPort("zmp").Eval(planner_context)))
     np.testing.assert_array_equal(readings[0][0], readings[1][0])
     np.testing.assert_array_equal(readings[0][1], readings[1][1])
+
+
+def test_the_payload_body_has_its_mass_properties_in_the_end_effector_frame():
+    """The scenario's numbers, read back from the plant: its centre of mass and principal
+    moments along the end-effector frame's axes, the body welded at that frame."""
+    robot = load_robot(Scenario(payload=PAYLOAD))
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, robot.plant_positions(configuration(Scenario())))
+    body = plant.GetBodyByName("payload")
+    X_WE = robot.end_effector_frame.CalcPoseInWorld(context)
+    X_WB = body.EvalPoseInWorld(context)
+    np.testing.assert_allclose(X_WB.GetAsMatrix4(), X_WE.GetAsMatrix4(), atol=1e-12)
+    inertia = body.default_spatial_inertia()
+    assert inertia.get_mass() == PAYLOAD.mass
+    np.testing.assert_allclose(inertia.get_com(), PAYLOAD.centre_of_mass, atol=1e-15)
+    about_com = inertia.Shift(inertia.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
+    np.testing.assert_allclose(about_com, np.diag(PAYLOAD.inertia), atol=1e-15)
