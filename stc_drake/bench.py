@@ -24,7 +24,7 @@ from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.diagram import build_diagram
-from stc_drake.model_files import register_package
+from stc_drake.model_files import load_robot, register_package
 from stc_drake.obstacles import ObstacleConfig
 from stc_drake.path import CosinePath
 from stc_drake.scenario import load_scenario
@@ -106,11 +106,11 @@ def holonomic_surrogate(scenario):
 
     Returns the plant, its end-effector frame and DifferentialInverseKinematicsParameters.
     """
+    robot = load_robot(scenario).description  # the base geometry, read from the model where not given
     plant = MultibodyPlant(time_step=0.0)
     parser = Parser(plant)
-    register_package(parser)
+    register_package(parser, scenario.packages)
     parser.AddModels(url=scenario.model_url)
-    robot = scenario.robot
     ground = plant.AddFrame(FixedOffsetFrame(
         "trunk_height", plant.world_frame(), RigidTransform([0, 0, -robot.support_polygon[0][2]])))
     plant.AddJoint(PlanarJoint("planar_base", ground, plant.GetFrameByName(robot.base_body), np.zeros(3)))

@@ -23,10 +23,7 @@ from pydrake.geometry import (
     GeometrySet,
     HalfSpace,
     ProximityProperties,
-    QueryObject,
-    Role,
     RoleAssign,
-    SceneGraph,
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import (
@@ -188,7 +185,8 @@ def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
                              f"{len(driving)} (declare a <transmission> with <drake:controller_gains>)")
         if not actuators[driving[0]].has_controller():
             raise ValueError(f"the actuator of joint '{joint.name()}' has no PD gains for contact mode "
-                             "(add <drake:controller_gains p=... d=.../> to its <actuator>)")
+                             "(add <drake:controller_gains p=... d=.../> to its <actuator>, or give "
+                             f"robot.actuator_gains.{joint.name()}: [p, d])")
         P[driving[0], column] = 1.0
     return P
 
@@ -477,29 +475,3 @@ class SupportContacts(LeafSystem):
 
     def _calc_tilt(self, context, output):
         output.SetAtIndex(0, self._robot.trunk_tilt_from_plant(self._state_input.Eval(context)[:self._positions]))
-
-
-def support_geometries(robot, plant: MultibodyPlant, scene_graph: SceneGraph, plant_context: Context,
-                       query_object: QueryObject) -> list:
-    """Per support polygon vertex, the robot's collision geometry nearest to it (a GeometryId).
-
-    Read at a configuration in `plant_context` with the SceneGraph's
-    `query_object`; raises ValueError for a vertex that no geometry touches
-    within SUPPORT_MATCH_TOLERANCE.
-    """
-    X_WT = robot.trunk_pose_from_plant(plant.GetPositions(plant_context))
-    inspector = scene_graph.model_inspector()
-    robot_geometries = set(inspector.GetAllGeometryIds(Role.kProximity)) - set(
-        plant.GetCollisionGeometriesForBody(plant.world_body()))
-    found = []
-    for i, vertex in enumerate(robot.polygon.vertices):
-        distances = [d for d in query_object.ComputeSignedDistanceToPoint(X_WT @ vertex)
-                     if d.id_G in robot_geometries]
-        nearest = min(distances, key=lambda d: abs(d.distance), default=None)
-        if nearest is None or abs(nearest.distance) > SUPPORT_MATCH_TOLERANCE:
-            raise ValueError(
-                f"robot.support_polygon: vertex {i + 1} at {np.round(vertex, 4).tolist()} m (trunk frame) "
-                f"touches no collision geometry of the model within {SUPPORT_MATCH_TOLERANCE * 1e3:g} mm; "
-                "contact mode needs a collision shape at each support")
-        found.append(nearest.id_G)
-    return found

@@ -10,11 +10,12 @@ scenario's initial pose, its joints held there; the run starts from that
 state, which is the diagram's default.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import SceneGraph
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
+from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.common.value import AbstractValue
@@ -22,6 +23,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
+from stc_drake.actuators import complete_actuators
 from stc_drake.contact import (
     InverseDynamicsFeedforward,
     JointReference,
@@ -33,7 +35,7 @@ from stc_drake.contact import (
     add_contact_plant,
     contact_material,
     deformable_warning_silenced,
-    support_geometries,
+    SUPPORT_MATCH_TOLERANCE,
 )
 from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.kinematic_robot import RobotPorts
@@ -42,26 +44,72 @@ from stc_drake.ports import spatial_force
 from stc_drake.robot_model import RobotModel
 from stc_drake.scenario import Scenario
 from stc_drake.signals import PLANT_STATE
+from stc_drake.validation import ScenarioError
 
 
 @dataclass
 class SettledRobot:
-    """The contact plant's positions after settling, and the names of the collision
-    geometries that carry the support polygon's vertices, in its order."""
+    """The contact plant's positions after settling, and the (body name, geometry name) of
+    the collision geometries that carry the support polygon's vertices, in its order."""
 
     positions: np.ndarray
-    support_names: list
+    support_keys: list
 
 
 def contact_plant(builder: DiagramBuilder, scenario: Scenario):
     """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
-    model instance, RobotModel of it, actuator matrix P of `actuator_order`)."""
-    plant, scene_graph, instance = add_contact_plant(
-        builder, lambda plant: add_scenario_robot(plant, scenario, contact_material(scenario.simulation.friction)),
-        scenario.simulation)
+    model instance, RobotModel of it, actuator matrix P of `actuator_order`). Its casters
+    (the supports off the wheels) are frictionless: they swivel and roll."""
+    description = scenario.robot
+
+    def add_robot_with_actuators(plant):
+        instance = add_scenario_robot(plant, scenario, contact_material(scenario.simulation.friction))
+        try:
+            complete_actuators(plant, instance, description.wheel_joints + description.arm_joints,
+                               description.actuator_gains)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
+        return instance
+
+    plant, scene_graph, instance = add_contact_plant(builder, add_robot_with_actuators, scenario.simulation)
     plant.Finalize()
-    robot = RobotModel(plant, scenario.robot)
+    robot = RobotModel(plant, description, scene_graph.model_inspector())
+    free_casters(plant, scene_graph, robot)
     return plant, scene_graph, instance, robot, actuator_order(robot, plant)
+
+
+def geometry_key(plant: MultibodyPlant, inspector, geometry) -> tuple:
+    """(body name, geometry name) of a geometry: its name alone need not be unique."""
+    return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).name(), inspector.GetName(geometry)
+
+
+def support_keys(robot: RobotModel) -> list:
+    """Per support polygon vertex, the (body name, geometry name) of the collision shape standing
+    there (`geometry_key`); raises ValueError for a vertex no shape stands within
+    SUPPORT_MATCH_TOLERANCE of."""
+    points = robot.from_model.support_points
+    keys = []
+    for i, vertex in enumerate(robot.polygon.vertices):
+        gaps = [math.dist(point.point[:2], vertex[:2]) for point in points]
+        nearest = int(np.argmin(gaps)) if gaps else None
+        if nearest is None or gaps[nearest] > SUPPORT_MATCH_TOLERANCE:
+            raise ValueError(
+                f"robot.support_polygon: vertex {i + 1} at {np.round(vertex, 4).tolist()} m (trunk frame) "
+                f"touches no collision shape of the model within {SUPPORT_MATCH_TOLERANCE * 1e3:g} mm; "
+                "contact mode needs a collision shape at each support")
+        keys.append((points[nearest].body, points[nearest].geometry))
+    return keys
+
+
+def free_casters(plant: MultibodyPlant, scene_graph: SceneGraph, robot: RobotModel) -> None:
+    """Takes the friction off the collision shapes that stand on the ground but are not wheels."""
+    casters = {(point.body, point.geometry) for point in robot.from_model.support_points if not point.on_wheel}
+    inspector = scene_graph.model_inspector()
+    for geometry in inspector.GetAllGeometryIds(Role.kProximity):
+        if geometry_key(plant, inspector, geometry) in casters:
+            properties = ProximityProperties(inspector.GetProximityProperties(geometry))
+            properties.UpdateProperty("material", "coulomb_friction", CoulombFriction(0.0, 0.0))
+            scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
 
 
 def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
@@ -70,7 +118,7 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     scenario asks for feed-forward), for SETTLING_TIME."""
     builder = DiagramBuilder()
     plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)
-    q0 = scenario.initial_configuration()
+    q0 = scenario.initial_configuration(model)
     joints = np.concatenate([np.zeros(WHEEL_COUNT), q0[BASE_POSE_SIZE:]])
     desired = builder.AddSystem(ConstantVectorSource(np.kron(np.eye(2), P) @ np.concatenate(
         [joints, np.zeros_like(joints)])))
@@ -87,11 +135,9 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
         context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, robot.plant_positions(q0))
-    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
-    supports = support_geometries(robot, plant, scene_graph, plant_context, query)
-    names = [scene_graph.model_inspector().GetName(geometry) for geometry in supports]
+    keys = support_keys(robot)
     Simulator(diagram, context).AdvanceTo(SETTLING_TIME)
-    return SettledRobot(positions=plant.GetPositions(plant_context), support_names=names)
+    return SettledRobot(positions=plant.GetPositions(plant_context), support_keys=keys)
 
 
 def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: RobotModel, force) -> None:
@@ -117,16 +163,16 @@ def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotM
     settled = settle(scenario, model)
     plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)
     plant.SetDefaultPositions(settled.positions)
-    q0 = scenario.initial_configuration()
+    q0 = scenario.initial_configuration(model)
     wheel_angles = robot.wheel_angles_from_plant(settled.positions)
 
     reference = builder.AddNamedSystem("joint_reference", JointReference(
         np.concatenate([wheel_angles, q0[BASE_POSE_SIZE:]]), config.time_step, P))
     adapter = builder.AddNamedSystem("plant_state_adapter", PlantStateAdapter(robot, q0[2], wheel_angles))
     inspector = scene_graph.model_inspector()
-    by_name = {inspector.GetName(geometry): geometry for geometry in inspector.GetAllGeometryIds()}
+    by_key = {geometry_key(plant, inspector, geometry): geometry for geometry in inspector.GetAllGeometryIds()}
     supports = builder.AddNamedSystem(
-        "support_contacts", SupportContacts(robot, [by_name[name] for name in settled.support_names]))
+        "support_contacts", SupportContacts(robot, [by_key[key] for key in settled.support_keys]))
     builder.Connect(acceleration, reference.get_acceleration_input_port())
     builder.Connect(reference.get_desired_state_output_port(), plant.get_desired_state_input_port(instance))
     builder.Connect(plant.get_state_output_port(), adapter.get_plant_state_input_port())

@@ -86,7 +86,7 @@ class StcDiagram(Diagram):
         self.plant = self.robot.plant
         robot = self.robot
         check_against_model(scenario, robot)
-        q0 = scenario.initial_configuration()
+        q0 = scenario.initial_configuration(robot)
 
         plant_context = self._plant_context_at(q0)
         start = robot.end_effector_position(plant_context)

@@ -1,7 +1,6 @@
 """Finding and loading robot model files: the package map, the URDF checks, and a
 scenario's robot as a finalized plant with its RobotModel (`load_robot`)."""
 
-import importlib.util
 from pathlib import Path
 from typing import TYPE_CHECKING
 from xml.etree import ElementTree
@@ -11,7 +10,13 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from stc_drake.held_joints import hold_joints
+from stc_drake.meshes import urdf_with_usable_meshes
 from stc_drake.obstacles import add_obstacles, check_obstacles
+from stc_drake.packages import (
+    PACKAGE_NAME, REFERENCE_ROBOT_URL, models_directory, package_data_directory, register_packages,
+    require_packages)
+from stc_drake.parser_warnings import LOGGER, collected_drake_warnings, report
 from stc_drake.payload import add_payload
 from stc_drake.robot_model import RobotModel
 from stc_drake.validation import ScenarioError
@@ -19,47 +24,49 @@ from stc_drake.validation import ScenarioError
 if TYPE_CHECKING:  # scenario.py imports this module
     from stc_drake.scenario import Scenario
 
-PACKAGE_NAME = "stc_drake"
-REFERENCE_ROBOT_URL = f"package://{PACKAGE_NAME}/stc_robot.urdf"
+__all__ = ["PACKAGE_NAME", "REFERENCE_ROBOT_URL", "add_robot", "add_scenario_robot", "check_urdf_limits",
+           "load_robot", "models_directory", "package_data_directory", "register_package"]
 
 
-def package_data_directory(subpackage: str, source_folder: str) -> Path:
-    """Where the installed `stc_drake.<subpackage>` data lives, else `source_folder` of a checkout."""
-    spec = importlib.util.find_spec(f"stc_drake.{subpackage}")
-    if spec is not None and spec.submodule_search_locations:
-        return Path(list(spec.submodule_search_locations)[0])
-    return Path(__file__).resolve().parent.parent / source_folder
+def register_package(parser: Parser, packages: dict[str, str] | None = None) -> None:
+    """Makes `package://stc_drake/...`, the scenario's `packages` (name → folder) and
+    ROS_PACKAGE_PATH resolve in this parser's package map."""
+    register_packages(parser.package_map(), packages)
 
 
-def models_directory() -> Path:
-    """The folder holding `package.xml` and the robot files."""
-    return package_data_directory("models", "models")
-
-
-def register_package(parser: Parser) -> None:
-    """Makes `package://stc_drake/...` resolve in this parser's package map."""
-    package_map = parser.package_map()
-    if not package_map.Contains(PACKAGE_NAME):
-        package_map.AddPackageXml(str(models_directory() / "package.xml"))
-
-
-def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Parser | None = None) -> ModelInstanceIndex:
+def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Parser | None = None,
+              packages: dict[str, str] | None = None) -> ModelInstanceIndex:
     """Adds the robot model at `url` to `plant`: a `package://` or `file://` URL, or a
-    file path (default: the reference robot). Returns its ModelInstanceIndex; the
-    plant is not finalized here.
+    file path (default: the reference robot). `packages` names package folders
+    (name → path); a package installed from PyPI is found by its name. Returns
+    its ModelInstanceIndex; the plant is not finalized here.
+
+    Drake's parser warnings become one ModelWarning. For a plant with a
+    SceneGraph, URDF meshes Drake cannot read (STL, COLLADA) are read as OBJ,
+    and a shape whose mesh cannot be read is left out, with that warning.
     """
     parser = parser or Parser(plant)
-    register_package(parser)
+    package_map = parser.package_map()
+    register_packages(package_map, packages)
     try:
-        path = parser.package_map().ResolveUrl(url) if "://" in url else str(Path(url).resolve())
+        require_packages(package_map, url)
+        path = package_map.ResolveUrl(url) if "://" in url else str(Path(url).resolve())
     except RuntimeError as error:
         raise ValueError(f"could not find the robot model '{url}': {error}") from None
+    notes = []
     if path.endswith(".urdf"):
         check_urdf_limits(path)
-    try:
-        (instance,) = parser.AddModels(file_name=path)
-    except RuntimeError as error:
-        raise ValueError(f"could not load the robot model '{url}': {error}") from None
+        require_packages(package_map, Path(path).read_text(errors="replace"))
+        if plant.geometry_source_is_registered():
+            path, notes, converted = urdf_with_usable_meshes(path, package_map)
+            for conversion in converted:
+                LOGGER.debug("%s: read %s", url, conversion)
+    with collected_drake_warnings() as messages:
+        try:
+            (instance,) = parser.AddModels(file_name=path)
+        except RuntimeError as error:
+            raise ValueError(f"could not load the robot model '{url}': {error}") from None
+    report(url, messages, notes)
     return instance
 
 
@@ -92,10 +99,11 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
     obstacles (with `obstacle_properties`) if the plant has a SceneGraph; returns the robot's
     ModelInstanceIndex. Raises ScenarioError naming the field at fault."""
     try:
-        instance = add_robot(plant, scenario.model_url)
+        instance = add_robot(plant, scenario.model_url, packages=scenario.packages)
     except ValueError as error:
-        raise ScenarioError(f"model_url: {error}") from None
+        raise ScenarioError(f"{'' if str(error).startswith('packages.') else 'model_url: '}{error}") from None
     try:
+        hold_joints(plant, instance, scenario.robot.held_joints)
         add_payload(plant, instance, scenario.robot.end_effector_frame, scenario.payload)
         check_obstacles(scenario.obstacles)
     except ValueError as error:
@@ -106,22 +114,25 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
 
 
 def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> RobotModel:
-    """A finalized plant of the scenario's robot and its RobotModel.
+    """A finalized plant of the scenario's robot and its RobotModel; its geometry goes to
+    `scene_graph`, else to a SceneGraph of its own.
 
     Raises ScenarioError if the model cannot be loaded or does not match the
     scenario's robot description.
     """
     plant = MultibodyPlant(time_step=0.0)
     plant.set_name("plant")
-    if scene_graph is not None:
-        plant.RegisterAsSourceForSceneGraph(scene_graph)
+    # The base geometry and the support polygon come from the model's shapes, so the plant
+    # always has a SceneGraph, if only one of its own.
+    scene_graph = scene_graph if scene_graph is not None else SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
     instance = add_scenario_robot(plant, scenario)
     plant.Finalize()
-    if scene_graph is not None:  # the robot's shapes are kept apart by its joints, not by the planner
-        robot_geometries = plant.CollectRegisteredGeometries(
-            [plant.get_body(body) for body in plant.GetBodyIndices(instance)])
-        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(robot_geometries))
+    # The robot's shapes are kept apart by its joints, not by the planner.
+    robot_geometries = plant.CollectRegisteredGeometries(
+        [plant.get_body(body) for body in plant.GetBodyIndices(instance)])
+    scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(robot_geometries))
     try:
-        return RobotModel(plant, scenario.robot)
+        return RobotModel(plant, scenario.robot, scene_graph.model_inspector())
     except ValueError as error:
         raise ScenarioError(str(error)) from None

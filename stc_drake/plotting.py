@@ -132,7 +132,9 @@ def _arm_panel(ax, robot, runs):
                     label=_label(label, name))
     for j in range(len(names)):
         _limit_lines(ax, lower[WHEEL_COUNT + j], upper[WHEEL_COUNT + j], f"C{j}")
-    ax.set(title="(b) arm joint velocities (limits dashed)", xlabel="t (s)", ylabel="rad/s")
+    prismatic = [name for name, scale in zip(names, robot.arm_scenario_scale) if scale == 1.0]
+    ax.set(title="(b) arm joint velocities (limits dashed)", xlabel="t (s)",
+           ylabel="rad/s" + (f", m/s ({', '.join(prismatic)})" if prismatic else ""))
     ax.legend(loc="best", fontsize="small", ncol=2)
 
 

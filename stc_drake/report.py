@@ -12,8 +12,8 @@ def run_metrics(result, robot):
         ("max tracking error", "mm", 1e3 * summary["max_tracking_error"]),
         ("peak wheel speed", "rad/s", summary["peak_wheel_speed"]),
     ]
-    for name, speed in zip(robot.description.arm_joints, summary["peak_arm_speeds"]):
-        rows.append((f"peak {name} speed", "rad/s", speed))
+    for name, speed, scale in zip(robot.description.arm_joints, summary["peak_arm_speeds"], robot.arm_scenario_scale):
+        rows.append((f"peak {name} speed", "m/s" if scale == 1.0 else "rad/s", speed))
     rows += [
         ("final heading", "deg", summary["final_heading_deg"]),
         ("final static margin", "mm", 1e3 * summary["final_static_margin"]),

@@ -7,8 +7,10 @@ the ground plane as the nonholonomic base dictates: the plant's generalized
 velocities are v = K_plant(q) q̇_v.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -16,9 +18,12 @@ from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import BodyIndex, FrameIndex, JacobianWrtVariable, JointIndex, MultibodyForces
+from pydrake.geometry import SceneGraphInspector
+from pydrake.multibody.tree import (
+    BodyIndex, FrameIndex, JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint)
 from pydrake.systems.framework import Context, ValueProducer
 
+from stc_drake.base_from_model import read_base, wheel_axle
 from stc_drake.differential_drive import (
     BASE_POSE_SIZE,
     DifferentialDriveGeometry,
@@ -30,15 +35,27 @@ from stc_drake.stability import SupportPolygon, zero_moment_point
 
 PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
 GEOMETRY_TOLERANCE = 1e-9  # m, agreement between the model's wheel joints and the base geometry
+GROUND_HEIGHT_TOLERANCE = 1e-6  # m, agreement between a given support polygon's plane and the wheels' ground
 
 
 @dataclass
 class RobotDescription:
     """Where the pieces of the robot are in the plant, and its support polygon.
 
-    Names refer to the plant's bodies, joints and frames. The support polygon
-    is in the base body's frame (m), vertices clockwise seen from above; the
-    ground lies in its plane.
+    Names refer to the plant's bodies, joints and frames; the defaults are the
+    reference robot's. `base_body` is the model's free body; the wheel joints
+    (left, then right) turn about its +y axis. `arm_joints` are the planned
+    revolute and prismatic joints. `held_joints` maps each other moving joint
+    to the position it is welded at (degrees for a revolute joint, metres for a
+    prismatic one). `acceleration_limits` gives a joint's symmetric limit
+    (rad/s² or m/s²), replacing the model's.
+
+    wheel_radius, half_track and axle_offset (m) and the support polygon are
+    read from the model (see `base_from_model`) when left out, and checked
+    against it when given. The support polygon is in the base body's frame
+    (m), vertices clockwise seen from above; the ground lies in its plane.
+    `actuator_gains` gives contact mode's PD gains [p, d] of a joint whose
+    actuator has none.
     """
 
     base_body: str = "base_link"
@@ -46,39 +63,31 @@ class RobotDescription:
         default_factory=lambda: ["left_wheel_joint", "right_wheel_joint"])
     arm_joints: list[str] = field(
         default_factory=lambda: ["arm_joint_1", "arm_joint_2", "arm_joint_3"])
+    held_joints: dict[str, float] = field(default_factory=dict)
     end_effector_frame: str = "end_effector"
-    wheel_radius: float = 0.05
-    half_track: float = 0.12
-    axle_offset: float = 0.07
-    support_polygon: list[list[float]] = field(default_factory=lambda: [
-        [0.07, -0.12, -0.1],
-        [-0.14, 0.0, -0.1],
-        [0.07, 0.12, -0.1],
-    ])
+    wheel_radius: Optional[float] = None
+    half_track: Optional[float] = None
+    axle_offset: Optional[float] = None
+    support_polygon: list[list[float]] = field(default_factory=list)
+    acceleration_limits: dict[str, float] = field(default_factory=dict)
+    actuator_gains: dict[str, list[float]] = field(default_factory=dict)
 
 
 class RobotModel:
     """The plant, the base geometry and the support polygon of one robot.
 
+    `inspector` (a SceneGraph's model inspector) lets the base geometry and the
+    polygon be read from the model's shapes; `description` then holds them all.
     Holds no time-varying state: every method takes the plant context it
     works on.
     """
 
-    def __init__(self, plant: MultibodyPlant, description: RobotDescription | None = None):
+    def __init__(self, plant: MultibodyPlant, description: RobotDescription | None = None,
+                 inspector: SceneGraphInspector | None = None):
         description = description or RobotDescription()
         if not plant.is_finalized():
             raise ValueError("the MultibodyPlant must be finalized before building a RobotModel")
         self.plant = plant
-        self.description = description
-        try:
-            self.geometry = DifferentialDriveGeometry(
-                description.wheel_radius, description.half_track, description.axle_offset)
-        except ValueError as error:
-            raise ValueError(f"robot.{error}") from None
-        try:
-            self.polygon = SupportPolygon(description.support_polygon)
-        except ValueError as error:
-            raise ValueError(f"robot.support_polygon: {error}") from None
         self.base_body = self._find("base_body", "body", description.base_body)
         if not self.base_body.is_floating_base_body() or not self.base_body.has_quaternion_dofs():
             raise ValueError(
@@ -92,8 +101,21 @@ class RobotModel:
         self.wheel_joints = [self._one_dof_joint("wheel_joints", name) for name in description.wheel_joints]
         self.arm_joints = [self._one_dof_joint("arm_joints", name) for name in description.arm_joints]
         self.end_effector_frame = self._find("end_effector_frame", "frame", description.end_effector_frame)
+        self.from_model = (read_base(plant, inspector, self.base_body, self.wheel_joints)
+                           if inspector is not None else None)
+        self.description = description = self._resolved(description)
+        try:
+            self.geometry = DifferentialDriveGeometry(
+                description.wheel_radius, description.half_track, description.axle_offset)
+        except ValueError as error:
+            raise ValueError(f"robot.{error}") from None
+        self.polygon = _polygon(description.support_polygon)
         self._check_wheel_placement()
+        self._check_planned_joints()
         self._check_limits()
+        # SI units per scenario unit of each arm joint: degrees for revolute joints, metres for prismatic ones.
+        self.arm_scenario_scale = np.array(
+            [1.0 if isinstance(joint, PrismaticJoint) else math.pi / 180.0 for joint in self.arm_joints])
 
         self.arm_joint_count = len(self.arm_joints)
         self.reduced_velocity_count = WHEEL_COUNT + self.arm_joint_count
@@ -126,9 +148,18 @@ class RobotModel:
                        "velocity_lower_limits", "velocity_upper_limits")
 
     def acceleration_limits(self):
-        """Lower and upper q̈_v (rad/s²)."""
-        return _limits(self.wheel_joints + self.arm_joints,
-                       "acceleration_lower_limits", "acceleration_upper_limits")
+        """Lower and upper q̈_v (rad/s², m/s² for a prismatic joint): the model's, or robot.acceleration_limits."""
+        joints = self.wheel_joints + self.arm_joints
+        lower, upper = _limits(joints, "acceleration_lower_limits", "acceleration_upper_limits")
+        for i, joint in enumerate(joints):
+            if joint.name() in self.description.acceleration_limits:
+                bound = self.description.acceleration_limits[joint.name()]
+                lower[i], upper[i] = -bound, bound
+        return lower, upper
+
+    def arm_positions_from_scenario(self, values: ArrayLike) -> np.ndarray:
+        """Arm joint positions (rad, m) of a scenario's (degrees for revolute joints, metres for prismatic)."""
+        return np.asarray(values, dtype=float) * self.arm_scenario_scale
 
     def declare_plant_context_cache(self, system):
         """Declares on `system` a cache entry holding a scratch context of this plant.
@@ -356,14 +387,13 @@ class RobotModel:
 
     def _find(self, field, kind, name):
         plant = self.plant
-        if kind == "joint":
-            lookup, count, get = plant.GetJointByName, plant.num_joints(), plant.get_joint
-            index = JointIndex
+        if kind == "joint":  # a held joint's index is gone, its weld has a new one
+            lookup, items = plant.GetJointByName, [plant.get_joint(i) for i in plant.GetJointIndices()]
         elif kind == "body":
-            lookup, count, get, index = plant.GetBodyByName, plant.num_bodies(), plant.get_body, BodyIndex
+            lookup, items = plant.GetBodyByName, [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())]
         else:
-            lookup, count, get, index = plant.GetFrameByName, plant.num_frames(), plant.get_frame, FrameIndex
-        names = [get(index(i)).name() for i in range(count)]
+            lookup, items = plant.GetFrameByName, [plant.get_frame(FrameIndex(i)) for i in range(plant.num_frames())]
+        names = [item.name() for item in items]
         if name not in names:
             raise ValueError(f"robot.{field}: the model has no {kind} named '{name}'; "
                              f"its {PLURALS[kind]} are {', '.join(sorted(set(names)))}")
@@ -378,30 +408,79 @@ class RobotModel:
 
     def _check_limits(self):
         """Every wheel and arm joint needs finite velocity and acceleration limits around 0."""
-        for joint in self.wheel_joints + self.arm_joints:
+        joints = self.wheel_joints + self.arm_joints
+        names = {joint.name() for joint in joints}
+        for name, bound in self.description.acceleration_limits.items():
+            if name not in names:
+                raise ValueError(f"robot.acceleration_limits.{name}: not a wheel or arm joint of the robot "
+                                 f"({', '.join(sorted(names))})")
+            if not (math.isfinite(bound) and bound > 0):
+                raise ValueError(f"robot.acceleration_limits.{name}: must be positive and finite, got {bound}")
+        accelerations = self.acceleration_limits()
+        for i, joint in enumerate(joints):
             low, high = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
             if not low <= high:
                 raise ValueError(f"joint '{joint.name()}' of the model: position lower limit {low:.6g} "
                                  f"is above the upper limit {high:.6g}")
             for kind, limits in (("velocity", (joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])),
-                                 ("acceleration", (joint.acceleration_lower_limits()[0],
-                                                   joint.acceleration_upper_limits()[0]))):
+                                 ("acceleration", (accelerations[0][i], accelerations[1][i]))):
                 low, high = limits
                 if not (np.isfinite(low) and np.isfinite(high) and low < 0 < high):
-                    where = "<limit velocity>" if kind == "velocity" else "drake:acceleration"
+                    where = ("<limit velocity>" if kind == "velocity"
+                             else f"drake:acceleration in the model file, or robot.acceleration_limits.{joint.name()}")
                     raise ValueError(
                         f"joint '{joint.name()}' of the model: {kind} limits must be finite with "
-                        f"lower < 0 < upper, got [{low:.6g}, {high:.6g}] (set {where} in the model file)")
+                        f"lower < 0 < upper, got [{low:.6g}, {high:.6g}] (set {where})")
+
+    def _check_planned_joints(self):
+        """Every moving joint of the robot is a wheel, an arm joint or held, and each has one role."""
+        planned = [joint.name() for joint in self.wheel_joints + self.arm_joints]
+        twice = sorted({name for name in planned if planned.count(name) > 1})
+        if twice:
+            raise ValueError(f"robot.arm_joints, robot.wheel_joints: {', '.join(twice)} named twice")
+        for index in self.plant.GetJointIndices(self.base_body.model_instance()):
+            joint = self.plant.get_joint(index)
+            if joint.num_velocities() == 0 or joint.child_body().index() == self.base_body.index():
+                continue
+            if joint.name() not in planned:
+                raise ValueError(
+                    f"robot.held_joints: joint '{joint.name()}' of the model moves but is neither a wheel nor an "
+                    "arm joint; plan it in robot.arm_joints or hold it (robot.held_joints: {name: position})")
+            if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
+                raise ValueError(f"robot.arm_joints: '{joint.name()}' is a {joint.type_name()} joint; "
+                                 "the planner moves revolute and prismatic joints")
+
+    def _resolved(self, description):
+        """`description` with the base geometry and polygon the model gives filled in, and
+        what it gives itself checked against the model's."""
+        derived = self.from_model
+        values = {}
+        for name in ("wheel_radius", "half_track", "axle_offset"):
+            given = getattr(description, name)
+            if given is None and derived is None:
+                raise ValueError(f"robot.{name}: not given, and the plant has no SceneGraph to read it from "
+                                 "(give it, or pass the SceneGraph's model inspector)")
+            if given is not None and derived is not None and abs(given - getattr(derived, name)) > GEOMETRY_TOLERANCE:
+                raise ValueError(f"robot.{name}: {given:.6g} m, but the model's wheels give "
+                                 f"{getattr(derived, name):.6g} m (leave it out to take the model's)")
+            values[name] = getattr(derived, name) if given is None else float(given)
+        polygon = description.support_polygon
+        if not polygon:
+            if derived is None:
+                raise ValueError("robot.support_polygon: not given, and the plant has no SceneGraph to read it "
+                                 "from (give it, or pass the SceneGraph's model inspector)")
+            polygon = derived.support_polygon
+        elif derived is not None and abs(_polygon(polygon).height - derived.ground_height) > GROUND_HEIGHT_TOLERANCE:
+            raise ValueError(f"robot.support_polygon: its plane is at z = {_polygon(polygon).height:.6g} m in "
+                             f"'{self.base_body.name()}', but the wheels touch the ground at "
+                             f"z = {derived.ground_height:.6g} m")
+        return dataclasses.replace(description, support_polygon=[list(map(float, v)) for v in polygon], **values)
 
     def _check_wheel_placement(self):
         body = self.base_body
         expected = {0: self.geometry.half_track, 1: -self.geometry.half_track}
         for index, joint in enumerate(self.wheel_joints):
-            if joint.parent_body().index() != body.index():
-                raise ValueError(f"robot.wheel_joints: '{joint.name()}' must hang from the base body "
-                                 f"'{body.name()}'")
-            X_BJ = joint.frame_on_parent().GetFixedPoseInBodyFrame()
-            x, y = X_BJ.translation()[:2]
+            x, y = wheel_axle(self.plant, body, joint)[:2]
             if (abs(x - self.geometry.axle_offset) > GEOMETRY_TOLERANCE
                     or abs(y - expected[index]) > GEOMETRY_TOLERANCE):
                 raise ValueError(
@@ -410,6 +489,14 @@ class RobotModel:
                     f"'{body.name()}', but the base geometry puts it at "
                     f"x = {self.geometry.axle_offset:.6g}, y = {expected[index]:.6g} m "
                     "(axle_offset, ±half_track; the left wheel first)")
+
+
+def _polygon(vertices):
+    """The SupportPolygon of robot.support_polygon's vertices; its error names the field."""
+    try:
+        return SupportPolygon(vertices)
+    except ValueError as error:
+        raise ValueError(f"robot.support_polygon: {error}") from None
 
 
 def _limits(joints, lower_name, upper_name):

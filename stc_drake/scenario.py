@@ -17,7 +17,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 
 from stc_drake.contact import SimulationConfig
-from stc_drake.model_files import REFERENCE_ROBOT_URL, package_data_directory
+from stc_drake.packages import REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.monitor import MonitorConfig
 from stc_drake.obstacles import ObstacleConfig
 from stc_drake.path import PathConfig
@@ -31,9 +31,12 @@ from stc_drake.validation import ScenarioError, check_yaml_against_schema, norma
 class Scenario:
     """One simulation.
 
-    model_url: the robot file, `package://stc_drake/...` or a file path.
+    model_url: the robot file, a `package://NAME/...` URL or a file path.
+    packages: package folders (NAME → path) for `package://` URLs; stc_drake's own and
+        those installed from PyPI (example-robot-data) are found without it.
     initial_base_position: trunk origin (x_t, y_t) in the world (m).
-    initial_heading_deg: θ_t (degrees). initial_arm_deg: arm joints (degrees).
+    initial_heading_deg: θ_t (degrees). initial_arm_deg: arm joints (degrees, but metres
+        for a prismatic joint such as a torso lift).
     log_period: sample period of the logs (s).
     simulation: kinematic (the default) or on contact physics; see SimulationConfig.
     payload: a load welded to the end-effector frame (PayloadConfig; mass 0 is none).
@@ -42,6 +45,7 @@ class Scenario:
     """
 
     model_url: str = REFERENCE_ROBOT_URL
+    packages: dict[str, str] = field(default_factory=dict)
     robot: RobotDescription = field(default_factory=RobotDescription)
     initial_base_position: list[float] = field(default_factory=lambda: [0.0, 0.0])
     initial_heading_deg: float = 0.0
@@ -60,12 +64,14 @@ class Scenario:
         """When a run ends (s): the path's end, and in contact mode the hold after it."""
         return self.path.duration + (self.simulation.hold if self.simulation.contact else 0.0)
 
-    def initial_configuration(self) -> np.ndarray:
-        """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad."""
+    def initial_configuration(self, robot=None) -> np.ndarray:
+        """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad; the arm joints of `robot` (a RobotModel)
+        in their units (m for a prismatic joint), every arm joint in degrees without it."""
+        arm = np.asarray(self.initial_arm_deg, dtype=float)
         return np.concatenate([
             np.asarray(self.initial_base_position, dtype=float),
             [np.radians(self.initial_heading_deg)],
-            np.radians(np.asarray(self.initial_arm_deg, dtype=float)),
+            np.radians(arm) if robot is None else robot.arm_positions_from_scenario(arm),
         ])
 
 

@@ -11,7 +11,6 @@ import difflib
 import math
 import typing
 
-import numpy as np
 
 from stc_drake.contact import check_simulation_config
 
@@ -58,8 +57,27 @@ def _check_value(value, kind, where):
         (item_kind,) = typing.get_args(kind)
         for i, item in enumerate(value):
             _check_value(item, item_kind, f"{where}[{i}]")
+    elif typing.get_origin(kind) is dict:
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{where}: expected a mapping of names to values, got {_shown(value)}")
+        _, item_kind = typing.get_args(kind)
+        for name, item in value.items():
+            if not isinstance(name, str):
+                raise ScenarioError(f"{where}: expected names as keys, got {_shown(name)}")
+            _check_value(item, item_kind, f"{where}.{name}")
+    elif _optional(kind) is not None:
+        if value is not None:
+            _check_value(value, _optional(kind), where)
     else:
         raise TypeError(f"{where}: the schema has an unsupported type {kind}")
+
+
+def _optional(kind):
+    """T of Optional[T], else None."""
+    arguments = typing.get_args(kind)
+    if typing.get_origin(kind) is typing.Union and len(arguments) == 2 and type(None) in arguments:
+        return next(a for a in arguments if a is not type(None))
+    return None
 
 
 def _number(value, kind):
@@ -78,8 +96,16 @@ def normalise_numbers(data, schema):
     hints = typing.get_type_hints(schema)
     result = {}
     for key, value in data.items():
-        kind = hints[key]
-        if dataclasses.is_dataclass(kind):
+        kind = _optional(hints[key]) or hints[key]
+        if typing.get_origin(kind) is dict and value:
+            item_kind = typing.get_args(kind)[1]
+            if item_kind in (float, int):
+                value = {name: _number(item, item_kind) for name, item in value.items()}
+            elif typing.get_origin(item_kind) is list:
+                (inner,) = typing.get_args(item_kind)
+                value = {name: [_number(x, inner) for x in item] for name, item in value.items()}
+            result[key] = value
+        elif dataclasses.is_dataclass(kind):
             result[key] = normalise_numbers(value, kind)
         elif typing.get_origin(kind) is list and typing.get_args(kind)[0] in (float, int):
             result[key] = [_number(item, typing.get_args(kind)[0]) for item in value]
@@ -118,13 +144,14 @@ def check_scenario_values(scenario):
 
 def check_against_model(scenario, robot):
     """Raises ScenarioError where the scenario and its loaded robot model disagree."""
-    q0 = scenario.initial_configuration()
+    q0 = scenario.initial_configuration(robot)
     lower, upper = robot.arm_position_limits()
-    for joint, value, low, high in zip(robot.arm_joints, q0[3:], lower, upper):
+    for joint, value, low, high, scale in zip(robot.arm_joints, q0[3:], lower, upper, robot.arm_scenario_scale):
         if not low <= value <= high:
+            unit = "°" if scale != 1.0 else " m"
             raise ScenarioError(
-                f"initial_arm_deg: joint '{joint.name()}' starts at {np.degrees(value):.6g}°, outside its "
-                f"limits [{np.degrees(low):.6g}°, {np.degrees(high):.6g}°]")
+                f"initial_arm_deg: joint '{joint.name()}' starts at {value / scale:.6g}{unit}, outside its "
+                f"limits [{low / scale:.6g}{unit}, {high / scale:.6g}{unit}]")
 
 
 def _require(condition, name, message):

@@ -85,7 +85,7 @@ def _robot_in_scene(scenario):
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     add_scenario_robot(plant, scenario)
     plant.Finalize()
-    return RobotModel(plant, scenario.robot), builder.Build(), plant, scene_graph
+    return RobotModel(plant, scenario.robot, scene_graph.model_inspector()), builder.Build(), plant, scene_graph
 
 
 @pytest.fixture(scope="session")

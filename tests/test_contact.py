@@ -228,15 +228,24 @@ def test_contact_plant_takes_the_scenarios_friction_and_keeps_the_caster_frictio
     assert friction["stc_robot::caster"] == 0.0
 
 
-def test_contact_mode_names_a_joint_without_an_actuator(tmp_path):
+def test_contact_mode_gives_a_joint_without_an_actuator_one_with_the_scenarios_gains(tmp_path):
     """The reference model with the arm's second transmission left out."""
     tree = reference_model()
     root = tree.getroot()
     root.remove(next(t for t in root.iter("transmission") if t.find("joint").get("name") == "arm_joint_2"))
     model = write_model(tree, tmp_path / "no_arm_2_actuator.urdf")
     scenario = contact(Scenario(model_url=model))
-    with pytest.raises(ScenarioError, match="joint 'arm_joint_2' needs one actuator for contact mode"):
+    with pytest.raises(ScenarioError, match="joint 'arm_joint_2' has no PD gains.*robot.actuator_gains.arm_joint_2"):
         build_diagram(scenario)
+    scenario.robot.actuator_gains = {"arm_joint_2": [1500.0, 150.0]}
+    plant = build_diagram(scenario).contact_plant
+    (actuator,) = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()
+                   if plant.get_joint_actuator(i).joint().name() == "arm_joint_2"]
+    assert (actuator.get_controller_gains().p, actuator.get_controller_gains().d) == (1500.0, 150.0)
+    scenario.robot.actuator_gains = {"arm_joint_2": [0.0, 150.0]}
+    with pytest.raises(ScenarioError, match=r"robot.actuator_gains.arm_joint_2: needs \[p, d\] with p > 0"):
+        build_diagram(scenario)
+    scenario.robot.actuator_gains = {}
     scenario.simulation.mode = "kinematic"  # the kinematic planner needs no actuators
     build_diagram(scenario)
 

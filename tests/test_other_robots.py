@@ -72,7 +72,7 @@ def test_a_wrong_joint_name_lists_the_ones_the_model_has(four_joint_scenario):
 
 def test_base_geometry_must_match_the_models_wheels(four_joint_scenario):
     four_joint_scenario.robot.half_track = 0.15
-    with pytest.raises(ValueError, match="left_wheel_joint.*half_track"):
+    with pytest.raises(ValueError, match="robot.half_track: 0.15 m, but the model's wheels give 0.12 m"):
         simulate(four_joint_scenario)
 
 

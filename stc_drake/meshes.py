@@ -1,0 +1,233 @@
+"""Mesh files that Drake cannot use, rewritten as Wavefront OBJ.
+
+Drake takes the convex hull of every collision mesh and draws meshes in
+Meshcat from .obj, .gltf and .vtk files; robot descriptions from ROS mostly
+ship STL and COLLADA (.dae). An STL file (binary or ASCII) becomes an OBJ with
+the same triangles. A COLLADA file becomes an OBJ of its triangles in metres,
+its node matrices applied; one whose geometry or transforms this reader does
+not know raises MeshError, and the caller leaves that shape out. Converted
+files are kept in a cache folder keyed by the source's content.
+"""
+
+import hashlib
+import os
+import re
+import tempfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+
+DRAKE_MESH_SUFFIXES = (".obj", ".gltf", ".vtk")
+CONVERTIBLE_SUFFIXES = (".stl", ".dae")
+CACHE_FOLDER = "stc-drake-meshes"
+DRAKE_NAMESPACE = "http://drake.mit.edu"
+FORMAT_VERSION = b"stc-drake obj 1\n"  # part of each cached file's key: a new reader makes new files
+
+
+class MeshError(ValueError):
+    """A mesh file this module cannot rewrite; the message says why."""
+
+
+def obj_for(path: str | Path) -> Path:
+    """An OBJ file holding the mesh of the STL or COLLADA file at `path` (m), from the cache
+    when there. Raises MeshError for a file that cannot be read or rewritten."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise MeshError(f"cannot read '{path}': {error.strerror}") from None
+    cached = cache_directory() / f"{hashlib.sha256(FORMAT_VERSION + data).hexdigest()[:24]}.obj"
+    if cached.is_file():
+        return cached
+    suffix = path.suffix.lower()
+    if suffix == ".stl":
+        vertices, faces = read_stl(data)
+    elif suffix == ".dae":
+        vertices, faces = read_collada(data)
+    else:
+        raise MeshError(f"'{path.name}': no reader for {suffix} files")
+    if len(faces) == 0:
+        raise MeshError(f"'{path.name}' holds no triangles")
+    write_atomically(cached, obj_text(vertices, faces))
+    return cached
+
+
+def cache_directory() -> Path:
+    """The folder of converted meshes: $STC_DRAKE_MESH_CACHE, else one in the system's temp folder."""
+    folder = Path(os.environ.get("STC_DRAKE_MESH_CACHE") or Path(tempfile.gettempdir()) / CACHE_FOLDER)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def read_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n × 3), triangles (m × 3) of vertex indices) of an STL file's bytes."""
+    if len(data) >= 84:
+        count = int.from_bytes(data[80:84], "little")
+        if len(data) == 84 + 50 * count:  # binary: a header, a count and 50 bytes a triangle
+            records = np.frombuffer(data, dtype=np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)),
+                                                          ("attribute", "<u2")]), count=count, offset=84)
+            return _shared_corners(records["corners"].astype(float).reshape(-1, 3))
+    text = data.decode("ascii", errors="replace")
+    numbers = re.findall(r"vertex\s+(\S+)\s+(\S+)\s+(\S+)", text)
+    if not text.lstrip().startswith("solid") or len(numbers) % 3:
+        raise MeshError("not an STL file (neither binary nor ASCII triangles)")
+    try:
+        corners = np.array(numbers, dtype=float)
+    except ValueError:
+        raise MeshError("an STL vertex is not three numbers") from None
+    return _shared_corners(corners)
+
+
+def _shared_corners(corners):
+    """(vertices, triangles) of triangle corners listed three by three, equal corners merged."""
+    vertices, index = np.unique(corners, axis=0, return_inverse=True)
+    return vertices, index.reshape(-1, 3)
+
+
+def read_collada(data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, triangles) of a COLLADA file's bytes: every geometry instance of its scene,
+    with its nodes' matrices, in metres. Raises MeshError for what it cannot read exactly."""
+    try:
+        root = ElementTree.fromstring(data)
+    except ElementTree.ParseError as error:
+        raise MeshError(f"not valid COLLADA XML: {error}") from None
+    namespace = root.tag.partition("}")[0] + "}" if root.tag.startswith("{") else ""
+
+    def tag(name):
+        return f"{namespace}{name}"
+
+    unit = root.find(f"{tag('asset')}/{tag('unit')}")
+    scale = float(unit.get("meter", "1")) if unit is not None else 1.0
+    geometries = {g.get("id"): g for g in root.iter(tag("geometry"))}
+    vertices, faces = [], []
+    count = 0
+
+    def visit(node, transform):
+        nonlocal count
+        for child in node:
+            if child.tag in (tag("translate"), tag("rotate"), tag("scale"), tag("lookat"), tag("skew")):
+                raise MeshError(f"a node transform <{child.tag.removeprefix(namespace)}> (only <matrix> is read)")
+        matrix = node.find(tag("matrix"))
+        if matrix is not None:
+            transform = transform @ np.array(matrix.text.split(), dtype=float).reshape(4, 4)
+        for instance in node.findall(tag("instance_geometry")):
+            geometry = geometries.get(instance.get("url", "").lstrip("#"))
+            if geometry is None:
+                raise MeshError(f"the geometry '{instance.get('url')}' is not in the file")
+            points, triangles = _collada_triangles(geometry, tag)
+            points = (np.column_stack([points, np.ones(len(points))]) @ transform.T)[:, :3]
+            vertices.append(points)
+            faces.append(triangles + count)
+            count += len(points)
+        for child in node.findall(tag("node")):
+            visit(child, transform)
+
+    scenes = list(root.iter(tag("visual_scene")))
+    if not scenes:
+        raise MeshError("no <visual_scene>")
+    for scene in scenes:
+        for node in scene.findall(tag("node")):
+            visit(node, np.eye(4))
+    if not vertices:
+        raise MeshError("no geometry instance in its scene")
+    return scale * np.vstack(vertices), np.vstack(faces)
+
+
+def _collada_triangles(geometry, tag):
+    mesh = geometry.find(tag("mesh"))
+    if mesh is None:
+        raise MeshError(f"geometry '{geometry.get('id')}' is not a <mesh>")
+    sources = {s.get("id"): s for s in mesh.findall(tag("source"))}
+    vertex_inputs = mesh.find(tag("vertices"))
+    position = next((i for i in vertex_inputs.findall(tag("input")) if i.get("semantic") == "POSITION"), None) \
+        if vertex_inputs is not None else None
+    if position is None:
+        raise MeshError(f"geometry '{geometry.get('id')}' has no vertex positions")
+    source = sources[position.get("source").lstrip("#")]
+    points = np.array(source.find(tag("float_array")).text.split(), dtype=float).reshape(-1, 3)
+    triangles = []
+    for primitive in mesh:
+        name = primitive.tag.removeprefix(tag(""))
+        if name in ("source", "vertices", "extra"):
+            continue
+        if name not in ("triangles", "polylist"):
+            raise MeshError(f"geometry '{geometry.get('id')}' has <{name}> primitives (only triangles "
+                            "and polylists are read)")
+        inputs = primitive.findall(tag("input"))
+        stride = 1 + max(int(i.get("offset", "0")) for i in inputs)
+        offset = next(int(i.get("offset", "0")) for i in inputs if i.get("semantic") == "VERTEX")
+        indices = np.array(primitive.find(tag("p")).text.split(), dtype=int).reshape(-1, stride)[:, offset]
+        if name == "triangles":
+            triangles.append(indices.reshape(-1, 3))
+            continue
+        counts = np.array(primitive.find(tag("vcount")).text.split(), dtype=int)
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        for start, n in zip(starts, counts):  # a polygon as a fan of triangles
+            fan = [[indices[start], indices[start + k], indices[start + k + 1]] for k in range(1, n - 1)]
+            triangles.append(np.array(fan, dtype=int).reshape(-1, 3))
+    if not triangles:
+        raise MeshError(f"geometry '{geometry.get('id')}' has no triangles")
+    return points, np.vstack(triangles)
+
+
+def obj_text(vertices: np.ndarray, faces: np.ndarray) -> str:
+    """Wavefront OBJ text of vertices (m) and triangles (0-based indices)."""
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in np.asarray(vertices, dtype=float).tolist()]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in np.asarray(faces, dtype=int).tolist()]
+    return "\n".join(lines) + "\n"
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Writes `text` to `path` through a temporary file, so that a reader never sees half of it."""
+    handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".part")
+    with os.fdopen(handle, "w") as stream:
+        stream.write(text)
+    os.chmod(temporary, 0o644)
+    os.replace(temporary, path)
+
+
+def urdf_with_usable_meshes(path: str | Path, package_map) -> tuple[str, list[str], list[str]]:
+    """A URDF file equal to the one at `path` but for its meshes: those Drake cannot use are
+    rewritten as OBJ, and a shape whose mesh cannot be read is left out. `package_map`
+    resolves the mesh URLs. Returns (the file to parse, the notes on shapes left out, the
+    conversions made); the file is `path` itself when nothing needs changing."""
+    path = Path(path)
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # Drake reads drake:… by its prefix
+    tree = ElementTree.parse(path)
+    changed, omitted, converted = False, [], []
+    for link in tree.getroot().iter("link"):
+        for shape in [*link.findall("visual"), *link.findall("collision")]:
+            mesh = shape.find("geometry/mesh")
+            if mesh is None or not mesh.get("filename"):
+                continue
+            url = mesh.get("filename")
+            try:
+                source = Path(package_map.ResolveUrl(url) if "://" in url else path.parent / url)
+                if not source.is_file():
+                    raise MeshError("no such file")
+                if source.suffix.lower() in DRAKE_MESH_SUFFIXES:
+                    usable = source
+                elif source.suffix.lower() in CONVERTIBLE_SUFFIXES:
+                    usable = obj_for(source)
+                    converted.append(f"{url} → {usable}")
+                else:
+                    raise MeshError(f"Drake reads no {source.suffix} meshes")
+            except (MeshError, RuntimeError) as error:
+                link.remove(shape)
+                omitted.append(f"the {shape.tag} mesh of link '{link.get('name')}' ({Path(url).name}: {error})")
+                changed = True
+                continue
+            changed |= usable != source
+            mesh.set("filename", str(usable.resolve()))
+    if not changed:
+        return str(path), [], converted
+    text = ElementTree.tostring(tree.getroot(), encoding="unicode")
+    rewritten = cache_directory() / f"{path.stem}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not rewritten.is_file():
+        write_atomically(rewritten, text)
+    notes = []
+    if omitted:
+        notes.append(f"left out {len(omitted)} shapes whose mesh it cannot read: " + "; ".join(omitted)
+                     + " (convert them to .obj and point the model at the new files)")
+    return str(rewritten), notes, converted

@@ -1,0 +1,80 @@
+"""Drake's parser warnings about a robot model, gathered into one line.
+
+A ROS robot description makes Drake's parser warn once per unsupported tag,
+joint friction value or transmission: dozens of lines that say little. While
+a model is parsed they are collected; afterwards one ModelWarning sums them
+up by kind, and the full messages go to the `stc_drake.model_files` logger at
+DEBUG level.
+"""
+
+import contextlib
+import logging
+import re
+import warnings
+from collections import Counter
+
+LOGGER = logging.getLogger("stc_drake.model_files")
+KINDS = (  # (pattern in Drake's message, how the summary counts it)
+    (re.compile(r"The tag '([^']+)'.*unsupported"), "unsupported tags"),
+    (re.compile(r"'friction' attribute"), "joint friction values (Drake has no joint friction)"),
+    (re.compile(r"<transmission> has a type"), "non-simple transmissions (their joints get no actuator)"),
+    (re.compile(r"inertia", re.IGNORECASE), "physically invalid inertias"),
+)
+
+
+class ModelWarning(UserWarning):
+    """Something in a robot model that Drake ignored or stc-drake left out."""
+
+
+@contextlib.contextmanager
+def collected_drake_warnings():
+    """Within the block, Drake's log messages are kept in the yielded list, not printed."""
+    drake = logging.getLogger("drake")
+    messages = []
+
+    class Collector(logging.Handler):
+        def emit(self, record):
+            messages.append(record.getMessage())
+
+    saved = drake.handlers[:], drake.propagate
+    drake.handlers, drake.propagate = [Collector()], False
+    try:
+        yield messages
+    finally:
+        drake.handlers, drake.propagate = saved
+
+
+def summary(model: str, messages: list[str], notes: list[str] = ()) -> str | None:
+    """One line on what Drake's parser said about `model`, and the `notes` of what stc-drake
+    changed; None when there is nothing to say."""
+    counts, tags, other = Counter(), set(), 0
+    for message in messages:
+        for pattern, kind in KINDS:
+            match = pattern.search(message)
+            if match:
+                counts[kind] += 1
+                if match.groups():
+                    tags.add(match.group(1))
+                break
+        else:
+            other += 1
+    parts = [f"{n} {kind}" + (f" ({', '.join(sorted(tags))})" if kind == "unsupported tags" else "")
+             for kind, n in counts.items()]
+    if other:
+        parts.append(f"{other} other messages")
+    said = ([f"Drake's parser warned of {', '.join(parts)}"] if parts else []) + list(notes)
+    if not said:
+        return None
+    return (f"robot model '{model}': " + "; ".join(said)
+            + " (each message: logging.getLogger('stc_drake.model_files').setLevel(logging.DEBUG))")
+
+
+def report(model: str, messages: list[str], notes: list[str] = ()) -> None:
+    """Logs every message at DEBUG level and warns once with their `summary`."""
+    for message in messages:
+        LOGGER.debug("%s: %s", model, message)
+    for note in notes:
+        LOGGER.debug("%s: %s", model, note)
+    line = summary(model, messages, notes)
+    if line:
+        warnings.warn(ModelWarning(line), stacklevel=3)
