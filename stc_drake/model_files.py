@@ -66,7 +66,7 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Par
             (instance,) = parser.AddModels(file_name=path)
         except RuntimeError as error:
             raise ValueError(f"could not load the robot model '{url}': {error}") from None
-    report(url, messages, notes)
+    report(url, messages, notes, Path(path).read_text(errors="replace") if path.endswith(".urdf") else "")
     return instance
 
 

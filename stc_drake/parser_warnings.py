@@ -20,6 +20,9 @@ KINDS = (  # (pattern in Drake's message, how the summary counts it)
     (re.compile(r"<transmission> has a type"), "non-simple transmissions (their joints get no actuator)"),
     (re.compile(r"inertia", re.IGNORECASE), "physically invalid inertias"),
 )
+INVALID_INERTIAS = KINDS[3][1]
+LINE = re.compile(r":(\d+): warning:")
+LINK = re.compile(r"<link\s+name=\"([^\"]+)\"")
 
 
 class ModelWarning(UserWarning):
@@ -44,10 +47,11 @@ def collected_drake_warnings():
         drake.handlers, drake.propagate = saved
 
 
-def summary(model: str, messages: list[str], notes: list[str] = ()) -> str | None:
-    """One line on what Drake's parser said about `model`, and the `notes` of what stc-drake
-    changed; None when there is nothing to say."""
-    counts, tags, other = Counter(), set(), 0
+def summary(model: str, messages: list[str], notes: list[str] = (), source: str = "") -> str | None:
+    """One line on what Drake's parser said about `model` (whose text is `source`, to name
+    the links it speaks of), and the `notes` of what stc-drake changed; None when there is
+    nothing to say."""
+    counts, tags, links, other = Counter(), set(), [], 0
     for message in messages:
         for pattern, kind in KINDS:
             match = pattern.search(message)
@@ -55,11 +59,15 @@ def summary(model: str, messages: list[str], notes: list[str] = ()) -> str | Non
                 counts[kind] += 1
                 if match.groups():
                     tags.add(match.group(1))
+                if kind == INVALID_INERTIAS:
+                    links.append(_link_at(source, message))
                 break
         else:
             other += 1
-    parts = [f"{n} {kind}" + (f" ({', '.join(sorted(tags))})" if kind == "unsupported tags" else "")
-             for kind, n in counts.items()]
+    details = {"unsupported tags": f" ({', '.join(sorted(tags))})",
+               INVALID_INERTIAS: f" (of {', '.join(links)}: Drake put a tiny valid inertia in their place and kept "
+                                 "their mass; correct their <inertia> to silence this)"}
+    parts = [f"{n} {kind}" + details.get(kind, "") for kind, n in counts.items()]
     if other:
         parts.append(f"{other} other messages")
     said = ([f"Drake's parser warned of {', '.join(parts)}"] if parts else []) + list(notes)
@@ -69,12 +77,23 @@ def summary(model: str, messages: list[str], notes: list[str] = ()) -> str | Non
             + " (each message: logging.getLogger('stc_drake.model_files').setLevel(logging.DEBUG))")
 
 
-def report(model: str, messages: list[str], notes: list[str] = ()) -> None:
-    """Logs every message at DEBUG level and warns once with their `summary`."""
+def _link_at(source, message):
+    """The name of the link whose element holds the line a Drake message points at, or '?'."""
+    line = LINE.search(message)
+    if not line:
+        return "?"
+    before = source.splitlines()[:int(line.group(1))]
+    names = [LINK.search(text) for text in reversed(before)]
+    return next((name.group(1) for name in names if name), "?")
+
+
+def report(model: str, messages: list[str], notes: list[str] = (), source: str = "") -> None:
+    """Logs every message at DEBUG level and warns once with their `summary` (`source`: the
+    parsed file's text)."""
     for message in messages:
         LOGGER.debug("%s: %s", model, message)
     for note in notes:
         LOGGER.debug("%s: %s", model, note)
-    line = summary(model, messages, notes)
+    line = summary(model, messages, notes, source)
     if line:
         warnings.warn(ModelWarning(line), stacklevel=3)

@@ -1,0 +1,264 @@
+"""PAL Robotics' TIAGo from example-robot-data, checked against its URDF read by hand."""
+
+import math
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+from pydrake.geometry import Mesh, SceneGraph
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from stc_drake import ScenarioError, load_scenario
+from stc_drake.differential_drive import nonholonomic_constraint, nonholonomic_map
+from stc_drake.model_files import load_robot
+from stc_drake.monitor import ZmpMonitor
+from stc_drake.packages import installed_package_folder
+from stc_drake.parser_warnings import ModelWarning
+from stc_drake.simulation import simulate
+from stc_drake.stc_qp import ControllerStatus
+
+GRAVITY = 9.81
+URDF = "robots/tiago_description/robots/tiago_no_hand.urdf"
+CASTERS = ["caster_front_right", "caster_front_left", "caster_back_right", "caster_back_left"]
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("tiago_reach")
+
+
+@pytest.fixture(scope="module")
+def tiago(scenario):
+    with pytest.warns(ModelWarning):
+        return load_robot(scenario)
+
+
+@pytest.fixture(scope="module")
+def urdf():
+    return ElementTree.parse(installed_package_folder("example-robot-data") / URDF).getroot()
+
+
+def _origin(urdf, joint):
+    element = urdf.find(f"joint[@name='{joint}']/origin")
+    return (np.array(element.get("xyz").split(), dtype=float),
+            np.array(element.get("rpy", "0 0 0").split(), dtype=float))
+
+
+def _pose(urdf, joint):
+    xyz, rpy = _origin(urdf, joint)
+    return RigidTransform(RollPitchYaw(rpy), xyz)
+
+
+def _urdf_contact_points(urdf):
+    """The six ground contacts in base_footprint, from the URDF's joint origins and shapes."""
+    X_FB = _pose(urdf, "base_footprint_joint")  # base_link in base_footprint
+    radius = float(urdf.find("link[@name='wheel_left_link']/collision/geometry/cylinder").get("radius"))
+    points = []
+    for wheel in ("wheel_left_joint", "wheel_right_joint"):
+        centre = X_FB @ _pose(urdf, wheel).translation()
+        points.append(centre - [0.0, 0.0, radius])
+    for caster in CASTERS:
+        centre = X_FB @ _pose(urdf, f"{caster}_1_joint") @ _pose(urdf, f"{caster}_2_joint").translation()
+        sphere = float(urdf.find(f"link[@name='{caster}_2_link']/collision/geometry/sphere").get("radius"))
+        points.append(centre - [0.0, 0.0, sphere])
+    return np.array(points)
+
+
+def test_the_base_geometry_read_from_the_model_is_the_urdfs(tiago, urdf):
+    y_left, y_right = _origin(urdf, "wheel_left_joint")[0][1], _origin(urdf, "wheel_right_joint")[0][1]
+    radius = float(urdf.find("link[@name='wheel_left_link']/collision/geometry/cylinder").get("radius"))
+    assert tiago.geometry.wheel_radius == pytest.approx(radius, abs=1e-12)
+    assert tiago.geometry.half_track == pytest.approx(y_left, abs=1e-12) == pytest.approx(-y_right, abs=1e-12)
+    assert tiago.geometry.axle_offset == pytest.approx(_origin(urdf, "wheel_left_joint")[0][0], abs=1e-12)
+    # base_link sits a wheel radius above base_footprint, so the ground is the footprint's plane.
+    assert _origin(urdf, "base_footprint_joint")[0][2] == pytest.approx(radius)
+    assert tiago.polygon.height == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_support_polygon_is_the_clockwise_hull_of_the_six_contact_points(tiago, urdf):
+    points = _urdf_contact_points(urdf)
+    np.testing.assert_allclose(points[:, 2], 0.0, atol=1e-12)  # all six touch the ground
+    vertices = tiago.polygon.vertices
+    assert len(vertices) == 6  # every contact is a corner of the hull
+    for point in points:
+        assert np.min(np.linalg.norm(vertices[:, :2] - point[:2], axis=1)) < 1e-9
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    assert np.all(turns < 0)  # clockwise seen from above
+    np.testing.assert_allclose(vertices[0, :2], points[1, :2], atol=1e-9)  # starting at the right wheel
+    assert sorted(p.on_wheel for p in tiago.from_model.support_points) == [False] * 4 + [True] * 2
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_k_annihilates_a_and_the_plants_wheels_roll_without_slipping(tiago, seed):
+    rng = np.random.default_rng(seed)
+    lower, upper = tiago.arm_position_limits()
+    q = np.concatenate([rng.uniform(-2, 2, 2), [rng.uniform(-math.pi, math.pi)], rng.uniform(lower, upper)])
+    qdot_v = rng.uniform(-1, 1, tiago.reduced_velocity_count)
+    np.testing.assert_allclose(nonholonomic_constraint(q, tiago.geometry) @ nonholonomic_map(q, tiago.geometry),
+                               0.0, atol=1e-15)
+    plant = tiago.plant
+    context = plant.CreateDefaultContext()
+    tiago.set_state(context, q, qdot_v)
+    v = plant.GetVelocities(context)
+    world = plant.world_frame()
+    for joint in tiago.wheel_joints:
+        wheel = joint.child_body()
+        centre = wheel.EvalPoseInWorld(context).translation()
+        contact_in_wheel = wheel.EvalPoseInWorld(context).inverse() @ (centre - [0, 0, tiago.geometry.wheel_radius])
+        J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, wheel.body_frame(),
+                                                    contact_in_wheel, world, world)
+        np.testing.assert_allclose(J @ v, 0.0, atol=1e-12)  # the contact point is at rest
+
+
+def test_at_rest_the_zmp_is_the_centre_of_mass_ground_projection(tiago, urdf):
+    plant = tiago.plant
+    context = plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    lower, upper = tiago.arm_position_limits()
+    for _ in range(3):
+        q = np.concatenate([rng.uniform(-1, 1, 2), [rng.uniform(-math.pi, math.pi)], rng.uniform(lower, upper)])
+        rest = np.zeros(tiago.reduced_velocity_count)
+        reading = ZmpMonitor(tiago).evaluate(context, q, rest, rest)
+        com_W = plant.CalcCenterOfMassPositionInWorld(context)
+        com_T = tiago.trunk_pose(q).inverse() @ com_W
+        mass = sum(float(link.find("inertial/mass").get("value")) for link in urdf.iter("link")
+                   if link.find("inertial") is not None)  # the head's links too: held, not gone
+        np.testing.assert_allclose(reading.force, [0, 0, mass * GRAVITY], rtol=1e-12)
+        np.testing.assert_allclose(reading.zmp, com_T[:2], atol=1e-12)
+
+
+def test_the_head_is_welded_where_the_scenario_holds_it(scenario, urdf):
+    held = load_scenario("tiago_reach", overrides=["robot.held_joints={head_1_joint: 30.0, head_2_joint: -20.0}"])
+    with pytest.warns(ModelWarning):
+        robot = load_robot(held)
+    plant = robot.plant
+    assert plant.num_velocities() == 6 + robot.reduced_velocity_count  # the free base and q̇_v, nothing else
+    context = plant.CreateDefaultContext()
+    X_PC = plant.CalcRelativeTransform(context, plant.GetBodyByName("head_1_link").body_frame(),
+                                       plant.GetBodyByName("head_2_link").body_frame())
+    X_by_hand = _pose(urdf, "head_2_joint") @ RigidTransform(RollPitchYaw(0, 0, math.radians(-20.0)), [0, 0, 0])
+    np.testing.assert_allclose(X_PC.GetAsMatrix4(), X_by_hand.GetAsMatrix4(), atol=1e-12)
+    X_torso_head = plant.CalcRelativeTransform(context, plant.GetBodyByName("torso_lift_link").body_frame(),
+                                               plant.GetBodyByName("head_1_link").body_frame())
+    np.testing.assert_allclose(RollPitchYaw(X_torso_head.rotation()).vector(), [0, 0, math.radians(30.0)],
+                               atol=1e-12)
+
+
+def test_the_torso_lift_is_planned_in_metres(tiago, scenario):
+    assert tiago.arm_joints[0].name() == "torso_lift_joint"
+    assert tiago.arm_scenario_scale[0] == 1.0 and tiago.arm_scenario_scale[1] == pytest.approx(math.pi / 180)
+    q0 = scenario.initial_configuration(tiago)
+    assert q0[3] == scenario.initial_arm_deg[0] == 0.15  # m
+    lower, upper = tiago.arm_position_limits()
+    assert (lower[0], upper[0]) == (0.0, 0.35)
+    scenario_too_high = load_scenario("tiago_reach")
+    scenario_too_high.initial_arm_deg[0] = 0.5
+    with pytest.raises(ScenarioError, match=r"torso_lift_joint' starts at 0.5 m, outside its limits \[0 m, 0.35 m\]"):
+        simulate(scenario_too_high)
+
+
+def test_tiago_reach_with_the_stc_keeps_inside_tracks_and_respects_every_limit(tiago):
+    scenario = load_scenario("tiago_reach")
+    result = simulate(scenario)
+    assert np.all(result.status == ControllerStatus.OK)
+    assert np.min(result.margin) >= 0.0
+    assert np.max(result.tracking_error()) < 1e-3
+    np.testing.assert_allclose(result.ee_desired[-1] - result.ee_desired[0], [0.6, 0.0, 0.3], atol=1e-12)
+    lower_v, upper_v = tiago.velocity_limits()
+    lower_a, upper_a = tiago.acceleration_limits()
+    lower_q, upper_q = tiago.arm_position_limits()
+    assert np.all(result.qdot_v >= lower_v - 1e-6) and np.all(result.qdot_v <= upper_v + 1e-6)
+    assert np.all(result.qddot_v >= lower_a - 1e-6) and np.all(result.qddot_v <= upper_a + 1e-6)
+    assert np.all(result.q[:, 3:] >= lower_q - 1e-6) and np.all(result.q[:, 3:] <= upper_q + 1e-6)
+    assert np.max(result.q[:, 0]) > 0.3  # the base drives
+
+
+def test_in_contact_mode_tiago_stays_on_its_wheels_and_casters():
+    scenario = load_scenario("tiago_reach", overrides=["simulation.mode=contact"])
+    result = simulate(scenario)
+    assert not result.tipped
+    assert np.max(result.tilt) < math.radians(0.5)
+    # Every wheel and caster carries load throughout: more than a tenth of an even share.
+    share = 9.81 * 65.0 / 6
+    assert np.min(result.normal_forces) > 0.1 * share
+    assert np.max(result.tracking_error()) < 5e-3
+
+
+def test_the_fast_reach_with_a_load_keeps_a_margin_the_unconstrained_planner_loses():
+    with_stc, without = simulate(load_scenario("tiago_fast_reach_payload")), \
+        simulate(load_scenario("tiago_fast_reach_payload_no_stc"))
+    assert np.all(with_stc.status == ControllerStatus.OK)
+    assert np.min(with_stc.margin) > 0.04
+    assert np.min(without.margin) < 0.01
+    assert np.max(with_stc.tracking_error()) < np.max(without.tracking_error())
+
+
+def test_a_missing_robot_package_names_the_extra_to_install(monkeypatch):
+    monkeypatch.setattr("stc_drake.packages.installed_package_folder", lambda name: None)
+    with pytest.raises(ScenarioError) as error:
+        load_robot(load_scenario("tiago_reach"))
+    message = str(error.value)
+    assert "\n" not in message
+    assert message.startswith("model_url: ") and "pip install 'stc-drake[robots]'" in message
+
+
+def test_a_package_folder_named_in_the_scenario_is_used(tmp_path):
+    folder = installed_package_folder("example-robot-data")
+    link = tmp_path / "my_robots"
+    link.symlink_to(folder, target_is_directory=True)
+    scenario = load_scenario("tiago_reach", overrides=[f"packages={{example-robot-data: {link}}}"])
+    with pytest.warns(ModelWarning):
+        robot = load_robot(scenario)
+    assert robot.geometry.half_track == pytest.approx(0.2022)
+    scenario.packages = {"example-robot-data": str(tmp_path / "nowhere")}
+    with pytest.raises(ScenarioError, match=r"^packages.example-robot-data: '.*nowhere' is not a folder$"):
+        load_robot(scenario)
+
+
+def test_the_parsers_warnings_are_one_line(scenario):
+    with pytest.warns(ModelWarning) as caught:
+        load_robot(scenario)
+    messages = [str(w.message) for w in caught if issubclass(w.category, ModelWarning)]
+    assert len(messages) == 1 and "\n" not in messages[0]
+    for part in ("2 physically invalid inertias", "base_antenna_left_link", "safety_controller",
+                 "9 joint friction values", "1 non-simple transmissions"):
+        assert part in messages[0]
+
+
+def test_the_urdf_meshes_are_read_as_obj_so_none_is_lost():
+    """arm_1_link's collision shape is a COLLADA mesh, base_link's an STL one, as are the visuals."""
+    scene_graph = SceneGraph()
+    with pytest.warns(ModelWarning):
+        robot = load_robot(load_scenario("tiago_reach"), scene_graph)
+    plant, inspector = robot.plant, scene_graph.model_inspector()
+    for link, count in (("arm_1_link", 1), ("base_link", 1), ("torso_lift_link", 3)):
+        shapes = [inspector.GetShape(g) for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(link))]
+        assert len(shapes) == count and all(isinstance(shape, Mesh) and shape.extension() == ".obj"
+                                            for shape in shapes)
+    hull = inspector.GetShape(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("arm_1_link"))[0]) \
+        .GetConvexHull()
+    centre, size = hull.CalcBoundingBox()
+    low, high = centre - size / 2, centre + size / 2
+    np.testing.assert_allclose(low, [-0.0520, -0.0520, -0.0830], atol=5e-4)  # read off the .dae by hand
+    np.testing.assert_allclose(high, [0.1760, 0.0870, 0.0380], atol=5e-4)
+
+
+def test_held_and_planned_joints_are_checked_by_name(scenario):
+    bad = load_scenario("tiago_reach", overrides=["robot.held_joints={head_3_joint: 0.0}"])
+    with pytest.raises(ScenarioError, match="robot.held_joints.head_3_joint: the model has no joint 'head_3_joint'"):
+        load_robot(bad)
+    bad = load_scenario("tiago_reach", overrides=["robot.held_joints={head_1_joint: 90.0}"])
+    with pytest.raises(ScenarioError, match=r"robot.held_joints.head_1_joint: 90° is outside the joint's limits"):
+        load_robot(bad)
+    bad = load_scenario("tiago_reach")
+    bad.robot.held_joints = {"head_1_joint": 0.0}
+    with pytest.warns(ModelWarning), pytest.raises(ScenarioError, match="joint 'head_2_joint' of the model moves"):
+        load_robot(bad)
+    bad = load_scenario("tiago_reach", overrides=["robot.acceleration_limits={arm_8_joint: 1.0}"])
+    with pytest.warns(ModelWarning), pytest.raises(ScenarioError, match="robot.acceleration_limits.arm_8_joint"):
+        load_robot(bad)
+    bad = load_scenario("tiago_reach", overrides=["robot.half_track=0.2"])
+    with pytest.warns(ModelWarning), pytest.raises(ScenarioError, match="robot.half_track: 0.2 m, but the model's"):
+        load_robot(bad)
