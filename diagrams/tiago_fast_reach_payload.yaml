@@ -1,7 +1,7 @@
 # TIAGo at its motors' limits: a fast (1.5 s), low reach 0.8 m ahead and 0.2 m down with
 # a 2 kg load in the hand, the torso lift at its top. With the STC the base moves under the
-# load and the ZMP keeps 47 mm inside; without it (tiago_fast_reach_payload_no_stc) the arm
-# cannot keep up and the ZMP comes within 4 mm of the polygon's edge.
+# load and the ZMP keeps 46 mm inside; without it (tiago_fast_reach_payload_no_stc) the arm
+# cannot keep up and the ZMP comes within 3 mm of the polygon's edge.
 model_url: package://example-robot-data/robots/tiago_description/robots/tiago_no_hand.urdf
 robot:
   base_body: base_footprint           # the free body; the wheels hang from base_link, welded to it
@@ -11,7 +11,7 @@ robot:
   held_joints: {head_1_joint: 0.0, head_2_joint: 0.0}   # degrees: welded there, their mass kept
   end_effector_frame: arm_tool_link
   # The URDF gives no acceleration limits: rad/s² (m/s² for the torso lift), ours. 18 rad/s² is
-  # about what the wheels' 6 N·m give the 67 kg robot.
+  # about what the wheels' 6 N·m give the 65 kg robot.
   acceleration_limits: {wheel_left_joint: 18.0, wheel_right_joint: 18.0, torso_lift_joint: 0.1,
                         arm_1_joint: 6.0, arm_2_joint: 6.0, arm_3_joint: 6.0, arm_4_joint: 6.0,
                         arm_5_joint: 3.0, arm_6_joint: 3.0, arm_7_joint: 3.0}

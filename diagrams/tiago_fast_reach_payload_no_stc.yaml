@@ -8,7 +8,7 @@ robot:
   held_joints: {head_1_joint: 0.0, head_2_joint: 0.0}   # degrees: welded there, their mass kept
   end_effector_frame: arm_tool_link
   # The URDF gives no acceleration limits: rad/s² (m/s² for the torso lift), ours. 18 rad/s² is
-  # about what the wheels' 6 N·m give the 67 kg robot.
+  # about what the wheels' 6 N·m give the 65 kg robot.
   acceleration_limits: {wheel_left_joint: 18.0, wheel_right_joint: 18.0, torso_lift_joint: 0.1,
                         arm_1_joint: 6.0, arm_2_joint: 6.0, arm_3_joint: 6.0, arm_4_joint: 6.0,
                         arm_5_joint: 3.0, arm_6_joint: 3.0, arm_7_joint: 3.0}

@@ -22,6 +22,7 @@ GROUND_TOLERANCE = 1e-3  # m: a shape whose lowest point is this near the ground
 AXIS_TOLERANCE = 1e-6  # how far a wheel axis may stray from +y of the base (unit vector components)
 AGREEMENT_TOLERANCE = 1e-9  # m: how closely the two wheels must agree on radius and axle offset
 DISK_POINTS = 16  # points on the bottom circle of an upright cylinder
+COLLINEAR_TOLERANCE = 1e-12  # a hull vertex turning less than this (relative to the hull's size²) is dropped
 
 
 @dataclass(frozen=True)
@@ -129,13 +130,21 @@ def clockwise_hull(points: np.ndarray, start: np.ndarray | None = None) -> np.nd
     def chain(sequence):
         kept = []
         for p in sequence:
-            while len(kept) >= 2 and cross(kept[-2], kept[-1], p) >= -1e-12:
+            while len(kept) >= 2 and cross(kept[-2], kept[-1], p) >= 0.0:
                 kept.pop()
             kept.append(p)
         return kept
 
     # Andrew's monotone chain, turning right at every kept vertex: clockwise.
     hull = np.array(chain(unique)[:-1] + chain(unique[::-1])[:-1])
+    # Then the vertices that barely turn (a SupportPolygon must be strictly convex), one at a time.
+    scale = np.ptp(unique, axis=0).max() ** 2
+    while len(hull) > 3:
+        turns = [cross(hull[i - 1], hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
+        flattest = int(np.argmax(turns))
+        if turns[flattest] < -COLLINEAR_TOLERANCE * scale:
+            break
+        hull = np.delete(hull, flattest, axis=0)
     if start is not None and len(hull):
         hull = np.roll(hull, -int(np.argmin(np.linalg.norm(hull - start, axis=1))), axis=0)
     return hull

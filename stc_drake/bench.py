@@ -18,13 +18,13 @@ from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsParameters,
     DoDifferentialInverseKinematics,
 )
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.diagram import build_diagram
-from stc_drake.model_files import load_robot, register_package
+from stc_drake.differential_drive import WHEEL_COUNT
+from stc_drake.model_files import add_scenario_robot, load_robot
 from stc_drake.obstacles import ObstacleConfig
 from stc_drake.path import CosinePath
 from stc_drake.scenario import load_scenario
@@ -106,11 +106,10 @@ def holonomic_surrogate(scenario):
 
     Returns the plant, its end-effector frame and DifferentialInverseKinematicsParameters.
     """
-    robot = load_robot(scenario).description  # the base geometry, read from the model where not given
+    model = load_robot(scenario)
+    robot = model.description  # the base geometry, read from the model where not given
     plant = MultibodyPlant(time_step=0.0)
-    parser = Parser(plant)
-    register_package(parser, scenario.packages)
-    parser.AddModels(url=scenario.model_url)
+    add_scenario_robot(plant, scenario)  # held joints welded, the payload on
     ground = plant.AddFrame(FixedOffsetFrame(
         "trunk_height", plant.world_frame(), RigidTransform([0, 0, -robot.support_polygon[0][2]])))
     plant.AddJoint(PlanarJoint("planar_base", ground, plant.GetFrameByName(robot.base_body), np.zeros(3)))
@@ -120,9 +119,12 @@ def holonomic_surrogate(scenario):
     lower_q, upper_q = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     lower_v, upper_v = plant.GetVelocityLowerLimits(), plant.GetVelocityUpperLimits()
     lower_a, upper_a = plant.GetAccelerationLowerLimits(), plant.GetAccelerationUpperLimits()
+    planned_lower, planned_upper = model.acceleration_limits()  # the scenario's where the model has none
+    for joint, low, high in zip(model.arm_joints, planned_lower[WHEEL_COUNT:], planned_upper[WHEEL_COUNT:]):
+        start = plant.GetJointByName(joint.name()).velocity_start()
+        lower_a[start], upper_a[start] = low, high
     base = plant.GetJointByName("planar_base").velocity_start()
-    wheel = plant.GetJointByName(robot.wheel_joints[0])
-    wheel_speed, wheel_acceleration = wheel.velocity_upper_limits()[0], wheel.acceleration_upper_limits()[0]
+    wheel_speed, wheel_acceleration = model.velocity_limits()[1][0], planned_upper[0]
     # The base moves as fast as the wheels allow: forward r·ω, turning r·ω/b.
     base_speed = np.array([r * wheel_speed, r * wheel_speed, r * wheel_speed / b])
     base_acceleration = np.array([r, r, r / b]) * wheel_acceleration
@@ -141,7 +143,7 @@ def differential_ik_times(scenario, result):
     """µs per DoDifferentialInverseKinematics call on the holonomic surrogate, same task."""
     plant, frame, params = holonomic_surrogate(scenario)
     context = plant.CreateDefaultContext()
-    q0 = scenario.initial_configuration()
+    q0 = scenario.initial_configuration(load_robot(scenario))
     positions = np.zeros(plant.num_positions())
     base = plant.GetJointByName("planar_base").position_start()
     positions[base:base + 3] = q0[:3]

@@ -85,7 +85,7 @@ def _parser():
                          help=set_help + "; applies to both")
     compare.set_defaults(run=_compare)
 
-    bench = commands.add_parser("bench", help="time the control loop on the paper scenarios",
+    bench = commands.add_parser("bench", help="time the control loop on the paper scenarios and TIAGo",
                                 formatter_class=defaults)
     bench.add_argument("--runs", type=int, default=5, help="simulations (and constructions) per scenario")
     bench.add_argument("--scaling", action="store_true",
@@ -247,7 +247,7 @@ def _bench(args):
         if args.json.is_dir():
             raise ValueError(f"--json: '{args.json}' is a folder, not a file")
         check_writable_folder(args.json.parent, "--json")
-    names = ["paper_sim1", "paper_sim2"]
+    names = ["paper_sim1", "paper_sim2", "tiago_reach"]
     scenarios = {name: load_scenario(name) for name in names}
     figures = {"machine": bench.machine_description(), "runs": args.runs,
                "scenarios": {name: bench.benchmark_scenario(s, args.runs) for name, s in scenarios.items()}}

@@ -126,10 +126,12 @@ def _wheel_panel(ax, robot, runs):
 def _arm_panel(ax, robot, runs):
     lower, upper = robot.velocity_limits()
     names = robot.description.arm_joints
-    for result, label, style in runs:
-        for j, name in enumerate(names):
+    for k, (result, label, style) in enumerate(runs):
+        for j, name in enumerate(names):  # one legend entry a joint; the line style tells the runs apart
             ax.plot(result.t, result.qdot_v[:, WHEEL_COUNT + j], style, color=f"C{j}",
-                    label=_label(label, name))
+                    label=name if k == 0 else None)
+        if len(runs) > 1:
+            ax.plot([], [], style, color="grey", label=label)
     for j in range(len(names)):
         _limit_lines(ax, lower[WHEEL_COUNT + j], upper[WHEEL_COUNT + j], f"C{j}")
     prismatic = [name for name, scale in zip(names, robot.arm_scenario_scale) if scale == 1.0]
@@ -139,10 +141,10 @@ def _arm_panel(ax, robot, runs):
 
 
 def _twist_panel(ax, runs):
-    for result, label, style in runs:
-        for i in range(result.u.shape[1]):
+    for k, (result, label, style) in enumerate(runs):
+        for i in range(result.u.shape[1]):  # one legend entry an edge; ‖u‖ tells the runs apart
             ax.plot(result.t, result.u[:, i], style, color=f"C{i}", lw=1.0,
-                    label=_label(label, f"u_{i + 1}"))
+                    label=f"u_{i + 1}" if k == 0 else None)
         ax.plot(result.t, np.linalg.norm(result.u, axis=1), style, color="k",
                 label=_label(label, "‖u‖"))
     ax.axhline(0.0, color="r", lw=0.8)

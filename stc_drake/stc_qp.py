@@ -487,7 +487,7 @@ class StcQp:
             problem = _with_slack(*problem, _last_rows(rows, pairs), CLEARANCE_SLACK_PENALTY, CLEARANCE_SLACK_CURVATURE)
         relaxed = self._programs(pairs).relaxed
         guess = np.concatenate([lin.previous, np.zeros(problem[2].size - lower.size)])
-        solution = self._solve(relaxed, relaxed.set(*problem), guess, self._unpolished_options)
+        solution = self._solve(relaxed, relaxed.set(*problem), guess, self._unpolished_options, clarabel_first=True)
         return None if solution is None else solution[:lower.size]
 
     def stop(self, linearisation: Linearisation) -> tuple[np.ndarray, ControllerStatus]:
@@ -536,19 +536,28 @@ class StcQp:
         solution = self._solve(qp, qp.set(*problem), guess, self._unpolished_options)
         return None if solution is None else solution[:nv]
 
-    def _solve(self, qp, constraints, initial_guess, options):
+    def _solve(self, qp, constraints, initial_guess, options, clarabel_first=False):
         """The solution of `qp` if a solver finds one that meets its `constraints`, else None.
 
         OSQP first; its answer is used if it meets the constraints, even when it
         stopped at its iteration limit. Unless OSQP proved the program
-        infeasible, Clarabel then solves the same program.
+        infeasible, Clarabel then solves the same program. With `clarabel_first`
+        (the relaxed program, whose steep slack prices take OSQP thousands of
+        iterations and Clarabel a few dozen) the order is the other way round.
         """
+        if clarabel_first:
+            solution = self._solve_with_clarabel(qp, constraints)
+            if solution is not None:
+                return solution
         result = self._solver.Solve(qp.program, initial_guess, options)
         outcome = result.get_solution_result()
         if outcome in ACCEPTED_OSQP_OUTCOMES and constraints.met_by(result.get_x_val()):
             return constraints.onto_box(result.get_x_val())
-        if outcome in PROVEN_INFEASIBLE:
+        if outcome in PROVEN_INFEASIBLE or clarabel_first:
             return None
+        return self._solve_with_clarabel(qp, constraints)
+
+    def _solve_with_clarabel(self, qp, constraints):
         result = self._fallback_solver.Solve(qp.program)
         if result.is_success() and constraints.met_by(result.get_x_val()):
             return constraints.onto_box(result.get_x_val())

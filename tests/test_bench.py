@@ -90,6 +90,7 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     out = tmp_path / "bench.json"
     assert cli.main(["bench", "--runs", "1", "--json", str(out)]) == 0
     figures = json.loads(out.read_text())
-    assert set(figures["scenarios"]) == {"paper_sim1", "paper_sim2"}
+    assert set(figures["scenarios"]) == {"paper_sim1", "paper_sim2", "tiago_reach"}
+    assert figures["scenarios"]["tiago_reach"]["controller"]["median_us"] > 0
     assert figures["peak_memory_mb"] > 0
     assert "controller update median" in capsys.readouterr().out

@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pydrake.geometry import Box, Cylinder, SceneGraph, Sphere
 from pydrake.math import RotationMatrix
@@ -151,13 +151,16 @@ def test_the_lowest_points_of_shapes(shape, pose, expected):
     np.testing.assert_allclose(sorted(map(tuple, points)), sorted(map(tuple, expected)), atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=3, max_size=30))
+@example([(0.0, 0.0), (0.0, 0.5), (-1.0, 0.0), (-3.0105609348982154e-81, 1.0)])  # a vertex next to a near-line
 def test_the_hull_holds_every_point_and_runs_clockwise(points):
     points = np.array(points)
     hull = clockwise_hull(points)
     if len(hull) < 3:
         return
+    for vertex in hull:  # made of the points themselves
+        assert np.min(np.linalg.norm(points - vertex, axis=1)) == 0.0
     edges = np.roll(hull, -1, axis=0) - hull
     turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
     assert np.all(turns < 0)

@@ -4,7 +4,8 @@ Random stable starts, random and often infeasible paths, control periods from
 1 to 50 ms, support polygons of 3 to 32 vertices (regular and random convex)
 and λ0 of 0, the default and ten times it; a third of the robots carry a
 payload of up to 2 kg, and a third of the runs have up to three random
-obstacles around the start. In every sample of every run the ZMP stays
+obstacles around the start. A sixth of the runs are on TIAGo (example-robot-data),
+on the hexagon of its wheels and casters, from random torso and arm poses. In every sample of every run the ZMP stays
 inside, no limit is exceeded, nothing is non-finite, no shape comes nearer an
 obstacle than the safety distance (less 1 mm), and the run ends statically
 stable. `pytest tests/test_soak.py --soak-scenarios 1000 -s` runs a
@@ -24,7 +25,8 @@ from stc_drake.obstacles import SHAPES, ObstacleConfig
 from stc_drake.path import PathConfig
 from stc_drake.payload import PayloadConfig
 from stc_drake.robot_model import RobotDescription
-from stc_drake.scenario import Scenario
+from stc_drake.scenario import Scenario, load_scenario
+from stc_drake.validation import ScenarioError
 from stc_drake.simulation import simulate
 from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
 from stc_drake.synthetic import regular_support_polygon
@@ -81,34 +83,42 @@ def starts_clear(scenario):
         return True
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableStartWarning)  # a start too near is drawn again
-        diagram = build_diagram(scenario)
-    start = least_clearance(diagram.robot, diagram.planner_scene_graph, [scenario.initial_configuration()])
+        try:
+            diagram = build_diagram(scenario)
+        except ScenarioError as error:  # and so is one inside an obstacle: TIAGo's arm reaches far
+            if "inside an obstacle" in str(error):
+                return False
+            raise
+    start = least_clearance(diagram.robot, diagram.planner_scene_graph, [scenario.initial_configuration(diagram.robot)])
     return start[0] > scenario.controller.obstacles.safety_distance + 0.01
 
 
 def random_scenarios(count):
     rng = np.random.default_rng(SEED)
     extras = np.random.default_rng(SEED + 1)  # payloads and obstacles: a stream of their own
+    robots = np.random.default_rng(SEED + 2)  # which robot: another
+    tiago = load_scenario("tiago_reach")
     scenarios = []
     while len(scenarios) < count:
-        polygon = random_polygon(rng)
-        payload = random_payload(extras)
-        robot = load_robot(Scenario(robot=RobotDescription(support_polygon=polygon), payload=payload))
+        if robots.random() < 1 / 6:
+            base = Scenario(model_url=tiago.model_url, robot=tiago.robot, payload=random_payload(extras))
+        else:
+            base = Scenario(robot=RobotDescription(support_polygon=random_polygon(rng)), payload=random_payload(extras))
+        robot = load_robot(base)
         monitor = ZmpMonitor(robot)
         plant_context = robot.plant.CreateDefaultContext()
-        lower, upper = np.degrees(robot.arm_position_limits())
+        lower, upper = robot.arm_position_limits()
         zero = np.zeros(robot.reduced_velocity_count)
         heading = rng.uniform(-180, 180)
-        arm = rng.uniform(lower, upper)
-        q0 = np.concatenate([[0.0, 0.0, np.radians(heading)], np.radians(arm)])
+        q0 = np.concatenate([[0.0, 0.0, np.radians(heading)], rng.uniform(lower, upper)])
         if monitor.evaluate(plant_context, q0, zero, zero).margin < STABLE_MARGIN:
             continue
         period = float(rng.choice(PERIODS))
         direction = rng.uniform(0, 2 * np.pi)
         distance = rng.uniform(0, 2.0)
         scenario = Scenario(
-            robot=RobotDescription(support_polygon=polygon), payload=payload, obstacles=random_obstacles(extras),
-            initial_heading_deg=heading, initial_arm_deg=arm.tolist(),
+            model_url=base.model_url, robot=base.robot, payload=base.payload, obstacles=random_obstacles(extras),
+            initial_heading_deg=heading, initial_arm_deg=(q0[3:] / robot.arm_scenario_scale).tolist(),
             path=PathConfig(duration=rng.uniform(1, 6),
                             displacement=[distance * np.cos(direction), distance * np.sin(direction),
                                           rng.uniform(-0.3, 0.3)],
@@ -153,25 +163,27 @@ def test_soak(request):
     start = time.perf_counter()
     statuses = np.zeros(len(ControllerStatus), dtype=int)
     least_margin = np.inf
-    payloads = obstacle_runs = 0
+    payloads = obstacle_runs = tiago_runs = 0
     least_clearance_seen = np.inf
     for i, scenario in enumerate(random_scenarios(count)):
         result = simulate(scenario)
         robot = load_robot(scenario)
-        where = (f"soak scenario {i} (period {scenario.controller.period} s, "
-                 f"{len(scenario.robot.support_polygon)} vertices, λ0 {scenario.controller.stability_weight}, "
+        where = (f"soak scenario {i} ({scenario.model_url.rpartition('/')[2]}, period {scenario.controller.period} s, "
+                 f"{robot.polygon.vertex_count} vertices, λ0 {scenario.controller.stability_weight}, "
                  f"payload {scenario.payload.mass:.2f} kg, {len(scenario.obstacles)} obstacles)")
         statuses += check_run(scenario, result, robot, where)
         payloads += scenario.payload.present
         obstacle_runs += bool(scenario.obstacles)
+        tiago_runs += "tiago" in scenario.model_url
         if scenario.obstacles:
             least_clearance_seen = min(least_clearance_seen, float(np.min(result.clearance)))
         least_margin = min(least_margin, float(np.min(result.margin)))
     print(f"\n{count} scenarios in {time.perf_counter() - start:.0f} s, none tipped (least margin "
           f"{1e3 * least_margin:.2f} mm; {payloads} with a payload, {obstacle_runs} among obstacles, "
+          f"{tiago_runs} on TIAGo, "
           f"least clearance {1e3 * least_clearance_seen:.1f} mm); periods: "
           + ", ".join(
               f"{n} {status.name.lower()}" for n, status in zip(statuses, ControllerStatus)))
     assert statuses[ControllerStatus.TASK_RELAXED] > 0  # the soak does reach requests beyond the limits
     if count >= 10:
-        assert payloads > 0 and obstacle_runs > 0
+        assert payloads > 0 and obstacle_runs > 0 and tiago_runs > 0
