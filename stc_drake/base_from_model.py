@@ -137,9 +137,10 @@ def clockwise_hull(points: np.ndarray, start: np.ndarray | None = None) -> np.nd
 
     # Andrew's monotone chain, turning right at every kept vertex: clockwise.
     hull = np.array(chain(unique)[:-1] + chain(unique[::-1])[:-1])
-    # Then the vertices that barely turn (a SupportPolygon must be strictly convex), one at a time.
-    scale = np.ptp(unique, axis=0).max() ** 2
-    while len(hull) > 3:
+    # Then the vertices that barely turn (a SupportPolygon must be strictly convex), one at a time:
+    # a hull of points nearly in a line keeps fewer than three.
+    while len(hull) >= 3:
+        scale = np.max(np.sum((np.roll(hull, -1, axis=0) - hull) ** 2, axis=1))  # as SupportPolygon measures
         turns = [cross(hull[i - 1], hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
         flattest = int(np.argmax(turns))
         if turns[flattest] < -COLLINEAR_TOLERANCE * scale:

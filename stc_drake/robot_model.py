@@ -16,9 +16,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import SceneGraphInspector
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.geometry import SceneGraphInspector
 from pydrake.multibody.tree import (
     BodyIndex, FrameIndex, JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint)
 from pydrake.systems.framework import Context, ValueProducer

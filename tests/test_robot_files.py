@@ -19,6 +19,7 @@ from stc_drake.model_files import add_robot, load_robot, models_directory
 from stc_drake.parser_warnings import ModelWarning
 from stc_drake.robot_model import RobotDescription, RobotModel
 from stc_drake.scenario import Scenario
+from stc_drake.stability import SupportPolygon
 from stc_drake.synthetic import reference_model, write_model
 
 TETRAHEDRON = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
@@ -154,6 +155,7 @@ def test_the_lowest_points_of_shapes(shape, pose, expected):
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=3, max_size=30))
 @example([(0.0, 0.0), (0.0, 0.5), (-1.0, 0.0), (-3.0105609348982154e-81, 1.0)])  # a vertex next to a near-line
+@example([(0.0, 0.0), (0.0, 3.0507468869773965e-39), (1.0, 1.0)])  # three points nearly in a line: no polygon
 def test_the_hull_holds_every_point_and_runs_clockwise(points):
     points = np.array(points)
     hull = clockwise_hull(points)
@@ -161,6 +163,7 @@ def test_the_hull_holds_every_point_and_runs_clockwise(points):
         return
     for vertex in hull:  # made of the points themselves
         assert np.min(np.linalg.norm(points - vertex, axis=1)) == 0.0
+    SupportPolygon([[x, y, 0.0] for x, y in hull])  # clockwise and strictly convex, as the planner needs
     edges = np.roll(hull, -1, axis=0) - hull
     turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
     assert np.all(turns < 0)

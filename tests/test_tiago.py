@@ -8,8 +8,10 @@ import pytest
 from pydrake.geometry import Mesh, SceneGraph
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import DiagramBuilder
 
 from stc_drake import ScenarioError, load_scenario
+from stc_drake.contact_robot import contact_plant, geometry_key
 from stc_drake.differential_drive import nonholonomic_constraint, nonholonomic_map
 from stc_drake.model_files import load_robot
 from stc_drake.monitor import ZmpMonitor
@@ -262,3 +264,17 @@ def test_held_and_planned_joints_are_checked_by_name(scenario):
     bad = load_scenario("tiago_reach", overrides=["robot.half_track=0.2"])
     with pytest.warns(ModelWarning), pytest.raises(ScenarioError, match="robot.half_track: 0.2 m, but the model's"):
         load_robot(bad)
+
+
+def test_in_contact_mode_the_casters_roll_freely_and_the_wheels_grip():
+    """TIAGo's casters are welded spheres; with friction on them the base cannot turn at all."""
+    scenario = load_scenario("tiago_reach", overrides=["simulation.mode=contact", "simulation.friction=0.7"])
+    with pytest.warns(ModelWarning):
+        plant, scene_graph, _, robot, _ = contact_plant(DiagramBuilder(), scenario)
+    inspector = scene_graph.model_inspector()
+    friction = {geometry_key(plant, inspector, g): inspector.GetProximityProperties(g).GetProperty(
+        "material", "coulomb_friction").dynamic_friction() for g in plant.GetCollisionGeometriesForBody(
+        plant.GetBodyByName("caster_front_left_2_link")) + plant.GetCollisionGeometriesForBody(
+        plant.GetBodyByName("wheel_left_link"))}
+    assert sorted(friction.values()) == [0.0, 0.7]
+    assert friction[next(key for key in friction if key[0] == "caster_front_left_2_link")] == 0.0
