@@ -19,8 +19,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint
 
 GROUND_TOLERANCE = 1e-3  # m: a shape whose lowest point is this near the ground is a support
-AXIS_TOLERANCE = 1e-6  # how far a wheel axis may stray from +y of the base (unit vector components)
-AGREEMENT_TOLERANCE = 1e-9  # m: how closely the two wheels must agree on radius and axle offset
+AXIS_TOLERANCE = 1e-3  # how far a wheel axis may stray from +y of the base (unit vector components, ≈ rad)
+AGREEMENT_TOLERANCE = 1e-6  # m: how closely the two wheels must agree on radius and axle offset
+FLAT_TOLERANCE = 1e-5  # m: points of a shape this near its lowest are on the ground together
 DISK_POINTS = 16  # points on the bottom circle of an upright cylinder
 COLLINEAR_TOLERANCE = 1e-12  # a hull vertex turning less than this (relative to the hull's size²) is dropped
 
@@ -173,7 +174,8 @@ def _shape_lowest_points(plant, inspector, context, base_frame, body):
 
 def lowest_points(shape, R_BG: np.ndarray, p_BG: np.ndarray) -> np.ndarray:
     """The lowest points (k × 3, frame B) of a shape posed at (R_BG, p_BG): one point for a
-    rounded bottom, the corners of a flat one; empty for shapes without a bottom."""
+    rounded bottom, the corners of a flat one (those within FLAT_TOLERANCE of the lowest, so
+    that a pose rounded in the model file changes nothing); empty for shapes without a bottom."""
     down = R_BG.T @ np.array([0.0, 0.0, -1.0])  # −z of B in the shape's frame
     if isinstance(shape, Sphere):
         local = [shape.radius() * down]
@@ -181,15 +183,19 @@ def lowest_points(shape, R_BG: np.ndarray, p_BG: np.ndarray) -> np.ndarray:
         axes = np.array([shape.a(), shape.b(), shape.c()])
         local = [axes**2 * down / np.linalg.norm(axes * down)]
     elif isinstance(shape, (Cylinder, Capsule)):
-        axial = 0.0 if abs(down[2]) < 1e-9 else math.copysign(0.5 * shape.length(), down[2])
+        # Level (a wheel) when its two ends lie within FLAT_TOLERANCE in height: the middle of the
+        # contact line; else the lower end. Upright when its bottom disk is as flat: the disk's rim.
+        half_length, radius = 0.5 * shape.length(), shape.radius()
+        level = abs(down[2]) * half_length < FLAT_TOLERANCE
+        axial = 0.0 if level else math.copysign(half_length, down[2])
         radial = np.array([down[0], down[1], 0.0])
         if isinstance(shape, Capsule):
-            local = [np.array([0.0, 0.0, axial]) + shape.radius() * down]
-        elif np.linalg.norm(radial) < 1e-9:  # upright: it stands on a disk
+            local = [np.array([0.0, 0.0, axial]) + radius * down]
+        elif np.linalg.norm(radial) * radius < FLAT_TOLERANCE:
             angles = np.linspace(0.0, 2.0 * math.pi, DISK_POINTS, endpoint=False)
-            local = [np.array([shape.radius() * math.cos(a), shape.radius() * math.sin(a), axial]) for a in angles]
+            local = [np.array([radius * math.cos(a), radius * math.sin(a), axial]) for a in angles]
         else:
-            local = [np.array([0.0, 0.0, axial]) + shape.radius() * radial / np.linalg.norm(radial)]
+            local = [np.array([0.0, 0.0, axial]) + radius * radial / np.linalg.norm(radial)]
     elif isinstance(shape, Box):
         half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
         local = [half * (2 * np.array(signs) - 1) for signs in np.ndindex(2, 2, 2)]
@@ -199,4 +205,4 @@ def lowest_points(shape, R_BG: np.ndarray, p_BG: np.ndarray) -> np.ndarray:
     else:
         return np.zeros((0, 3))
     points = np.array(local) @ R_BG.T + p_BG
-    return points[points[:, 2] <= points[:, 2].min() + 1e-9]
+    return points[points[:, 2] <= points[:, 2].min() + FLAT_TOLERANCE]

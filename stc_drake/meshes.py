@@ -4,8 +4,10 @@ Drake takes the convex hull of every collision mesh and draws meshes in
 Meshcat from .obj, .gltf and .vtk files; robot descriptions from ROS mostly
 ship STL and COLLADA (.dae). An STL file (binary or ASCII) becomes an OBJ with
 the same triangles. A COLLADA file becomes an OBJ of its triangles in metres,
-its node matrices applied; one whose geometry or transforms this reader does
-not know raises MeshError, and the caller leaves that shape out. Converted
+its node matrices applied and its up_axis ignored, as ROS's tools ignore it
+(TIAGo's Y_UP collision meshes match their STL visuals only so); one whose
+geometry or transforms this reader does not know raises MeshError, and the
+caller leaves that shape out. Converted
 files are kept in a cache folder keyed by the source's content.
 """
 
@@ -22,7 +24,7 @@ DRAKE_MESH_SUFFIXES = (".obj", ".gltf", ".vtk")
 CONVERTIBLE_SUFFIXES = (".stl", ".dae")
 CACHE_FOLDER = "stc-drake-meshes"
 DRAKE_NAMESPACE = "http://drake.mit.edu"
-FORMAT_VERSION = b"stc-drake obj 1\n"  # part of each cached file's key: a new reader makes new files
+FORMAT_VERSION = b"stc-drake obj 2\n"  # part of each cached file's key: a new reader makes new files
 
 
 class MeshError(ValueError):
@@ -54,9 +56,17 @@ def obj_for(path: str | Path) -> Path:
 
 
 def cache_directory() -> Path:
-    """The folder of converted meshes: $STC_DRAKE_MESH_CACHE, else one in the system's temp folder."""
-    folder = Path(os.environ.get("STC_DRAKE_MESH_CACHE") or Path(tempfile.gettempdir()) / CACHE_FOLDER)
-    folder.mkdir(parents=True, exist_ok=True)
+    """The folder of converted meshes: $STC_DRAKE_MESH_CACHE, else this user's own in the system's
+    temporary folder (made private to the user). Raises MeshError if it cannot be used."""
+    chosen = os.environ.get("STC_DRAKE_MESH_CACHE")
+    folder = Path(chosen) if chosen else Path(tempfile.gettempdir()) / f"{CACHE_FOLDER}-{os.getuid()}"
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        if not chosen and folder.stat().st_uid != os.getuid():
+            raise MeshError(f"the mesh cache '{folder}' belongs to another user; set STC_DRAKE_MESH_CACHE")
+    except OSError as error:
+        raise MeshError(f"cannot use the mesh cache '{folder}' ({error.strerror}); set STC_DRAKE_MESH_CACHE "
+                        "to a folder of yours") from None
     return folder
 
 
@@ -64,10 +74,11 @@ def read_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     """(vertices (n × 3), triangles (m × 3) of vertex indices) of an STL file's bytes."""
     if len(data) >= 84:
         count = int.from_bytes(data[80:84], "little")
-        if len(data) == 84 + 50 * count:  # binary: a header, a count and 50 bytes a triangle
+        # Binary: a header, a count and 50 bytes a triangle (some writers add bytes at the end).
+        if len(data) == 84 + 50 * count or (len(data) > 84 + 50 * count and b"facet" not in data[:1000]):
             records = np.frombuffer(data, dtype=np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)),
                                                           ("attribute", "<u2")]), count=count, offset=84)
-            return _shared_corners(records["corners"].astype(float).reshape(-1, 3))
+            return _checked(*_shared_corners(records["corners"].astype(float).reshape(-1, 3)), "STL")
     text = data.decode("ascii", errors="replace")
     numbers = re.findall(r"vertex\s+(\S+)\s+(\S+)\s+(\S+)", text)
     if not text.lstrip().startswith("solid") or len(numbers) % 3:
@@ -76,7 +87,16 @@ def read_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
         corners = np.array(numbers, dtype=float)
     except ValueError:
         raise MeshError("an STL vertex is not three numbers") from None
-    return _shared_corners(corners)
+    return _checked(*_shared_corners(corners), "STL")
+
+
+def _checked(vertices, faces, what):
+    """(vertices, faces) if every vertex is finite and every face names three of them."""
+    if not np.all(np.isfinite(vertices)):
+        raise MeshError(f"{what}: a vertex is not finite")
+    if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
+        raise MeshError(f"{what}: a face names a vertex the file lacks")
+    return vertices, faces
 
 
 def _shared_corners(corners):
@@ -88,6 +108,16 @@ def _shared_corners(corners):
 def read_collada(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, triangles) of a COLLADA file's bytes: every geometry instance of its scene,
     with its nodes' matrices, in metres. Raises MeshError for what it cannot read exactly."""
+    try:
+        vertices, faces = _read_collada(data)
+    except MeshError:
+        raise
+    except (AttributeError, KeyError, IndexError, StopIteration, TypeError, ValueError) as error:
+        raise MeshError(f"a COLLADA element is missing or malformed ({type(error).__name__}: {error})") from None
+    return _checked(vertices, faces, "COLLADA")
+
+
+def _read_collada(data):
     try:
         root = ElementTree.fromstring(data)
     except ElementTree.ParseError as error:
@@ -105,12 +135,13 @@ def read_collada(data: bytes) -> tuple[np.ndarray, np.ndarray]:
 
     def visit(node, transform):
         nonlocal count
-        for child in node:
-            if child.tag in (tag("translate"), tag("rotate"), tag("scale"), tag("lookat"), tag("skew")):
-                raise MeshError(f"a node transform <{child.tag.removeprefix(namespace)}> (only <matrix> is read)")
-        matrix = node.find(tag("matrix"))
-        if matrix is not None:
-            transform = transform @ np.array(matrix.text.split(), dtype=float).reshape(4, 4)
+        for child in node:  # a node's transforms apply in their order
+            if child.tag in (tag("translate"), tag("rotate"), tag("scale"), tag("lookat"), tag("skew"),
+                             tag("instance_node"), tag("instance_controller")):
+                raise MeshError(f"a node's <{child.tag.removeprefix(namespace)}> (only <matrix> and "
+                                "<instance_geometry> are read)")
+            if child.tag == tag("matrix"):
+                transform = transform @ np.array(child.text.split(), dtype=float).reshape(4, 4)
         for instance in node.findall(tag("instance_geometry")):
             geometry = geometries.get(instance.get("url", "").lstrip("#"))
             if geometry is None:
@@ -124,6 +155,9 @@ def read_collada(data: bytes) -> tuple[np.ndarray, np.ndarray]:
             visit(child, transform)
 
     scenes = list(root.iter(tag("visual_scene")))
+    chosen = root.find(f"{tag('scene')}/{tag('instance_visual_scene')}")
+    if chosen is not None:  # the scene the file instantiates, if it says
+        scenes = [scene for scene in scenes if scene.get("id") == chosen.get("url", "").lstrip("#")]
     if not scenes:
         raise MeshError("no <visual_scene>")
     for scene in scenes:
@@ -145,6 +179,10 @@ def _collada_triangles(geometry, tag):
     if position is None:
         raise MeshError(f"geometry '{geometry.get('id')}' has no vertex positions")
     source = sources[position.get("source").lstrip("#")]
+    accessor = source.find(f"{tag('technique_common')}/{tag('accessor')}")
+    if accessor is not None and accessor.get("stride", "3") != "3":
+        raise MeshError(f"geometry '{geometry.get('id')}' has positions of stride {accessor.get('stride')} "
+                        "(only 3 is read)")
     points = np.array(source.find(tag("float_array")).text.split(), dtype=float).reshape(-1, 3)
     triangles = []
     for primitive in mesh:

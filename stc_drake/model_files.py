@@ -56,7 +56,8 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Par
     notes = []
     if path.endswith(".urdf"):
         check_urdf_limits(path)
-        require_packages(package_map, Path(path).read_text(errors="replace"))
+        require_packages(package_map, " ".join(  # the URLs of its elements, not of its comments
+            value for element in ElementTree.parse(path).iter() for value in element.attrib.values()))
         if plant.geometry_source_is_registered():
             path, notes, converted = urdf_with_usable_meshes(path, package_map)
             for conversion in converted:
@@ -102,6 +103,11 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
         instance = add_robot(plant, scenario.model_url, packages=scenario.packages)
     except ValueError as error:
         raise ScenarioError(f"{'' if str(error).startswith('packages.') else 'model_url: '}{error}") from None
+    planned = set(scenario.robot.wheel_joints) | set(scenario.robot.arm_joints)
+    for name in scenario.robot.held_joints:
+        if name in planned:
+            raise ScenarioError(f"robot.held_joints.{name}: also a wheel or arm joint; a joint is planned or held, "
+                                "not both")
     try:
         hold_joints(plant, instance, scenario.robot.held_joints)
         add_payload(plant, instance, scenario.robot.end_effector_frame, scenario.payload)

@@ -54,8 +54,9 @@ def register_packages(package_map: PackageMap, packages: dict[str, str] | None =
 
 
 def require_packages(package_map: PackageMap, text: str) -> None:
-    """Makes every package a `package://` URL in `text` names known to `package_map`, from an
-    installed Python distribution where needed. Raises ValueError for one not found."""
+    """Makes every package a `package://` URL in `text` (a URL, or a model's attribute values)
+    names known to `package_map`, from an installed Python distribution where needed. Raises
+    ValueError for one not found."""
     for name in dict.fromkeys(URL_PACKAGE.findall(text)):
         if package_map.Contains(name):
             continue

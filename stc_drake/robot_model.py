@@ -23,6 +23,7 @@ from pydrake.multibody.tree import (
     BodyIndex, FrameIndex, JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint)
 from pydrake.systems.framework import Context, ValueProducer
 
+from stc_drake.actuators import check_actuator_gains
 from stc_drake.base_from_model import read_base, wheel_axle
 from stc_drake.differential_drive import (
     BASE_POSE_SIZE,
@@ -34,7 +35,7 @@ from stc_drake.differential_drive import (
 from stc_drake.stability import SupportPolygon, zero_moment_point
 
 PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
-GEOMETRY_TOLERANCE = 1e-9  # m, agreement between the model's wheel joints and the base geometry
+GEOMETRY_TOLERANCE = 1e-6  # m, agreement between the model's wheels and the base geometry given
 GROUND_HEIGHT_TOLERANCE = 1e-6  # m, agreement between a given support polygon's plane and the wheels' ground
 
 
@@ -101,8 +102,7 @@ class RobotModel:
         self.wheel_joints = [self._one_dof_joint("wheel_joints", name) for name in description.wheel_joints]
         self.arm_joints = [self._one_dof_joint("arm_joints", name) for name in description.arm_joints]
         self.end_effector_frame = self._find("end_effector_frame", "frame", description.end_effector_frame)
-        self.from_model = (read_base(plant, inspector, self.base_body, self.wheel_joints)
-                           if inspector is not None else None)
+        self.from_model = self._read_base(inspector, description)
         self.description = description = self._resolved(description)
         try:
             self.geometry = DifferentialDriveGeometry(
@@ -113,6 +113,7 @@ class RobotModel:
         self._check_wheel_placement()
         self._check_planned_joints()
         self._check_limits()
+        check_actuator_gains(description.actuator_gains, [j.name() for j in self.wheel_joints + self.arm_joints])
         # SI units per scenario unit of each arm joint: degrees for revolute joints, metres for prismatic ones.
         self.arm_scenario_scale = np.array(
             [1.0 if isinstance(joint, PrismaticJoint) else math.pi / 180.0 for joint in self.arm_joints])
@@ -449,6 +450,19 @@ class RobotModel:
             if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
                 raise ValueError(f"robot.arm_joints: '{joint.name()}' is a {joint.type_name()} joint; "
                                  "the planner moves revolute and prismatic joints")
+
+    def _read_base(self, inspector, description):
+        """The BaseFromModel, or None without an inspector, or when the model cannot give it
+        (a wheel or caster without a collision shape) but `description` gives it all."""
+        if inspector is None:
+            return None
+        try:
+            return read_base(self.plant, inspector, self.base_body, self.wheel_joints)
+        except ValueError:
+            given = (description.wheel_radius, description.half_track, description.axle_offset)
+            if None in given or not description.support_polygon:
+                raise
+            return None
 
     def _resolved(self, description):
         """`description` with the base geometry and polygon the model gives filled in, and

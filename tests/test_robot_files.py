@@ -101,7 +101,14 @@ def test_a_converted_mesh_is_cached_by_its_content(tmp_path, monkeypatch):
     monkeypatch.setenv("STC_DRAKE_MESH_CACHE", str(tmp_path / "cache"))
     (tmp_path / "a.stl").write_bytes(binary_stl(TETRAHEDRON[np.array(FACES)].reshape(-1, 3)))
     first = obj_for(tmp_path / "a.stl")
-    assert first.parent == tmp_path / "cache" and obj_for(tmp_path / "a.stl") == first
+    assert first.parent == tmp_path / "cache"
+
+    def unread(data):
+        raise AssertionError("read again, not taken from the cache")
+    monkeypatch.setattr("stc_drake.meshes.read_stl", unread)
+    assert obj_for(tmp_path / "a.stl") == first
+    monkeypatch.undo()
+    monkeypatch.setenv("STC_DRAKE_MESH_CACHE", str(tmp_path / "cache"))
     (tmp_path / "b.stl").write_bytes(ascii_stl(TETRAHEDRON[np.array(FACES)].reshape(-1, 3) * 2))
     assert obj_for(tmp_path / "b.stl") != first
     with pytest.raises(MeshError, match="not an STL file"):
@@ -143,13 +150,18 @@ def test_a_plant_without_a_scene_graph_needs_the_geometry_given():
 @pytest.mark.parametrize("shape, pose, expected", [
     (Sphere(0.1), (RotationMatrix(), [0, 0, 0.5]), [[0, 0, 0.4]]),
     (Cylinder(0.1, 0.04), (RotationMatrix.MakeXRotation(math.pi / 2), [1, 2, 0.1]), [[1, 2, 0.0]]),  # a wheel
+    (Cylinder(0.1, 0.04), (RotationMatrix.MakeXRotation(1.5708), [1, 2, 0.1]), [[1, 2, 0.0]]),  # rpy rounded
+    (Cylinder(0.1, 0.04), (RotationMatrix.MakeXRotation(1.2), [0, 0, 0.5]),  # tilted: its lower end
+     [[0, 0.02 * math.sin(1.2) - 0.1 * math.cos(1.2), 0.5 - 0.02 * math.cos(1.2) - 0.1 * math.sin(1.2)]]),
     (Box(0.2, 0.4, 0.1), (RotationMatrix(), [0, 0, 0.05]),
      [[-0.1, -0.2, 0], [-0.1, 0.2, 0], [0.1, -0.2, 0], [0.1, 0.2, 0]]),  # standing on its face
+    (Box(0.2, 0.4, 0.1), (RotationMatrix.MakeXRotation(1e-6), [0, 0, 0.05]),  # and as good as
+     [[-0.1, -0.2, 0], [-0.1, 0.2, 0], [0.1, -0.2, 0], [0.1, 0.2, 0]]),
 ])
 def test_the_lowest_points_of_shapes(shape, pose, expected):
     R, p = pose
     points = lowest_points(shape, R.matrix(), np.array(p, dtype=float))
-    np.testing.assert_allclose(sorted(map(tuple, points)), sorted(map(tuple, expected)), atol=1e-12)
+    np.testing.assert_allclose(sorted(map(tuple, points)), sorted(map(tuple, expected)), atol=1e-6)
 
 
 @settings(max_examples=200, deadline=None)
@@ -159,7 +171,9 @@ def test_the_lowest_points_of_shapes(shape, pose, expected):
 def test_the_hull_holds_every_point_and_runs_clockwise(points):
     points = np.array(points)
     hull = clockwise_hull(points)
-    if len(hull) < 3:
+    if len(hull) < 3:  # only for points in a line, as near as the polygon's test can tell
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        assert spread[1] <= 1e-5 * spread[0] + 1e-300
         return
     for vertex in hull:  # made of the points themselves
         assert np.min(np.linalg.norm(points - vertex, axis=1)) == 0.0
@@ -170,3 +184,49 @@ def test_the_hull_holds_every_point_and_runs_clockwise(points):
     for point in points:  # to the right of (or on) every edge
         offsets = point - hull
         assert np.all(edges[:, 0] * offsets[:, 1] - edges[:, 1] * offsets[:, 0] <= 1e-9)
+
+
+def test_malformed_collada_is_one_clear_error():
+    with pytest.raises(MeshError, match="COLLADA element is missing or malformed"):
+        read_collada(b"""<COLLADA><library_geometries><geometry id="g"><mesh>
+            <source id="p"><float_array>0 0 0 1 0 0 0 1 0</float_array></source>
+            <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+            <triangles><input semantic="VERTEX" source="#v" offset="0"/></triangles></mesh></geometry>
+            </library_geometries><library_visual_scenes><visual_scene id="s"><node>
+            <instance_geometry url="#g"/></node></visual_scene></library_visual_scenes></COLLADA>""")
+    with pytest.raises(MeshError, match="a face names a vertex the file lacks"):
+        read_collada(b"""<COLLADA><library_geometries><geometry id="g"><mesh>
+            <source id="p"><float_array>0 0 0 1 0 0 0 1 0</float_array></source>
+            <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+            <triangles><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 7</p></triangles></mesh></geometry>
+            </library_geometries><library_visual_scenes><visual_scene id="s"><node>
+            <instance_geometry url="#g"/></node></visual_scene></library_visual_scenes></COLLADA>""")
+
+
+def test_the_geometry_given_stands_in_where_the_model_has_no_shape(tmp_path):
+    tree = reference_model()
+    base = tree.getroot().find("link[@name='base_link']")
+    base.remove(base.find("collision[@name='caster']"))
+    model = write_model(tree, tmp_path / "no_caster_shape.urdf")
+    with pytest.raises(ValueError, match="span no polygon.*give robot.support_polygon"):
+        load_robot(Scenario(model_url=model))
+    given = RobotDescription(wheel_radius=0.05, half_track=0.12, axle_offset=0.07,
+                             support_polygon=[[0.07, -0.12, -0.1], [-0.14, 0, -0.1], [0.07, 0.12, -0.1]])
+    assert load_robot(Scenario(model_url=model, robot=given)).polygon.vertex_count == 3
+
+
+def test_a_joint_is_planned_or_held_and_gains_are_checked_in_every_mode():
+    with pytest.raises(ValueError, match="robot.held_joints.arm_joint_3: also a wheel or arm joint"):
+        load_robot(Scenario(robot=RobotDescription(held_joints={"arm_joint_3": 0.0})))
+    with pytest.raises(ValueError, match=r"robot.actuator_gains.arm_joint_1: needs \[p, d\]"):
+        load_robot(Scenario(robot=RobotDescription(actuator_gains={"arm_joint_1": [-1.0, 2.0, 3.0]})))
+    with pytest.raises(ValueError, match="robot.actuator_gains.nosuch: not a wheel or arm joint"):
+        load_robot(Scenario(robot=RobotDescription(actuator_gains={"nosuch": [1.0, 1.0]})))
+
+
+def test_a_package_named_only_in_a_comment_is_not_required(tmp_path):
+    text = (models_directory() / "stc_robot.urdf").read_text()
+    text = text.replace("<robot ", "<!-- package://old_robot_description/meshes/gone.stl -->\n<robot ", 1)
+    model = tmp_path / "commented.urdf"
+    model.write_text(text)
+    assert load_robot(Scenario(model_url=str(model))).polygon.vertex_count == 3

@@ -267,7 +267,7 @@ def test_held_and_planned_joints_are_checked_by_name(scenario):
 
 
 def test_in_contact_mode_the_casters_roll_freely_and_the_wheels_grip():
-    """TIAGo's casters are welded spheres; with friction on them the base cannot turn at all."""
+    """TIAGo's casters are welded spheres: frictionless, they let the base turn on its wheels."""
     scenario = load_scenario("tiago_reach", overrides=["simulation.mode=contact", "simulation.friction=0.7"])
     with pytest.warns(ModelWarning):
         plant, scene_graph, _, robot, _ = contact_plant(DiagramBuilder(), scenario)
@@ -278,3 +278,11 @@ def test_in_contact_mode_the_casters_roll_freely_and_the_wheels_grip():
         plant.GetBodyByName("wheel_left_link"))}
     assert sorted(friction.values()) == [0.0, 0.7]
     assert friction[next(key for key in friction if key[0] == "caster_front_left_2_link")] == 0.0
+
+
+def test_on_contact_physics_tiago_turns_to_reach_sideways():
+    """With friction on its welded casters the base would not turn at all (heading 0°)."""
+    scenario = load_scenario("tiago_reach", overrides=["simulation.mode=contact", "path.displacement=[0.0,0.6,0.3]"])
+    result = simulate(scenario)
+    assert math.degrees(result.q[-1, 2]) > 30.0
+    assert np.max(result.tracking_error()) < 0.02 and not result.tipped
