@@ -14,6 +14,7 @@ from stc_drake.integrators import JointIntegrator, NonholonomicBase
 from stc_drake.model_files import add_robot, load_robot, register_package
 from stc_drake.monitor import MonitorConfig, ZmpMonitor
 from stc_drake.obstacles import ObstacleConfig
+from stc_drake.parser_warnings import ModelWarning
 from stc_drake.path import CosinePath, EndEffectorPathSource, PathConfig
 from stc_drake.payload import PayloadConfig
 from stc_drake.planner import StcPlanner, add_stc_planner
@@ -26,7 +27,8 @@ from stc_drake.validation import ScenarioError
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
-    "EndEffectorPathSource", "JointIntegrator", "MonitorConfig", "NonholonomicBase", "ObstacleAvoidanceConfig",
+    "EndEffectorPathSource", "JointIntegrator", "ModelWarning", "MonitorConfig", "NonholonomicBase",
+    "ObstacleAvoidanceConfig",
     "ObstacleConfig", "PathConfig", "PayloadConfig",
     "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
