@@ -558,6 +558,7 @@ class StcQp:
         return self._solve_with_clarabel(qp, constraints)
 
     def _solve_with_clarabel(self, qp, constraints):
+        """Clarabel's solution of `qp` if it meets its `constraints`, else None."""
         result = self._fallback_solver.Solve(qp.program)
         if result.is_success() and constraints.met_by(result.get_x_val()):
             return constraints.onto_box(result.get_x_val())
