@@ -51,6 +51,7 @@ from pydrake.systems.primitives import (
     Multiplexer,
 )
 
+from stc_drake.base_from_model import clockwise_hull
 from stc_drake.differential_drive import WHEEL_COUNT
 from stc_drake.ports import eval_finite_inputs
 
@@ -67,6 +68,16 @@ SETTLING_TIME = 0.5  # s the robot rests on the ground before a run starts
 SUPPORT_MATCH_TOLERANCE = 0.005  # m, from a support polygon vertex to its contact point
 LOADED_FORCE = 1.0  # N: a support carrying less than this is unloaded (lifted off)
 TIPPED_TILT = math.radians(20.0)  # rad: a trunk tilted further than this has tipped over
+
+
+def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> bool:
+    """Whether a contact run tipped: its trunk tilted past TIPPED_TILT (rad), or the supports
+    still loaded (≥ LOADED_FORCE) at its end span no polygon. On three supports that is any
+    one lifted; on TIAGo's six, the rear casters may unload while the robot stands."""
+    if np.max(tilt) > TIPPED_TILT:
+        return True
+    standing = polygon.vertices[np.asarray(final_normal_forces) >= LOADED_FORCE]
+    return len(clockwise_hull(standing[:, :2])) < 3
 
 
 @dataclass

@@ -13,7 +13,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, EventStatus
 
 from stc_drake.clearance import least_clearance
-from stc_drake.contact import LOADED_FORCE, TIPPED_TILT
+from stc_drake.contact import LOADED_FORCE, tipped_over
 from stc_drake.diagram import StcDiagram, build_diagram
 from stc_drake.ports import spatial_force
 from stc_drake.differential_drive import WHEEL_COUNT
@@ -46,8 +46,8 @@ class SimulationResult:
     and the run goes on to the end of the hold: normal_forces (N, one column
     per support polygon vertex), centre_of_pressure (x, y) of the ground
     contact forces in the trunk frame (m), tilt of the trunk from the vertical
-    (rad), and tipped: the tilt passed 20°, or a support carries no load
-    (below 1 N) at the end.
+    (rad), and tipped: the tilt passed 20°, or the supports still loaded (1 N or
+    more) at the end span no polygon (on three supports: any one unloaded).
 
     With obstacles (None without): clearance, the least signed distance from
     the robot's shapes to any obstacle (m), at the level pose q.
@@ -251,8 +251,7 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     controller = diagram.controller
     periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
     if "tilt" in fields:
-        fields["tipped"] = bool(np.max(fields["tilt"]) > TIPPED_TILT
-                                or np.min(fields["normal_forces"][-1]) < LOADED_FORCE)
+        fields["tipped"] = tipped_over(fields["tilt"], fields["normal_forces"][-1], robot.polygon)
     clearance = (least_clearance(robot, diagram.planner_scene_graph, q) if diagram.scenario.obstacles else None)
     return SimulationResult(t=t, ee=ee, static_margin=static_margin, periods_by_status=np.round(periods).astype(int),
                             clearance=clearance, partial=partial, **fields)

@@ -11,6 +11,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
 from stc_drake import ScenarioError, load_scenario
+from stc_drake.contact import tipped_over
 from stc_drake.contact_robot import contact_plant, geometry_key
 from stc_drake.differential_drive import nonholonomic_constraint, nonholonomic_map
 from stc_drake.model_files import load_robot
@@ -286,3 +287,17 @@ def test_on_contact_physics_tiago_turns_to_reach_sideways():
     result = simulate(scenario)
     assert math.degrees(result.q[-1, 2]) > 30.0
     assert np.max(result.tracking_error()) < 0.02 and not result.tipped
+
+
+def test_tipped_means_the_supports_still_loaded_span_no_polygon(tiago, robot):
+    """On the reference triangle any support lifted is a fall; on TIAGo's hexagon the rear casters
+    may unload while it stands on its wheels and front casters, but not both wheels."""
+    upright = np.zeros(3)
+    assert tipped_over(upright, [50.0, 0.0, 50.0], robot.polygon)
+    assert not tipped_over(upright, [50.0, 50.0, 50.0], robot.polygon)
+    order = [np.argmin(np.linalg.norm(tiago.polygon.vertices[:, :2] - p, axis=1)) for p in
+             ([0.0, -0.2022], [-0.1895, -0.102], [-0.1895, 0.102], [0.0, 0.2022], [0.1535, 0.102], [0.1535, -0.102])]
+    assert order == list(range(6))  # right wheel, rear casters, left wheel, front casters
+    assert not tipped_over(upright, [100.0, 0.0, 0.0, 100.0, 80.0, 80.0], tiago.polygon)
+    assert tipped_over(upright, [0.0, 0.0, 0.0, 0.0, 200.0, 200.0], tiago.polygon)  # on its front casters
+    assert tipped_over(np.radians([0.0, 25.0]), [100.0] * 6, tiago.polygon)
