@@ -50,9 +50,10 @@ class BaseFromModel:
     support_points: tuple
 
 
-def wheel_axle(plant: MultibodyPlant, base_body, wheel_joint) -> np.ndarray:
-    """The wheel joint's origin in the base frame (m); raises ValueError unless it is a
-    revolute joint about +y of the base, on a body welded to it."""
+def wheel_axle(plant: MultibodyPlant, base_body, wheel_joint, context=None) -> np.ndarray:
+    """The wheel joint's origin in the base frame (m), at the plant `context` (default: the
+    nominal pose; only welds lie between them); raises ValueError unless it is a revolute joint
+    about +y of the base, on a body welded to it."""
     name = wheel_joint.name()
     welded = {body.index() for body in plant.GetBodiesWeldedTo(base_body)}
     if wheel_joint.parent_body().index() not in welded:
@@ -60,7 +61,7 @@ def wheel_axle(plant: MultibodyPlant, base_body, wheel_joint) -> np.ndarray:
                          f"which is not welded to the base body '{base_body.name()}'")
     if not isinstance(wheel_joint, RevoluteJoint):
         raise ValueError(f"robot.wheel_joints: '{name}' must be a revolute or continuous joint")
-    context = plant.CreateDefaultContext()
+    context = context or plant.CreateDefaultContext()
     X_BF = plant.CalcRelativeTransform(context, base_body.body_frame(), wheel_joint.frame_on_parent())
     axis = X_BF.rotation().matrix() @ wheel_joint.revolute_axis()
     if np.max(np.abs(axis - [0.0, 1.0, 0.0])) > AXIS_TOLERANCE:
@@ -74,7 +75,7 @@ def read_base(plant: MultibodyPlant, inspector: SceneGraphInspector, base_body, 
     left then right. Raises ValueError for a model that does not make a differential drive."""
     context = plant.CreateDefaultContext()
     base_frame = base_body.body_frame()
-    axles = [wheel_axle(plant, base_body, joint) for joint in wheel_joints]
+    axles = [wheel_axle(plant, base_body, joint, context) for joint in wheel_joints]
     wheel_bodies = [joint.child_body() for joint in wheel_joints]
     contacts = []
     for joint, body in zip(wheel_joints, wheel_bodies):

@@ -87,7 +87,7 @@ def support_keys(robot: RobotModel) -> list:
     """Per support polygon vertex, the (body name, geometry name) of the collision shape standing
     there (`geometry_key`); raises ValueError for a vertex no shape stands within
     SUPPORT_MATCH_TOLERANCE of."""
-    points = robot.from_model.support_points
+    points = robot.from_model.support_points if robot.from_model is not None else ()
     keys = []
     for i, vertex in enumerate(robot.polygon.vertices):
         gaps = [math.dist(point.point[:2], vertex[:2]) for point in points]
@@ -103,7 +103,8 @@ def support_keys(robot: RobotModel) -> list:
 
 def free_casters(plant: MultibodyPlant, scene_graph: SceneGraph, robot: RobotModel) -> None:
     """Takes the friction off the collision shapes that stand on the ground but are not wheels."""
-    casters = {(point.body, point.geometry) for point in robot.from_model.support_points if not point.on_wheel}
+    points = robot.from_model.support_points if robot.from_model is not None else ()
+    casters = {(point.body, point.geometry) for point in points if not point.on_wheel}
     inspector = scene_graph.model_inspector()
     for geometry in inspector.GetAllGeometryIds(Role.kProximity):
         if geometry_key(plant, inspector, geometry) in casters:

@@ -225,14 +225,15 @@ def write_atomically(path: Path, text: str) -> None:
     os.replace(temporary, path)
 
 
-def urdf_with_usable_meshes(path: str | Path, package_map) -> tuple[str, list[str], list[str]]:
-    """A URDF file equal to the one at `path` but for its meshes: those Drake cannot use are
-    rewritten as OBJ, and a shape whose mesh cannot be read is left out. `package_map`
-    resolves the mesh URLs. Returns (the file to parse, the notes on shapes left out, the
+def urdf_with_usable_meshes(path: str | Path, package_map,
+                            tree: ElementTree.ElementTree | None = None) -> tuple[str, list[str], list[str]]:
+    """A URDF file equal to the one at `path` (its element `tree` if already read, which this
+    edits) but for its meshes: those Drake cannot use are rewritten as OBJ, and a shape whose
+    mesh cannot be read is left out. `package_map` resolves the mesh URLs. Returns (the file to parse, the notes on shapes left out, the
     conversions made); the file is `path` itself when nothing needs changing."""
     path = Path(path)
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # Drake reads drake:… by its prefix
-    tree = ElementTree.parse(path)
+    tree = tree or ElementTree.parse(path)
     changed, omitted, converted = False, [], []
     for link in tree.getroot().iter("link"):
         for shape in [*link.findall("visual"), *link.findall("collision")]:

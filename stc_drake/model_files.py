@@ -55,11 +55,11 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Par
         raise ValueError(f"could not find the robot model '{url}': {error}") from None
     notes = []
     if path.endswith(".urdf"):
-        check_urdf_limits(path)
+        tree = check_urdf_limits(path)
         require_packages(package_map, " ".join(  # the URLs of its elements, not of its comments
-            value for element in ElementTree.parse(path).iter() for value in element.attrib.values()))
+            value for element in tree.iter() for value in element.attrib.values()))
         if plant.geometry_source_is_registered():
-            path, notes, converted = urdf_with_usable_meshes(path, package_map)
+            path, notes, converted = urdf_with_usable_meshes(path, package_map, tree)
             for conversion in converted:
                 LOGGER.debug("%s: read %s", url, conversion)
     with collected_drake_warnings() as messages:
@@ -71,15 +71,17 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Par
     return instance
 
 
-def check_urdf_limits(path: str | Path) -> None:
-    """Raises ValueError for a joint whose <limit> lower exceeds its upper.
+def check_urdf_limits(path: str | Path) -> ElementTree.ElementTree:
+    """The URDF file's element tree; raises ValueError for a joint whose <limit> lower exceeds
+    its upper.
 
     Drake stops the whole process on such a joint, so the file is read first.
     """
     try:
-        root = ElementTree.parse(path).getroot()
+        tree = ElementTree.parse(path)
     except (OSError, ElementTree.ParseError) as error:
         raise ValueError(f"could not read the robot model '{path}': {error}") from None
+    root = tree.getroot()
     for joint in root.iter("joint"):
         limit = joint.find("limit")
         if limit is None or "lower" not in limit.attrib or "upper" not in limit.attrib:
@@ -92,6 +94,7 @@ def check_urdf_limits(path: str | Path) -> None:
         if lower > upper:
             raise ValueError(f"joint '{joint.get('name')}' in '{path}': <limit> lower = {lower:.6g} is "
                              f"above upper = {upper:.6g}")
+    return tree
 
 
 def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",

@@ -491,6 +491,10 @@ class RobotModel:
         return dataclasses.replace(description, support_polygon=[list(map(float, v)) for v in polygon], **values)
 
     def _check_wheel_placement(self):
+        """Without the model read, the wheel joints must sit where the given geometry puts them
+        (read, the geometry given was checked against the model's in `_resolved`)."""
+        if self.from_model is not None:
+            return
         body = self.base_body
         expected = {0: self.geometry.half_track, 1: -self.geometry.half_track}
         for index, joint in enumerate(self.wheel_joints):

@@ -249,7 +249,8 @@ class StcQp:
     StcQpResult; `linearisation`, `plan` and `stop` are its steps. The
     programs are built once and every call overwrites all their numbers, so
     nothing carries over from one period to the next; `program` is the main
-    QP as last solved (for inspection).
+    QP without obstacle rows (the one a robot without a geometry query
+    solves), holding the numbers of its last solve (for inspection).
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float):
@@ -338,10 +339,8 @@ class StcQp:
             tipping=_Program(nv, ne + pairs, with_task=False, extra=1 + slack) if stc else None)
 
     def _programs(self, pairs):
-        """The programs for `pairs` obstacle rows; `program` becomes their main one."""
-        programs = self._program_sets[pairs]
-        self.program = programs.main.program
-        return programs
+        """The programs for `pairs` obstacle rows."""
+        return self._program_sets[pairs]
 
     def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
                       external_force: ArrayLike | None = None, query_object: QueryObject | None = None,

@@ -8,6 +8,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
+from stc_drake.meshes import DRAKE_NAMESPACE
 from stc_drake.model_files import models_directory
 
 ARM_MASS = 2.321 + 2.15 + 2.923  # kg, the reference arm's
@@ -15,7 +16,6 @@ FIRST_LINK_LENGTH = 0.20  # m
 REACH_AFTER_FIRST_LINK = 0.60  # m
 LINK_RADIUS = 0.03  # m, for the inertia of a slender rod
 ARM_GAINS = {"p": "2000", "d": "200"}  # N·m/rad, N·m·s/rad: the reference arm's actuators
-DRAKE_NAMESPACE = "http://drake.mit.edu"
 ACCELERATION = f"{{{DRAKE_NAMESPACE}}}acceleration"  # the drake:acceleration attribute
 
 

@@ -14,6 +14,8 @@ from pydrake.multibody.parsing import PackageMap
 from pydrake.multibody.plant import MultibodyPlant
 
 from stc_drake.base_from_model import clockwise_hull, lowest_points
+from stc_drake.contact import SimulationConfig
+from stc_drake.diagram import build_diagram
 from stc_drake.meshes import MeshError, obj_for, read_collada, read_stl, urdf_with_usable_meshes
 from stc_drake.model_files import add_robot, load_robot, models_directory
 from stc_drake.parser_warnings import ModelWarning
@@ -213,6 +215,9 @@ def test_the_geometry_given_stands_in_where_the_model_has_no_shape(tmp_path):
     given = RobotDescription(wheel_radius=0.05, half_track=0.12, axle_offset=0.07,
                              support_polygon=[[0.07, -0.12, -0.1], [-0.14, 0, -0.1], [0.07, 0.12, -0.1]])
     assert load_robot(Scenario(model_url=model, robot=given)).polygon.vertex_count == 3
+    contact = Scenario(model_url=model, robot=given, simulation=SimulationConfig(mode="contact"))
+    with pytest.raises(ValueError, match="vertex 1 .* touches no collision shape"):  # no shape to stand on
+        build_diagram(contact)
 
 
 def test_a_joint_is_planned_or_held_and_gains_are_checked_in_every_mode():

@@ -13,13 +13,14 @@ from pydrake.systems.framework import DiagramBuilder
 from stc_drake import ScenarioError, load_scenario
 from stc_drake.contact import tipped_over
 from stc_drake.contact_robot import contact_plant, geometry_key
-from stc_drake.differential_drive import nonholonomic_constraint, nonholonomic_map
+from stc_drake.controller import StcQpController
+from stc_drake.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
 from stc_drake.model_files import load_robot
 from stc_drake.monitor import ZmpMonitor
 from stc_drake.packages import installed_package_folder
 from stc_drake.parser_warnings import ModelWarning
 from stc_drake.simulation import simulate
-from stc_drake.stc_qp import ControllerStatus
+from stc_drake.stc_qp import ControllerConfig, ControllerStatus
 
 GRAVITY = 9.81
 URDF = "robots/tiago_description/robots/tiago_no_hand.urdf"
@@ -207,10 +208,11 @@ def test_a_missing_robot_package_names_the_extra_to_install(monkeypatch):
     assert message.startswith("model_url: ") and "pip install 'stc-drake[robots]'" in message
 
 
-def test_a_package_folder_named_in_the_scenario_is_used(tmp_path):
+def test_a_package_folder_named_in_the_scenario_is_used(tmp_path, monkeypatch):
     folder = installed_package_folder("example-robot-data")
     link = tmp_path / "my_robots"
     link.symlink_to(folder, target_is_directory=True)
+    monkeypatch.setattr("stc_drake.packages.installed_package_folder", lambda name: None)  # only the scenario's
     scenario = load_scenario("tiago_reach", overrides=[f"packages={{example-robot-data: {link}}}"])
     with pytest.warns(ModelWarning):
         robot = load_robot(scenario)
@@ -301,3 +303,61 @@ def test_tipped_means_the_supports_still_loaded_span_no_polygon(tiago, robot):
     assert not tipped_over(upright, [100.0, 0.0, 0.0, 100.0, 80.0, 80.0], tiago.polygon)
     assert tipped_over(upright, [0.0, 0.0, 0.0, 0.0, 200.0, 200.0], tiago.polygon)  # on its front casters
     assert tipped_over(np.radians([0.0, 25.0]), [100.0] * 6, tiago.polygon)
+
+
+def _random_motion(tiago, seed):
+    rng = np.random.default_rng(seed)
+    lower, upper = tiago.arm_position_limits()
+    q = np.concatenate([rng.uniform(-1, 1, 2), [rng.uniform(-math.pi, math.pi)],
+                        lower + (upper - lower) * rng.uniform(0.1, 0.9, len(lower))])
+    nv = tiago.reduced_velocity_count
+    return q, rng.uniform(-0.5, 0.5, nv), rng.uniform(-1.0, 1.0, nv)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_tiagos_support_wrench_is_the_rate_of_change_of_momentum_minus_gravity(tiago, seed):
+    """With the torso lift and the held head in the plant: F^S about a fixed world point is
+    dh/dt − the weight's moment, h by central differences of the plant's spatial momentum."""
+    q, qdot_v, qddot_v = _random_motion(tiago, seed)
+    plant = tiago.plant
+    point = np.array([0.3, -0.4, 0.0])
+    qdot = nonholonomic_map(q, tiago.geometry) @ qdot_v
+    qddot = nonholonomic_map(q, tiago.geometry) @ qddot_v
+    qddot[:3] += base_acceleration_bias(q[2], qdot_v, tiago.geometry)
+    context = plant.CreateDefaultContext()
+
+    def momentum(h):
+        tiago.set_state(context, q + h * qdot + 0.5 * h * h * qddot, qdot_v + h * qddot_v)
+        return plant.CalcSpatialMomentumInWorldAboutPoint(context, point).get_coeffs()
+
+    h = 1e-4
+    h_dot = (momentum(h) - momentum(-h)) / (2 * h)  # [angular; linear], world frame
+    tiago.set_state(context, q, qdot_v)
+    weight = np.array([0, 0, -plant.CalcTotalMass(context) * GRAVITY])
+    com = plant.CalcCenterOfMassPositionInWorld(context)
+    reading = ZmpMonitor(tiago).evaluate(context, q, qdot_v, qddot_v)
+    X_WT = tiago.trunk_pose(q)
+    force_W = X_WT.rotation() @ reading.force
+    moment_W = X_WT.rotation() @ reading.moment + np.cross(X_WT.translation() - point, force_W)
+    np.testing.assert_allclose(force_W, h_dot[3:] - weight, rtol=1e-6, atol=1e-5)
+    np.testing.assert_allclose(moment_W, h_dot[:3] - np.cross(com - point, weight), rtol=1e-6, atol=1e-5)
+
+
+def test_tiagos_linearised_wrenches_are_the_monitors(tiago):
+    """The controller's linearisation on 10 planned joints against exact inverse dynamics."""
+    q, previous, acceleration = _random_motion(tiago, 7)
+    controller = StcQpController(tiago, ControllerConfig(), duration=6.0)
+    monitor = ZmpMonitor(tiago)
+    context = tiago.plant.CreateDefaultContext()
+    lin = controller.qp.linearisation(context, q, previous)
+
+    def wrench(velocity, acceleration):
+        reading = monitor.evaluate(context, q, velocity, acceleration)
+        return np.concatenate([reading.force, reading.moment])
+    zero = np.zeros(tiago.reduced_velocity_count)
+    np.testing.assert_allclose(lin.static, wrench(zero, zero), atol=1e-9)
+    np.testing.assert_allclose(lin.bias, wrench(previous, zero), atol=1e-9)
+    np.testing.assert_allclose(lin.inertia @ acceleration, wrench(previous, acceleration) - lin.bias, atol=1e-8)
+    step, h = np.linspace(-1.0, 1.0, tiago.reduced_velocity_count), 1e-4
+    finite_difference = (wrench(previous + h * step, zero) - wrench(previous - h * step, zero)) / (2 * h)
+    np.testing.assert_allclose(lin.products_rate @ step, finite_difference, atol=1e-6)
