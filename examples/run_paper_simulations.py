@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 from stc_drake import load_robot, load_scenario, simulate
-from stc_drake.report import comparison_table
-from stc_drake.scenario import bundled_scenarios_directory
+from stc_drake.tools.report import comparison_table
+from stc_drake.config.scenario import bundled_scenarios_directory
 
 NAMES = ["paper_sim1", "paper_sim1_no_stc", "paper_sim2", "paper_sim2_no_stc"]
 

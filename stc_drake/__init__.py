@@ -4,26 +4,26 @@ The planner of Qiu et al., "On-line Planning of Nonholonomic Mobile
 Manipulators Based on Stability Twist Constraint", as Drake systems.
 """
 
-from stc_drake.clearance import ObstacleAvoidanceConfig
-from stc_drake.contact import SimulationConfig
-from stc_drake.contact_robot import add_contact_robot
-from stc_drake.controller import StcQpController
-from stc_drake.diagram import StcDiagram, UnstableStartWarning, build_diagram
-from stc_drake.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
-from stc_drake.integrators import JointIntegrator, NonholonomicBase
-from stc_drake.model_files import add_robot, load_robot, register_package
-from stc_drake.monitor import MonitorConfig, ZmpMonitor
-from stc_drake.obstacles import ObstacleConfig
-from stc_drake.parser_warnings import ModelWarning
-from stc_drake.path import CosinePath, EndEffectorPathSource, PathConfig
-from stc_drake.payload import PayloadConfig
-from stc_drake.planner import StcPlanner, add_stc_planner
-from stc_drake.robot_model import RobotDescription, RobotModel
-from stc_drake.scenario import Scenario, load_scenario
-from stc_drake.simulation import SimulationResult, simulate
-from stc_drake.stability import SupportPolygon, stability_twists, zero_moment_point
-from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
-from stc_drake.validation import ScenarioError
+from stc_drake.planning.clearance import ObstacleAvoidanceConfig
+from stc_drake.simulation.contact import SimulationConfig
+from stc_drake.simulation.contact_robot import add_contact_robot
+from stc_drake.planning.controller import StcQpController
+from stc_drake.simulation.diagram import StcDiagram, UnstableStartWarning, build_diagram
+from stc_drake.geometry.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
+from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.robots.model_files import add_robot, load_robot, register_package
+from stc_drake.planning.monitor import MonitorConfig, ZmpMonitor
+from stc_drake.robots.obstacles import ObstacleConfig
+from stc_drake.robots.parser_warnings import ModelWarning
+from stc_drake.planning.path import CosinePath, EndEffectorPathSource, PathConfig
+from stc_drake.robots.payload import PayloadConfig
+from stc_drake.planning.planner import StcPlanner, add_stc_planner
+from stc_drake.robots.robot_model import RobotDescription, RobotModel
+from stc_drake.config.scenario import Scenario, load_scenario
+from stc_drake.simulation.run import SimulationResult, simulate
+from stc_drake.geometry.support_polygon import SupportPolygon, stability_twists, zero_moment_point
+from stc_drake.planning.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
+from stc_drake.config.schema import ScenarioError
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
-from stc_drake.model_files import load_robot
-from stc_drake.scenario import Scenario, bundled_scenarios_directory, load_scenario
-from stc_drake.simulation import simulate
+from stc_drake.robots.model_files import load_robot
+from stc_drake.config.scenario import Scenario, bundled_scenarios_directory, load_scenario
+from stc_drake.simulation.run import simulate
 
 
 @pytest.fixture(scope="session")
@@ -48,7 +48,7 @@ def least_tipping_reference():
     (that smallest largest twist, a function giving the largest twist of a command).
     """
     def solve(controller, lin, lower, upper):
-        from stc_drake.viability import margin_twist_matrix
+        from stc_drake.planning.viability import margin_twist_matrix
         rows = margin_twist_matrix(controller.robot.polygon, controller.config.zmp_margin)
         matrix, offset = lin.command_wrench()
         prog = MathematicalProgram()
@@ -78,8 +78,8 @@ def _robot_in_scene(scenario):
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
 
-    from stc_drake.model_files import add_scenario_robot
-    from stc_drake.robot_model import RobotModel
+    from stc_drake.robots.model_files import add_scenario_robot
+    from stc_drake.robots.robot_model import RobotModel
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
@@ -99,7 +99,7 @@ def obstacle_clearance():
     configurations q (rows), from a plant and SceneGraph of its own, every pair queried on its own."""
     from pydrake.geometry import Role
 
-    from stc_drake.obstacles import OBSTACLE_PREFIX
+    from stc_drake.robots.obstacles import OBSTACLE_PREFIX
 
     def clearance(scenario, configurations):
         model, diagram, plant, scene_graph = _robot_in_scene(scenario)

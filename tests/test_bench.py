@@ -7,10 +7,10 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from stc_drake import bench, cli
-from stc_drake.path import PathConfig
-from stc_drake.stability import SupportPolygon
-from stc_drake.synthetic import regular_support_polygon, synthetic_robot_urdf
+from stc_drake.tools import bench, cli
+from stc_drake.planning.path import PathConfig
+from stc_drake.geometry.support_polygon import SupportPolygon
+from stc_drake.robots.synthetic import regular_support_polygon, synthetic_robot_urdf
 
 
 @pytest.fixture
@@ -38,7 +38,7 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio)
 
 def test_replay_reproduces_the_simulation(paper_scenario):
     """The replayed controller updates must give the simulated commands, or timing them means nothing."""
-    from stc_drake.diagram import build_diagram
+    from stc_drake.simulation.diagram import build_diagram
     diagram = build_diagram(paper_scenario("paper_sim1"))
     _, result = bench.simulation_times(diagram, 1)
     result.qdot_v[200] += 0.01  # a command the controller did not give

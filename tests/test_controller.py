@@ -7,11 +7,11 @@ from hypothesis import strategies as st
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.controller import StcQpController
-from stc_drake.diagram import build_diagram
-from stc_drake.stability import normalised_variance_matrix
-from stc_drake.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQp
-from stc_drake.viability import geometric_brake, stability_rows
+from stc_drake.planning.controller import StcQpController
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.geometry.support_polygon import normalised_variance_matrix
+from stc_drake.planning.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQp
+from stc_drake.planning.viability import geometric_brake, stability_rows
 
 TIGHT_CLARABEL = SolverOptions()
 for _name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.cli import main
-from stc_drake.diagram import build_diagram
-from stc_drake.simulation import SimulationResult, collect_result, simulate
+from stc_drake.tools.cli import main
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.run import SimulationResult, collect_result, simulate
 
 NAMES = ["scene_graph", "stc_planner", "base", "arm"]
 PLANNER_NAMES = ["end_effector_path", "stc_controller", "zmp_monitor"]
@@ -102,7 +102,7 @@ def test_the_signal_table_is_what_is_logged_exported_and_held(paper_scenario, mo
     from dataclasses import fields
     from pathlib import Path
 
-    from stc_drake.signals import PLANT_STATE, signals
+    from stc_drake.simulation.signals import PLANT_STATE, signals
     scenario = paper_scenario("paper_sim2")
     scenario.simulation.mode = mode
     diagram = build_diagram(scenario)

@@ -6,14 +6,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.differential_drive import (
+from stc_drake.geometry.differential_drive import (
     DifferentialDriveGeometry,
     advance_base_pose,
     base_acceleration_bias,
     nonholonomic_constraint,
     nonholonomic_map,
 )
-from stc_drake.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 
 GEOMETRY = DifferentialDriveGeometry(wheel_radius=0.05, half_track=0.12, axle_offset=0.07)
 angles = st.floats(-10.0, 10.0)
@@ -141,7 +141,7 @@ def test_joint_integrator_is_exact_for_a_command_held_between_samples():
 
 
 def test_finite_input_check_names_the_port_and_ignores_mere_overflow():
-    from stc_drake.ports import eval_finite_inputs
+    from stc_drake.planning.ports import eval_finite_inputs
     arm = JointIntegrator([0.0, 0.0], period=0.02)
     arm.set_name("arm")
     context = arm.CreateDefaultContext()

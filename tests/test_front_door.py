@@ -6,10 +6,10 @@ import io
 import numpy as np
 import pytest
 
-from stc_drake import cli
-from stc_drake.scenario import Scenario, ScenarioNotice, bundled_scenarios_directory, load_scenario
-from stc_drake.simulation import InterruptedRun, ProgressReport, SimulationResult, simulate
-from stc_drake.validation import ScenarioError
+from stc_drake.tools import cli
+from stc_drake.config.scenario import Scenario, ScenarioNotice, bundled_scenarios_directory, load_scenario
+from stc_drake.simulation.run import InterruptedRun, ProgressReport, SimulationResult, simulate
+from stc_drake.config.schema import ScenarioError
 
 
 def test_a_bundled_name_loads_as_its_file():

@@ -5,7 +5,7 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from stc_drake.model_files import add_robot, models_directory
+from stc_drake.robots.model_files import add_robot, models_directory
 
 BODIES = {  # mass (kg), CoM in the body frame (m), principal inertia (kg·m²)
     "base_link": (10.23, [0, 0, 0], [3.06, 2.12, 1.51]),

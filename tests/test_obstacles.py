@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from stc_drake import ScenarioError, build_diagram, load_scenario
-from stc_drake.clearance import Clearance, ObstacleAvoidanceConfig
-from stc_drake.obstacles import ObstacleConfig
-from stc_drake.scenario import Scenario
-from stc_drake.simulation import simulate
-from stc_drake.stc_qp import ControllerStatus
+from stc_drake.planning.clearance import Clearance, ObstacleAvoidanceConfig
+from stc_drake.robots.obstacles import ObstacleConfig
+from stc_drake.config.scenario import Scenario
+from stc_drake.simulation.run import simulate
+from stc_drake.planning.stc_qp import ControllerStatus
 
 SAFETY = ObstacleAvoidanceConfig().safety_distance
 SAMPLE_TOLERANCE = 1e-3  # m: what the issue allows between control periods
@@ -147,7 +147,7 @@ def test_a_start_inside_an_obstacle_is_refused_and_one_too_near_is_warned_of():
 
 
 def test_an_obstacle_footprint_is_its_shadow_on_the_ground():
-    from stc_drake.obstacles import footprint
+    from stc_drake.robots.obstacles import footprint
     box = footprint(ObstacleConfig(name="b", size=[0.2, 0.4, 0.1], position=[1.0, 2.0, 0.5], rpy_deg=[0, 0, 90]))
     np.testing.assert_allclose(box.min(axis=0), [0.8, 1.9], atol=1e-12)
     np.testing.assert_allclose(box.max(axis=0), [1.2, 2.1], atol=1e-12)
@@ -160,7 +160,7 @@ def test_one_diagram_simulated_again_in_fresh_contexts_repeats_its_run():
     bench's replays, which run one diagram in one fresh Simulator after another, once found
     fewer pairs on the second run and then NaN rows, when the shapes' poses were kept by
     reference into the first run's SceneGraph context."""
-    from stc_drake import bench
+    from stc_drake.tools import bench
     diagram = build_diagram(load_scenario("obstacle_course:around"))
     pair_counts = [bench.timed_solves(diagram)[1] for _ in range(3)]
     assert pair_counts[0] > 5 and pair_counts[0] == pair_counts[1] == pair_counts[2]

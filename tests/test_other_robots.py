@@ -5,13 +5,13 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
-from stc_drake.contact import SimulationConfig
-from stc_drake.path import PathConfig
-from stc_drake.robot_model import RobotDescription
-from stc_drake.scenario import Scenario
-from stc_drake.simulation import simulate
-from stc_drake.stc_qp import ControllerStatus
-from stc_drake.synthetic import (
+from stc_drake.simulation.contact import SimulationConfig
+from stc_drake.planning.path import PathConfig
+from stc_drake.robots.robot_model import RobotDescription
+from stc_drake.config.scenario import Scenario
+from stc_drake.simulation.run import simulate
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.robots.synthetic import (
     add_arm_joint,
     reference_model,
     synthetic_initial_arm_deg,

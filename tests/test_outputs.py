@@ -9,8 +9,8 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from stc_drake import cli, plotting
-from stc_drake.simulation import ProgressReport, SimulationResult
+from stc_drake.tools import cli, plotting
+from stc_drake.simulation.run import ProgressReport, SimulationResult
 
 SHORT_SCENARIO = """
 initial_heading_deg: 0.0
@@ -128,10 +128,10 @@ def test_snapshots_place_trunk_points_by_the_heading(robot):
 
 
 def test_importing_the_plots_leaves_the_backend_alone():
-    """A notebook's interactive backend survives `import stc_drake.plotting`; the CLI picks Agg."""
+    """A notebook's interactive backend survives `import stc_drake.tools.plotting`; the CLI picks Agg."""
     import subprocess
     import sys
-    code = ("import matplotlib; matplotlib.use('svg'); import stc_drake.plotting; import stc_drake.cli; "
+    code = ("import matplotlib; matplotlib.use('svg'); import stc_drake.tools.plotting; import stc_drake.tools.cli; "
             "print(matplotlib.get_backend())")
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() \
         == "svg"

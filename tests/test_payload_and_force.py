@@ -6,11 +6,11 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from stc_drake import ScenarioError, add_stc_planner, load_robot, load_scenario
-from stc_drake.monitor import ZmpMonitor
-from stc_drake.payload import PayloadConfig
-from stc_drake.scenario import Scenario
-from stc_drake.simulation import simulate
-from stc_drake.stc_qp import ControllerConfig, StcQp
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.robots.payload import PayloadConfig
+from stc_drake.config.scenario import Scenario
+from stc_drake.simulation.run import simulate
+from stc_drake.planning.stc_qp import ControllerConfig, StcQp
 
 GRAVITY = 9.81  # m/s², Drake's default
 PAYLOAD = PayloadConfig(mass=2.0, centre_of_mass=[0.03, -0.02, 0.05], inertia=[0.004, 0.005, 0.006])
@@ -149,7 +149,7 @@ def test_a_force_port_of_another_size_is_refused(robot):
     ("external_force=[1,2]", "external_force"),
 ])
 def test_a_bad_payload_or_force_is_named(setting, message):
-    from stc_drake.diagram import build_diagram
+    from stc_drake.simulation.diagram import build_diagram
     with pytest.raises(ScenarioError, match=message):
         build_diagram(load_scenario("paper_sim1", overrides=[setting]))
 

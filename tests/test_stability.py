@@ -6,7 +6,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from matplotlib.path import Path
 
-from stc_drake.stability import (
+from stc_drake.geometry.support_polygon import (
     SupportPolygon,
     normalised_variance_matrix,
     stability_twists,

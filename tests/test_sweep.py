@@ -4,10 +4,10 @@ before any task, and a run that raises leaves an error row."""
 import numpy as np
 import pytest
 
-from stc_drake.simulation import simulate
-from stc_drake.sweep import FIGURES, read_table, run_sweep
-from stc_drake.sweep_map import draw_map
-from stc_drake.sweep_spec import SweepError, parse_spec
+from stc_drake.simulation.run import simulate
+from stc_drake.tools.sweep import FIGURES, read_table, run_sweep
+from stc_drake.tools.sweep_map import draw_map
+from stc_drake.tools.sweep_spec import SweepError, parse_spec
 
 distributed = pytest.importorskip("dask.distributed")
 
@@ -41,7 +41,7 @@ def test_every_row_equals_the_same_scenario_run_alone(client, tmp_path):
     assert (report.runs, report.submitted, report.failed) == (12, 12, 0)
     rows = read_table(tmp_path / "runs.csv")
     assert len(rows) == 12 and len({row["scenario_hash"] for row in rows}) == 12
-    from stc_drake.sweep_spec import expand
+    from stc_drake.tools.sweep_spec import expand
     by_hash = {run.digest: run for run in expand(spec)}
     for row in rows:
         run = by_hash[row["scenario_hash"]]
@@ -119,7 +119,7 @@ def test_a_run_that_raises_is_an_error_row_and_the_others_complete(client, tmp_p
 
 
 def test_random_parameters_are_drawn_per_grid_point_and_repeat_with_the_seed(tmp_path):
-    from stc_drake.sweep_spec import expand
+    from stc_drake.tools.sweep_spec import expand
     data = {"scenario": "paper_sim2", "samples": 3, "seed": 7, "parameters": [
         {"key": "path.duration", "values": [1.0, 2.0]}, {"key": "payload.mass", "uniform": [0.0, 2.0]},
         {"key": "path.direction_deg", "values": [90.0]}]}
@@ -131,7 +131,7 @@ def test_random_parameters_are_drawn_per_grid_point_and_repeat_with_the_seed(tmp
 
 
 def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, capsys):
-    from stc_drake import cli
+    from stc_drake.tools import cli
     spec = tmp_path / "spec.yaml"
     spec.write_text("scenario: paper_sim2\nparameters:\n  - {key: path.duration, values: [1.0, 1.5, 2.0]}\n")
     assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1", "--keep-results"]) == 0
@@ -147,13 +147,13 @@ def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, caps
 
 
 def test_the_bundled_sweeps_expand_and_check():
-    from stc_drake.sweep_spec import expand, load_spec
+    from stc_drake.tools.sweep_spec import expand, load_spec
     for name, count in (("sweep_heading_direction", 144), ("sweep_heading_direction_no_stc", 144),
                         ("sweep_payload", 35)):
         assert len(expand(load_spec(name))) == count
 
 
 def test_the_throughput_benchmark_runs_a_small_sweep():
-    from stc_drake import bench
+    from stc_drake.tools import bench
     figures = bench.sweep_throughput(count=4, worker_counts=(1,))
     assert figures["runs"] == 4 and figures["workers_1_runs_per_s"] > 0 and "overhead_per_run_ms" in figures

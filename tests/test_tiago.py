@@ -11,16 +11,16 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
 from stc_drake import ScenarioError, load_scenario
-from stc_drake.contact import tipped_over
-from stc_drake.contact_robot import contact_plant, geometry_key
-from stc_drake.controller import StcQpController
-from stc_drake.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
-from stc_drake.model_files import load_robot
-from stc_drake.monitor import ZmpMonitor
-from stc_drake.packages import installed_package_folder
-from stc_drake.parser_warnings import ModelWarning
-from stc_drake.simulation import simulate
-from stc_drake.stc_qp import ControllerConfig, ControllerStatus
+from stc_drake.simulation.contact import tipped_over
+from stc_drake.simulation.contact_robot import contact_plant, geometry_key
+from stc_drake.planning.controller import StcQpController
+from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
+from stc_drake.robots.model_files import load_robot
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.robots.packages import installed_package_folder
+from stc_drake.robots.parser_warnings import ModelWarning
+from stc_drake.simulation.run import simulate
+from stc_drake.planning.stc_qp import ControllerConfig, ControllerStatus
 
 GRAVITY = 9.81
 URDF = "robots/tiago_description/robots/tiago_no_hand.urdf"
@@ -200,7 +200,7 @@ def test_the_fast_reach_with_a_load_keeps_a_margin_the_unconstrained_planner_los
 
 
 def test_a_missing_robot_package_names_the_extra_to_install(monkeypatch):
-    monkeypatch.setattr("stc_drake.packages.installed_package_folder", lambda name: None)
+    monkeypatch.setattr("stc_drake.robots.packages.installed_package_folder", lambda name: None)
     with pytest.raises(ScenarioError) as error:
         load_robot(load_scenario("tiago_reach"))
     message = str(error.value)
@@ -212,7 +212,7 @@ def test_a_package_folder_named_in_the_scenario_is_used(tmp_path, monkeypatch):
     folder = installed_package_folder("example-robot-data")
     link = tmp_path / "my_robots"
     link.symlink_to(folder, target_is_directory=True)
-    monkeypatch.setattr("stc_drake.packages.installed_package_folder", lambda name: None)  # only the scenario's
+    monkeypatch.setattr("stc_drake.robots.packages.installed_package_folder", lambda name: None)  # only the scenario's
     scenario = load_scenario("tiago_reach", overrides=[f"packages={{example-robot-data: {link}}}"])
     with pytest.warns(ModelWarning):
         robot = load_robot(scenario)

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from stc_drake import cli
-from stc_drake.diagram import build_diagram
-from stc_drake.scenario import Scenario, ScenarioNotice, load_scenario
-from stc_drake.synthetic import ACCELERATION, joint_limit, reference_model, write_model
-from stc_drake.validation import ScenarioError
+from stc_drake.tools import cli
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.config.scenario import Scenario, ScenarioNotice, load_scenario
+from stc_drake.robots.synthetic import ACCELERATION, joint_limit, reference_model, write_model
+from stc_drake.config.schema import ScenarioError
 
 BAD_FILES = [  # (YAML text, words the message must contain)
     ("controller:\n  stability_wieght: 0.1\n", ["controller.stability_wieght", "stability_weight"]),

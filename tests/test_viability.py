@@ -7,21 +7,21 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 
-from stc_drake import cli
-from stc_drake.controller import StcQpController
-from stc_drake.diagram import build_diagram
-from stc_drake.differential_drive import advance_base_pose
-from stc_drake.path import PathConfig
-from stc_drake.simulation import SimulationResult, collect_result, run_to, simulate
-from stc_drake.stc_qp import (
+from stc_drake.tools import cli
+from stc_drake.planning.controller import StcQpController
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.geometry.differential_drive import advance_base_pose
+from stc_drake.planning.path import PathConfig
+from stc_drake.simulation.run import SimulationResult, collect_result, run_to, simulate
+from stc_drake.planning.stc_qp import (
     CONSTRAINT_TOLERANCE,
     ControllerConfig,
     ControllerStatus,
     OSQP_OPTIONS,
     _osqp_options,
 )
-from stc_drake.synthetic import regular_support_polygon
-from stc_drake.viability import geometric_brake
+from stc_drake.robots.synthetic import regular_support_polygon
+from stc_drake.planning.viability import geometric_brake
 
 BASE_DRIFT = 0.01  # m, the most a still target may move the base
 

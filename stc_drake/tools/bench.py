@@ -22,14 +22,14 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.diagram import build_diagram
-from stc_drake.differential_drive import WHEEL_COUNT
-from stc_drake.model_files import add_scenario_robot, load_robot
-from stc_drake.obstacles import ObstacleConfig
-from stc_drake.path import CosinePath
-from stc_drake.scenario import load_scenario
-from stc_drake.simulation import collect_result
-from stc_drake.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.robots.model_files import add_scenario_robot, load_robot
+from stc_drake.robots.obstacles import ObstacleConfig
+from stc_drake.planning.path import CosinePath
+from stc_drake.config.scenario import load_scenario
+from stc_drake.simulation.run import collect_result
+from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
 
 REPLAY_TOLERANCE = 1e-9  # rad/s, a replayed solve must reproduce the simulation's command
 
@@ -299,9 +299,9 @@ def sweep_throughput(count=SWEEP_RUNS, worker_counts=(1, 2)):
     the same runs in a plain loop; with the engine's overhead per run at one worker."""
     from dask.distributed import Client, LocalCluster
 
-    from stc_drake.simulation import simulate
-    from stc_drake.sweep import run_sweep
-    from stc_drake.sweep_spec import expand, parse_spec
+    from stc_drake.simulation.run import simulate
+    from stc_drake.tools.sweep import run_sweep
+    from stc_drake.tools.sweep_spec import expand, parse_spec
 
     spec = parse_spec({"scenario": "paper_sim2", "parameters": [
         {"key": "initial_heading_deg", "linspace": [0.0, 360.0 * (count - 1) / count, count]}]})

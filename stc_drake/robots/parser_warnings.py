@@ -3,7 +3,7 @@
 A ROS robot description makes Drake's parser warn once per unsupported tag,
 joint friction value or transmission: dozens of lines that say little. While
 a model is parsed they are collected; afterwards one ModelWarning sums them
-up by kind, and the full messages go to the `stc_drake.model_files` logger at
+up by kind, and the full messages go to the `stc_drake.robots.model_files` logger at
 DEBUG level.
 """
 
@@ -13,7 +13,7 @@ import re
 import warnings
 from collections import Counter
 
-LOGGER = logging.getLogger("stc_drake.model_files")
+LOGGER = logging.getLogger("stc_drake.robots.model_files")
 KINDS = (  # (pattern in Drake's message, how the summary counts it)
     (re.compile(r"The tag '([^']+)'.*unsupported"), "unsupported tags"),
     (re.compile(r"'friction' attribute"), "joint friction values (Drake has no joint friction)"),
@@ -74,7 +74,7 @@ def summary(model: str, messages: list[str], notes: list[str] = (), source: str 
     if not said:
         return None
     return (f"robot model '{model}': " + "; ".join(said)
-            + " (each message: logging.getLogger('stc_drake.model_files').setLevel(logging.DEBUG))")
+            + " (each message: logging.getLogger('stc_drake.robots.model_files').setLevel(logging.DEBUG))")
 
 
 def _link_at(source, message):

@@ -7,8 +7,8 @@ own); the command line chooses Agg, since it only writes files.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stc_drake.differential_drive import WHEEL_COUNT
-from stc_drake.obstacles import OBSTACLE_COLOUR, footprint
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.robots.obstacles import OBSTACLE_COLOUR, footprint
 
 FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels

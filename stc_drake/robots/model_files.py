@@ -10,19 +10,19 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
-from stc_drake.held_joints import hold_joints
-from stc_drake.meshes import urdf_with_usable_meshes
-from stc_drake.obstacles import add_obstacles, check_obstacles
-from stc_drake.packages import (
+from stc_drake.robots.held_joints import hold_joints
+from stc_drake.robots.meshes import urdf_with_usable_meshes
+from stc_drake.robots.obstacles import add_obstacles, check_obstacles
+from stc_drake.robots.packages import (
     PACKAGE_NAME, REFERENCE_ROBOT_URL, models_directory, package_data_directory, register_packages,
     require_packages)
-from stc_drake.parser_warnings import LOGGER, collected_drake_warnings, report
-from stc_drake.payload import add_payload
-from stc_drake.robot_model import RobotModel
-from stc_drake.validation import ScenarioError
+from stc_drake.robots.parser_warnings import LOGGER, collected_drake_warnings, report
+from stc_drake.robots.payload import add_payload
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.config.schema import ScenarioError
 
 if TYPE_CHECKING:  # scenario.py imports this module
-    from stc_drake.scenario import Scenario
+    from stc_drake.config.scenario import Scenario
 
 __all__ = ["PACKAGE_NAME", "REFERENCE_ROBOT_URL", "add_robot", "add_scenario_robot", "check_urdf_limits",
            "load_robot", "models_directory", "package_data_directory", "register_package"]

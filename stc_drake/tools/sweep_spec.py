@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
-from stc_drake.path import CosinePath
-from stc_drake.scenario import Scenario, bundled_scenarios_directory, load_scenario
-from stc_drake.validation import ScenarioError, check_scenario_values
+from stc_drake.planning.path import CosinePath
+from stc_drake.config.scenario import Scenario, bundled_scenarios_directory, load_scenario
+from stc_drake.config.schema import ScenarioError, check_scenario_values
 
 DIRECTION_KEY = "path.direction_deg"
 SPEC_KEYS = ("scenario", "parameters", "samples", "seed")

@@ -51,9 +51,9 @@ from pydrake.systems.primitives import (
     Multiplexer,
 )
 
-from stc_drake.base_from_model import clockwise_hull
-from stc_drake.differential_drive import WHEEL_COUNT
-from stc_drake.ports import eval_finite_inputs
+from stc_drake.robots.base_from_model import clockwise_hull
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.planning.ports import eval_finite_inputs
 
 MODES = ("kinematic", "contact")
 # Ground contact: a stiff point contact (N/m, combined k₁k₂/(k₁+k₂) = 5e5 N/m) sinks the

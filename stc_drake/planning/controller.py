@@ -1,5 +1,5 @@
 """The STC-QP planner as a discrete Drake system: every control period it solves the
-StcQp (`stc_drake.stc_qp`, where the maths and its description live) on its inputs.
+StcQp (`stc_drake.planning.stc_qp`, where the maths and its description live) on its inputs.
 """
 
 import numpy as np
@@ -8,10 +8,10 @@ from pydrake.geometry import QueryObject
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
-from stc_drake.clearance import declare_shape_facts_cache
-from stc_drake.ports import check_external_force_size, eval_finite_inputs, spatial_force
-from stc_drake.robot_model import RobotModel
-from stc_drake.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
+from stc_drake.planning.clearance import declare_shape_facts_cache
+from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.planning.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
 
 
 class StcQpController(LeafSystem):

@@ -23,8 +23,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
-from stc_drake.actuators import complete_actuators
-from stc_drake.contact import (
+from stc_drake.robots.actuators import complete_actuators
+from stc_drake.simulation.contact import (
     InverseDynamicsFeedforward,
     JointReference,
     PlantStateAdapter,
@@ -37,14 +37,14 @@ from stc_drake.contact import (
     deformable_warning_silenced,
     SUPPORT_MATCH_TOLERANCE,
 )
-from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
-from stc_drake.kinematic_robot import RobotPorts
-from stc_drake.model_files import add_scenario_robot
-from stc_drake.ports import spatial_force
-from stc_drake.robot_model import RobotModel
-from stc_drake.scenario import Scenario
-from stc_drake.signals import PLANT_STATE
-from stc_drake.validation import ScenarioError
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.simulation.kinematic_robot import RobotPorts
+from stc_drake.robots.model_files import add_scenario_robot
+from stc_drake.planning.ports import spatial_force
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.config.scenario import Scenario
+from stc_drake.simulation.signals import PLANT_STATE
+from stc_drake.config.schema import ScenarioError
 
 
 @dataclass

@@ -15,11 +15,11 @@ from numpy.typing import ArrayLike
 from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import PassThrough
 
-from stc_drake.controller import StcQpController
-from stc_drake.monitor import MonitorConfig, ZmpMonitor
-from stc_drake.path import EndEffectorPathSource, PathConfig
-from stc_drake.robot_model import RobotModel
-from stc_drake.stc_qp import ControllerConfig
+from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.monitor import MonitorConfig, ZmpMonitor
+from stc_drake.planning.path import EndEffectorPathSource, PathConfig
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.planning.stc_qp import ControllerConfig
 
 
 class StcPlanner(Diagram):

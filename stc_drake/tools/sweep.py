@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stc_drake.sweep_spec import Run, SweepError, SweepSpec, expand, scenario_from_text
+from stc_drake.tools.sweep_spec import Run, SweepError, SweepSpec, expand, scenario_from_text
 
 FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "ok_periods",
            "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods"]
@@ -41,7 +41,7 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
     """The table's figures of one run (a Dask task): its summary and wall time, or its error."""
     start = time.perf_counter()
     try:
-        from stc_drake.simulation import simulate
+        from stc_drake.simulation.run import simulate
         result = simulate(scenario_from_text(scenario_text))
         summary = result.summary()
         figures = {name: summary[name] for name in FIGURES if name in summary}

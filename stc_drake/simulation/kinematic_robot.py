@@ -14,8 +14,8 @@ from pydrake.systems.framework import LeafSystem, OutputPort
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
-from stc_drake.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 
 
 @dataclass

@@ -8,8 +8,8 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from stc_drake.meshes import DRAKE_NAMESPACE
-from stc_drake.model_files import models_directory
+from stc_drake.robots.meshes import DRAKE_NAMESPACE
+from stc_drake.robots.model_files import models_directory
 
 ARM_MASS = 2.321 + 2.15 + 2.923  # kg, the reference arm's
 FIRST_LINK_LENGTH = 0.20  # m

@@ -23,16 +23,16 @@ from pydrake.multibody.tree import (
     BodyIndex, FrameIndex, JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint)
 from pydrake.systems.framework import Context, ValueProducer
 
-from stc_drake.actuators import check_actuator_gains
-from stc_drake.base_from_model import read_base, wheel_axle
-from stc_drake.differential_drive import (
+from stc_drake.robots.actuators import check_actuator_gains
+from stc_drake.robots.base_from_model import read_base, wheel_axle
+from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
     DifferentialDriveGeometry,
     WHEEL_COUNT,
     base_acceleration_bias,
     base_velocity_matrix,
 )
-from stc_drake.stability import SupportPolygon, zero_moment_point
+from stc_drake.geometry.support_polygon import SupportPolygon, zero_moment_point
 
 PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
 GEOMETRY_TOLERANCE = 1e-6  # m, agreement between the model's wheels and the base geometry given

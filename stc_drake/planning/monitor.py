@@ -13,9 +13,9 @@ from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
-from stc_drake.ports import check_external_force_size, eval_finite_inputs, spatial_force
-from stc_drake.robot_model import RobotModel
-from stc_drake.stability import stability_twists, zero_moment_point
+from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.geometry.support_polygon import stability_twists, zero_moment_point
 
 
 @dataclass

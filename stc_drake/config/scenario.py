@@ -16,15 +16,15 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 
-from stc_drake.contact import SimulationConfig
-from stc_drake.packages import REFERENCE_ROBOT_URL, package_data_directory
-from stc_drake.monitor import MonitorConfig
-from stc_drake.obstacles import ObstacleConfig
-from stc_drake.path import PathConfig
-from stc_drake.payload import PayloadConfig
-from stc_drake.robot_model import RobotDescription
-from stc_drake.stc_qp import ControllerConfig
-from stc_drake.validation import ScenarioError, check_yaml_against_schema, normalise_numbers
+from stc_drake.simulation.contact import SimulationConfig
+from stc_drake.robots.packages import REFERENCE_ROBOT_URL, package_data_directory
+from stc_drake.planning.monitor import MonitorConfig
+from stc_drake.robots.obstacles import ObstacleConfig
+from stc_drake.planning.path import PathConfig
+from stc_drake.robots.payload import PayloadConfig
+from stc_drake.robots.robot_model import RobotDescription
+from stc_drake.planning.stc_qp import ControllerConfig
+from stc_drake.config.schema import ScenarioError, check_yaml_against_schema, normalise_numbers
 
 
 @dataclass

@@ -12,14 +12,14 @@ from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
-from stc_drake.differential_drive import (
+from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
     DifferentialDriveGeometry,
     WHEEL_COUNT,
     advance_base_pose,
     base_velocity,
 )
-from stc_drake.ports import eval_finite_inputs
+from stc_drake.planning.ports import eval_finite_inputs
 
 
 class HeldRateIntegrator(LeafSystem):

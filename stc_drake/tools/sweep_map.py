@@ -3,7 +3,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from stc_drake.plotting import DPI, save
+from stc_drake.tools.plotting import DPI, save
 
 UNSAFE_MARK = "x"
 

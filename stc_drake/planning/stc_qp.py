@@ -45,11 +45,11 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
 from pydrake.systems.framework import Context
 
-from stc_drake.clearance import Clearance, ObstacleAvoidanceConfig
-from stc_drake.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
-from stc_drake.robot_model import RobotModel
-from stc_drake.stability import normalised_variance_matrix
-from stc_drake.viability import (
+from stc_drake.planning.clearance import Clearance, ObstacleAvoidanceConfig
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.geometry.support_polygon import normalised_variance_matrix
+from stc_drake.planning.viability import (
     Linearisation,
     STABILITY_ROW_BLOCKS,
     ViabilitySettings,

@@ -11,13 +11,13 @@ from pathlib import Path
 
 import matplotlib
 
-from stc_drake import plotting
-from stc_drake.diagram import UnstableStartWarning, build_diagram
-from stc_drake.model_files import load_robot
-from stc_drake.report import comparison_csv, comparison_table, format_summary, tipping_warnings
-from stc_drake.scenario import ScenarioNotice, load_scenario, scenario_label
-from stc_drake.simulation import InterruptedRun, ProgressReport, simulate
-from stc_drake.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
+from stc_drake.tools import plotting
+from stc_drake.simulation.diagram import UnstableStartWarning, build_diagram
+from stc_drake.robots.model_files import load_robot
+from stc_drake.tools.report import comparison_csv, comparison_table, format_summary, tipping_warnings
+from stc_drake.config.scenario import ScenarioNotice, load_scenario, scenario_label
+from stc_drake.simulation.run import InterruptedRun, ProgressReport, simulate
+from stc_drake.simulation.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
 
 TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
 INTERRUPTED_EXIT_CODE = 130  # Ctrl-C, as a shell reports SIGINT
@@ -97,7 +97,7 @@ def _parser():
 
     sweep = commands.add_parser("sweep", help="run a sweep spec's runs on Dask into DIR/runs.csv and DIR/map.png",
                                 formatter_class=defaults)
-    sweep.add_argument("spec", type=Path, help="the sweep spec, a YAML file (see stc_drake.sweep_spec)")
+    sweep.add_argument("spec", type=Path, help="the sweep spec, a YAML file (see stc_drake.tools.sweep_spec)")
     sweep.add_argument("--out", type=Path, required=True, help="folder for runs.csv and map.png; rerun to resume")
     sweep.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
                                            "(default: a local cluster)")
@@ -221,11 +221,11 @@ def _robot_difference(a, b):
 
 def _sweep(args):
     try:
-        from stc_drake import sweep
+        from stc_drake.tools import sweep
     except ImportError:
         raise ValueError('sweeps need Dask: pip install "stc-drake[sweep]"') from None
-    from stc_drake.sweep_map import draw_map
-    from stc_drake.sweep_spec import load_spec
+    from stc_drake.tools.sweep_map import draw_map
+    from stc_drake.tools.sweep_spec import load_spec
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     check_writable_folder(args.out)
@@ -240,7 +240,7 @@ def _sweep(args):
 def _bench(args):
     import json
 
-    from stc_drake import bench
+    from stc_drake.tools import bench
     if args.runs < 1:
         raise ValueError(f"--runs must be at least 1, got {args.runs}")
     if args.json:

@@ -27,7 +27,7 @@ def package_data_directory(subpackage: str, source_folder: str) -> Path:
     spec = importlib.util.find_spec(f"stc_drake.{subpackage}")
     if spec is not None and spec.submodule_search_locations:
         return Path(list(spec.submodule_search_locations)[0])
-    return Path(__file__).resolve().parent.parent / source_folder
+    return Path(__file__).resolve().parents[2] / source_folder
 
 
 def models_directory() -> Path:

@@ -12,7 +12,7 @@ import math
 import typing
 
 
-from stc_drake.contact import check_simulation_config
+from stc_drake.simulation.contact import check_simulation_config
 
 
 class ScenarioError(ValueError):

@@ -18,16 +18,16 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from stc_drake.clearance import least_clearance
-from stc_drake.contact_robot import add_contact_robot
-from stc_drake.kinematic_robot import add_geometry_poses, add_kinematic_robot
-from stc_drake.model_files import load_robot
-from stc_drake.path import CosinePath
-from stc_drake.planner import add_stc_planner
-from stc_drake.scenario import Scenario
-from stc_drake.signals import PLANT_STATE, signals
-from stc_drake.validation import ScenarioError, check_against_model, check_scenario_values
-from stc_drake.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
+from stc_drake.planning.clearance import least_clearance
+from stc_drake.simulation.contact_robot import add_contact_robot
+from stc_drake.simulation.kinematic_robot import add_geometry_poses, add_kinematic_robot
+from stc_drake.robots.model_files import load_robot
+from stc_drake.planning.path import CosinePath
+from stc_drake.planning.planner import add_stc_planner
+from stc_drake.config.scenario import Scenario
+from stc_drake.simulation.signals import PLANT_STATE, signals
+from stc_drake.config.schema import ScenarioError, check_against_model, check_scenario_values
+from stc_drake.simulation.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
 
 PATH_DRAWING_SAMPLES = 200
 CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path

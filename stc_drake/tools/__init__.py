@@ -1,0 +1,1 @@
+"""The command line and what it draws on: reports, figures, the benchmark and sweeps."""
