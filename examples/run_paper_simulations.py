@@ -7,9 +7,9 @@ With OUT_DIR, each run's arrays go to OUT_DIR/NAME.npz.
 import sys
 from pathlib import Path
 
-from stc_drake import load_robot, load_scenario, simulate
+from stc_drake import load_robot, simulate
+from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
 from stc_drake.tools.report import comparison_table
-from stc_drake.config.scenario import bundled_scenarios_directory
 
 NAMES = ["paper_sim1", "paper_sim1_no_stc", "paper_sim2", "paper_sim2_no_stc"]
 

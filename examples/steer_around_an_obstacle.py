@@ -12,7 +12,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from stc_drake import load_robot, load_scenario, simulate  # noqa: E402
+from stc_drake import load_robot, simulate
+from stc_drake.config.loading import load_scenario
 from stc_drake.tools import plotting  # noqa: E402
 
 PICTURE = Path(__file__).resolve().parent.parent / "diagrams" / "obstacle_course_top_view.png"

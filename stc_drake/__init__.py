@@ -4,26 +4,25 @@ The planner of Qiu et al., "On-line Planning of Nonholonomic Mobile
 Manipulators Based on Stability Twist Constraint", as Drake systems.
 """
 
-from stc_drake.planning.clearance import ObstacleAvoidanceConfig
-from stc_drake.simulation.contact import SimulationConfig
-from stc_drake.simulation.contact_robot import add_contact_robot
-from stc_drake.planning.controller import StcQpController
-from stc_drake.simulation.diagram import StcDiagram, UnstableStartWarning, build_diagram
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
+from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescription
+from stc_drake.config.scenario import Scenario
+from stc_drake.config.simulation import SimulationConfig
+from stc_drake.errors import ModelWarning, ScenarioError, UnstableStartWarning
 from stc_drake.geometry.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
-from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
-from stc_drake.robots.model_files import add_robot, load_robot, register_package
-from stc_drake.planning.monitor import MonitorConfig, ZmpMonitor
-from stc_drake.robots.obstacles import ObstacleConfig
-from stc_drake.robots.parser_warnings import ModelWarning
-from stc_drake.planning.path import CosinePath, EndEffectorPathSource, PathConfig
-from stc_drake.robots.payload import PayloadConfig
-from stc_drake.planning.planner import StcPlanner, add_stc_planner
-from stc_drake.robots.robot_model import RobotDescription, RobotModel
-from stc_drake.config.scenario import Scenario, load_scenario
-from stc_drake.simulation.run import SimulationResult, simulate
 from stc_drake.geometry.support_polygon import SupportPolygon, stability_twists, zero_moment_point
-from stc_drake.planning.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
-from stc_drake.config.schema import ScenarioError
+from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.path import CosinePath, EndEffectorPathSource
+from stc_drake.planning.planner import StcPlanner, add_stc_planner
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
+from stc_drake.robots.model_files import add_robot, load_robot, register_package
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.simulation.contact_robot import add_contact_robot
+from stc_drake.simulation.diagram import StcDiagram, build_diagram
+from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.simulation.run import SimulationResult, simulate
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",

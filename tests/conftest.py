@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
+from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
+from stc_drake.config.scenario import Scenario
 from stc_drake.robots.model_files import load_robot
-from stc_drake.config.scenario import Scenario, bundled_scenarios_directory, load_scenario
 from stc_drake.simulation.run import simulate
 
 

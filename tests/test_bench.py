@@ -7,10 +7,10 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from stc_drake.tools import bench, cli
-from stc_drake.planning.path import PathConfig
+from stc_drake.config.planner import PathConfig
 from stc_drake.geometry.support_polygon import SupportPolygon
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_robot_urdf
+from stc_drake.tools import bench, cli
 
 
 @pytest.fixture

@@ -9,14 +9,17 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from stc_drake import ScenarioError, add_stc_planner, build_diagram, load_robot
-from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
-from stc_drake.simulation.contact import LOADED_FORCE, PlantStateAdapter, SimulationConfig
-from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant
-from stc_drake.config.scenario import Scenario, load_scenario
+from stc_drake import add_stc_planner, build_diagram, load_robot
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.scenario import Scenario
+from stc_drake.config.simulation import SimulationConfig
+from stc_drake.errors import ScenarioError
 from stc_drake.planning.stc_qp import ControllerStatus
-from stc_drake.simulation.run import SimulationResult, simulate
 from stc_drake.robots.synthetic import reference_model, write_model
+from stc_drake.simulation.contact import LOADED_FORCE, PlantStateAdapter
+from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant
+from stc_drake.simulation.run import SimulationResult, simulate
+from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
 
 GRAVITY = 9.81  # m/s², Drake's default
 ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, ROBOT.md

@@ -6,12 +6,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
-from stc_drake.planning.controller import StcQpController
-from stc_drake.simulation.diagram import build_diagram
+from stc_drake.config.planner import ControllerConfig
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
-from stc_drake.planning.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus, StcQp
+from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.planner import add_stc_planner
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.planning.viability import geometric_brake, stability_rows
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.resolve import resolve
 
 TIGHT_CLARABEL = SolverOptions()
 for _name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
@@ -52,7 +59,7 @@ def test_every_solved_qp_satisfies_its_constraints(paper_scenario, name):
     simulator = Simulator(diagram)
     controller = diagram.controller
     context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
-    program = controller.qp.program
+    program = controller.programs(context)[0].main.program  # this context's own
     period = controller.config.period
     for k in range(int(round(10.0 / period))):
         simulator.AdvanceTo((k + 0.5) * period)  # just after the update at k·Δt
@@ -76,10 +83,11 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
     for t in (2.51, 5.01, 7.51):
         simulator.AdvanceTo(t)
         context = controller.GetMyContextFromRoot(simulator.get_context())
-        reference = ClarabelSolver().Solve(controller.qp.program, None, TIGHT_CLARABEL)
+        program = controller.programs(context)[0].main.program
+        reference = ClarabelSolver().Solve(program, None, TIGHT_CLARABEL)
         assert reference.is_success()
         x = solution_vector(controller, context)
-        np.testing.assert_allclose(x, reference.GetSolution(controller.qp.program.decision_variables()),
+        np.testing.assert_allclose(x, reference.GetSolution(program.decision_variables()),
                                    atol=1e-6)
 
 
@@ -167,8 +175,12 @@ def test_non_finite_input_names_the_port(robot):
     ({"braking_time": np.inf}, "braking_time"),
 ])
 def test_bad_configuration_is_rejected(robot, overrides, message):
-    with pytest.raises(ValueError, match=message):
-        make_controller(robot, **overrides)
+    """Where a diagram of one's own meets the settings (`add_stc_planner`), and where a
+    scenario's are checked (`resolve`)."""
+    with pytest.raises(ScenarioError, match=message):
+        add_stc_planner(DiagramBuilder(), robot, ControllerConfig(**overrides), duration=10.0)
+    with pytest.raises(ScenarioError, match=message):
+        resolve(Scenario(controller=ControllerConfig(**overrides)))
 
 
 def test_braking_time_defaults_to_the_slowest_stop_from_a_velocity_limit(robot):

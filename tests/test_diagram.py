@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.tools.cli import main
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import SimulationResult, collect_result, simulate
+from stc_drake.tools.cli import main
 
 NAMES = ["scene_graph", "stc_planner", "base", "arm"]
 PLANNER_NAMES = ["end_effector_path", "stc_controller", "zmp_monitor"]

@@ -5,18 +5,19 @@ import re
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from stc_drake.simulation.contact import InverseDynamicsFeedforward, JointReference, PlantStateAdapter, SimulationConfig
-from stc_drake.simulation.contact import SupportContacts
-from stc_drake.simulation.contact_robot import contact_plant
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig, PathConfig
+from stc_drake.config.scenario import Scenario
+from stc_drake.config.simulation import SimulationConfig
 from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.path import EndEffectorPathSource
+from stc_drake.planning.planner import StcPlanner
+from stc_drake.simulation.contact import InverseDynamicsFeedforward, JointReference, PlantStateAdapter, SupportContacts
+from stc_drake.simulation.contact_robot import contact_plant
 from stc_drake.simulation.diagram import StcDiagram
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 from stc_drake.simulation.kinematic_robot import PlantPositions
-from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.path import EndEffectorPathSource, PathConfig
-from stc_drake.planning.planner import StcPlanner
-from stc_drake.config.scenario import Scenario, load_scenario
-from stc_drake.planning.stc_qp import ControllerConfig
 from stc_drake.simulation.visualization import StabilityVisualizer, start_meshcat
 
 

@@ -6,10 +6,11 @@ import io
 import numpy as np
 import pytest
 
-from stc_drake.tools import cli
-from stc_drake.config.scenario import Scenario, ScenarioNotice, bundled_scenarios_directory, load_scenario
+from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError, ScenarioNotice
 from stc_drake.simulation.run import InterruptedRun, ProgressReport, SimulationResult, simulate
-from stc_drake.config.schema import ScenarioError
+from stc_drake.tools import cli
 
 
 def test_a_bundled_name_loads_as_its_file():

@@ -4,12 +4,15 @@ measured from the logged configurations alone; their rows are the signed distanc
 import numpy as np
 import pytest
 
-from stc_drake import ScenarioError, build_diagram, load_scenario
-from stc_drake.planning.clearance import Clearance, ObstacleAvoidanceConfig
-from stc_drake.robots.obstacles import ObstacleConfig
+from stc_drake import build_diagram
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ObstacleAvoidanceConfig
+from stc_drake.config.robot import ObstacleConfig
 from stc_drake.config.scenario import Scenario
-from stc_drake.simulation.run import simulate
+from stc_drake.errors import ScenarioError
+from stc_drake.planning.clearance import Clearance
 from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.simulation.run import simulate
 
 SAFETY = ObstacleAvoidanceConfig().safety_distance
 SAMPLE_TOLERANCE = 1e-3  # m: what the issue allows between control periods
@@ -136,7 +139,7 @@ def test_the_course_on_contact_physics_neither_touches_nor_tips(course_runs, obs
 
 
 def test_a_start_inside_an_obstacle_is_refused_and_one_too_near_is_warned_of():
-    from stc_drake import UnstableStartWarning
+    from stc_drake.errors import UnstableStartWarning
     inside = "obstacles=[{name: wall, shape: box, size: [0.1, 1.0, 0.5], position: [0.0, 0.0, 0.25]}]"
     with pytest.raises(ScenarioError, match="starts .* mm inside an obstacle"):
         build_diagram(load_scenario("paper_sim1", overrides=[inside]))

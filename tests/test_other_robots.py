@@ -5,11 +5,10 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
-from stc_drake.simulation.contact import SimulationConfig
-from stc_drake.planning.path import PathConfig
-from stc_drake.robots.robot_model import RobotDescription
+from stc_drake.config.planner import PathConfig
+from stc_drake.config.robot import RobotDescription
 from stc_drake.config.scenario import Scenario
-from stc_drake.simulation.run import simulate
+from stc_drake.config.simulation import SimulationConfig
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.synthetic import (
     add_arm_joint,
@@ -18,6 +17,7 @@ from stc_drake.robots.synthetic import (
     synthetic_robot_urdf,
     write_model,
 )
+from stc_drake.simulation.run import simulate
 
 # Two casters at the back: a rectangle, clockwise seen from above.
 RECTANGLE = [[0.07, -0.12, -0.1], [-0.14, -0.12, -0.1], [-0.14, 0.12, -0.1], [0.07, 0.12, -0.1]]

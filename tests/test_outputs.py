@@ -9,8 +9,8 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from stc_drake.tools import cli, plotting
 from stc_drake.simulation.run import ProgressReport, SimulationResult
+from stc_drake.tools import cli, plotting
 
 SHORT_SCENARIO = """
 initial_heading_deg: 0.0

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
 from stc_drake.simulation.diagram import build_diagram
-from stc_drake.planning.stc_qp import CONSTRAINT_TOLERANCE, ControllerStatus
 
 STC_RUNS = ["paper_sim1", "paper_sim2"]
 TRACKING_TOLERANCE = 1e-3  # m, the requirement

@@ -5,12 +5,15 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from stc_drake import ScenarioError, add_stc_planner, load_robot, load_scenario
-from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.robots.payload import PayloadConfig
+from stc_drake import add_stc_planner, load_robot
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig
+from stc_drake.config.robot import PayloadConfig
 from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.stc_qp import StcQp
 from stc_drake.simulation.run import simulate
-from stc_drake.planning.stc_qp import ControllerConfig, StcQp
 
 GRAVITY = 9.81  # m/s², Drake's default
 PAYLOAD = PayloadConfig(mass=2.0, centre_of_mass=[0.03, -0.02, 0.05], inertia=[0.004, 0.005, 0.006])

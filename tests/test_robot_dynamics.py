@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from stc_drake.planning.controller import StcQpController
+from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_map
+from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.stc_qp import ControllerConfig
 
 GRAVITY = 9.81
 CONFIGURATIONS = [

@@ -13,16 +13,17 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.parsing import PackageMap
 from pydrake.multibody.plant import MultibodyPlant
 
-from stc_drake.robots.base_from_model import clockwise_hull, lowest_points
-from stc_drake.simulation.contact import SimulationConfig
-from stc_drake.simulation.diagram import build_diagram
-from stc_drake.robots.meshes import MeshError, obj_for, read_collada, read_stl, urdf_with_usable_meshes
-from stc_drake.robots.model_files import add_robot, load_robot, models_directory
-from stc_drake.robots.parser_warnings import ModelWarning
-from stc_drake.robots.robot_model import RobotDescription, RobotModel
+from stc_drake.config.robot import RobotDescription
 from stc_drake.config.scenario import Scenario
+from stc_drake.config.simulation import SimulationConfig
+from stc_drake.errors import MeshError, ModelWarning
 from stc_drake.geometry.support_polygon import SupportPolygon
+from stc_drake.robots.base_from_model import clockwise_hull, lowest_points
+from stc_drake.robots.meshes import obj_for, read_collada, read_stl, urdf_with_usable_meshes
+from stc_drake.robots.model_files import add_robot, load_robot, models_directory
+from stc_drake.robots.robot_model import RobotModel
 from stc_drake.robots.synthetic import reference_model, write_model
+from stc_drake.simulation.diagram import build_diagram
 
 TETRAHEDRON = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
 FACES = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]

@@ -6,17 +6,19 @@ import numpy as np
 import pytest
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 
-from stc_drake.tools import cli
-from stc_drake.planning.controller import StcQpController
-from stc_drake.simulation.diagram import UnstableStartWarning, build_diagram
-from stc_drake.robots.model_files import load_robot
-from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.path import PathConfig
-from stc_drake.robots.robot_model import RobotDescription
+from stc_drake.config.planner import ControllerConfig, PathConfig
+from stc_drake.config.robot import RobotDescription
 from stc_drake.config.scenario import Scenario
-from stc_drake.simulation.run import simulate
-from stc_drake.planning.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
+from stc_drake.errors import UnstableStartWarning
+from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
 from stc_drake.planning.viability import stability_rows
+from stc_drake.robots.model_files import load_robot
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.run import simulate
+from stc_drake.tools import cli
 
 Q = np.array([0, 0, 0, np.radians(60), np.radians(-30), np.radians(-100)])
 FAR_AWAY_POLYGON = [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]  # ZMP ~0.48 m off
@@ -98,7 +100,7 @@ def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop(
     (ControllerStatus.OK, 0.05, 1.0),  # the margin at this pose is about 18 mm
 ])
 def test_replan_rises_when_the_controller_struggles_or_the_margin_is_small(robot, status, margin_threshold, replan):
-    from stc_drake.planning.monitor import MonitorConfig
+    from stc_drake.config.planner import MonitorConfig
     monitor = ZmpMonitor(robot, MonitorConfig(replan_margin=margin_threshold))
     context = monitor.CreateDefaultContext()
     monitor.get_configuration_input_port().FixValue(context, Q)

@@ -17,19 +17,19 @@ import warnings
 
 import numpy as np
 
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig, PathConfig
+from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig, RobotDescription
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError, UnstableStartWarning
 from stc_drake.planning.clearance import least_clearance
-from stc_drake.simulation.diagram import UnstableStartWarning, build_diagram
-from stc_drake.robots.model_files import load_robot
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.robots.obstacles import SHAPES, ObstacleConfig
-from stc_drake.planning.path import PathConfig
-from stc_drake.robots.payload import PayloadConfig
-from stc_drake.robots.robot_model import RobotDescription
-from stc_drake.config.scenario import Scenario, load_scenario
-from stc_drake.config.schema import ScenarioError
-from stc_drake.simulation.run import simulate
-from stc_drake.planning.stc_qp import CONSTRAINT_TOLERANCE, ControllerConfig, ControllerStatus
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.synthetic import regular_support_polygon
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.run import simulate
 
 SEED = 20261214
 STABLE_MARGIN = 0.005  # m: starts closer to the edge than this are drawn again

@@ -4,10 +4,11 @@ before any task, and a run that raises leaves an error row."""
 import numpy as np
 import pytest
 
+from stc_drake.errors import SweepError
 from stc_drake.simulation.run import simulate
 from stc_drake.tools.sweep import FIGURES, read_table, run_sweep
 from stc_drake.tools.sweep_map import draw_map
-from stc_drake.tools.sweep_spec import SweepError, parse_spec
+from stc_drake.tools.sweep_spec import parse_spec
 
 distributed = pytest.importorskip("dask.distributed")
 

@@ -10,17 +10,18 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from stc_drake import ScenarioError, load_scenario
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig
+from stc_drake.errors import ModelWarning, ScenarioError
+from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
+from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.robots.model_files import load_robot
+from stc_drake.robots.packages import installed_package_folder
 from stc_drake.simulation.contact import tipped_over
 from stc_drake.simulation.contact_robot import contact_plant, geometry_key
-from stc_drake.planning.controller import StcQpController
-from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
-from stc_drake.robots.model_files import load_robot
-from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.robots.packages import installed_package_folder
-from stc_drake.robots.parser_warnings import ModelWarning
 from stc_drake.simulation.run import simulate
-from stc_drake.planning.stc_qp import ControllerConfig, ControllerStatus
 
 GRAVITY = 9.81
 URDF = "robots/tiago_description/robots/tiago_no_hand.urdf"

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from stc_drake.tools import cli
-from stc_drake.simulation.diagram import build_diagram
-from stc_drake.config.scenario import Scenario, ScenarioNotice, load_scenario
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError, ScenarioNotice
 from stc_drake.robots.synthetic import ACCELERATION, joint_limit, reference_model, write_model
-from stc_drake.config.schema import ScenarioError
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.tools import cli
 
 BAD_FILES = [  # (YAML text, words the message must contain)
     ("controller:\n  stability_wieght: 0.1\n", ["controller.stability_wieght", "stability_weight"]),

@@ -7,21 +7,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.tools import cli
-from stc_drake.planning.controller import StcQpController
-from stc_drake.simulation.diagram import build_diagram
+from stc_drake.config.planner import ControllerConfig, PathConfig
 from stc_drake.geometry.differential_drive import advance_base_pose
-from stc_drake.planning.path import PathConfig
-from stc_drake.simulation.run import SimulationResult, collect_result, run_to, simulate
-from stc_drake.planning.stc_qp import (
-    CONSTRAINT_TOLERANCE,
-    ControllerConfig,
-    ControllerStatus,
-    OSQP_OPTIONS,
-    _osqp_options,
-)
-from stc_drake.robots.synthetic import regular_support_polygon
+from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, OSQP_OPTIONS, osqp_options
 from stc_drake.planning.viability import geometric_brake
+from stc_drake.robots.synthetic import regular_support_polygon
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.run import SimulationResult, collect_result, run_to, simulate
+from stc_drake.tools import cli
 
 BASE_DRIFT = 0.01  # m, the most a still target may move the base
 
@@ -120,7 +115,7 @@ def test_an_iteration_limited_solve_is_used_or_handed_to_clarabel(paper_scenario
     scenario.path = PathConfig(duration=1.0, displacement=[0.1, 0.0, 0.0], lift=0.02)
     reference = simulate(scenario)
     diagram = build_diagram(scenario)
-    diagram.controller.qp._options = _osqp_options({**OSQP_OPTIONS, "max_iter": 3})
+    diagram.controller.qp.solvers._polished = osqp_options({**OSQP_OPTIONS, "max_iter": 3})
     result = simulate(scenario, diagram)
     assert np.all(result.status == ControllerStatus.OK)
     np.testing.assert_allclose(result.qdot_v, reference.qdot_v, atol=1e-5)

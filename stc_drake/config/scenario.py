@@ -6,42 +6,38 @@ robot and the paper's simulation 2 settings. Angles are in degrees here and
 in radians everywhere else.
 """
 
-import dataclasses
-import difflib
-import warnings
-from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import Any
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump, yaml_load, yaml_load_typed
 
-from stc_drake.simulation.contact import SimulationConfig
-from stc_drake.robots.packages import REFERENCE_ROBOT_URL, package_data_directory
-from stc_drake.planning.monitor import MonitorConfig
-from stc_drake.robots.obstacles import ObstacleConfig
-from stc_drake.planning.path import PathConfig
-from stc_drake.robots.payload import PayloadConfig
-from stc_drake.robots.robot_model import RobotDescription
-from stc_drake.planning.stc_qp import ControllerConfig
-from stc_drake.config.schema import ScenarioError, check_yaml_against_schema, normalise_numbers
+from stc_drake.config.data_files import REFERENCE_ROBOT_URL
+from stc_drake.config.planner import ControllerConfig, MonitorConfig, PathConfig
+from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescription
+from stc_drake.config.simulation import SimulationConfig
 
 
 @dataclass
 class Scenario:
     """One simulation.
 
-    model_url: the robot file, a `package://NAME/...` URL or a file path.
-    packages: package folders (NAME → path) for `package://` URLs; stc_drake's own and
-        those installed from PyPI (example-robot-data) are found without it.
-    initial_base_position: trunk origin (x_t, y_t) in the world (m).
-    initial_heading_deg: θ_t (degrees). initial_arm_deg: arm joints (degrees, but metres
-        for a prismatic joint such as a torso lift).
-    log_period: sample period of the logs (s).
-    simulation: kinematic (the default) or on contact physics; see SimulationConfig.
-    payload: a load welded to the end-effector frame (PayloadConfig; mass 0 is none).
-    external_force: a constant force on the end effector at its origin, world frame (N).
-    obstacles: anchored shapes the planner keeps clear of (ObstacleConfig).
+    Attributes:
+        model_url: The robot file, a `package://NAME/...` URL or a file path.
+        packages: Package folders (NAME → path) for `package://` URLs; stc_drake's own and
+            those installed from PyPI (example-robot-data) are found without it.
+        robot: Where the robot's pieces are in the model (RobotDescription).
+        initial_base_position: Trunk origin (x_t, y_t) in the world (m).
+        initial_heading_deg: θ_t (degrees).
+        initial_arm_deg: Arm joints (degrees, but metres for a prismatic joint such as a
+            torso lift).
+        path: The end-effector path (PathConfig).
+        controller: The STC-QP controller's parameters (ControllerConfig).
+        monitor: The ZMP monitor's settings (MonitorConfig).
+        log_period: Sample period of the logs (s).
+        simulation: Kinematic (the default) or on contact physics; see SimulationConfig.
+        payload: A load welded to the end-effector frame (PayloadConfig; mass 0 is none).
+        external_force: A constant force on the end effector at its origin, world frame (N).
+        obstacles: Anchored shapes the planner keeps clear of (ObstacleConfig).
     """
 
     model_url: str = REFERENCE_ROBOT_URL
@@ -64,151 +60,19 @@ class Scenario:
         """When a run ends (s): the path's end, and in contact mode the hold after it."""
         return self.path.duration + (self.simulation.hold if self.simulation.contact else 0.0)
 
-    def initial_configuration(self, robot=None) -> np.ndarray:
-        """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad; the arm joints of `robot` (a RobotModel)
-        in their units (m for a prismatic joint), every arm joint in degrees without it."""
+    def initial_configuration(self, robot: Any | None = None) -> np.ndarray:
+        """q(0) = (x_t, y_t, θ_t, q_m…) in m and rad.
+
+        Args:
+            robot: A RobotModel, to convert the arm joints to their units (m for a
+                prismatic joint); without it every arm joint is taken in degrees.
+
+        Returns:
+            q(0).
+        """
         arm = np.asarray(self.initial_arm_deg, dtype=float)
         return np.concatenate([
             np.asarray(self.initial_base_position, dtype=float),
             [np.radians(self.initial_heading_deg)],
             np.radians(arm) if robot is None else robot.arm_positions_from_scenario(arm),
         ])
-
-
-class ScenarioNotice(UserWarning):
-    """Something about a scenario file worth saying that is not wrong (an empty file)."""
-
-
-def load_scenario(source: str | Path, defaults: Scenario | None = None, overrides: Iterable[str] = (),
-                  name: str | None = None) -> Scenario:
-    """The Scenario of a file, a bundled scenario's name (`paper_sim1`), or `FILE:NAME`
-    for one of the named scenarios a file holds.
-
-    Keys the file leaves out come from `defaults` (a Scenario). `overrides`
-    are `key.path=value` texts (`controller.period=0.005`), each value read as
-    YAML, typed and checked as in the file. A file holding named scenarios is a
-    mapping of names to scenarios; pick one with `name` or `FILE:NAME`.
-    Raises ScenarioError (a ValueError) naming the file and the offending key.
-    """
-    path, name = _source_and_name(source, name)
-    data = _read_yaml(path)
-    data = _select_named(data, path, name)
-    label = f"scenario file '{path}'" + (f", scenario '{name}'" if name else "")
-    try:
-        check_yaml_against_schema(data, Scenario)
-    except ScenarioError as error:
-        raise ScenarioError(f"{label}: {error}") from None
-    for override in overrides:
-        _merge(data, _parse_override(override))
-    try:
-        check_yaml_against_schema(data, Scenario)
-    except ScenarioError as error:
-        raise ScenarioError(f"--set: {error}") from None
-    text = yaml_dump(normalise_numbers(data, Scenario)) if data else "{}"
-    return yaml_load_typed(schema=Scenario, data=text, defaults=defaults or Scenario())
-
-
-def resolve_scenario(name: str | Path) -> Path:
-    """A scenario file's path: `name` if it is a file, else the bundled scenario of that name."""
-    path = Path(name)
-    if path.is_file():
-        return path
-    bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
-    if path.suffix in ("", ".yaml") and path.parent == Path(".") and bundled.is_file():
-        return bundled
-    known = sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml") if not p.stem.startswith("sweep_"))
-    kind = "is a folder, not a scenario file" if path.is_dir() else "is no scenario file"
-    raise ScenarioError(f"'{name}' {kind} (bundled scenarios: {', '.join(known)})")
-
-
-def scenario_label(source: str | Path) -> str:
-    """A short name for a scenario source: NAME of FILE:NAME, else the file's stem."""
-    path, name = _source_and_name(source, None)
-    return name or Path(str(source)).stem
-
-
-def _source_and_name(source, name):
-    """(path, scenario name) of `source`: a file or bundled name, or FILE:NAME."""
-    text = str(source)
-    if name is None and ":" in text and not Path(text).is_file():
-        file_part, _, name_part = text.rpartition(":")
-        try:
-            return resolve_scenario(file_part), name_part
-        except ScenarioError:
-            pass
-    return resolve_scenario(text), name
-
-
-def _read_yaml(path):
-    """The YAML data of a scenario file, {} for one with nothing but comments."""
-    try:
-        raw = path.read_bytes()
-    except OSError as error:
-        raise ScenarioError(f"scenario file '{path}': cannot be read ({error.strerror})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ScenarioError(f"scenario file '{path}': not UTF-8 text; is it a binary file?") from None
-    if "\x00" in text:
-        raise ScenarioError(f"scenario file '{path}': holds NUL bytes; is it a binary file?")
-    try:
-        data = yaml_load(data=text) if text.strip() else None
-    except Exception as error:  # the YAML parser's own error types
-        raise ScenarioError(f"scenario file '{path}': not valid YAML: {_first_line(error)}") from None
-    if data is None:
-        warnings.warn(ScenarioNotice(f"scenario file '{path}' is empty: every key has its default"),
-                      stacklevel=4)
-        return {}
-    return data
-
-
-def _select_named(data, path, name):
-    """The named scenario `name` of a file of named scenarios, or `data` itself."""
-    fields = [f.name for f in dataclasses.fields(Scenario)]
-    # A misspelt key (contoller) is a scenario's, to be reported as such, not a scenario's name.
-    named = (isinstance(data, dict) and data and all(isinstance(value, dict) for value in data.values())
-             and not any(difflib.get_close_matches(str(key), fields, n=1, cutoff=0.8) for key in data))
-    if name is None:
-        if named:
-            raise ScenarioError(f"scenario file '{path}' holds named scenarios ({', '.join(data)}): "
-                                f"pick one as {path}:NAME")
-        return data
-    if not named:
-        raise ScenarioError(f"scenario file '{path}' holds one scenario, not named ones, so it has no '{name}'")
-    if name not in data:
-        raise ScenarioError(f"scenario file '{path}' has no scenario '{name}'; it has {', '.join(data)}")
-    return data[name]
-
-
-def _parse_override(text):
-    """{a: {b: value}} of the override text `a.b=value`, the value read as YAML."""
-    key, equals, value = text.partition("=")
-    if not equals or not key.strip() or any(not part for part in key.strip().split(".")):
-        raise ScenarioError(f"--set: expected KEY=VALUE with KEY like controller.period, got '{text}'")
-    try:
-        parsed = yaml_load(data=f"value: {value}")["value"] if value.strip() else None
-    except Exception as error:  # the YAML parser's own error types
-        raise ScenarioError(f"--set {key}: the value '{value}' is not valid YAML: {_first_line(error)}") from None
-    if parsed is None:
-        raise ScenarioError(f"--set {key}: needs a value")
-    nested = parsed
-    for part in reversed(key.strip().split(".")):
-        nested = {part: nested}
-    return nested
-
-
-def _merge(data, change):
-    for key, value in change.items():
-        if isinstance(value, dict) and isinstance(data.get(key), dict):
-            _merge(data[key], value)
-        else:
-            data[key] = value
-
-
-def _first_line(error):
-    return " ".join(str(error).split())
-
-
-def bundled_scenarios_directory() -> Path:
-    """The folder of the scenario files shipped with stc_drake (the paper's runs)."""
-    return package_data_directory("scenarios", "diagrams")

@@ -11,16 +11,21 @@ import difflib
 import math
 import typing
 
-
-from stc_drake.simulation.contact import check_simulation_config
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be run; the message names the offending field."""
+from stc_drake.errors import ScenarioError
 
 
 def check_yaml_against_schema(data, schema, path=""):
-    """Raises ScenarioError for the first key or value of `data` that `schema` does not admit."""
+    """Checks YAML data against a dataclass schema.
+
+    Args:
+        data: The data read from YAML (a mapping for a valid scenario).
+        schema: The dataclass (e.g. Scenario) that `data` must fit.
+        path: The dotted key of `data` in the whole scenario, for the messages ('' at the top).
+
+    Raises:
+        ScenarioError: For the first key or value of `data` that `schema` does not admit.
+        TypeError: If `schema` has a field of a type the check does not support.
+    """
     if not isinstance(data, dict):
         raise ScenarioError(f"{path or 'the scenario'}: expected a mapping of keys, got {_shown(data)}")
     hints = typing.get_type_hints(schema)
@@ -92,7 +97,15 @@ def _number(value, kind):
 
 
 def normalise_numbers(data, schema):
-    """`data` with the texts that spell a number (see `_number`) in number fields made numbers."""
+    """`data` with the texts that spell a number (see `_number`) in number fields made numbers.
+
+    Args:
+        data: YAML data that `check_yaml_against_schema` has admitted.
+        schema: The dataclass it fits.
+
+    Returns:
+        A new mapping; `data` is not changed.
+    """
     hints = typing.get_type_hints(schema)
     result = {}
     for key, value in data.items():
@@ -121,44 +134,3 @@ def normalise_numbers(data, schema):
 
 def _shown(value):
     return f"{type(value).__name__} {value!r}"
-
-
-def check_scenario_values(scenario):
-    """Raises ScenarioError for a scenario-level value that cannot be simulated.
-
-    The systems check their own parameters (controller.*, path.*, monitor.*,
-    robot.*) when they are built, with messages that name the same fields; the
-    simulation section is checked here, against the control period.
-    """
-    _require(scenario.log_period > 0, "log_period", f"must be positive, got {scenario.log_period}")
-    try:
-        check_simulation_config(scenario.simulation, scenario.controller.period)
-    except ValueError as error:
-        raise ScenarioError(str(error)) from None
-    _require_size(scenario.initial_base_position, 2, "initial_base_position", "(x_t, y_t) in metres")
-    _require_size(scenario.external_force, 3, "external_force", "(f_x, f_y, f_z) in newtons, world frame")
-    arm = len(scenario.robot.arm_joints)
-    _require_size(scenario.initial_arm_deg, arm, "initial_arm_deg",
-                  f"one angle per arm joint ({', '.join(scenario.robot.arm_joints)})")
-
-
-def check_against_model(scenario, robot):
-    """Raises ScenarioError where the scenario and its loaded robot model disagree."""
-    q0 = scenario.initial_configuration(robot)
-    lower, upper = robot.arm_position_limits()
-    for joint, value, low, high, scale in zip(robot.arm_joints, q0[3:], lower, upper, robot.arm_scenario_scale):
-        if not low <= value <= high:
-            unit = "°" if scale != 1.0 else " m"
-            raise ScenarioError(
-                f"initial_arm_deg: joint '{joint.name()}' starts at {value / scale:.6g}{unit}, outside its "
-                f"limits [{low / scale:.6g}{unit}, {high / scale:.6g}{unit}]")
-
-
-def _require(condition, name, message):
-    if not condition:
-        raise ScenarioError(f"{name}: {message}")
-
-
-def _require_size(values, size, name, meaning):
-    if len(values) != size:
-        raise ScenarioError(f"{name}: needs {size} entries ({meaning}), got {len(values)}")

@@ -22,6 +22,15 @@ class DifferentialDriveGeometry:
 
     The wheel axle centre lies d ahead of the trunk origin along trunk x; the
     wheels sit at ±b along the axle.
+
+    Attributes:
+        wheel_radius: r (m), positive.
+        half_track: b (m), positive: half the distance between the wheels.
+        axle_offset: d (m): how far the axle centre lies ahead of the trunk origin.
+
+    Raises:
+        ValueError: If wheel_radius or half_track is not a positive finite length, or
+            axle_offset is not finite.
     """
 
     wheel_radius: float = 0.05
@@ -37,14 +46,29 @@ class DifferentialDriveGeometry:
             raise ValueError(f"axle_offset must be finite, got {self.axle_offset}")
 
     def axle_speed_and_yaw_rate(self, wheel_rates):
-        """Forward speed of the axle centre (m/s) and yaw rate (rad/s)."""
+        """Forward speed of the axle centre (m/s) and yaw rate (rad/s).
+
+        Args:
+            wheel_rates: (ω_L, ω_R) (rad/s); further entries are ignored.
+
+        Returns:
+            (v, θ̇): the axle centre's forward speed (m/s) and the yaw rate (rad/s).
+        """
         left, right = wheel_rates[0], wheel_rates[1]
         r, b = self.wheel_radius, self.half_track
         return 0.5 * r * (left + right), 0.5 * r * (right - left) / b
 
 
 def nonholonomic_constraint(q: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
-    """A(q) (1 × len(q)) of paper eq. 1: A(q) q̇ = 0 forbids sideways axle motion."""
+    """A(q) of paper eq. 1: A(q) q̇ = 0 forbids sideways axle motion.
+
+    Args:
+        q: Configuration (x_t, y_t, θ_t, q_m1 … q_mn) (m, rad).
+        geometry: The base geometry.
+
+    Returns:
+        A(q), 1 × len(q).
+    """
     q = np.asarray(q, dtype=float)
     theta = q[2]
     row = np.zeros((1, q.size))
@@ -55,7 +79,12 @@ def nonholonomic_constraint(q: ArrayLike, geometry: DifferentialDriveGeometry) -
 def nonholonomic_map(q: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
     """K(q) of paper eq. 3, mapping q̇_v to q̇; A(q) K(q) = 0.
 
-    Shape (3 + n) × (2 + n) for an arm of n joints.
+    Args:
+        q: Configuration (x_t, y_t, θ_t, q_m1 … q_mn) (m, rad).
+        geometry: The base geometry.
+
+    Returns:
+        K(q), shape (3 + n) × (2 + n) for an arm of n joints.
     """
     q = np.asarray(q, dtype=float)
     arm_count = q.size - BASE_POSE_SIZE
@@ -66,7 +95,16 @@ def nonholonomic_map(q: ArrayLike, geometry: DifferentialDriveGeometry) -> np.nd
 
 
 def base_velocity(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
-    """World-frame (ẋ_t, ẏ_t, θ̇_t) of the trunk origin for the given wheel rates."""
+    """World-frame (ẋ_t, ẏ_t, θ̇_t) of the trunk origin for the given wheel rates.
+
+    Args:
+        theta: Heading θ_t (rad).
+        wheel_rates: (ω_L, ω_R) (rad/s); further entries are ignored.
+        geometry: The base geometry.
+
+    Returns:
+        (ẋ_t, ẏ_t, θ̇_t) in m/s and rad/s.
+    """
     return base_velocity_matrix(theta, geometry) @ np.asarray(wheel_rates, dtype=float)[:WHEEL_COUNT]
 
 
@@ -75,6 +113,14 @@ def base_acceleration_bias(theta: float, wheel_rates: ArrayLike, geometry: Diffe
 
     The trunk origin moves with (v, −d θ̇) in the trunk frame; turning that
     frame at θ̇ adds θ̇ × velocity in the world frame.
+
+    Args:
+        theta: Heading θ_t (rad).
+        wheel_rates: (ω_L, ω_R) (rad/s).
+        geometry: The base geometry.
+
+    Returns:
+        (ẍ_t, ÿ_t, θ̈_t), world frame (m/s², rad/s²).
     """
     v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
@@ -92,6 +138,15 @@ def advance_base_pose(pose: ArrayLike, wheel_rates: ArrayLike, duration: float,
 
     The axle centre runs along a circular arc (a straight line when the wheel
     rates are equal); the trunk origin follows rigidly, d behind it.
+
+    Args:
+        pose: (x_t, y_t, θ_t) at the start (m, rad).
+        wheel_rates: (ω_L, ω_R) (rad/s), held constant.
+        duration: How long they are held (s).
+        geometry: The base geometry.
+
+    Returns:
+        (x_t, y_t, θ_t) at the end (m, rad).
     """
     x, y, theta = pose
     v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
@@ -112,7 +167,15 @@ def advance_base_pose(pose: ArrayLike, wheel_rates: ArrayLike, duration: float,
 
 
 def base_velocity_matrix(theta: float, geometry: DifferentialDriveGeometry) -> np.ndarray:
-    """The 3 × 2 block of K(q) from wheel rates to world (ẋ_t, ẏ_t, θ̇_t)."""
+    """The 3 × 2 block of K(q) from wheel rates to world (ẋ_t, ẏ_t, θ̇_t).
+
+    Args:
+        theta: Heading θ_t (rad).
+        geometry: The base geometry.
+
+    Returns:
+        The 3 × 2 matrix: columns ω_L and ω_R, rows ẋ_t, ẏ_t, θ̇_t.
+    """
     r, b, d = geometry.wheel_radius, geometry.half_track, geometry.axle_offset
     c, s = math.cos(theta), math.sin(theta)
     forward_x, forward_y = 0.5 * r * c, 0.5 * r * s  # per unit of (ω_L + ω_R)

@@ -16,7 +16,14 @@ PLANE_TOLERANCE = 1e-9  # m, how far the vertices may stray from one horizontal 
 class SupportPolygon:
     """A convex support polygon in the trunk frame, vertices clockwise from above.
 
-    `vertices` is an (n, 3) array-like in metres, n ≥ 3, all at one height.
+    Args:
+        vertices: An (n, 3) array-like in metres, n ≥ 3, all at one height.
+
+    Raises:
+        ValueError: If there are fewer than 3 vertices or they are not 3 coordinates each, a
+            coordinate is not finite, the vertices are not at one height (within PLANE_TOLERANCE),
+            they run counter-clockwise seen from above, or the polygon is not strictly convex
+            and non-degenerate (no three vertices in a line).
     """
 
     def __init__(self, vertices: ArrayLike):
@@ -53,6 +60,7 @@ class SupportPolygon:
 
     @property
     def vertex_count(self):
+        """The number n of vertices (and of edges)."""
         return self._vertices.shape[0]
 
     @property
@@ -71,17 +79,38 @@ class SupportPolygon:
         return self._twist_matrix
 
     def edge_distances(self, point_xy: ArrayLike) -> np.ndarray:
-        """Signed distance (m) of a ground point from each edge's line, positive inside."""
+        """Signed distance (m) of a ground point from each edge's line, positive inside.
+
+        Args:
+            point_xy: (x, y) of the point in the trunk frame (m); further entries are ignored.
+
+        Returns:
+            (n,) distances, one per edge.
+        """
         offset = np.asarray(point_xy, dtype=float)[:2] - self._vertices[:, :2]
         # The interior lies to the right of each edge for a clockwise polygon.
         return self._unit_edges[:, 1] * offset[:, 0] - self._unit_edges[:, 0] * offset[:, 1]
 
     def margin(self, point_xy: ArrayLike) -> float:
-        """Signed distance (m) from a ground point to the nearest edge line, positive inside."""
+        """Signed distance (m) from a ground point to the nearest edge line, positive inside.
+
+        Args:
+            point_xy: (x, y) of the point in the trunk frame (m); further entries are ignored.
+
+        Returns:
+            The least of `edge_distances` (m).
+        """
         return float(np.min(self.edge_distances(point_xy)))
 
     def chebyshev_centre(self) -> np.ndarray:
-        """The ground point farthest from all edges (the incentre for a triangle), (x, y) in m."""
+        """The ground point farthest from all edges (the incentre for a triangle).
+
+        Returns:
+            (x, y) in the trunk frame (m).
+
+        Raises:
+            RuntimeError: If the linear program that finds it (more than three vertices) fails.
+        """
         if self.vertex_count == 3:
             a = self._vertices[:, :2]
             opposite = np.linalg.norm(np.roll(a, -1, axis=0) - np.roll(a, 1, axis=0), axis=1)
@@ -90,7 +119,16 @@ class SupportPolygon:
 
 
 def stability_twists(polygon: SupportPolygon, force: ArrayLike, moment: ArrayLike) -> np.ndarray:
-    """u_i = ê_i · (τ − p_i × f) (N·m) for the support wrench (f, τ) about the trunk origin."""
+    """u_i = ê_i · (τ − p_i × f) (N·m) for the support wrench (f, τ) about the trunk origin.
+
+    Args:
+        polygon: The support polygon.
+        force: f (N), trunk frame.
+        moment: τ (N·m) about the trunk origin, trunk frame.
+
+    Returns:
+        (n,) stability twists u, one per edge (N·m); all ≤ 0 when the ZMP lies inside.
+    """
     return polygon.twist_matrix @ np.concatenate([force, moment])
 
 
@@ -99,6 +137,17 @@ def zero_moment_point(force: ArrayLike, moment: ArrayLike, plane_height: float) 
 
     The point lies in the plane z = plane_height of the trunk frame. It exists
     only while the ground pushes up (f_z > 0).
+
+    Args:
+        force: f (N), trunk frame.
+        moment: τ (N·m) about the trunk origin, trunk frame.
+        plane_height: z of the ground plane in the trunk frame (m).
+
+    Returns:
+        (x, y) of the ZMP in the trunk frame (m).
+
+    Raises:
+        ValueError: If f_z is not positive.
     """
     fx, fy, fz = force
     if not fz > 0:
@@ -115,7 +164,14 @@ PAPER_VERTEX_COUNT = 3  # the paper's triangle, for which the normalised varianc
 
 
 def variance_matrix(edge_count: int) -> np.ndarray:
-    """A of paper eq. 13: ūᵀ A ū = n · Σ (u_i − mean u)² = n² · variance of u."""
+    """A of paper eq. 13: ūᵀ A ū = n · Σ (u_i − mean u)² = n² · variance of u.
+
+    Args:
+        edge_count: n, the number of edges.
+
+    Returns:
+        A = n I − 1 1ᵀ, n × n.
+    """
     return edge_count * np.eye(edge_count) - np.ones((edge_count, edge_count))
 
 
@@ -124,6 +180,12 @@ def normalised_variance_matrix(edge_count: int) -> np.ndarray:
 
     The variance itself does not grow with the number of edges, so a weight on
     it means the same for a triangle and for a 64-gon.
+
+    Args:
+        edge_count: n, the number of edges.
+
+    Returns:
+        (3/n)² A, n × n.
     """
     return (PAPER_VERTEX_COUNT / edge_count) ** 2 * variance_matrix(edge_count)
 

@@ -21,25 +21,13 @@ are 0·v ≤ 1, so the programs keep their shape.
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import HalfSpace, QueryObject
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import ValueProducer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-
-@dataclass
-class ObstacleAvoidanceConfig:
-    """influence_distance d_i (m): pairs nearer than this are constrained.
-    safety_distance d_s (m): the least distance kept. gain ξ (m/s): the approach
-    speed allowed at d_i; 0 takes (d_i − d_s)/T_b, the most the brake honours.
-    max_pairs: how many of the nearest robot–obstacle pairs are constrained."""
-
-    influence_distance: float = 0.6
-    safety_distance: float = 0.03
-    gain: float = 0.0
-    max_pairs: int = 16
+from stc_drake.config.planner import ObstacleAvoidanceConfig, damper_gain
+from stc_drake.planning.programs import RowBlock, SlackPrice
 
 
 @dataclass(frozen=True)
@@ -53,25 +41,6 @@ class ClearanceRows:
     pairs: tuple
 
 
-def check_obstacle_avoidance_config(config: ObstacleAvoidanceConfig, braking_time: float) -> float:
-    """The damper gain ξ (m/s) of `config`; raises ValueError naming a bad field."""
-    d_i, d_s = config.influence_distance, config.safety_distance
-    if not (np.isfinite(d_s) and d_s >= 0):
-        raise ValueError(f"controller.obstacles.safety_distance must be finite and ≥ 0 (m), got {d_s}")
-    if not (np.isfinite(d_i) and d_i > d_s):
-        raise ValueError(f"controller.obstacles.influence_distance must be finite and above the safety "
-                         f"distance ({d_s} m), got {d_i}")
-    if not (isinstance(config.max_pairs, int) and config.max_pairs >= 0):
-        raise ValueError(f"controller.obstacles.max_pairs must be a whole number ≥ 0, got {config.max_pairs}")
-    largest = (d_i - d_s) / braking_time
-    if not (np.isfinite(config.gain) and config.gain >= 0):
-        raise ValueError(f"controller.obstacles.gain must be finite and ≥ 0 (m/s; 0 takes (d_i − d_s)/T_b), "
-                         f"got {config.gain}")
-    if config.gain > largest * (1 + 1e-12):
-        raise ValueError(
-            f"controller.obstacles.gain {config.gain} m/s is above (d_i − d_s)/T_b = {largest:.6g} m/s: the brake "
-            "that backs every command could then not keep the safety distance; raise influence_distance instead")
-    return config.gain or largest
 
 
 class Clearance:
@@ -80,7 +49,7 @@ class Clearance:
     def __init__(self, robot, config: ObstacleAvoidanceConfig, braking_time: float):
         self.robot = robot
         self.config = config
-        self.gain = check_obstacle_avoidance_config(config, braking_time)
+        self.gain = damper_gain(config, braking_time)
         self.size = config.max_pairs
         self._unused = ClearanceRows(np.zeros((self.size, robot.reduced_velocity_count)), np.ones(self.size),
                                      np.full(self.size, np.inf), ())
@@ -126,7 +95,7 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
     """[(d, robot body, closest point in its frame, unit normal from obstacle to robot, names)] of
     the pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`.
     `shapes`, a dict by GeometryId, memoises what the model says of each geometry, which never
-    changes (a system keeps one in its context: `declare_shape_facts_cache`)."""
+    changes (a system keeps one per context: `Scratch`)."""
     shapes = {} if shapes is None else shapes
     inspector = query.inspector()
     found = []
@@ -167,15 +136,6 @@ def _shape_facts(inspector, plant, geometry):
     return _ShapeFacts("robot" if body is not None else "other", body, X_BG, name)
 
 
-def declare_shape_facts_cache(system):
-    """Declares on `system` a cache entry holding the `shapes` dict of `robot_obstacle_pairs`, one
-    per context: it depends on nothing, so once filled it is never recomputed."""
-    return system.DeclareCacheEntry(
-        "obstacle shape facts", ValueProducer(allocate=lambda: AbstractValue.Make({}),
-                                              calc=lambda context, value: None),
-        {system.nothing_ticket()})
-
-
 def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
     """The least signed distance (m) between the robot's shapes and any obstacle at each of the
     `configurations` q (rows), the trunk level; `scene_graph` holds the robot's plant and the
@@ -192,3 +152,17 @@ def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
         query = scene_graph.get_query_output_port().Eval(scene_context)
         least[k] = min((entry[0] for entry in robot_obstacle_pairs(query, plant, np.inf)), default=np.inf)
     return least
+
+
+# What giving way on the obstacle rows costs: (m/s)² per m/s and per (m/s)²; far above any
+# tracking gain, as for the rest rows.
+CLEARANCE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+
+
+def clearance_block(linearisation) -> RowBlock | None:
+    """The obstacle rows of a Linearisation as a RowBlock that may give way at CLEARANCE_SLACK
+    (where the closest features of two shapes switch, or the base turns, faster than their
+    linearisation follows), or None without obstacle rows."""
+    if linearisation.clearance is None:
+        return None
+    return RowBlock(*linearisation.clearance, CLEARANCE_SLACK)

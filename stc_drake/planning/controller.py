@@ -3,15 +3,17 @@ StcQp (`stc_drake.planning.stc_qp`, where the maths and its description live) on
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
-from numpy.typing import ArrayLike
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
-from stc_drake.planning.clearance import declare_shape_facts_cache
+from stc_drake.config.planner import ControllerConfig
 from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
+from stc_drake.planning.programs import ProgramSets
+from stc_drake.planning.scratch import Scratch
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
 from stc_drake.robots.robot_model import RobotModel
-from stc_drake.planning.stc_qp import ControllerConfig, ControllerStatus, StcQp, StcQpResult
 
 
 class StcQpController(LeafSystem):
@@ -76,8 +78,11 @@ class StcQpController(LeafSystem):
         self._twist_output = self.DeclareStateOutputPort("predicted_stability_twists", self._twist_state)
         self._status_output = self.DeclareStateOutputPort("status", self._status_state)
         self._status_count_output = self.DeclareStateOutputPort("periods_by_status", self._status_count_state)
-        self._plant_context_cache = robot.declare_plant_context_cache(self)
-        self._shape_facts_cache = declare_shape_facts_cache(self)
+        # Per context: a plant context to linearise in, the programs it solves, and the
+        # memoised facts of the obstacle shapes; so that two contexts never share numbers.
+        self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
+        self._programs = Scratch(self, "programs", self.qp.new_programs)
+        self._shape_facts = Scratch(self, "obstacle shape facts", dict)
 
     # Ports.
 
@@ -111,6 +116,11 @@ class StcQpController(LeafSystem):
     def get_periods_by_status_output_port(self) -> OutputPort:
         return self._status_count_output
 
+    def programs(self, context: Context) -> ProgramSets:
+        """The programs this controller solves in `context` (its own per context), holding the
+        numbers of the last period solved there."""
+        return self._programs.get(context)
+
     def next_update(self, context: Context) -> StcQpResult:
         """What the next periodic update of `context` would set, as an StcQpResult."""
         return self.update_of(self.EvalUniquePeriodicDiscreteUpdate(context))
@@ -132,11 +142,11 @@ class StcQpController(LeafSystem):
             self, context, (self._configuration_input, self._position_input, self._velocity_input)
             + ((self._force_input,) if self._force_input.HasValue(context) else ()))
         previous = context.get_discrete_state(self._command_state).get_value()
-        plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
-        result = self.qp.solve(plant_context, context.get_time(), q, previous, desired_position, desired_velocity,
-                               spatial_force(force[0]) if force else None,
-                               self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
-                               self._shape_facts_cache.get_mutable_cache_entry_value(context).GetMutableValueOrThrow())
+        result = self.qp.solve(
+            self._plant_context.get(context), context.get_time(), q, previous, desired_position, desired_velocity,
+            external_force=spatial_force(force[0]) if force else None,
+            query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
+            shape_facts=self._shape_facts.get(context), programs=self._programs.get(context))
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)

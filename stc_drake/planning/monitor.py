@@ -13,16 +13,11 @@ from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
-from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
-from stc_drake.robots.robot_model import RobotModel
+from stc_drake.config.planner import MonitorConfig
 from stc_drake.geometry.support_polygon import stability_twists, zero_moment_point
-
-
-@dataclass
-class MonitorConfig:
-    """replan_margin: the stability margin (m) below which re-planning is requested."""
-
-    replan_margin: float = 0.01
+from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
+from stc_drake.planning.scratch import Scratch
+from stc_drake.robots.robot_model import RobotModel
 
 
 @dataclass
@@ -34,6 +29,29 @@ class StabilityReading:
     twists: np.ndarray  # u_i (N·m), ≤ 0 inside the polygon
     zmp: np.ndarray  # (x, y) on the ground (m)
     margin: float  # signed distance of the ZMP from the nearest edge (m), positive inside
+
+
+def stability_reading(robot: RobotModel, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
+                      qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> StabilityReading:
+    """The StabilityReading of the motion (q, q̇_v, q̈_v) of `robot`.
+
+    Args:
+        robot: the RobotModel.
+        plant_context: scratch context of its plant (its state is overwritten).
+        q: the configuration (m, rad); qdot_v: q̇_v (rad/s); qddot_v: q̈_v (rad/s²).
+        external_force: a force on the end effector, world frame at its origin: 3 components
+            f (N) or 6 of a spatial force [τ; f] (N·m, N); None for none.
+
+    Returns:
+        The support wrench, twists, ZMP and margin, in the trunk frame.
+    """
+    force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v,
+                                         None if external_force is None else spatial_force(external_force))
+    zmp = zero_moment_point(force, moment, robot.polygon.height)
+    return StabilityReading(
+        force=force, moment=moment,
+        twists=stability_twists(robot.polygon, force, moment),
+        zmp=zmp, margin=robot.polygon.margin(zmp))
 
 
 class ZmpMonitor(LeafSystem):
@@ -70,8 +88,6 @@ class ZmpMonitor(LeafSystem):
         check_external_force_size(external_force_size)
         self.robot = robot
         self.config = config or MonitorConfig()
-        if not np.isfinite(self.config.replan_margin):
-            raise ValueError(f"monitor.replan_margin must be finite, got {self.config.replan_margin}")
         ne = robot.polygon.vertex_count
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._velocity_input = self.DeclareVectorInputPort("velocity", robot.reduced_velocity_count)
@@ -81,7 +97,7 @@ class ZmpMonitor(LeafSystem):
                   (self._configuration_input, self._velocity_input, self._acceleration_input, self._force_input)}
         self._status_input = self.DeclareVectorInputPort("controller_status", 1)
 
-        self._plant_context_cache = robot.declare_plant_context_cache(self)
+        self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
         self._reading_cache = self.DeclareCacheEntry(
             "stability reading", ValueProducer(
                 allocate=lambda: AbstractValue.Make(StabilityReading(None, None, None, None, 0.0)),
@@ -136,20 +152,13 @@ class ZmpMonitor(LeafSystem):
                  external_force: ArrayLike | None = None) -> StabilityReading:
         """The StabilityReading of the motion (q, q̇_v, q̈_v), with an optional external force
         on the end effector (3 or 6 components, as the input port), using `plant_context` as scratch."""
-        robot = self.robot
-        force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v,
-                                             None if external_force is None else spatial_force(external_force))
-        zmp = zero_moment_point(force, moment, robot.polygon.height)
-        return StabilityReading(
-            force=force, moment=moment,
-            twists=stability_twists(robot.polygon, force, moment),
-            zmp=zmp, margin=robot.polygon.margin(zmp))
+        return stability_reading(self.robot, plant_context, q, qdot_v, qddot_v, external_force)
 
     def _calc_reading(self, context, value):
         inputs = eval_finite_inputs(
             self, context, (self._configuration_input, self._velocity_input, self._acceleration_input)
             + ((self._force_input,) if self._force_input.HasValue(context) else ()))
-        plant_context = self.robot.scratch_plant_context(self._plant_context_cache, context)
+        plant_context = self._plant_context.get(context)
         value.set_value(self.evaluate(plant_context, *inputs))
 
     def _calc_replan(self, context, output):

@@ -7,24 +7,12 @@ With d = (6T/(25π), 0, 0) and h = T/(20π) this is the paper's x(t), z(t).
 """
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, OutputPort
 
-PAPER_DURATION = 10.0  # s
-PAPER_DISPLACEMENT = 6.0 * PAPER_DURATION / (25.0 * np.pi)  # m, along world x
-PAPER_LIFT = PAPER_DURATION / (20.0 * np.pi)  # m
-
-
-@dataclass
-class PathConfig:
-    """Duration T (s), world displacement d (m) and lift h (m) of the path."""
-
-    duration: float = PAPER_DURATION
-    displacement: list[float] = field(default_factory=lambda: [PAPER_DISPLACEMENT, 0.0, 0.0])
-    lift: float = PAPER_LIFT
+from stc_drake.config.planner import PathConfig
 
 
 class CosinePath:
@@ -32,14 +20,8 @@ class CosinePath:
 
     def __init__(self, config: PathConfig, start: ArrayLike):
         self.duration = float(config.duration)
-        if not (np.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"path.duration must be positive and finite, got {config.duration}")
         self.displacement = np.asarray(config.displacement, dtype=float)
-        if self.displacement.shape != (3,) or not np.all(np.isfinite(self.displacement)):
-            raise ValueError(f"path.displacement must be 3 finite numbers (m, world frame), got {config.displacement}")
         self.lift = float(config.lift)
-        if not np.isfinite(self.lift):
-            raise ValueError(f"path.lift must be finite, got {config.lift}")
         self.start = np.asarray(start, dtype=float)
 
     def position(self, t: float) -> np.ndarray:

@@ -15,11 +15,14 @@ from numpy.typing import ArrayLike
 from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import PassThrough
 
+from stc_drake.config import checks
+from stc_drake.config.planner import ControllerConfig, MonitorConfig, PathConfig
+from stc_drake.errors import scenario_error
 from stc_drake.planning.controller import StcQpController
-from stc_drake.planning.monitor import MonitorConfig, ZmpMonitor
-from stc_drake.planning.path import EndEffectorPathSource, PathConfig
+from stc_drake.planning.joint_box import braking_time
+from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.path import EndEffectorPathSource
 from stc_drake.robots.robot_model import RobotModel
-from stc_drake.planning.stc_qp import ControllerConfig
 
 
 class StcPlanner(Diagram):
@@ -67,7 +70,7 @@ class StcPlanner(Diagram):
     """
 
     def __init__(self, robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig | None = None,
-                 path: PathConfig | None = None, start: ArrayLike | None = None, duration: float | None = None,
+                 *, path: PathConfig | None = None, start: ArrayLike | None = None, duration: float | None = None,
                  external_force_size: int = 3):
         super().__init__()
         self.set_name("stc_planner")
@@ -169,18 +172,65 @@ class StcPlanner(Diagram):
 
 
 def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig,
-                    monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
+                    monitor_config: MonitorConfig | None = None, *, path: PathConfig | None = None,
                     start: ArrayLike | None = None, duration: float | None = None,
                     external_force_size: int = 3) -> StcPlanner:
-    """Adds an StcPlanner for `robot` (a RobotModel) to `builder` and returns it.
+    """Adds an StcPlanner for `robot` to `builder` and returns it.
 
-    path: a PathConfig for the planner's own end-effector path source,
-    starting at `start` (world frame, m); without one, connect the desired
-    end-effector position and velocity inputs and give the path's `duration`
-    (s), which shapes λ(t). Connect the robot's configuration and reduced
-    velocity (for a kinematic robot, the planner's own command) to the inputs
-    of the same names, and any force on the end effector to
-    `end_effector_external_force`.
+    Connect the robot's configuration and reduced velocity (for a kinematic robot, the
+    planner's own command) to the inputs of the same names, and any force on the end
+    effector to `end_effector_external_force`. The settings are checked here, as
+    `resolve` checks a scenario's: this is where a diagram of your own meets them.
+
+    Args:
+        builder: the DiagramBuilder to add the planner to.
+        robot: the planner's RobotModel.
+        controller_config: the controller's settings.
+        monitor_config: the monitor's settings; None for the defaults.
+        path: a PathConfig for the planner's own end-effector path source, starting at
+            `start`; None to connect the desired position and velocity inputs instead.
+        start: the path's start (m, world frame); None for the origin.
+        duration: the path's duration (s), which shapes λ(t), when the planner has no path.
+        external_force_size: 3 (a force, N) or 6 (a spatial force [τ; f]) components of
+            the `end_effector_external_force` input.
+
+    Returns:
+        The StcPlanner, added to `builder`.
+
+    Raises:
+        ScenarioError: a setting out of range, named by its scenario key.
     """
-    return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path, start, duration,
-                                        external_force_size))
+    try:
+        check_planner_settings(robot, controller_config, monitor_config or MonitorConfig(), path=path,
+                               duration=duration)
+    except ValueError as error:
+        raise scenario_error(error) from None
+    return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path=path, start=start,
+                                        duration=duration, external_force_size=external_force_size))
+
+
+def check_planner_settings(robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig,
+                           *, path: PathConfig | None = None, duration: float | None = None) -> None:
+    """Raises ValueError naming the first setting of the planner out of range for `robot`.
+
+    Args:
+        robot: the planner's RobotModel.
+        controller_config: the controller's settings.
+        monitor_config: the monitor's.
+        path: the planner's own path, or None.
+        duration: the path's duration (s) when there is no path.
+
+    Raises:
+        ValueError: the setting at fault, named by its scenario key.
+    """
+    if path is None and duration is None:
+        raise ValueError("the planner needs the path's duration (s) for λ(t) when it has no path of its own")
+    if path is not None:
+        checks.check_path_config(path)
+    else:
+        checks.check_duration(duration)
+    checks.check_monitor_config(monitor_config)
+    checks.check_controller_config(controller_config, robot.reduced_velocity_count)
+    brake = braking_time(controller_config, robot.velocity_limits(), robot.acceleration_limits())
+    checks.check_braking_time(brake, controller_config.period)
+    checks.check_obstacle_avoidance_config(controller_config.obstacles, brake)

@@ -27,58 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
+from stc_drake.planning.linearisation import FORCE_Z
+from stc_drake.planning.programs import RowBlock, SlackPrice
+
 STABILITY_ROW_BLOCKS = 5  # blocks of n rows in `stability_rows`; the last is the rest configuration's
 
 
-@dataclass(frozen=True)
-class Linearisation:
-    """The robot at configuration q, affine in the next command v = q̇_v (rad/s).
-
-    mass_matrix: M_v = Kᵀ M K (kg·m², per q̇_v). task_jacobian: J_v, world
-    velocity of the end effector per q̇_v (3 × nv). end_effector: its world
-    position (m). inertia: support wrench per unit q̈_v (6 × nv). bias: the
-    support wrench at the previous command with q̈_v = 0 (6): gravity and the
-    velocity products. products_rate: the velocity products' wrench per unit
-    change of q̇_v from the previous command (6 × nv); they are quadratic in
-    q̇_v, so bias + products_rate (v − v_prev) misses them by exactly the
-    products of v − v_prev. static: the support wrench at rest at q (6).
-    static_rate: the change of the wrench at rest per unit of q̇_v held for one
-    second (6 × nv; the wheels' columns are zero unless an external force
-    turns with respect to the trunk, since the base's pose does not move the
-    centre of mass in the trunk frame). An external force on the end effector
-    is part of bias, static and static_rate. previous: the previous
-    command (rad/s). period: Δt (s). clearance: (matrix, bound) of the
-    obstacle rows matrix v ≤ bound (`clearance`), or None.
-    """
-
-    mass_matrix: np.ndarray
-    task_jacobian: np.ndarray
-    end_effector: np.ndarray
-    inertia: np.ndarray
-    bias: np.ndarray
-    products_rate: np.ndarray
-    static: np.ndarray
-    static_rate: np.ndarray
-    previous: np.ndarray
-    period: float
-    clearance: tuple = None
-
-    def command_wrench(self):
-        """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt."""
-        matrix = self.inertia / self.period + self.products_rate
-        return matrix, self.bias - matrix @ self.previous
-
-    def braking_wrench(self, braking_time):
-        """(matrix, offset) of the support wrench as the brake starts from v: q̈_v = −v/T_b, the
-        velocity products those of v."""
-        matrix = -self.inertia / braking_time + self.products_rate
-        return matrix, self.bias - self.products_rate @ self.previous
-
-    @property
-    def weight(self):
-        """f_z at rest (N): the robot's weight m·g, less any upward external force."""
-        return float(self.static[FORCE_Z])
 
 
 @dataclass(frozen=True)
@@ -144,3 +98,17 @@ def geometric_brake(command, period, braking_time, steps):
     """The commands of the brake after `command`: v (1 − Δt/T_b)^k for k = 1 … steps (rad/s)."""
     factors = (1.0 - period / braking_time) ** np.arange(1, steps + 1)
     return factors[:, np.newaxis] * np.asarray(command, dtype=float)[np.newaxis, :]
+
+
+# What giving way on the rest rows costs the relaxed program: (m/s)² per N·m and per (N·m)²;
+# far above any tracking gain, so that σ > 0 only where needed.
+REST_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+
+
+def stability_blocks(linearisation, polygon, settings) -> tuple[RowBlock, RowBlock]:
+    """The rows of `stability_rows` as two RowBlocks: the ZMP's four blocks, which never give
+    way, and the rest configuration's, which may give way at REST_SLACK (when the arm has
+    moved faster than the linearisation of its rest configuration can follow)."""
+    G, h = stability_rows(linearisation, polygon, settings)
+    moving = (STABILITY_ROW_BLOCKS - 1) * polygon.vertex_count
+    return RowBlock(G[:moving], h[:moving]), RowBlock(G[moving:], h[moving:], REST_SLACK)

@@ -6,29 +6,24 @@ plant is finalized, each planned joint without an actuator gets one (no effort
 limit), and each actuator without gains takes robot.actuator_gains [p, d].
 """
 
-import math
-
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 
 
-def check_actuator_gains(gains: dict[str, list[float]], joint_names: list[str]) -> None:
-    """Raises ValueError naming an entry of robot.actuator_gains that is no planned joint's, or
-    not [p, d] with p > 0 and d ≥ 0."""
-    for name, pair in gains.items():
-        if name not in joint_names:
-            raise ValueError(f"robot.actuator_gains.{name}: not a wheel or arm joint of the robot "
-                             f"({', '.join(joint_names)})")
-        if len(pair) != 2 or not all(math.isfinite(g) and g >= 0 for g in pair) or pair[0] == 0:
-            raise ValueError(f"robot.actuator_gains.{name}: needs [p, d] with p > 0 and d ≥ 0, got {pair}")
-
-
 def complete_actuators(plant: MultibodyPlant, instance: ModelInstanceIndex, joint_names: list[str],
                        gains: dict[str, list[float]]) -> None:
-    """Gives each of `joint_names` of model `instance` an actuator with PD gains, from `gains`
-    (joint → [p, d]: N·m/rad and N·m·s/rad, or N/m and N·s/m) where the model has none; the
-    model's own gains win. Raises ValueError for bad gains (`check_actuator_gains`)."""
-    check_actuator_gains(gains, joint_names)
+    """Gives each of `joint_names` of model `instance` an actuator with PD gains.
+
+    A joint without an actuator gets one (no effort limit); an actuator without
+    gains takes those of `gains`. The model's own gains win; the gains are checked
+    when the scenario is resolved.
+
+    Args:
+        plant: The plant, not yet finalized.
+        instance: The robot's model instance.
+        joint_names: The joints to give actuators (the wheel and arm joints).
+        gains: Joint → [p, d]: N·m/rad and N·m·s/rad, or N/m and N·s/m.
+    """
     actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
     for name in joint_names:
         joint = plant.GetJointByName(name, instance)

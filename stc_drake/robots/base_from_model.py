@@ -17,6 +17,7 @@ import numpy as np
 from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, SceneGraphInspector, Sphere
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint
+from pydrake.systems.framework import Context
 
 GROUND_TOLERANCE = 1e-3  # m: a shape whose lowest point is this near the ground is a support
 AXIS_TOLERANCE = 1e-3  # how far a wheel axis may stray from +y of the base (unit vector components, ≈ rad)
@@ -28,8 +29,14 @@ COLLINEAR_TOLERANCE = 1e-12  # a hull vertex turning less than this (relative to
 
 @dataclass(frozen=True)
 class SupportPoint:
-    """A point where the robot stands on the ground: the collision shape's name, its body's,
-    the point in the base frame (m), and whether it is on a wheel."""
+    """A point where the robot stands on the ground.
+
+    Attributes:
+        geometry: The collision shape's name.
+        body: The name of its body.
+        point: The point (x, y, z) in the base frame (m).
+        on_wheel: Whether it is on a wheel.
+    """
 
     geometry: str
     body: str
@@ -39,8 +46,16 @@ class SupportPoint:
 
 @dataclass(frozen=True)
 class BaseFromModel:
-    """The base geometry the model implies (m); the polygon's vertices (n × 3, base frame,
-    clockwise) and the support points it is the hull of."""
+    """The base geometry the model implies (m), and its support polygon.
+
+    Attributes:
+        wheel_radius: r (m).
+        half_track: b (m).
+        axle_offset: d (m).
+        ground_height: z of the ground in the base frame (m).
+        support_polygon: The polygon's vertices (n × 3, base frame, clockwise).
+        support_points: The SupportPoints it is the hull of.
+    """
 
     wheel_radius: float
     half_track: float
@@ -50,10 +65,22 @@ class BaseFromModel:
     support_points: tuple
 
 
-def wheel_axle(plant: MultibodyPlant, base_body, wheel_joint, context=None) -> np.ndarray:
-    """The wheel joint's origin in the base frame (m), at the plant `context` (default: the
-    nominal pose; only welds lie between them); raises ValueError unless it is a revolute joint
-    about +y of the base, on a body welded to it."""
+def wheel_axle(plant: MultibodyPlant, base_body, wheel_joint, context: Context | None = None) -> np.ndarray:
+    """The wheel joint's origin in the base frame (m).
+
+    Args:
+        plant: The finalized plant.
+        base_body: The base body.
+        wheel_joint: The wheel's joint.
+        context: The plant context to read it at (default: the nominal pose; only welds
+            lie between them).
+
+    Returns:
+        The origin's position (m), base frame.
+
+    Raises:
+        ValueError: Unless it is a revolute joint about +y of the base, on a body welded to it.
+    """
     name = wheel_joint.name()
     welded = {body.index() for body in plant.GetBodiesWeldedTo(base_body)}
     if wheel_joint.parent_body().index() not in welded:
@@ -71,8 +98,21 @@ def wheel_axle(plant: MultibodyPlant, base_body, wheel_joint, context=None) -> n
 
 
 def read_base(plant: MultibodyPlant, inspector: SceneGraphInspector, base_body, wheel_joints) -> BaseFromModel:
-    """The BaseFromModel of a finalized plant whose geometry `inspector` knows; `wheel_joints`
-    left then right. Raises ValueError for a model that does not make a differential drive."""
+    """The BaseFromModel of a finalized plant whose geometry `inspector` knows.
+
+    Args:
+        plant: The finalized plant.
+        inspector: The model inspector of its SceneGraph.
+        base_body: The base body.
+        wheel_joints: The wheel joints, left then right.
+
+    Returns:
+        The base geometry and support polygon, at the model's nominal pose.
+
+    Raises:
+        ValueError: For a model that does not make a differential drive (the message names the
+            robot field at fault).
+    """
     context = plant.CreateDefaultContext()
     base_frame = base_body.body_frame()
     axles = [wheel_axle(plant, base_body, joint, context) for joint in wheel_joints]
@@ -120,8 +160,17 @@ def read_base(plant: MultibodyPlant, inspector: SceneGraphInspector, base_body, 
 
 
 def clockwise_hull(points: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
-    """The vertices of the convex hull of 2-D `points` (n × 2), clockwise seen from above (z up),
-    no three in a line, beginning at the vertex nearest `start`."""
+    """The vertices of the convex hull of 2-D points, clockwise seen from above (z up).
+
+    No three are in a line; a hull of points nearly in a line keeps fewer than three.
+
+    Args:
+        points: (n × 2) points.
+        start: The hull begins at the vertex nearest this point (default: no particular vertex).
+
+    Returns:
+        (k × 2) vertices.
+    """
     unique = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)  # sorted by x, then y
     if len(unique) < 3:
         return unique
@@ -174,9 +223,20 @@ def _shape_lowest_points(plant, inspector, context, base_frame, body):
 
 
 def lowest_points(shape, R_BG: np.ndarray, p_BG: np.ndarray) -> np.ndarray:
-    """The lowest points (k × 3, frame B) of a shape posed at (R_BG, p_BG): one point for a
-    rounded bottom, the corners of a flat one (those within FLAT_TOLERANCE of the lowest, so
-    that a pose rounded in the model file changes nothing); empty for shapes without a bottom."""
+    """The lowest points of a shape posed at (R_BG, p_BG) in frame B.
+
+    One point for a rounded bottom, the corners of a flat one (those within
+    FLAT_TOLERANCE of the lowest, so that a pose rounded in the model file changes
+    nothing).
+
+    Args:
+        shape: A Drake shape.
+        R_BG: The rotation matrix of the shape's frame G in B.
+        p_BG: The position of G's origin in B (m).
+
+    Returns:
+        (k × 3) points in frame B (m); empty for shapes without a bottom.
+    """
     down = R_BG.T @ np.array([0.0, 0.0, -1.0])  # −z of B in the shape's frame
     if isinstance(shape, Sphere):
         local = [shape.radius() * down]

@@ -17,9 +17,19 @@ from pydrake.multibody.tree import ModelInstanceIndex, PrismaticJoint, RevoluteJ
 
 
 def hold_joints(plant: MultibodyPlant, instance: ModelInstanceIndex, held: dict[str, float]) -> None:
-    """Welds each joint named in `held` (joint name → position: degrees for a revolute joint,
-    metres for a prismatic one) of model `instance` at that position. Raises ValueError naming
-    a joint the model lacks, one of another kind, or a position outside its limits."""
+    """Welds each joint named in `held` of model `instance` at its position.
+
+    The joint's actuators are removed with it; the plant must not be finalized yet.
+
+    Args:
+        plant: The plant, not yet finalized.
+        instance: The robot's model instance.
+        held: Joint name → position: degrees for a revolute joint, metres for a prismatic one.
+
+    Raises:
+        ValueError: Naming a joint the model lacks, one of another kind than revolute or
+            prismatic, or a position outside its limits.
+    """
     for name, position in held.items():
         where = f"robot.held_joints.{name}"
         if not plant.HasJointNamed(name, instance):

@@ -20,6 +20,8 @@ from xml.etree import ElementTree
 
 import numpy as np
 
+from stc_drake.errors import MeshError
+
 DRAKE_MESH_SUFFIXES = (".obj", ".gltf", ".vtk")
 CONVERTIBLE_SUFFIXES = (".stl", ".dae")
 CACHE_FOLDER = "stc-drake-meshes"
@@ -27,13 +29,20 @@ DRAKE_NAMESPACE = "http://drake.mit.edu"
 FORMAT_VERSION = b"stc-drake obj 2\n"  # part of each cached file's key: a new reader makes new files
 
 
-class MeshError(ValueError):
-    """A mesh file this module cannot rewrite; the message says why."""
-
-
 def obj_for(path: str | Path) -> Path:
-    """An OBJ file holding the mesh of the STL or COLLADA file at `path` (m), from the cache
-    when there. Raises MeshError for a file that cannot be read or rewritten."""
+    """An OBJ file holding the mesh of the STL or COLLADA file at `path` (m).
+
+    The file is taken from the cache when there, else written there.
+
+    Args:
+        path: The STL or COLLADA file.
+
+    Returns:
+        The OBJ file in the cache.
+
+    Raises:
+        MeshError: For a file that cannot be read or rewritten.
+    """
     path = Path(path)
     try:
         data = path.read_bytes()
@@ -56,8 +65,15 @@ def obj_for(path: str | Path) -> Path:
 
 
 def cache_directory() -> Path:
-    """The folder of converted meshes: $STC_DRAKE_MESH_CACHE, else this user's own in the system's
-    temporary folder (made private to the user). Raises MeshError if it cannot be used."""
+    """The folder of converted meshes, made if needed.
+
+    Returns:
+        $STC_DRAKE_MESH_CACHE, else this user's own in the system's temporary folder
+        (made private to the user).
+
+    Raises:
+        MeshError: If it cannot be used.
+    """
     chosen = os.environ.get("STC_DRAKE_MESH_CACHE")
     folder = Path(chosen) if chosen else Path(tempfile.gettempdir()) / f"{CACHE_FOLDER}-{os.getuid()}"
     try:
@@ -71,7 +87,18 @@ def cache_directory() -> Path:
 
 
 def read_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n × 3), triangles (m × 3) of vertex indices) of an STL file's bytes."""
+    """The mesh of an STL file's bytes, binary or ASCII.
+
+    Args:
+        data: The file's bytes.
+
+    Returns:
+        (vertices (n × 3), triangles (m × 3) of vertex indices).
+
+    Raises:
+        MeshError: If the bytes are no STL file, a vertex is not three finite numbers, or a face
+            names a vertex the file lacks.
+    """
     if len(data) >= 84:
         count = int.from_bytes(data[80:84], "little")
         # Binary: a header, a count and 50 bytes a triangle (some writers add bytes at the end).
@@ -106,8 +133,19 @@ def _shared_corners(corners):
 
 
 def read_collada(data: bytes) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices, triangles) of a COLLADA file's bytes: every geometry instance of its scene,
-    with its nodes' matrices, in metres. Raises MeshError for what it cannot read exactly."""
+    """The mesh of a COLLADA file's bytes: every geometry instance of its scene.
+
+    Its nodes' matrices are applied and the vertices scaled to metres.
+
+    Args:
+        data: The file's bytes.
+
+    Returns:
+        (vertices (n × 3), triangles (m × 3) of vertex indices).
+
+    Raises:
+        MeshError: For what it cannot read exactly.
+    """
     try:
         vertices, faces = _read_collada(data)
     except MeshError:
@@ -210,14 +248,27 @@ def _collada_triangles(geometry, tag):
 
 
 def obj_text(vertices: np.ndarray, faces: np.ndarray) -> str:
-    """Wavefront OBJ text of vertices (m) and triangles (0-based indices)."""
+    """Wavefront OBJ text of vertices (m) and triangles (0-based indices).
+
+    Args:
+        vertices: (n × 3) vertices (m).
+        faces: (m × 3) triangles of 0-based vertex indices.
+
+    Returns:
+        The text.
+    """
     lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in np.asarray(vertices, dtype=float).tolist()]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in np.asarray(faces, dtype=int).tolist()]
     return "\n".join(lines) + "\n"
 
 
 def write_atomically(path: Path, text: str) -> None:
-    """Writes `text` to `path` through a temporary file, so that a reader never sees half of it."""
+    """Writes `text` to `path` through a temporary file, so that a reader never sees half of it.
+
+    Args:
+        path: The file to write.
+        text: Its text.
+    """
     handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".part")
     with os.fdopen(handle, "w") as stream:
         stream.write(text)
@@ -227,10 +278,23 @@ def write_atomically(path: Path, text: str) -> None:
 
 def urdf_with_usable_meshes(path: str | Path, package_map,
                             tree: ElementTree.ElementTree | None = None) -> tuple[str, list[str], list[str]]:
-    """A URDF file equal to the one at `path` (its element `tree` if already read, which this
-    edits) but for its meshes: those Drake cannot use are rewritten as OBJ, and a shape whose
-    mesh cannot be read is left out. `package_map` resolves the mesh URLs. Returns (the file to parse, the notes on shapes left out, the
-    conversions made); the file is `path` itself when nothing needs changing."""
+    """A URDF file equal to the one at `path` but for its meshes.
+
+    Meshes Drake cannot use are rewritten as OBJ, and a shape whose mesh cannot be
+    read is left out.
+
+    Args:
+        path: The URDF file.
+        package_map: Resolves the mesh URLs.
+        tree: Its element tree, if already read; this edits it.
+
+    Returns:
+        (the file to parse, the notes on shapes left out, the conversions made); the file
+        is `path` itself when nothing needs changing.
+
+    Raises:
+        MeshError: If the mesh cache, where the rewritten file goes, cannot be used.
+    """
     path = Path(path)
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # Drake reads drake:… by its prefix
     tree = tree or ElementTree.parse(path)

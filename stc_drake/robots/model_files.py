@@ -10,16 +10,16 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from stc_drake.config.checks import check_obstacles
+from stc_drake.config.data_files import PACKAGE_NAME, REFERENCE_ROBOT_URL, package_data_directory
+from stc_drake.errors import ScenarioError
 from stc_drake.robots.held_joints import hold_joints
 from stc_drake.robots.meshes import urdf_with_usable_meshes
-from stc_drake.robots.obstacles import add_obstacles, check_obstacles
-from stc_drake.robots.packages import (
-    PACKAGE_NAME, REFERENCE_ROBOT_URL, models_directory, package_data_directory, register_packages,
-    require_packages)
+from stc_drake.robots.obstacles import add_obstacles
+from stc_drake.robots.packages import models_directory, register_packages, require_packages
 from stc_drake.robots.parser_warnings import LOGGER, collected_drake_warnings, report
 from stc_drake.robots.payload import add_payload
 from stc_drake.robots.robot_model import RobotModel
-from stc_drake.config.schema import ScenarioError
 
 if TYPE_CHECKING:  # scenario.py imports this module
     from stc_drake.config.scenario import Scenario
@@ -29,21 +29,39 @@ __all__ = ["PACKAGE_NAME", "REFERENCE_ROBOT_URL", "add_robot", "add_scenario_rob
 
 
 def register_package(parser: Parser, packages: dict[str, str] | None = None) -> None:
-    """Makes `package://stc_drake/...`, the scenario's `packages` (name → folder) and
-    ROS_PACKAGE_PATH resolve in this parser's package map."""
+    """Makes `package://stc_drake/...`, the scenario's packages and ROS_PACKAGE_PATH resolve.
+
+    Args:
+        parser: The parser whose package map is extended.
+        packages: The scenario's `packages` (name → folder).
+
+    Raises:
+        ValueError: For a named folder that does not exist.
+    """
     register_packages(parser.package_map(), packages)
 
 
-def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Parser | None = None,
+def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, *, parser: Parser | None = None,
               packages: dict[str, str] | None = None) -> ModelInstanceIndex:
-    """Adds the robot model at `url` to `plant`: a `package://` or `file://` URL, or a
-    file path (default: the reference robot). `packages` names package folders
-    (name → path); a package installed from PyPI is found by its name. Returns
-    its ModelInstanceIndex; the plant is not finalized here.
+    """Adds the robot model at `url` to `plant`; the plant is not finalized here.
 
     Drake's parser warnings become one ModelWarning. For a plant with a
     SceneGraph, URDF meshes Drake cannot read (STL, COLLADA) are read as OBJ,
     and a shape whose mesh cannot be read is left out, with that warning.
+
+    Args:
+        plant: The plant, not yet finalized.
+        url: A `package://` or `file://` URL, or a file path (default: the reference robot).
+        parser: The parser to use (default: a new one of `plant`).
+        packages: Package folders (name → path); a package installed from PyPI is found
+            by its name.
+
+    Returns:
+        The robot's ModelInstanceIndex.
+
+    Raises:
+        ValueError: If the model or a package it names cannot be found, a `packages` folder
+            does not exist, a URDF joint's limits are inverted, or Drake cannot load the model.
     """
     parser = parser or Parser(plant)
     package_map = parser.package_map()
@@ -72,10 +90,20 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, parser: Par
 
 
 def check_urdf_limits(path: str | Path) -> ElementTree.ElementTree:
-    """The URDF file's element tree; raises ValueError for a joint whose <limit> lower exceeds
-    its upper.
+    """The URDF file's element tree, its joint limits checked.
 
-    Drake stops the whole process on such a joint, so the file is read first.
+    Drake stops the whole process on a joint whose lower limit exceeds its upper,
+    so the file is read first.
+
+    Args:
+        path: The URDF file.
+
+    Returns:
+        Its element tree.
+
+    Raises:
+        ValueError: If the file cannot be read as XML, or a joint's <limit> lower or upper is
+            no number or lower exceeds upper.
     """
     try:
         tree = ElementTree.parse(path)
@@ -99,9 +127,21 @@ def check_urdf_limits(path: str | Path) -> ElementTree.ElementTree:
 
 def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
                        obstacle_properties: ProximityProperties | None = None) -> ModelInstanceIndex:
-    """Adds the scenario's robot model and its payload to an unfinalized plant, and its
-    obstacles (with `obstacle_properties`) if the plant has a SceneGraph; returns the robot's
-    ModelInstanceIndex. Raises ScenarioError naming the field at fault."""
+    """Adds the scenario's robot model and its payload to an unfinalized plant, and its obstacles.
+
+    The held joints are welded; the obstacles are added only if the plant has a SceneGraph.
+
+    Args:
+        plant: The plant, not yet finalized.
+        scenario: The scenario.
+        obstacle_properties: The contact properties of the obstacles' collision geometry.
+
+    Returns:
+        The robot's ModelInstanceIndex.
+
+    Raises:
+        ScenarioError: Naming the field at fault.
+    """
     try:
         instance = add_robot(plant, scenario.model_url, packages=scenario.packages)
     except ValueError as error:
@@ -123,11 +163,20 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
 
 
 def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> RobotModel:
-    """A finalized plant of the scenario's robot and its RobotModel; its geometry goes to
-    `scene_graph`, else to a SceneGraph of its own.
+    """A finalized plant of the scenario's robot and its RobotModel.
 
-    Raises ScenarioError if the model cannot be loaded or does not match the
-    scenario's robot description.
+    The robot's own collision shapes are filtered from colliding with each other.
+
+    Args:
+        scenario: The scenario.
+        scene_graph: Where the plant's geometry goes (default: a SceneGraph of its own).
+
+    Returns:
+        The RobotModel, its plant finalized.
+
+    Raises:
+        ScenarioError: If the model cannot be loaded or does not match the scenario's
+            robot description.
     """
     plant = MultibodyPlant(time_step=0.0)
     plant.set_name("plant")

@@ -14,30 +14,32 @@ from pathlib import Path
 
 from pydrake.multibody.parsing import PackageMap
 
+from stc_drake.config.data_files import PACKAGE_NAME, package_data_directory
 
-PACKAGE_NAME = "stc_drake"
-REFERENCE_ROBOT_URL = f"package://{PACKAGE_NAME}/stc_robot.urdf"
 # Packages an extra of stc-drake installs: the message names the extra.
 EXTRAS = {"example-robot-data": "robots"}
 URL_PACKAGE = re.compile(r"package://([^/]+)/")
 
 
-def package_data_directory(subpackage: str, source_folder: str) -> Path:
-    """Where the installed `stc_drake.<subpackage>` data lives, else `source_folder` of a checkout."""
-    spec = importlib.util.find_spec(f"stc_drake.{subpackage}")
-    if spec is not None and spec.submodule_search_locations:
-        return Path(list(spec.submodule_search_locations)[0])
-    return Path(__file__).resolve().parents[2] / source_folder
-
-
 def models_directory() -> Path:
-    """The folder holding `package.xml` and the robot files."""
+    """The folder holding `package.xml` and the robot files.
+
+    Returns:
+        The folder.
+    """
     return package_data_directory("models", "models")
 
 
 def register_packages(package_map: PackageMap, packages: dict[str, str] | None = None) -> None:
-    """Adds stc_drake's models, the `packages` (name → folder) and ROS_PACKAGE_PATH to a
-    parser's package map. Raises ValueError for a named folder that does not exist."""
+    """Adds stc_drake's models, the `packages` and ROS_PACKAGE_PATH to a parser's package map.
+
+    Args:
+        package_map: The parser's package map.
+        packages: Package name → folder; a name already known is pointed at the new folder.
+
+    Raises:
+        ValueError: For a named folder that does not exist.
+    """
     if not package_map.Contains(PACKAGE_NAME):
         package_map.AddPackageXml(str(models_directory() / "package.xml"))
     for name, folder in (packages or {}).items():
@@ -54,9 +56,17 @@ def register_packages(package_map: PackageMap, packages: dict[str, str] | None =
 
 
 def require_packages(package_map: PackageMap, text: str) -> None:
-    """Makes every package a `package://` URL in `text` (a URL, or a model's attribute values)
-    names known to `package_map`, from an installed Python distribution where needed. Raises
-    ValueError for one not found."""
+    """Makes every package that a `package://` URL in `text` names known to `package_map`.
+
+    A package not known yet is taken from an installed Python distribution of its name.
+
+    Args:
+        package_map: The parser's package map.
+        text: A URL, or a model's attribute values.
+
+    Raises:
+        ValueError: For a package not found; the message says what to do.
+    """
     for name in dict.fromkeys(URL_PACKAGE.findall(text)):
         if package_map.Contains(name):
             continue
@@ -67,8 +77,14 @@ def require_packages(package_map: PackageMap, text: str) -> None:
 
 
 def installed_package_folder(name: str) -> Path | None:
-    """The folder of package `name` that the Python distribution of the same name installed
-    (the one holding its package.xml), or None."""
+    """The folder of package `name` that the Python distribution of the same name installed.
+
+    Args:
+        name: The package's name.
+
+    Returns:
+        The folder holding its package.xml, or None.
+    """
     try:
         distribution = importlib.metadata.distribution(name)
     except importlib.metadata.PackageNotFoundError:
@@ -80,7 +96,14 @@ def installed_package_folder(name: str) -> Path | None:
 
 
 def missing_package_message(name: str) -> str:
-    """What to do about a package that no folder provides."""
+    """What to do about a package that no folder provides.
+
+    Args:
+        name: The package's name.
+
+    Returns:
+        The message.
+    """
     if name in EXTRAS:
         return f"the package '{name}' is not installed: pip install 'stc-drake[{EXTRAS[name]}]'"
     return (f"the package '{name}' is not known: name its folder in the scenario "

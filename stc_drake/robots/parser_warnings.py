@@ -13,6 +13,8 @@ import re
 import warnings
 from collections import Counter
 
+from stc_drake.errors import ModelWarning
+
 LOGGER = logging.getLogger("stc_drake.robots.model_files")
 KINDS = (  # (pattern in Drake's message, how the summary counts it)
     (re.compile(r"The tag '([^']+)'.*unsupported"), "unsupported tags"),
@@ -25,13 +27,13 @@ LINE = re.compile(r":(\d+): warning:")
 LINK = re.compile(r"<link\s+name=\"([^\"]+)\"")
 
 
-class ModelWarning(UserWarning):
-    """Something in a robot model that Drake ignored or stc-drake left out."""
-
-
 @contextlib.contextmanager
 def collected_drake_warnings():
-    """Within the block, Drake's log messages are kept in the yielded list, not printed."""
+    """Within the block, Drake's log messages are kept in the yielded list, not printed.
+
+    Yields:
+        The list the messages go to, as text.
+    """
     drake = logging.getLogger("drake")
     messages = []
 
@@ -48,9 +50,17 @@ def collected_drake_warnings():
 
 
 def summary(model: str, messages: list[str], notes: list[str] = (), source: str = "") -> str | None:
-    """One line on what Drake's parser said about `model` (whose text is `source`, to name
-    the links it speaks of), and the `notes` of what stc-drake changed; None when there is
-    nothing to say."""
+    """One line on what Drake's parser said about `model`, and what stc-drake changed.
+
+    Args:
+        model: The model's URL or path, as the line names it.
+        messages: Drake's parser messages.
+        notes: The notes of what stc-drake changed.
+        source: The model's text, to name the links the messages speak of.
+
+    Returns:
+        The line, or None when there is nothing to say.
+    """
     counts, tags, links, other = Counter(), set(), [], 0
     for message in messages:
         for pattern, kind in KINDS:
@@ -88,8 +98,17 @@ def _link_at(source, message):
 
 
 def report(model: str, messages: list[str], notes: list[str] = (), source: str = "") -> None:
-    """Logs every message at DEBUG level and warns once with their `summary` (`source`: the
-    parsed file's text)."""
+    """Logs every message at DEBUG level and warns once with their `summary`.
+
+    Args:
+        model: The model's URL or path.
+        messages: Drake's parser messages.
+        notes: The notes of what stc-drake changed, logged too.
+        source: The parsed file's text.
+
+    Warns:
+        ModelWarning: With the summary, when there is anything to say.
+    """
     for message in messages:
         LOGGER.debug("%s: %s", model, message)
     for note in notes:

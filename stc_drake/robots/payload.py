@@ -5,56 +5,35 @@ controller's linearisation, the monitor's support wrench, the contact
 simulation) carries it without further ado.
 """
 
-from dataclasses import dataclass, field
-
 import numpy as np
 from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, RotationalInertia, SpatialInertia
 
+from stc_drake.config.robot import PayloadConfig
+
 PAYLOAD_BODY = "payload"
 PAYLOAD_COLOUR = np.array([0.85, 0.55, 0.1, 1.0])  # RGBA
 PAYLOAD_DENSITY = 1000.0  # kg/m³, for the size of the sphere drawn at its centre of mass
 
 
-@dataclass
-class PayloadConfig:
-    """mass (kg; 0 is no payload); centre_of_mass in the end-effector frame (m);
-    inertia: the principal moments Ixx, Iyy, Izz about the centre of mass, along
-    the end-effector frame's axes (kg·m²)."""
-
-    mass: float = 0.0
-    centre_of_mass: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    inertia: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-
-    @property
-    def present(self) -> bool:
-        return self.mass > 0.0
-
-
-def check_payload_config(config: PayloadConfig) -> None:
-    """Raises ValueError naming the payload field that is not a physical body."""
-    if not (np.isfinite(config.mass) and config.mass >= 0):
-        raise ValueError(f"payload.mass must be finite and ≥ 0 (kg; 0 is no payload), got {config.mass}")
-    if len(config.centre_of_mass) != 3 or not np.all(np.isfinite(config.centre_of_mass)):
-        raise ValueError("payload.centre_of_mass needs 3 finite numbers (m, end-effector frame), "
-                         f"got {config.centre_of_mass}")
-    moments = np.asarray(config.inertia, dtype=float)
-    if moments.shape != (3,) or not np.all(np.isfinite(moments)) or np.any(moments < 0):
-        raise ValueError(f"payload.inertia needs 3 finite moments ≥ 0 (Ixx, Iyy, Izz in kg·m²), got {config.inertia}")
-    total = moments.sum()
-    if np.any(2.0 * moments > total + 1e-12 * max(total, 1e-300)):
-        raise ValueError(f"payload.inertia {config.inertia}: no moment may exceed the sum of the other two "
-                         "(the triangle inequality of a rigid body)")
-
-
 def add_payload(plant: MultibodyPlant, instance: ModelInstanceIndex, end_effector_frame: str,
                 config: PayloadConfig) -> None:
-    """Welds the payload of `config` to the frame `end_effector_frame` of model `instance`
-    in an unfinalized plant; nothing when its mass is 0. Registers a sphere at its centre
-    of mass for illustration when the plant has a SceneGraph."""
-    check_payload_config(config)
+    """Welds the payload of `config` to the frame `end_effector_frame` of model `instance`.
+
+    Nothing is added when its mass is 0. Registers a sphere at its centre of mass
+    for illustration when the plant has a SceneGraph.
+
+    Args:
+        plant: The plant, not yet finalized.
+        instance: The robot's model instance.
+        end_effector_frame: The name of the frame the payload is welded to.
+        config: The payload.
+
+    Raises:
+        ValueError: If the model has no frame `end_effector_frame`.
+    """
     if not config.present:
         return
     try:

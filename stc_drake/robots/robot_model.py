@@ -9,78 +9,56 @@ velocities are v = K_plant(q) q̇_v.
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.eigen_geometry import Quaternion
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import SceneGraphInspector
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
-    BodyIndex, FrameIndex, JacobianWrtVariable, MultibodyForces, PrismaticJoint, RevoluteJoint)
-from pydrake.systems.framework import Context, ValueProducer
+    BodyIndex,
+    FrameIndex,
+    JacobianWrtVariable,
+    MultibodyForces,
+    PrismaticJoint,
+    RevoluteJoint,
+)
+from pydrake.systems.framework import Context
 
-from stc_drake.robots.actuators import check_actuator_gains
-from stc_drake.robots.base_from_model import read_base, wheel_axle
+from stc_drake.config.checks import check_actuator_gains
+from stc_drake.config.robot import RobotDescription
 from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
-    DifferentialDriveGeometry,
     WHEEL_COUNT,
+    DifferentialDriveGeometry,
     base_acceleration_bias,
     base_velocity_matrix,
 )
 from stc_drake.geometry.support_polygon import SupportPolygon, zero_moment_point
+from stc_drake.robots.base_from_model import read_base, wheel_axle
 
 PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
 GEOMETRY_TOLERANCE = 1e-6  # m, agreement between the model's wheels and the base geometry given
 GROUND_HEIGHT_TOLERANCE = 1e-6  # m, agreement between a given support polygon's plane and the wheels' ground
 
 
-@dataclass
-class RobotDescription:
-    """Where the pieces of the robot are in the plant, and its support polygon.
-
-    Names refer to the plant's bodies, joints and frames; the defaults are the
-    reference robot's. `base_body` is the model's free body; the wheel joints
-    (left, then right) turn about its +y axis. `arm_joints` are the planned
-    revolute and prismatic joints. `held_joints` maps each other moving joint
-    to the position it is welded at (degrees for a revolute joint, metres for a
-    prismatic one). `acceleration_limits` gives a joint's symmetric limit
-    (rad/s² or m/s²), replacing the model's.
-
-    wheel_radius, half_track and axle_offset (m) and the support polygon are
-    read from the model (see `base_from_model`) when left out, and checked
-    against it when given. The support polygon is in the base body's frame
-    (m), vertices clockwise seen from above; the ground lies in its plane.
-    `actuator_gains` gives contact mode's PD gains [p, d] of a joint whose
-    actuator has none.
-    """
-
-    base_body: str = "base_link"
-    wheel_joints: list[str] = field(
-        default_factory=lambda: ["left_wheel_joint", "right_wheel_joint"])
-    arm_joints: list[str] = field(
-        default_factory=lambda: ["arm_joint_1", "arm_joint_2", "arm_joint_3"])
-    held_joints: dict[str, float] = field(default_factory=dict)
-    end_effector_frame: str = "end_effector"
-    wheel_radius: Optional[float] = None
-    half_track: Optional[float] = None
-    axle_offset: Optional[float] = None
-    support_polygon: list[list[float]] = field(default_factory=list)
-    acceleration_limits: dict[str, float] = field(default_factory=dict)
-    actuator_gains: dict[str, list[float]] = field(default_factory=dict)
-
-
 class RobotModel:
     """The plant, the base geometry and the support polygon of one robot.
 
-    `inspector` (a SceneGraph's model inspector) lets the base geometry and the
-    polygon be read from the model's shapes; `description` then holds them all.
     Holds no time-varying state: every method takes the plant context it
     works on.
+
+    Args:
+        plant: The finalized plant holding the robot.
+        description: Where the robot's pieces are in the plant (default: the reference
+            robot's RobotDescription).
+        inspector: A SceneGraph's model inspector; it lets the base geometry and the
+            polygon be read from the model's shapes. `description` then holds them all.
+
+    Raises:
+        ValueError: If the plant is not finalized, or the plant and `description` do not
+            make a robot the planner can drive; the message names the robot field at fault.
     """
 
     def __init__(self, plant: MultibodyPlant, description: RobotDescription | None = None,
@@ -140,16 +118,29 @@ class RobotModel:
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
     def arm_position_limits(self):
-        """Lower and upper arm joint positions (rad)."""
+        """Lower and upper arm joint positions (rad).
+
+        Returns:
+            (lower, upper), one entry per arm joint.
+        """
         return _limits(self.arm_joints, "position_lower_limits", "position_upper_limits")
 
     def velocity_limits(self):
-        """Lower and upper q̇_v (rad/s)."""
+        """Lower and upper q̇_v (rad/s).
+
+        Returns:
+            (lower, upper), in the order of q̇_v.
+        """
         return _limits(self.wheel_joints + self.arm_joints,
                        "velocity_lower_limits", "velocity_upper_limits")
 
     def acceleration_limits(self):
-        """Lower and upper q̈_v (rad/s², m/s² for a prismatic joint): the model's, or robot.acceleration_limits."""
+        """Lower and upper q̈_v (rad/s², m/s² for a prismatic joint).
+
+        Returns:
+            (lower, upper), in the order of q̇_v: the model's limits, or
+            robot.acceleration_limits where it names the joint.
+        """
         joints = self.wheel_joints + self.arm_joints
         lower, upper = _limits(joints, "acceleration_lower_limits", "acceleration_upper_limits")
         for i, joint in enumerate(joints):
@@ -159,30 +150,31 @@ class RobotModel:
         return lower, upper
 
     def arm_positions_from_scenario(self, values: ArrayLike) -> np.ndarray:
-        """Arm joint positions (rad, m) of a scenario's (degrees for revolute joints, metres for prismatic)."""
-        return np.asarray(values, dtype=float) * self.arm_scenario_scale
+        """Arm joint positions (rad, m) of a scenario's.
 
-    def declare_plant_context_cache(self, system):
-        """Declares on `system` a cache entry holding a scratch context of this plant.
+        Args:
+            values: The scenario's arm joint positions (degrees for revolute joints,
+                metres for prismatic).
 
-        One per system context, as Drake's differential-IK integrator keeps its
-        robot context; `scratch_plant_context` fetches it.
+        Returns:
+            The positions in rad, and m for a prismatic joint.
         """
-        return system.DeclareCacheEntry(
-            "plant context", ValueProducer(
-                allocate=lambda: AbstractValue.Make(self.plant.CreateDefaultContext()),
-                calc=lambda context, value: None),
-            {system.nothing_ticket()})
-
-    @staticmethod
-    def scratch_plant_context(cache_entry, context):
-        """The plant context of `declare_plant_context_cache` for a system context."""
-        return cache_entry.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
+        return np.asarray(values, dtype=float) * self.arm_scenario_scale
 
     # From (q, q̇_v) to the plant.
 
     def plant_positions(self, q: ArrayLike, wheel_angles: ArrayLike = (0.0, 0.0)) -> np.ndarray:
-        """The plant's position vector for configuration q and the wheel angles (rad)."""
+        """The plant's position vector for configuration q and the wheel angles (rad).
+
+        The trunk is level, at the height of the support polygon above the ground.
+
+        Args:
+            q: Configuration (x_t, y_t, θ_t, q_m…) (m, rad).
+            wheel_angles: The wheel joints' angles (rad), left then right.
+
+        Returns:
+            The plant's positions.
+        """
         q = np.asarray(q, dtype=float)
         positions = np.zeros(self.plant.num_positions())
         x, y, theta = q[:BASE_POSE_SIZE]
@@ -197,13 +189,27 @@ class RobotModel:
 
         Its rows `configuration_rows` are K(q) of paper eq. 3; the wheel joints
         turn at their own rates.
+
+        Args:
+            q: Configuration (m, rad).
+
+        Returns:
+            K_plant(q), plant velocities × nv.
         """
         K = self._velocity_map.copy()
         K[self._base_rows, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
         return K
 
     def velocity_map_bias(self, q, qdot_v):
-        """K̇_plant q̇_v: the plant's v̇ at zero q̈_v."""
+        """K̇_plant q̇_v: the plant's v̇ at zero q̈_v.
+
+        Args:
+            q: Configuration (m, rad).
+            qdot_v: Reduced velocity q̇_v (rad/s, m/s for a prismatic joint).
+
+        Returns:
+            The plant's v̇, one entry per plant velocity.
+        """
         bias = np.zeros(self.plant.num_velocities())
         x_ddot, y_ddot, _ = base_acceleration_bias(q[2], qdot_v[:WHEEL_COUNT], self.geometry)
         bias[self._base_velocities + 3] = x_ddot
@@ -213,7 +219,13 @@ class RobotModel:
     def set_state(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike) -> np.ndarray:
         """Puts configuration q and reduced velocity q̇_v into a plant context.
 
-        Returns K_plant(q), the velocity map used.
+        Args:
+            plant_context: The plant context to set.
+            q: Configuration (m, rad).
+            qdot_v: Reduced velocity q̇_v.
+
+        Returns:
+            K_plant(q), the velocity map used.
         """
         K = self.velocity_map(q)
         self.plant.SetPositionsAndVelocities(
@@ -221,9 +233,18 @@ class RobotModel:
         return K
 
     def configuration_from_plant(self, positions: ArrayLike, heading_near: float = 0.0) -> np.ndarray:
-        """q = (x_t, y_t, θ_t, q_m…) of a plant position vector: the trunk origin's ground
-        position, the heading of its x axis (rad) on the branch nearest `heading_near`,
-        and the arm joints. Undoes `plant_positions` for any heading."""
+        """q = (x_t, y_t, θ_t, q_m…) of a plant position vector.
+
+        Undoes `plant_positions` for any heading.
+
+        Args:
+            positions: The plant's positions.
+            heading_near: The heading (rad) whose branch of θ_t to take.
+
+        Returns:
+            q: the trunk origin's ground position (m), the heading of its x axis (rad) on
+            the branch nearest `heading_near`, and the arm joints.
+        """
         positions = np.asarray(positions, dtype=float)
         start = self._base_positions
         w, x, y, z = positions[start:start + 4]
@@ -234,34 +255,78 @@ class RobotModel:
                                positions[self._joint_positions[WHEEL_COUNT:]]])
 
     def trunk_pose_from_plant(self, positions):
-        """World pose of the trunk frame in a plant position vector (tilted or not)."""
+        """World pose of the trunk frame in a plant position vector (tilted or not).
+
+        Args:
+            positions: The plant's positions.
+
+        Returns:
+            The trunk frame's pose in the world.
+        """
         start = self._base_positions
         quaternion = np.asarray(positions[start:start + 4], dtype=float)
         return RigidTransform(Quaternion(quaternion / np.linalg.norm(quaternion)), positions[start + 4:start + 7])
 
     def trunk_tilt_from_plant(self, positions):
-        """The angle (rad) between the trunk's z axis and the vertical, in a plant position vector."""
+        """The angle (rad) between the trunk's z axis and the vertical, in a plant position vector.
+
+        Args:
+            positions: The plant's positions.
+
+        Returns:
+            The tilt (rad).
+        """
         w, x, y, z = np.asarray(positions[self._base_positions:self._base_positions + 4], dtype=float)
         cosine = (w * w - x * x - y * y + z * z) / (w * w + x * x + y * y + z * z)
         return math.acos(min(1.0, max(-1.0, cosine)))
 
     def wheel_angles_from_plant(self, positions):
-        """The wheel joints' angles (rad), left then right, of a plant position vector."""
+        """The wheel joints' angles (rad), left then right, of a plant position vector.
+
+        Args:
+            positions: The plant's positions.
+
+        Returns:
+            (left, right) angles (rad).
+        """
         return np.asarray(positions, dtype=float)[self._joint_positions[:WHEEL_COUNT]]
 
     def reduced_velocity_from_plant(self, velocities):
-        """q̇_v = (ω_L, ω_R, q̇_m…) (rad/s) of a plant velocity vector: the joints' own rates."""
+        """q̇_v = (ω_L, ω_R, q̇_m…) (rad/s) of a plant velocity vector: the joints' own rates.
+
+        Args:
+            velocities: The plant's generalized velocities.
+
+        Returns:
+            q̇_v.
+        """
         return np.asarray(velocities, dtype=float)[self._joint_velocities]
 
     def joint_generalized_forces(self, generalized_forces):
-        """The wheel and arm joints' rows of a generalized force vector, in the order of q̇_v (N·m)."""
+        """The wheel and arm joints' rows of a generalized force vector, in the order of q̇_v (N·m).
+
+        Args:
+            generalized_forces: One entry per plant velocity.
+
+        Returns:
+            One entry per entry of q̇_v.
+        """
         return np.asarray(generalized_forces)[self._joint_velocities]
 
     def dynamics_terms(self, plant_context, q, qdot_v):
-        """The plant's generalized forces for the motion (q, q̇_v, q̈_v) as M K q̈_v + p − τ_g:
-        returns (M K (plant velocities × nv), the velocity products p = M K̇ q̇_v + C v, and
-        the gravity forces τ_g), with v = K q̇_v. Sets the state of `plant_context` (scratch).
-        The one place where stc-drake writes the equations of motion."""
+        """The plant's generalized forces for the motion (q, q̇_v, q̈_v) as M K q̈_v + p − τ_g.
+
+        The one place where stc-drake writes the equations of motion.
+
+        Args:
+            plant_context: A scratch plant context; its state is set to (q, v), v = K q̇_v.
+            q: Configuration (m, rad).
+            qdot_v: Reduced velocity q̇_v.
+
+        Returns:
+            (M K (plant velocities × nv), the velocity products p = M K̇ q̇_v + C v, and
+            the gravity forces τ_g), with v = K q̇_v.
+        """
         K = self.set_state(plant_context, q, qdot_v)
         plant = self.plant
         # Inverse dynamics of v̇ = K̇ q̇_v, without gravity, is M K̇ q̇_v + C v.
@@ -270,10 +335,22 @@ class RobotModel:
 
     def inverse_dynamics(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike,
                          external_force: ArrayLike | None = None) -> np.ndarray:
-        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m):
-        M v̇ + C v − τ_g − J(q)ᵀF with v̇ = K q̈_v + K̇ q̇_v, the `dynamics_terms` evaluated at
-        q̈_v in one inverse-dynamics call, without forming the mass matrix; F is an optional
-        `external_force` on the end effector, a spatial force [τ; f] (world frame, at its origin)."""
+        """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m).
+
+        M v̇ + C v − τ_g − J(q)ᵀF with v̇ = K q̈_v + K̇ q̇_v: the `dynamics_terms`
+        evaluated at q̈_v in one inverse-dynamics call, without forming the mass matrix.
+
+        Args:
+            plant_context: A scratch plant context; its state is set to (q, K q̇_v).
+            q: Configuration (m, rad).
+            qdot_v: Reduced velocity q̇_v.
+            qddot_v: Reduced acceleration q̈_v.
+            external_force: F, an optional force on the end effector: a spatial force
+                [τ; f] (world frame, at its origin).
+
+        Returns:
+            The generalized forces, one entry per plant velocity.
+        """
         K = self.set_state(plant_context, q, qdot_v)
         vdot = K @ np.asarray(qddot_v, dtype=float) + self.velocity_map_bias(q, qdot_v)
         plant = self.plant
@@ -284,9 +361,16 @@ class RobotModel:
         return forces
 
     def support_wrench_terms(self, q, dynamics_terms):
-        """The support wrench F^S = inertia q̈_v + products + weight (paper eq. 5) from the
-        `dynamics_terms` at (q, q̇_v): returns (inertia (6 × nv), products (6), weight (6):
-        the wrench at rest), rows [f; τ] in the trunk frame (N, N·m about the trunk origin)."""
+        """The support wrench F^S = inertia q̈_v + products + weight (paper eq. 5).
+
+        Args:
+            q: Configuration (m, rad).
+            dynamics_terms: The `dynamics_terms` at (q, q̇_v).
+
+        Returns:
+            (inertia (6 × nv), products (6), weight (6): the wrench at rest), rows [f; τ]
+            in the trunk frame (N, N·m about the trunk origin).
+        """
         MK, products, gravity = dynamics_terms
         wrenches = self.trunk_wrench_matrix(q, np.column_stack([MK, products, -gravity]))
         nv = self.reduced_velocity_count
@@ -294,24 +378,43 @@ class RobotModel:
 
     def support_wrench(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
                        qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(f, τ) in the trunk frame (N, N·m about the trunk origin) that the ground must supply
-        for the motion (q, q̇_v, q̈_v): `support_wrench_terms` evaluated at q̈_v, less what an
-        `external_force` at the end effector (a spatial force [τ; f], world frame) supplies."""
+        """The support wrench (f, τ) that the ground must supply for the motion (q, q̇_v, q̈_v).
+
+        `support_wrench_terms` evaluated at q̈_v, less what an `external_force` at the
+        end effector supplies.
+
+        Args:
+            plant_context: A scratch plant context; its state is set to (q, K q̇_v).
+            q: Configuration (m, rad).
+            qdot_v: Reduced velocity q̇_v.
+            qddot_v: Reduced acceleration q̈_v.
+            external_force: An optional force at the end effector: a spatial force [τ; f],
+                world frame.
+
+        Returns:
+            (f, τ) in the trunk frame (N, N·m about the trunk origin).
+        """
         forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force)
         wrench = self.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
         return wrench[:3], wrench[3:]
 
     def external_support_terms(self, plant_context: Context, q: ArrayLike, task_jacobian: np.ndarray,
                                external_force: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """What a constant `external_force` at the end effector (a spatial force [τ; f], world
-        frame, N·m and N) changes in the support wrench at configuration q (set in
-        `plant_context`): (its share [f; τ] in the trunk frame, and that share's rate per unit
-        of q̇_v held for one second, 6 × nv). `task_jacobian` is the end effector's world
-        velocity per q̇_v.
+        """What a constant `external_force` at the end effector changes in the support wrench.
 
         The ground is spared w = −[f; τ + r × f], r from the trunk origin to the end
         effector, both world-frame; seen from the trunk, which turns at θ̇, ẇ_T = R ẇ − θ̇ ẑ × w_T
         with ẇ = [0; f × ṙ].
+
+        Args:
+            plant_context: A plant context set at configuration q.
+            q: Configuration (m, rad).
+            task_jacobian: The end effector's world velocity per q̇_v.
+            external_force: A spatial force [τ; f] at the end effector, world frame (N·m and N).
+
+        Returns:
+            (its share [f; τ] of the support wrench in the trunk frame, and that share's rate
+            per unit of q̇_v held for one second, 6 × nv).
         """
         torque, force = np.asarray(external_force[:3], dtype=float), np.asarray(external_force[3:], dtype=float)
         r = self.end_effector_position(plant_context) - np.array([q[0], q[1], self.trunk_height])
@@ -332,9 +435,18 @@ class RobotModel:
     # From the plant back to the trunk frame.
 
     def trunk_wrench_matrix(self, q, generalized_force_matrix):
-        """(f, τ) in the trunk frame of each column of the base body's generalized forces:
-        (6 × k) rows [f; τ]. Drake orders a floating body's generalized forces as [τ; f],
-        a moment about the body origin and a force, both in the world frame."""
+        """(f, τ) in the trunk frame of each column of the base body's generalized forces.
+
+        Drake orders a floating body's generalized forces as [τ; f], a moment about
+        the body origin and a force, both in the world frame.
+
+        Args:
+            q: Configuration (m, rad).
+            generalized_force_matrix: k columns of generalized forces (plant velocities × k).
+
+        Returns:
+            (6 × k) rows [f; τ], trunk frame.
+        """
         start = self._base_velocities
         c, s = math.cos(q[2]), math.sin(q[2])
         R_TW = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world to trunk, a yaw by −θ
@@ -342,38 +454,85 @@ class RobotModel:
         return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
 
     def end_effector_position_at(self, q: ArrayLike) -> np.ndarray:
-        """World position of the end-effector frame's origin (m) at configuration q."""
+        """World position of the end-effector frame's origin (m) at configuration q.
+
+        Args:
+            q: Configuration (m, rad).
+
+        Returns:
+            The position (m), world frame.
+        """
         plant_context = self.plant.CreateDefaultContext()
         self.plant.SetPositions(plant_context, self.plant_positions(q))
         return self.end_effector_position(plant_context)
 
     def end_effector_position(self, plant_context: Context) -> np.ndarray:
-        """World position of the end-effector frame's origin (m) in a plant context."""
+        """World position of the end-effector frame's origin (m) in a plant context.
+
+        Args:
+            plant_context: The plant context.
+
+        Returns:
+            The position (m), world frame.
+        """
         return self.end_effector_frame.CalcPoseInWorld(plant_context).translation()
 
     def end_effector_jacobian(self, plant_context):
-        """3 × plant-velocity Jacobian of the end-effector origin's world velocity."""
+        """3 × plant-velocity Jacobian of the end-effector origin's world velocity.
+
+        Args:
+            plant_context: The plant context.
+
+        Returns:
+            The Jacobian.
+        """
         world = self.plant.world_frame()
         return self.plant.CalcJacobianTranslationalVelocity(
             plant_context, JacobianWrtVariable.kV, self.end_effector_frame,
             np.zeros(3), world, world)
 
     def end_effector_spatial_jacobian(self, plant_context):
-        """6 × plant-velocity Jacobian of the end-effector frame's spatial velocity [ω; v] in the
-        world; its transpose maps a spatial force [τ; f] at the frame's origin to generalized forces."""
+        """6 × plant-velocity Jacobian of the end-effector frame's spatial velocity [ω; v] in the world.
+
+        Its transpose maps a spatial force [τ; f] at the frame's origin to generalized forces.
+
+        Args:
+            plant_context: The plant context.
+
+        Returns:
+            The Jacobian.
+        """
         world = self.plant.world_frame()
         return self.plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, self.end_effector_frame, np.zeros(3), world, world)
 
     def centre_of_mass_in_trunk(self, plant_context, q):
-        """The whole robot's centre of mass in the trunk frame (m), for a plant context at configuration q."""
+        """The whole robot's centre of mass in the trunk frame (m).
+
+        Args:
+            plant_context: A plant context at configuration q.
+            q: Configuration (m, rad).
+
+        Returns:
+            The centre of mass (m), trunk frame.
+        """
         return self.trunk_pose(q).inverse() @ self.plant.CalcCenterOfMassPositionInWorld(plant_context)
 
     def static_margin(self, plant_context: Context, q: ArrayLike, external_force: ArrayLike | None = None) -> float:
-        """The stability margin at rest (m, positive inside), for a plant context at configuration
-        q: how far inside the support polygon the centre of mass lies, or, given a constant
-        `external_force` [τ; f] on the end effector (world frame), the zero-moment point
-        (`plant_context` then has its state set to rest at q)."""
+        """The stability margin at rest (m, positive inside).
+
+        How far inside the support polygon the centre of mass lies, or, given a
+        constant `external_force`, the zero-moment point.
+
+        Args:
+            plant_context: A plant context at configuration q; given `external_force`, its
+                state is then set to rest at q.
+            q: Configuration (m, rad).
+            external_force: A constant spatial force [τ; f] on the end effector (world frame).
+
+        Returns:
+            The margin (m); −inf when the force pulls the robot off the ground.
+        """
         if external_force is None or not np.any(external_force):
             return self.polygon.margin(self.centre_of_mass_in_trunk(plant_context, q)[:2])
         rest = np.zeros(self.reduced_velocity_count)
@@ -383,7 +542,14 @@ class RobotModel:
         return self.polygon.margin(zero_moment_point(force, moment, self.polygon.height))
 
     def trunk_pose(self, q: ArrayLike) -> RigidTransform:
-        """World pose of the trunk frame for configuration q."""
+        """World pose of the trunk frame for configuration q.
+
+        Args:
+            q: Configuration (m, rad).
+
+        Returns:
+            The trunk frame's pose in the world, level at the trunk height.
+        """
         return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], self.trunk_height])
 
     def _find(self, field, kind, name):

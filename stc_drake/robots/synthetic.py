@@ -20,27 +20,59 @@ ACCELERATION = f"{{{DRAKE_NAMESPACE}}}acceleration"  # the drake:acceleration at
 
 
 def reference_model():
-    """The reference robot's URDF as an ElementTree, to edit through the parser; its
-    drake: attributes and elements keep their prefix when written."""
+    """The reference robot's URDF as an ElementTree, to edit through the parser.
+
+    Its drake: attributes and elements keep their prefix when written.
+
+    Returns:
+        The element tree.
+    """
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)
     return ElementTree.parse(models_directory() / "stc_robot.urdf")
 
 
 def joint_limit(tree, joint_name):
-    """The <limit> element of the joint `joint_name` in a model tree."""
+    """The <limit> element of the joint `joint_name` in a model tree.
+
+    Args:
+        tree: The model's element tree.
+        joint_name: The joint's name.
+
+    Returns:
+        The element, or None if the joint or its <limit> is not there.
+    """
     return tree.getroot().find(f"joint[@name='{joint_name}']/limit")
 
 
 def write_model(tree, path):
-    """Writes a model tree to `path`; returns the path as text."""
+    """Writes a model tree to `path`.
+
+    Args:
+        tree: The model's element tree.
+        path: The file to write.
+
+    Returns:
+        The path as text.
+    """
     tree.write(path, encoding="unicode", xml_declaration=True)
     return str(path)
 
 
-def add_arm_joint(root, name, parent, child, origin_z, axis, limit, length, mass, gains=ARM_GAINS):
-    """Adds a link `child` (a slender rod of `length` (m) and `mass` (kg) along its z), the
-    revolute joint `name` from `parent` at height `origin_z` (m) about `axis`, ±`limit`
-    (rad), and its actuator with PD `gains`."""
+def add_arm_joint(root, name, parent, child, origin_z, axis, limit, length, mass, *, gains=ARM_GAINS):
+    """Adds a link, the revolute joint that carries it, and the joint's actuator.
+
+    Args:
+        root: The model tree's root element.
+        name: The joint's name.
+        parent: The name of the link the joint hangs from.
+        child: The new link's name: a slender rod of `length` along its z.
+        origin_z: The joint's height above `parent`'s origin (m).
+        axis: The joint's axis (x, y, z).
+        limit: Its position limits ±`limit` (rad).
+        length: The rod's length (m).
+        mass: The rod's mass (kg).
+        gains: The actuator's PD gains {"p": ..., "d": ...} as text (N·m/rad, N·m·s/rad).
+    """
     rod = mass * length**2 / 12 + mass * LINK_RADIUS**2 / 4
     link = ElementTree.SubElement(root, "link", name=child)
     inertial = ElementTree.SubElement(link, "inertial")
@@ -63,8 +95,14 @@ def add_arm_joint(root, name, parent, child, origin_z, axis, limit, length, mass
 
 
 def without_arm(tree):
-    """The model tree with the reference arm (its links, joints, actuators and end-effector
-    frame) taken off, the trunk and wheels kept."""
+    """The model tree with the reference arm taken off, the trunk and wheels kept.
+
+    Args:
+        tree: The reference robot's element tree; this edits it.
+
+    Returns:
+        `tree`, without the arm's links, joints, actuators and end-effector frame.
+    """
     root = tree.getroot()
     arm_joints = {j.get("name") for j in root.findall("joint") if j.get("name").startswith("arm_joint_")}
     arm_links = {root.find(f"joint[@name='{name}']/child").get("link") for name in arm_joints}
@@ -83,6 +121,15 @@ def synthetic_robot_urdf(arm_joint_count):
     Joint 1 turns about z like the reference arm; every third joint after it
     turns about z too, the others about y. The end-effector frame is
     `end_effector`, the joints `arm_joint_1` … `arm_joint_n`, each with an actuator.
+
+    Args:
+        arm_joint_count: n, the number of arm joints.
+
+    Returns:
+        The URDF text.
+
+    Raises:
+        ValueError: If `arm_joint_count` is below 1.
     """
     if arm_joint_count < 1:
         raise ValueError(f"an arm needs at least one joint, got {arm_joint_count}")
@@ -101,12 +148,32 @@ def synthetic_robot_urdf(arm_joint_count):
 
 
 def synthetic_initial_arm_deg(arm_joint_count):
-    """A start like the paper's (60°, −30°, −100°), zero for the further joints."""
+    """A start like the paper's (60°, −30°, −100°), zero for the further joints.
+
+    Args:
+        arm_joint_count: The number of arm joints.
+
+    Returns:
+        One angle per arm joint (degrees).
+    """
     return ([60.0, -30.0, -100.0] + [0.0] * arm_joint_count)[:arm_joint_count]
 
 
-def regular_support_polygon(vertex_count, centre=(-0.035, 0.0), radius=0.13, height=-0.1):
-    """Vertices of a regular polygon in the trunk frame, clockwise seen from above (m)."""
+def regular_support_polygon(vertex_count, centre=(-0.035, 0.0), *, radius=0.13, height=-0.1):
+    """Vertices of a regular polygon in the trunk frame, clockwise seen from above (m).
+
+    Args:
+        vertex_count: n ≥ 3.
+        centre: (x, y) of its centre (m).
+        radius: The distance of each vertex from the centre (m).
+        height: z of its plane (m).
+
+    Returns:
+        n vertices [x, y, z] (m), the first at angle 0 from the centre.
+
+    Raises:
+        ValueError: If `vertex_count` is below 3.
+    """
     if vertex_count < 3:
         raise ValueError(f"a support polygon needs at least 3 vertices, got {vertex_count}")
     angles = -np.arange(vertex_count) * 2 * np.pi / vertex_count  # decreasing: clockwise

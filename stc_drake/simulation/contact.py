@@ -12,7 +12,6 @@ import contextlib
 import logging
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -51,11 +50,12 @@ from pydrake.systems.primitives import (
     Multiplexer,
 )
 
-from stc_drake.robots.base_from_model import clockwise_hull
+from stc_drake.config.simulation import SimulationConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.ports import eval_finite_inputs
+from stc_drake.planning.scratch import Scratch
+from stc_drake.robots.base_from_model import clockwise_hull
 
-MODES = ("kinematic", "contact")
 # Ground contact: a stiff point contact (N/m, combined k₁k₂/(k₁+k₂) = 5e5 N/m) sinks the
 # robot by about 0.2 mm. SAP's near-rigid regime would otherwise soften the wheels'
 # contacts to about 6e4 N/m, because its estimate of the Delassus operator sees the
@@ -63,7 +63,6 @@ MODES = ("kinematic", "contact")
 # stiffer contacts only.
 POINT_CONTACT_STIFFNESS = 1.0e6
 NEAR_RIGID_THRESHOLD = 0.1
-PERIOD_TOLERANCE = 1e-9  # relative: a control period this close to whole plant steps is whole
 SETTLING_TIME = 0.5  # s the robot rests on the ground before a run starts
 SUPPORT_MATCH_TOLERANCE = 0.005  # m, from a support polygon vertex to its contact point
 LOADED_FORCE = 1.0  # N: a support carrying less than this is unloaded (lifted off)
@@ -80,51 +79,8 @@ def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> boo
     return len(clockwise_hull(standing[:, :2])) < 3
 
 
-@dataclass
-class SimulationConfig:
-    """How a scenario moves the robot.
-
-    mode: "kinematic" integrates the command exactly; "contact" drives a dynamic
-    plant standing on the ground. The rest applies to contact mode only:
-    time_step of the plant (s; the control period is whole steps of it); friction, the
-    Coulomb coefficient between the ground and the robot (the caster stays
-    frictionless); hold: how long the run goes on after the path ends (s), the
-    planner braking to rest; feedforward: add the inverse-dynamics torques of
-    the commanded motion to the actuators' PD.
-    """
-
-    mode: str = "kinematic"
-    time_step: float = 0.001
-    friction: float = 0.9
-    hold: float = 1.0
-    feedforward: bool = True
-
-    @property
-    def contact(self) -> bool:
-        return self.mode == "contact"
 
 
-def check_simulation_config(config: SimulationConfig, period: float) -> None:
-    """Raises ValueError naming the first field of `config` (a SimulationConfig) out of range.
-
-    In contact mode the control period (s) must be a whole number of plant
-    steps, so that every period's acceleration is integrated for exactly its
-    length into the actuators' reference.
-    """
-    if config.mode not in MODES:
-        raise ValueError(f"simulation.mode must be one of {', '.join(MODES)}, got '{config.mode}'")
-    if not (np.isfinite(config.time_step) and config.time_step > 0.0):
-        raise ValueError(f"simulation.time_step must be positive (s), got {config.time_step}")
-    if not (np.isfinite(config.friction) and config.friction >= 0.0):
-        raise ValueError(f"simulation.friction must be a finite number ≥ 0, got {config.friction}")
-    if not (np.isfinite(config.hold) and config.hold >= 0.0):
-        raise ValueError(f"simulation.hold must be a finite duration ≥ 0 (s), got {config.hold}")
-    if not config.contact:
-        return
-    steps = period / config.time_step
-    if steps < 1.0 - PERIOD_TOLERANCE or abs(steps - round(steps)) > PERIOD_TOLERANCE * steps:
-        raise ValueError(f"simulation.time_step must divide the control period controller.period = {period} s "
-                         f"into whole steps (and so be at most it), got {config.time_step} s")
 
 
 def contact_material(friction: float) -> ProximityProperties:
@@ -373,7 +329,7 @@ class InverseDynamicsFeedforward(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclarePeriodicDiscreteUpdateEvent(period, time_step, self._update)
         self.DeclareStateOutputPort("actuation", self._torque_state)
-        self._plant_context_cache = robot.declare_plant_context_cache(self)
+        self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
 
     def get_configuration_input_port(self) -> InputPort:
         return self._configuration_input
@@ -395,7 +351,7 @@ class InverseDynamicsFeedforward(LeafSystem):
     def _update(self, context, discrete_state):
         q, qdot_v, qddot_v = eval_finite_inputs(
             self, context, (self._configuration_input, self._velocity_input, self._acceleration_input))
-        plant_context = self._robot.scratch_plant_context(self._plant_context_cache, context)
+        plant_context = self._plant_context.get(context)
         discrete_state.get_mutable_vector(self._torque_state).SetFromVector(
             self.torques(plant_context, q, qdot_v, qddot_v))
 

@@ -14,37 +14,36 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
-from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import CoulombFriction, ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.planning.ports import spatial_force
 from stc_drake.robots.actuators import complete_actuators
+from stc_drake.robots.model_files import add_scenario_robot
+from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact import (
+    SETTLING_TIME,
+    SUPPORT_MATCH_TOLERANCE,
     InverseDynamicsFeedforward,
     JointReference,
     PlantStateAdapter,
-    SETTLING_TIME,
     SupportContacts,
     actuator_order,
     actuator_torques,
     add_contact_plant,
     contact_material,
     deformable_warning_silenced,
-    SUPPORT_MATCH_TOLERANCE,
 )
-from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.simulation.kinematic_robot import RobotPorts
-from stc_drake.robots.model_files import add_scenario_robot
-from stc_drake.planning.ports import spatial_force
-from stc_drake.robots.robot_model import RobotModel
-from stc_drake.config.scenario import Scenario
 from stc_drake.simulation.signals import PLANT_STATE
-from stc_drake.config.schema import ScenarioError
 
 
 @dataclass

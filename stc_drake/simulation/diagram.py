@@ -11,31 +11,25 @@ robot's model for the controller and the monitor; in kinematic mode it is also
 the source of the robot's geometry.
 """
 
-import warnings
-
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from stc_drake.planning.clearance import least_clearance
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import scenario_error
+from stc_drake.planning.path import CosinePath
+from stc_drake.planning.planner import StcPlanner
 from stc_drake.simulation.contact_robot import add_contact_robot
 from stc_drake.simulation.kinematic_robot import add_geometry_poses, add_kinematic_robot
-from stc_drake.robots.model_files import load_robot
-from stc_drake.planning.path import CosinePath
-from stc_drake.planning.planner import add_stc_planner
-from stc_drake.config.scenario import Scenario
+from stc_drake.simulation.resolve import resolve
 from stc_drake.simulation.signals import PLANT_STATE, signals
-from stc_drake.config.schema import ScenarioError, check_against_model, check_scenario_values
 from stc_drake.simulation.visualization import DESIRED_PATH_COLOUR, StabilityVisualizer, draw_path
 
 PATH_DRAWING_SAMPLES = 200
 CAMERA_OFFSET = np.array([-0.6, -2.2, 1.2])  # m, from the middle of the path
 
 
-class UnstableStartWarning(UserWarning):
-    """The scenario starts with the zero-moment point outside the support polygon, or nearer an
-    obstacle than the safety distance."""
 
 
 class StcDiagram(Diagram):
@@ -73,63 +67,75 @@ class StcDiagram(Diagram):
 
     def __init__(self, scenario: Scenario, meshcat: Meshcat | None = None):
         super().__init__()
-        check_scenario_values(scenario)
-        self.scenario = scenario
-        contact = scenario.simulation.contact
+        resolved = resolve(scenario)  # every check, once; nothing below checks again
+        self.scenario = resolved.scenario
+        self.resolved = resolved
+        self.robot, self.plant = resolved.robot, resolved.robot.plant
+        self.initial_margin = resolved.initial_margin
         builder = DiagramBuilder()
-        # The planner's own geometry world: its model of the robot, level, among the obstacles.
-        self.planner_scene_graph = (builder.AddNamedSystem("planner_scene_graph" if contact else "scene_graph",
-                                                           SceneGraph())
-                                    if scenario.obstacles or not contact else None)
-        self.scene_graph = None if contact else self.planner_scene_graph
-        self.robot = load_robot(scenario, self.planner_scene_graph)
-        self.plant = self.robot.plant
-        robot = self.robot
-        check_against_model(scenario, robot)
-        q0 = scenario.initial_configuration(robot)
-
-        plant_context = self._plant_context_at(q0)
-        start = robot.end_effector_position(plant_context)
-        try:
-            self.planner = add_stc_planner(builder, robot, scenario.controller, scenario.monitor,
-                                           scenario.path, start)
-        except ValueError as error:
-            raise ScenarioError(str(error)) from None
+        self._add_planner_scene_graph(builder)
+        self.planner = self._add_planner(builder)
         self.path, self.controller, self.monitor = self.planner.path, self.planner.controller, self.planner.monitor
-        external_force = np.asarray(scenario.external_force, dtype=float)
-        if np.any(external_force):
-            push = builder.AddNamedSystem("end_effector_external_force", ConstantVectorSource(external_force))
-            builder.Connect(push.get_output_port(), self.planner.get_end_effector_external_force_input_port())
-        at_rest = np.zeros(robot.reduced_velocity_count)
-        self.initial_margin = self.monitor.evaluate(plant_context, q0, at_rest, at_rest, external_force).margin
-        if self.initial_margin <= 0:
-            self._report_unstable_start()
-        if scenario.obstacles:
-            self._check_start_clearance(q0)
+        ports = self._add_robot(builder)
+        self._add_logs(builder, ports)
+        if meshcat is not None:
+            self._add_meshcat(builder, meshcat, ports.configuration, resolved.end_effector_start)
+        builder.BuildInto(self)
 
-        planner = self.planner
+    def _add_planner_scene_graph(self, builder):
+        """The planner's own geometry world, its model of the robot level among the obstacles:
+        in kinematic mode also the robot's SceneGraph; in contact mode kept only with obstacles."""
+        contact = self.scenario.simulation.contact
+        self.planner_scene_graph = None
+        if self.scenario.obstacles or not contact:
+            self.planner_scene_graph = self.resolved.scene_graph
+            self.planner_scene_graph.set_name("planner_scene_graph" if contact else "scene_graph")
+            builder.AddSystem(self.planner_scene_graph)
+        self.scene_graph = None if contact else self.planner_scene_graph
+
+    def _add_planner(self, builder):
+        """The StcPlanner with its path from the end effector's start, and the end effector's push."""
+        scenario, resolved = self.scenario, self.resolved
+        planner = builder.AddSystem(StcPlanner(
+            resolved.robot, scenario.controller, scenario.monitor, path=scenario.path,
+            start=resolved.end_effector_start))
+        if np.any(scenario.external_force):
+            push = builder.AddNamedSystem("end_effector_external_force",
+                                          ConstantVectorSource(np.asarray(scenario.external_force, dtype=float)))
+            builder.Connect(push.get_output_port(), planner.get_end_effector_external_force_input_port())
+        return planner
+
+    def _add_robot(self, builder):
+        """The robot the planner moves, kinematic or on contact physics, with its configuration
+        and velocity fed back to the planner; returns its RobotPorts."""
+        scenario, robot, planner = self.scenario, self.robot, self.planner
         command = planner.get_velocity_command_output_port()
         self.base = self.arm = self.contact_plant = None
-        if contact:
+        if scenario.simulation.contact:
             try:
                 ports, self.contact_plant, self.scene_graph = add_contact_robot(
                     builder, scenario, robot, command, planner.get_acceleration_output_port())
-            except ValueError as error:
-                raise ScenarioError(str(error)) from None
+            except ValueError as error:  # the contact plant's own model: its actuators and supports
+                raise scenario_error(error) from None
+            if self.planner_scene_graph is not None:
+                add_geometry_poses(builder, robot, self.planner_scene_graph, ports.configuration,
+                                   ports.wheel_angles, prefix="planner_")
         else:
             ports, self.base, self.arm = add_kinematic_robot(
-                builder, robot, self.scene_graph, q0, scenario.controller.period, command)
+                builder, robot, self.scene_graph, self.resolved.initial_configuration, scenario.controller.period,
+                command)
         builder.Connect(ports.configuration, planner.get_configuration_input_port())
         builder.Connect(ports.velocity, planner.get_velocity_input_port())
-        if contact and self.planner_scene_graph is not None:
-            add_geometry_poses(builder, robot, self.planner_scene_graph, ports.configuration, ports.wheel_angles,
-                               prefix="planner_")
         if scenario.obstacles:
             builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.get_geometry_query_input_port())
+        return ports
 
+    def _add_logs(self, builder, ports):
+        """A VectorLogSink per signal, every log period, each signal also exported under its name."""
+        planner, contact = self.planner, self.scenario.simulation.contact
         ports_by_signal = {
             "q": ports.configuration,
-            "qdot_v": command,
+            "qdot_v": planner.get_velocity_command_output_port(),
             "qddot_v": planner.get_acceleration_output_port(),
             "u": planner.get_stability_twists_output_port(),
             "u_predicted": planner.get_predicted_stability_twists_output_port(),
@@ -144,14 +150,11 @@ class StcDiagram(Diagram):
         self.loggers = {}
         for name in [signal.name for signal in signals(contact)] + ([PLANT_STATE] if contact else []):
             port = ports_by_signal[name]
-            logger = LogVectorOutput(port, builder, scenario.log_period)
+            logger = LogVectorOutput(port, builder, self.scenario.log_period)
             logger.set_name(f"log_{name}")
             self.loggers[name] = logger
             builder.ExportOutput(port, name)
         builder.ExportOutput(self.scene_graph.get_query_output_port(), "query_object")
-        if meshcat is not None:
-            self._add_meshcat(builder, meshcat, ports.configuration, start)
-        builder.BuildInto(self)
 
     def _add_meshcat(self, builder, meshcat, configuration, start):
         period = self.scenario.log_period
@@ -167,30 +170,6 @@ class StcDiagram(Diagram):
         draw_path(meshcat, "desired_path", points, DESIRED_PATH_COLOUR)
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
         meshcat.SetCameraPose(centre + CAMERA_OFFSET, [centre[0], centre[1], 0.3])
-
-    def _check_start_clearance(self, q0):
-        """Refuses a start inside an obstacle; warns of one nearer than the safety distance."""
-        clearance = least_clearance(self.robot, self.planner_scene_graph, [q0])[0]
-        safety = self.scenario.controller.obstacles.safety_distance
-        if clearance < 0:
-            raise ScenarioError(f"obstacles: the robot starts {-1e3 * clearance:.1f} mm inside an obstacle")
-        if clearance < safety:
-            warnings.warn(UnstableStartWarning(
-                f"the robot starts {1e3 * clearance:.1f} mm from an obstacle, inside the safety distance "
-                f"({1e3 * safety:.0f} mm): the controller moves it away first"), stacklevel=4)
-
-    def _report_unstable_start(self):
-        message = ("the initial configuration is not stable: its zero-moment point lies outside "
-                   f"the support polygon (stability margin {1e3 * self.initial_margin:.1f} mm)")
-        if self.scenario.controller.enforce_stc:
-            message += (", and no command keeps the ZMP inside from there: the controller brakes with the "
-                        "least tipping (expect LEAST_TIPPING_STOP periods)")
-        warnings.warn(UnstableStartWarning(message), stacklevel=4)
-
-    def _plant_context_at(self, q):
-        plant_context = self.plant.CreateDefaultContext()
-        self.robot.set_state(plant_context, q, np.zeros(self.robot.reduced_velocity_count))
-        return plant_context
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> StcDiagram:

@@ -14,8 +14,8 @@ from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort
 
 from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
-    DifferentialDriveGeometry,
     WHEEL_COUNT,
+    DifferentialDriveGeometry,
     advance_base_pose,
     base_velocity,
 )

@@ -12,14 +12,14 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, EventStatus
 
+from stc_drake.config.scenario import Scenario
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
+from stc_drake.planning.ports import spatial_force
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.simulation.contact import LOADED_FORCE, tipped_over
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
-from stc_drake.planning.ports import spatial_force
-from stc_drake.geometry.differential_drive import WHEEL_COUNT
-from stc_drake.config.scenario import Scenario
 from stc_drake.simulation.signals import PLANT_STATE, SIGNALS, as_result_field
-from stc_drake.planning.stc_qp import ControllerStatus
 
 ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
 

@@ -5,6 +5,7 @@ controller's update and the monitor's evaluation get exactly the inputs and
 state they had in the simulation, and only the call itself is timed.
 """
 
+import math
 import os
 import resource
 import tempfile
@@ -22,14 +23,14 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
-from stc_drake.simulation.diagram import build_diagram
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
-from stc_drake.robots.model_files import add_scenario_robot, load_robot
-from stc_drake.robots.obstacles import ObstacleConfig
 from stc_drake.planning.path import CosinePath
-from stc_drake.config.scenario import load_scenario
-from stc_drake.simulation.run import collect_result
+from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.run import collect_result
 
 REPLAY_TOLERANCE = 1e-9  # rad/s, a replayed solve must reproduce the simulation's command
 
@@ -255,27 +256,27 @@ def obstacle_course(count):
 
 def timed_solves(diagram):
     """µs per controller solve (linearisation, distance queries and QPs) during a simulation of
-    `diagram`, and the mean number of obstacle pairs constrained per period."""
-    qp = diagram.controller.qp
+    `diagram`, and the mean number of obstacle pairs constrained per period.
+
+    The simulation stops before each control period's update; the controller's update of
+    that instant is computed and timed there (`next_update`), and the simulator then makes
+    the same update itself, so the run is the one `simulate` gives.
+    """
+    controller = diagram.controller
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    context = controller.GetMyContextFromRoot(simulator.get_context())
+    query = controller.get_geometry_query_input_port()
+    period, end = controller.config.period, diagram.scenario.end_time
     times, pairs = [], []
-    solve, rows = qp.solve, qp.clearance.rows
-
-    def timed_solve(*args):
+    for k in range(int(math.floor(end / period + 1e-9)) + 1):
+        simulator.AdvanceTo(k * period)
         start = time.perf_counter()
-        result = solve(*args)
+        controller.next_update(context)
         times.append(time.perf_counter() - start)
-        return result
-
-    def counted_rows(*args):
-        found = rows(*args)
-        pairs.append(len(found.pairs))
-        return found
-
-    qp.solve, qp.clearance.rows = timed_solve, counted_rows
-    try:
-        Simulator(diagram).AdvanceTo(diagram.scenario.end_time)
-    finally:
-        del qp.solve, qp.clearance.rows
+        if query.HasValue(context):
+            pairs.append(len(controller.qp.clearance.nearest_pairs(query.Eval(context))))
+    simulator.AdvanceTo(end)
     return 1e6 * np.array(times), float(np.mean(pairs)) if pairs else 0.0
 
 

@@ -11,13 +11,14 @@ from pathlib import Path
 
 import matplotlib
 
-from stc_drake.tools import plotting
-from stc_drake.simulation.diagram import UnstableStartWarning, build_diagram
+from stc_drake.config.loading import load_scenario, scenario_label
+from stc_drake.errors import ScenarioNotice, UnstableStartWarning
 from stc_drake.robots.model_files import load_robot
-from stc_drake.tools.report import comparison_csv, comparison_table, format_summary, tipping_warnings
-from stc_drake.config.scenario import ScenarioNotice, load_scenario, scenario_label
+from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import InterruptedRun, ProgressReport, simulate
 from stc_drake.simulation.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
+from stc_drake.tools import plotting
+from stc_drake.tools.report import comparison_csv, comparison_table, format_summary, tipping_warnings
 
 TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
 INTERRUPTED_EXIT_CODE = 130  # Ctrl-C, as a shell reports SIGINT
@@ -28,7 +29,17 @@ GRAPHVIZ_HINT = ("Graphviz's `dot` is not installed; install it (Debian/Ubuntu: 
                  "`conda install graphviz`) and run this again, or draw the .dot file yourself")
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
+    """Runs the `stc-drake` command line; warnings and errors go to stderr.
+
+    Args:
+        argv: The arguments (default: the process's own).
+
+    Returns:
+        The exit status: 0 on success, 1 when `diagram` found no Graphviz, 2 for an error,
+        TIPPED_EXIT_CODE when asked with --fail-on-tip and a robot tipped, and
+        INTERRUPTED_EXIT_CODE when interrupted.
+    """
     args = _parser().parse_args(argv)
     matplotlib.use("Agg")  # the command line only writes figures to files
     with warnings.catch_warnings(record=True) as caught:
@@ -116,8 +127,19 @@ def _parser():
 
 
 def load_run(name, contact=False, overrides=()):
-    """The scenario `name` (a file, a bundled name or FILE:NAME) with the `--set`
-    overrides, switched to contact mode if asked."""
+    """The scenario `name` with the `--set` overrides, switched to contact mode if asked.
+
+    Args:
+        name: A file, a bundled name or FILE:NAME.
+        contact: Switch it to contact mode.
+        overrides: The `--set` texts, `key.path=value`.
+
+    Returns:
+        The Scenario.
+
+    Raises:
+        ScenarioError: Naming the file and the offending key.
+    """
     scenario = load_scenario(name, overrides=overrides)
     if contact:
         scenario.simulation.mode = "contact"
@@ -125,8 +147,17 @@ def load_run(name, contact=False, overrides=()):
 
 
 def check_writable_folder(path, option="--out"):
-    """Raises ValueError naming `option` unless the folder `path` exists, or can be made,
-    and files can be written in it. Checked before any run; nothing is created."""
+    """Checks that the folder `path` exists, or can be made, and files can be written in it.
+
+    Checked before any run; nothing is created.
+
+    Args:
+        path: The folder.
+        option: The command-line option that named it, for the message.
+
+    Raises:
+        ValueError: Naming `option` unless the folder can be written in.
+    """
     if path.exists() and not path.is_dir():
         raise ValueError(f"{option}: '{path}' is a file, not a folder")
     existing = next(folder for folder in [path, *path.absolute().parents] if folder.exists())
@@ -268,7 +299,8 @@ def _bench(args):
 def _diagram(args):
     scenario = load_run(args.scenario, args.contact, args.set)
     if args.out.is_dir():
-        raise ValueError(f"--out: '{args.out}' is a folder; give the picture's file name, e.g. {args.out / 'diagram.svg'}")
+        raise ValueError(f"--out: '{args.out}' is a folder; give the picture's file name, "
+                         f"e.g. {args.out / 'diagram.svg'}")
     check_writable_folder(args.out.parent)
     dot_text = build_diagram(scenario).GetGraphvizString(max_depth=2)
     args.out.parent.mkdir(parents=True, exist_ok=True)

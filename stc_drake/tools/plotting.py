@@ -18,8 +18,19 @@ TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.
 
 
 def run_figure(result, robot, title="", obstacles=()):
-    """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path; the top
-    view (e) draws the ground shadows of `obstacles` (ObstacleConfig)."""
+    """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path.
+
+    A contact-mode run adds (f) the normal forces and (g) the trunk's tilt.
+
+    Args:
+        result: The run's SimulationResult.
+        robot: Its RobotModel.
+        title: The figure's title, if any.
+        obstacles: ObstacleConfigs whose ground shadows the top view (e) draws.
+
+    Returns:
+        The matplotlib figure.
+    """
     figure, axes = _panels(result.contact)
     (wheels, arm), (twists, zmp), (snapshots, zmp_path) = axes[:3]
     runs = [(result, "", "-")]
@@ -37,7 +48,17 @@ def run_figure(result, robot, title="", obstacles=()):
 
 
 def top_view_figure(result, robot, title="", obstacles=()):
-    """The top view (e) of one run on its own: base, support polygon, arm and `obstacles`."""
+    """The top view (e) of one run on its own: base, support polygon, arm and `obstacles`.
+
+    Args:
+        result: The run's SimulationResult.
+        robot: Its RobotModel.
+        title: The axes' title, if any.
+        obstacles: ObstacleConfigs whose ground shadows it draws.
+
+    Returns:
+        The matplotlib figure.
+    """
     figure, ax = plt.subplots(figsize=(9.0, 5.5), dpi=DPI, layout="constrained")
     _snapshot_panel(ax, result, robot, obstacles)
     if title:
@@ -46,7 +67,18 @@ def top_view_figure(result, robot, title="", obstacles=()):
 
 
 def comparison_figure(runs, robot, title=""):
-    """Several runs overlaid; `runs` maps a label to a SimulationResult."""
+    """Several runs overlaid.
+
+    The contact panels are drawn when every run is a contact-mode one.
+
+    Args:
+        runs: Maps a label to a SimulationResult.
+        robot: Their RobotModel.
+        title: The figure's title, if any.
+
+    Returns:
+        The matplotlib figure.
+    """
     styles = ["-", "--", ":", "-."]
     labelled = [(result, label, styles[i % len(styles)]) for i, (label, result) in enumerate(runs.items())]
     contact = all(result.contact for result in runs.values())
@@ -99,6 +131,12 @@ def _support_names(robot):
 
 
 def save(figure, path):
+    """Writes `figure` to `path` and closes it.
+
+    Args:
+        figure: A matplotlib figure.
+        path: The picture's file; its suffix gives the format.
+    """
     figure.savefig(path, dpi=DPI)
     plt.close(figure)
 
@@ -184,7 +222,15 @@ def _trunk_to_world(robot, q, points_xy):
 
 
 def trunk_footprint_in_world(robot, q):
-    """(k, 2) outline of the trunk's footprint (m, world x y) at configuration q."""
+    """The outline of the trunk's footprint at configuration q.
+
+    Args:
+        robot: The RobotModel.
+        q: Configuration (m, rad).
+
+    Returns:
+        (k, 2) outline (m, world x y).
+    """
     return _trunk_to_world(robot, q, TRUNK_FOOTPRINT)
 
 

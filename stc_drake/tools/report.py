@@ -4,7 +4,15 @@ import numpy as np
 
 
 def run_metrics(result, robot):
-    """(label, unit, value) rows describing one run."""
+    """The headline numbers of one run.
+
+    Args:
+        result: The run's SimulationResult.
+        robot: Its RobotModel.
+
+    Returns:
+        (label, unit, value) rows describing the run.
+    """
     summary = result.summary()
     rows = [
         ("max u", "N·m", summary["max_u"]),
@@ -37,7 +45,14 @@ def run_metrics(result, robot):
 
 
 def tipping_warnings(result):
-    """One line for each way the run tipped: the ZMP outside the polygon, an unstable end."""
+    """One line for each way the run tipped.
+
+    Args:
+        result: The run's SimulationResult.
+
+    Returns:
+        The lines: the ZMP outside the polygon, a fall on contact physics, an unstable end.
+    """
     lines = []
     excursion = result.excursions()
     if excursion is not None:
@@ -56,6 +71,15 @@ def tipping_warnings(result):
 
 
 def format_summary(result, robot):
+    """One run's `run_metrics` as text, a line each.
+
+    Args:
+        result: The run's SimulationResult.
+        robot: Its RobotModel.
+
+    Returns:
+        The text.
+    """
     lines = []
     for label, unit, value in run_metrics(result, robot):
         number = _cell(value, 10)
@@ -64,7 +88,15 @@ def format_summary(result, robot):
 
 
 def comparison_table(results, robot):
-    """Runs side by side: `results` maps a label to a SimulationResult. Returns text."""
+    """Runs side by side, as a text table.
+
+    Args:
+        results: Maps a label to a SimulationResult.
+        robot: Their RobotModel.
+
+    Returns:
+        The table as text.
+    """
     labels = list(results)
     columns = [run_metrics(results[label], robot) for label in labels]
     width = max(12, *(len(label) + 2 for label in labels))
@@ -80,6 +112,15 @@ def comparison_table(results, robot):
 
 
 def comparison_csv(results, robot):
+    """Runs side by side, as CSV: a row per metric, a column per run.
+
+    Args:
+        results: Maps a label to a SimulationResult.
+        robot: Their RobotModel.
+
+    Returns:
+        The CSV text.
+    """
     labels = list(results)
     columns = [run_metrics(results[label], robot) for label in labels]
     lines = ["metric,unit," + ",".join(labels)]

@@ -15,10 +15,15 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 
-from stc_drake.tools.sweep_spec import Run, SweepError, SweepSpec, expand, scenario_from_text
+from stc_drake.errors import SweepError
+from stc_drake.tools.sweep_spec import Run, SweepSpec, expand, scenario_from_text
+
+if TYPE_CHECKING:  # Dask is an optional extra
+    from dask.distributed import Client
 
 FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "ok_periods",
            "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods"]
@@ -28,7 +33,15 @@ TABLE = "runs.csv"
 
 @dataclass
 class SweepReport:
-    """What a sweep did: runs in the spec, rows already there, tasks submitted, failures."""
+    """What a sweep did.
+
+    Attributes:
+        runs: Runs in the spec.
+        present: Rows already there.
+        submitted: Tasks submitted.
+        failed: Failures.
+        table: The sweep table's path.
+    """
 
     runs: int
     present: int
@@ -38,7 +51,17 @@ class SweepReport:
 
 
 def run_figures(scenario_text: str, keep: str | None = None) -> dict:
-    """The table's figures of one run (a Dask task): its summary and wall time, or its error."""
+    """The table's figures of one run (a Dask task): its summary and wall time, or its error.
+
+    A run that raises gives its error in the figures instead of raising.
+
+    Args:
+        scenario_text: The whole scenario as `scenario_text` writes it.
+        keep: A file to save the run's result to, if any.
+
+    Returns:
+        Figure name → value, with "error" ('' for none) and "wall_s" (s).
+    """
     start = time.perf_counter()
     try:
         from stc_drake.simulation.run import simulate
@@ -59,11 +82,26 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
 
 
 def columns(spec: SweepSpec) -> list[str]:
+    """The sweep table's columns for `spec`.
+
+    Args:
+        spec: The sweep spec.
+
+    Returns:
+        Its keys, the scenario hash, the figures, the wall time and the error.
+    """
     return [*spec.keys, "scenario_hash", *FIGURES, *CONTACT_FIGURES, "wall_s", "error"]
 
 
 def read_table(path: Path) -> list[dict]:
-    """The complete rows of a sweep table ({} if there is none); a line cut short is dropped."""
+    """The complete rows of a sweep table; a line cut short is dropped.
+
+    Args:
+        path: The table's file.
+
+    Returns:
+        Its rows, column → text; [] if there is no file.
+    """
     if not path.is_file():
         return []
     with path.open(newline="", encoding="utf-8") as stream:
@@ -72,12 +110,27 @@ def read_table(path: Path) -> list[dict]:
 
 
 def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
-              keep_results: bool = False, stream=None, client=None) -> SweepReport:
-    """Runs every run of `spec` that `out/runs.csv` lacks; returns a SweepReport.
+              keep_results: bool = False, stream: TextIO | None = None,
+              client: "Client | None" = None) -> SweepReport:
+    """Runs every run of `spec` that `out/runs.csv` lacks.
 
-    scheduler: the address of a running Dask scheduler; else a LocalCluster of
-    `workers` processes (default: the machine's cores). `client`: a Dask Client
-    to use instead of either.
+    Every run is checked before any task is submitted.
+
+    Args:
+        spec: The sweep spec.
+        out: The folder of the table (made if needed).
+        scheduler: The address of a running Dask scheduler; else a LocalCluster of
+            `workers` processes (default: the machine's cores).
+        workers: The LocalCluster's worker processes.
+        keep_results: Also write each run's result as `out/HASH.npz`.
+        stream: Where the progress line goes (default: stderr).
+        client: A Dask Client to use instead of either.
+
+    Returns:
+        A SweepReport.
+
+    Raises:
+        SweepError: If a run of the spec is bad, or the table in `out` is another sweep's.
     """
     runs = expand(spec)  # every run checked before any task exists
     out.mkdir(parents=True, exist_ok=True)

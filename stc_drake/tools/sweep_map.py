@@ -9,9 +9,20 @@ UNSAFE_MARK = "x"
 
 
 def draw_map(spec, rows, path) -> bool:
-    """Draws `path` from the table `rows` of `spec`; False (nothing drawn) when the spec varies
-    more than two grid parameters or a value is no number. Min margin in mm; a run whose ZMP
-    left the polygon, or that tipped on contact physics, is marked unsafe."""
+    """Draws the stability map of a sweep table into `path`.
+
+    Min margin in mm; a run whose ZMP left the polygon, or that tipped on contact
+    physics, is marked unsafe. Runs with an error are left out.
+
+    Args:
+        spec: The sweep spec.
+        rows: The table's rows, as `read_table` gives them.
+        path: The picture's file.
+
+    Returns:
+        Whether it drew: False (nothing drawn) when the spec varies more than two grid
+        parameters or a value is no number.
+    """
     good = [row for row in rows if not row["error"]]
     keys = spec.keys
     try:

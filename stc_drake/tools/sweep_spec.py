@@ -1,6 +1,6 @@
 """Sweep specifications: a base scenario, the parameters to vary, and the runs they make.
 
-A spec is YAML:
+A spec is YAML::
 
     scenario: paper_sim2            # a file, a bundled name or FILE:NAME
     parameters:
@@ -29,9 +29,11 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
+from stc_drake.config.checks import check_scenario_values
+from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError, SweepError
 from stc_drake.planning.path import CosinePath
-from stc_drake.config.scenario import Scenario, bundled_scenarios_directory, load_scenario
-from stc_drake.config.schema import ScenarioError, check_scenario_values
 
 DIRECTION_KEY = "path.direction_deg"
 SPEC_KEYS = ("scenario", "parameters", "samples", "seed")
@@ -39,38 +41,60 @@ KINDS = ("values", "linspace", "uniform")
 INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
 
 
-class SweepError(ValueError):
-    """A sweep spec that cannot be run; the message names the key at fault."""
-
-
 @dataclass(frozen=True)
 class Parameter:
-    """One varied key: `values` on a grid, or drawn uniformly from `bounds` (lo, hi)."""
+    """One varied key: `values` on a grid, or drawn uniformly from `bounds` (lo, hi).
+
+    Attributes:
+        key: The dotted scenario key.
+        values: The grid's values, or None for a drawn key.
+        bounds: (lo, hi) to draw from, or None for a grid key.
+    """
 
     key: str
-    values: tuple = None
-    bounds: tuple = None
+    values: tuple | None = None
+    bounds: tuple | None = None
 
     @property
     def random(self) -> bool:
+        """Whether the key is drawn, not on the grid."""
         return self.bounds is not None
 
 
 @dataclass(frozen=True)
 class Run:
-    """One run of a sweep: its parameter values by key, its scenario, and the scenario's hash."""
+    """One run of a sweep.
+
+    Attributes:
+        values: Its parameter values by key.
+        scenario: Its scenario.
+        digest: The scenario's hash (`scenario_digest`).
+    """
 
     values: dict
     scenario: Scenario
     digest: str
 
     def scenario_text(self) -> str:
-        """The whole scenario as JSON text, which `scenario_from_text` reads back."""
+        """The whole scenario as JSON text, which `scenario_from_text` reads back.
+
+        Returns:
+            The text.
+        """
         return scenario_text(self.scenario)
 
 
 @dataclass(frozen=True)
 class SweepSpec:
+    """A sweep spec, as `load_spec` reads it.
+
+    Attributes:
+        source: The base scenario: a file, a bundled name or FILE:NAME.
+        parameters: The Parameters, in the spec's order.
+        samples: Draws of the `uniform` parameters per grid point.
+        seed: The seed of the draws.
+    """
+
     source: str
     parameters: tuple
     samples: int
@@ -78,25 +102,58 @@ class SweepSpec:
 
     @property
     def keys(self):
+        """The varied keys, in the spec's order."""
         return [parameter.key for parameter in self.parameters]
 
 
 def scenario_text(scenario: Scenario) -> str:
+    """The whole scenario as JSON text, which `scenario_from_text` reads back.
+
+    Args:
+        scenario: The scenario.
+
+    Returns:
+        The text, its keys sorted.
+    """
     return json.dumps(dataclasses.asdict(scenario), sort_keys=True)
 
 
 def scenario_from_text(text: str) -> Scenario:
+    """The Scenario of `scenario_text`'s text.
+
+    Args:
+        text: The text.
+
+    Returns:
+        The Scenario.
+    """
     return yaml_load_typed(schema=Scenario, data=text, defaults=Scenario())
 
 
 def scenario_digest(scenario: Scenario) -> str:
-    """A hash of the full scenario: two runs with the same one are the same run."""
+    """A hash of the full scenario: two runs with the same one are the same run.
+
+    Args:
+        scenario: The scenario.
+
+    Returns:
+        16 hexadecimal digits.
+    """
     return hashlib.sha256(scenario_text(scenario).encode()).hexdigest()[:16]
 
 
 def load_spec(path: str | Path) -> SweepSpec:
-    """The SweepSpec of a YAML file, or of a bundled one by name (`sweep_heading_direction`);
-    raises SweepError naming what is wrong."""
+    """The SweepSpec of a YAML file, or of a bundled one by name (`sweep_heading_direction`).
+
+    Args:
+        path: The spec's file, or a bundled spec's name.
+
+    Returns:
+        The SweepSpec; its runs are checked by `expand`.
+
+    Raises:
+        SweepError: Naming what is wrong.
+    """
     path = Path(path)
     bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
     if not path.is_file() and path.parent == Path(".") and path.stem.startswith("sweep_") and bundled.is_file():
@@ -111,6 +168,18 @@ def load_spec(path: str | Path) -> SweepSpec:
 
 
 def parse_spec(data, where="sweep spec") -> SweepSpec:
+    """The SweepSpec of a spec's YAML data.
+
+    Args:
+        data: The data read from YAML.
+        where: What the messages call the spec.
+
+    Returns:
+        The SweepSpec.
+
+    Raises:
+        SweepError: Naming what is wrong.
+    """
     if not isinstance(data, dict):
         raise SweepError(f"{where}: expected a mapping with {', '.join(SPEC_KEYS)}")
     for key in data:
@@ -164,7 +233,17 @@ def _is_number(value):
 
 
 def expand(spec: SweepSpec) -> list[Run]:
-    """Every run of the spec, checked; raises SweepError naming the first bad key or value."""
+    """Every run of the spec, checked.
+
+    Args:
+        spec: The sweep spec.
+
+    Returns:
+        Its runs: every grid point, `samples` draws at each.
+
+    Raises:
+        SweepError: Naming the first bad key or value.
+    """
     try:
         base = load_scenario(spec.source)
     except ScenarioError as error:

@@ -1,0 +1,204 @@
+"""Checks of a scenario's values, each raising ValueError (or ScenarioError) with one message
+that names the field. `stc_drake.simulation.resolve` calls them, once, before anything is
+built, and turns each error into a ScenarioError; construction checks nothing."""
+
+import math
+
+import numpy as np
+
+from stc_drake.config.planner import ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
+from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig
+from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, SimulationConfig
+from stc_drake.errors import ScenarioError
+
+
+def check_simulation_config(config: SimulationConfig, period: float) -> None:
+    """Raises ValueError naming the first field of `config` (a SimulationConfig) out of range.
+
+    In contact mode the control period (s) must be a whole number of plant
+    steps, so that every period's acceleration is integrated for exactly its
+    length into the actuators' reference.
+    """
+    if config.mode not in MODES:
+        raise ValueError(f"simulation.mode must be one of {', '.join(MODES)}, got '{config.mode}'")
+    if not (np.isfinite(config.time_step) and config.time_step > 0.0):
+        raise ValueError(f"simulation.time_step must be positive (s), got {config.time_step}")
+    if not (np.isfinite(config.friction) and config.friction >= 0.0):
+        raise ValueError(f"simulation.friction must be a finite number ≥ 0, got {config.friction}")
+    if not (np.isfinite(config.hold) and config.hold >= 0.0):
+        raise ValueError(f"simulation.hold must be a finite duration ≥ 0 (s), got {config.hold}")
+    if not config.contact:
+        return
+    steps = period / config.time_step
+    if steps < 1.0 - PERIOD_TOLERANCE or abs(steps - round(steps)) > PERIOD_TOLERANCE * steps:
+        raise ValueError(f"simulation.time_step must divide the control period controller.period = {period} s "
+                         f"into whole steps (and so be at most it), got {config.time_step} s")
+
+
+def check_payload_config(config: PayloadConfig) -> None:
+    """Raises ValueError naming the payload field that is not a physical body."""
+    if not (np.isfinite(config.mass) and config.mass >= 0):
+        raise ValueError(f"payload.mass must be finite and ≥ 0 (kg; 0 is no payload), got {config.mass}")
+    if len(config.centre_of_mass) != 3 or not np.all(np.isfinite(config.centre_of_mass)):
+        raise ValueError("payload.centre_of_mass needs 3 finite numbers (m, end-effector frame), "
+                         f"got {config.centre_of_mass}")
+    moments = np.asarray(config.inertia, dtype=float)
+    if moments.shape != (3,) or not np.all(np.isfinite(moments)) or np.any(moments < 0):
+        raise ValueError(f"payload.inertia needs 3 finite moments ≥ 0 (Ixx, Iyy, Izz in kg·m²), got {config.inertia}")
+    total = moments.sum()
+    if np.any(2.0 * moments > total + 1e-12 * max(total, 1e-300)):
+        raise ValueError(f"payload.inertia {config.inertia}: no moment may exceed the sum of the other two "
+                         "(the triangle inequality of a rigid body)")
+
+
+def check_obstacles(obstacles: list[ObstacleConfig]) -> None:
+    """Raises ValueError naming the first obstacle entry that is not a shape in the world."""
+    names = set()
+    for i, obstacle in enumerate(obstacles):
+        where = f"obstacles[{i}]"
+        if not obstacle.name:
+            raise ValueError(f"{where}.name: every obstacle needs a name")
+        if obstacle.name in names:
+            raise ValueError(f"{where}.name: '{obstacle.name}' names two obstacles")
+        names.add(obstacle.name)
+        if obstacle.shape not in SHAPES:
+            raise ValueError(f"{where}.shape: must be one of {', '.join(SHAPES)}, got '{obstacle.shape}'")
+        count = SHAPES[obstacle.shape]
+        if len(obstacle.size) != count or not all(np.isfinite(obstacle.size)) or min(obstacle.size) <= 0:
+            meaning = {"box": "[x, y, z] lengths", "sphere": "[radius]", "cylinder": "[radius, length]"}
+            raise ValueError(f"{where}.size: a {obstacle.shape} needs {count} positive numbers "
+                             f"({meaning[obstacle.shape]}, m), got {obstacle.size}")
+        for key, value in (("position", obstacle.position), ("rpy_deg", obstacle.rpy_deg)):
+            if len(value) != 3 or not all(np.isfinite(value)):
+                raise ValueError(f"{where}.{key}: needs 3 finite numbers, got {value}")
+
+
+def check_actuator_gains(gains: dict[str, list[float]], joint_names: list[str]) -> None:
+    """Raises ValueError naming an entry of robot.actuator_gains that is no planned joint's, or
+    not [p, d] with p > 0 and d ≥ 0."""
+    for name, pair in gains.items():
+        if name not in joint_names:
+            raise ValueError(f"robot.actuator_gains.{name}: not a wheel or arm joint of the robot "
+                             f"({', '.join(joint_names)})")
+        if len(pair) != 2 or not all(math.isfinite(g) and g >= 0 for g in pair) or pair[0] == 0:
+            raise ValueError(f"robot.actuator_gains.{name}: needs [p, d] with p > 0 and d ≥ 0, got {pair}")
+
+
+def check_obstacle_avoidance_config(config: ObstacleAvoidanceConfig, braking_time: float) -> None:
+    """Raises ValueError naming a field of `config` out of range, or a gain above what the brake of
+    time constant `braking_time` (s) honours."""
+    d_i, d_s = config.influence_distance, config.safety_distance
+    if not (np.isfinite(d_s) and d_s >= 0):
+        raise ValueError(f"controller.obstacles.safety_distance must be finite and ≥ 0 (m), got {d_s}")
+    if not (np.isfinite(d_i) and d_i > d_s):
+        raise ValueError(f"controller.obstacles.influence_distance must be finite and above the safety "
+                         f"distance ({d_s} m), got {d_i}")
+    if not (isinstance(config.max_pairs, int) and config.max_pairs >= 0):
+        raise ValueError(f"controller.obstacles.max_pairs must be a whole number ≥ 0, got {config.max_pairs}")
+    largest = (d_i - d_s) / braking_time
+    if not (np.isfinite(config.gain) and config.gain >= 0):
+        raise ValueError(f"controller.obstacles.gain must be finite and ≥ 0 (m/s; 0 takes (d_i − d_s)/T_b), "
+                         f"got {config.gain}")
+    if config.gain > largest * (1 + 1e-12):
+        raise ValueError(
+            f"controller.obstacles.gain {config.gain} m/s is above (d_i − d_s)/T_b = {largest:.6g} m/s: the brake "
+            "that backs every command could then not keep the safety distance; raise influence_distance instead")
+
+
+def check_scenario_values(scenario):
+    """Raises ScenarioError for a scenario-level value that cannot be simulated.
+
+    The systems check their own parameters (controller.*, path.*, monitor.*,
+    robot.*) when they are built, with messages that name the same fields; the
+    simulation section is checked here, against the control period.
+    """
+    _require(scenario.log_period > 0, "log_period", f"must be positive, got {scenario.log_period}")
+    try:
+        check_simulation_config(scenario.simulation, scenario.controller.period)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
+    _require_size(scenario.initial_base_position, 2, "initial_base_position", "(x_t, y_t) in metres")
+    _require_size(scenario.external_force, 3, "external_force", "(f_x, f_y, f_z) in newtons, world frame")
+    arm = len(scenario.robot.arm_joints)
+    _require_size(scenario.initial_arm_deg, arm, "initial_arm_deg",
+                  f"one angle per arm joint ({', '.join(scenario.robot.arm_joints)})")
+
+
+def check_against_model(scenario, robot):
+    """Raises ScenarioError where the scenario and its loaded robot model disagree."""
+    q0 = scenario.initial_configuration(robot)
+    lower, upper = robot.arm_position_limits()
+    for joint, value, low, high, scale in zip(robot.arm_joints, q0[3:], lower, upper, robot.arm_scenario_scale):
+        if not low <= value <= high:
+            unit = "°" if scale != 1.0 else " m"
+            raise ScenarioError(
+                f"initial_arm_deg: joint '{joint.name()}' starts at {value / scale:.6g}{unit}, outside its "
+                f"limits [{low / scale:.6g}{unit}, {high / scale:.6g}{unit}]")
+
+
+def _require(condition, name, message):
+    if not condition:
+        raise ScenarioError(f"{name}: {message}")
+
+
+def _require_size(values, size, name, meaning):
+    if len(values) != size:
+        raise ScenarioError(f"{name}: needs {size} entries ({meaning}), got {len(values)}")
+
+
+def check_controller_config(config: ControllerConfig, reduced_velocity_count: int) -> None:
+    """Raises ValueError naming the first field of `config` out of range, for a robot of
+    `reduced_velocity_count` wheels and arm joints."""
+    nv = reduced_velocity_count
+    if not (np.isfinite(config.period) and config.period > 0):
+        raise ValueError(f"controller.period must be positive and finite, got {config.period}")
+    if not (np.isfinite(config.stability_weight) and config.stability_weight >= 0):
+        raise ValueError(
+            f"controller.stability_weight must be finite and ≥ 0, got {config.stability_weight}")
+    if not (np.isfinite(config.position_gain) and config.position_gain >= 0):
+        raise ValueError(f"controller.position_gain must be finite and ≥ 0, got {config.position_gain}")
+    alpha = np.asarray(config.acceleration_scale or [1.0] * nv, dtype=float)
+    if alpha.shape != (nv,):
+        raise ValueError(f"controller.acceleration_scale needs {nv} entries (one per wheel and "
+                         f"arm joint), got {len(config.acceleration_scale)}")
+    if not np.all((alpha > 0) & (alpha <= 1)):
+        raise ValueError(f"controller.acceleration_scale entries must lie in (0, 1], got {alpha.tolist()}")
+    if not (np.isfinite(config.zmp_margin) and config.zmp_margin >= 0):
+        raise ValueError(f"controller.zmp_margin must be finite and ≥ 0 (m), got {config.zmp_margin}")
+    if not (np.isfinite(config.static_margin) and config.static_margin >= config.zmp_margin):
+        raise ValueError(f"controller.static_margin must be finite and at least controller.zmp_margin "
+                         f"({config.zmp_margin} m), got {config.static_margin}")
+    if not (np.isfinite(config.braking_time) and config.braking_time >= 0):
+        raise ValueError(f"controller.braking_time must be finite and ≥ 0 (s; 0 picks it from the "
+                         f"joint limits), got {config.braking_time}")
+
+
+def check_braking_time(braking_time: float, period: float) -> None:
+    """Raises ValueError unless the brake's time constant `braking_time` exceeds the control
+    period `period` (both s)."""
+    if not braking_time > period:
+        raise ValueError(f"controller.braking_time must exceed the control period ({period} s), "
+                         f"got {braking_time} s")
+
+
+def check_duration(duration: float) -> None:
+    """Raises ValueError unless the path duration (s) is positive and finite."""
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"the path duration must be positive and finite, got {duration}")
+
+
+def check_path_config(config: PathConfig) -> None:
+    """Raises ValueError naming the first field of `config` that is no path."""
+    if not (np.isfinite(config.duration) and config.duration > 0):
+        raise ValueError(f"path.duration must be positive and finite, got {config.duration}")
+    displacement = np.asarray(config.displacement, dtype=float)
+    if displacement.shape != (3,) or not np.all(np.isfinite(displacement)):
+        raise ValueError(f"path.displacement must be 3 finite numbers (m, world frame), got {config.displacement}")
+    if not np.isfinite(config.lift):
+        raise ValueError(f"path.lift must be finite, got {config.lift}")
+
+
+def check_monitor_config(config: MonitorConfig) -> None:
+    """Raises ValueError unless the monitor's replan margin is finite."""
+    if not np.isfinite(config.replan_margin):
+        raise ValueError(f"monitor.replan_margin must be finite, got {config.replan_margin}")

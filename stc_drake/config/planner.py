@@ -1,0 +1,102 @@
+"""The planner's settings: the controller, its obstacle dampers, the monitor and the path
+(SI units)."""
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ObstacleAvoidanceConfig:
+    """The velocity dampers that keep the robot clear of obstacles.
+
+    Attributes:
+        influence_distance: d_i (m): pairs nearer than this are constrained.
+        safety_distance: d_s (m): the least distance kept.
+        gain: ξ (m/s): the approach speed allowed at d_i; 0 takes (d_i − d_s)/T_b, the
+            most the brake honours.
+        max_pairs: How many of the nearest robot–obstacle pairs are constrained.
+    """
+
+    influence_distance: float = 0.6
+    safety_distance: float = 0.03
+    gain: float = 0.0
+    max_pairs: int = 16
+
+
+def damper_gain(config: ObstacleAvoidanceConfig, braking_time: float) -> float:
+    """ξ (m/s): the configured gain, or (d_i − d_s)/T_b when it is 0.
+
+    (d_i − d_s)/T_b is the most a brake of time constant `braking_time` honours.
+
+    Args:
+        config: The obstacle dampers' settings.
+        braking_time: T_b (s).
+
+    Returns:
+        ξ (m/s).
+    """
+    return config.gain or (config.influence_distance - config.safety_distance) / braking_time
+
+
+@dataclass
+class ControllerConfig:
+    """Parameters of the STC-QP controller (SI units).
+
+    Attributes:
+        period: Control period Δt (s).
+        stability_weight: λ0 of λ(t) = λ0 sin(πt/T), the weight of 9 × the variance
+            of the twists against the kinetic energy.
+        enforce_stc: Impose the stability conditions (the ZMP inside, a safe stop in reach).
+        acceleration_scale: α_i in (0, 1] per entry of q̇_v (eq. 11), the wheels first;
+            empty means 1 for all.
+        position_gain: k_p (1/s) on the end-effector position error; 0 gives the
+            paper's open-loop form.
+        zmp_margin: δ (m), how far inside every edge the ZMP keeps.
+        static_margin: s (m) ≥ δ, how far inside every edge the centre of mass keeps at rest.
+        braking_time: T_b (s) of the brake that certifies each command; 0 takes the
+            longest any joint needs to stop from its velocity limit, so that the brake
+            never limits a speed the joints allow.
+        obstacles: The velocity dampers that keep the robot clear of obstacles
+            (ObstacleAvoidanceConfig; they act when a geometry query is given).
+    """
+
+    period: float = 0.02
+    stability_weight: float = 0.05
+    enforce_stc: bool = True
+    acceleration_scale: list[float] = field(default_factory=list)
+    position_gain: float = 5.0
+    zmp_margin: float = 0.002
+    static_margin: float = 0.01
+    braking_time: float = 0.0
+    obstacles: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
+
+
+@dataclass
+class MonitorConfig:
+    """Settings of the ZMP monitor.
+
+    Attributes:
+        replan_margin: The stability margin (m) below which re-planning is requested.
+    """
+
+    replan_margin: float = 0.01
+
+
+PAPER_DURATION = 10.0  # s
+PAPER_DISPLACEMENT = 6.0 * PAPER_DURATION / (25.0 * math.pi)  # m, along world x
+PAPER_LIFT = PAPER_DURATION / (20.0 * math.pi)  # m
+
+
+@dataclass
+class PathConfig:
+    """Duration T (s), world displacement d (m) and lift h (m) of the path.
+
+    Attributes:
+        duration: T (s).
+        displacement: d (m), world frame.
+        lift: h (m).
+    """
+
+    duration: float = PAPER_DURATION
+    displacement: list[float] = field(default_factory=lambda: [PAPER_DISPLACEMENT, 0.0, 0.0])
+    lift: float = PAPER_LIFT

@@ -1,0 +1,153 @@
+"""The robot at configuration q after the previous command, affine in the next one.
+
+`linearise` evaluates the plant's dynamics once per period: the support wrench
+F^S = inertia q̈_v + products + weight (paper eq. 5) as the next command v = q̇_v
+changes it, with q̈_v = (v − v_prev)/Δt over the period, the velocity products
+at the previous command and their rate, the wrench at rest and its rate, the
+end effector's Jacobian, and any external force on the end effector through
+J(q)ᵀF (eq. 4). Wrenches are [f; τ] in the trunk frame (N, N·m about its origin).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
+from pydrake.systems.framework import Context
+
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.geometry.frames import world_to_trunk
+
+FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """The robot at configuration q, affine in the next command v = q̇_v (rad/s).
+
+    mass_matrix: M_v = Kᵀ M K (kg·m², per q̇_v). task_jacobian: J_v, world
+    velocity of the end effector per q̇_v (3 × nv). end_effector: its world
+    position (m). inertia: support wrench per unit q̈_v (6 × nv). bias: the
+    support wrench at the previous command with q̈_v = 0 (6): gravity and the
+    velocity products. products_rate: the velocity products' wrench per unit
+    change of q̇_v from the previous command (6 × nv); they are quadratic in
+    q̇_v, so bias + products_rate (v − v_prev) misses them by exactly the
+    products of v − v_prev. static: the support wrench at rest at q (6).
+    static_rate: the change of the wrench at rest per unit of q̇_v held for one
+    second (6 × nv; the wheels' columns are zero unless an external force
+    turns with respect to the trunk, since the base's pose does not move the
+    centre of mass in the trunk frame). An external force on the end effector
+    is part of bias, static and static_rate. previous: the previous
+    command (rad/s). period: Δt (s). clearance: (matrix, bound) of the
+    obstacle rows matrix v ≤ bound (`clearance`), or None.
+    """
+
+    mass_matrix: np.ndarray
+    task_jacobian: np.ndarray
+    end_effector: np.ndarray
+    inertia: np.ndarray
+    bias: np.ndarray
+    products_rate: np.ndarray
+    static: np.ndarray
+    static_rate: np.ndarray
+    previous: np.ndarray
+    period: float
+    clearance: tuple = None
+
+    def command_wrench(self):
+        """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt."""
+        matrix = self.inertia / self.period + self.products_rate
+        return matrix, self.bias - matrix @ self.previous
+
+    def braking_wrench(self, braking_time):
+        """(matrix, offset) of the support wrench as the brake starts from v: q̈_v = −v/T_b, the
+        velocity products those of v."""
+        matrix = -self.inertia / braking_time + self.products_rate
+        return matrix, self.bias - self.products_rate @ self.previous
+
+    @property
+    def weight(self):
+        """f_z at rest (N): the robot's weight m·g, less any upward external force."""
+        return float(self.static[FORCE_Z])
+
+
+class Linearising:
+    """`linearise` for one robot (a RobotModel) and control period (s), with what it needs
+    built once: no applied forces, and the arm joints' columns of the plant's velocities."""
+
+    def __init__(self, robot, period: float):
+        self.robot = robot
+        self.period = float(period)
+        self._no_forces = MultibodyForces(robot.plant)  # a constant, never written
+        self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
+
+    def __call__(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
+                 external_force: ArrayLike | None = None, clearance: tuple | None = None) -> Linearisation:
+        """The Linearisation at configuration q after `previous_command`.
+
+        Args:
+            plant_context: scratch context of the robot's plant (its state is overwritten).
+            q: the configuration (x_t, y_t, θ_t, q_m…) (m, rad).
+            previous_command: q̇_v of the last period (rad/s).
+            external_force: a constant spatial force [τ; f] on the end effector, world frame at
+                its origin (N·m, N), or None.
+            clearance: a callable (plant_context, K) → ClearanceRows of the obstacle rows at q,
+                or None for no obstacle rows.
+
+        Returns:
+            The Linearisation.
+        """
+        robot, plant, dt = self.robot, self.robot.plant, self.period
+        # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
+        # previous command; their change with q̇_v is `products_rate` below.
+        terms = robot.dynamics_terms(plant_context, q, previous_command)
+        inertia, products, weight = robot.support_wrench_terms(q, terms)
+        K = robot.velocity_map(q)
+        nv = robot.reduced_velocity_count
+        # The wrench at rest is m g (0, 0, 1, c_y, −c_x, 0) for the centre of mass c in the
+        # trunk frame, which only the arm joints move.
+        world = plant.world_frame()
+        com_jacobian = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, world, world)
+        com_rate = world_to_trunk(q[2]) @ com_jacobian[:, self._arm_velocities]
+        static_rate = np.zeros((6, nv))
+        static_rate[3, WHEEL_COUNT:] = weight[2] * com_rate[1]
+        static_rate[4, WHEEL_COUNT:] = -weight[2] * com_rate[0]
+        end_effector_jacobian = robot.end_effector_jacobian(plant_context) @ K
+        end_effector = robot.end_effector_position(plant_context)
+        if external_force is not None and np.any(external_force):
+            share, share_rate = robot.external_support_terms(plant_context, q, end_effector_jacobian, external_force)
+            weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
+        rows = None if clearance is None else clearance(plant_context, K)
+        return Linearisation(
+            products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
+            mass_matrix=K.T @ terms[0],
+            task_jacobian=end_effector_jacobian,
+            end_effector=end_effector,
+            inertia=inertia,
+            bias=products + weight,
+            static=weight,
+            static_rate=static_rate,
+            previous=np.array(previous_command, dtype=float),
+            period=dt,
+            clearance=None if rows is None else (rows.matrix, rows.bound),
+        )
+
+    def _products_rate(self, plant_context, q, K, previous_command):
+        """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv).
+
+        They are quadratic in q̇_v, so a central difference of any step is exact.
+        """
+        robot, plant = self.robot, self.robot.plant
+        v0 = K @ previous_command
+        bias0 = robot.velocity_map_bias(q, previous_command)  # K̇ q̇_v depends on the wheel rates only
+        columns = []
+        for k, step in enumerate(np.eye(robot.reduced_velocity_count)):
+            sides = []
+            for sign in (1.0, -1.0):
+                bias = robot.velocity_map_bias(q, previous_command + sign * step) if k < WHEEL_COUNT else bias0
+                plant.SetVelocities(plant_context, v0 + sign * K[:, k])
+                sides.append(plant.CalcInverseDynamics(plant_context, bias, self._no_forces))
+            columns.append(0.5 * (sides[0] - sides[1]))
+        plant.SetVelocities(plant_context, v0)
+        return np.column_stack(columns)

@@ -1,0 +1,254 @@
+"""The QPs of one control period as data, the programs that hold them, and the solvers.
+
+A `Qp` is the numbers of one convex QP over x = (v, slacks…):
+
+    minimise ½ xᵀ H x + gᵀ x   subject to   lower ≤ x ≤ upper,  G x ≤ h,  J v = b.
+
+Its rows come in `RowBlock`s, one per family (the stability conditions, the rest
+configuration, the obstacle dampers, …); a block may carry a `SlackPrice`, so
+that a program that allows it lets the block give way by one slack σ ≥ 0 at the
+cost penalty·σ + curvature·σ². A `Program` is a Drake MathematicalProgram of a
+fixed shape, built once, whose numbers a `Qp` overwrites; `ProgramSet` holds
+the four programs of one row count. `SolverCascade` solves a program with OSQP
+and Clarabel and accepts only a solution that meets the Qp's constraints.
+"""
+
+import copy
+from dataclasses import dataclass, replace
+
+import numpy as np
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
+
+OSQP_OPTIONS = {
+    "eps_abs": 1e-7,
+    "eps_rel": 1e-7,
+    "max_iter": 20000,
+    "polishing": True,
+    "warm_starting": True,
+}
+CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
+ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
+PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
+
+
+@dataclass(frozen=True)
+class SlackPrice:
+    """What giving way on a block of rows costs: penalty·σ + curvature·σ² for its slack σ ≥ 0."""
+
+    penalty: float
+    curvature: float
+
+
+@dataclass(frozen=True)
+class RowBlock:
+    """Rows matrix·v ≤ bound of one family (matrix k × nv, bound k), and the SlackPrice at
+    which a relaxing program lets them give way (None: they never do)."""
+
+    matrix: np.ndarray
+    bound: np.ndarray
+    slack: SlackPrice | None = None
+
+    @property
+    def count(self) -> int:
+        """How many rows the block has."""
+        return self.bound.shape[0]
+
+
+def stacked(blocks: list[RowBlock]) -> tuple[np.ndarray, np.ndarray] | None:
+    """(G, h) of the blocks one below the other, or None when they hold no row."""
+    blocks = [block for block in blocks if block.count]
+    if not blocks:
+        return None
+    return np.vstack([block.matrix for block in blocks]), np.concatenate([block.bound for block in blocks])
+
+
+@dataclass(frozen=True)
+class Qp:
+    """The numbers of one QP (module docstring): hessian H, gradient g, the box lower ≤ x ≤
+    upper, the rows G x ≤ h as RowBlocks (each as wide as x), and the task (J, b) with
+    J v = b on the first entries of x, or None."""
+
+    hessian: np.ndarray
+    gradient: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    blocks: tuple = ()
+    task: tuple | None = None
+
+    @property
+    def size(self) -> int:
+        """The number of variables."""
+        return self.lower.size
+
+    @property
+    def rows(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(G, h) of all blocks, or None without rows."""
+        return stacked(list(self.blocks))
+
+    def with_slacks(self) -> "Qp":
+        """This Qp with one more variable σ ≥ 0 for each block that has a SlackPrice, in block
+        order: that block's rows become G x − σ ≤ h, and σ costs its price."""
+        qp = self
+        for index, block in enumerate(self.blocks):
+            if block.slack is not None and block.count:
+                qp = qp._with_slack(index, block.slack)
+        return qp
+
+    def _with_slack(self, index, price):
+        size = self.size
+        grown = np.zeros((size + 1, size + 1))
+        grown[:size, :size] = self.hessian
+        grown[size, size] = 2.0 * price.curvature
+        blocks = tuple(
+            replace(block, matrix=np.hstack([block.matrix, np.full((block.count, 1), -1.0 if i == index else 0.0)]))
+            for i, block in enumerate(self.blocks))
+        return replace(self, hessian=grown, gradient=np.append(self.gradient, price.penalty),
+                       lower=np.append(self.lower, 0.0), upper=np.append(self.upper, np.inf), blocks=blocks)
+
+    def onto_box(self, x: np.ndarray) -> np.ndarray:
+        """x with the solver's last digits inside its box: the limits hold exactly."""
+        return np.clip(x, self.lower, self.upper)
+
+    def met_by(self, x: np.ndarray, tolerance: float = CONSTRAINT_TOLERANCE) -> bool:
+        """Whether x meets every constraint within `tolerance` (False for NaN)."""
+        ok = bool(np.all(x >= self.lower - tolerance) and np.all(x <= self.upper + tolerance))
+        rows = self.rows
+        if ok and rows is not None:
+            G, h = rows
+            ok = bool(np.all(G @ x <= h + tolerance))
+        if ok and self.task is not None:
+            J, b = self.task
+            ok = bool(np.all(np.abs(J @ x[:J.shape[1]] - b) <= tolerance))
+        return ok
+
+
+class Program:
+    """A QP over x = (v, extra…) of fixed shape, built once, with its numbers changed in place:
+    a box on x, optionally the task J v = b and `rows` rows G x ≤ h."""
+
+    def __init__(self, nv: int, rows: int, *, with_task: bool, extra: int = 0):
+        self.program = MathematicalProgram()
+        size = nv + extra
+        self.x = self.program.NewContinuousVariables(size, "x")
+        self.cost = self.program.AddQuadraticCost(np.eye(size), np.zeros(size), self.x, is_convex=True)
+        self.task = None
+        if with_task:
+            self.task = self.program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self.x[:nv])
+        self.box = self.program.AddBoundingBoxConstraint(np.full(size, -np.inf), np.full(size, np.inf), self.x)
+        self.rows = None
+        if rows:
+            self.rows = self.program.AddLinearConstraint(
+                np.zeros((rows, size)), np.full(rows, -np.inf), np.zeros(rows), self.x)
+            self._no_lower_bound = np.full(rows, -np.inf)
+
+    def set(self, qp: Qp) -> None:
+        """Overwrites every number of the program with those of `qp`, which has its shape."""
+        self.cost.evaluator().UpdateCoefficients(qp.hessian, qp.gradient, 0.0, True)
+        self.box.evaluator().set_bounds(qp.lower, qp.upper)
+        if self.rows is not None:
+            G, h = qp.rows
+            self.rows.evaluator().UpdateCoefficients(G, self._no_lower_bound, h)
+        if self.task is not None:
+            self.task.evaluator().UpdateCoefficients(*qp.task)
+
+
+@dataclass(frozen=True)
+class ProgramSet:
+    """The four programs of one row count: main (with the task), relaxed (the task in least
+    squares, slacks on the rows that may give way), stop, and tipping (the least-tipping stop;
+    None without the stability conditions)."""
+
+    main: Program
+    relaxed: Program
+    stop: Program
+    tipping: Program | None
+
+
+class ProgramSets:
+    """One ProgramSet per obstacle row count the controller uses (0, and max_pairs).
+
+    Programs carry no numbers from one period to the next (every solve overwrites them all),
+    so a copy (as a Drake context clones its cache) is a fresh set of the same shapes.
+    """
+
+    def __init__(self, build):
+        """`build(pairs)` returns the ProgramSet for `pairs` obstacle rows; called for each
+        pair count in `counts` of `ProgramSets.of`."""
+        self._build = build
+        self._sets = {}
+
+    @classmethod
+    def of(cls, build, counts) -> "ProgramSets":
+        """The ProgramSets `build` gives for each of the obstacle row `counts`."""
+        sets = cls(build)
+        for pairs in sorted(set(counts)):
+            sets._sets[pairs] = build(pairs)
+        return sets
+
+    def __getitem__(self, pairs: int) -> ProgramSet:
+        return self._sets[pairs]
+
+    def __deepcopy__(self, memo):
+        return ProgramSets.of(self._build, self._sets)
+
+    def copy(self) -> "ProgramSets":
+        """A fresh set of programs of the same shapes."""
+        return copy.deepcopy(self)
+
+
+def osqp_options(values: dict) -> SolverOptions:
+    """SolverOptions setting each OSQP option of `values`."""
+    options = SolverOptions()
+    for name, value in values.items():
+        options.SetOption(OsqpSolver.id(), name, value)
+    return options
+
+
+class SolverCascade:
+    """OSQP, then Clarabel: a solution is used only if it meets the Qp's constraints.
+
+    OSQP's answer is used even when it stopped at its iteration limit, if it
+    meets them. Unless OSQP proved the program infeasible, Clarabel then solves
+    the same program. With `clarabel_first` (programs with steep slack prices,
+    which take OSQP thousands of iterations and Clarabel a few dozen) the order
+    is the other way round, and OSQP is the fallback.
+    """
+
+    def __init__(self):
+        self._osqp = OsqpSolver()
+        self._clarabel = ClarabelSolver()
+        self._polished = osqp_options(OSQP_OPTIONS)
+        # Polishing a solution with no active constraint makes this OSQP build print to
+        # stdout whatever `verbose` says; without the task equality that can happen.
+        self._unpolished = osqp_options({**OSQP_OPTIONS, "polishing": False})
+
+    def solve(self, program: Program, qp: Qp, initial_guess: np.ndarray, *, polished: bool = True,
+              clarabel_first: bool = False) -> np.ndarray | None:
+        """Sets `program` to `qp` and returns the solution x, or None when no solver finds one
+        that meets the constraints.
+
+        Args:
+            program: the Program of qp's shape.
+            qp: its numbers.
+            initial_guess: OSQP's warm start (qp.size entries).
+            polished: let OSQP polish its solution.
+            clarabel_first: try Clarabel before OSQP.
+        """
+        program.set(qp)
+        if clarabel_first:
+            solution = self._with_clarabel(program, qp)
+            if solution is not None:
+                return solution
+        result = self._osqp.Solve(program.program, initial_guess, self._polished if polished else self._unpolished)
+        outcome = result.get_solution_result()
+        if outcome in ACCEPTED_OSQP_OUTCOMES and qp.met_by(result.get_x_val()):
+            return qp.onto_box(result.get_x_val())
+        if outcome in PROVEN_INFEASIBLE or clarabel_first:
+            return None
+        return self._with_clarabel(program, qp)
+
+    def _with_clarabel(self, program, qp):
+        result = self._clarabel.Solve(program.program)
+        if result.is_success() and qp.met_by(result.get_x_val()):
+            return qp.onto_box(result.get_x_val())
+        return None

@@ -1,0 +1,135 @@
+"""A scenario resolved: read against its robot model once, every value checked once.
+
+`resolve(scenario)` is the one boundary where a scenario is checked. It checks
+the values that need no model, reads the model (packages, meshes, held joints,
+payload, obstacles) into a plant registered with its own SceneGraph, reads the
+base geometry and support polygon from the model's shapes, and checks the
+scenario against the model: the initial configuration, the controller's
+settings for this robot, the brake and the obstacle dampers. What cannot be run
+raises one ScenarioError naming the field; a start that is unstable, or too near
+an obstacle, warns (UnstableStartWarning). The diagram is then built from the
+ResolvedScenario without checking anything again.
+"""
+
+import copy
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import SceneGraph
+
+from stc_drake.config import checks
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError, UnstableStartWarning, scenario_error
+from stc_drake.planning.clearance import least_clearance
+from stc_drake.planning.joint_box import braking_time
+from stc_drake.planning.monitor import stability_reading
+from stc_drake.planning.ports import spatial_force
+from stc_drake.robots.model_files import load_robot
+from stc_drake.robots.robot_model import RobotModel
+
+
+@dataclass(frozen=True)
+class ResolvedScenario:
+    """A scenario checked against its robot model.
+
+    Attributes:
+        scenario: a copy of the Scenario, as resolved.
+        robot: the planner's RobotModel: the model read, the base geometry, polygon and limits.
+        scene_graph: the SceneGraph holding the robot's geometry (and the obstacles), for the
+            diagram to adopt; it belongs to one diagram.
+        initial_configuration: q(0) = (x_t, y_t, θ_t, q_m…) (m, rad; m for a prismatic joint).
+        end_effector_start: the end effector's world position at q(0) (m).
+        external_force: the constant spatial force [τ; f] on the end effector (world frame, N·m, N).
+        braking_time: T_b of the brake that certifies every command (s).
+        initial_margin: the ZMP's stability margin at rest at q(0) (m, positive inside).
+    """
+
+    scenario: Scenario
+    robot: RobotModel
+    scene_graph: SceneGraph
+    initial_configuration: np.ndarray
+    end_effector_start: np.ndarray
+    external_force: np.ndarray
+    braking_time: float
+    initial_margin: float
+
+
+def resolve(scenario: Scenario) -> ResolvedScenario:
+    """The ResolvedScenario of `scenario`: its robot read once, every value checked once.
+
+    Args:
+        scenario: the Scenario to run.
+
+    Returns:
+        The ResolvedScenario.
+
+    Raises:
+        ScenarioError: a value that cannot be run, or that disagrees with the robot model; the
+            message names the field.
+    """
+    scenario = copy.deepcopy(scenario)
+    try:
+        _check_values(scenario)
+    except ValueError as error:
+        raise scenario_error(error) from None
+    scene_graph = SceneGraph()
+    robot = load_robot(scenario, scene_graph)
+    q0 = scenario.initial_configuration(robot)
+    try:
+        checks.check_against_model(scenario, robot)
+        checks.check_controller_config(scenario.controller, robot.reduced_velocity_count)
+        brake = braking_time(scenario.controller, robot.velocity_limits(), robot.acceleration_limits())
+        checks.check_braking_time(brake, scenario.controller.period)
+        checks.check_obstacle_avoidance_config(scenario.controller.obstacles, brake)
+    except ValueError as error:
+        raise scenario_error(error) from None
+    for array in (q0,):
+        array.flags.writeable = False
+    plant_context = robot.plant.CreateDefaultContext()
+    at_rest = np.zeros(robot.reduced_velocity_count)
+    robot.set_state(plant_context, q0, at_rest)
+    start = robot.end_effector_position(plant_context)
+    external_force = spatial_force(scenario.external_force)
+    margin = stability_reading(robot, plant_context, q0, at_rest, at_rest,
+                               np.asarray(scenario.external_force, dtype=float)).margin
+    resolved = ResolvedScenario(
+        scenario=scenario, robot=robot, scene_graph=scene_graph, initial_configuration=q0,
+        end_effector_start=start, external_force=external_force, braking_time=brake, initial_margin=margin)
+    if margin <= 0:
+        _warn_of_unstable_start(resolved)
+    if scenario.obstacles:
+        _check_start_clearance(resolved)
+    return resolved
+
+
+def _check_values(scenario):
+    """The checks that need no robot model."""
+    checks.check_scenario_values(scenario)
+    checks.check_path_config(scenario.path)
+    checks.check_monitor_config(scenario.monitor)
+    checks.check_payload_config(scenario.payload)
+    checks.check_obstacles(scenario.obstacles)
+    description = scenario.robot
+    checks.check_actuator_gains(description.actuator_gains, description.wheel_joints + description.arm_joints)
+
+
+def _check_start_clearance(resolved):
+    """Refuses a start inside an obstacle; warns of one nearer than the safety distance."""
+    clearance = least_clearance(resolved.robot, resolved.scene_graph, [resolved.initial_configuration])[0]
+    safety = resolved.scenario.controller.obstacles.safety_distance
+    if clearance < 0:
+        raise ScenarioError(f"obstacles: the robot starts {-1e3 * clearance:.1f} mm inside an obstacle")
+    if clearance < safety:
+        warnings.warn(UnstableStartWarning(
+            f"the robot starts {1e3 * clearance:.1f} mm from an obstacle, inside the safety distance "
+            f"({1e3 * safety:.0f} mm): the controller moves it away first"), stacklevel=4)
+
+
+def _warn_of_unstable_start(resolved):
+    message = ("the initial configuration is not stable: its zero-moment point lies outside "
+               f"the support polygon (stability margin {1e3 * resolved.initial_margin:.1f} mm)")
+    if resolved.scenario.controller.enforce_stc:
+        message += (", and no command keeps the ZMP inside from there: the controller brakes with the "
+                    "least tipping (expect LEAST_TIPPING_STOP periods)")
+    warnings.warn(UnstableStartWarning(message), stacklevel=4)
