@@ -21,6 +21,8 @@ from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant
 from stc_drake.simulation.run import SimulationResult, simulate
 from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
 
+pytestmark = pytest.mark.slow
+
 GRAVITY = 9.81  # m/s², Drake's default
 ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, ROBOT.md
 # Point contact of stiffness 5e5 N/m sinks the trunk by ~0.2 mm under the robot's weight;

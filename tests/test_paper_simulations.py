@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.simulation.diagram import build_diagram
 
 STC_RUNS = ["paper_sim1", "paper_sim2"]

@@ -17,8 +17,9 @@ from stc_drake.config.robot import RobotDescription
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.simulation import SimulationConfig
 from stc_drake.errors import MeshError, ModelWarning
+from stc_drake.geometry.hull import clockwise_hull
 from stc_drake.geometry.support_polygon import SupportPolygon
-from stc_drake.robots.base_from_model import clockwise_hull, lowest_points
+from stc_drake.robots.base_from_model import lowest_points
 from stc_drake.robots.meshes import obj_for, read_collada, read_stl, urdf_with_usable_meshes
 from stc_drake.robots.model_files import add_robot, load_robot, models_directory
 from stc_drake.robots.robot_model import RobotModel

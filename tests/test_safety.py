@@ -12,8 +12,8 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.errors import UnstableStartWarning
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.viability import stability_rows
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram

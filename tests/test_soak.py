@@ -16,6 +16,7 @@ import time
 import warnings
 
 import numpy as np
+import pytest
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import ControllerConfig, PathConfig
@@ -24,12 +25,14 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, UnstableStartWarning
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.synthetic import regular_support_polygon
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import simulate
+
+pytestmark = pytest.mark.slow
 
 SEED = 20261214
 STABLE_MARGIN = 0.005  # m: starts closer to the edge than this are drawn again

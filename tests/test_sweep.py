@@ -10,6 +10,8 @@ from stc_drake.tools.sweep import FIGURES, read_table, run_sweep
 from stc_drake.tools.sweep_map import draw_map
 from stc_drake.tools.sweep_spec import parse_spec
 
+pytestmark = pytest.mark.slow
+
 distributed = pytest.importorskip("dask.distributed")
 
 SPEC = {"scenario": "paper_sim2", "parameters": [

@@ -23,6 +23,8 @@ from stc_drake.simulation.contact import tipped_over
 from stc_drake.simulation.contact_robot import contact_plant, geometry_key
 from stc_drake.simulation.run import simulate
 
+pytestmark = pytest.mark.slow
+
 GRAVITY = 9.81
 URDF = "robots/tiago_description/robots/tiago_no_hand.urdf"
 CASTERS = ["caster_front_right", "caster_front_left", "caster_back_right", "caster_back_left"]

@@ -10,8 +10,8 @@ from pydrake.systems.analysis import Simulator
 from stc_drake.config.planner import ControllerConfig, PathConfig
 from stc_drake.geometry.differential_drive import advance_base_pose
 from stc_drake.planning.controller import StcQpController
-from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, OSQP_OPTIONS, osqp_options
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.viability import geometric_brake
 from stc_drake.robots.synthetic import regular_support_polygon
 from stc_drake.simulation.diagram import build_diagram

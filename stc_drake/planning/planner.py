@@ -69,8 +69,9 @@ class StcPlanner(Diagram):
         - end_effector_desired_position (optional)
     """
 
-    def __init__(self, robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig | None = None,
-                 *, path: PathConfig | None = None, start: ArrayLike | None = None, duration: float | None = None,
+    def __init__(self, robot: RobotModel, controller_config: ControllerConfig,
+                 monitor_config: MonitorConfig | None = None, *, path: PathConfig | None = None,
+                 start: ArrayLike | None = None, duration: float | None = None,
                  external_force_size: int = 3):
         super().__init__()
         self.set_name("stc_planner")

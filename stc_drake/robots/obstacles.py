@@ -10,6 +10,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 
 from stc_drake.config.robot import ObstacleConfig
+from stc_drake.geometry.hull import clockwise_hull
 
 OBSTACLE_PREFIX = "obstacle_"
 OBSTACLE_COLOUR = np.array([0.55, 0.35, 0.25, 0.8])  # RGBA
@@ -85,23 +86,6 @@ def footprint(obstacle: ObstacleConfig, samples: int = 48) -> np.ndarray:
         ring = np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])
         corners = np.vstack([np.column_stack([ring, np.full(samples, z)]) for z in (-0.5 * length, 0.5 * length)])
     points = (X @ corners.T).T[:, :2]
-    return _convex_hull(points)
+    hull = clockwise_hull(points)
+    return np.vstack([hull, hull[:1]])
 
-
-def _convex_hull(points):
-    """The closed convex hull (monotone chain) of 2-D points."""
-    pts = sorted(map(tuple, np.round(points, 12)))
-
-    def turn(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    def half(sequence):
-        hull = []
-        for p in sequence:
-            while len(hull) >= 2 and turn(hull[-2], hull[-1], p) <= 0:
-                hull.pop()
-            hull.append(p)
-        return hull[:-1]
-
-    hull = half(pts) + half(reversed(pts))
-    return np.array(hull + hull[:1])

@@ -35,6 +35,7 @@ from stc_drake.geometry.differential_drive import (
     base_acceleration_bias,
     base_velocity_matrix,
 )
+from stc_drake.geometry.frames import world_to_trunk
 from stc_drake.geometry.support_polygon import SupportPolygon, zero_moment_point
 from stc_drake.robots.base_from_model import read_base, wheel_axle
 
@@ -422,7 +423,7 @@ class RobotModel:
         base[:, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
         trunk_velocity = np.vstack([base[:2], np.zeros((1, self.reduced_velocity_count))])
         heading_rate = base[2]
-        R_TW = RotationMatrix.MakeZRotation(-q[2]).matrix()
+        R_TW = world_to_trunk(q[2])
         share_force, share_moment = -R_TW @ force, -R_TW @ (torque + np.cross(r, force))
         z_cross = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
         f_cross = np.array([[0.0, -force[2], force[1]], [force[2], 0.0, -force[0]], [-force[1], force[0], 0.0]])
@@ -448,8 +449,7 @@ class RobotModel:
             (6 × k) rows [f; τ], trunk frame.
         """
         start = self._base_velocities
-        c, s = math.cos(q[2]), math.sin(q[2])
-        R_TW = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world to trunk, a yaw by −θ
+        R_TW = world_to_trunk(q[2])
         rows = generalized_force_matrix[start:start + 6]
         return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
 

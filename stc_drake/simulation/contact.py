@@ -52,9 +52,9 @@ from pydrake.systems.primitives import (
 
 from stc_drake.config.simulation import SimulationConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.geometry.hull import clockwise_hull
 from stc_drake.planning.ports import eval_finite_inputs
 from stc_drake.planning.scratch import Scratch
-from stc_drake.robots.base_from_model import clockwise_hull
 
 # Ground contact: a stiff point contact (N/m, combined k₁k₂/(k₁+k₂) = 5e5 N/m) sinks the
 # robot by about 0.2 mm. SAP's near-rigid regime would otherwise soften the wheels'

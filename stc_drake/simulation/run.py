@@ -112,7 +112,7 @@ class SimulationResult:
         return float(np.sqrt(np.mean(distance ** 2)))
 
     def tracking_error(self) -> np.ndarray:
-        """|ee − ee_desired| at each sample (m)."""
+        """‖ee − ee_desired‖ at each sample (m)."""
         return np.linalg.norm(self.ee - self.ee_desired, axis=1)
 
     def summary(self) -> dict:

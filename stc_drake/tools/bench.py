@@ -370,7 +370,8 @@ def format_report(figures):
         if entry is figures["obstacles"][0]:
             lines += ["", f"{'obstacles':>9} {'pairs constrained':>18} {'controller median/p95 (µs)':>28}"]
         c = entry["controller"]
-        lines.append(f"{entry['obstacles']:>9} {entry['mean_pairs']:>18.1f} {c['median_us']:>18.0f} / {c['p95_us']:<7.0f}")
+        lines.append(f"{entry['obstacles']:>9} {entry['mean_pairs']:>18.1f} "
+                     f"{c['median_us']:>18.0f} / {c['p95_us']:<7.0f}")
     sweep = figures.get("sweep")
     if sweep:
         lines += ["", f"sweep of {sweep['runs']} kinematic runs: plain loop {sweep['loop_runs_per_s']:.2f} runs/s; "
