@@ -24,7 +24,7 @@ from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
 pytestmark = pytest.mark.slow
 
 GRAVITY = 9.81  # m/s², Drake's default
-ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, ROBOT.md
+ROBOT_MASS = 10.23 + 2 * 0.2 + 2.321 + 2.15 + 2.923  # kg, docs/reference_robot.md
 # Point contact of stiffness 5e5 N/m sinks the trunk by ~0.2 mm under the robot's weight;
 # the centre of pressure and the ZMP are compared on planes that far apart.
 SINKING = 3e-4  # m

@@ -232,3 +232,30 @@ def test_the_qp_on_its_own_decides_as_the_system_does(robot, enforce_stc, previo
     np.testing.assert_allclose(alone.predicted_stability_twists, system.predicted_stability_twists, atol=1e-12)
     np.testing.assert_allclose(alone.linearisation.end_effector, here, atol=1e-15)
     assert system.linearisation is None
+
+
+
+def test_each_context_solves_in_programs_of_its_own(robot):
+    """Two contexts of one controller never share program numbers: after both have solved,
+    each context's main program still holds its own period's joint box."""
+    controller = make_controller(robot)
+    rng = np.random.default_rng(7)
+    contexts, boxes = [], []
+    for _ in range(2):
+        context = controller.CreateDefaultContext()
+        q = np.array([0.0, 0.0, rng.uniform(-3, 3), *rng.uniform(-1.0, 1.0, 3)])
+        previous = rng.uniform(-0.5, 0.5, 5)
+        controller.set_previous_command(context, previous)
+        controller.get_configuration_input_port().FixValue(context, q)
+        controller.get_end_effector_desired_position_input_port().FixValue(context, robot.end_effector_position_at(q))
+        controller.get_end_effector_desired_velocity_input_port().FixValue(context, np.zeros(3))
+        contexts.append(context)
+        boxes.append(controller.qp.joint_box(q, previous))
+    for context, (lower, upper) in zip(contexts, boxes):
+        assert np.all(lower <= upper)  # so every period sets its main program
+        controller.next_update(context)
+    assert controller.programs(contexts[0]) is not controller.programs(contexts[1])
+    for context, (lower, upper) in zip(contexts, boxes):
+        box = controller.programs(context)[0].main.box.evaluator()
+        np.testing.assert_array_equal(box.lower_bound(), lower)
+        np.testing.assert_array_equal(box.upper_bound(), upper)

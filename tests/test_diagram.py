@@ -35,7 +35,7 @@ def test_default_context_holds_the_initial_state(paper_scenario):
 
 
 def test_both_initial_configurations_put_the_end_effector_at_the_same_place(paper_run):
-    """ROBOT.md: θ_t + q_m1 = 60° in both paper runs."""
+    """docs/reference_robot.md: θ_t + q_m1 = 60° in both paper runs."""
     np.testing.assert_allclose(paper_run("paper_sim1").ee_desired[0],
                                paper_run("paper_sim2").ee_desired[0], atol=1e-12)
 

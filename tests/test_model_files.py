@@ -1,4 +1,4 @@
-"""The reference robot model against the numbers of ROBOT.md."""
+"""The reference robot model against the numbers of docs/reference_robot.md."""
 
 import numpy as np
 import pytest

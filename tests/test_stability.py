@@ -77,7 +77,7 @@ def test_static_weight_gives_the_centre_of_mass_projection():
 
 
 def test_reference_polygon_incentre():
-    """ROBOT.md: the optimum of the variance cost is the incentre, about (0.0004, 0)."""
+    """docs/reference_robot.md: the optimum of the variance cost is the incentre, about (0.0004, 0)."""
     polygon = SupportPolygon(REFERENCE)
     centre = polygon.chebyshev_centre()
     distances = polygon.edge_distances(centre)
