@@ -41,7 +41,7 @@ def test_replay_reproduces_the_simulation(paper_scenario):
     from stc_drake.simulation.diagram import build_diagram
     diagram = build_diagram(paper_scenario("paper_sim1"))
     _, result = bench.simulation_times(diagram, 1)
-    result.qdot_v[200] += 0.01  # a command the controller did not give
+    result.velocity_command[200] += 0.01  # a command the controller did not give
     with pytest.raises(RuntimeError, match="period 199"):
         bench.controller_update_times(diagram, result)
 

@@ -108,13 +108,13 @@ def test_robot_at_rest_stands_on_its_weight_under_its_centre_of_mass(contact_run
     result = contact_run(name)
     robot = load_robot(scenario)
     context = robot.plant.CreateDefaultContext()
-    q_end = result.q[-1]
+    q_end = result.configuration[-1]
     robot.plant.SetPositions(context, robot.plant_positions(q_end))
-    assert np.max(np.abs(result.qdot_v[-1])) < 1e-4  # rad/s: braked to rest
+    assert np.max(np.abs(result.velocity_command[-1])) < 1e-4  # rad/s: braked to rest
     assert np.sum(result.normal_forces[-1]) == pytest.approx(ROBOT_MASS * GRAVITY, rel=1e-5)
     centre_of_mass = robot.centre_of_mass_in_trunk(context, q_end)[:2]
     np.testing.assert_allclose(result.centre_of_pressure[-1], centre_of_mass, atol=SINKING / 10)
-    np.testing.assert_allclose(result.q[0], scenario.initial_configuration(), atol=SINKING)
+    np.testing.assert_allclose(result.configuration[0], scenario.initial_configuration(), atol=SINKING)
 
 
 @pytest.fixture(scope="module")

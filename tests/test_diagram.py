@@ -26,18 +26,18 @@ def test_default_context_holds_the_initial_state(paper_scenario):
     scenario = paper_scenario("paper_sim1")
     diagram = build_diagram(scenario)
     context = diagram.CreateDefaultContext()
-    np.testing.assert_allclose(diagram.GetOutputPort("q").Eval(context),
+    np.testing.assert_allclose(diagram.GetOutputPort("configuration").Eval(context),
                                np.radians([0, 0, 180, -120, -30, -100]), atol=1e-15)
-    np.testing.assert_allclose(diagram.GetOutputPort("qdot_v").Eval(context), 0.0)
+    np.testing.assert_allclose(diagram.GetOutputPort("velocity_command").Eval(context), 0.0)
     # The path starts where the end effector is.
-    np.testing.assert_allclose(diagram.GetOutputPort("ee_desired").Eval(context),
+    np.testing.assert_allclose(diagram.GetOutputPort("end_effector_desired_position").Eval(context),
                                diagram.robot.end_effector_position_at(scenario.initial_configuration()), atol=1e-15)
 
 
 def test_both_initial_configurations_put_the_end_effector_at_the_same_place(paper_run):
     """docs/reference_robot.md: θ_t + q_m1 = 60° in both paper runs."""
-    np.testing.assert_allclose(paper_run("paper_sim1").ee_desired[0],
-                               paper_run("paper_sim2").ee_desired[0], atol=1e-12)
+    np.testing.assert_allclose(paper_run("paper_sim1").end_effector_desired_position[0],
+                               paper_run("paper_sim2").end_effector_desired_position[0], atol=1e-12)
 
 
 def test_two_contexts_advanced_alternately_match_one_uninterrupted_run(paper_scenario):
@@ -50,16 +50,16 @@ def test_two_contexts_advanced_alternately_match_one_uninterrupted_run(paper_sce
             simulator.AdvanceTo(t)
     for simulator in simulators:
         result = collect_result(diagram, simulator.get_context())
-        np.testing.assert_array_equal(result.q, reference.q)
-        np.testing.assert_array_equal(result.qdot_v, reference.qdot_v)
-        np.testing.assert_array_equal(result.u, reference.u)
+        np.testing.assert_array_equal(result.configuration, reference.configuration)
+        np.testing.assert_array_equal(result.velocity_command, reference.velocity_command)
+        np.testing.assert_array_equal(result.stability_twists, reference.stability_twists)
 
 
 def test_result_round_trips_through_npz(paper_run, tmp_path):
     result = paper_run("paper_sim1")
     result.save(tmp_path / "result.npz")
     with np.load(tmp_path / "result.npz") as data:
-        for name in ["t", "q", "qdot_v", "u", "zmp", "margin", "ee", "ee_desired", "status"]:
+        for name in ["t", "configuration", "velocity_command", "stability_twists", "zmp", "margin", "end_effector_position", "end_effector_desired_position", "status"]:
             np.testing.assert_array_equal(data[name], getattr(result, name))
     again = SimulationResult.load(tmp_path / "result.npz")
     assert again.summary() == result.summary()
@@ -73,7 +73,7 @@ def test_cli_simulate_writes_the_result_and_a_summary(tmp_path, capsys):
     result = SimulationResult.load(tmp_path / "result.npz")
     assert result.t.size == 501
     heading = next(line for line in printed.splitlines() if line.startswith("final heading"))
-    assert float(heading.split()[-2]) == pytest.approx(np.degrees(result.q[-1, 2]), abs=1e-3)
+    assert float(heading.split()[-2]) == pytest.approx(np.degrees(result.configuration[-1, 2]), abs=1e-3)
 
 
 def test_cli_names_a_missing_scenario(tmp_path, capsys):
@@ -91,10 +91,10 @@ def test_a_log_period_of_half_or_twice_the_control_period_logs_the_same_run(pape
     assert np.sum(result.periods_by_status) == 500  # the controller's own count, unchanged
     ours, theirs = np.nonzero(np.isclose(result.t[:, None], reference.t[None, :], rtol=0, atol=1e-9))
     assert ours.size == min(result.t.size, reference.t.size)
-    for name in ("q", "qdot_v", "qddot_v", "zmp", "margin", "ee"):
+    for name in ("configuration", "velocity_command", "acceleration", "zmp", "margin", "end_effector_position"):
         np.testing.assert_allclose(getattr(result, name)[ours], getattr(reference, name)[theirs], rtol=0, atol=1e-9)
     lower, upper = robot.acceleration_limits()
-    assert np.all((lower - 1e-6 <= result.qddot_v) & (result.qddot_v <= upper + 1e-6))
+    assert np.all((lower - 1e-6 <= result.acceleration) & (result.acceleration <= upper + 1e-6))
 
 
 @pytest.mark.parametrize("mode", ["kinematic", "contact"])
@@ -113,3 +113,23 @@ def test_the_signal_table_is_what_is_logged_exported_and_held(paper_scenario, mo
     assert set(names) <= {field.name for field in fields(SimulationResult)}
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
     assert all(f"`{name}`" in readme for name in names)
+
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "contact"])
+def test_every_signal_is_named_as_the_port_it_is_logged_from(paper_scenario, mode):
+    """One name per signal: each planner signal the diagram logs and exports is the planner's
+    output port of that name (its value, at the start of a run, is that port's)."""
+    scenario = paper_scenario("paper_sim2")
+    scenario.simulation.mode = mode
+    diagram = build_diagram(scenario)
+    context = diagram.CreateDefaultContext()
+    planner_context = diagram.planner.GetMyContextFromRoot(context)
+    from_planner = [name for name in diagram.loggers if diagram.planner.HasOutputPort(name)]
+    assert {"velocity_command", "acceleration", "stability_twists", "predicted_stability_twists", "zmp", "margin",
+            "replan", "status", "end_effector_desired_position"} <= set(from_planner)
+    for name in from_planner:
+        np.testing.assert_array_equal(diagram.GetOutputPort(name).Eval(context),
+                                      diagram.planner.GetOutputPort(name).Eval(planner_context), err_msg=name)
+    assert not np.allclose(diagram.GetOutputPort("stability_twists").Eval(context),
+                           diagram.GetOutputPort("predicted_stability_twists").Eval(context))

@@ -25,7 +25,7 @@ def test_composed_diagram_keeps_the_zmp_inside_and_the_robot_on_its_supports():
 def test_paper_simulations_script(tmp_path, capsys):
     results = load_example("run_paper_simulations").main(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{name}.npz" for name in results)
-    assert results["paper_sim1"].u.max() < 0 < results["paper_sim1_no_stc"].u.max()
+    assert results["paper_sim1"].stability_twists.max() < 0 < results["paper_sim1_no_stc"].stability_twists.max()
     header = capsys.readouterr().out.splitlines()[0]
     assert all(name in header for name in results)
 

@@ -148,11 +148,11 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     result = stopped.value.result
     assert result.partial is True
     assert 2.9 < result.t[-1] <= 3.0
-    assert result.q.shape[0] == result.t.size == result.u.shape[0]
+    assert result.configuration.shape[0] == result.t.size == result.stability_twists.shape[0]
     result.save(tmp_path / "partial.npz")
     again = SimulationResult.load(tmp_path / "partial.npz")
     assert again.partial is True
-    np.testing.assert_array_equal(again.q, result.q)
+    np.testing.assert_array_equal(again.configuration, result.configuration)
 
 
 def test_cli_ctrl_c_writes_a_partial_result_and_exits_130(tmp_path, capsys, monkeypatch):

@@ -33,24 +33,24 @@ def course_runs():
 
 def test_the_course_is_steered_around_at_the_safety_distance_while_the_hand_tracks(course_runs, obstacle_clearance):
     scenario, result = course_runs("around")
-    clearance = obstacle_clearance(scenario, result.q)
+    clearance = obstacle_clearance(scenario, result.configuration)
     assert np.min(clearance) >= SAFETY - SAMPLE_TOLERANCE
     np.testing.assert_allclose(result.clearance, clearance, atol=1e-9)  # the summary's own measure
-    assert np.max(np.linalg.norm(result.ee - result.ee_desired, axis=1)) < TRACKING
+    assert np.max(np.linalg.norm(result.end_effector_position - result.end_effector_desired_position, axis=1)) < TRACKING
     assert np.all(result.status == ControllerStatus.OK)
     assert np.min(result.margin) >= 0.0
 
 
 def test_without_the_dampers_the_same_course_runs_into_the_crate(course_runs, obstacle_clearance):
     scenario, result = course_runs("around", "controller.obstacles.max_pairs=0")
-    assert np.min(obstacle_clearance(scenario, result.q)) < 0.0  # the check can fail
+    assert np.min(obstacle_clearance(scenario, result.configuration)) < 0.0  # the check can fail
 
 
 def test_a_target_inside_the_crate_relaxes_the_task_and_nothing_enters_it(course_runs, obstacle_clearance):
     scenario, result = course_runs("into")
-    assert np.min(obstacle_clearance(scenario, result.q)) >= SAFETY - SAMPLE_TOLERANCE
+    assert np.min(obstacle_clearance(scenario, result.configuration)) >= SAFETY - SAMPLE_TOLERANCE
     assert np.count_nonzero(result.status == ControllerStatus.TASK_RELAXED) > 0
-    assert np.linalg.norm(result.ee[-1] - result.ee_desired[-1]) > 0.05  # it stopped short
+    assert np.linalg.norm(result.end_effector_position[-1] - result.end_effector_desired_position[-1]) > 0.05  # it stopped short
     assert np.min(result.margin) >= 0.0
 
 
@@ -134,8 +134,8 @@ def test_a_bad_obstacle_setting_is_named(setting, message):
 def test_the_course_on_contact_physics_neither_touches_nor_tips(course_runs, obstacle_clearance):
     scenario, result = course_runs("around", "simulation.mode=contact")
     assert not result.tipped
-    assert np.min(obstacle_clearance(scenario, result.q)) >= SAFETY - SAMPLE_TOLERANCE
-    assert np.max(np.linalg.norm(result.ee - result.ee_desired, axis=1)) < 2 * TRACKING
+    assert np.min(obstacle_clearance(scenario, result.configuration)) >= SAFETY - SAMPLE_TOLERANCE
+    assert np.max(np.linalg.norm(result.end_effector_position - result.end_effector_desired_position, axis=1)) < 2 * TRACKING
 
 
 def test_a_start_inside_an_obstacle_is_refused_and_one_too_near_is_warned_of():

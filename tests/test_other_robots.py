@@ -42,25 +42,25 @@ def four_joint_scenario(tmp_path):
 def test_four_joint_arm(four_joint_scenario):
     four_joint_scenario.controller.stability_weight = 0.0  # the constraint ū ≤ 0 stays on
     result = simulate(four_joint_scenario)
-    assert result.q.shape == (201, 7)
-    assert result.qdot_v.shape == (201, 6)
+    assert result.configuration.shape == (201, 7)
+    assert result.velocity_command.shape == (201, 6)
     assert np.all(result.status == ControllerStatus.OK)
-    assert np.all(result.u <= 0)
+    assert np.all(result.stability_twists <= 0)
     assert np.max(result.tracking_error()) < 1e-3
-    np.testing.assert_allclose(result.ee_desired[-1] - result.ee_desired[0], [0.3, 0.1, 0.0], atol=1e-12)
+    np.testing.assert_allclose(result.end_effector_desired_position[-1] - result.end_effector_desired_position[0], [0.3, 0.1, 0.0], atol=1e-12)
 
 
 def test_rectangular_support(paper_scenario):
     scenario = paper_scenario("paper_sim2")
     scenario.robot.support_polygon = RECTANGLE
     result = simulate(scenario)
-    assert result.u.shape == (501, 4)
+    assert result.stability_twists.shape == (501, 4)
     assert np.all(result.status == ControllerStatus.OK)
-    assert np.all(result.u <= 0)
+    assert np.all(result.stability_twists <= 0)
     assert np.max(result.tracking_error()) < 1e-3
     # u_i = −f_z · (distance from edge i), and opposite edges' distances add up to the
     # rectangle's width (0.24 m) and length (0.21 m), whatever f_z is.
-    np.testing.assert_allclose((result.u[:, 0] + result.u[:, 2]) / (result.u[:, 1] + result.u[:, 3]),
+    np.testing.assert_allclose((result.stability_twists[:, 0] + result.stability_twists[:, 2]) / (result.stability_twists[:, 1] + result.stability_twists[:, 3]),
                                0.24 / 0.21, rtol=1e-9)
 
 
@@ -86,6 +86,6 @@ def test_a_synthesised_arm_is_a_whole_model_that_stands_on_contact_physics(tmp_p
         path=PathConfig(duration=2.0, displacement=[0.1, 0.0, 0.0], lift=0.02),
         simulation=SimulationConfig(mode="contact"))
     result = simulate(scenario)
-    assert result.q.shape[1] == 3 + 5 and result.qdot_v.shape[1] == 2 + 5
+    assert result.configuration.shape[1] == 3 + 5 and result.velocity_command.shape[1] == 2 + 5
     assert result.lift_off_time() is None and not result.tipped  # it starts with 10.7 N on its left wheel
     assert np.max(result.tracking_error()) < 2e-3

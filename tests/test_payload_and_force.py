@@ -163,7 +163,7 @@ def test_a_pushed_run_keeps_the_zmp_inside_where_the_monitor_sees_the_force():
     assert np.min(result.margin) >= 0.0
     robot = load_robot(scenario)
     # The logged margin is the pushed robot's: recompute the last sample at rest by hand.
-    reading = static_reading(robot, result.q[-1], np.concatenate([np.zeros(3), scenario.external_force]))
+    reading = static_reading(robot, result.configuration[-1], np.concatenate([np.zeros(3), scenario.external_force]))
     assert result.static_margin[-1] == pytest.approx(robot.polygon.margin(reading.zmp), abs=1e-12)
 
 
@@ -194,7 +194,7 @@ def test_on_contact_physics_the_pushed_robots_centre_of_pressure_is_the_monitors
     assert result.centre_of_pressure_error() < 1e-3  # m RMS, as for the unpushed paper runs
     # Without the force in the monitor, the same plant's centre of pressure is centimetres off.
     robot = load_robot(scenario)
-    unpushed = [static_reading(robot, q).zmp for q in result.q[-10:]]
+    unpushed = [static_reading(robot, q).zmp for q in result.configuration[-10:]]
     assert np.min(np.linalg.norm(result.centre_of_pressure[-10:] - unpushed, axis=1)) > 0.02
 
 

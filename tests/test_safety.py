@@ -123,7 +123,7 @@ def test_an_unstable_start_is_reported(tmp_path, capsys):
     assert np.min(np.linalg.norm(result.zmp - np.array(FAR_AWAY_POLYGON)[1, :2], axis=1)) > 0.4
     assert np.all(result.status[1:] == ControllerStatus.LEAST_TIPPING_STOP)
     assert np.all(result.replan == 1)
-    assert np.all(result.qdot_v == 0)  # at rest, and held there
+    assert np.all(result.velocity_command == 0)  # at rest, and held there
 
     path = tmp_path / "unstable.yaml"
     path.write_text("robot: {support_polygon: [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]}\n"
@@ -141,11 +141,11 @@ def test_a_path_out_of_reach_is_followed_as_far_as_the_limits_allow(robot, paper
     relaxed = result.status == ControllerStatus.TASK_RELAXED
     assert np.all(result.replan[relaxed] == 1)
     lower, upper = robot.velocity_limits()
-    assert np.all(result.qdot_v >= lower - CONSTRAINT_TOLERANCE)
-    assert np.all(result.qdot_v <= upper + CONSTRAINT_TOLERANCE)
+    assert np.all(result.velocity_command >= lower - CONSTRAINT_TOLERANCE)
+    assert np.all(result.velocity_command <= upper + CONSTRAINT_TOLERANCE)
     solved = np.isin(result.status, [ControllerStatus.OK, ControllerStatus.TASK_RELAXED])
-    assert np.all(result.u_predicted[solved] <= CONSTRAINT_TOLERANCE)
-    assert np.all(np.isfinite(result.ee)) and np.all(np.isfinite(result.u))
+    assert np.all(result.predicted_stability_twists[solved] <= CONSTRAINT_TOLERANCE)
+    assert np.all(np.isfinite(result.end_effector_position)) and np.all(np.isfinite(result.stability_twists))
     assert np.min(result.margin) > 0 and result.static_margin[-1] > 0
 
 
@@ -157,7 +157,7 @@ def test_a_joint_asked_past_its_limit_stops_short_of_it(robot):
                         path=PathConfig(duration=3.0, displacement=[0.0, 0.0, -0.3], lift=0.0))
     result = simulate(scenario)
     upper = robot.arm_position_limits()[1][1]
-    gap = upper - result.q[:, 4]
+    gap = upper - result.configuration[:, 4]
     assert np.all(gap > 0)
     start_gap = upper - np.radians(80.0)
     braking_time = build_diagram(scenario).controller.qp.braking_time

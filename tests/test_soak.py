@@ -136,7 +136,7 @@ def random_scenarios(count):
 def check_run(scenario, result, robot, where):
     """The promises of one run, sample by sample; returns the counts of periods by status."""
     period = scenario.controller.period
-    for name in ("q", "qdot_v", "u", "u_predicted", "zmp", "margin", "static_margin", "ee", "ee_desired",
+    for name in ("configuration", "velocity_command", "stability_twists", "predicted_stability_twists", "zmp", "margin", "static_margin", "end_effector_position", "end_effector_desired_position",
                  "replan"):
         assert np.all(np.isfinite(getattr(result, name))), f"{name} not finite in {where}"
     assert result.t[-1] == scenario.path.duration, where
@@ -144,12 +144,12 @@ def check_run(scenario, result, robot, where):
     velocity_lower, velocity_upper = robot.velocity_limits()
     acceleration_lower, acceleration_upper = robot.acceleration_limits()
     position_lower, position_upper = robot.arm_position_limits()
-    assert np.all(result.qdot_v >= velocity_lower - CONSTRAINT_TOLERANCE), where
-    assert np.all(result.qdot_v <= velocity_upper + CONSTRAINT_TOLERANCE), where
+    assert np.all(result.velocity_command >= velocity_lower - CONSTRAINT_TOLERANCE), where
+    assert np.all(result.velocity_command <= velocity_upper + CONSTRAINT_TOLERANCE), where
     # The command changes once a period, also before a last sample at T off the grid.
-    assert np.all(result.qddot_v >= acceleration_lower - CONSTRAINT_TOLERANCE / period), where
-    assert np.all(result.qddot_v <= acceleration_upper + CONSTRAINT_TOLERANCE / period), where
-    arm = result.q[:, 3:]
+    assert np.all(result.acceleration >= acceleration_lower - CONSTRAINT_TOLERANCE / period), where
+    assert np.all(result.acceleration <= acceleration_upper + CONSTRAINT_TOLERANCE / period), where
+    arm = result.configuration[:, 3:]
     assert np.all(arm >= position_lower - CONSTRAINT_TOLERANCE * period), where
     assert np.all(arm <= position_upper + CONSTRAINT_TOLERANCE * period), where
     assert np.min(result.margin) >= 0.0, f"the ZMP left the polygon ({np.min(result.margin):.4g} m) in {where}"

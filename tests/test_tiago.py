@@ -172,14 +172,14 @@ def test_tiago_reach_with_the_stc_keeps_inside_tracks_and_respects_every_limit(t
     assert np.all(result.status == ControllerStatus.OK)
     assert np.min(result.margin) >= 0.0
     assert np.max(result.tracking_error()) < 1e-3
-    np.testing.assert_allclose(result.ee_desired[-1] - result.ee_desired[0], [0.6, 0.0, 0.3], atol=1e-12)
+    np.testing.assert_allclose(result.end_effector_desired_position[-1] - result.end_effector_desired_position[0], [0.6, 0.0, 0.3], atol=1e-12)
     lower_v, upper_v = tiago.velocity_limits()
     lower_a, upper_a = tiago.acceleration_limits()
     lower_q, upper_q = tiago.arm_position_limits()
-    assert np.all(result.qdot_v >= lower_v - 1e-6) and np.all(result.qdot_v <= upper_v + 1e-6)
-    assert np.all(result.qddot_v >= lower_a - 1e-6) and np.all(result.qddot_v <= upper_a + 1e-6)
-    assert np.all(result.q[:, 3:] >= lower_q - 1e-6) and np.all(result.q[:, 3:] <= upper_q + 1e-6)
-    assert np.max(result.q[:, 0]) > 0.3  # the base drives
+    assert np.all(result.velocity_command >= lower_v - 1e-6) and np.all(result.velocity_command <= upper_v + 1e-6)
+    assert np.all(result.acceleration >= lower_a - 1e-6) and np.all(result.acceleration <= upper_a + 1e-6)
+    assert np.all(result.configuration[:, 3:] >= lower_q - 1e-6) and np.all(result.configuration[:, 3:] <= upper_q + 1e-6)
+    assert np.max(result.configuration[:, 0]) > 0.3  # the base drives
 
 
 def test_in_contact_mode_tiago_stays_on_its_wheels_and_casters():
@@ -290,7 +290,7 @@ def test_on_contact_physics_tiago_turns_to_reach_sideways():
     """With friction on its welded casters the base would not turn at all (heading 0°)."""
     scenario = load_scenario("tiago_reach", overrides=["simulation.mode=contact", "path.displacement=[0.0,0.6,0.3]"])
     result = simulate(scenario)
-    assert math.degrees(result.q[-1, 2]) > 30.0
+    assert math.degrees(result.configuration[-1, 2]) > 30.0
     assert np.max(result.tracking_error()) < 0.02 and not result.tipped
 
 

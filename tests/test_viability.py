@@ -38,7 +38,7 @@ def test_paper_sim2_at_a_fast_control_rate(paper_scenario, paper_run, period):
     assert np.max(result.tracking_error()) < 1e-3
     # Everything is set in seconds: the run is the 20 ms one, up to the discretisation.
     at_20_ms = paper_run("paper_sim2")
-    assert np.degrees(abs(result.q[-1, 2] - at_20_ms.q[-1, 2])) < 0.1
+    assert np.degrees(abs(result.configuration[-1, 2] - at_20_ms.configuration[-1, 2])) < 0.1
     assert abs(result.static_margin[-1] - at_20_ms.static_margin[-1]) < 1e-3  # m
 
 
@@ -57,9 +57,9 @@ def test_a_constant_target_leaves_the_robot_still(robot, paper_scenario):
     scenario.path = PathConfig(duration=3.0, displacement=[0.0, 0.0, 0.0], lift=0.0)
     result = simulate(scenario)
     assert_upright(result)
-    assert np.max(np.linalg.norm(result.q[:, :2] - result.q[0, :2], axis=1)) < BASE_DRIFT
+    assert np.max(np.linalg.norm(result.configuration[:, :2] - result.configuration[0, :2], axis=1)) < BASE_DRIFT
     lower, upper = robot.arm_position_limits()
-    assert np.all(result.q[:, 3:] > lower + 0.1) and np.all(result.q[:, 3:] < upper - 0.1)  # rad
+    assert np.all(result.configuration[:, 3:] > lower + 0.1) and np.all(result.configuration[:, 3:] < upper - 0.1)  # rad
     assert np.min(result.margin) >= result.margin[0] - 1e-9
     assert np.all(result.status == ControllerStatus.OK)
 
@@ -73,7 +73,7 @@ def test_a_run_past_the_paths_end_holds_its_last_point(paper_scenario):
     assert_upright(result)
     after = result.t > scenario.path.duration + 1.0
     assert np.max(result.tracking_error()[after]) < 1e-3
-    assert np.max(np.abs(result.qdot_v[result.t > scenario.path.duration + 3.0])) < 1e-3  # come to rest
+    assert np.max(np.abs(result.velocity_command[result.t > scenario.path.duration + 3.0])) < 1e-3  # come to rest
 
 
 def test_a_path_too_fast_to_follow_keeps_the_robot_upright(paper_scenario):
@@ -100,7 +100,7 @@ def test_the_brake_after_a_command_keeps_the_zmp_inside(paper_scenario, name, du
     steps = int(5 * braking_time / period)
     least = np.inf
     for k in range(1, result.t.size - 1, 5):
-        q, command = result.q[k].copy(), result.qdot_v[k + 1]  # the command chosen at t_k
+        q, command = result.configuration[k].copy(), result.velocity_command[k + 1]  # the command chosen at t_k
         for brake in geometric_brake(command, period, braking_time, steps):
             q = np.concatenate([advance_base_pose(q[:3], command[:2], period, robot.geometry),
                                 q[3:] + period * command[2:]])
@@ -118,7 +118,7 @@ def test_an_iteration_limited_solve_is_used_or_handed_to_clarabel(paper_scenario
     diagram.controller.qp.solvers._polished = osqp_options({**OSQP_OPTIONS, "max_iter": 3})
     result = simulate(scenario, diagram)
     assert np.all(result.status == ControllerStatus.OK)
-    np.testing.assert_allclose(result.qdot_v, reference.qdot_v, atol=1e-5)
+    np.testing.assert_allclose(result.velocity_command, reference.velocity_command, atol=1e-5)
 
 
 @settings(max_examples=60, deadline=None)

@@ -134,16 +134,16 @@ class StcDiagram(Diagram):
         """A VectorLogSink per signal, every log period, each signal also exported under its name."""
         planner, contact = self.planner, self.scenario.simulation.contact
         ports_by_signal = {
-            "q": ports.configuration,
-            "qdot_v": planner.get_velocity_command_output_port(),
-            "qddot_v": planner.get_acceleration_output_port(),
-            "u": planner.get_stability_twists_output_port(),
-            "u_predicted": planner.get_predicted_stability_twists_output_port(),
+            "configuration": ports.configuration,
+            "velocity_command": planner.get_velocity_command_output_port(),
+            "acceleration": planner.get_acceleration_output_port(),
+            "stability_twists": planner.get_stability_twists_output_port(),
+            "predicted_stability_twists": planner.get_predicted_stability_twists_output_port(),
             "zmp": planner.get_zmp_output_port(),
             "margin": planner.get_margin_output_port(),
             "replan": planner.get_replan_output_port(),
             "status": planner.get_status_output_port(),
-            "ee_desired": planner.get_end_effector_desired_position_output_port(),
+            "end_effector_desired_position": planner.get_end_effector_desired_position_output_port(),
             "wheel_angles": ports.wheel_angles,
             **ports.signals,
         }

@@ -27,43 +27,54 @@ ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than
 @dataclass
 class SimulationResult:
     """Samples every log period, from t = 0 to T inclusive (SI units, world frame
-    unless said otherwise).
+    unless said otherwise). Each logged signal is held under the name of the port it
+    is logged from (`stc_drake.simulation.signals.SIGNALS`), and so are the npz keys.
 
-    t (s); q = (x_t, y_t, θ_t, q_m…) (m, rad); qdot_v = (ω_L, ω_R, q̇_m…) (rad/s),
-    the controller's command at t; qddot_v (rad/s²), the controller's
-    acceleration at t: its last command's change over the control period; u: the monitor's stability twists
-    (N·m, ≤ 0 inside the polygon); u_predicted: the controller's; zmp: (x, y) in
-    the trunk frame (m); margin (m, positive inside); replan (0 or 1);
-    ee, ee_desired: end-effector positions (m; in contact mode, where the
-    plant puts it); status: the ControllerStatus of the period up to t (0 ok,
-    1 task relaxed, 2 safe stop, 3 least-tipping stop); wheel_angles (rad);
-    static_margin: how far the centre of mass (under an external force, the
-    zero-moment point) lies inside the support polygon (m, positive inside),
-    the margin the robot would have at rest in the configuration q. periods_by_status: how many control
-    periods ended in each ControllerStatus, counted by the controller.
-
-    Contact mode only (None in kinematic mode), where q is the measured robot
-    and the run goes on to the end of the hold: normal_forces (N, one column
-    per support polygon vertex), centre_of_pressure (x, y) of the ground
-    contact forces in the trunk frame (m), tilt of the trunk from the vertical
-    (rad), and tipped: the tilt passed 20°, or the supports still loaded (1 N or
-    more) at the end span no polygon (on three supports: any one unloaded).
-
-    With obstacles (None without): clearance, the least signed distance from
-    the robot's shapes to any obstacle (m), at the level pose q.
+    Attributes:
+        t: sample times (s).
+        configuration: q = (x_t, y_t, θ_t, q_m…) (m, rad); in contact mode, of the measured robot.
+        velocity_command: q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), the controller's command at t.
+        acceleration: q̈_v (rad/s²), the controller's acceleration at t: its last command's
+            change over the control period.
+        stability_twists: u, the monitor's stability twists (N·m, ≤ 0 inside the polygon).
+        predicted_stability_twists: ū, the controller's prediction of them (N·m).
+        zmp: (x, y) of the zero-moment point in the trunk frame (m).
+        margin: its distance inside the nearest edge (m, positive inside).
+        replan: 1 when the monitor asks for re-planning, else 0.
+        end_effector_position: where the end effector is (m; in contact mode, where the plant
+            puts it).
+        end_effector_desired_position: where the path wants it (m).
+        status: the ControllerStatus of the period up to t (0 ok, 1 task relaxed, 2 safe stop,
+            3 least-tipping stop).
+        wheel_angles: the wheel joints' angles, left then right (rad).
+        static_margin: how far the centre of mass (under an external force, the zero-moment
+            point) lies inside the support polygon (m, positive inside): the margin the robot
+            would have at rest in the configuration.
+        periods_by_status: how many control periods ended in each ControllerStatus, counted by
+            the controller.
+        normal_forces: contact mode only (None in kinematic mode, as the next three), where the
+            run goes on to the end of the hold: the ground's normal force on each support
+            polygon vertex (N).
+        centre_of_pressure: (x, y) of the ground contact forces in the trunk frame (m).
+        tilt: the trunk's z axis from the vertical (rad).
+        tipped: the tilt passed 20°, or the supports still loaded (1 N or more) at the end span
+            no polygon (on three supports: any one unloaded).
+        clearance: with obstacles (None without), the least signed distance from the robot's
+            shapes to any obstacle (m), at the level pose.
+        partial: the run was stopped (Ctrl-C) before its end.
     """
 
     t: np.ndarray
-    q: np.ndarray
-    qdot_v: np.ndarray
-    qddot_v: np.ndarray
-    u: np.ndarray
-    u_predicted: np.ndarray
+    configuration: np.ndarray
+    velocity_command: np.ndarray
+    acceleration: np.ndarray
+    stability_twists: np.ndarray
+    predicted_stability_twists: np.ndarray
     zmp: np.ndarray
     margin: np.ndarray
     replan: np.ndarray
-    ee: np.ndarray
-    ee_desired: np.ndarray
+    end_effector_position: np.ndarray
+    end_effector_desired_position: np.ndarray
     status: np.ndarray
     wheel_angles: np.ndarray
     static_margin: np.ndarray
@@ -113,17 +124,17 @@ class SimulationResult:
 
     def tracking_error(self) -> np.ndarray:
         """‖ee − ee_desired‖ at each sample (m)."""
-        return np.linalg.norm(self.ee - self.ee_desired, axis=1)
+        return np.linalg.norm(self.end_effector_position - self.end_effector_desired_position, axis=1)
 
     def summary(self) -> dict:
         """The headline numbers of the run (SI units but for degrees), as a dict."""
         return {
-            "max_u": float(np.max(self.u)),
+            "max_u": float(np.max(self.stability_twists)),
             "min_margin": float(np.min(self.margin)),
             "max_tracking_error": float(np.max(self.tracking_error())),
-            "peak_wheel_speed": float(np.max(np.abs(self.qdot_v[:, :WHEEL_COUNT]))),
-            "peak_arm_speeds": np.max(np.abs(self.qdot_v[:, WHEEL_COUNT:]), axis=0).tolist(),
-            "final_heading_deg": float(np.degrees(self.q[-1, 2])),
+            "peak_wheel_speed": float(np.max(np.abs(self.velocity_command[:, :WHEEL_COUNT]))),
+            "peak_arm_speeds": np.max(np.abs(self.velocity_command[:, WHEEL_COUNT:]), axis=0).tolist(),
+            "final_heading_deg": float(np.degrees(self.configuration[-1, 2])),
             "final_static_margin": float(self.static_margin[-1]),
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
@@ -219,7 +230,7 @@ def run_to(simulator: Simulator, diagram: StcDiagram, end: float) -> None:
     """
     simulator.AdvanceTo(end)
     context = simulator.get_context()
-    last = diagram.loggers["q"].FindLog(context).sample_times()
+    last = diagram.loggers["configuration"].FindLog(context).sample_times()
     if last.size == 0 or last[-1] != end:
         diagram.ForcedPublish(context)
 
@@ -230,7 +241,7 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     logs = {name: logger.FindLog(context) for name, logger in diagram.loggers.items()}
     count = min(log.num_samples() for log in logs.values())  # an interrupted publish leaves some a sample ahead
     data = {name: log.data().T[:count].copy() for name, log in logs.items()}
-    t = logs["q"].sample_times()[:count].copy()
+    t = logs["configuration"].sample_times()[:count].copy()
     # A forced last sample a hair after the grid's (an end just past a grid point) replaces it.
     keep = np.append(np.diff(t) > ON_THE_SAME_INSTANT * max(1.0, abs(t[-1])), True)
     t, data = t[keep], {name: values[keep] for name, values in data.items()}
@@ -238,7 +249,7 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     # In contact mode the plant's own positions place the end effector, tilt and all.
     measured = data.pop(PLANT_STATE, None)
     fields = {signal.name: as_result_field(signal, data[signal.name]) for signal in SIGNALS if signal.name in data}
-    q = fields["q"]
+    q = fields["configuration"]
     plant_context = robot.plant.CreateDefaultContext()
     external_force = spatial_force(diagram.scenario.external_force)
     ee = np.empty((q.shape[0], 3))
@@ -253,5 +264,5 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     if "tilt" in fields:
         fields["tipped"] = tipped_over(fields["tilt"], fields["normal_forces"][-1], robot.polygon)
     clearance = (least_clearance(robot, diagram.planner_scene_graph, q) if diagram.scenario.obstacles else None)
-    return SimulationResult(t=t, ee=ee, static_margin=static_margin, periods_by_status=np.round(periods).astype(int),
+    return SimulationResult(t=t, end_effector_position=ee, static_margin=static_margin, periods_by_status=np.round(periods).astype(int),
                             clearance=clearance, partial=partial, **fields)

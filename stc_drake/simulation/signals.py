@@ -1,7 +1,8 @@
 """The logged signals of a run, in one table.
 
-The diagram exports and logs exactly these, `SimulationResult` holds them under
-the same names (the npz keys too), and `collect_result` reads them back by this
+Each is named as the port it is logged from. The diagram exports and logs exactly
+these under those names, `SimulationResult` holds them under the same names (the npz
+keys too), and `collect_result` reads them back by this
 table: a scalar signal becomes one value per sample, a status an integer.
 """
 
@@ -20,16 +21,16 @@ class Signal:
 
 
 SIGNALS = (
-    Signal("q", "configuration (x_t, y_t, θ_t, q_m…) (m, rad); in contact mode, of the measured robot"),
-    Signal("qdot_v", "the controller's command (ω_L, ω_R, q̇_m…) (rad/s)"),
-    Signal("qddot_v", "the controller's acceleration: its command's change over the period (rad/s²)"),
-    Signal("u", "the monitor's stability twists (N·m, ≤ 0 inside the polygon)"),
-    Signal("u_predicted", "the controller's predicted stability twists ū (N·m)"),
+    Signal("configuration", "configuration (x_t, y_t, θ_t, q_m…) (m, rad); in contact mode, of the measured robot"),
+    Signal("velocity_command", "the controller's command (ω_L, ω_R, q̇_m…) (rad/s)"),
+    Signal("acceleration", "the controller's acceleration: its command's change over the period (rad/s²)"),
+    Signal("stability_twists", "the monitor's stability twists (N·m, ≤ 0 inside the polygon)"),
+    Signal("predicted_stability_twists", "the controller's predicted stability twists ū (N·m)"),
     Signal("zmp", "the monitor's zero-moment point (x, y), trunk frame (m)"),
     Signal("margin", "the ZMP's distance inside the nearest edge (m, positive inside)", "scalar"),
     Signal("replan", "1 when the monitor asks for re-planning, else 0", "scalar"),
     Signal("status", "the ControllerStatus of the controller's last period", "status"),
-    Signal("ee_desired", "the desired end-effector position, world frame (m)"),
+    Signal("end_effector_desired_position", "the desired end-effector position, world frame (m)"),
     Signal("wheel_angles", "the wheel joints' angles, left then right (rad)"),
     Signal("normal_forces", "the ground's normal force on each support polygon vertex (N)", contact_only=True),
     Signal("centre_of_pressure", "the ground contact forces' centre of pressure (x, y), trunk frame (m)",

@@ -48,21 +48,21 @@ def percentiles(runs):
 def controller_update_times(diagram, result):
     """µs per controller update, replaying every period of `result`."""
     controller = diagram.controller
-    path = CosinePath(diagram.scenario.path, result.ee_desired[0])
+    path = CosinePath(diagram.scenario.path, result.end_effector_desired_position[0])
     context = controller.CreateDefaultContext()
     times = []
     for k in range(result.t.size - 1):
         t = result.t[k]
         context.SetTime(t)
-        controller.get_configuration_input_port().FixValue(context, result.q[k])
-        controller.get_end_effector_desired_position_input_port().FixValue(context, result.ee_desired[k])
+        controller.get_configuration_input_port().FixValue(context, result.configuration[k])
+        controller.get_end_effector_desired_position_input_port().FixValue(context, result.end_effector_desired_position[k])
         controller.get_end_effector_desired_velocity_input_port().FixValue(context, path.velocity(t))
-        controller.set_previous_command(context, result.qdot_v[k])
+        controller.set_previous_command(context, result.velocity_command[k])
         start = time.perf_counter()
         update = controller.EvalUniquePeriodicDiscreteUpdate(context)
         times.append(time.perf_counter() - start)
         command = controller.update_of(update).command
-        if not np.allclose(command, result.qdot_v[k + 1], rtol=0, atol=REPLAY_TOLERANCE):
+        if not np.allclose(command, result.velocity_command[k + 1], rtol=0, atol=REPLAY_TOLERANCE):
             raise RuntimeError(f"replaying period {k} gave another command than the simulation")
     return 1e6 * np.array(times)
 
@@ -73,9 +73,9 @@ def monitor_update_times(diagram, result):
     context = monitor.CreateDefaultContext()
     times = []
     for k in range(1, result.t.size):
-        monitor.get_configuration_input_port().FixValue(context, result.q[k])
-        monitor.get_velocity_input_port().FixValue(context, result.qdot_v[k])
-        monitor.get_acceleration_input_port().FixValue(context, result.qddot_v[k])
+        monitor.get_configuration_input_port().FixValue(context, result.configuration[k])
+        monitor.get_velocity_input_port().FixValue(context, result.velocity_command[k])
+        monitor.get_acceleration_input_port().FixValue(context, result.acceleration[k])
         start = time.perf_counter()
         monitor.reading(context)
         times.append(time.perf_counter() - start)
@@ -151,7 +151,7 @@ def differential_ik_times(scenario, result):
     for name, value in zip(scenario.robot.arm_joints, q0[3:]):
         positions[plant.GetJointByName(name).position_start()] = value
     velocities = np.zeros(plant.num_velocities())
-    path = CosinePath(scenario.path, result.ee_desired[0])
+    path = CosinePath(scenario.path, result.end_effector_desired_position[0])
     gain, dt = scenario.controller.position_gain, scenario.controller.period
     times = []
     for t in result.t[:-1]:

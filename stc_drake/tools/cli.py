@@ -185,7 +185,7 @@ def _simulate(args):
         print(f"stc-drake: {interruption}; wrote the partial result to {args.out / 'result.npz'}",
               file=sys.stderr)
         return INTERRUPTED_EXIT_CODE
-    draw_path(meshcat, "end_effector_path", result.ee, ACTUAL_PATH_COLOUR)
+    draw_path(meshcat, "end_effector_path", result.end_effector_position, ACTUAL_PATH_COLOUR)
     robot = load_robot(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / "result.npz", args.out / "figure.png"]

@@ -155,7 +155,7 @@ def _wheel_panel(ax, robot, runs):
     lower, upper = robot.velocity_limits()
     for result, label, style in runs:
         for i, name in enumerate(["ω_L", "ω_R"]):
-            ax.plot(result.t, result.qdot_v[:, i], style, color=f"C{i}", label=_label(label, name))
+            ax.plot(result.t, result.velocity_command[:, i], style, color=f"C{i}", label=_label(label, name))
     _limit_lines(ax, lower[0], upper[0], "grey")
     ax.set(title="(a) wheel rotation velocities (limits dashed)", xlabel="t (s)", ylabel="rad/s")
     ax.legend(loc="best", fontsize="small")
@@ -166,7 +166,7 @@ def _arm_panel(ax, robot, runs):
     names = robot.description.arm_joints
     for k, (result, label, style) in enumerate(runs):
         for j, name in enumerate(names):  # one legend entry a joint; the line style tells the runs apart
-            ax.plot(result.t, result.qdot_v[:, WHEEL_COUNT + j], style, color=f"C{j}",
+            ax.plot(result.t, result.velocity_command[:, WHEEL_COUNT + j], style, color=f"C{j}",
                     label=name if k == 0 else None)
         if len(runs) > 1:
             ax.plot([], [], style, color="grey", label=label)
@@ -180,10 +180,10 @@ def _arm_panel(ax, robot, runs):
 
 def _twist_panel(ax, runs):
     for k, (result, label, style) in enumerate(runs):
-        for i in range(result.u.shape[1]):  # one legend entry an edge; ‖u‖ tells the runs apart
-            ax.plot(result.t, result.u[:, i], style, color=f"C{i}", lw=1.0,
+        for i in range(result.stability_twists.shape[1]):  # one legend entry an edge; ‖u‖ tells the runs apart
+            ax.plot(result.t, result.stability_twists[:, i], style, color=f"C{i}", lw=1.0,
                     label=f"u_{i + 1}" if k == 0 else None)
-        ax.plot(result.t, np.linalg.norm(result.u, axis=1), style, color="k",
+        ax.plot(result.t, np.linalg.norm(result.stability_twists, axis=1), style, color="k",
                 label=_label(label, "‖u‖"))
     ax.axhline(0.0, color="r", lw=0.8)
     ax.set(title="(c) stability twists u_i (≤ 0: stable) and ‖u‖", xlabel="t (s)", ylabel="N·m")
@@ -241,13 +241,13 @@ def _snapshot_panel(ax, result, robot, obstacles=()):
     plant = robot.plant
     context = plant.CreateDefaultContext()
     frames = [joint.child_body().body_frame() for joint in robot.arm_joints] + [robot.end_effector_frame]
-    ax.plot(*result.ee_desired[:, :2].T, "k--", lw=1.0, label="desired end-effector path")
-    ax.plot(*result.ee[:, :2].T, "C3-", lw=1.0, label="end-effector path")
-    ax.plot(*result.q[:, :2].T, "C0:", lw=1.0, label="trunk origin")
+    ax.plot(*result.end_effector_desired_position[:, :2].T, "k--", lw=1.0, label="desired end-effector path")
+    ax.plot(*result.end_effector_position[:, :2].T, "C3-", lw=1.0, label="end-effector path")
+    ax.plot(*result.configuration[:, :2].T, "C0:", lw=1.0, label="trunk origin")
     indices = np.linspace(0, result.t.size - 1, SNAPSHOT_COUNT).astype(int)
     shades = plt.cm.viridis(np.linspace(0.0, 0.85, indices.size))
     for k, shade in zip(indices, shades):
-        q = result.q[k]
+        q = result.configuration[k]
         ax.fill(*_trunk_to_world(robot, q, TRUNK_FOOTPRINT).T, color=shade, alpha=0.15)
         ax.plot(*_closed(_trunk_to_world(robot, q, robot.polygon.vertices[:, :2])).T, color=shade, lw=1.0)
         heading = q[:2] + 0.15 * np.array([np.cos(q[2]), np.sin(q[2])])
