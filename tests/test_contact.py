@@ -18,6 +18,7 @@ from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.synthetic import reference_model, write_model
 from stc_drake.simulation.contact import LOADED_FORCE, PlantStateAdapter
 from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant
+from stc_drake.simulation.resolve import resolve
 from stc_drake.simulation.run import SimulationResult, simulate
 from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
 
@@ -240,8 +241,10 @@ def test_contact_mode_gives_a_joint_without_an_actuator_one_with_the_scenarios_g
     root.remove(next(t for t in root.iter("transmission") if t.find("joint").get("name") == "arm_joint_2"))
     model = write_model(tree, tmp_path / "no_arm_2_actuator.urdf")
     scenario = contact(Scenario(model_url=model))
-    with pytest.raises(ScenarioError, match="joint 'arm_joint_2' has no PD gains.*robot.actuator_gains.arm_joint_2"):
-        build_diagram(scenario)
+    refused = "joint 'arm_joint_2' has no PD gains.*robot.actuator_gains.arm_joint_2"
+    for build in (resolve, build_diagram):  # refused when the scenario is resolved, before any plant is built
+        with pytest.raises(ScenarioError, match=refused):
+            build(scenario)
     scenario.robot.actuator_gains = {"arm_joint_2": [1500.0, 150.0]}
     plant = build_diagram(scenario).contact_plant
     (actuator,) = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()

@@ -25,6 +25,7 @@ from stc_drake.robots.model_files import add_robot, load_robot, models_directory
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.robots.synthetic import reference_model, write_model
 from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.resolve import resolve
 
 TETRAHEDRON = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
 FACES = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
@@ -218,8 +219,9 @@ def test_the_geometry_given_stands_in_where_the_model_has_no_shape(tmp_path):
                              support_polygon=[[0.07, -0.12, -0.1], [-0.14, 0, -0.1], [0.07, 0.12, -0.1]])
     assert load_robot(Scenario(model_url=model, robot=given)).polygon.vertex_count == 3
     contact = Scenario(model_url=model, robot=given, simulation=SimulationConfig(mode="contact"))
-    with pytest.raises(ValueError, match="vertex 1 .* touches no collision shape"):  # no shape to stand on
-        build_diagram(contact)
+    for build in (resolve, build_diagram):  # no shape to stand on, found when the scenario is resolved
+        with pytest.raises(ValueError, match="vertex 1 .* touches no collision shape"):
+            build(contact)
 
 
 def test_a_joint_is_planned_or_held_and_gains_are_checked_in_every_mode():

@@ -33,3 +33,28 @@ def complete_actuators(plant: MultibodyPlant, instance: ModelInstanceIndex, join
         for actuator in driving:
             if not actuator.has_controller() and name in gains:
                 actuator.set_controller_gains(PdControllerGains(p=gains[name][0], d=gains[name][1]))
+
+
+def check_contact_actuators(plant: MultibodyPlant, joints: list, gains: dict[str, list[float]]) -> None:
+    """Raises ValueError for a planned joint that contact mode could not drive: one without
+    exactly one actuator, or whose actuator would have no PD gains once `complete_actuators`
+    has run with `gains`.
+
+    Args:
+        plant: a finalized plant of the robot's model, held joints welded (the planner's).
+        joints: the wheel and arm joints (Drake joints of `plant`).
+        gains: robot.actuator_gains, joint name → [p, d].
+
+    Raises:
+        ValueError: naming the joint, and how to give it an actuator or gains.
+    """
+    actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
+    for joint in joints:
+        driving = [actuator for actuator in actuators if actuator.joint().index() == joint.index()]
+        if len(driving) > 1:
+            raise ValueError(f"joint '{joint.name()}' needs one actuator for contact mode, the model has "
+                             f"{len(driving)} (declare a <transmission> with <drake:controller_gains>)")
+        if joint.name() not in gains and not (driving and driving[0].has_controller()):
+            raise ValueError(f"the actuator of joint '{joint.name()}' has no PD gains for contact mode "
+                             "(add <drake:controller_gains p=... d=.../> to its <actuator>, or give "
+                             f"robot.actuator_gains.{joint.name()}: [p, d])")

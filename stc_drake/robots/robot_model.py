@@ -7,7 +7,6 @@ the ground plane as the nonholonomic base dictates: the plant's generalized
 velocities are v = K_plant(q) q̇_v.
 """
 
-import dataclasses
 import math
 
 import numpy as np
@@ -17,31 +16,22 @@ from pydrake.geometry import SceneGraphInspector
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
-    BodyIndex,
-    FrameIndex,
     JacobianWrtVariable,
     MultibodyForces,
     PrismaticJoint,
-    RevoluteJoint,
 )
 from pydrake.systems.framework import Context
 
-from stc_drake.config.checks import check_actuator_gains
 from stc_drake.config.robot import RobotDescription
 from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
     WHEEL_COUNT,
-    DifferentialDriveGeometry,
     base_acceleration_bias,
     base_velocity_matrix,
 )
 from stc_drake.geometry.frames import world_to_trunk
-from stc_drake.geometry.support_polygon import SupportPolygon, zero_moment_point
-from stc_drake.robots.base_from_model import read_base, wheel_axle
-
-PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
-GEOMETRY_TOLERANCE = 1e-6  # m, agreement between the model's wheels and the base geometry given
-GROUND_HEIGHT_TOLERANCE = 1e-6  # m, agreement between a given support polygon's plane and the wheels' ground
+from stc_drake.geometry.support_polygon import zero_moment_point
+from stc_drake.robots.robot_parts import acceleration_limits, find_robot_parts, joint_limits
 
 
 class RobotModel:
@@ -64,35 +54,17 @@ class RobotModel:
 
     def __init__(self, plant: MultibodyPlant, description: RobotDescription | None = None,
                  inspector: SceneGraphInspector | None = None):
-        description = description or RobotDescription()
-        if not plant.is_finalized():
-            raise ValueError("the MultibodyPlant must be finalized before building a RobotModel")
+        parts = find_robot_parts(plant, description, inspector)  # every check of the robot, once
         self.plant = plant
-        self.base_body = self._find("base_body", "body", description.base_body)
-        if not self.base_body.is_floating_base_body() or not self.base_body.has_quaternion_dofs():
-            raise ValueError(
-                f"robot.base_body: '{description.base_body}' must be a free body of the plant "
-                "(no joint to the world), so that the support wrench can be computed")
-        if len(description.wheel_joints) != WHEEL_COUNT:
-            raise ValueError("robot.wheel_joints: must name the left and the right wheel joint, "
-                             f"got {description.wheel_joints}")
-        if not description.arm_joints:
-            raise ValueError("robot.arm_joints: must name at least one joint")
-        self.wheel_joints = [self._one_dof_joint("wheel_joints", name) for name in description.wheel_joints]
-        self.arm_joints = [self._one_dof_joint("arm_joints", name) for name in description.arm_joints]
-        self.end_effector_frame = self._find("end_effector_frame", "frame", description.end_effector_frame)
-        self.from_model = self._read_base(inspector, description)
-        self.description = description = self._resolved(description)
-        try:
-            self.geometry = DifferentialDriveGeometry(
-                description.wheel_radius, description.half_track, description.axle_offset)
-        except ValueError as error:
-            raise ValueError(f"robot.{error}") from None
-        self.polygon = _polygon(description.support_polygon)
-        self._check_wheel_placement()
-        self._check_planned_joints()
-        self._check_limits()
-        check_actuator_gains(description.actuator_gains, [j.name() for j in self.wheel_joints + self.arm_joints])
+        self.parts = parts
+        self.base_body = parts.base_body
+        self.wheel_joints = list(parts.wheel_joints)
+        self.arm_joints = list(parts.arm_joints)
+        self.end_effector_frame = parts.end_effector_frame
+        self.from_model = parts.from_model
+        self.description = parts.description
+        self.geometry = parts.geometry
+        self.polygon = parts.polygon
         # SI units per scenario unit of each arm joint: degrees for revolute joints, metres for prismatic ones.
         self.arm_scenario_scale = np.array(
             [1.0 if isinstance(joint, PrismaticJoint) else math.pi / 180.0 for joint in self.arm_joints])
@@ -124,7 +96,7 @@ class RobotModel:
         Returns:
             (lower, upper), one entry per arm joint.
         """
-        return _limits(self.arm_joints, "position_lower_limits", "position_upper_limits")
+        return joint_limits(self.arm_joints, "position_lower_limits", "position_upper_limits")
 
     def velocity_limits(self):
         """Lower and upper q̇_v (rad/s).
@@ -132,7 +104,7 @@ class RobotModel:
         Returns:
             (lower, upper), in the order of q̇_v.
         """
-        return _limits(self.wheel_joints + self.arm_joints,
+        return joint_limits(self.wheel_joints + self.arm_joints,
                        "velocity_lower_limits", "velocity_upper_limits")
 
     def acceleration_limits(self):
@@ -142,13 +114,7 @@ class RobotModel:
             (lower, upper), in the order of q̇_v: the model's limits, or
             robot.acceleration_limits where it names the joint.
         """
-        joints = self.wheel_joints + self.arm_joints
-        lower, upper = _limits(joints, "acceleration_lower_limits", "acceleration_upper_limits")
-        for i, joint in enumerate(joints):
-            if joint.name() in self.description.acceleration_limits:
-                bound = self.description.acceleration_limits[joint.name()]
-                lower[i], upper[i] = -bound, bound
-        return lower, upper
+        return acceleration_limits(self.wheel_joints + self.arm_joints, self.description)
 
     def arm_positions_from_scenario(self, values: ArrayLike) -> np.ndarray:
         """Arm joint positions (rad, m) of a scenario's.
@@ -551,139 +517,3 @@ class RobotModel:
             The trunk frame's pose in the world, level at the trunk height.
         """
         return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], self.trunk_height])
-
-    def _find(self, field, kind, name):
-        plant = self.plant
-        if kind == "joint":  # a held joint's index is gone, its weld has a new one
-            lookup, items = plant.GetJointByName, [plant.get_joint(i) for i in plant.GetJointIndices()]
-        elif kind == "body":
-            lookup, items = plant.GetBodyByName, [plant.get_body(BodyIndex(i)) for i in range(plant.num_bodies())]
-        else:
-            lookup, items = plant.GetFrameByName, [plant.get_frame(FrameIndex(i)) for i in range(plant.num_frames())]
-        names = [item.name() for item in items]
-        if name not in names:
-            raise ValueError(f"robot.{field}: the model has no {kind} named '{name}'; "
-                             f"its {PLURALS[kind]} are {', '.join(sorted(set(names)))}")
-        return lookup(name)
-
-    def _one_dof_joint(self, field, name):
-        joint = self._find(field, "joint", name)
-        if joint.num_velocities() != 1:
-            raise ValueError(f"robot.{field}: joint '{name}' must have one degree of freedom, "
-                             f"it has {joint.num_velocities()}")
-        return joint
-
-    def _check_limits(self):
-        """Every wheel and arm joint needs finite velocity and acceleration limits around 0."""
-        joints = self.wheel_joints + self.arm_joints
-        names = {joint.name() for joint in joints}
-        for name, bound in self.description.acceleration_limits.items():
-            if name not in names:
-                raise ValueError(f"robot.acceleration_limits.{name}: not a wheel or arm joint of the robot "
-                                 f"({', '.join(sorted(names))})")
-            if not (math.isfinite(bound) and bound > 0):
-                raise ValueError(f"robot.acceleration_limits.{name}: must be positive and finite, got {bound}")
-        accelerations = self.acceleration_limits()
-        for i, joint in enumerate(joints):
-            low, high = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
-            if not low <= high:
-                raise ValueError(f"joint '{joint.name()}' of the model: position lower limit {low:.6g} "
-                                 f"is above the upper limit {high:.6g}")
-            for kind, limits in (("velocity", (joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])),
-                                 ("acceleration", (accelerations[0][i], accelerations[1][i]))):
-                low, high = limits
-                if not (np.isfinite(low) and np.isfinite(high) and low < 0 < high):
-                    where = ("<limit velocity>" if kind == "velocity"
-                             else f"drake:acceleration in the model file, or robot.acceleration_limits.{joint.name()}")
-                    raise ValueError(
-                        f"joint '{joint.name()}' of the model: {kind} limits must be finite with "
-                        f"lower < 0 < upper, got [{low:.6g}, {high:.6g}] (set {where})")
-
-    def _check_planned_joints(self):
-        """Every moving joint of the robot is a wheel, an arm joint or held, and each has one role."""
-        planned = [joint.name() for joint in self.wheel_joints + self.arm_joints]
-        twice = sorted({name for name in planned if planned.count(name) > 1})
-        if twice:
-            raise ValueError(f"robot.arm_joints, robot.wheel_joints: {', '.join(twice)} named twice")
-        for index in self.plant.GetJointIndices(self.base_body.model_instance()):
-            joint = self.plant.get_joint(index)
-            if joint.num_velocities() == 0 or joint.child_body().index() == self.base_body.index():
-                continue
-            if joint.name() not in planned:
-                raise ValueError(
-                    f"robot.held_joints: joint '{joint.name()}' of the model moves but is neither a wheel nor an "
-                    "arm joint; plan it in robot.arm_joints or hold it (robot.held_joints: {name: position})")
-            if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
-                raise ValueError(f"robot.arm_joints: '{joint.name()}' is a {joint.type_name()} joint; "
-                                 "the planner moves revolute and prismatic joints")
-
-    def _read_base(self, inspector, description):
-        """The BaseFromModel, or None without an inspector, or when the model cannot give it
-        (a wheel or caster without a collision shape) but `description` gives it all."""
-        if inspector is None:
-            return None
-        try:
-            return read_base(self.plant, inspector, self.base_body, self.wheel_joints)
-        except ValueError:
-            given = (description.wheel_radius, description.half_track, description.axle_offset)
-            if None in given or not description.support_polygon:
-                raise
-            return None
-
-    def _resolved(self, description):
-        """`description` with the base geometry and polygon the model gives filled in, and
-        what it gives itself checked against the model's."""
-        derived = self.from_model
-        values = {}
-        for name in ("wheel_radius", "half_track", "axle_offset"):
-            given = getattr(description, name)
-            if given is None and derived is None:
-                raise ValueError(f"robot.{name}: not given, and the plant has no SceneGraph to read it from "
-                                 "(give it, or pass the SceneGraph's model inspector)")
-            if given is not None and derived is not None and abs(given - getattr(derived, name)) > GEOMETRY_TOLERANCE:
-                raise ValueError(f"robot.{name}: {given:.6g} m, but the model's wheels give "
-                                 f"{getattr(derived, name):.6g} m (leave it out to take the model's)")
-            values[name] = getattr(derived, name) if given is None else float(given)
-        polygon = description.support_polygon
-        if not polygon:
-            if derived is None:
-                raise ValueError("robot.support_polygon: not given, and the plant has no SceneGraph to read it "
-                                 "from (give it, or pass the SceneGraph's model inspector)")
-            polygon = derived.support_polygon
-        elif derived is not None and abs(_polygon(polygon).height - derived.ground_height) > GROUND_HEIGHT_TOLERANCE:
-            raise ValueError(f"robot.support_polygon: its plane is at z = {_polygon(polygon).height:.6g} m in "
-                             f"'{self.base_body.name()}', but the wheels touch the ground at "
-                             f"z = {derived.ground_height:.6g} m")
-        return dataclasses.replace(description, support_polygon=[list(map(float, v)) for v in polygon], **values)
-
-    def _check_wheel_placement(self):
-        """Without the model read, the wheel joints must sit where the given geometry puts them
-        (read, the geometry given was checked against the model's in `_resolved`)."""
-        if self.from_model is not None:
-            return
-        body = self.base_body
-        expected = {0: self.geometry.half_track, 1: -self.geometry.half_track}
-        for index, joint in enumerate(self.wheel_joints):
-            x, y = wheel_axle(self.plant, body, joint)[:2]
-            if (abs(x - self.geometry.axle_offset) > GEOMETRY_TOLERANCE
-                    or abs(y - expected[index]) > GEOMETRY_TOLERANCE):
-                raise ValueError(
-                    f"robot.half_track, robot.axle_offset: wheel joint '{joint.name()}' sits at "
-                    f"x = {x:.6g}, y = {y:.6g} m in "
-                    f"'{body.name()}', but the base geometry puts it at "
-                    f"x = {self.geometry.axle_offset:.6g}, y = {expected[index]:.6g} m "
-                    "(axle_offset, ±half_track; the left wheel first)")
-
-
-def _polygon(vertices):
-    """The SupportPolygon of robot.support_polygon's vertices; its error names the field."""
-    try:
-        return SupportPolygon(vertices)
-    except ValueError as error:
-        raise ValueError(f"robot.support_polygon: {error}") from None
-
-
-def _limits(joints, lower_name, upper_name):
-    lower = np.array([getattr(j, lower_name)()[0] for j in joints])
-    upper = np.array([getattr(j, upper_name)()[0] for j in joints])
-    return lower, upper

@@ -70,22 +70,36 @@ TIPPED_TILT = math.radians(20.0)  # rad: a trunk tilted further than this has ti
 
 
 def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> bool:
-    """Whether a contact run tipped: its trunk tilted past TIPPED_TILT (rad), or the supports
-    still loaded (≥ LOADED_FORCE) at its end span no polygon. On three supports that is any
-    one lifted; on TIAGo's six, the rear casters may unload while the robot stands."""
+    """Whether a contact run tipped.
+
+    It tipped when its trunk tilted past TIPPED_TILT (rad), or the supports still loaded
+    (≥ LOADED_FORCE) at its end span no polygon. On three supports that is any one lifted; on
+    TIAGo's six, the rear casters may unload while the robot stands.
+
+    Args:
+        tilt: The trunk's tilt over the run (rad).
+        final_normal_forces: Each support's normal force at the run's end (N), in the
+            polygon's order.
+        polygon: The SupportPolygon.
+
+    Returns:
+        True when the run tipped.
+    """
     if np.max(tilt) > TIPPED_TILT:
         return True
     standing = polygon.vertices[np.asarray(final_normal_forces) >= LOADED_FORCE]
     return len(clockwise_hull(standing[:, :2])) < 3
 
 
-
-
-
-
 def contact_material(friction: float) -> ProximityProperties:
-    """The ground's contact properties: the point stiffness of this module and Coulomb
-    friction `friction`, static and dynamic; obstacles get them too."""
+    """The ground's contact properties; obstacles get them too.
+
+    Args:
+        friction: The Coulomb friction coefficient, static and dynamic.
+
+    Returns:
+        ProximityProperties with POINT_CONTACT_STIFFNESS (N/m) and that friction.
+    """
     properties = ProximityProperties()
     AddContactMaterial(point_stiffness=POINT_CONTACT_STIFFNESS, friction=CoulombFriction(friction, friction),
                        properties=properties)
@@ -93,13 +107,19 @@ def contact_material(friction: float) -> ProximityProperties:
 
 
 def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: SimulationConfig):
-    """Adds a discrete SAP MultibodyPlant and its SceneGraph to `builder`: the ground, and
-    the robot that `model_loader(plant)` adds (returning its model instance).
+    """Adds a discrete SAP MultibodyPlant and its SceneGraph to `builder`, with the ground and the robot.
 
     The ground and every robot geometry with friction get `config.friction`,
     so that their combined coefficient is exactly that; the robot's own
-    geometries do not collide with one another. Returns (plant, scene_graph,
-    model instance), the plant not yet finalized.
+    geometries do not collide with one another.
+
+    Args:
+        builder: The DiagramBuilder to add the plant to.
+        model_loader: `model_loader(plant)` adds the robot and returns its model instance.
+        config: The simulation's settings: the plant's `time_step` (s) and `friction`.
+
+    Returns:
+        (plant, scene_graph, model instance), the plant not yet finalized.
     """
     plant_config = MultibodyPlantConfig(
         time_step=config.time_step, discrete_contact_approximation="sap", contact_model="point",
@@ -128,8 +148,13 @@ def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: S
 
 @contextlib.contextmanager
 def deformable_warning_silenced():
-    """Within: Drake does not warn that deformable bodies cannot touch a half space; a
-    contact plant has no deformable bodies."""
+    """Within: Drake does not warn that deformable bodies cannot touch a half space.
+
+    A contact plant has no deformable bodies.
+
+    Yields:
+        None, with Drake's log at the error level.
+    """
     drake_log = logging.getLogger("drake")
     level = drake_log.level
     drake_log.setLevel(logging.ERROR)
@@ -140,29 +165,46 @@ def deformable_warning_silenced():
 
 
 def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
-    """P with (actuator inputs) = P · (q̇_v-ordered values): the plant's actuators against
-    the wheel and arm joints. Raises ValueError for a joint without exactly one actuator."""
+    """P with (actuator inputs) = P · (q̇_v-ordered values): the actuators against the joints.
+
+    Args:
+        robot: The RobotModel, with its wheel and arm joints.
+        plant: The contact plant that holds the robot.
+
+    Every joint has exactly one actuator, with PD gains: `check_contact_actuators` checks that
+    when the scenario is resolved, before the plant is built.
+
+    Returns:
+        P (actuators × joints), one 1 per column.
+    """
     joints = robot.wheel_joints + robot.arm_joints
     actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
     P = np.zeros((len(actuators), len(joints)))
     for column, joint in enumerate(joints):
-        driving = [row for row, actuator in enumerate(actuators) if actuator.joint().index() == joint.index()]
-        if len(driving) != 1:
-            raise ValueError(f"joint '{joint.name()}' needs one actuator for contact mode, the model has "
-                             f"{len(driving)} (declare a <transmission> with <drake:controller_gains>)")
-        if not actuators[driving[0]].has_controller():
-            raise ValueError(f"the actuator of joint '{joint.name()}' has no PD gains for contact mode "
-                             "(add <drake:controller_gains p=... d=.../> to its <actuator>, or give "
-                             f"robot.actuator_gains.{joint.name()}: [p, d])")
-        P[driving[0], column] = 1.0
+        (row,) = [row for row, actuator in enumerate(actuators) if actuator.joint().index() == joint.index()]
+        P[row, column] = 1.0
     return P
 
 
 def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
                      qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> np.ndarray:
-    """The torques (N·m, the plant's actuator order P of `actuator_order`) that the motion
-    (q, q̇_v, q̈_v) of `robot` (a RobotModel) needs at its joints, gravity included, less what
-    an `external_force` [τ; f] on the end effector (world frame, at its origin) supplies."""
+    """The torques that the motion (q, q̇_v, q̈_v) of `robot` needs at its joints.
+
+    Gravity included, less what an `external_force` [τ; f] on the end effector (world frame,
+    at its origin) supplies.
+
+    Args:
+        robot: The RobotModel.
+        actuator_matrix: P of `actuator_order`.
+        plant_context: Scratch context of the robot's plant (its state is overwritten).
+        q: The configuration (m, rad).
+        qdot_v: q̇_v (rad/s).
+        qddot_v: q̈_v (rad/s²).
+        external_force: [τ; f] on the end effector (world frame, at its origin; N·m, N), or None.
+
+    Returns:
+        The torques (N·m), in the plant's actuator order P of `actuator_order`.
+    """
     forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force)
     return np.asarray(actuator_matrix) @ robot.joint_generalized_forces(forces)
 
@@ -180,6 +222,11 @@ class JointReference(Diagram):
     start of every period, unlike the planned motion its ZMP was computed for.)
     Output `desired_state` [q_d; v_d] in the plant's actuator order. Built of
     Drake primitives only, so nothing of it runs in Python at each plant step.
+
+    Args:
+        initial_positions: The joints' positions at the start (rad, order of q̇_v).
+        time_step: The plant's time step (s), the integrators' too.
+        actuator_matrix: P of `actuator_order`, from the order of q̇_v to the actuators'.
 
     .. pydrake_system::
 
@@ -236,6 +283,11 @@ class PlantStateAdapter(LeafSystem):
     `initial_heading` (rad) points to, so it runs on past ±π as the planner's
     does, whatever the wheels slip (up to half a turn).
 
+    Args:
+        robot: The RobotModel of the plant.
+        initial_heading: θ_t at the start (rad), from which the odometry counts.
+        initial_wheel_angles: The wheel angles at the start (rad).
+
     .. pydrake_system::
 
         name: PlantStateAdapter
@@ -273,7 +325,14 @@ class PlantStateAdapter(LeafSystem):
         return self.GetOutputPort("wheel_angles")
 
     def configuration(self, positions: ArrayLike) -> np.ndarray:
-        """q of a plant position vector."""
+        """q of a plant position vector.
+
+        Args:
+            positions: The plant's positions.
+
+        Returns:
+            q = (x_t, y_t, θ_t, q_m…) (m, rad), θ_t on the odometry's branch.
+        """
         robot = self._robot
         turned = robot.wheel_angles_from_plant(positions) - self._initial_wheel_angles
         geometry = robot.geometry
@@ -303,6 +362,13 @@ class InverseDynamicsFeedforward(LeafSystem):
     command, the output `actuation` is set to the joint rows of the whole
     robot's inverse dynamics, gravity included, less what a constant
     `external_force` [τ; f] on the end effector (world frame) supplies, and held.
+
+    Args:
+        robot: The RobotModel.
+        actuator_matrix: P of `actuator_order`.
+        period: The control period (s).
+        time_step: The plant's time step (s), by which the update follows the planner's.
+        external_force: The constant [τ; f] (N·m, N) on the end effector, or None.
 
     .. pydrake_system::
 
@@ -344,7 +410,17 @@ class InverseDynamicsFeedforward(LeafSystem):
         return self.GetOutputPort("actuation")
 
     def torques(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
-        """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v)."""
+        """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v).
+
+        Args:
+            plant_context: Scratch context of the robot's plant (its state is overwritten).
+            q: The configuration (m, rad).
+            qdot_v: q̇_v (rad/s).
+            qddot_v: q̈_v (rad/s²).
+
+        Returns:
+            The torques (N·m), in the plant's actuator order (`actuator_torques`).
+        """
         return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v,
                                 self._external_force)
 
@@ -365,6 +441,11 @@ class SupportContacts(LeafSystem):
     order), `centre_of_pressure` of all ground contact forces (x, y) in the
     trunk frame (m; the trunk origin while nothing touches), and `tilt`: the
     angle between the trunk's z axis and the vertical (rad).
+
+    Args:
+        robot: The RobotModel of the plant.
+        support_geometries: Per support polygon vertex, the GeometryId of the collision geometry
+            that touches the ground there.
 
     .. pydrake_system::
 

@@ -22,11 +22,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
+from stc_drake.config.checks import check_simulation_config
 from stc_drake.config.scenario import Scenario
-from stc_drake.errors import ScenarioError
+from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.planning.ports import spatial_force
-from stc_drake.robots.actuators import complete_actuators
+from stc_drake.robots.actuators import check_contact_actuators, complete_actuators
 from stc_drake.robots.model_files import add_scenario_robot
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact import (
@@ -154,11 +155,52 @@ def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: Rob
     builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
 
 
+def check_contact_robot(scenario: Scenario, model: RobotModel) -> None:
+    """Raises ValueError where contact mode cannot run `scenario`'s robot: a support polygon
+    vertex on which no collision shape stands, or a planned joint without one actuator with
+    PD gains. (The simulation section itself is checked with the scenario's values.)
+
+    Args:
+        scenario: the Scenario, in contact mode.
+        model: the planner's RobotModel of it.
+
+    Raises:
+        ValueError: naming the field or joint at fault.
+    """
+    support_keys(model)
+    check_contact_actuators(model.plant, model.wheel_joints + model.arm_joints, scenario.robot.actuator_gains)
+
+
 def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotModel, command: OutputPort,
                       acceleration: OutputPort) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
     """Adds the contact plant of `scenario`, settled, driven by the planner's `command` and
-    `acceleration` (output ports) through its actuators. `model` is the planner's
-    RobotModel. Returns (RobotPorts, plant, scene_graph)."""
+    `acceleration` through its actuators; its settings are checked here first
+    (`check_contact_robot`), as `resolve` checks a scenario's.
+
+    Args:
+        builder: the DiagramBuilder.
+        scenario: the Scenario, whose simulation section sets the plant up.
+        model: the planner's RobotModel.
+        command: the planner's velocity_command output port.
+        acceleration: the planner's acceleration output port.
+
+    Returns:
+        (RobotPorts, the contact plant, its SceneGraph).
+
+    Raises:
+        ScenarioError: what contact mode cannot run, named.
+    """
+    try:
+        check_simulation_config(scenario.simulation, scenario.controller.period)
+        check_contact_robot(scenario, model)
+    except ValueError as error:
+        raise scenario_error(error) from None
+    return build_contact_robot(builder, scenario, model, command, acceleration)
+
+
+def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotModel, command: OutputPort,
+                        acceleration: OutputPort) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
+    """`add_contact_robot` without its checks, for a scenario that `resolve` has checked."""
     config, period = scenario.simulation, scenario.controller.period
     settled = settle(scenario, model)
     plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)

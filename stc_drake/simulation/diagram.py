@@ -17,10 +17,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
-from stc_drake.errors import scenario_error
 from stc_drake.planning.path import CosinePath
 from stc_drake.planning.planner import StcPlanner
-from stc_drake.simulation.contact_robot import add_contact_robot
+from stc_drake.simulation.contact_robot import build_contact_robot
 from stc_drake.simulation.kinematic_robot import add_geometry_poses, add_kinematic_robot
 from stc_drake.simulation.resolve import resolve
 from stc_drake.simulation.signals import PLANT_STATE, signals
@@ -47,16 +46,16 @@ class StcDiagram(Diagram):
 
         name: StcDiagram
         output_ports:
-        - q
-        - qdot_v
-        - qddot_v
-        - u
-        - u_predicted
+        - configuration
+        - velocity_command
+        - acceleration
+        - stability_twists
+        - predicted_stability_twists
         - zmp
         - margin
         - replan
         - status
-        - ee_desired
+        - end_effector_desired_position
         - wheel_angles
         - normal_forces (optional)
         - centre_of_pressure (optional)
@@ -112,11 +111,8 @@ class StcDiagram(Diagram):
         command = planner.get_velocity_command_output_port()
         self.base = self.arm = self.contact_plant = None
         if scenario.simulation.contact:
-            try:
-                ports, self.contact_plant, self.scene_graph = add_contact_robot(
-                    builder, scenario, robot, command, planner.get_acceleration_output_port())
-            except ValueError as error:  # the contact plant's own model: its actuators and supports
-                raise scenario_error(error) from None
+            ports, self.contact_plant, self.scene_graph = build_contact_robot(
+                builder, scenario, robot, command, planner.get_acceleration_output_port())
             if self.planner_scene_graph is not None:
                 add_geometry_poses(builder, robot, self.planner_scene_graph, ports.configuration,
                                    ports.wheel_angles, prefix="planner_")

@@ -27,6 +27,7 @@ from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.robot_model import RobotModel
+from stc_drake.simulation.contact_robot import check_contact_robot
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,8 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         brake = braking_time(scenario.controller, robot.velocity_limits(), robot.acceleration_limits())
         checks.check_braking_time(brake, scenario.controller.period)
         checks.check_obstacle_avoidance_config(scenario.controller.obstacles, brake)
+        if scenario.simulation.contact:
+            check_contact_robot(scenario, robot)
     except ValueError as error:
         raise scenario_error(error) from None
     for array in (q0,):
@@ -110,8 +113,6 @@ def _check_values(scenario):
     checks.check_monitor_config(scenario.monitor)
     checks.check_payload_config(scenario.payload)
     checks.check_obstacles(scenario.obstacles)
-    description = scenario.robot
-    checks.check_actuator_gains(description.actuator_gains, description.wheel_joints + description.arm_joints)
 
 
 def _check_start_clearance(resolved):
