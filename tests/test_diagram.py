@@ -59,7 +59,8 @@ def test_result_round_trips_through_npz(paper_run, tmp_path):
     result = paper_run("paper_sim1")
     result.save(tmp_path / "result.npz")
     with np.load(tmp_path / "result.npz") as data:
-        for name in ["t", "configuration", "velocity_command", "stability_twists", "zmp", "margin", "end_effector_position", "end_effector_desired_position", "status"]:
+        for name in ["t", "configuration", "velocity_command", "stability_twists", "zmp", "margin",
+                     "end_effector_position", "end_effector_desired_position", "status"]:
             np.testing.assert_array_equal(data[name], getattr(result, name))
     again = SimulationResult.load(tmp_path / "result.npz")
     assert again.summary() == result.summary()

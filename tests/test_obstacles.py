@@ -36,7 +36,7 @@ def test_the_course_is_steered_around_at_the_safety_distance_while_the_hand_trac
     clearance = obstacle_clearance(scenario, result.configuration)
     assert np.min(clearance) >= SAFETY - SAMPLE_TOLERANCE
     np.testing.assert_allclose(result.clearance, clearance, atol=1e-9)  # the summary's own measure
-    assert np.max(np.linalg.norm(result.end_effector_position - result.end_effector_desired_position, axis=1)) < TRACKING
+    assert np.max(result.tracking_error()) < TRACKING
     assert np.all(result.status == ControllerStatus.OK)
     assert np.min(result.margin) >= 0.0
 
@@ -50,7 +50,7 @@ def test_a_target_inside_the_crate_relaxes_the_task_and_nothing_enters_it(course
     scenario, result = course_runs("into")
     assert np.min(obstacle_clearance(scenario, result.configuration)) >= SAFETY - SAMPLE_TOLERANCE
     assert np.count_nonzero(result.status == ControllerStatus.TASK_RELAXED) > 0
-    assert np.linalg.norm(result.end_effector_position[-1] - result.end_effector_desired_position[-1]) > 0.05  # it stopped short
+    assert result.tracking_error()[-1] > 0.05  # it stopped short
     assert np.min(result.margin) >= 0.0
 
 
@@ -135,7 +135,7 @@ def test_the_course_on_contact_physics_neither_touches_nor_tips(course_runs, obs
     scenario, result = course_runs("around", "simulation.mode=contact")
     assert not result.tipped
     assert np.min(obstacle_clearance(scenario, result.configuration)) >= SAFETY - SAMPLE_TOLERANCE
-    assert np.max(np.linalg.norm(result.end_effector_position - result.end_effector_desired_position, axis=1)) < 2 * TRACKING
+    assert np.max(result.tracking_error()) < 2 * TRACKING
 
 
 def test_a_start_inside_an_obstacle_is_refused_and_one_too_near_is_warned_of():

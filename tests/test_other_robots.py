@@ -47,7 +47,8 @@ def test_four_joint_arm(four_joint_scenario):
     assert np.all(result.status == ControllerStatus.OK)
     assert np.all(result.stability_twists <= 0)
     assert np.max(result.tracking_error()) < 1e-3
-    np.testing.assert_allclose(result.end_effector_desired_position[-1] - result.end_effector_desired_position[0], [0.3, 0.1, 0.0], atol=1e-12)
+    desired = result.end_effector_desired_position
+    np.testing.assert_allclose(desired[-1] - desired[0], [0.3, 0.1, 0.0], atol=1e-12)
 
 
 def test_rectangular_support(paper_scenario):
@@ -60,7 +61,8 @@ def test_rectangular_support(paper_scenario):
     assert np.max(result.tracking_error()) < 1e-3
     # u_i = −f_z · (distance from edge i), and opposite edges' distances add up to the
     # rectangle's width (0.24 m) and length (0.21 m), whatever f_z is.
-    np.testing.assert_allclose((result.stability_twists[:, 0] + result.stability_twists[:, 2]) / (result.stability_twists[:, 1] + result.stability_twists[:, 3]),
+    u = result.stability_twists
+    np.testing.assert_allclose((u[:, 0] + u[:, 2]) / (u[:, 1] + u[:, 3]),
                                0.24 / 0.21, rtol=1e-9)
 
 

@@ -28,7 +28,8 @@ def test_end_effector_tracks_the_path_within_a_millimetre(paper_run, name):
     move = result.end_effector_desired_position[-1] - result.end_effector_desired_position[0]
     np.testing.assert_allclose(move, [6 * 10 / (25 * np.pi), 0, 0], atol=1e-12)
     mid = np.argmin(np.abs(result.t - 5.0))
-    assert result.end_effector_desired_position[mid, 2] - result.end_effector_desired_position[0, 2] == pytest.approx(10 / (20 * np.pi))
+    desired = result.end_effector_desired_position
+    assert desired[mid, 2] - desired[0, 2] == pytest.approx(10 / (20 * np.pi))
 
 
 @pytest.mark.parametrize("name", STC_RUNS + ["paper_sim1_no_stc", "paper_sim2_no_stc"])
@@ -90,7 +91,8 @@ def test_predicted_twists_are_the_exact_model_but_for_the_products_of_the_change
         return monitor.evaluate(plant_context, q, velocity, acceleration).twists
     zero = np.zeros(result.velocity_command.shape[1])
     for k in range(0, result.t.size - 1, 7):
-        q, v0, v1 = result.configuration[k], result.velocity_command[k], result.velocity_command[k + 1]  # solve k: q(kΔt), v0 → v1
+        # solve k: q(kΔt), v0 → v1
+        q, v0, v1 = result.configuration[k], result.velocity_command[k], result.velocity_command[k + 1]
         predicted = result.predicted_stability_twists[k + 1]
         actual = twists(q, v1, result.acceleration[k + 1])
         products_of_the_change = twists(q, v1 - v0, zero) - twists(q, zero, zero)

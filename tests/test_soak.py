@@ -136,8 +136,8 @@ def random_scenarios(count):
 def check_run(scenario, result, robot, where):
     """The promises of one run, sample by sample; returns the counts of periods by status."""
     period = scenario.controller.period
-    for name in ("configuration", "velocity_command", "stability_twists", "predicted_stability_twists", "zmp", "margin", "static_margin", "end_effector_position", "end_effector_desired_position",
-                 "replan"):
+    for name in ("configuration", "velocity_command", "stability_twists", "predicted_stability_twists", "zmp",
+                 "margin", "static_margin", "end_effector_position", "end_effector_desired_position", "replan"):
         assert np.all(np.isfinite(getattr(result, name))), f"{name} not finite in {where}"
     assert result.t[-1] == scenario.path.duration, where
     assert np.all(np.isin(result.status, list(ControllerStatus))), where

@@ -172,13 +172,15 @@ def test_tiago_reach_with_the_stc_keeps_inside_tracks_and_respects_every_limit(t
     assert np.all(result.status == ControllerStatus.OK)
     assert np.min(result.margin) >= 0.0
     assert np.max(result.tracking_error()) < 1e-3
-    np.testing.assert_allclose(result.end_effector_desired_position[-1] - result.end_effector_desired_position[0], [0.6, 0.0, 0.3], atol=1e-12)
+    desired = result.end_effector_desired_position
+    np.testing.assert_allclose(desired[-1] - desired[0], [0.6, 0.0, 0.3], atol=1e-12)
     lower_v, upper_v = tiago.velocity_limits()
     lower_a, upper_a = tiago.acceleration_limits()
     lower_q, upper_q = tiago.arm_position_limits()
     assert np.all(result.velocity_command >= lower_v - 1e-6) and np.all(result.velocity_command <= upper_v + 1e-6)
     assert np.all(result.acceleration >= lower_a - 1e-6) and np.all(result.acceleration <= upper_a + 1e-6)
-    assert np.all(result.configuration[:, 3:] >= lower_q - 1e-6) and np.all(result.configuration[:, 3:] <= upper_q + 1e-6)
+    arm = result.configuration[:, 3:]
+    assert np.all(arm >= lower_q - 1e-6) and np.all(arm <= upper_q + 1e-6)
     assert np.max(result.configuration[:, 0]) > 0.3  # the base drives
 
 

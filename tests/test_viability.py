@@ -59,7 +59,8 @@ def test_a_constant_target_leaves_the_robot_still(robot, paper_scenario):
     assert_upright(result)
     assert np.max(np.linalg.norm(result.configuration[:, :2] - result.configuration[0, :2], axis=1)) < BASE_DRIFT
     lower, upper = robot.arm_position_limits()
-    assert np.all(result.configuration[:, 3:] > lower + 0.1) and np.all(result.configuration[:, 3:] < upper - 0.1)  # rad
+    arm = result.configuration[:, 3:]
+    assert np.all(arm > lower + 0.1) and np.all(arm < upper - 0.1)  # rad
     assert np.min(result.margin) >= result.margin[0] - 1e-9
     assert np.all(result.status == ControllerStatus.OK)
 

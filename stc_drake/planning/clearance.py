@@ -32,8 +32,14 @@ from stc_drake.planning.programs import RowBlock, SlackPrice
 
 @dataclass(frozen=True)
 class ClearanceRows:
-    """(matrix, bound) of `max_pairs` rows matrix v ≤ bound, and the pairs' signed distances
-    (m; +inf for an unused row) and names (robot geometry, obstacle)."""
+    """The velocity-damper rows of one configuration: `max_pairs` rows matrix v ≤ bound.
+
+    Attributes:
+        matrix: (max_pairs × nv) of the rows matrix v ≤ bound, per unit q̇_v; zero for an unused row.
+        bound: (max_pairs,) ξ (d − d_s)/(d_i − d_s) (m/s); 1 for an unused row.
+        distances: (max_pairs,) the pairs' signed distances d (m; +inf for an unused row).
+        pairs: The pairs' names (robot geometry, obstacle), one per used row, nearest first.
+    """
 
     matrix: np.ndarray
     bound: np.ndarray
@@ -41,10 +47,19 @@ class ClearanceRows:
     pairs: tuple
 
 
-
-
 class Clearance:
-    """The damper rows of one robot (a RobotModel) for a fixed number of pairs."""
+    """The damper rows of one robot (a RobotModel) for a fixed number of pairs.
+
+    Args:
+        robot: The RobotModel.
+        config: The dampers' settings: d_i, d_s, ξ and `max_pairs`.
+        braking_time: T_b (s) of the brake, which sets ξ when the configured gain is 0
+            (`damper_gain`).
+
+    Attributes:
+        gain: ξ (m/s), the approach speed allowed at d_i.
+        size: `max_pairs`, the number of rows.
+    """
 
     def __init__(self, robot, config: ObstacleAvoidanceConfig, braking_time: float):
         self.robot = robot
@@ -55,9 +70,22 @@ class Clearance:
                                      np.full(self.size, np.inf), ())
 
     def rows(self, plant_context, K, query: QueryObject, shapes: dict | None = None) -> ClearanceRows:
-        """The damper rows for the robot as `plant_context` holds it (at the configuration whose
-        velocity map is K), its geometry placed as in `query`; `shapes` as in
-        `robot_obstacle_pairs`."""
+        """The damper rows for the robot as `plant_context` holds it, its geometry placed as in `query`.
+
+        Args:
+            plant_context: The robot's plant context, at the configuration whose velocity map is K.
+            K: The velocity map of that configuration (plant velocities per unit q̇_v).
+            query: The QueryObject placing the robot's geometry among the obstacles.
+            shapes: As in `robot_obstacle_pairs`; None memoises nothing.
+
+        Returns:
+            The ClearanceRows of the nearest `max_pairs` pairs within d_i; rows beyond them are
+            0·v ≤ 1.
+
+        Raises:
+            ValueError: If the distance query has no finite normal or closest point for a pair
+                (the shapes touch): the robot has met an obstacle.
+        """
         if self.size == 0:
             return self._unused
         found = self.nearest_pairs(query, shapes)
@@ -85,17 +113,34 @@ class Clearance:
         return ClearanceRows(matrix, bound, distances, tuple(names for *_, names in found))
 
     def nearest_pairs(self, query: QueryObject, shapes: dict | None = None):
-        """`robot_obstacle_pairs` within d_i, nearest first, at most max_pairs."""
+        """`robot_obstacle_pairs` within d_i, nearest first, at most max_pairs.
+
+        Args:
+            query: The QueryObject placing the robot's geometry among the obstacles.
+            shapes: As in `robot_obstacle_pairs`; None memoises nothing.
+
+        Returns:
+            The entries of `robot_obstacle_pairs`, sorted by signed distance (m).
+        """
         found = robot_obstacle_pairs(query, self.robot.plant, self.config.influence_distance, shapes)
         found.sort(key=lambda entry: entry[0])
         return found[:self.size]
 
 
 def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes: dict | None = None) -> list:
-    """[(d, robot body, closest point in its frame, unit normal from obstacle to robot, names)] of
-    the pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`.
-    `shapes`, a dict by GeometryId, memoises what the model says of each geometry, which never
-    changes (a system keeps one per context: `Scratch`)."""
+    """The pairs of a `plant` shape and an obstacle nearer than `max_distance` (m) in `query`.
+
+    Args:
+        query: The QueryObject of a SceneGraph holding the plant's geometry and the obstacles.
+        plant: The MultibodyPlant whose bodies carry the robot's shapes.
+        max_distance: The largest signed distance of a pair (m).
+        shapes: A dict by GeometryId that memoises what the model says of each geometry, which
+            never changes (a system keeps one per context: `Scratch`); None memoises nothing.
+
+    Returns:
+        [(d, robot body, closest point in its frame, unit normal from obstacle to robot (world
+        frame), names)], names being (robot geometry, obstacle).
+    """
     shapes = {} if shapes is None else shapes
     inspector = query.inspector()
     found = []
@@ -137,9 +182,16 @@ def _shape_facts(inspector, plant, geometry):
 
 
 def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
-    """The least signed distance (m) between the robot's shapes and any obstacle at each of the
-    `configurations` q (rows), the trunk level; `scene_graph` holds the robot's plant and the
-    obstacles. +inf where there is no obstacle."""
+    """The least signed distance (m) between the robot's shapes and any obstacle, per configuration.
+
+    Args:
+        robot: The RobotModel.
+        scene_graph: The SceneGraph that holds the robot's plant and the obstacles.
+        configurations: The configurations q (rows), the trunk level.
+
+    Returns:
+        One least signed distance (m) per configuration; +inf where there is no obstacle.
+    """
     plant = robot.plant
     poses = MultibodyPositionToGeometryPose(plant)
     poses_context = poses.CreateDefaultContext()
@@ -160,9 +212,17 @@ CLEARANCE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
 
 
 def clearance_block(linearisation) -> RowBlock | None:
-    """The obstacle rows of a Linearisation as a RowBlock that may give way at CLEARANCE_SLACK
-    (where the closest features of two shapes switch, or the base turns, faster than their
-    linearisation follows), or None without obstacle rows."""
+    """The obstacle rows of a Linearisation as a RowBlock that may give way at CLEARANCE_SLACK.
+
+    They may give way where the closest features of two shapes switch, or the base turns,
+    faster than their linearisation follows.
+
+    Args:
+        linearisation: The Linearisation, with or without obstacle rows.
+
+    Returns:
+        The RowBlock, or None without obstacle rows.
+    """
     if linearisation.clearance is None:
         return None
     return RowBlock(*linearisation.clearance, CLEARANCE_SLACK)

@@ -35,6 +35,16 @@ class StcQpController(LeafSystem):
     A thin periodic wrapper: the maths is `qp`, an StcQp, which plans every
     period from the inputs and the last command held in the state.
 
+    Args:
+        robot: The RobotModel.
+        config: The controller's settings; its `period` Δt (s) is the update period.
+        duration: T (s), the path's duration, which shapes λ(t).
+        external_force_size: The components of `end_effector_external_force`: 3 (a force f,
+            N) or 6 (a spatial force [τ; f], N·m and N).
+
+    Raises:
+        ValueError: If `external_force_size` is neither 3 nor 6.
+
     .. pydrake_system::
 
         name: StcQpController
@@ -117,16 +127,37 @@ class StcQpController(LeafSystem):
         return self._status_count_output
 
     def programs(self, context: Context) -> ProgramSets:
-        """The programs this controller solves in `context` (its own per context), holding the
-        numbers of the last period solved there."""
+        """The programs this controller solves in `context` (its own per context).
+
+        Args:
+            context: A context of this controller.
+
+        Returns:
+            The ProgramSets, holding the numbers of the last period solved there.
+        """
         return self._programs.get(context)
 
     def next_update(self, context: Context) -> StcQpResult:
-        """What the next periodic update of `context` would set, as an StcQpResult."""
+        """What the next periodic update of `context` would set, as an StcQpResult.
+
+        Args:
+            context: A context of this controller.
+
+        Returns:
+            The StcQpResult of the update (its `linearisation` None).
+        """
         return self.update_of(self.EvalUniquePeriodicDiscreteUpdate(context))
 
     def update_of(self, values: DiscreteValues) -> StcQpResult:
-        """The StcQpResult held by this controller's DiscreteValues `values`."""
+        """The StcQpResult held by this controller's DiscreteValues `values`.
+
+        Args:
+            values: DiscreteValues of this controller, as its context or an update holds them.
+
+        Returns:
+            Copies of the command, acceleration, predicted twists and status (its
+            `linearisation` None).
+        """
         return StcQpResult(
             command=values.get_vector(self._command_state).get_value().copy(),
             acceleration=values.get_vector(self._acceleration_state).get_value().copy(),
@@ -134,7 +165,12 @@ class StcQpController(LeafSystem):
             status=ControllerStatus(int(values.get_vector(self._status_state).GetAtIndex(0))))
 
     def set_previous_command(self, context: Context, command: ArrayLike) -> None:
-        """Sets the command of the last period (rad/s), from which the next one starts."""
+        """Sets the command of the last period (rad/s), from which the next one starts.
+
+        Args:
+            context: A context of this controller.
+            command: q̇_v = (ω_L, ω_R, q̇_m…) (rad/s).
+        """
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
     def _update(self, context, discrete_state):

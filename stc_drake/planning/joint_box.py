@@ -13,13 +13,31 @@ from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 
 
 def acceleration_scale(config, reduced_velocity_count: int) -> np.ndarray:
-    """α of `config` (a ControllerConfig), 1 for every entry of q̇_v when it gives none."""
+    """α of `config` (a ControllerConfig), 1 for every entry of q̇_v when it gives none.
+
+    Args:
+        config: The controller's settings.
+        reduced_velocity_count: The number of entries of q̇_v.
+
+    Returns:
+        α, one scale per entry of q̇_v.
+    """
     return np.asarray(config.acceleration_scale or [1.0] * reduced_velocity_count, dtype=float)
 
 
 def braking_time(config, velocity_limits, acceleration_limits) -> float:
-    """T_b (s): `config.braking_time`, or when that is 0 the longest any joint takes to stop
-    from its velocity limit at α times its acceleration limit."""
+    """T_b (s): `config.braking_time`, or when that is 0 the longest any joint takes to stop.
+
+    A joint stops from its velocity limit at α times its acceleration limit.
+
+    Args:
+        config: The controller's settings (a ControllerConfig).
+        velocity_limits: (lower, upper) of q̇_v (rad/s).
+        acceleration_limits: (lower, upper) of q̈_v (rad/s²).
+
+    Returns:
+        T_b (s).
+    """
     if config.braking_time > 0:
         return float(config.braking_time)
     (v_lower, v_upper), (a_lower, a_upper) = velocity_limits, acceleration_limits
@@ -28,7 +46,17 @@ def braking_time(config, velocity_limits, acceleration_limits) -> float:
 
 
 class JointBox:
-    """The boxes on q̇_v of one robot (a RobotModel) and controller configuration."""
+    """The boxes on q̇_v of one robot (a RobotModel) and controller configuration.
+
+    Args:
+        robot: The RobotModel, which gives the velocity, acceleration and arm position limits.
+        config: The controller's settings (a ControllerConfig): Δt, α and T_b.
+
+    Attributes:
+        braking_time: T_b (s), as `braking_time` gives it.
+        step_lower: The largest decrease of q̇_v in one period, Δt α q̈_l (rad/s; eq. 11).
+        step_upper: The largest increase, Δt α q̈_u (rad/s).
+    """
 
     def __init__(self, robot, config):
         nv = robot.reduced_velocity_count
@@ -55,6 +83,13 @@ class JointBox:
         position limits: the brake moves a joint by q̇·T_b in all, so
         (q_l − q)/T_b ≤ q̇ ≤ (q_u − q)/T_b. Eq. 11's (q_u − q)/Δt would let a
         joint meet its limit at speed, where no command is left.
+
+        Args:
+            q: The configuration (x_t, y_t, θ_t, q_m…) (m, rad).
+            previous_command: q̇_v,prev, the command of the last period (rad/s).
+
+        Returns:
+            (lower, upper) of q̇_v (rad/s); no command lies in it where some lower > upper.
         """
         lower, upper = self._limit_box(previous_command, self._brake_speed_lower, self._brake_speed_upper)
         arm = q[BASE_POSE_SIZE:]
@@ -64,13 +99,30 @@ class JointBox:
         return lower, upper
 
     def braking_box(self, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """The q̇_v (rad/s) a stop may command: within the velocity and acceleration limits, and
-        no joint faster than before or turned round."""
+        """The q̇_v (rad/s) a stop may command.
+
+        Within the velocity and acceleration limits, and no joint faster than before or
+        turned round.
+
+        Args:
+            previous_command: The command of the last period (rad/s).
+
+        Returns:
+            (lower, upper) of q̇_v (rad/s); no command lies in it where some lower > upper.
+        """
         return self._limit_box(previous_command, np.minimum(previous_command, 0.0),
                                np.maximum(previous_command, 0.0))
 
     def decelerate(self, previous_command: ArrayLike) -> np.ndarray:
-        """The command one period closer to rest, each joint braked on its own (rad/s)."""
+        """The command one period closer to rest, each joint braked on its own (rad/s).
+
+        Args:
+            previous_command: The command of the last period (rad/s).
+
+        Returns:
+            Each joint's rate taken towards 0 by the most the acceleration limits allow in one
+            period, and not past it (rad/s).
+        """
         previous = previous_command
         return np.where(previous > 0, np.maximum(previous + self.step_lower, 0.0),
                         np.minimum(previous + self.step_upper, 0.0))

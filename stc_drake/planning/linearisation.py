@@ -8,6 +8,7 @@ end effector's Jacobian, and any external force on the end effector through
 J(q)ᵀF (eq. 4). Wrenches are [f; τ] in the trunk frame (N, N·m about its origin).
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,21 +26,25 @@ FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
 class Linearisation:
     """The robot at configuration q, affine in the next command v = q̇_v (rad/s).
 
-    mass_matrix: M_v = Kᵀ M K (kg·m², per q̇_v). task_jacobian: J_v, world
-    velocity of the end effector per q̇_v (3 × nv). end_effector: its world
-    position (m). inertia: support wrench per unit q̈_v (6 × nv). bias: the
-    support wrench at the previous command with q̈_v = 0 (6): gravity and the
-    velocity products. products_rate: the velocity products' wrench per unit
-    change of q̇_v from the previous command (6 × nv); they are quadratic in
-    q̇_v, so bias + products_rate (v − v_prev) misses them by exactly the
-    products of v − v_prev. static: the support wrench at rest at q (6).
-    static_rate: the change of the wrench at rest per unit of q̇_v held for one
-    second (6 × nv; the wheels' columns are zero unless an external force
-    turns with respect to the trunk, since the base's pose does not move the
-    centre of mass in the trunk frame). An external force on the end effector
-    is part of bias, static and static_rate. previous: the previous
-    command (rad/s). period: Δt (s). clearance: (matrix, bound) of the
-    obstacle rows matrix v ≤ bound (`clearance`), or None.
+    An external force on the end effector is part of bias, static and static_rate.
+
+    Attributes:
+        mass_matrix: M_v = Kᵀ M K (kg·m², per q̇_v).
+        task_jacobian: J_v, world velocity of the end effector per q̇_v (3 × nv).
+        end_effector: Its world position (m).
+        inertia: Support wrench per unit q̈_v (6 × nv).
+        bias: The support wrench at the previous command with q̈_v = 0 (6): gravity and the
+            velocity products.
+        products_rate: The velocity products' wrench per unit change of q̇_v from the previous
+            command (6 × nv); they are quadratic in q̇_v, so bias + products_rate (v − v_prev)
+            misses them by exactly the products of v − v_prev.
+        static: The support wrench at rest at q (6).
+        static_rate: The change of the wrench at rest per unit of q̇_v held for one second
+            (6 × nv; the wheels' columns are zero unless an external force turns with respect to
+            the trunk, since the base's pose does not move the centre of mass in the trunk frame).
+        previous: The previous command (rad/s).
+        period: Δt (s).
+        clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
     """
 
     mass_matrix: np.ndarray
@@ -52,16 +57,30 @@ class Linearisation:
     static_rate: np.ndarray
     previous: np.ndarray
     period: float
-    clearance: tuple = None
+    clearance: tuple | None = None
 
     def command_wrench(self):
-        """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt."""
+        """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt.
+
+        Returns:
+            (matrix, offset), 6 × nv and 6, with the support wrench [f; τ] = matrix v + offset
+            (N, N·m).
+        """
         matrix = self.inertia / self.period + self.products_rate
         return matrix, self.bias - matrix @ self.previous
 
     def braking_wrench(self, braking_time):
-        """(matrix, offset) of the support wrench as the brake starts from v: q̈_v = −v/T_b, the
-        velocity products those of v."""
+        """(matrix, offset) of the support wrench as the brake starts from v.
+
+        There q̈_v = −v/T_b, the velocity products those of v.
+
+        Args:
+            braking_time: T_b (s).
+
+        Returns:
+            (matrix, offset), 6 × nv and 6, with the support wrench [f; τ] = matrix v + offset
+            (N, N·m).
+        """
         matrix = -self.inertia / braking_time + self.products_rate
         return matrix, self.bias - self.products_rate @ self.previous
 
@@ -72,8 +91,15 @@ class Linearisation:
 
 
 class Linearising:
-    """`linearise` for one robot (a RobotModel) and control period (s), with what it needs
-    built once: no applied forces, and the arm joints' columns of the plant's velocities."""
+    """`linearise` for one robot (a RobotModel) and control period (s).
+
+    What it needs is built once: no applied forces, and the arm joints' columns of the plant's
+    velocities.
+
+    Args:
+        robot: The RobotModel.
+        period: The control period Δt (s).
+    """
 
     def __init__(self, robot, period: float):
         self.robot = robot
@@ -82,20 +108,23 @@ class Linearising:
         self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
 
     def __call__(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
-                 external_force: ArrayLike | None = None, clearance: tuple | None = None) -> Linearisation:
+                 external_force: ArrayLike | None = None, clearance: Callable | None = None) -> Linearisation:
         """The Linearisation at configuration q after `previous_command`.
 
         Args:
-            plant_context: scratch context of the robot's plant (its state is overwritten).
-            q: the configuration (x_t, y_t, θ_t, q_m…) (m, rad).
+            plant_context: Scratch context of the robot's plant (its state is overwritten).
+            q: The configuration (x_t, y_t, θ_t, q_m…) (m, rad).
             previous_command: q̇_v of the last period (rad/s).
-            external_force: a constant spatial force [τ; f] on the end effector, world frame at
+            external_force: A constant spatial force [τ; f] on the end effector, world frame at
                 its origin (N·m, N), or None.
-            clearance: a callable (plant_context, K) → ClearanceRows of the obstacle rows at q,
+            clearance: A callable (plant_context, K) → ClearanceRows of the obstacle rows at q,
                 or None for no obstacle rows.
 
         Returns:
             The Linearisation.
+
+        Raises:
+            ValueError: If `clearance` does (`Clearance.rows`: a robot shape touches an obstacle).
         """
         robot, plant, dt = self.robot, self.robot.plant, self.period
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the

@@ -22,13 +22,21 @@ from stc_drake.robots.robot_model import RobotModel
 
 @dataclass
 class StabilityReading:
-    """The monitor's findings for one instant (trunk frame)."""
+    """The monitor's findings for one instant (trunk frame).
 
-    force: np.ndarray  # support force f (N)
-    moment: np.ndarray  # support moment τ about the trunk origin (N·m)
-    twists: np.ndarray  # u_i (N·m), ≤ 0 inside the polygon
-    zmp: np.ndarray  # (x, y) on the ground (m)
-    margin: float  # signed distance of the ZMP from the nearest edge (m), positive inside
+    Attributes:
+        force: Support force f (N).
+        moment: Support moment τ about the trunk origin (N·m).
+        twists: u_i (N·m), ≤ 0 inside the polygon.
+        zmp: (x, y) on the ground (m).
+        margin: Signed distance of the ZMP from the nearest edge (m), positive inside.
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    twists: np.ndarray
+    zmp: np.ndarray
+    margin: float
 
 
 def stability_reading(robot: RobotModel, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
@@ -36,10 +44,12 @@ def stability_reading(robot: RobotModel, plant_context: Context, q: ArrayLike, q
     """The StabilityReading of the motion (q, q̇_v, q̈_v) of `robot`.
 
     Args:
-        robot: the RobotModel.
-        plant_context: scratch context of its plant (its state is overwritten).
-        q: the configuration (m, rad); qdot_v: q̇_v (rad/s); qddot_v: q̈_v (rad/s²).
-        external_force: a force on the end effector, world frame at its origin: 3 components
+        robot: The RobotModel.
+        plant_context: Scratch context of its plant (its state is overwritten).
+        q: The configuration (m, rad).
+        qdot_v: q̇_v (rad/s).
+        qddot_v: q̈_v (rad/s²).
+        external_force: A force on the end effector, world frame at its origin: 3 components
             f (N) or 6 of a spatial force [τ; f] (N·m, N); None for none.
 
     Returns:
@@ -66,6 +76,16 @@ class ZmpMonitor(LeafSystem):
     (m), `margin` (m, positive inside), and `replan`: 1 when the margin is
     below the threshold or the controller reports anything but OK, else 0.
 
+    Args:
+        robot: The RobotModel.
+        config: The monitor's settings, with the threshold `replan_margin` (m); None for the
+            defaults.
+        external_force_size: The components of `end_effector_external_force`: 3 (f) or 6
+            ([τ; f]).
+
+    Raises:
+        ValueError: If `external_force_size` is neither 3 nor 6.
+
     .. pydrake_system::
 
         name: ZmpMonitor
@@ -73,7 +93,7 @@ class ZmpMonitor(LeafSystem):
         - configuration
         - velocity
         - acceleration
-        - controller_status
+        - controller_status (optional)
         - end_effector_external_force (optional)
         output_ports:
         - support_wrench
@@ -145,13 +165,34 @@ class ZmpMonitor(LeafSystem):
         return self._replan_output
 
     def reading(self, context: Context) -> StabilityReading:
-        """The StabilityReading for this context's inputs."""
+        """The StabilityReading for this context's inputs.
+
+        Args:
+            context: A context of this monitor.
+
+        Returns:
+            The StabilityReading (cached until the inputs change).
+
+        Raises:
+            ValueError: If an input it reads holds NaN or ±inf.
+        """
         return self._reading_cache.Eval(context)
 
     def evaluate(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike,
                  external_force: ArrayLike | None = None) -> StabilityReading:
-        """The StabilityReading of the motion (q, q̇_v, q̈_v), with an optional external force
-        on the end effector (3 or 6 components, as the input port), using `plant_context` as scratch."""
+        """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch.
+
+        Args:
+            plant_context: Scratch context of the robot's plant (its state is overwritten).
+            q: The configuration (m, rad).
+            qdot_v: q̇_v (rad/s).
+            qddot_v: q̈_v (rad/s²).
+            external_force: An optional external force on the end effector (3 or 6 components,
+                as the input port); None for none.
+
+        Returns:
+            The support wrench, twists, ZMP and margin, in the trunk frame.
+        """
         return stability_reading(self.robot, plant_context, q, qdot_v, qddot_v, external_force)
 
     def _calc_reading(self, context, value):

@@ -16,7 +16,18 @@ from stc_drake.config.planner import PathConfig
 
 
 class CosinePath:
-    """The path of `PathConfig`, starting at `start` (world frame, m)."""
+    """The path of `PathConfig`, starting at `start` (world frame, m).
+
+    Args:
+        config: The path's duration T (s), displacement d (m) and lift h (m).
+        start: p0 (world frame, m).
+
+    Attributes:
+        duration: T (s).
+        displacement: d (world frame, m).
+        lift: h (m).
+        start: p0 (world frame, m).
+    """
 
     def __init__(self, config: PathConfig, start: ArrayLike):
         self.duration = float(config.duration)
@@ -25,17 +36,38 @@ class CosinePath:
         self.start = np.asarray(start, dtype=float)
 
     def position(self, t: float) -> np.ndarray:
-        """p(t) in the world frame (m)."""
+        """p(t) in the world frame (m).
+
+        Args:
+            t: The time (s).
+
+        Returns:
+            p(t) (m): p0 before 0, p0 + d after T.
+        """
         return self.start + self.offset(t)
 
     def offset(self, t: float) -> np.ndarray:
-        """p(t) − p0 (m)."""
+        """p(t) − p0 (m).
+
+        Args:
+            t: The time (s).
+
+        Returns:
+            p(t) − p0 (world frame, m).
+        """
         phase = self._phase(t)
         return (self.displacement * (0.5 * (1.0 - math.cos(phase)))
                 + np.array([0.0, 0.0, self.lift * 0.5 * (1.0 - math.cos(2.0 * phase))]))
 
     def velocity(self, t: float) -> np.ndarray:
-        """ṗ(t) in the world frame (m/s)."""
+        """ṗ(t) in the world frame (m/s).
+
+        Args:
+            t: The time (s).
+
+        Returns:
+            ṗ(t) (m/s); zero outside 0 < t < T.
+        """
         if not 0.0 < t < self.duration:
             return np.zeros(3)
         phase = self._phase(t)
@@ -52,6 +84,10 @@ class EndEffectorPathSource(LeafSystem):
 
     The path's start point is a numeric parameter of the context (`set_start`),
     so one diagram can serve several initial configurations.
+
+    Args:
+        config: The path's shape (its start is the parameter's).
+        start: The start parameter's default p0 (world frame, m).
 
     .. pydrake_system::
 
@@ -73,11 +109,23 @@ class EndEffectorPathSource(LeafSystem):
             prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
 
     def start(self, context: Context) -> np.ndarray:
-        """The path's start point p0 in this context (world frame, m)."""
+        """The path's start point p0 in this context (world frame, m).
+
+        Args:
+            context: A context of this system.
+
+        Returns:
+            p0 (world frame, m).
+        """
         return context.get_numeric_parameter(self._start_parameter).get_value()
 
     def set_start(self, context: Context, start: ArrayLike) -> None:
-        """Sets the path's start point p0 (world frame, m) in `context`."""
+        """Sets the path's start point p0 (world frame, m) in `context`.
+
+        Args:
+            context: A context of this system.
+            start: p0 (world frame, m).
+        """
         context.get_mutable_numeric_parameter(self._start_parameter).SetFromVector(start)
 
     def get_position_output_port(self) -> OutputPort:

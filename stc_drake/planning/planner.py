@@ -42,8 +42,26 @@ class StcPlanner(Diagram):
     `zmp`, `margin` and `replan` (trunk frame; see ZmpMonitor); with a path,
     `end_effector_desired_position` (m).
 
-    Attributes: controller (StcQpController), monitor (ZmpMonitor) and path
-    (EndEffectorPathSource or None).
+    Args:
+        robot: The planner's RobotModel.
+        controller_config: The controller's settings.
+        monitor_config: The monitor's settings; None for the defaults.
+        path: A PathConfig for the planner's own end-effector path source, starting at
+            `start`; None to export the desired position and velocity inputs instead.
+        start: The path's start (m, world frame); None for the origin.
+        duration: The path's duration (s), which shapes λ(t), when the planner has no path
+            (with a path, the path's own is used).
+        external_force_size: 3 (a force, N) or 6 (a spatial force [τ; f]) components of
+            the `end_effector_external_force` input.
+
+    Raises:
+        ValueError: If there is neither a path nor a duration, or `external_force_size` is
+            neither 3 nor 6.
+
+    Attributes:
+        controller: The StcQpController.
+        monitor: The ZmpMonitor.
+        path: The EndEffectorPathSource, or None.
 
     .. pydrake_system::
 
@@ -172,8 +190,8 @@ class StcPlanner(Diagram):
         return self.GetOutputPort("end_effector_desired_position")
 
 
-def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig,
-                    monitor_config: MonitorConfig | None = None, *, path: PathConfig | None = None,
+def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig, *,
+                    monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
                     start: ArrayLike | None = None, duration: float | None = None,
                     external_force_size: int = 3) -> StcPlanner:
     """Adds an StcPlanner for `robot` to `builder` and returns it.
@@ -184,14 +202,14 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
     `resolve` checks a scenario's: this is where a diagram of your own meets them.
 
     Args:
-        builder: the DiagramBuilder to add the planner to.
-        robot: the planner's RobotModel.
-        controller_config: the controller's settings.
-        monitor_config: the monitor's settings; None for the defaults.
-        path: a PathConfig for the planner's own end-effector path source, starting at
+        builder: The DiagramBuilder to add the planner to.
+        robot: The planner's RobotModel.
+        controller_config: The controller's settings.
+        monitor_config: The monitor's settings; None for the defaults.
+        path: A PathConfig for the planner's own end-effector path source, starting at
             `start`; None to connect the desired position and velocity inputs instead.
-        start: the path's start (m, world frame); None for the origin.
-        duration: the path's duration (s), which shapes λ(t), when the planner has no path.
+        start: The path's start (m, world frame); None for the origin.
+        duration: The path's duration (s), which shapes λ(t), when the planner has no path.
         external_force_size: 3 (a force, N) or 6 (a spatial force [τ; f]) components of
             the `end_effector_external_force` input.
 
@@ -199,7 +217,8 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
         The StcPlanner, added to `builder`.
 
     Raises:
-        ScenarioError: a setting out of range, named by its scenario key.
+        ScenarioError: A setting out of range, named by its scenario key.
+        ValueError: If `external_force_size` is neither 3 nor 6.
     """
     try:
         check_planner_settings(robot, controller_config, monitor_config or MonitorConfig(), path=path,
@@ -215,14 +234,14 @@ def check_planner_settings(robot: RobotModel, controller_config: ControllerConfi
     """Raises ValueError naming the first setting of the planner out of range for `robot`.
 
     Args:
-        robot: the planner's RobotModel.
-        controller_config: the controller's settings.
-        monitor_config: the monitor's.
-        path: the planner's own path, or None.
-        duration: the path's duration (s) when there is no path.
+        robot: The planner's RobotModel.
+        controller_config: The controller's settings.
+        monitor_config: The monitor's.
+        path: The planner's own path, or None.
+        duration: The path's duration (s) when there is no path.
 
     Raises:
-        ValueError: the setting at fault, named by its scenario key.
+        ValueError: The setting at fault, named by its scenario key.
     """
     if path is None and duration is None:
         raise ValueError("the planner needs the path's duration (s) for λ(t) when it has no path of its own")

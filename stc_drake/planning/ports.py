@@ -4,7 +4,19 @@ import numpy as np
 
 
 def eval_finite_inputs(system, context, ports):
-    """The values of `ports`; raises ValueError naming the first that holds NaN or ±inf."""
+    """The values of `ports`, each checked to be finite.
+
+    Args:
+        system: The system the ports belong to, named in the error.
+        context: A context of `system`.
+        ports: Its input ports to evaluate.
+
+    Returns:
+        The ports' values, in the order of `ports`.
+
+    Raises:
+        ValueError: Naming the first port that holds NaN or ±inf.
+    """
     values = [port.Eval(context) for port in ports]
     with np.errstate(over="ignore", invalid="ignore"):  # an overflowing sum is only a hint
         total = sum(value.sum() for value in values)
@@ -19,12 +31,27 @@ EXTERNAL_FORCE_SIZES = (3, 6)  # a force f, or a spatial force [τ; f]
 
 
 def check_external_force_size(size):
+    """Checks the component count of an `end_effector_external_force` input port.
+
+    Args:
+        size: The number of components: 3 (a force f, N) or 6 (a spatial force [τ; f], N·m and N).
+
+    Raises:
+        ValueError: If `size` is neither 3 nor 6.
+    """
     if size not in EXTERNAL_FORCE_SIZES:
         raise ValueError(f"end_effector_external_force: takes 3 components (a force, N) or 6 (a spatial "
                          f"force [τ; f], N·m and N), not {size}")
 
 
 def spatial_force(value):
-    """[τ; f] (world frame) of an external force input of 3 (f) or 6 ([τ; f]) components."""
+    """[τ; f] (world frame) of an external force input of 3 (f) or 6 ([τ; f]) components.
+
+    Args:
+        value: The input's value: f (N), or [τ; f] (N·m, N).
+
+    Returns:
+        The spatial force [τ; f] (N·m, N); τ = 0 for a force f.
+    """
     value = np.asarray(value, dtype=float)
     return value if value.size == 6 else np.concatenate([np.zeros(3), value])

@@ -33,7 +33,12 @@ PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfe
 
 @dataclass(frozen=True)
 class SlackPrice:
-    """What giving way on a block of rows costs: penalty·σ + curvature·σ² for its slack σ ≥ 0."""
+    """What giving way on a block of rows costs: penalty·σ + curvature·σ² for its slack σ ≥ 0.
+
+    Attributes:
+        penalty: The cost per unit of σ.
+        curvature: The cost per unit of σ².
+    """
 
     penalty: float
     curvature: float
@@ -41,8 +46,13 @@ class SlackPrice:
 
 @dataclass(frozen=True)
 class RowBlock:
-    """Rows matrix·v ≤ bound of one family (matrix k × nv, bound k), and the SlackPrice at
-    which a relaxing program lets them give way (None: they never do)."""
+    """Rows matrix·v ≤ bound of one family, and the SlackPrice at which they may give way.
+
+    Attributes:
+        matrix: The rows' matrix (k × nv).
+        bound: Their bound (k).
+        slack: The SlackPrice at which a relaxing program lets them give way (None: they never do).
+    """
 
     matrix: np.ndarray
     bound: np.ndarray
@@ -55,7 +65,14 @@ class RowBlock:
 
 
 def stacked(blocks: list[RowBlock]) -> tuple[np.ndarray, np.ndarray] | None:
-    """(G, h) of the blocks one below the other, or None when they hold no row."""
+    """(G, h) of the blocks one below the other, or None when they hold no row.
+
+    Args:
+        blocks: The RowBlocks, all as wide.
+
+    Returns:
+        (G, h) of the rows G v ≤ h of the blocks that have rows, in order; None when none has.
+    """
     blocks = [block for block in blocks if block.count]
     if not blocks:
         return None
@@ -64,9 +81,16 @@ def stacked(blocks: list[RowBlock]) -> tuple[np.ndarray, np.ndarray] | None:
 
 @dataclass(frozen=True)
 class Qp:
-    """The numbers of one QP (module docstring): hessian H, gradient g, the box lower ≤ x ≤
-    upper, the rows G x ≤ h as RowBlocks (each as wide as x), and the task (J, b) with
-    J v = b on the first entries of x, or None."""
+    """The numbers of one QP (module docstring).
+
+    Attributes:
+        hessian: H.
+        gradient: g.
+        lower: The box's lower bound: lower ≤ x ≤ upper.
+        upper: Its upper bound.
+        blocks: The rows G x ≤ h as RowBlocks (each as wide as x).
+        task: The task (J, b) with J v = b on the first entries of x, or None.
+    """
 
     hessian: np.ndarray
     gradient: np.ndarray
@@ -86,8 +110,14 @@ class Qp:
         return stacked(list(self.blocks))
 
     def with_slacks(self) -> "Qp":
-        """This Qp with one more variable σ ≥ 0 for each block that has a SlackPrice, in block
-        order: that block's rows become G x − σ ≤ h, and σ costs its price."""
+        """This Qp with one more variable σ ≥ 0 for each block that has a SlackPrice.
+
+        The variables come in block order: that block's rows become G x − σ ≤ h, and σ costs
+        its price. Blocks without rows get none.
+
+        Returns:
+            The grown Qp (this one when no block has a SlackPrice).
+        """
         qp = self
         for index, block in enumerate(self.blocks):
             if block.slack is not None and block.count:
@@ -106,11 +136,26 @@ class Qp:
                        lower=np.append(self.lower, 0.0), upper=np.append(self.upper, np.inf), blocks=blocks)
 
     def onto_box(self, x: np.ndarray) -> np.ndarray:
-        """x with the solver's last digits inside its box: the limits hold exactly."""
+        """x with the solver's last digits inside its box: the limits hold exactly.
+
+        Args:
+            x: A solution of qp.size entries.
+
+        Returns:
+            x clipped to lower ≤ x ≤ upper.
+        """
         return np.clip(x, self.lower, self.upper)
 
     def met_by(self, x: np.ndarray, tolerance: float = CONSTRAINT_TOLERANCE) -> bool:
-        """Whether x meets every constraint within `tolerance` (False for NaN)."""
+        """Whether x meets every constraint within `tolerance` (False for NaN).
+
+        Args:
+            x: A candidate solution of qp.size entries.
+            tolerance: How far x may miss a constraint, in its own units.
+
+        Returns:
+            True when the box, the rows and the task all hold within `tolerance`.
+        """
         ok = bool(np.all(x >= self.lower - tolerance) and np.all(x <= self.upper + tolerance))
         rows = self.rows
         if ok and rows is not None:
@@ -123,8 +168,20 @@ class Qp:
 
 
 class Program:
-    """A QP over x = (v, extra…) of fixed shape, built once, with its numbers changed in place:
-    a box on x, optionally the task J v = b and `rows` rows G x ≤ h."""
+    """A QP over x = (v, extra…) of fixed shape, built once, with its numbers changed in place.
+
+    It has a box on x, optionally the task J v = b and `rows` rows G x ≤ h.
+
+    Args:
+        nv: The size of v.
+        rows: The number of rows G x ≤ h (0 for none).
+        with_task: Whether it has the task J v = b (three rows).
+        extra: The number of further variables after v (slacks…).
+
+    Attributes:
+        program: The Drake MathematicalProgram.
+        x: Its decision variables.
+    """
 
     def __init__(self, nv: int, rows: int, *, with_task: bool, extra: int = 0):
         self.program = MathematicalProgram()
@@ -142,7 +199,11 @@ class Program:
             self._no_lower_bound = np.full(rows, -np.inf)
 
     def set(self, qp: Qp) -> None:
-        """Overwrites every number of the program with those of `qp`, which has its shape."""
+        """Overwrites every number of the program with those of `qp`, which has its shape.
+
+        Args:
+            qp: The Qp of this program's shape.
+        """
         self.cost.evaluator().UpdateCoefficients(qp.hessian, qp.gradient, 0.0, True)
         self.box.evaluator().set_bounds(qp.lower, qp.upper)
         if self.rows is not None:
@@ -154,9 +215,14 @@ class Program:
 
 @dataclass(frozen=True)
 class ProgramSet:
-    """The four programs of one row count: main (with the task), relaxed (the task in least
-    squares, slacks on the rows that may give way), stop, and tipping (the least-tipping stop;
-    None without the stability conditions)."""
+    """The four programs of one row count.
+
+    Attributes:
+        main: With the task.
+        relaxed: The task in least squares, slacks on the rows that may give way.
+        stop: The stop.
+        tipping: The least-tipping stop; None without the stability conditions.
+    """
 
     main: Program
     relaxed: Program
@@ -169,17 +235,27 @@ class ProgramSets:
 
     Programs carry no numbers from one period to the next (every solve overwrites them all),
     so a copy (as a Drake context clones its cache) is a fresh set of the same shapes.
+
+    Args:
+        build: `build(pairs)` returns the ProgramSet for `pairs` obstacle rows; called for each
+            pair count in `counts` of `ProgramSets.of`.
     """
 
     def __init__(self, build):
-        """`build(pairs)` returns the ProgramSet for `pairs` obstacle rows; called for each
-        pair count in `counts` of `ProgramSets.of`."""
         self._build = build
         self._sets = {}
 
     @classmethod
     def of(cls, build, counts) -> "ProgramSets":
-        """The ProgramSets `build` gives for each of the obstacle row `counts`."""
+        """The ProgramSets `build` gives for each of the obstacle row `counts`.
+
+        Args:
+            build: `build(pairs)` returns the ProgramSet for `pairs` obstacle rows.
+            counts: The obstacle row counts, each built once.
+
+        Returns:
+            The ProgramSets, indexed by row count.
+        """
         sets = cls(build)
         for pairs in sorted(set(counts)):
             sets._sets[pairs] = build(pairs)
@@ -189,15 +265,26 @@ class ProgramSets:
         return self._sets[pairs]
 
     def __deepcopy__(self, memo):
-        return ProgramSets.of(self._build, self._sets)
+        return type(self).of(self._build, self._sets)
 
     def copy(self) -> "ProgramSets":
-        """A fresh set of programs of the same shapes."""
+        """A fresh set of programs of the same shapes.
+
+        Returns:
+            The new ProgramSets.
+        """
         return copy.deepcopy(self)
 
 
 def osqp_options(values: dict) -> SolverOptions:
-    """SolverOptions setting each OSQP option of `values`."""
+    """SolverOptions setting each OSQP option of `values`.
+
+    Args:
+        values: OSQP option values by name.
+
+    Returns:
+        The SolverOptions.
+    """
     options = SolverOptions()
     for name, value in values.items():
         options.SetOption(OsqpSolver.id(), name, value)
@@ -228,11 +315,15 @@ class SolverCascade:
         that meets the constraints.
 
         Args:
-            program: the Program of qp's shape.
-            qp: its numbers.
+            program: The Program of qp's shape.
+            qp: Its numbers.
             initial_guess: OSQP's warm start (qp.size entries).
-            polished: let OSQP polish its solution.
-            clarabel_first: try Clarabel before OSQP.
+            polished: Let OSQP polish its solution.
+            clarabel_first: Try Clarabel before OSQP.
+
+        Returns:
+            The solution x, within qp's box; None when no solver finds one that meets the
+            constraints.
         """
         program.set(qp)
         if clarabel_first:

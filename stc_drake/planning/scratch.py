@@ -13,7 +13,13 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 
 class Scratch:
-    """One scratch value per context of `system`, made by `allocate()`."""
+    """One scratch value per context of `system`, made by `allocate()`.
+
+    Args:
+        system: The system whose contexts each get a value; it declares the cache entry.
+        name: The cache entry's name.
+        allocate: Makes a fresh value.
+    """
 
     def __init__(self, system: LeafSystem, name: str, allocate: Callable[[], object]):
         self._entry = system.DeclareCacheEntry(
@@ -21,5 +27,12 @@ class Scratch:
             {system.nothing_ticket()})
 
     def get(self, context: Context):
-        """The scratch value of the system context `context`."""
+        """The scratch value of the system context `context`.
+
+        Args:
+            context: A context of the system.
+
+        Returns:
+            The value, mutable: the caller overwrites what it needs.
+        """
         return self._entry.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()

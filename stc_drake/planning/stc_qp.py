@@ -73,20 +73,24 @@ class ControllerStatus(enum.IntEnum):
     LEAST_TIPPING_STOP = 3  # not even that: the command brakes with the smallest largest twist
 
 
-
-
 @dataclass(frozen=True)
 class StcQpResult:
-    """One control period's decision: the velocity command q̇_v (rad/s), its acceleration
-    q̈_v = (command − previous)/Δt (rad/s²), the predicted stability twists ū (N·m), the
-    ControllerStatus, and the Linearisation it was planned on (None when read back from a
-    controller's state)."""
+    """One control period's decision.
+
+    Attributes:
+        command: The velocity command q̇_v (rad/s).
+        acceleration: Its acceleration q̈_v = (command − previous)/Δt (rad/s²).
+        predicted_stability_twists: The predicted stability twists ū (N·m).
+        status: The ControllerStatus.
+        linearisation: The Linearisation it was planned on (None when read back from a
+            controller's state).
+    """
 
     command: np.ndarray
     acceleration: np.ndarray
     predicted_stability_twists: np.ndarray
     status: "ControllerStatus"
-    linearisation: Linearisation = None
+    linearisation: Linearisation | None = None
 
 
 class StcQp:
@@ -106,6 +110,11 @@ class StcQp:
     without them, `solve` uses this StcQp's own set, whose main program without
     obstacle rows is `program` (the one a robot without a geometry query
     solves), holding the numbers of its last solve, for inspection.
+
+    Args:
+        robot: The RobotModel.
+        config: The controller's settings, with its period Δt (s).
+        duration: T (s) of λ(t), the path's duration.
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float):
@@ -125,8 +134,12 @@ class StcQp:
         self.program = self._programs[0].main.program
 
     def new_programs(self) -> ProgramSets:
-        """A fresh set of the programs this StcQp solves: one ProgramSet without obstacle rows
-        (no geometry query), and one with `clearance.size` of them."""
+        """A fresh set of the programs this StcQp solves.
+
+        Returns:
+            The ProgramSets: one ProgramSet without obstacle rows (no geometry query), and one
+            with `clearance.size` of them.
+        """
         return ProgramSets.of(self._program_set, {0, self.clearance.size})
 
     def solve(self, plant_context: Context, t: float, q: ArrayLike, previous_command: ArrayLike,
@@ -136,22 +149,25 @@ class StcQp:
         """The StcQpResult of one control period at time t.
 
         Args:
-            plant_context: scratch context of the robot's plant (its state is overwritten).
-            t: the time (s).
-            q: the configuration (x_t, y_t, θ_t, q_m…) (m, rad).
+            plant_context: Scratch context of the robot's plant (its state is overwritten).
+            t: The time (s).
+            q: The configuration (x_t, y_t, θ_t, q_m…) (m, rad).
             previous_command: q̇_v of the last period (rad/s).
-            desired_position: the end effector's desired position (m, world frame).
-            desired_velocity: its desired velocity (m/s, world frame).
-            external_force: a spatial force [τ; f] on the end effector, world frame at its
+            desired_position: The end effector's desired position (m, world frame).
+            desired_velocity: Its desired velocity (m/s, world frame).
+            external_force: A spatial force [τ; f] on the end effector, world frame at its
                 origin (N·m, N), taken as constant over the period; None for none.
-            query_object: a SceneGraph query placing the robot's geometry at q among the
+            query_object: A SceneGraph query placing the robot's geometry at q among the
                 obstacles, for the velocity dampers; None for no obstacle rows.
-            shape_facts: a dict memoising what the query's model says of each shape (one
+            shape_facts: A dict memoising what the query's model says of each shape (one
                 per context); None looks them up afresh.
-            programs: the ProgramSets to solve in (`new_programs()`); None uses this StcQp's own.
+            programs: The ProgramSets to solve in (`new_programs()`); None uses this StcQp's own.
 
         Returns:
             The StcQpResult: command, acceleration, predicted twists, status and linearisation.
+
+        Raises:
+            ValueError: If a robot shape touches an obstacle in `query_object` (`Clearance.rows`).
         """
         lin = self.linearisation(plant_context, q, previous_command, external_force,
                                  query_object=query_object, shape_facts=shape_facts)
@@ -163,7 +179,16 @@ class StcQp:
                            predicted_stability_twists=A_T @ command + B_T, status=status, linearisation=lin)
 
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
-        """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` is zero."""
+        """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` is zero.
+
+        Args:
+            t: The time (s).
+            desired_velocity: The end effector's desired velocity (m/s, world frame); None
+                skips the test for zero.
+
+        Returns:
+            λ(t).
+        """
         if not 0.0 <= t <= self.duration:
             return 0.0
         if desired_velocity is not None and not np.any(desired_velocity):
@@ -173,26 +198,62 @@ class StcQp:
     def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
                       external_force: ArrayLike | None = None, *, query_object: QueryObject | None = None,
                       shape_facts: dict | None = None) -> Linearisation:
-        """The robot at configuration q after the previous command, as a Linearisation; with
-        an `external_force` [τ; f] (world frame, at the end effector) in J(q)ᵀF of eq. 4, and
-        the obstacle rows of `query_object` (none without one)."""
+        """The robot at configuration q after the previous command, as a Linearisation.
+
+        Args:
+            plant_context: Scratch context of the robot's plant (its state is overwritten).
+            q: The configuration (x_t, y_t, θ_t, q_m…) (m, rad).
+            previous_command: q̇_v of the last period (rad/s).
+            external_force: A spatial force [τ; f] (world frame, at the end effector) in J(q)ᵀF
+                of eq. 4; None for none.
+            query_object: A SceneGraph query for the obstacle rows (none without one).
+            shape_facts: A dict memoising what the query's model says of each shape; None
+                looks them up afresh.
+
+        Returns:
+            The Linearisation.
+
+        Raises:
+            ValueError: If a robot shape touches an obstacle in `query_object` (`Clearance.rows`).
+        """
         clearance = (None if query_object is None else
                      lambda context, K: self.clearance.rows(context, K, query_object, shape_facts))
         return self.linearise(plant_context, q, previous_command, external_force, clearance)
 
     def command_twists(self, linearisation: Linearisation) -> tuple[np.ndarray, np.ndarray]:
-        """(A_T, B_T) with ū = A_T v + B_T over this period (N·m)."""
+        """(A_T, B_T) with ū = A_T v + B_T over this period (N·m).
+
+        Args:
+            linearisation: The robot after the previous command.
+
+        Returns:
+            (A_T, B_T), n × nv and n, for the n edges of the support polygon.
+        """
         matrix, offset = linearisation.command_wrench()
         twist_rows = self.robot.polygon.twist_matrix
         return twist_rows @ matrix, twist_rows @ offset
 
     def joint_box(self, q: ArrayLike, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper q̇_v (rad/s) allowed by the joint limits (eqs. 10–11) and the brake
-        (`JointBox.command_box`)."""
+        """Lower and upper q̇_v (rad/s) allowed by the joint limits (eqs. 10–11) and the brake.
+
+        Args:
+            q: The configuration (m, rad).
+            previous_command: q̇_v of the last period (rad/s).
+
+        Returns:
+            (lower, upper) (rad/s), as `JointBox.command_box`.
+        """
         return self.limits.command_box(q, previous_command)
 
     def braking_box(self, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """The q̇_v (rad/s) a stop may command (`JointBox.braking_box`)."""
+        """The q̇_v (rad/s) a stop may command.
+
+        Args:
+            previous_command: q̇_v of the last period (rad/s).
+
+        Returns:
+            (lower, upper) (rad/s), as `JointBox.braking_box`.
+        """
         return self.limits.braking_box(previous_command)
 
     def plan(self, linearisation: Linearisation, q: ArrayLike, task_velocity: ArrayLike, weight: float, *,
@@ -200,11 +261,11 @@ class StcQp:
         """The command (rad/s) and ControllerStatus for one period.
 
         Args:
-            linearisation: the robot after the previous command.
-            q: the configuration (m, rad).
-            task_velocity: the end-effector velocity asked of J_v v (m/s, world).
+            linearisation: The robot after the previous command.
+            q: The configuration (m, rad).
+            task_velocity: The end-effector velocity asked of J_v v (m/s, world).
             weight: λ of this period.
-            programs: the ProgramSets to solve in; None uses this StcQp's own.
+            programs: The ProgramSets to solve in; None uses this StcQp's own.
 
         Returns:
             (command, status).
@@ -258,6 +319,13 @@ class StcQp:
         command keeps that: the one with the smallest largest twist (or, should
         even the braking box be empty, each joint braked on its own). Both keep
         the obstacle rows, which give way as in the relaxed program where they must.
+
+        Args:
+            linearisation: The robot after the previous command.
+            programs: The ProgramSets to solve in; None uses this StcQp's own.
+
+        Returns:
+            (command, status).
         """
         return self._stop(linearisation, (programs or self._programs)[self._pair_count(linearisation)])
 

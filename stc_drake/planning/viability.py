@@ -3,7 +3,7 @@
 Pure numpy. Everything is affine in the command v = q̇_v that the controller
 holds over the next period Δt, linearised at the configuration q where the
 period starts. Wrenches are support wrenches [f; τ] in the trunk frame (N, and
-N·m about the trunk origin), as in `stability`.
+N·m about the trunk origin), as in `stc_drake.geometry.support_polygon`.
 
 The backup that certifies a command is a *geometric brake*: after v, every
 joint rate shrinks by the factor γ = 1 − Δt/T_b each period, a deceleration of
@@ -33,13 +33,15 @@ from stc_drake.planning.programs import RowBlock, SlackPrice
 STABILITY_ROW_BLOCKS = 5  # blocks of n rows in `stability_rows`; the last is the rest configuration's
 
 
-
-
 @dataclass(frozen=True)
 class ViabilitySettings:
-    """braking_time: T_b of the geometric brake (s). zmp_margin: δ, how far (m)
-    the ZMP keeps inside every edge while moving. static_margin: s, how far (m)
-    the centre of mass keeps inside every edge at rest (never less than δ).
+    """The settings of the viability conditions.
+
+    Attributes:
+        braking_time: T_b of the geometric brake (s).
+        zmp_margin: δ, how far (m) the ZMP keeps inside every edge while moving.
+        static_margin: s, how far (m) the centre of mass keeps inside every edge at rest
+            (never less than δ).
     """
 
     braking_time: float
@@ -48,7 +50,15 @@ class ViabilitySettings:
 
 
 def margin_twist_matrix(polygon, margin):
-    """(n × 6) rows of u_i + δ·f_z: ≤ 0 exactly when the ZMP is δ or more inside edge i."""
+    """(n × 6) rows of u_i + δ·f_z: ≤ 0 exactly when the ZMP is δ or more inside edge i.
+
+    Args:
+        polygon: The SupportPolygon, with n edges.
+        margin: δ (m).
+
+    Returns:
+        The rows, acting on a support wrench [f; τ] (N, N·m).
+    """
     rows = np.array(polygon.twist_matrix)
     rows[:, FORCE_Z] += margin
     return rows
@@ -64,6 +74,14 @@ def stability_rows(linearisation, polygon, settings):
     configuration, where the ZMP is the centre of mass, the centre of mass at
     least min(s, its distance now) inside each edge, so that a robot nearer an
     edge than s is never moved nearer (s ≥ δ).
+
+    Args:
+        linearisation: The Linearisation of this period.
+        polygon: The SupportPolygon, with n edges.
+        settings: The ViabilitySettings: T_b, δ and s.
+
+    Returns:
+        (G, h), STABILITY_ROW_BLOCKS·n × nv and STABILITY_ROW_BLOCKS·n, in the order above.
     """
     lin, brake = linearisation, settings.braking_time
     margin_rows = margin_twist_matrix(polygon, settings.zmp_margin)
@@ -89,13 +107,32 @@ def stability_rows(linearisation, polygon, settings):
 
 
 def rest_twists(linearisation, polygon, braking_time):
-    """(matrix, offset) of the twists ū at rest after the brake, affine in v (N·m)."""
+    """(matrix, offset) of the twists ū at rest after the brake, affine in v (N·m).
+
+    Args:
+        linearisation: The Linearisation of this period.
+        polygon: The SupportPolygon.
+        braking_time: T_b (s).
+
+    Returns:
+        (matrix, offset) with ū = matrix v + offset (N·m).
+    """
     twist_rows = polygon.twist_matrix
     return (twist_rows @ linearisation.static_rate * braking_time, twist_rows @ linearisation.static)
 
 
 def geometric_brake(command, period, braking_time, steps):
-    """The commands of the brake after `command`: v (1 − Δt/T_b)^k for k = 1 … steps (rad/s)."""
+    """The commands of the brake after `command`: v (1 − Δt/T_b)^k for k = 1 … steps (rad/s).
+
+    Args:
+        command: v (rad/s).
+        period: Δt (s).
+        braking_time: T_b (s).
+        steps: How many periods of the brake.
+
+    Returns:
+        steps × nv commands, one row per period (rad/s).
+    """
     factors = (1.0 - period / braking_time) ** np.arange(1, steps + 1)
     return factors[:, np.newaxis] * np.asarray(command, dtype=float)[np.newaxis, :]
 
@@ -106,9 +143,18 @@ REST_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
 
 
 def stability_blocks(linearisation, polygon, settings) -> tuple[RowBlock, RowBlock]:
-    """The rows of `stability_rows` as two RowBlocks: the ZMP's four blocks, which never give
-    way, and the rest configuration's, which may give way at REST_SLACK (when the arm has
-    moved faster than the linearisation of its rest configuration can follow)."""
+    """The rows of `stability_rows` as two RowBlocks.
+
+    Args:
+        linearisation: The Linearisation of this period.
+        polygon: The SupportPolygon.
+        settings: The ViabilitySettings.
+
+    Returns:
+        The ZMP's four blocks, which never give way, and the rest configuration's, which may
+        give way at REST_SLACK (when the arm has moved faster than the linearisation of its
+        rest configuration can follow).
+    """
     G, h = stability_rows(linearisation, polygon, settings)
     moving = (STABILITY_ROW_BLOCKS - 1) * polygon.vertex_count
     return RowBlock(G[:moving], h[:moving]), RowBlock(G[moving:], h[moving:], REST_SLACK)

@@ -30,6 +30,15 @@ class HeldRateIntegrator(LeafSystem):
     controller's state output at the same period does): the outputs apply the
     current rate to the whole time since the last sample. Subclasses say how a
     value advances at a constant rate (`advance`).
+
+    Args:
+        rate_name: The name of the rate input port.
+        rate_size: The rate's size.
+        initial_value: The integrated value at the start.
+        period: The sample period (s).
+
+    Raises:
+        ValueError: If `period` is not positive and finite.
     """
 
     def __init__(self, rate_name: str, rate_size: int, initial_value: ArrayLike, period: float):
@@ -50,18 +59,45 @@ class HeldRateIntegrator(LeafSystem):
              self.time_ticket()})
 
     def advance(self, value, rate, duration):
-        """The value after `duration` seconds at the constant `rate`."""
+        """The value after `duration` seconds at the constant `rate`.
+
+        Args:
+            value: The integrated value at the start.
+            rate: The constant rate.
+            duration: The time (s).
+
+        Returns:
+            The integrated value after `duration`.
+
+        Raises:
+            NotImplementedError: Always; subclasses implement it.
+        """
         raise NotImplementedError
 
     def get_rate_input_port(self) -> InputPort:
         return self._rate_input
 
     def set_value(self, context: Context, value: ArrayLike) -> None:
-        """Sets the integrated value (at the last sample) in `context`."""
+        """Sets the integrated value (at the last sample) in `context`.
+
+        Args:
+            context: A context of this system.
+            value: The integrated value.
+        """
         context.SetDiscreteState(self._value_state, np.asarray(value, dtype=float))
 
     def current_value(self, context: Context) -> np.ndarray:
-        """The integrated value at the context's time."""
+        """The integrated value at the context's time.
+
+        Args:
+            context: A context of this system.
+
+        Returns:
+            The value at the last sample advanced by the current rate to the context's time.
+
+        Raises:
+            ValueError: If the rate input holds NaN or ±inf.
+        """
         return self._current_value_cache.Eval(context)
 
     def _calc_current_value(self, context):
@@ -89,6 +125,13 @@ class JointIntegrator(HeldRateIntegrator):
 
     Input `velocity`, output `position`.
 
+    Args:
+        initial_positions: The joint positions at the start (rad).
+        period: The sample period (s), that of the controller.
+
+    Raises:
+        ValueError: If `period` is not positive and finite.
+
     .. pydrake_system::
 
         name: JointIntegrator
@@ -104,6 +147,16 @@ class JointIntegrator(HeldRateIntegrator):
         self._position_output = self._declare_slice_output("position", 0, initial_positions.size)
 
     def advance(self, value, rate, duration):
+        """The positions after `duration` seconds at the constant joint velocities `rate`.
+
+        Args:
+            value: The joint positions at the start (rad).
+            rate: The joint velocities (rad/s).
+            duration: The time (s).
+
+        Returns:
+            value + duration · rate (rad).
+        """
         return value + duration * rate
 
     def get_velocity_input_port(self) -> InputPort:
@@ -121,6 +174,14 @@ class NonholonomicBase(HeldRateIntegrator):
     and the heading (rad); `wheel_angles` (rad); `velocity` (ẋ_t, ẏ_t, θ̇_t) in
     the world frame (m/s, rad/s). The axle centre never moves sideways (paper
     eq. 1); the pose follows the exact arc for wheel rates held between samples.
+
+    Args:
+        geometry: The base's wheels and axle; None for the default DifferentialDriveGeometry.
+        initial_pose: (x_t, y_t, θ_t) at the start (m, rad); the wheel angles start at 0.
+        period: The sample period (s), that of the controller.
+
+    Raises:
+        ValueError: If `period` is not positive and finite.
 
     .. pydrake_system::
 
@@ -146,11 +207,27 @@ class NonholonomicBase(HeldRateIntegrator):
             prerequisites_of_calc={self._current_value_cache.ticket(), self._rate_input.ticket()})
 
     def advance(self, value, rate, duration):
+        """The pose and wheel angles after `duration` seconds at the constant wheel rates `rate`.
+
+        Args:
+            value: (x_t, y_t, θ_t, wheel angles) at the start (m, rad).
+            rate: (ω_L, ω_R) (rad/s).
+            duration: The time (s).
+
+        Returns:
+            (x_t, y_t, θ_t, wheel angles) after `duration`, along the exact arc (m, rad).
+        """
         pose = advance_base_pose(value[:BASE_POSE_SIZE], rate, duration, self.geometry)
         return np.concatenate([pose, value[BASE_POSE_SIZE:] + duration * rate])
 
     def set_pose(self, context: Context, pose: ArrayLike, wheel_angles: ArrayLike = (0.0, 0.0)) -> None:
-        """Sets the base pose (x_t, y_t, θ_t) and wheel angles at the last sample."""
+        """Sets the base pose (x_t, y_t, θ_t) and wheel angles at the last sample.
+
+        Args:
+            context: A context of this system.
+            pose: (x_t, y_t, θ_t) (m, rad).
+            wheel_angles: (left, right) (rad).
+        """
         self.set_value(context, np.concatenate([pose, wheel_angles]))
 
     def get_wheel_velocities_input_port(self) -> InputPort:

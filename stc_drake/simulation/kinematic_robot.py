@@ -20,8 +20,14 @@ from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 
 @dataclass
 class RobotPorts:
-    """What a simulated robot offers the planner and the logs: its `configuration` q,
-    `velocity` q̇_v and `wheel_angles` outputs, and further `signals` to log by name."""
+    """What a simulated robot offers the planner and the logs.
+
+    Attributes:
+        configuration: The output port of its configuration q.
+        velocity: The output port of its reduced velocity q̇_v.
+        wheel_angles: The output port of its wheel angles.
+        signals: Further output ports to log, by name.
+    """
 
     configuration: OutputPort
     velocity: OutputPort
@@ -31,6 +37,9 @@ class RobotPorts:
 
 class PlantPositions(LeafSystem):
     """The plant's position vector from `configuration` q and `wheel_angles` (rad).
+
+    Args:
+        robot: The RobotModel whose plant's positions are output.
 
     .. pydrake_system::
 
@@ -56,9 +65,19 @@ class PlantPositions(LeafSystem):
             self._configuration_input.Eval(context), self._wheel_input.Eval(context)))
 
 
-def add_geometry_poses(builder, robot, scene_graph, configuration, wheel_angles, prefix=""):
-    """Places `robot`'s geometry in `scene_graph` (where its plant is registered) at the
-    `configuration` q and `wheel_angles` (output ports), the trunk level on the ground."""
+def add_geometry_poses(builder, robot, scene_graph, configuration, wheel_angles, *, prefix=""):
+    """Places `robot`'s geometry in `scene_graph` at the `configuration` q and `wheel_angles`.
+
+    The trunk is level on the ground.
+
+    Args:
+        builder: The DiagramBuilder to add the systems to.
+        robot: The RobotModel.
+        scene_graph: The SceneGraph where its plant is registered.
+        configuration: The output port of q.
+        wheel_angles: The output port of the wheel angles (rad).
+        prefix: Prefixed to the names of the systems added (`plant_positions`, `geometry_poses`).
+    """
     positions = builder.AddNamedSystem(prefix + "plant_positions", PlantPositions(robot))
     geometry = builder.AddNamedSystem(prefix + "geometry_poses", MultibodyPositionToGeometryPose(robot.plant))
     builder.Connect(configuration, positions.get_input_port(0))
@@ -68,9 +87,19 @@ def add_geometry_poses(builder, robot, scene_graph, configuration, wheel_angles,
 
 
 def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
-    """Adds the base and arm integrators that move `robot` (a RobotModel whose plant is
-    registered with `scene_graph`) from q0 with the held `command` (an output port),
-    and the plant's geometry poses. Returns (RobotPorts, base, arm)."""
+    """Adds the base and arm integrators that move `robot` from q0, and the plant's geometry poses.
+
+    Args:
+        builder: The DiagramBuilder to add the systems to.
+        robot: A RobotModel whose plant is registered with `scene_graph`.
+        scene_graph: The SceneGraph.
+        q0: The initial configuration (m, rad).
+        period: The control period (s), at which the integrators sample.
+        command: The output port of the held velocity command q̇_v (rad/s).
+
+    Returns:
+        (RobotPorts, base, arm): the robot's ports, its NonholonomicBase and JointIntegrator.
+    """
     base = builder.AddNamedSystem("base", NonholonomicBase(robot.geometry, q0[:BASE_POSE_SIZE], period))
     arm = builder.AddNamedSystem("arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
     split = builder.AddNamedSystem("split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))

@@ -264,5 +264,6 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     if "tilt" in fields:
         fields["tipped"] = tipped_over(fields["tilt"], fields["normal_forces"][-1], robot.polygon)
     clearance = (least_clearance(robot, diagram.planner_scene_graph, q) if diagram.scenario.obstacles else None)
-    return SimulationResult(t=t, end_effector_position=ee, static_margin=static_margin, periods_by_status=np.round(periods).astype(int),
+    return SimulationResult(t=t, end_effector_position=ee, static_margin=static_margin,
+                            periods_by_status=np.round(periods).astype(int),
                             clearance=clearance, partial=partial, **fields)

@@ -22,7 +22,11 @@ LIFT_OFF_GROUND = 0.001  # m, draws the polygon and ZMP just above the ground
 
 
 def start_meshcat():
-    """A Meshcat server on localhost, on a free port (its address: `web_url()`)."""
+    """A Meshcat server on localhost, on a free port (its address: `web_url()`).
+
+    Returns:
+        The Meshcat.
+    """
     drake_log = logging.getLogger("drake")
     previous = drake_log.level
     drake_log.setLevel(logging.WARNING)  # Drake announces every server at info level
@@ -33,7 +37,14 @@ def start_meshcat():
 
 
 def draw_path(meshcat, name, points, colour):
-    """A polyline through `points` (k × 3, world frame, m) at /stc/NAME."""
+    """A polyline through `points` (k × 3, world frame, m) at /stc/NAME.
+
+    Args:
+        meshcat: The Meshcat to draw in.
+        name: The path's name under /stc.
+        points: k × 3 points (world frame, m).
+        colour: The line's Rgba.
+    """
     meshcat.SetLine(f"{ROOT}/{name}", np.asarray(points, dtype=float).T, 2.0, colour)
 
 
@@ -42,6 +53,11 @@ class StabilityVisualizer(LeafSystem):
 
     Inputs: `configuration` q (m, rad) and `zmp` (x, y) in the trunk frame (m).
     Publishes every `period` seconds; while Meshcat records, into the recording.
+
+    Args:
+        meshcat: The Meshcat to draw in.
+        robot: The RobotModel, with its support polygon.
+        period: The publishing period (s).
 
     .. pydrake_system::
 
@@ -80,7 +96,12 @@ class StabilityVisualizer(LeafSystem):
 
 
 def write_recording(meshcat, path):
-    """Ends the recording and writes it as one HTML file that replays offline."""
+    """Ends the recording and writes it as one HTML file that replays offline.
+
+    Args:
+        meshcat: The Meshcat that records.
+        path: The HTML file to write.
+    """
     meshcat.StopRecording()
     meshcat.PublishRecording()
     with open(path, "w", encoding="utf-8") as file:

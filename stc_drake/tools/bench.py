@@ -55,7 +55,8 @@ def controller_update_times(diagram, result):
         t = result.t[k]
         context.SetTime(t)
         controller.get_configuration_input_port().FixValue(context, result.configuration[k])
-        controller.get_end_effector_desired_position_input_port().FixValue(context, result.end_effector_desired_position[k])
+        controller.get_end_effector_desired_position_input_port().FixValue(
+            context, result.end_effector_desired_position[k])
         controller.get_end_effector_desired_velocity_input_port().FixValue(context, path.velocity(t))
         controller.set_previous_command(context, result.velocity_command[k])
         start = time.perf_counter()
