@@ -25,7 +25,7 @@ def main(picture=PICTURE):
     # The same run without dampers: no pair is constrained. Its clearance is measured all the same.
     unaware = simulate(load_scenario("obstacle_course:around", overrides=["controller.obstacles.max_pairs=0"]))
     robot = load_robot(scenario)
-    figure = plotting.top_view_figure(steered, robot, "obstacle_course:around", scenario.obstacles)
+    figure = plotting.top_view_figure(steered, robot, title="obstacle_course:around", obstacles=scenario.obstacles)
     axes = figure.axes[0]
     axes.plot(*unaware.configuration[:, :2].T, "C3--", lw=1.0, label="trunk origin without dampers")
     deepest = int(unaware.clearance.argmin())

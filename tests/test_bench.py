@@ -20,6 +20,7 @@ def short_scenario(paper_scenario):
     return scenario
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("log_ratio", [1.0, 0.5, 2.0])
 def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio):
     """Whatever the scenario's log period, the replays see every control period."""
@@ -36,6 +37,7 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio)
     assert contact["tipped"] is False
 
 
+@pytest.mark.slow
 def test_replay_reproduces_the_simulation(paper_scenario):
     """The replayed controller updates must give the simulated commands, or timing them means nothing."""
     from stc_drake.simulation.diagram import build_diagram
@@ -78,6 +80,7 @@ def test_regular_support_polygons_are_valid(vertices):
     assert polygon.margin((-0.035, 0.0)) == pytest.approx(0.13 * np.cos(np.pi / vertices))
 
 
+@pytest.mark.slow
 def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     short = PathConfig(duration=0.5, displacement=[0.02, 0.0, 0.0], lift=0.0)
     original = cli.load_scenario

@@ -53,6 +53,7 @@ def solution_vector(controller, context):
     return controller.get_velocity_command_output_port().Eval(context)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2", "paper_sim2_no_stc"])
 def test_every_solved_qp_satisfies_its_constraints(paper_scenario, name):
     diagram = build_diagram(paper_scenario(name))
@@ -75,6 +76,7 @@ def _indices(program, binding):
     return [program.FindDecisionVariableIndex(v) for v in binding.variables()]
 
 
+@pytest.mark.slow
 def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
     """After a solve, Clarabel on the same program finds the same optimum."""
     diagram = build_diagram(paper_scenario("paper_sim1"))
@@ -91,6 +93,7 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
                                    atol=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
 def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, name):
     """Eq. 14's cost with the twists at rest after the brake as variables, the task, the
@@ -190,6 +193,7 @@ def test_braking_time_defaults_to_the_slowest_stop_from_a_velocity_limit(robot):
     assert make_controller(robot, braking_time=2.0).qp.braking_time == 2.0
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.floats(-1, 1), min_size=5, max_size=5), st.lists(st.floats(0, 1), min_size=3, max_size=3),
        st.sampled_from([0.001, 0.005, 0.02, 0.05]))

@@ -34,12 +34,14 @@ def test_default_context_holds_the_initial_state(paper_scenario):
                                diagram.robot.end_effector_position_at(scenario.initial_configuration()), atol=1e-15)
 
 
+@pytest.mark.slow
 def test_both_initial_configurations_put_the_end_effector_at_the_same_place(paper_run):
     """docs/reference_robot.md: θ_t + q_m1 = 60° in both paper runs."""
     np.testing.assert_allclose(paper_run("paper_sim1").end_effector_desired_position[0],
                                paper_run("paper_sim2").end_effector_desired_position[0], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_two_contexts_advanced_alternately_match_one_uninterrupted_run(paper_scenario):
     scenario = paper_scenario("paper_sim2")
     diagram = build_diagram(scenario)
@@ -66,6 +68,7 @@ def test_result_round_trips_through_npz(paper_run, tmp_path):
     assert again.summary() == result.summary()
 
 
+@pytest.mark.slow
 def test_cli_simulate_writes_the_result_and_a_summary(tmp_path, capsys):
     assert main(["simulate", "paper_sim1", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
@@ -83,6 +86,7 @@ def test_cli_names_a_missing_scenario(tmp_path, capsys):
     assert not (tmp_path / "result.npz").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ratio", [0.5, 2.0])
 def test_a_log_period_of_half_or_twice_the_control_period_logs_the_same_run(paper_scenario, paper_run, robot, ratio):
     scenario = paper_scenario("paper_sim2")

@@ -20,6 +20,7 @@ angles = st.floats(-10.0, 10.0)
 rates = st.floats(-8.0, 8.0)
 
 
+@pytest.mark.slow
 @settings(max_examples=200)
 @given(st.lists(angles, min_size=4, max_size=9))
 def test_constraint_annihilates_the_map(q):

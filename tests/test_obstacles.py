@@ -31,6 +31,7 @@ def course_runs():
     return run
 
 
+@pytest.mark.slow
 def test_the_course_is_steered_around_at_the_safety_distance_while_the_hand_tracks(course_runs, obstacle_clearance):
     scenario, result = course_runs("around")
     clearance = obstacle_clearance(scenario, result.configuration)
@@ -41,11 +42,13 @@ def test_the_course_is_steered_around_at_the_safety_distance_while_the_hand_trac
     assert np.min(result.margin) >= 0.0
 
 
+@pytest.mark.slow
 def test_without_the_dampers_the_same_course_runs_into_the_crate(course_runs, obstacle_clearance):
     scenario, result = course_runs("around", "controller.obstacles.max_pairs=0")
     assert np.min(obstacle_clearance(scenario, result.configuration)) < 0.0  # the check can fail
 
 
+@pytest.mark.slow
 def test_a_target_inside_the_crate_relaxes_the_task_and_nothing_enters_it(course_runs, obstacle_clearance):
     scenario, result = course_runs("into")
     assert np.min(obstacle_clearance(scenario, result.configuration)) >= SAFETY - SAMPLE_TOLERANCE
@@ -131,6 +134,7 @@ def test_a_bad_obstacle_setting_is_named(setting, message):
         build_diagram(load_scenario("paper_sim1", overrides=[setting]))
 
 
+@pytest.mark.slow
 def test_the_course_on_contact_physics_neither_touches_nor_tips(course_runs, obstacle_clearance):
     scenario, result = course_runs("around", "simulation.mode=contact")
     assert not result.tipped
@@ -158,6 +162,7 @@ def test_an_obstacle_footprint_is_its_shadow_on_the_ground():
     np.testing.assert_allclose(lying.max(axis=0), [0.1, 0.2], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_one_diagram_simulated_again_in_fresh_contexts_repeats_its_run():
     """Nothing the dampers keep between periods may point into a context that is gone: the
     bench's replays, which run one diagram in one fresh Simulator after another, once found

@@ -39,6 +39,7 @@ def four_joint_scenario(tmp_path):
         path=PathConfig(duration=4.0, displacement=[0.3, 0.1, 0.0], lift=0.05))
 
 
+@pytest.mark.slow
 def test_four_joint_arm(four_joint_scenario):
     four_joint_scenario.controller.stability_weight = 0.0  # the constraint ū ≤ 0 stays on
     result = simulate(four_joint_scenario)
@@ -51,6 +52,7 @@ def test_four_joint_arm(four_joint_scenario):
     np.testing.assert_allclose(desired[-1] - desired[0], [0.3, 0.1, 0.0], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_rectangular_support(paper_scenario):
     scenario = paper_scenario("paper_sim2")
     scenario.robot.support_polygon = RECTANGLE
@@ -78,6 +80,7 @@ def test_base_geometry_must_match_the_models_wheels(four_joint_scenario):
         simulate(four_joint_scenario)
 
 
+@pytest.mark.slow
 def test_a_synthesised_arm_is_a_whole_model_that_stands_on_contact_physics(tmp_path):
     """Generated through the URDF parser: actuators and limits come with every joint."""
     model = tmp_path / "arm_5.urdf"

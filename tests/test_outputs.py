@@ -32,6 +32,7 @@ def meshcat_commands(html):
     return b"".join(base64.b64decode(blob) for blob in blobs)
 
 
+@pytest.mark.slow
 def test_simulate_writes_result_figure_and_recording(short_scenario, tmp_path, capsys):
     out = tmp_path / "run"
     assert cli.main(["simulate", str(short_scenario), "--out", str(out)]) == 0
@@ -57,6 +58,7 @@ def test_plotting_is_headless():
     assert matplotlib.get_backend().lower() == "agg"
 
 
+@pytest.mark.slow
 def test_compare_overlays_two_runs(tmp_path, capsys):
     out = tmp_path / "cmp"
     assert cli.main(["compare", "paper_sim1", "paper_sim1_no_stc", "--out", str(out)]) == 0
@@ -127,6 +129,7 @@ def test_snapshots_place_trunk_points_by_the_heading(robot):
     np.testing.assert_allclose(points, [[1.0, 3.0], [0.0, 2.0]], atol=1e-15)
 
 
+@pytest.mark.slow
 def test_importing_the_plots_leaves_the_backend_alone():
     """A notebook's interactive backend survives `import stc_drake.tools.plotting`; the CLI picks Agg."""
     import subprocess
@@ -137,6 +140,7 @@ def test_importing_the_plots_leaves_the_backend_alone():
         == "svg"
 
 
+@pytest.mark.slow
 def test_the_recording_and_the_figure_draw_obstacles_and_the_payload(tmp_path, capsys):
     out = tmp_path / "course"
     assert cli.main(["simulate", "obstacle_course:around", "--set", "path.duration=1", "--set", "payload.mass=1",

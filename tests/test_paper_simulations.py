@@ -32,6 +32,7 @@ def test_end_effector_tracks_the_path_within_a_millimetre(paper_run, name):
     assert desired[mid, 2] - desired[0, 2] == pytest.approx(10 / (20 * np.pi))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", STC_RUNS + ["paper_sim1_no_stc", "paper_sim2_no_stc"])
 def test_every_joint_stays_within_its_limits(robot, paper_scenario, paper_run, name):
     result = paper_run(name)

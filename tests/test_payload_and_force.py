@@ -34,7 +34,7 @@ def world_zmp(robot, q, zmp_in_trunk):
 def static_reading(robot, q, external_force=None):
     rest = np.zeros(robot.reduced_velocity_count)
     plant_context = robot.plant.CreateDefaultContext()
-    return ZmpMonitor(robot).evaluate(plant_context, q, rest, rest, external_force)
+    return ZmpMonitor(robot).evaluate(plant_context, q, rest, rest, external_force=external_force)
 
 
 def test_a_static_payload_puts_the_zmp_under_the_joint_centre_of_mass():
@@ -92,11 +92,12 @@ def test_the_wrench_at_rest_changes_as_its_rate_says(scenario):
     q = configuration(scenario)
     context = robot.plant.CreateDefaultContext()
     rest = np.zeros(robot.reduced_velocity_count)
-    lin = qp.linearisation(context, q, rest, force)
+    lin = qp.linearisation(context, q, rest, external_force=force)
     step = 1e-6
     for k in range(robot.reduced_velocity_count):
         dq = robot.velocity_map(q)[robot.configuration_rows, k]
-        sides = [qp.linearisation(context, q + sign * step * dq, rest, force).static for sign in (1.0, -1.0)]
+        sides = [qp.linearisation(context, q + sign * step * dq, rest, external_force=force).static
+                 for sign in (1.0, -1.0)]
         np.testing.assert_allclose(lin.static_rate[:, k], (sides[0] - sides[1]) / (2 * step), atol=1e-6)
     assert np.any(lin.static_rate[:, :2])  # the turning trunk does move the force's share
 
@@ -157,6 +158,7 @@ def test_a_bad_payload_or_force_is_named(setting, message):
         build_diagram(load_scenario("paper_sim1", overrides=[setting]))
 
 
+@pytest.mark.slow
 def test_a_pushed_run_keeps_the_zmp_inside_where_the_monitor_sees_the_force():
     scenario = load_scenario("paper_sim1", overrides=["external_force=[0,-15,0]", "path.duration=5"])
     result = simulate(scenario)
@@ -167,6 +169,7 @@ def test_a_pushed_run_keeps_the_zmp_inside_where_the_monitor_sees_the_force():
     assert result.static_margin[-1] == pytest.approx(robot.polygon.margin(reading.zmp), abs=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("contact", [False, True], ids=["kinematic", "contact"])
 def test_the_carried_payload_tips_the_robot_without_the_stc_and_not_with_it(paper_run, contact):
     with_stc, without = paper_run("carry_payload", contact), paper_run("carry_payload_no_stc", contact)
@@ -177,6 +180,7 @@ def test_the_carried_payload_tips_the_robot_without_the_stc_and_not_with_it(pape
         assert without.tipped
 
 
+@pytest.mark.slow
 def test_the_push_scenario_needs_the_stc(paper_scenario):
     pushed = paper_scenario("push_force")
     assert np.min(simulate(pushed).margin) >= 0.0
@@ -184,6 +188,7 @@ def test_the_push_scenario_needs_the_stc(paper_scenario):
     assert np.min(simulate(pushed).margin) < -0.01
 
 
+@pytest.mark.slow
 def test_on_contact_physics_the_pushed_robots_centre_of_pressure_is_the_monitors_zmp(paper_scenario):
     """The plant, pushed for real, against the monitor's −J(q)ᵀF: where the wheels can grip
     (μ = 2; at 0.9 the light wheel slides, which the STC does not model)."""

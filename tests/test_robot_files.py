@@ -169,16 +169,24 @@ def test_the_lowest_points_of_shapes(shape, pose, expected):
     np.testing.assert_allclose(sorted(map(tuple, points)), sorted(map(tuple, expected)), atol=1e-6)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=3, max_size=30))
 @example([(0.0, 0.0), (0.0, 0.5), (-1.0, 0.0), (-3.0105609348982154e-81, 1.0)])  # a vertex next to a near-line
 @example([(0.0, 0.0), (0.0, 3.0507468869773965e-39), (1.0, 1.0)])  # three points nearly in a line: no polygon
+@example([(0.0, 0.0), (0.0, 1.2975175485627224e-216), (1.2975175485627224e-216, 0.0)])  # a triangle of 1e-216 m
 def test_the_hull_holds_every_point_and_runs_clockwise(points):
     points = np.array(points)
     hull = clockwise_hull(points)
     if len(hull) < 3:  # only for points in a line, as near as the polygon's test can tell
         spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
-        assert spread[1] <= 1e-5 * spread[0] + 1e-300
+        # Flatness is measured on squared edge lengths, which underflow to 0 below about
+        # 1e-154 m: there no triangle is told from a line, by the hull or by SupportPolygon.
+        told_apart = spread[0] ** 2 >= np.finfo(float).tiny
+        assert spread[1] <= 1e-5 * spread[0] or not told_apart
+        if not told_apart:
+            with pytest.raises(ValueError):
+                SupportPolygon([[x, y, 0.0] for x, y in points[:3]])
         return
     for vertex in hull:  # made of the points themselves
         assert np.min(np.linalg.norm(points - vertex, axis=1)) == 0.0

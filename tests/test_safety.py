@@ -111,6 +111,7 @@ def test_replan_rises_when_the_controller_struggles_or_the_margin_is_small(robot
     assert monitor.get_replan_output_port().Eval(context)[0] == replan
 
 
+@pytest.mark.slow
 def test_an_unstable_start_is_reported(tmp_path, capsys):
     scenario = Scenario(robot=RobotDescription(support_polygon=FAR_AWAY_POLYGON),
                         path=PathConfig(duration=0.2, displacement=[0.01, 0, 0], lift=0))

@@ -33,6 +33,7 @@ def convex_polygons(draw):
 wrench_parts = st.lists(st.floats(-50.0, 50.0), min_size=5, max_size=5)
 
 
+@pytest.mark.slow
 @settings(max_examples=300)
 @given(convex_polygons(), wrench_parts, st.floats(1.0, 400.0))
 def test_twists_are_non_positive_exactly_when_the_zmp_is_inside(vertices, parts, fz):

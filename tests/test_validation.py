@@ -52,6 +52,7 @@ BAD_FILES = [  # (YAML text, words the message must contain)
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text, words", BAD_FILES)
 def test_bad_scenario_file_is_rejected_with_the_field_named(tmp_path, text, words, capsys):
     path = tmp_path / "bad.yaml"

@@ -27,6 +27,7 @@ def assert_upright(result):
     assert result.static_margin[-1] > 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("period", [0.001, 0.0015])
 def test_paper_sim2_at_a_fast_control_rate(paper_scenario, paper_run, period):
     scenario = paper_scenario("paper_sim2")
@@ -42,6 +43,7 @@ def test_paper_sim2_at_a_fast_control_rate(paper_scenario, paper_run, period):
     assert abs(result.static_margin[-1] - at_20_ms.static_margin[-1]) < 1e-3  # m
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vertices", [24, 64])
 def test_a_fine_polygon_at_the_default_weight(paper_scenario, vertices):
     scenario = paper_scenario("paper_sim2")
@@ -65,6 +67,7 @@ def test_a_constant_target_leaves_the_robot_still(robot, paper_scenario):
     assert np.all(result.status == ControllerStatus.OK)
 
 
+@pytest.mark.slow
 def test_a_run_past_the_paths_end_holds_its_last_point(paper_scenario):
     scenario = paper_scenario("paper_sim2")
     diagram = build_diagram(scenario)
@@ -77,6 +80,7 @@ def test_a_run_past_the_paths_end_holds_its_last_point(paper_scenario):
     assert np.max(np.abs(result.velocity_command[result.t > scenario.path.duration + 3.0])) < 1e-3  # come to rest
 
 
+@pytest.mark.slow
 def test_a_path_too_fast_to_follow_keeps_the_robot_upright(paper_scenario):
     """The paper's move in 3 s from simulation 2's start: beyond the joint and twist limits."""
     scenario = paper_scenario("paper_sim2")
@@ -86,6 +90,7 @@ def test_a_path_too_fast_to_follow_keeps_the_robot_upright(paper_scenario):
     assert result.periods_by_status[ControllerStatus.TASK_RELAXED] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, duration", [("paper_sim2", 0.3), ("paper_sim2", 1.5), ("paper_sim1", 2.0)])
 def test_the_brake_after_a_command_keeps_the_zmp_inside(paper_scenario, name, duration):
     """From states of a hard run, brake as the certificate assumes: rates shrinking by
@@ -152,6 +157,7 @@ def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(
         assert largest_twist(command) == pytest.approx(best, abs=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("duration", [10.2, 14.7, 6.1])
 def test_the_result_ends_at_the_paths_end(paper_scenario, duration):
     """T/Δt not exact in floating point: the last sample is still at t = T."""
@@ -172,6 +178,7 @@ def test_the_summary_counts_control_periods_not_log_samples(paper_scenario):
     assert result.summary()["control_periods"] == 50
 
 
+@pytest.mark.slow
 def test_the_cli_warns_of_a_tip_and_fails_on_it_when_asked(tmp_path, capsys):
     assert cli.main(["simulate", "paper_sim2_no_stc", "--out", str(tmp_path / "a")]) == 0
     err = capsys.readouterr().err

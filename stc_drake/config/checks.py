@@ -106,11 +106,17 @@ def check_obstacle_avoidance_config(config: ObstacleAvoidanceConfig, braking_tim
 
 
 def check_scenario_values(scenario):
-    """Raises ScenarioError for a scenario-level value that cannot be simulated.
+    """Raises ScenarioError or ValueError for a value of `scenario` that cannot be simulated,
+    of those that need no robot model: the log period, the simulation section (against the
+    control period), the sizes of the base position, external force and arm angles, the path,
+    the monitor, the payload and the obstacles. `resolve` then checks the rest against the
+    model.
 
-    The systems check their own parameters (controller.*, path.*, monitor.*,
-    robot.*) when they are built, with messages that name the same fields; the
-    simulation section is checked here, against the control period.
+    Args:
+        scenario: the Scenario.
+
+    Raises:
+        ScenarioError: or ValueError, naming the field at fault.
     """
     _require(scenario.log_period > 0, "log_period", f"must be positive, got {scenario.log_period}")
     try:
@@ -122,6 +128,10 @@ def check_scenario_values(scenario):
     arm = len(scenario.robot.arm_joints)
     _require_size(scenario.initial_arm_deg, arm, "initial_arm_deg",
                   f"one angle per arm joint ({', '.join(scenario.robot.arm_joints)})")
+    check_path_config(scenario.path)
+    check_monitor_config(scenario.monitor)
+    check_payload_config(scenario.payload)
+    check_obstacles(scenario.obstacles)
 
 
 def check_against_model(scenario, robot):

@@ -174,13 +174,13 @@ class StcQpController(LeafSystem):
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
     def _update(self, context, discrete_state):
-        q, desired_position, desired_velocity, *force = eval_finite_inputs(
-            self, context, (self._configuration_input, self._position_input, self._velocity_input)
-            + ((self._force_input,) if self._force_input.HasValue(context) else ()))
+        q, desired_position, desired_velocity, force = eval_finite_inputs(
+            self, context, (self._configuration_input, self._position_input, self._velocity_input),
+            optional=self._force_input)
         previous = context.get_discrete_state(self._command_state).get_value()
         result = self.qp.solve(
             self._plant_context.get(context), context.get_time(), q, previous, desired_position, desired_velocity,
-            external_force=spatial_force(force[0]) if force else None,
+            external_force=None if force is None else spatial_force(force),
             query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
             shape_facts=self._shape_facts.get(context), programs=self._programs.get(context))
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)

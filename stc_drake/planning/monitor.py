@@ -40,7 +40,7 @@ class StabilityReading:
 
 
 def stability_reading(robot: RobotModel, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
-                      qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> StabilityReading:
+                      qddot_v: ArrayLike, *, external_force: ArrayLike | None = None) -> StabilityReading:
     """The StabilityReading of the motion (q, q̇_v, q̈_v) of `robot`.
 
     Args:
@@ -55,8 +55,8 @@ def stability_reading(robot: RobotModel, plant_context: Context, q: ArrayLike, q
     Returns:
         The support wrench, twists, ZMP and margin, in the trunk frame.
     """
-    force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v,
-                                         None if external_force is None else spatial_force(external_force))
+    force_on_end_effector = None if external_force is None else spatial_force(external_force)
+    force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v, external_force=force_on_end_effector)
     zmp = zero_moment_point(force, moment, robot.polygon.height)
     return StabilityReading(
         force=force, moment=moment,
@@ -178,7 +178,7 @@ class ZmpMonitor(LeafSystem):
         """
         return self._reading_cache.Eval(context)
 
-    def evaluate(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike,
+    def evaluate(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike, *,
                  external_force: ArrayLike | None = None) -> StabilityReading:
         """The StabilityReading of the motion (q, q̇_v, q̈_v), using `plant_context` as scratch.
 
@@ -193,14 +193,13 @@ class ZmpMonitor(LeafSystem):
         Returns:
             The support wrench, twists, ZMP and margin, in the trunk frame.
         """
-        return stability_reading(self.robot, plant_context, q, qdot_v, qddot_v, external_force)
+        return stability_reading(self.robot, plant_context, q, qdot_v, qddot_v, external_force=external_force)
 
     def _calc_reading(self, context, value):
-        inputs = eval_finite_inputs(
-            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input)
-            + ((self._force_input,) if self._force_input.HasValue(context) else ()))
-        plant_context = self._plant_context.get(context)
-        value.set_value(self.evaluate(plant_context, *inputs))
+        q, qdot_v, qddot_v, force = eval_finite_inputs(
+            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input),
+            optional=self._force_input)
+        value.set_value(self.evaluate(self._plant_context.get(context), q, qdot_v, qddot_v, external_force=force))
 
     def _calc_replan(self, context, output):
         unstable = self.reading(context).margin < self.config.replan_margin

@@ -3,27 +3,33 @@
 import numpy as np
 
 
-def eval_finite_inputs(system, context, ports):
-    """The values of `ports`, each checked to be finite.
+def eval_finite_inputs(system, context, ports, optional=None):
+    """The values of `ports`, each checked to be finite, and of an `optional` one.
 
     Args:
         system: The system the ports belong to, named in the error.
         context: A context of `system`.
         ports: Its input ports to evaluate.
+        optional: One more input port, which may be left unconnected; None for none.
 
     Returns:
-        The ports' values, in the order of `ports`.
+        The ports' values, in the order of `ports`; with `optional`, its value last, or None
+        when it is not connected.
 
     Raises:
         ValueError: Naming the first port that holds NaN or ±inf.
     """
-    values = [port.Eval(context) for port in ports]
+    ports = tuple(ports)
+    connected = optional is not None and optional.HasValue(context)
+    values = [port.Eval(context) for port in ports + ((optional,) if connected else ())]
     with np.errstate(over="ignore", invalid="ignore"):  # an overflowing sum is only a hint
         total = sum(value.sum() for value in values)
     if not np.isfinite(total):  # one cheap test per call; the loop says which port
-        for port, value in zip(ports, values):
+        for port, value in zip(ports + ((optional,) if connected else ()), values):
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
+    if optional is not None and not connected:
+        values.append(None)
     return values
 
 

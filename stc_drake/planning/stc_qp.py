@@ -169,7 +169,7 @@ class StcQp:
         Raises:
             ValueError: If a robot shape touches an obstacle in `query_object` (`Clearance.rows`).
         """
-        lin = self.linearisation(plant_context, q, previous_command, external_force,
+        lin = self.linearisation(plant_context, q, previous_command, external_force=external_force,
                                  query_object=query_object, shape_facts=shape_facts)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         command, status = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
@@ -196,7 +196,7 @@ class StcQp:
         return self.config.stability_weight * math.sin(math.pi * t / self.duration)
 
     def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
-                      external_force: ArrayLike | None = None, *, query_object: QueryObject | None = None,
+                      *, external_force: ArrayLike | None = None, query_object: QueryObject | None = None,
                       shape_facts: dict | None = None) -> Linearisation:
         """The robot at configuration q after the previous command, as a Linearisation.
 

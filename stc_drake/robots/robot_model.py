@@ -300,7 +300,7 @@ class RobotModel:
         products = plant.CalcInverseDynamics(plant_context, self.velocity_map_bias(q, qdot_v), self._no_forces)
         return plant.CalcMassMatrix(plant_context) @ K, products, plant.CalcGravityGeneralizedForces(plant_context)
 
-    def inverse_dynamics(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike,
+    def inverse_dynamics(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike, *,
                          external_force: ArrayLike | None = None) -> np.ndarray:
         """The generalized forces the motion (q, q̇_v, q̈_v) needs, gravity included (N, N·m).
 
@@ -344,7 +344,7 @@ class RobotModel:
         return wrenches[:, :nv], wrenches[:, nv], wrenches[:, nv + 1]
 
     def support_wrench(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
-                       qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+                       qddot_v: ArrayLike, *, external_force: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The support wrench (f, τ) that the ground must supply for the motion (q, q̇_v, q̈_v).
 
         `support_wrench_terms` evaluated at q̈_v, less what an `external_force` at the
@@ -361,7 +361,7 @@ class RobotModel:
         Returns:
             (f, τ) in the trunk frame (N, N·m about the trunk origin).
         """
-        forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force)
+        forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force=external_force)
         wrench = self.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
         return wrench[:3], wrench[3:]
 
@@ -502,7 +502,7 @@ class RobotModel:
         if external_force is None or not np.any(external_force):
             return self.polygon.margin(self.centre_of_mass_in_trunk(plant_context, q)[:2])
         rest = np.zeros(self.reduced_velocity_count)
-        force, moment = self.support_wrench(plant_context, q, rest, rest, external_force)
+        force, moment = self.support_wrench(plant_context, q, rest, rest, external_force=external_force)
         if not force[2] > 0:
             return -math.inf  # pulled off the ground: no zero-moment point, as unstable as can be
         return self.polygon.margin(zero_moment_point(force, moment, self.polygon.height))

@@ -187,7 +187,7 @@ def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
 
 
 def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
-                     qddot_v: ArrayLike, external_force: ArrayLike | None = None) -> np.ndarray:
+                     qddot_v: ArrayLike, *, external_force: ArrayLike | None = None) -> np.ndarray:
     """The torques that the motion (q, q̇_v, q̈_v) of `robot` needs at its joints.
 
     Gravity included, less what an `external_force` [τ; f] on the end effector (world frame,
@@ -205,7 +205,7 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
     Returns:
         The torques (N·m), in the plant's actuator order P of `actuator_order`.
     """
-    forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force)
+    forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force=external_force)
     return np.asarray(actuator_matrix) @ robot.joint_generalized_forces(forces)
 
 
@@ -422,7 +422,7 @@ class InverseDynamicsFeedforward(LeafSystem):
             The torques (N·m), in the plant's actuator order (`actuator_torques`).
         """
         return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v,
-                                self._external_force)
+                                external_force=self._external_force)
 
     def _update(self, context, discrete_state):
         q, qdot_v, qddot_v = eval_finite_inputs(

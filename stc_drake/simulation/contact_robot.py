@@ -126,7 +126,7 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
     rest = np.zeros_like(joints)
     torques = (actuator_torques(model, P, model.plant.CreateDefaultContext(), q0, rest, rest,
-                                spatial_force(scenario.external_force))
+                                external_force=spatial_force(scenario.external_force))
                if scenario.simulation.feedforward else np.zeros(P.shape[0]))
     feedforward = builder.AddSystem(ConstantVectorSource(torques))
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))

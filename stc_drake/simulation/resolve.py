@@ -71,7 +71,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
     """
     scenario = copy.deepcopy(scenario)
     try:
-        _check_values(scenario)
+        checks.check_scenario_values(scenario)
     except ValueError as error:
         raise scenario_error(error) from None
     scene_graph = SceneGraph()
@@ -87,15 +87,13 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
             check_contact_robot(scenario, robot)
     except ValueError as error:
         raise scenario_error(error) from None
-    for array in (q0,):
-        array.flags.writeable = False
+    q0.flags.writeable = False
     plant_context = robot.plant.CreateDefaultContext()
     at_rest = np.zeros(robot.reduced_velocity_count)
     robot.set_state(plant_context, q0, at_rest)
     start = robot.end_effector_position(plant_context)
     external_force = spatial_force(scenario.external_force)
-    margin = stability_reading(robot, plant_context, q0, at_rest, at_rest,
-                               np.asarray(scenario.external_force, dtype=float)).margin
+    margin = stability_reading(robot, plant_context, q0, at_rest, at_rest, external_force=external_force).margin
     resolved = ResolvedScenario(
         scenario=scenario, robot=robot, scene_graph=scene_graph, initial_configuration=q0,
         end_effector_start=start, external_force=external_force, braking_time=brake, initial_margin=margin)
@@ -104,15 +102,6 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
     if scenario.obstacles:
         _check_start_clearance(resolved)
     return resolved
-
-
-def _check_values(scenario):
-    """The checks that need no robot model."""
-    checks.check_scenario_values(scenario)
-    checks.check_path_config(scenario.path)
-    checks.check_monitor_config(scenario.monitor)
-    checks.check_payload_config(scenario.payload)
-    checks.check_obstacles(scenario.obstacles)
 
 
 def _check_start_clearance(resolved):

@@ -191,7 +191,7 @@ class ProgressReport:
         return EventStatus.Succeeded()
 
 
-def simulate(scenario: Scenario, diagram: StcDiagram | None = None, meshcat: Meshcat | None = None,
+def simulate(scenario: Scenario, diagram: StcDiagram | None = None, *, meshcat: Meshcat | None = None,
              realtime_rate: float = 0.0, progress: Callable | None = None) -> SimulationResult:
     """Runs `scenario` to its end time (the path's end; in contact mode, and the hold)
     and returns the SimulationResult. Ctrl-C raises InterruptedRun holding the

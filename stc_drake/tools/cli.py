@@ -190,7 +190,8 @@ def _simulate(args):
     args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / "result.npz", args.out / "figure.png"]
     result.save(written[0])
-    plotting.save(plotting.run_figure(result, robot, scenario_label(args.scenario), scenario.obstacles), written[1])
+    figure = plotting.run_figure(result, robot, title=scenario_label(args.scenario), obstacles=scenario.obstacles)
+    plotting.save(figure, written[1])
     if not args.meshcat:
         written.append(args.out / "recording.html")
         write_recording(meshcat, written[-1])
@@ -261,7 +262,8 @@ def _sweep(args):
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     check_writable_folder(args.out)
     spec = load_spec(args.spec)
-    report = sweep.run_sweep(spec, args.out, args.scheduler, args.workers, args.keep_results)
+    report = sweep.run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
+                             keep_results=args.keep_results)
     drawn = draw_map(spec, sweep.read_table(report.table), args.out / "map.png")
     print(f"{report.runs} runs: {report.present} already in {report.table}, {report.submitted} run now, "
           f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn else ""))

@@ -17,7 +17,7 @@ SNAPSHOT_COUNT = 6
 TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.115, 0.10]])  # m
 
 
-def run_figure(result, robot, title="", obstacles=()):
+def run_figure(result, robot, *, title="", obstacles=()):
     """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path.
 
     A contact-mode run adds (f) the normal forces and (g) the trunk's tilt.
@@ -47,7 +47,7 @@ def run_figure(result, robot, title="", obstacles=()):
     return figure
 
 
-def top_view_figure(result, robot, title="", obstacles=()):
+def top_view_figure(result, robot, *, title="", obstacles=()):
     """The top view (e) of one run on its own: base, support polygon, arm and `obstacles`.
 
     Args:

@@ -109,7 +109,7 @@ def read_table(path: Path) -> list[dict]:
     return [row for row in rows if row.get("error") is not None]
 
 
-def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
+def run_sweep(spec: SweepSpec, out: Path, *, scheduler: str | None = None, workers: int | None = None,
               keep_results: bool = False, stream: TextIO | None = None,
               client: "Client | None" = None) -> SweepReport:
     """Runs every run of `spec` that `out/runs.csv` lacks.

@@ -33,7 +33,6 @@ from stc_drake.config.checks import check_scenario_values
 from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, SweepError
-from stc_drake.planning.path import CosinePath
 
 DIRECTION_KEY = "path.direction_deg"
 SPEC_KEYS = ("scenario", "parameters", "samples", "seed")
@@ -268,8 +267,7 @@ def _scenario_of(source, base, values):
         overrides.append(_override(base, key, value))
     try:
         scenario = load_scenario(source, overrides=overrides)
-        check_scenario_values(scenario)
-        CosinePath(scenario.path, np.zeros(3))
+        check_scenario_values(scenario)  # every value that needs no robot model, before any task
     except (ScenarioError, ValueError) as error:
         named = ", ".join(f"{key} = {value!r}" for key, value in values.items())
         raise SweepError(f"the run with {named}: {error}") from None
