@@ -130,6 +130,24 @@ def check_scenario_values(scenario):
                   f"one angle per arm joint ({', '.join(scenario.robot.arm_joints)})")
     check_path_config(scenario.path)
     check_monitor_config(scenario.monitor)
+    check_robot_values(scenario)
+
+
+def check_robot_values(scenario) -> None:
+    """Raises ValueError or ScenarioError for a value of the robot's that needs no model: the
+    payload, the obstacles, a joint both planned and held.
+
+    Args:
+        scenario: the Scenario.
+
+    Raises:
+        ValueError: or ScenarioError, naming the field at fault.
+    """
+    planned = set(scenario.robot.wheel_joints) | set(scenario.robot.arm_joints)
+    for name in scenario.robot.held_joints:
+        if name in planned:
+            raise ScenarioError(f"robot.held_joints.{name}: also a wheel or arm joint; a joint is planned or held, "
+                                "not both")
     check_payload_config(scenario.payload)
     check_obstacles(scenario.obstacles)
 

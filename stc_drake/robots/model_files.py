@@ -10,9 +10,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
-from stc_drake.config.checks import check_obstacles
+from stc_drake.config.checks import check_robot_values
 from stc_drake.config.data_files import PACKAGE_NAME, REFERENCE_ROBOT_URL, package_data_directory
-from stc_drake.errors import ScenarioError
+from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.robots.held_joints import hold_joints
 from stc_drake.robots.meshes import urdf_with_usable_meshes
 from stc_drake.robots.obstacles import add_obstacles
@@ -25,7 +25,7 @@ if TYPE_CHECKING:  # scenario.py imports this module
     from stc_drake.config.scenario import Scenario
 
 __all__ = ["PACKAGE_NAME", "REFERENCE_ROBOT_URL", "add_robot", "add_scenario_robot", "check_urdf_limits",
-           "load_robot", "models_directory", "package_data_directory", "register_package"]
+           "load_robot", "models_directory", "read_robot", "package_data_directory", "register_package"]
 
 
 def register_package(parser: Parser, packages: dict[str, str] | None = None) -> None:
@@ -130,6 +130,8 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
     """Adds the scenario's robot model and its payload to an unfinalized plant, and its obstacles.
 
     The held joints are welded; the obstacles are added only if the plant has a SceneGraph.
+    The scenario's values are taken as checked (`check_robot_values`); what the model
+    itself refuses (a missing file, package, joint or frame) raises here.
 
     Args:
         plant: The plant, not yet finalized.
@@ -146,15 +148,9 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
         instance = add_robot(plant, scenario.model_url, packages=scenario.packages)
     except ValueError as error:
         raise ScenarioError(f"{'' if str(error).startswith('packages.') else 'model_url: '}{error}") from None
-    planned = set(scenario.robot.wheel_joints) | set(scenario.robot.arm_joints)
-    for name in scenario.robot.held_joints:
-        if name in planned:
-            raise ScenarioError(f"robot.held_joints.{name}: also a wheel or arm joint; a joint is planned or held, "
-                                "not both")
     try:
         hold_joints(plant, instance, scenario.robot.held_joints)
         add_payload(plant, instance, scenario.robot.end_effector_frame, scenario.payload)
-        check_obstacles(scenario.obstacles)
     except ValueError as error:
         raise ScenarioError(str(error)) from None
     if plant.geometry_source_is_registered():
@@ -163,7 +159,31 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
 
 
 def load_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> RobotModel:
-    """A finalized plant of the scenario's robot and its RobotModel.
+    """A finalized plant of the scenario's robot and its RobotModel, the scenario's robot
+    values checked first (`check_robot_values`): the boundary where a diagram of one's own
+    reads a robot, as `resolve` does for a whole scenario.
+
+    Args:
+        scenario: The scenario.
+        scene_graph: Where the plant's geometry goes (default: a SceneGraph of its own).
+
+    Returns:
+        The RobotModel, its plant finalized.
+
+    Raises:
+        ScenarioError: If a value is out of range, the model cannot be loaded, or it does not
+            match the scenario's robot description.
+    """
+    try:
+        check_robot_values(scenario)
+    except ValueError as error:
+        raise scenario_error(error) from None
+    return read_robot(scenario, scene_graph)
+
+
+def read_robot(scenario: "Scenario", scene_graph: SceneGraph | None = None) -> RobotModel:
+    """`load_robot` for a scenario whose values are checked: the model read, and the robot's
+    parts found and checked against it (`find_robot_parts`).
 
     The robot's own collision shapes are filtered from colliding with each other.
 

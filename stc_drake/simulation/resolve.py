@@ -25,7 +25,7 @@ from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
-from stc_drake.robots.model_files import load_robot
+from stc_drake.robots.model_files import read_robot
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import check_contact_robot
 
@@ -75,7 +75,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
     except ValueError as error:
         raise scenario_error(error) from None
     scene_graph = SceneGraph()
-    robot = load_robot(scenario, scene_graph)
+    robot = read_robot(scenario, scene_graph)
     q0 = scenario.initial_configuration(robot)
     try:
         checks.check_against_model(scenario, robot)
