@@ -22,6 +22,7 @@ from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import add_contact_robot
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.simulation.resolve import ResolvedScenario, resolve
 from stc_drake.simulation.run import SimulationResult, simulate
 
 __all__ = [
@@ -29,9 +30,9 @@ __all__ = [
     "EndEffectorPathSource", "JointIntegrator", "ModelWarning", "MonitorConfig", "NonholonomicBase",
     "ObstacleAvoidanceConfig",
     "ObstacleConfig", "PathConfig", "PayloadConfig",
-    "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
+    "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
     "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_robot",
     "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
-    "nonholonomic_map", "register_package", "simulate", "stability_twists", "zero_moment_point",
+    "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists", "zero_moment_point",
 ]
