@@ -116,7 +116,7 @@ def test_the_signal_table_is_what_is_logged_exported_and_held(paper_scenario, mo
     exported = {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())}
     assert set(names) <= exported
     assert set(names) <= {field.name for field in fields(SimulationResult)}
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     assert all(f"`{name}`" in readme for name in names)
 
 

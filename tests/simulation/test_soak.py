@@ -8,7 +8,7 @@ obstacles around the start. A sixth of the runs are on TIAGo (example-robot-data
 on the hexagon of its wheels and casters, from random torso and arm poses. In every sample of every run the ZMP stays
 inside, no limit is exceeded, nothing is non-finite, no shape comes nearer an
 obstacle than the safety distance (less 1 mm), and the run ends statically
-stable. `pytest tests/test_soak.py --soak-scenarios 1000 -s` runs a
+stable. `pytest tests/simulation/test_soak.py --soak-scenarios 1000 -s` runs a
 larger soak and prints its counts.
 """
 
