@@ -15,6 +15,7 @@ and Clarabel and accepts only a solution that meets the Qp's constraints.
 
 import copy
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
@@ -104,9 +105,9 @@ class Qp:
         """The number of variables."""
         return self.lower.size
 
-    @property
+    @cached_property
     def rows(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """(G, h) of all blocks, or None without rows."""
+        """(G, h) of all blocks, or None without rows (stacked once, when first asked for)."""
         return stacked(list(self.blocks))
 
     def with_slacks(self) -> "Qp":
