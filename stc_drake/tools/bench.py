@@ -259,9 +259,10 @@ def timed_solves(diagram):
     """µs per controller solve (linearisation, distance queries and QPs) during a simulation of
     `diagram`, and the mean number of obstacle pairs constrained per period.
 
-    The simulation stops before each control period's update; the controller's update of
-    that instant is computed and timed there (`next_update`), and the simulator then makes
-    the same update itself, so the run is the one `simulate` gives.
+    The simulation stops before each control period's update; the controller's inputs are
+    evaluated there, untimed, and its update of that instant is computed and timed
+    (`next_update`); the simulator then makes the same update itself, so the run is the
+    one `simulate` gives.
     """
     controller = diagram.controller
     simulator = Simulator(diagram)
@@ -270,8 +271,12 @@ def timed_solves(diagram):
     query = controller.get_geometry_query_input_port()
     period, end = controller.config.period, diagram.scenario.end_time
     times, pairs = [], []
+    inputs = [controller.get_input_port(i) for i in range(controller.num_input_ports())]
     for k in range(int(math.floor(end / period + 1e-9)) + 1):
         simulator.AdvanceTo(k * period)
+        for port in inputs:  # the diagram's upstream systems computed (and cached) outside the timing
+            if port.HasValue(context):
+                port.Eval(context)
         start = time.perf_counter()
         controller.next_update(context)
         times.append(time.perf_counter() - start)
