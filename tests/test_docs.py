@@ -37,7 +37,7 @@ def systems(robot):
         JointReference(np.zeros(5), 0.001, P),
         PlantStateAdapter(contact_robot),
         InverseDynamicsFeedforward(robot, P, 0.02, 0.001),
-        SupportContacts(contact_robot, [None, None, None]),
+        SupportContacts(contact_robot, [None, None, None], [[], []]),
         StcDiagram(Scenario()),
         StcDiagram(contact),
         StcDiagram(load_scenario("obstacle_course:around")),

@@ -174,6 +174,9 @@ def _require_size(values, size, name, meaning):
         raise ScenarioError(f"{name}: needs {size} entries ({meaning}), got {len(values)}")
 
 
+MAX_FRICTION = 2.0  # the largest Coulomb coefficient a scenario may declare (rubber on dry concrete is ≈ 1)
+
+
 def check_controller_config(config: ControllerConfig, reduced_velocity_count: int) -> None:
     """Raises ValueError naming the first field of `config` out of range, for a robot of
     `reduced_velocity_count` wheels and arm joints."""
@@ -199,6 +202,15 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if not (np.isfinite(config.braking_time) and config.braking_time >= 0):
         raise ValueError(f"controller.braking_time must be finite and ≥ 0 (s; 0 picks it from the "
                          f"joint limits), got {config.braking_time}")
+    friction = config.traction.friction
+    if not (np.isfinite(friction) and 0 < friction <= MAX_FRICTION):
+        raise ValueError(f"controller.traction.friction must lie in (0, {MAX_FRICTION:g}] (the Coulomb "
+                         f"coefficient μ between wheel and ground), got {friction}")
+    if not (np.isfinite(config.torque_reserve) and 0 <= config.torque_reserve < 1):
+        raise ValueError(f"controller.torque_reserve must lie in [0, 1) (a fraction of each effort limit), "
+                         f"got {config.torque_reserve}")
+    if not (np.isfinite(config.min_support_force) and config.min_support_force >= 0):
+        raise ValueError(f"controller.min_support_force must be finite and ≥ 0 (N), got {config.min_support_force}")
 
 
 def check_braking_time(braking_time: float, period: float) -> None:

@@ -39,6 +39,21 @@ def damper_gain(config: ObstacleAvoidanceConfig, braking_time: float) -> float:
 
 
 @dataclass
+class TractionConfig:
+    """The wheels' grip: the ground force each wheel needs stays inside a friction cone.
+
+    Attributes:
+        enabled: Impose the traction rows.
+        friction: μ, the Coulomb friction the planner assumes between wheel and ground; below
+            the contact plant's (0.9 by default), so that a small error in the predicted loads
+            or forces does not make a wheel slip.
+    """
+
+    enabled: bool = True
+    friction: float = 0.6
+
+
+@dataclass
 class ControllerConfig:
     """Parameters of the STC-QP controller (SI units).
 
@@ -58,6 +73,13 @@ class ControllerConfig:
             never limits a speed the joints allow.
         obstacles: The velocity dampers that keep the robot clear of obstacles
             (ObstacleAvoidanceConfig; they act when a geometry query is given).
+        traction: The wheels' friction cones (TractionConfig).
+        min_support_force: N_min (N): every support keeps at least this normal load over the
+            period and along the brake; 0 drops the floor.
+        enforce_torque_limits: Keep every joint's torque within its effort limit (N·m, N for a
+            prismatic joint): the model's actuator limit or robot.effort_limits.
+        torque_reserve: The fraction of every effort limit the plan leaves to the feedback that
+            tracks it (the actuators' PD): the plan keeps within (1 − reserve) of each limit.
     """
 
     period: float = 0.02
@@ -69,6 +91,10 @@ class ControllerConfig:
     static_margin: float = 0.01
     braking_time: float = 0.0
     obstacles: ObstacleAvoidanceConfig = field(default_factory=ObstacleAvoidanceConfig)
+    traction: TractionConfig = field(default_factory=TractionConfig)
+    min_support_force: float = 2.0
+    enforce_torque_limits: bool = True
+    torque_reserve: float = 0.2
 
 
 @dataclass

@@ -28,6 +28,8 @@ class RobotDescription:
             the ground lies in its plane. Empty to read it from the model.
         acceleration_limits: A joint's symmetric limit (rad/s² or m/s²), replacing the model's.
         actuator_gains: Contact mode's PD gains [p, d] of a joint whose actuator has none.
+        effort_limits: A planned joint's torque limit (N·m, N for a prismatic joint),
+            replacing its actuator's effort limit in the model.
     """
 
     base_body: str = "base_link"
@@ -43,6 +45,7 @@ class RobotDescription:
     support_polygon: list[list[float]] = field(default_factory=list)
     acceleration_limits: dict[str, float] = field(default_factory=dict)
     actuator_gains: dict[str, list[float]] = field(default_factory=dict)
+    effort_limits: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass

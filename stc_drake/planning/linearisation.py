@@ -44,6 +44,12 @@ class Linearisation:
             the trunk, since the base's pose does not move the centre of mass in the trunk frame).
         previous: The previous command (rad/s).
         period: Δt (s).
+        joint_inertia: The joints' generalized forces per unit q̈_v (nv × nv; N·m, N for a
+            prismatic joint).
+        joint_bias: Theirs at the previous command with q̈_v = 0 (nv): the velocity products,
+            gravity and the external force's J(q)ᵀF.
+        joint_static: Theirs at rest at q (nv).
+        joint_products_rate: The change of their velocity products per unit change of q̇_v (nv × nv).
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
     """
 
@@ -57,6 +63,10 @@ class Linearisation:
     static_rate: np.ndarray
     previous: np.ndarray
     period: float
+    joint_inertia: np.ndarray | None = None
+    joint_bias: np.ndarray | None = None
+    joint_static: np.ndarray | None = None
+    joint_products_rate: np.ndarray | None = None
     clearance: tuple | None = None
 
     def command_wrench(self):
@@ -83,6 +93,28 @@ class Linearisation:
         """
         matrix = -self.inertia / braking_time + self.products_rate
         return matrix, self.bias - self.products_rate @ self.previous
+
+    def command_joint_forces(self):
+        """(matrix, offset) of the joints' generalized forces over this period, as `command_wrench`.
+
+        Returns:
+            (matrix, offset), nv × nv and nv, with the forces = matrix v + offset (N·m, N).
+        """
+        matrix = self.joint_inertia / self.period + self.joint_products_rate
+        return matrix, self.joint_bias - matrix @ self.previous
+
+    def braking_joint_forces(self, braking_time):
+        """(matrix, offset) of the joints' generalized forces as the brake starts from v, as
+        `braking_wrench`.
+
+        Args:
+            braking_time: T_b (s).
+
+        Returns:
+            (matrix, offset), nv × nv and nv (N·m, N).
+        """
+        matrix = -self.joint_inertia / braking_time + self.joint_products_rate
+        return matrix, self.joint_bias - self.joint_products_rate @ self.previous
 
     @property
     def weight(self):
@@ -144,12 +176,20 @@ class Linearising:
         static_rate[4, WHEEL_COUNT:] = -weight[2] * com_rate[0]
         end_effector_jacobian = robot.end_effector_jacobian(plant_context) @ K
         end_effector = robot.end_effector_position(plant_context)
+        joint_static = -robot.joint_generalized_forces(terms[2])
         if external_force is not None and np.any(external_force):
             share, share_rate = robot.external_support_terms(plant_context, q, end_effector_jacobian, external_force)
             weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
+            joint_static = joint_static - robot.joint_generalized_forces(
+                robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
         rows = None if clearance is None else clearance(plant_context, K)
+        products_rate = self._products_rate(plant_context, q, K, previous_command)
         return Linearisation(
-            products_rate=robot.trunk_wrench_matrix(q, self._products_rate(plant_context, q, K, previous_command)),
+            products_rate=robot.trunk_wrench_matrix(q, products_rate),
+            joint_inertia=robot.joint_generalized_forces(terms[0]),
+            joint_bias=robot.joint_generalized_forces(terms[1]) + joint_static,
+            joint_static=joint_static,
+            joint_products_rate=robot.joint_generalized_forces(products_rate),
             mass_matrix=K.T @ terms[0],
             task_jacobian=end_effector_jacobian,
             end_effector=end_effector,

@@ -47,17 +47,21 @@ class SlackPrice:
 
 @dataclass(frozen=True)
 class RowBlock:
-    """Rows matrix·v ≤ bound of one family, and the SlackPrice at which they may give way.
+    """Rows matrix·(v, w) ≤ bound of one family, and the SlackPrice at which they may give way.
 
     Attributes:
-        matrix: The rows' matrix (k × nv).
+        matrix: The rows' matrix (k × (nv + auxiliary)).
         bound: Their bound (k).
         slack: The SlackPrice at which a relaxing program lets them give way (None: they never do).
+        auxiliary: How many variables w of the block's own its last columns act on (free and
+            costless, e.g. how the ground's forces are split); `Qp.with_auxiliaries` makes them
+            variables of the program.
     """
 
     matrix: np.ndarray
     bound: np.ndarray
     slack: SlackPrice | None = None
+    auxiliary: int = 0
 
     @property
     def count(self) -> int:
@@ -109,6 +113,33 @@ class Qp:
     def rows(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(G, h) of all blocks, or None without rows (stacked once, when first asked for)."""
         return stacked(list(self.blocks))
+
+    def with_auxiliaries(self) -> "Qp":
+        """This Qp with the blocks' own variables (`RowBlock.auxiliary`) as variables of x.
+
+        They come after the Qp's variables, in block order, free and costless; every block
+        becomes as wide as the grown x.
+
+        Returns:
+            The grown Qp (this one when no block has any).
+        """
+        sizes = [block.auxiliary for block in self.blocks]
+        extra = sum(sizes)
+        if not extra:
+            return self
+        size = self.size
+        hessian = np.zeros((size + extra, size + extra))
+        hessian[:size, :size] = self.hessian
+        blocks, start = [], size
+        for block, count in zip(self.blocks, sizes):
+            matrix = np.zeros((block.count, size + extra))
+            matrix[:, :size] = block.matrix[:, :size]
+            matrix[:, start:start + count] = block.matrix[:, size:]
+            blocks.append(replace(block, matrix=matrix, auxiliary=0))
+            start += count
+        return replace(self, hessian=hessian, gradient=np.append(self.gradient, np.zeros(extra)),
+                       lower=np.append(self.lower, np.full(extra, -np.inf)),
+                       upper=np.append(self.upper, np.full(extra, np.inf)), blocks=tuple(blocks))
 
     def with_slacks(self) -> "Qp":
         """This Qp with one more variable σ ≥ 0 for each block that has a SlackPrice.
@@ -169,28 +200,33 @@ class Qp:
 
 
 class Program:
-    """A QP over x = (v, extra…) of fixed shape, built once, with its numbers changed in place.
+    """A QP over x = (v, extra…), built as a Drake MathematicalProgram at its first Qp and
+    changed in place by the next ones of the same shape (rebuilt should the shape change).
 
-    It has a box on x, optionally the task J v = b and `rows` rows G x ≤ h.
+    It has a box on x, optionally the task J v = b, and rows G x ≤ h.
 
     Args:
-        nv: The size of v.
-        rows: The number of rows G x ≤ h (0 for none).
         with_task: Whether it has the task J v = b (three rows).
-        extra: The number of further variables after v (slacks…).
 
     Attributes:
-        program: The Drake MathematicalProgram.
+        program: The Drake MathematicalProgram (None before the first `set`).
         x: Its decision variables.
     """
 
-    def __init__(self, nv: int, rows: int, *, with_task: bool, extra: int = 0):
+    def __init__(self, *, with_task: bool):
+        self.with_task = with_task
+        self.program = None
+        self._shape = None
+
+    def _build(self, qp: Qp):
+        size = qp.size
+        rows = 0 if qp.rows is None else qp.rows[1].size
         self.program = MathematicalProgram()
-        size = nv + extra
         self.x = self.program.NewContinuousVariables(size, "x")
         self.cost = self.program.AddQuadraticCost(np.eye(size), np.zeros(size), self.x, is_convex=True)
         self.task = None
-        if with_task:
+        if self.with_task:
+            nv = qp.task[0].shape[1]
             self.task = self.program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self.x[:nv])
         self.box = self.program.AddBoundingBoxConstraint(np.full(size, -np.inf), np.full(size, np.inf), self.x)
         self.rows = None
@@ -198,13 +234,16 @@ class Program:
             self.rows = self.program.AddLinearConstraint(
                 np.zeros((rows, size)), np.full(rows, -np.inf), np.zeros(rows), self.x)
             self._no_lower_bound = np.full(rows, -np.inf)
+        self._shape = (size, rows)
 
     def set(self, qp: Qp) -> None:
-        """Overwrites every number of the program with those of `qp`, which has its shape.
+        """Overwrites every number of the program with those of `qp`.
 
         Args:
-            qp: The Qp of this program's shape.
+            qp: The Qp (with a task exactly when the program has one).
         """
+        if self._shape != (qp.size, 0 if qp.rows is None else qp.rows[1].size):
+            self._build(qp)
         self.cost.evaluator().UpdateCoefficients(qp.hessian, qp.gradient, 0.0, True)
         self.box.evaluator().set_bounds(qp.lower, qp.upper)
         if self.rows is not None:

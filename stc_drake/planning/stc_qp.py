@@ -10,6 +10,10 @@ Every control period Δt it solves, for the reduced velocity v = q̇_v,
                 configuration keeps the centre of mass s inside   (`viability`)
                 no robot shape closes in on an obstacle faster
                 than its velocity damper allows                    (`clearance`)
+                every support keeps N_min, every wheel's ground
+                force stays in its friction cone, every motor
+                within its torque, over the period and the brake  (`ground_forces`,
+                                                                   `joint_torques`)
 
 with M_v = Kᵀ M K the inertia seen by q̇_v, an external force F on the end
 effector in the support wrench through J(q)ᵀF (eq. 1), the twists linearised
@@ -43,13 +47,15 @@ from pydrake.geometry import QueryObject
 from pydrake.systems.framework import Context
 
 from stc_drake.config.planner import ControllerConfig
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance, clearance_block
+from stc_drake.planning.ground_forces import GROUND_SLACK, GroundContacts, GroundLimits, ground_block, period_points
 from stc_drake.planning.joint_box import JointBox
+from stc_drake.planning.joint_torques import TORQUE_SLACK, torque_block
 from stc_drake.planning.linearisation import Linearisation, Linearising
 from stc_drake.planning.programs import Program, ProgramSet, ProgramSets, Qp, RowBlock, SolverCascade
 from stc_drake.planning.viability import (
-    STABILITY_ROW_BLOCKS,
     ViabilitySettings,
     margin_twist_matrix,
     rest_twists,
@@ -130,8 +136,22 @@ class StcQp:
         self.solvers = SolverCascade()
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._tipping_gradient = np.concatenate([np.zeros(robot.reduced_velocity_count), [1.0]])
+        self.ground = GroundContacts.of(robot.polygon, robot.geometry)
+        nv = robot.reduced_velocity_count
+        # The torques the plan may use: what the feedback that tracks it does not need.
+        self.efforts = ((1.0 - config.torque_reserve) * robot.effort_limits() if config.enforce_torque_limits
+                        else np.full(nv, np.inf))
+        traction = config.traction
+        self.ground_limits = GroundLimits(
+            min_support_force=config.min_support_force, friction=traction.friction if traction.enabled else None,
+            wheel_efforts=tuple(self.efforts[:WHEEL_COUNT]), wheel_radius=robot.geometry.wheel_radius)
         self._programs = self.new_programs()
-        self.program = self._programs[0].main.program
+
+    @property
+    def program(self):
+        """The MathematicalProgram of this StcQp's own main program without obstacle rows, as
+        last solved (None before the first solve)."""
+        return self._programs[0].main.program
 
     def new_programs(self) -> ProgramSets:
         """A fresh set of the programs this StcQp solves.
@@ -271,7 +291,8 @@ class StcQp:
             (command, status).
         """
         lin, previous = linearisation, linearisation.previous
-        blocks = self._hard_blocks(lin)
+        nv = previous.size
+        blocks = self.hard_blocks(lin)
         programs = (programs or self._programs)[self._pair_count(lin)]
         rest, rest_offset = rest_twists(lin, self.robot.polygon, self.braking_time)
         weighted = weight * (rest.T @ self._variance)
@@ -279,21 +300,35 @@ class StcQp:
         gradient = 2.0 * (weighted @ rest_offset)
         lower, upper = self.joint_box(q, previous)
         if np.all(lower <= upper):  # else the limits alone leave no command
-            main = Qp(hessian, gradient, lower, upper, blocks, (lin.task_jacobian, task_velocity))
-            command = self.solvers.solve(programs.main, main, previous)
-            if command is not None:
-                return command, ControllerStatus.OK
-            command = self._solve_relaxed(programs.relaxed, lin, task_velocity, main)
+            nominal = Qp(hessian, gradient, lower, upper, blocks, (lin.task_jacobian, task_velocity))
+            main = nominal.with_auxiliaries()
+            solution = self.solvers.solve(programs.main, main, _padded(previous, main.size))
+            if solution is not None:
+                return solution[:nv], ControllerStatus.OK
+            command = self._solve_relaxed(programs.relaxed, lin, task_velocity, nominal)
             if command is not None:
                 return command, ControllerStatus.TASK_RELAXED
         return self._stop(lin, programs)
 
-    def _hard_blocks(self, lin):
-        """The row blocks of the main and relaxed programs: the stability conditions (if
-        enforced) and the obstacle rows."""
-        blocks = stability_blocks(lin, self.robot.polygon, self.viability) if self.config.enforce_stc else ()
-        clearance = clearance_block(lin)
-        return tuple(blocks) + ((clearance,) if clearance is not None else ())
+    def hard_blocks(self, lin: Linearisation) -> tuple:
+        """The RowBlocks of the main and relaxed programs: the stability conditions and the
+        ground's forces (if the STC is enforced), the joint torques and the obstacle rows.
+
+        Args:
+            lin: The Linearisation of this period.
+
+        Returns:
+            The blocks that have rows, in that order.
+        """
+        blocks = []
+        if self.config.enforce_stc:
+            blocks += stability_blocks(lin, self.robot.polygon, self.viability)
+            # One block per point, so that a point already out of reach (a push the wheels cannot
+            # take at the start) does not hold back the others from giving way less.
+            blocks += [ground_block([point], self.ground, self.ground_limits, GROUND_SLACK)
+                       for point in period_points(lin, self.braking_time)]
+        blocks += [torque_block(lin, self.efforts, self.braking_time, TORQUE_SLACK), clearance_block(lin)]
+        return tuple(block for block in blocks if block is not None)
 
     def _solve_relaxed(self, program, lin, task_velocity, main):
         """The command closest to the task within the hard constraints, or None.
@@ -305,9 +340,9 @@ class StcQp:
         J = lin.task_jacobian
         relaxed = Qp(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * main.hessian,
                      -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * main.gradient,
-                     main.lower, main.upper, main.blocks).with_slacks()
-        guess = np.concatenate([lin.previous, np.zeros(relaxed.size - main.size)])
-        solution = self.solvers.solve(program, relaxed, guess, polished=False, clarabel_first=True)
+                     main.lower, main.upper, main.blocks).with_auxiliaries().with_slacks()
+        solution = self.solvers.solve(program, relaxed, _padded(lin.previous, relaxed.size), polished=False,
+                                      clarabel_first=True)
         return None if solution is None else solution[:main.size]
 
     def stop(self, linearisation: Linearisation, *,
@@ -315,10 +350,12 @@ class StcQp:
         """The command (rad/s) and status of a stop from the previous command.
 
         SAFE_STOP: the smallest kinetic energy within the braking box with the
-        ZMP δ inside over the period. LEAST_TIPPING_STOP when no braking
-        command keeps that: the one with the smallest largest twist (or, should
-        even the braking box be empty, each joint braked on its own). Both keep
-        the obstacle rows, which give way as in the relaxed program where they must.
+        ZMP δ inside over the period, and the ground's forces and the joint
+        torques within their rows at its start (giving way at their steep
+        price where they must). LEAST_TIPPING_STOP when no braking command
+        keeps that: the one with the smallest largest twist (or, should even
+        the braking box be empty, each joint braked on its own). Both keep the
+        obstacle rows, which give way as in the relaxed program where they must.
 
         Args:
             linearisation: The robot after the previous command.
@@ -336,13 +373,15 @@ class StcQp:
         if not np.all(lower <= upper):
             return self.limits.decelerate(previous), ControllerStatus.LEAST_TIPPING_STOP
         clearance = clearance_block(lin)
-        now = None
+        now = ground = None
         if self.config.enforce_stc:
             margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
             matrix, offset = lin.command_wrench()
             now = RowBlock(margin_rows @ matrix, -margin_rows @ offset)
-        blocks = tuple(block for block in (now, clearance) if block is not None)
-        stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_slacks()
+            ground = ground_block(period_points(lin, None), self.ground, self.ground_limits, GROUND_SLACK)
+        torques = torque_block(lin, self.efforts, None, TORQUE_SLACK)
+        blocks = tuple(block for block in (now, ground, torques, clearance) if block is not None)
+        stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_auxiliaries().with_slacks()
         command = self._solve_stop(programs.stop, stop, previous)
         if command is not None:
             return command, ControllerStatus.SAFE_STOP
@@ -374,15 +413,12 @@ class StcQp:
         return 0 if linearisation.clearance is None else linearisation.clearance[0].shape[0]
 
     def _program_set(self, pairs):
-        """The four programs for `pairs` obstacle rows."""
-        nv = self.robot.reduced_velocity_count
-        ne = self.robot.polygon.vertex_count
-        stc = self.config.enforce_stc
-        rows = (STABILITY_ROW_BLOCKS * ne if stc else 0) + pairs
-        slack = 1 if pairs else 0  # the obstacle rows' own, in the programs that may relax them
-        return ProgramSet(
-            main=Program(nv, rows, with_task=True),
-            # The relaxed program's extra variables let the rest rows (and obstacle rows) give way.
-            relaxed=Program(nv, rows, with_task=False, extra=(1 if stc else 0) + slack),
-            stop=Program(nv, (ne if stc else 0) + pairs, with_task=False, extra=slack),
-            tipping=Program(nv, ne + pairs, with_task=False, extra=1 + slack) if stc else None)
+        """The four programs for `pairs` obstacle rows (each takes its shape from its first Qp)."""
+        return ProgramSet(main=Program(with_task=True), relaxed=Program(with_task=False),
+                          stop=Program(with_task=False),
+                          tipping=Program(with_task=False) if self.config.enforce_stc else None)
+
+
+def _padded(command, size):
+    """The command followed by zeros, `size` entries: a warm start for a program's x = (v, w…, σ…)."""
+    return np.concatenate([command, np.zeros(size - command.size)])

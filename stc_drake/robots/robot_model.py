@@ -31,7 +31,7 @@ from stc_drake.geometry.differential_drive import (
 )
 from stc_drake.geometry.frames import world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
-from stc_drake.robots.robot_parts import acceleration_limits, find_robot_parts, joint_limits
+from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
 
 
 class RobotModel:
@@ -115,6 +115,15 @@ class RobotModel:
             robot.acceleration_limits where it names the joint.
         """
         return acceleration_limits(self.wheel_joints + self.arm_joints, self.description)
+
+    def effort_limits(self):
+        """The torque limit of each entry of q̇_v (N·m, N for a prismatic joint; inf where none).
+
+        Returns:
+            One limit per wheel and arm joint: robot.effort_limits where it names the joint,
+            else the effort limit of the joint's actuator in the model.
+        """
+        return effort_limits(self.plant, self.wheel_joints + self.arm_joints, self.description)
 
     def arm_positions_from_scenario(self, values: ArrayLike) -> np.ndarray:
         """Arm joint positions (rad, m) of a scenario's.

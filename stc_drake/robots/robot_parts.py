@@ -125,6 +125,18 @@ def acceleration_limits(joints, description: RobotDescription) -> tuple[np.ndarr
     return lower, upper
 
 
+def effort_limits(plant: MultibodyPlant, joints, description: RobotDescription) -> np.ndarray:
+    """The torque limit of each of `joints` (N·m, N for a prismatic joint): its actuator's
+    effort limit in the model, or description.effort_limits where it names the joint; inf for a
+    joint with neither (no actuator, or one without a limit)."""
+    actuated = {}
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        actuated[actuator.joint().name()] = actuator.effort_limit()
+    return np.array([description.effort_limits.get(joint.name(), actuated.get(joint.name(), math.inf))
+                     for joint in joints], dtype=float)
+
+
 def _find(plant, field, kind, name):
     if kind == "joint":  # a held joint's index is gone, its weld has a new one
         lookup, items = plant.GetJointByName, [plant.get_joint(i) for i in plant.GetJointIndices()]
@@ -157,6 +169,13 @@ def _check_limits(parts):
                              f"({', '.join(sorted(names))})")
         if not (math.isfinite(bound) and bound > 0):
             raise ValueError(f"robot.acceleration_limits.{name}: must be positive and finite, got {bound}")
+    for name, bound in parts.description.effort_limits.items():
+        if name not in names:
+            raise ValueError(f"robot.effort_limits.{name}: not a wheel or arm joint of the robot "
+                             f"({', '.join(sorted(names))})")
+        if not (math.isfinite(bound) and bound > 0):
+            raise ValueError(f"robot.effort_limits.{name}: must be positive and finite (N·m, N for a "
+                             f"prismatic joint), got {bound}")
     accelerations = acceleration_limits(joints, parts.description)
     for i, joint in enumerate(joints):
         low, high = joint.position_lower_limits()[0], joint.position_upper_limits()[0]

@@ -53,6 +53,7 @@ from pydrake.systems.primitives import (
 from stc_drake.config.simulation import SimulationConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.hull import clockwise_hull
+from stc_drake.planning.ground_forces import GroundContacts, wheel_drive_torques
 from stc_drake.planning.ports import eval_finite_inputs
 from stc_drake.planning.scratch import Scratch
 
@@ -191,7 +192,9 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
     """The torques that the motion (q, q̇_v, q̈_v) of `robot` needs at its joints.
 
     Gravity included, less what an `external_force` [τ; f] on the end effector (world frame,
-    at its origin) supplies.
+    at its origin) supplies. Each wheel's also drives the robot: r times the ground's
+    longitudinal force on it, which the support wrench fixes (both wheels sit on the axle, and
+    the casters carry no horizontal force; `stc_drake.planning.ground_forces`).
 
     Args:
         robot: The RobotModel.
@@ -206,7 +209,11 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
         The torques (N·m), in the plant's actuator order P of `actuator_order`.
     """
     forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force=external_force)
-    return np.asarray(actuator_matrix) @ robot.joint_generalized_forces(forces)
+    joints = robot.joint_generalized_forces(forces)
+    wrench = robot.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
+    joints[:WHEEL_COUNT] += wheel_drive_torques(GroundContacts.of(robot.polygon, robot.geometry), wrench,
+                                                robot.geometry.wheel_radius)
+    return np.asarray(actuator_matrix) @ joints
 
 
 class JointReference(Diagram):
@@ -439,13 +446,16 @@ class SupportContacts(LeafSystem):
     lists, per support polygon vertex, the collision geometry that touches the
     ground there. Outputs: `normal_forces` (N, one per support, in the polygon's
     order), `centre_of_pressure` of all ground contact forces (x, y) in the
-    trunk frame (m; the trunk origin while nothing touches), and `tilt`: the
-    angle between the trunk's z axis and the vertical (rad).
+    trunk frame (m; the trunk origin while nothing touches), `tilt`: the
+    angle between the trunk's z axis and the vertical (rad), and `wheel_slip`:
+    per wheel, left then right, the speed (m/s) at which its contact point
+    slides over the ground (the largest of its contacts'; 0 off the ground).
 
     Args:
         robot: The RobotModel of the plant.
         support_geometries: Per support polygon vertex, the GeometryId of the collision geometry
             that touches the ground there.
+        wheel_geometries: Per wheel, left then right, the GeometryIds of its collision geometries.
 
     .. pydrake_system::
 
@@ -457,12 +467,14 @@ class SupportContacts(LeafSystem):
         - normal_forces
         - centre_of_pressure
         - tilt
+        - wheel_slip
     """
 
-    def __init__(self, robot, support_geometries: list):
+    def __init__(self, robot, support_geometries: list, wheel_geometries: list):
         super().__init__()
         self._robot = robot
         self._supports = {geometry: i for i, geometry in enumerate(support_geometries)}
+        self._wheels = {geometry: j for j, geometries in enumerate(wheel_geometries) for geometry in geometries}
         plant = robot.plant
         self._positions = plant.num_positions()
         self._trunk = robot.base_body.floating_positions_start()
@@ -477,6 +489,8 @@ class SupportContacts(LeafSystem):
         self.DeclareVectorOutputPort("centre_of_pressure", 2, self._calc_centre_of_pressure,
                                      {self._summary_cache.ticket(), self._state_input.ticket()})
         self.DeclareVectorOutputPort("tilt", 1, self._calc_tilt, {self._state_input.ticket()})
+        self.DeclareVectorOutputPort("wheel_slip", WHEEL_COUNT, self._calc_wheel_slip,
+                                     {self._contacts_input.ticket()})
 
     def get_contact_results_input_port(self) -> InputPort:
         return self._contacts_input
@@ -492,6 +506,20 @@ class SupportContacts(LeafSystem):
 
     def get_tilt_output_port(self) -> OutputPort:
         return self.GetOutputPort("tilt")
+
+    def get_wheel_slip_output_port(self) -> OutputPort:
+        return self.GetOutputPort("wheel_slip")
+
+    def _calc_wheel_slip(self, context, output):
+        results = self._contacts_input.Eval(context)
+        slip = np.zeros(WHEEL_COUNT)
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            pair = info.point_pair()
+            wheel = self._wheels.get(pair.id_A, self._wheels.get(pair.id_B))
+            if wheel is not None:
+                slip[wheel] = max(slip[wheel], info.slip_speed())
+        output.SetFromVector(slip)
 
     def _calc_summary(self, context, value):
         """[normal force per support (N); total normal force (N); Σ f_n p (N·m, world)]."""

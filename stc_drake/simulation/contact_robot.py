@@ -3,7 +3,9 @@
         acceleration ─▶ joint_reference ─▶ plant (desired state) ◀── feedforward ◀─ configuration,
                                             │  SAP, ground, actuators            command, acceleration
                                             ├─▶ plant_state_adapter ─▶ configuration, velocity, wheel_angles
-                                            └─▶ support_contacts ─▶ normal_forces, centre_of_pressure, tilt
+                                            ├─▶ support_contacts ─▶ normal_forces, centre_of_pressure, tilt,
+                                            │                       wheel_slip
+                                            └─▶ joint_torques (net actuation, in the order of q̇_v)
 
 Before the run the robot settles on the ground for SETTLING_TIME at the
 scenario's initial pose, its joints held there; the run starts from that
@@ -20,7 +22,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import CoulombFriction, ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, MatrixGain
 
 from stc_drake.config.checks import check_simulation_config
 from stc_drake.config.scenario import Scenario
@@ -213,8 +215,12 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
     adapter = builder.AddNamedSystem("plant_state_adapter", PlantStateAdapter(robot, q0[2], wheel_angles))
     inspector = scene_graph.model_inspector()
     by_key = {geometry_key(plant, inspector, geometry): geometry for geometry in inspector.GetAllGeometryIds()}
+    wheels = [plant.GetCollisionGeometriesForBody(joint.child_body()) for joint in robot.wheel_joints]
     supports = builder.AddNamedSystem(
-        "support_contacts", SupportContacts(robot, [by_key[key] for key in settled.support_keys]))
+        "support_contacts", SupportContacts(robot, [by_key[key] for key in settled.support_keys], wheels))
+    # The actuators' torques (PD and feed-forward, within their effort limits), in the order of q̇_v.
+    torques = builder.AddNamedSystem("joint_torques", MatrixGain(P.T))
+    builder.Connect(plant.get_net_actuation_output_port(), torques.get_input_port())
     builder.Connect(acceleration, reference.get_acceleration_input_port())
     builder.Connect(reference.get_desired_state_output_port(), plant.get_desired_state_input_port(instance))
     builder.Connect(plant.get_state_output_port(), adapter.get_plant_state_input_port())
@@ -239,5 +245,7 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
         signals={"normal_forces": supports.get_normal_forces_output_port(),
                  "centre_of_pressure": supports.get_centre_of_pressure_output_port(),
                  "tilt": supports.get_tilt_output_port(),
+                 "wheel_slip": supports.get_wheel_slip_output_port(),
+                 "joint_torques": torques.get_output_port(),
                  PLANT_STATE: plant.get_state_output_port()})
     return ports, plant, scene_graph

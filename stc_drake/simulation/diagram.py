@@ -11,6 +11,8 @@ robot's model for the controller and the monitor; in kinematic mode it is also
 the source of the robot's geometry.
 """
 
+import dataclasses
+
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -19,6 +21,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from stc_drake.config.scenario import Scenario
 from stc_drake.planning.path import CosinePath
 from stc_drake.planning.planner import StcPlanner
+from stc_drake.robots.robot_parts import effort_limits
 from stc_drake.simulation.contact_robot import build_contact_robot
 from stc_drake.simulation.kinematic_robot import add_geometry_poses, add_kinematic_robot
 from stc_drake.simulation.resolve import resolve
@@ -60,6 +63,8 @@ class StcDiagram(Diagram):
         - normal_forces (optional)
         - centre_of_pressure (optional)
         - tilt (optional)
+        - wheel_slip (optional)
+        - joint_torques (optional)
         - plant_state (optional)
         - query_object
     """
@@ -103,6 +108,17 @@ class StcDiagram(Diagram):
                                           ConstantVectorSource(np.asarray(scenario.external_force, dtype=float)))
             builder.Connect(push.get_output_port(), planner.get_end_effector_external_force_input_port())
         return planner
+
+    @property
+    def contact_effort_limits(self) -> np.ndarray | None:
+        """Each wheel and arm joint's actuator effort limit in the contact plant, in the order of q̇_v
+        (N·m, N; inf where none), or None in kinematic mode."""
+        if self.contact_plant is None:
+            return None
+        description = self.scenario.robot
+        plant = self.contact_plant
+        joints = [plant.GetJointByName(name) for name in description.wheel_joints + description.arm_joints]
+        return effort_limits(plant, joints, dataclasses.replace(description, effort_limits={}))
 
     def _add_robot(self, builder):
         """The robot the planner moves, kinematic or on contact physics, with its configuration

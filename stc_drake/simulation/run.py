@@ -21,6 +21,8 @@ from stc_drake.simulation.contact import LOADED_FORCE, tipped_over
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.signals import PLANT_STATE, SIGNALS, as_result_field
 
+SLIP_SPEED = 0.005  # m/s: a wheel's contact sliding faster than this slips
+SATURATED_FRACTION = 0.999  # an actuator at this fraction of its effort limit is saturated
 ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
 
 
@@ -57,6 +59,10 @@ class SimulationResult:
             polygon vertex (N).
         centre_of_pressure: (x, y) of the ground contact forces in the trunk frame (m).
         tilt: the trunk's z axis from the vertical (rad).
+        wheel_slip: the speed at which each wheel's contact slides over the ground, left then
+            right (m/s).
+        joint_torques: the actuators' torques, in the order of q̇_v (N·m, N for a prismatic joint).
+        effort_limits: each joint's torque limit in the contact plant (inf where none).
         tipped: the tilt passed 20°, or the supports still loaded (1 N or more) at the end span
             no polygon (on three supports: any one unloaded).
         clearance: with obstacles (None without), the least signed distance from the robot's
@@ -82,6 +88,9 @@ class SimulationResult:
     normal_forces: np.ndarray | None = None
     centre_of_pressure: np.ndarray | None = None
     tilt: np.ndarray | None = None
+    wheel_slip: np.ndarray | None = None
+    joint_torques: np.ndarray | None = None
+    effort_limits: np.ndarray | None = None
     tipped: bool | None = None
     clearance: np.ndarray | None = None
     partial: bool = False  # the run was stopped (Ctrl-C) before its end
@@ -112,6 +121,15 @@ class SimulationResult:
         """The first time (s) a support carried less than 1 N, or None (contact mode)."""
         lifted = ~self.all_supports_loaded()
         return float(self.t[lifted][0]) if np.any(lifted) else None
+
+    def saturated(self) -> np.ndarray:
+        """At each sample, whether some actuator is at its effort limit (contact mode)."""
+        limits = np.broadcast_to(self.effort_limits, self.joint_torques.shape)
+        return np.any(np.abs(self.joint_torques) >= SATURATED_FRACTION * limits, axis=1)
+
+    def slipping(self) -> np.ndarray:
+        """At each sample, whether some wheel slides faster than SLIP_SPEED (contact mode)."""
+        return np.any(self.wheel_slip > SLIP_SPEED, axis=1)
 
     def centre_of_pressure_error(self) -> float:
         """RMS distance (m) from the contact forces' centre of pressure to the monitor's ZMP,
@@ -150,6 +168,9 @@ class SimulationResult:
             "max_tilt_deg": float(np.degrees(np.max(self.tilt))),
             "tipped": bool(self.tipped),
             "centre_of_pressure_rms": self.centre_of_pressure_error(),
+            "max_wheel_slip": float(np.max(self.wheel_slip)),
+            "slipping_samples": int(np.count_nonzero(self.slipping())),
+            "saturated_samples": int(np.count_nonzero(self.saturated())),
         }
 
     def excursions(self) -> tuple[float, float, float] | None:
@@ -261,6 +282,8 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
         static_margin[k] = robot.static_margin(plant_context, q_k, external_force)
     controller = diagram.controller
     periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
+    if "joint_torques" in fields:
+        fields["effort_limits"] = diagram.contact_effort_limits
     if "tilt" in fields:
         fields["tipped"] = tipped_over(fields["tilt"], fields["normal_forces"][-1], robot.polygon)
     clearance = (least_clearance(robot, diagram.planner_scene_graph, q) if diagram.scenario.obstacles else None)

@@ -36,6 +36,10 @@ SIGNALS = (
     Signal("centre_of_pressure", "the ground contact forces' centre of pressure (x, y), trunk frame (m)",
            contact_only=True),
     Signal("tilt", "the trunk's z axis from the vertical (rad)", "scalar", contact_only=True),
+    Signal("wheel_slip", "the speed at which each wheel's contact slides over the ground, left then right (m/s)",
+           contact_only=True),
+    Signal("joint_torques", "the actuators' torques, in the order of q̇_v (N·m, N for a prismatic joint)",
+           contact_only=True),
 )
 # Logged for collect_result only: the contact plant's state, which places the end effector.
 PLANT_STATE = "plant_state"

@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from stc_drake.simulation.run import SLIP_SPEED
+
 
 def run_metrics(result, robot):
     """The headline numbers of one run.
@@ -38,6 +40,9 @@ def run_metrics(result, robot):
             ("max tilt", "deg", summary["max_tilt_deg"]),
             ("tipped", "", "yes" if summary["tipped"] else "no"),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
+            ("max wheel slip", "mm/s", 1e3 * summary["max_wheel_slip"]),
+            ("samples with a wheel slipping", "", summary["slipping_samples"]),
+            ("samples with an actuator saturated", "", summary["saturated_samples"]),
         ]
     if "min_clearance" in summary:
         rows.append(("least obstacle clearance", "mm", 1e3 * summary["min_clearance"]))
@@ -64,6 +69,14 @@ def tipping_warnings(result):
         lifted = f"a support lifted off at t = {lift_off:.3f} s and " if lift_off is not None else ""
         lines.append(f"the robot fell over on contact physics: {lifted}the trunk tilted up to "
                      f"{np.degrees(np.max(result.tilt)):.1f}°")
+    if result.contact and np.any(result.slipping()):
+        first = float(result.t[result.slipping()][0])
+        lines.append(f"a wheel slipped: faster than {1e3 * SLIP_SPEED:g} mm/s from t = {first:.3f} s, at most "
+                     f"{1e3 * np.max(result.wheel_slip):.1f} mm/s")
+    if result.contact and np.any(result.saturated()):
+        saturated = result.saturated()
+        lines.append(f"an actuator saturated: at its effort limit in {np.count_nonzero(saturated)} samples, "
+                     f"from t = {float(result.t[saturated][0]):.3f} s")
     if result.static_margin[-1] <= 0:
         lines.append(f"the run ends statically unstable: at rest its centre of mass lies "
                      f"{-1e3 * result.static_margin[-1]:.1f} mm outside the support polygon")

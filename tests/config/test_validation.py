@@ -49,6 +49,15 @@ BAD_FILES = [  # (YAML text, words the message must contain)
     ("model_url: package://stc_drake/missing.urdf\n", ["model_url", "missing.urdf"]),
     ("controller: [1, 2\n", ["not valid YAML"]),
     ("- 1\n- 2\n", ["mapping"]),
+    ("controller: {traction: {friction: -0.1}}\n", ["controller.traction.friction", "(0, 2]"]),
+    ("controller: {traction: {friction: 2.5}}\n", ["controller.traction.friction", "(0, 2]"]),
+    ("controller: {traction: {friction: 0}}\n", ["controller.traction.friction", "(0, 2]"]),
+    ("controller: {traction: {grip: 0.5}}\n", ["controller.traction.grip", "friction"]),
+    ("controller: {min_support_force: -1}\n", ["controller.min_support_force", "≥ 0"]),
+    ("controller: {torque_reserve: 1}\n", ["controller.torque_reserve", "[0, 1)"]),
+    ("robot: {effort_limits: {arm_joint_2: 0}}\n", ["robot.effort_limits.arm_joint_2", "positive"]),
+    ("robot: {effort_limits: {arm_joint_2: -3}}\n", ["robot.effort_limits.arm_joint_2", "positive"]),
+    ("robot: {effort_limits: {arm_joint_9: 3}}\n", ["robot.effort_limits.arm_joint_9", "not a wheel or arm joint"]),
 ]
 
 

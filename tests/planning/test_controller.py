@@ -261,5 +261,5 @@ def test_each_context_solves_in_programs_of_its_own(robot):
     assert controller.programs(contexts[0]) is not controller.programs(contexts[1])
     for context, (lower, upper) in zip(contexts, boxes):
         box = controller.programs(context)[0].main.box.evaluator()
-        np.testing.assert_array_equal(box.lower_bound(), lower)
-        np.testing.assert_array_equal(box.upper_bound(), upper)
+        np.testing.assert_array_equal(box.lower_bound()[:lower.size], lower)  # then the ground forces' split
+        np.testing.assert_array_equal(box.upper_bound()[:upper.size], upper)

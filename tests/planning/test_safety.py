@@ -12,7 +12,7 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.errors import UnstableStartWarning
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, Qp
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.viability import stability_rows
 from stc_drake.robots.model_files import load_robot
@@ -55,13 +55,17 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     G, h = stability_rows(lin, robot.polygon, controller.qp.viability)
     assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
 
-    # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints.
+    # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints (with the ground's
+    # and the torques' rows, over q̇ and the ground forces' free split w).
+    hard = Qp(np.zeros((5, 5)), np.zeros(5), lower, upper, controller.qp.hard_blocks(lin)).with_auxiliaries()
+    G_all, h_all = hard.rows
     prog = MathematicalProgram()
-    qdot = prog.NewContinuousVariables(5)
+    x = prog.NewContinuousVariables(hard.size)
+    qdot = x[:5]
     J = lin.task_jacobian
     prog.AddQuadraticCost(2 * J.T @ J, -2 * J.T @ request, qdot, is_convex=True)
     prog.AddBoundingBoxConstraint(lower, upper, qdot)
-    prog.AddLinearConstraint(G, np.full(h.size, -np.inf), h, qdot)
+    prog.AddLinearConstraint(G_all, np.full(h_all.size, -np.inf), h_all, x)
     options = SolverOptions()
     for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
         options.SetOption(ClarabelSolver.id(), name, 1e-12)

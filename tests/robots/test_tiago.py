@@ -366,3 +366,24 @@ def test_tiagos_linearised_wrenches_are_the_monitors(tiago):
     step, h = np.linspace(-1.0, 1.0, tiago.reduced_velocity_count), 1e-4
     finite_difference = (wrench(previous + h * step, zero) - wrench(previous - h * step, zero)) / (2 * h)
     np.testing.assert_allclose(lin.products_rate @ step, finite_difference, atol=1e-6)
+
+
+def test_effort_limits_are_the_urdfs_where_an_actuator_carries_them(tiago, urdf):
+    """<limit effort> of each planned joint with a simple transmission, read by hand; the two
+    wrist joints of the non-simple transmission get no actuator and so no limit."""
+    limits = tiago.effort_limits()
+    names = [joint.name() for joint in tiago.wheel_joints + tiago.arm_joints]
+    for name, limit in zip(names, limits):
+        if name in ("arm_6_joint", "arm_7_joint"):
+            assert limit == math.inf
+        else:
+            assert limit == float(urdf.find(f"joint[@name='{name}']/limit").get("effort"))
+    assert limits[0] == 6.0 and limits[names.index("arm_1_joint")] == 39.0
+
+
+def test_robot_effort_limits_replace_the_models(scenario):
+    overridden = load_scenario("tiago_reach", overrides=["robot.effort_limits={arm_7_joint: 2.5, wheel_left_joint: 4.0}"])
+    with pytest.warns(ModelWarning):
+        robot = load_robot(overridden)
+    limits = robot.effort_limits()
+    assert limits[0] == 4.0 and limits[1] == 6.0 and limits[-1] == 2.5

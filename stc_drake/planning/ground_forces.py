@@ -1,0 +1,279 @@
+"""What the ground must give each support: normal loads, the wheels' grip and their motors' torque.
+
+Pure numpy. The support wrench F^S = [f; τ] (trunk frame, N and N·m about the
+trunk origin) is the sum of the ground's forces at the supports: a normal load
+N_i at every support i (the support polygon's vertices, and the wheels' contact
+points where they are not vertices), and a horizontal force t_j at each wheel
+(the casters roll and swivel, so they carry none). With the forces stacked as
+
+    z = (N_1 … N_n, t_Lx, t_Ly, t_Rx, t_Ry)       (trunk frame, N)
+
+the balance is E z = F^S, six equations in n + 4 unknowns. Its solutions are
+z = E⁺ F^S + Z w, with w free along the n − 2 directions Z of E's null space:
+with three supports (the reference robot) the loads are fixed by the wrench
+and w is the one indeterminate quantity, the split of the lateral force between
+the two wheels; with more (TIAGo's six) w also spreads the loads. Each point
+at which a wrench is checked gets its own w, a decision variable of the QP: the
+rows ask that *some* split of F^S meet them, which is exact for three supports
+and, for more, assumes the ground shares the load as the planner picks (a
+stiff, level ground shares it by the supports' compliance instead).
+
+The rows on z, at each such point:
+    N_i ≥ N_min                                      the support-force floor;
+    c_m · t_j ≤ μ cos(π/M) N_j,  m = 1 … M            the wheel's friction cone, by the
+                                                     M-gon inscribed in its circle;
+    |τ_j + r t_jx| ≤ e_j                             the wheel motor's torque: the wheel
+                                                     joint's own generalized force τ_j
+                                                     (its inertia) plus the ground's
+                                                     force times the radius r.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.planning.programs import RowBlock, SlackPrice
+
+FRICTION_CONE_FACES = 8  # M: the inscribed polygon misses the circle by 1 − cos(π/8) = 7.6 %
+SAME_POINT = 1e-6  # m: a wheel's contact point this close to a vertex is that vertex
+# What giving way on the ground rows costs the programs that may (relaxed, stops): per N or
+# N·m and per its square, far above any tracking gain, so that σ > 0 only where no command meets them.
+GROUND_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+
+
+@dataclass(frozen=True)
+class GroundContacts:
+    """The supports and how the ground's forces at them make the support wrench.
+
+    Attributes:
+        points: The n supports in the trunk frame (m), the polygon's vertices first.
+        wheels: The index in `points` of the left and the right wheel's contact.
+        balance: E (6 × (n + 4)): F^S = E z (module docstring).
+        particular: E⁺ ((n + 4) × 6), the least-squares split of a wrench.
+        freedom: Z ((n + 4) × (n − 2)), the splits that add no wrench.
+    """
+
+    points: np.ndarray
+    wheels: tuple
+    balance: np.ndarray
+    particular: np.ndarray
+    freedom: np.ndarray
+
+    @classmethod
+    def of(cls, polygon, geometry) -> "GroundContacts":
+        """The GroundContacts of a robot: its polygon's vertices, and its wheels' contacts.
+
+        Args:
+            polygon: The SupportPolygon (trunk frame, m).
+            geometry: The DifferentialDriveGeometry (m): the wheels touch the ground at
+                (axle_offset, ±half_track) in the polygon's plane, the left one at +y.
+
+        Returns:
+            The GroundContacts.
+        """
+        points = [np.asarray(vertex, dtype=float) for vertex in polygon.vertices]
+        wheels = []
+        for side in (1.0, -1.0):  # left, right
+            contact = np.array([geometry.axle_offset, side * geometry.half_track, polygon.height])
+            gaps = [np.linalg.norm(point - contact) for point in points]
+            if min(gaps) <= SAME_POINT:
+                wheels.append(int(np.argmin(gaps)))
+            else:
+                points.append(contact)
+                wheels.append(len(points) - 1)
+        points = np.array(points)
+        balance = balance_matrix(points, wheels)
+        _, singular, right = np.linalg.svd(balance)
+        rank = int(np.sum(singular > 1e-9 * singular[0]))
+        return cls(points=points, wheels=tuple(wheels), balance=balance,
+                   particular=np.linalg.pinv(balance), freedom=right[rank:].T)
+
+    @property
+    def count(self) -> int:
+        """n, the number of supports."""
+        return self.points.shape[0]
+
+    def loads(self, wrench) -> np.ndarray:
+        """The least-squares split E⁺ F^S of a support wrench [f; τ] (N, N·m): z (N).
+
+        With three supports its loads are the only ones; its lateral wheel forces one split of many.
+        """
+        return self.particular @ np.asarray(wrench, dtype=float)
+
+
+def balance_matrix(points, wheels) -> np.ndarray:
+    """E (6 × (n + 4)): the wrench [f; τ] about the trunk origin of z = (N…, t_Lx, t_Ly, t_Rx, t_Ry).
+
+    Args:
+        points: The n supports (trunk frame, m).
+        wheels: The indices of the left and the right wheel's contact in `points`.
+
+    Returns:
+        E.
+    """
+    n = len(points)
+    E = np.zeros((6, n + 2 * WHEEL_COUNT))
+    for i, (x, y, _) in enumerate(points):
+        E[:, i] = [0.0, 0.0, 1.0, y, -x, 0.0]
+    for j, index in enumerate(wheels):
+        x, y, z = points[index]
+        E[:, n + 2 * j] = [1.0, 0.0, 0.0, 0.0, z, -y]  # p × x̂
+        E[:, n + 2 * j + 1] = [0.0, 1.0, 0.0, -z, 0.0, x]  # p × ŷ
+    return E
+
+
+def wheel_drive_torques(contacts: GroundContacts, wrench, wheel_radius: float) -> np.ndarray:
+    """r t_jx per wheel (N·m): what the ground's longitudinal force on each wheel asks of its motor.
+
+    Both wheels sit on the axle and the casters carry no horizontal force, so f_x and τ_z of
+    the support wrench fix t_Lx and t_Rx whatever the split (E⁺ gives them).
+
+    Args:
+        contacts: The GroundContacts.
+        wrench: The support wrench [f; τ] (trunk frame; N, N·m).
+        wheel_radius: r (m).
+
+    Returns:
+        (left, right) (N·m).
+    """
+    n = contacts.count
+    return wheel_radius * contacts.loads(wrench)[[n, n + 2]]
+
+
+@dataclass(frozen=True)
+class GroundLimits:
+    """What the ground and the wheel motors can give.
+
+    Attributes:
+        min_support_force: N_min (N), the least normal load of every support.
+        friction: μ at the wheels, or None for no friction cone.
+        wheel_efforts: The left and right wheel motor's torque limit (N·m; inf for none).
+        wheel_radius: r (m).
+    """
+
+    min_support_force: float
+    friction: float | None
+    wheel_efforts: tuple
+    wheel_radius: float
+
+
+def split_rows(contacts: GroundContacts, limits: GroundLimits):
+    """(C, D, d): the rows C z + D τ_w ≤ d on a split z and the wheel joints' own forces τ_w.
+
+    Args:
+        contacts: The GroundContacts.
+        limits: The GroundLimits.
+
+    Returns:
+        C (k × (n + 4)), D (k × 2) and d (k), in the order floor, friction cones, wheel torques.
+    """
+    n = contacts.count
+    size = n + 2 * WHEEL_COUNT
+    C, D, d = [], [], []
+    for i in range(n):
+        row = np.zeros(size)
+        row[i] = -1.0
+        C.append(row)
+        D.append(np.zeros(WHEEL_COUNT))
+        d.append(-limits.min_support_force)
+    if limits.friction is not None:
+        grip = limits.friction * np.cos(np.pi / FRICTION_CONE_FACES)
+        for j, index in enumerate(contacts.wheels):
+            for angle in 2.0 * np.pi * np.arange(FRICTION_CONE_FACES) / FRICTION_CONE_FACES:
+                row = np.zeros(size)
+                row[n + 2 * j], row[n + 2 * j + 1], row[index] = np.cos(angle), np.sin(angle), -grip
+                C.append(row)
+                D.append(np.zeros(WHEEL_COUNT))
+                d.append(0.0)
+    for j, effort in enumerate(limits.wheel_efforts):
+        if not np.isfinite(effort):
+            continue
+        for sign in (1.0, -1.0):
+            row, coupling = np.zeros(size), np.zeros(WHEEL_COUNT)
+            row[n + 2 * j], coupling[j] = sign * limits.wheel_radius, sign
+            C.append(row)
+            D.append(coupling)
+            d.append(effort)
+    return np.array(C), np.array(D), np.array(d)
+
+
+@dataclass(frozen=True)
+class WrenchPoint:
+    """A support wrench and the wheel joints' own forces, both affine in the command v.
+
+    Attributes:
+        wrench: (matrix, offset): F^S = matrix v + offset (6 × nv and 6; N, N·m).
+        wheel_forces: (matrix, offset): the wheel joints' generalized forces (2 × nv and 2; N·m).
+    """
+
+    wrench: tuple
+    wheel_forces: tuple
+
+
+def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: GroundLimits,
+                 slack: SlackPrice | None = None) -> RowBlock:
+    """The RowBlock asking that each point's wrench have a split meeting `split_rows`.
+
+    Each point gets its own n − 2 free variables w (the block's auxiliary variables):
+    C (E⁺ F^S + Z w) + D τ_w ≤ d.
+
+    Args:
+        points: The WrenchPoints.
+        contacts: The GroundContacts.
+        limits: The GroundLimits.
+        slack: The SlackPrice at which the block may give way (None: never).
+
+    Returns:
+        The RowBlock, k·len(points) rows over (v, w_1 … w_K).
+    """
+    C, D, d = split_rows(contacts, limits)
+    P, Z = contacts.particular, contacts.freedom
+    freedom = C @ Z
+    free = freedom.shape[1]
+    nv = points[0].wrench[0].shape[1]
+    count = len(points)
+    matrix = np.zeros((count * len(d), nv + count * free))
+    bound = np.empty(count * len(d))
+    for k, point in enumerate(points):
+        (A, b), (T, c) = point.wrench, point.wheel_forces
+        rows = slice(k * len(d), (k + 1) * len(d))
+        matrix[rows, :nv] = C @ P @ A + D @ T
+        matrix[rows, nv + k * free:nv + (k + 1) * free] = freedom
+        bound[rows] = d - C @ P @ b - D @ c
+    return RowBlock(matrix, bound, slack, auxiliary=count * free)
+
+
+def period_points(linearisation, braking_time: float | None) -> list[WrenchPoint]:
+    """The WrenchPoints at which the ground rows hold.
+
+    This period's start and end (the arm moved by vΔt), and, with a brake: the brake's start
+    with and without the velocity products and its rest configuration (q + v T_b), whose
+    convex hull holds the whole brake (`stc_drake.planning.viability`).
+
+    Args:
+        linearisation: The Linearisation of this period.
+        braking_time: T_b (s), or None for this period's start alone (a stop).
+
+    Returns:
+        The WrenchPoints.
+    """
+    lin = linearisation
+    wheels = slice(0, WHEEL_COUNT)
+    now, now_offset = lin.command_wrench()
+    joints, joints_offset = lin.command_joint_forces()
+    start = WrenchPoint((now, now_offset), (joints[wheels], joints_offset[wheels]))
+    if braking_time is None:
+        return [start]
+    nv = lin.previous.size
+    braking, braking_offset = lin.braking_wrench(braking_time)
+    braking_joints, braking_joints_offset = lin.braking_joint_forces(braking_time)
+    at_rest = (np.zeros((WHEEL_COUNT, nv)), lin.joint_static[wheels])
+    return [
+        start,
+        WrenchPoint((now + lin.static_rate * lin.period, now_offset), start.wheel_forces),
+        WrenchPoint((braking, braking_offset), (braking_joints[wheels], braking_joints_offset[wheels])),
+        WrenchPoint((-lin.inertia / braking_time, lin.static),
+                    (-lin.joint_inertia[wheels] / braking_time, lin.joint_static[wheels])),
+        WrenchPoint((lin.static_rate * braking_time, lin.static), at_rest),
+    ]

@@ -1,0 +1,46 @@
+"""The joints' torque rows: the planned motion within every actuator's effort limit.
+
+Pure numpy. The generalized force a joint needs is affine in the command v
+(`Linearisation.command_joint_forces`), so |τ_i(v)| ≤ e_i are two linear rows per
+joint with a finite limit e_i (N·m, N for a prismatic joint). They hold over this
+period and, for the brake that certifies v, at its start with and without the
+velocity products (the brake's joint forces lie between them but for the change of
+gravity as the arm travels v·T_b, which the rows leave out). The wheels' rows also
+need the ground's force on the wheel, and live with it in `ground_forces`.
+"""
+
+import numpy as np
+
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.planning.programs import RowBlock, SlackPrice
+
+# What giving way on the torque rows costs the programs that may (relaxed, stops): per N·m and
+# per (N·m)²; far above any tracking gain.
+TORQUE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+
+
+def torque_block(linearisation, efforts, braking_time: float | None,
+                 slack: SlackPrice | None = None) -> RowBlock | None:
+    """The arm joints' torque rows as a RowBlock, or None when no arm joint has a limit.
+
+    Args:
+        linearisation: The Linearisation of this period.
+        efforts: The torque limit per entry of q̇_v (N·m, N; inf for none); the wheels' are not used.
+        braking_time: T_b (s), to hold the rows along the brake too; None for this period only.
+        slack: The SlackPrice at which the block may give way (None: never).
+
+    Returns:
+        The RowBlock, or None.
+    """
+    efforts = np.asarray(efforts, dtype=float)
+    limited = np.flatnonzero(np.isfinite(efforts))
+    limited = limited[limited >= WHEEL_COUNT]
+    if not limited.size:
+        return None
+    lin = linearisation
+    forces = [lin.command_joint_forces()]
+    if braking_time is not None:
+        forces += [lin.braking_joint_forces(braking_time), (-lin.joint_inertia / braking_time, lin.joint_static)]
+    matrix = np.vstack([sign * A[limited] for A, _ in forces for sign in (1.0, -1.0)])
+    bound = np.concatenate([efforts[limited] - sign * b[limited] for _, b in forces for sign in (1.0, -1.0)])
+    return RowBlock(matrix, bound, slack)

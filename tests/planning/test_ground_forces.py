@@ -1,0 +1,176 @@
+"""The ground's forces at the supports: the balance, the traction rows against a brute-force
+split, and the wheel motors' torque against the plant's inverse dynamics with those forces."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
+
+from stc_drake.config.planner import ControllerConfig
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.geometry.support_polygon import SupportPolygon
+from stc_drake.planning.ground_forces import (
+    FRICTION_CONE_FACES,
+    GroundContacts,
+    GroundLimits,
+    WrenchPoint,
+    ground_block,
+    period_points,
+    split_rows,
+)
+from stc_drake.planning.stc_qp import StcQp
+from stc_drake.robots.synthetic import regular_support_polygon
+
+FRICTION = 0.6
+
+
+def _limits(robot, floor=0.0, friction=FRICTION, efforts=(np.inf, np.inf)):
+    return GroundLimits(min_support_force=floor, friction=friction, wheel_efforts=efforts,
+                        wheel_radius=robot.geometry.wheel_radius)
+
+
+def _constant_point(wrench, nv, wheel_forces=(0.0, 0.0)):
+    return WrenchPoint((np.zeros((6, nv)), np.asarray(wrench, dtype=float)),
+                       (np.zeros((WHEEL_COUNT, nv)), np.asarray(wheel_forces, dtype=float)))
+
+
+def test_the_reference_robot_has_three_supports_with_its_wheels_among_them(robot):
+    contacts = GroundContacts.of(robot.polygon, robot.geometry)
+    assert contacts.count == 3
+    np.testing.assert_allclose(contacts.points[contacts.wheels[0]], [0.07, 0.12, -0.1])  # left, ROBOT.md p3
+    np.testing.assert_allclose(contacts.points[contacts.wheels[1]], [0.07, -0.12, -0.1])  # right, p1
+    assert contacts.freedom.shape == (7, 1)  # the lateral split, and nothing else
+
+
+def test_wheels_off_the_polygon_are_supports_of_their_own(robot):
+    """A polygon whose vertices miss the wheels (a ring of casters) gains the two wheel contacts."""
+    polygon = SupportPolygon(regular_support_polygon(5))
+    contacts = GroundContacts.of(polygon, robot.geometry)
+    assert contacts.count == 7
+    assert set(contacts.wheels) == {5, 6}
+    assert contacts.freedom.shape == (11, 5)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-50, 50), min_size=7, max_size=7))
+def test_the_balance_is_the_sum_of_the_point_forces(robot, forces):
+    """E z against Σ p × F, the forces placed one by one with numpy's cross product."""
+    contacts = GroundContacts.of(robot.polygon, robot.geometry)
+    z = np.array(forces)
+    n = contacts.count
+    total_force, total_moment = np.zeros(3), np.zeros(3)
+    for i, point in enumerate(contacts.points):
+        force = np.array([0.0, 0.0, z[i]])
+        for j, wheel in enumerate(contacts.wheels):
+            if wheel == i:
+                force[:2] = z[n + 2 * j:n + 2 * j + 2]
+        total_force += force
+        total_moment += np.cross(point, force)
+    np.testing.assert_allclose(contacts.balance @ z, np.concatenate([total_force, total_moment]), atol=1e-12)
+
+
+def _brute_force_violation(robot, wrench, limits, splits=4001):
+    """The least, over a grid of lateral splits, of the largest violation of the floor and the
+    friction octagons, with the loads and longitudinal forces solved by hand for three supports."""
+    f, tau = wrench[:3], wrench[3:]
+    (xr, yr, h), (xc, yc, _), (xl, yl, _) = robot.polygon.vertices  # right wheel, caster, left wheel
+    # Σ N = f_z, Σ y N = τ_x + h f_y, Σ x N = h f_x − τ_y (the horizontal forces act at height h).
+    loads = np.linalg.solve(np.array([[1.0, 1.0, 1.0], [yr, yc, yl], [xr, xc, xl]]),
+                            [f[2], tau[0] + h * f[1], h * f[0] - tau[1]])
+    d, b = robot.geometry.axle_offset, robot.geometry.half_track
+    # τ_z = d (t_Ly + t_Ry) − b t_Lx + b t_Rx and t_Lx + t_Rx = f_x.
+    difference = (d * f[1] - tau[2]) / b
+    t_left_x, t_right_x = 0.5 * (f[0] + difference), 0.5 * (f[0] - difference)
+    grip = limits.friction * np.cos(np.pi / FRICTION_CONE_FACES)
+    angles = 2 * np.pi * np.arange(FRICTION_CONE_FACES) / FRICTION_CONE_FACES
+    normals = np.column_stack([np.cos(angles), np.sin(angles)])
+    best = np.inf
+    for lateral in np.linspace(-abs(f[1]) - 100.0, abs(f[1]) + 100.0, splits):
+        left, right = np.array([t_left_x, lateral]), np.array([t_right_x, f[1] - lateral])
+        worst = max(np.max(limits.min_support_force - loads),
+                    np.max(normals @ left) - grip * loads[2], np.max(normals @ right) - grip * loads[0])
+        best = min(best, worst)
+    return best, loads
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-30, 30), st.floats(-30, 30), st.floats(100, 250), st.floats(-8, 8), st.floats(-8, 8),
+       st.floats(-8, 8), st.floats(0.0, 10.0))
+def test_traction_rows_agree_with_a_brute_force_split(robot, fx, fy, fz, tx, ty, tz, floor):
+    wrench = np.array([fx, fy, fz, tx, ty, tz])
+    limits = _limits(robot, floor=floor)
+    contacts = GroundContacts.of(robot.polygon, robot.geometry)
+    block = ground_block([_constant_point(wrench, 5)], contacts, limits)
+    # One free variable, the lateral split: its rows a w ≤ b meet where the interval is not empty.
+    a, b = block.matrix[:, -1], block.bound
+    low = np.max((b / a)[a < 0], initial=-np.inf)
+    high = np.min((b / a)[a > 0], initial=np.inf)
+    violation, loads = _brute_force_violation(robot, wrench, limits)
+    fixed = np.abs(a) < 1e-12
+    feasible = low <= high and np.all(b[fixed] >= 0)
+    np.testing.assert_allclose(contacts.loads(wrench)[:3], loads, atol=1e-9)
+    if violation < -0.05:
+        assert feasible
+    elif violation > 0.05:
+        assert not feasible
+
+
+def test_the_octagon_lies_inside_the_friction_circle(robot):
+    contacts = GroundContacts.of(robot.polygon, robot.geometry)
+    C, _, d = split_rows(contacts, _limits(robot))
+    n, left = contacts.count, contacts.wheels[0]
+    z = np.zeros(n + 4)
+    z[left] = 10.0
+    rows = C[n:n + FRICTION_CONE_FACES]  # the left wheel's faces
+    for angle in np.linspace(0, 2 * np.pi, 721):
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        # The largest force along `direction` the octagon admits is within μN, and at least μN cos(π/M).
+        along = rows[:, n:n + 2] @ direction
+        reach = np.min((-(rows @ z))[along > 0] / along[along > 0])
+        assert FRICTION * 10.0 * np.cos(np.pi / FRICTION_CONE_FACES) - 1e-9 <= reach <= FRICTION * 10.0 + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_wheel_torque_is_the_plants_inverse_dynamics_with_the_ground_forces(robot, seed):
+    """Start from rest (the linearisation is then exact) and apply a split z of the planned
+    wrench as forces on the wheel and trunk bodies at their contacts: the plant's inverse
+    dynamics needs no force on the free base any more, and at each wheel joint exactly
+    τ_w + r t_x, the motor torque the rows bound."""
+    rng = np.random.default_rng(seed)
+    config = ControllerConfig()
+    qp = StcQp(robot, config, 10.0)
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    q = np.concatenate([rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-1.5, 1.5, 3)])
+    command = rng.uniform(-0.05, 0.05, 5)
+    lin = qp.linearisation(context, q, np.zeros(5))
+    point = period_points(lin, None)[0]
+    (A, b), (T, c) = point.wrench, point.wheel_forces
+    wrench = A @ command + b
+    contacts = qp.ground
+    z = contacts.loads(wrench) + contacts.freedom @ rng.uniform(-5, 5, contacts.freedom.shape[1])
+    np.testing.assert_allclose(contacts.balance @ z, wrench, atol=1e-9)
+    robot.set_state(context, q, np.zeros(5))
+    X_WT = robot.trunk_pose(q)
+    n = contacts.count
+    ground = np.zeros(plant.num_velocities())  # the generalized forces of the ground's: Σ J_pᵀ F
+    for i, point_T in enumerate(contacts.points):
+        force_T = np.array([0.0, 0.0, z[i]])
+        body = robot.base_body
+        for j, wheel in enumerate(contacts.wheels):
+            if wheel == i:
+                force_T[:2] = z[n + 2 * j:n + 2 * j + 2]
+                body = robot.wheel_joints[j].child_body()
+        X_WB = plant.EvalBodyPoseInWorld(context, body)
+        jacobian = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, body.body_frame(), X_WB.inverse() @ (X_WT @ point_T),
+            plant.world_frame(), plant.world_frame())
+        ground += jacobian.T @ (X_WT.rotation() @ force_T)
+    vdot = robot.velocity_map(q) @ (command / config.period)
+    generalized = (plant.CalcInverseDynamics(context, vdot, MultibodyForces(plant))
+                   - plant.CalcGravityGeneralizedForces(context) - ground)
+    start = robot.base_body.floating_velocities_start_in_v()
+    np.testing.assert_allclose(generalized[start:start + 6], 0.0, atol=1e-8)
+    wheel_motor = T @ command + c + robot.geometry.wheel_radius * z[[n, n + 2]]
+    np.testing.assert_allclose(robot.joint_generalized_forces(generalized)[:WHEEL_COUNT], wheel_motor, atol=1e-9)
