@@ -208,6 +208,7 @@ def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
 
 # What giving way on the obstacle rows costs: (m/s)² per m/s and per (m/s)²; far above any
 # tracking gain, as for the rest rows.
+OBSTACLE = "obstacle"  # the rows' family
 CLEARANCE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
 
 
@@ -225,4 +226,4 @@ def clearance_block(linearisation) -> RowBlock | None:
     """
     if linearisation.clearance is None:
         return None
-    return RowBlock(*linearisation.clearance, CLEARANCE_SLACK)
+    return RowBlock(*linearisation.clearance, CLEARANCE_SLACK, family=OBSTACLE)

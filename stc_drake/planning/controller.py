@@ -12,7 +12,7 @@ from stc_drake.config.planner import ControllerConfig
 from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.planning.programs import ProgramSets
 from stc_drake.planning.scratch import Scratch
-from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
+from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus, StcQp, StcQpResult
 from stc_drake.robots.robot_model import RobotModel
 
 
@@ -29,8 +29,10 @@ class StcQpController(LeafSystem):
     for the velocity dampers of `clearance`. Outputs, all from state (no direct feedthrough):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
     last step (rad/s²), `predicted_stability_twists` ū (N·m), `status` (a
-    ControllerStatus) and `periods_by_status`: how many periods so far ended
-    in each status, in the order of ControllerStatus.
+    ControllerStatus), `periods_by_status`: how many periods so far ended
+    in each status, in the order of ControllerStatus, and `periods_by_binding`:
+    how many periods so far had rows of each family binding at the command, in
+    the order of BINDING_FAMILIES.
 
     A thin periodic wrapper: the maths is `qp`, an StcQp, which plans every
     period from the inputs and the last command held in the state.
@@ -60,6 +62,7 @@ class StcQpController(LeafSystem):
         - predicted_stability_twists
         - status
         - periods_by_status
+        - periods_by_binding
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float,
@@ -82,12 +85,14 @@ class StcQpController(LeafSystem):
         self._twist_state = self.DeclareDiscreteState(ne)
         self._status_state = self.DeclareDiscreteState(1)
         self._status_count_state = self.DeclareDiscreteState(len(ControllerStatus))
+        self._binding_count_state = self.DeclareDiscreteState(len(BINDING_FAMILIES))
         self.DeclarePeriodicDiscreteUpdateEvent(float(config.period), 0.0, self._update)
         self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
         self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
         self._twist_output = self.DeclareStateOutputPort("predicted_stability_twists", self._twist_state)
         self._status_output = self.DeclareStateOutputPort("status", self._status_state)
         self._status_count_output = self.DeclareStateOutputPort("periods_by_status", self._status_count_state)
+        self._binding_count_output = self.DeclareStateOutputPort("periods_by_binding", self._binding_count_state)
         # Per context: a plant context to linearise in, the programs it solves, and the
         # memoised facts of the obstacle shapes; so that two contexts never share numbers.
         self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
@@ -125,6 +130,9 @@ class StcQpController(LeafSystem):
 
     def get_periods_by_status_output_port(self) -> OutputPort:
         return self._status_count_output
+
+    def get_periods_by_binding_output_port(self) -> OutputPort:
+        return self._binding_count_output
 
     def programs(self, context: Context) -> ProgramSets:
         """The programs this controller solves in `context` (its own per context).
@@ -189,3 +197,5 @@ class StcQpController(LeafSystem):
         discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(result.status))
         counts = discrete_state.get_mutable_vector(self._status_count_state)
         counts.SetAtIndex(int(result.status), counts.GetAtIndex(int(result.status)) + 1.0)
+        binding = discrete_state.get_mutable_vector(self._binding_count_state)
+        binding.SetFromVector(binding.get_value() + [family in result.binding for family in BINDING_FAMILIES])

@@ -40,6 +40,7 @@ SAME_POINT = 1e-6  # m: a wheel's contact point this close to a vertex is that v
 # What giving way on the ground rows costs the programs that may (relaxed, stops): per N or
 # N·m and per its square, far above any tracking gain, so that σ > 0 only where no command meets them.
 GROUND_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+SUPPORT_FLOOR, TRACTION, WHEEL_TORQUE = "support_floor", "traction", "wheel_torque"  # the rows' families
 
 
 @dataclass(frozen=True)
@@ -166,7 +167,8 @@ def split_rows(contacts: GroundContacts, limits: GroundLimits):
         limits: The GroundLimits.
 
     Returns:
-        C (k × (n + 4)), D (k × 2) and d (k), in the order floor, friction cones, wheel torques.
+        C (k × (n + 4)), D (k × 2), d (k) and the family of each row: SUPPORT_FLOOR, TRACTION
+        and WHEEL_TORQUE, in that order.
     """
     n = contacts.count
     size = n + 2 * WHEEL_COUNT
@@ -186,6 +188,7 @@ def split_rows(contacts: GroundContacts, limits: GroundLimits):
                 C.append(row)
                 D.append(np.zeros(WHEEL_COUNT))
                 d.append(0.0)
+    cones = len(d) - n
     for j, effort in enumerate(limits.wheel_efforts):
         if not np.isfinite(effort):
             continue
@@ -195,7 +198,8 @@ def split_rows(contacts: GroundContacts, limits: GroundLimits):
             C.append(row)
             D.append(coupling)
             d.append(effort)
-    return np.array(C), np.array(D), np.array(d)
+    families = (SUPPORT_FLOOR,) * n + (TRACTION,) * cones + (WHEEL_TORQUE,) * (len(d) - n - cones)
+    return np.array(C), np.array(D), np.array(d), families
 
 
 @dataclass(frozen=True)
@@ -227,7 +231,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
     Returns:
         The RowBlock, k·len(points) rows over (v, w_1 … w_K).
     """
-    C, D, d = split_rows(contacts, limits)
+    C, D, d, families = split_rows(contacts, limits)
     P, Z = contacts.particular, contacts.freedom
     freedom = C @ Z
     free = freedom.shape[1]
@@ -241,7 +245,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
         matrix[rows, :nv] = C @ P @ A + D @ T
         matrix[rows, nv + k * free:nv + (k + 1) * free] = freedom
         bound[rows] = d - C @ P @ b - D @ c
-    return RowBlock(matrix, bound, slack, auxiliary=count * free)
+    return RowBlock(matrix, bound, slack, auxiliary=count * free, family=families * count)
 
 
 def period_points(linearisation, braking_time: float | None) -> list[WrenchPoint]:

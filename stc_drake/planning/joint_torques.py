@@ -17,6 +17,7 @@ from stc_drake.planning.programs import RowBlock, SlackPrice
 # What giving way on the torque rows costs the programs that may (relaxed, stops): per N·m and
 # per (N·m)²; far above any tracking gain.
 TORQUE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+JOINT_TORQUE = "joint_torque"  # the rows' family
 
 
 def torque_block(linearisation, efforts, braking_time: float | None,
@@ -43,4 +44,4 @@ def torque_block(linearisation, efforts, braking_time: float | None,
         forces += [lin.braking_joint_forces(braking_time), (-lin.joint_inertia / braking_time, lin.joint_static)]
     matrix = np.vstack([sign * A[limited] for A, _ in forces for sign in (1.0, -1.0)])
     bound = np.concatenate([efforts[limited] - sign * b[limited] for _, b in forces for sign in (1.0, -1.0)])
-    return RowBlock(matrix, bound, slack)
+    return RowBlock(matrix, bound, slack, family=JOINT_TORQUE)

@@ -28,6 +28,8 @@ OSQP_OPTIONS = {
     "warm_starting": True,
 }
 CONSTRAINT_TOLERANCE = 1e-5  # how far a solved QP may miss a constraint, in its own units
+BINDING_TOLERANCE = 1e-5  # how near its bound a solution's row counts as binding, in its own units
+JOINT_LIMITS = "joint_limits"  # the family of the box: the joint velocity and acceleration limits
 ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
 PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
 
@@ -56,12 +58,18 @@ class RowBlock:
         auxiliary: How many variables w of the block's own its last columns act on (free and
             costless, e.g. how the ground's forces are split); `Qp.with_auxiliaries` makes them
             variables of the program.
+        family: What the rows stand for (e.g. "zmp", "traction"): one name for all, or one per row.
     """
 
     matrix: np.ndarray
     bound: np.ndarray
     slack: SlackPrice | None = None
     auxiliary: int = 0
+    family: str | tuple = ""
+
+    def families(self) -> tuple:
+        """The family of each row."""
+        return self.family if isinstance(self.family, tuple) else (self.family,) * self.count
 
     @property
     def count(self) -> int:
@@ -166,6 +174,28 @@ class Qp:
             for i, block in enumerate(self.blocks))
         return replace(self, hessian=grown, gradient=np.append(self.gradient, price.penalty),
                        lower=np.append(self.lower, 0.0), upper=np.append(self.upper, np.inf), blocks=blocks)
+
+    def binding(self, x: np.ndarray, tolerance: float = BINDING_TOLERANCE) -> set:
+        """The families of the rows that x meets with equality (within `tolerance`), and
+        "joint_limits" where v lies on the box.
+
+        Args:
+            x: A solution of qp.size entries.
+            tolerance: How near its bound a row counts as binding, in its own units.
+
+        Returns:
+            The set of family names.
+        """
+        found = set()
+        for block in self.blocks:
+            active = np.flatnonzero(block.matrix @ x >= block.bound - tolerance)
+            families = block.families()
+            found.update(families[i] for i in active)
+        nv = self.size if self.task is None else self.task[0].shape[1]
+        lower, upper, v = self.lower[:nv], self.upper[:nv], x[:nv]
+        if np.any((v <= lower + tolerance) | (v >= upper - tolerance)):
+            found.add(JOINT_LIMITS)
+        return found
 
     def onto_box(self, x: np.ndarray) -> np.ndarray:
         """x with the solver's last digits inside its box: the limits hold exactly.

@@ -49,13 +49,32 @@ from pydrake.systems.framework import Context
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
-from stc_drake.planning.clearance import Clearance, clearance_block
-from stc_drake.planning.ground_forces import GROUND_SLACK, GroundContacts, GroundLimits, ground_block, period_points
+from stc_drake.planning.clearance import OBSTACLE, Clearance, clearance_block
+from stc_drake.planning.ground_forces import (
+    GROUND_SLACK,
+    SUPPORT_FLOOR,
+    TRACTION,
+    WHEEL_TORQUE,
+    GroundContacts,
+    GroundLimits,
+    ground_block,
+    period_points,
+)
 from stc_drake.planning.joint_box import JointBox
-from stc_drake.planning.joint_torques import TORQUE_SLACK, torque_block
+from stc_drake.planning.joint_torques import JOINT_TORQUE, TORQUE_SLACK, torque_block
 from stc_drake.planning.linearisation import Linearisation, Linearising
-from stc_drake.planning.programs import Program, ProgramSet, ProgramSets, Qp, RowBlock, SolverCascade
+from stc_drake.planning.programs import (
+    JOINT_LIMITS,
+    Program,
+    ProgramSet,
+    ProgramSets,
+    Qp,
+    RowBlock,
+    SolverCascade,
+)
 from stc_drake.planning.viability import (
+    REST_CENTRE_OF_MASS,
+    ZMP,
     ViabilitySettings,
     margin_twist_matrix,
     rest_twists,
@@ -79,6 +98,12 @@ class ControllerStatus(enum.IntEnum):
     LEAST_TIPPING_STOP = 3  # not even that: the command brakes with the smallest largest twist
 
 
+# The row families whose binding the controller counts: a row binds when the command meets it
+# with equality. "joint_limits" is the box of the joint velocity and acceleration limits.
+BINDING_FAMILIES = (ZMP, REST_CENTRE_OF_MASS, SUPPORT_FLOOR, TRACTION, WHEEL_TORQUE, JOINT_TORQUE, OBSTACLE,
+                    JOINT_LIMITS)
+
+
 @dataclass(frozen=True)
 class StcQpResult:
     """One control period's decision.
@@ -90,6 +115,8 @@ class StcQpResult:
         status: The ControllerStatus.
         linearisation: The Linearisation it was planned on (None when read back from a
             controller's state).
+        binding: The BINDING_FAMILIES whose rows bind at the command (OK and TASK_RELAXED
+            periods; empty for a stop).
     """
 
     command: np.ndarray
@@ -97,6 +124,7 @@ class StcQpResult:
     predicted_stability_twists: np.ndarray
     status: "ControllerStatus"
     linearisation: Linearisation | None = None
+    binding: frozenset = frozenset()
 
 
 class StcQp:
@@ -192,11 +220,12 @@ class StcQp:
         lin = self.linearisation(plant_context, q, previous_command, external_force=external_force,
                                  query_object=query_object, shape_facts=shape_facts)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
-        command, status = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
-                                    programs=programs)
+        command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
+                                             programs=programs)
         A_T, B_T = self.command_twists(lin)
         return StcQpResult(command=command, acceleration=(command - previous_command) / self._dt,
-                           predicted_stability_twists=A_T @ command + B_T, status=status, linearisation=lin)
+                           predicted_stability_twists=A_T @ command + B_T, status=status, linearisation=lin,
+                           binding=binding)
 
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` is zero.
@@ -277,8 +306,8 @@ class StcQp:
         return self.limits.braking_box(previous_command)
 
     def plan(self, linearisation: Linearisation, q: ArrayLike, task_velocity: ArrayLike, weight: float, *,
-             programs: ProgramSets | None = None) -> tuple[np.ndarray, ControllerStatus]:
-        """The command (rad/s) and ControllerStatus for one period.
+             programs: ProgramSets | None = None) -> tuple[np.ndarray, ControllerStatus, frozenset]:
+        """The command (rad/s), ControllerStatus and binding row families for one period.
 
         Args:
             linearisation: The robot after the previous command.
@@ -288,7 +317,7 @@ class StcQp:
             programs: The ProgramSets to solve in; None uses this StcQp's own.
 
         Returns:
-            (command, status).
+            (command, status, the BINDING_FAMILIES binding at the command: none for a stop).
         """
         lin, previous = linearisation, linearisation.previous
         nv = previous.size
@@ -304,11 +333,13 @@ class StcQp:
             main = nominal.with_auxiliaries()
             solution = self.solvers.solve(programs.main, main, _padded(previous, main.size))
             if solution is not None:
-                return solution[:nv], ControllerStatus.OK
-            command = self._solve_relaxed(programs.relaxed, lin, task_velocity, nominal)
-            if command is not None:
-                return command, ControllerStatus.TASK_RELAXED
-        return self._stop(lin, programs)
+                return solution[:nv], ControllerStatus.OK, frozenset(main.binding(solution))
+            relaxed = self._relaxed(lin, task_velocity, nominal)
+            solution = self.solvers.solve(programs.relaxed, relaxed, _padded(previous, relaxed.size), polished=False,
+                                          clarabel_first=True)
+            if solution is not None:
+                return solution[:nv], ControllerStatus.TASK_RELAXED, frozenset(relaxed.binding(solution))
+        return (*self._stop(lin, programs), frozenset())
 
     def hard_blocks(self, lin: Linearisation) -> tuple:
         """The RowBlocks of the main and relaxed programs: the stability conditions and the
@@ -330,20 +361,19 @@ class StcQp:
         blocks += [torque_block(lin, self.efforts, self.braking_time, TORQUE_SLACK), clearance_block(lin)]
         return tuple(block for block in blocks if block is not None)
 
-    def _solve_relaxed(self, program, lin, task_velocity, main):
-        """The command closest to the task within the hard constraints, or None.
+    @staticmethod
+    def _relaxed(lin, task_velocity, main):
+        """The Qp of the command closest to the task within the hard constraints.
 
         The task equality goes into the cost; the rows whose family allows it
-        (the rest rows, the obstacle rows) may give way, each by a slack at a
-        steep price, so that a slack is positive only where no command meets them.
+        (the rest rows, the ground's and the torques' rows, the obstacle rows) may
+        give way, each block by a slack at a steep price, so that a slack is
+        positive only where no command meets them.
         """
         J = lin.task_jacobian
-        relaxed = Qp(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * main.hessian,
-                     -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * main.gradient,
-                     main.lower, main.upper, main.blocks).with_auxiliaries().with_slacks()
-        solution = self.solvers.solve(program, relaxed, _padded(lin.previous, relaxed.size), polished=False,
-                                      clarabel_first=True)
-        return None if solution is None else solution[:main.size]
+        return Qp(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * main.hessian,
+                  -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * main.gradient,
+                  main.lower, main.upper, main.blocks).with_auxiliaries().with_slacks()
 
     def stop(self, linearisation: Linearisation, *,
              programs: ProgramSets | None = None) -> tuple[np.ndarray, ControllerStatus]:

@@ -140,6 +140,7 @@ def geometric_brake(command, period, braking_time, steps):
 # What giving way on the rest rows costs the relaxed program: (m/s)² per N·m and per (N·m)²;
 # far above any tracking gain, so that σ > 0 only where needed.
 REST_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
+ZMP, REST_CENTRE_OF_MASS = "zmp", "rest_centre_of_mass"  # the rows' families
 
 
 def stability_blocks(linearisation, polygon, settings) -> tuple[RowBlock, RowBlock]:
@@ -157,4 +158,5 @@ def stability_blocks(linearisation, polygon, settings) -> tuple[RowBlock, RowBlo
     """
     G, h = stability_rows(linearisation, polygon, settings)
     moving = (STABILITY_ROW_BLOCKS - 1) * polygon.vertex_count
-    return RowBlock(G[:moving], h[:moving]), RowBlock(G[moving:], h[moving:], REST_SLACK)
+    return (RowBlock(G[:moving], h[:moving], family=ZMP),
+            RowBlock(G[moving:], h[moving:], REST_SLACK, family=REST_CENTRE_OF_MASS))

@@ -16,7 +16,7 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ports import spatial_force
-from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
 from stc_drake.simulation.contact import LOADED_FORCE, tipped_over
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.signals import PLANT_STATE, SIGNALS, as_result_field
@@ -54,6 +54,8 @@ class SimulationResult:
             would have at rest in the configuration.
         periods_by_status: how many control periods ended in each ControllerStatus, counted by
             the controller.
+        periods_by_binding: how many control periods had rows of each family binding at the
+            command, in the order of `stc_drake.planning.stc_qp.BINDING_FAMILIES`.
         normal_forces: contact mode only (None in kinematic mode, as the next three), where the
             run goes on to the end of the hold: the ground's normal force on each support
             polygon vertex (N).
@@ -85,6 +87,7 @@ class SimulationResult:
     wheel_angles: np.ndarray
     static_margin: np.ndarray
     periods_by_status: np.ndarray
+    periods_by_binding: np.ndarray | None = None
     normal_forces: np.ndarray | None = None
     centre_of_pressure: np.ndarray | None = None
     tilt: np.ndarray | None = None
@@ -157,6 +160,8 @@ class SimulationResult:
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
                if status != ControllerStatus.OK},
+            "binding_periods": ({family: int(count) for family, count in zip(BINDING_FAMILIES, self.periods_by_binding)}
+                                if self.periods_by_binding is not None else {}),
             **(self._contact_summary() if self.contact else {}),
             **({"min_clearance": float(np.min(self.clearance))} if self.clearance is not None else {}),
         }
@@ -281,7 +286,9 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
         ee[k] = robot.end_effector_position(plant_context)
         static_margin[k] = robot.static_margin(plant_context, q_k, external_force)
     controller = diagram.controller
-    periods = controller.get_periods_by_status_output_port().Eval(controller.GetMyContextFromRoot(context))
+    controller_context = controller.GetMyContextFromRoot(context)
+    periods = controller.get_periods_by_status_output_port().Eval(controller_context)
+    binding = controller.get_periods_by_binding_output_port().Eval(controller_context)
     if "joint_torques" in fields:
         fields["effort_limits"] = diagram.contact_effort_limits
     if "tilt" in fields:
@@ -289,4 +296,5 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     clearance = (least_clearance(robot, diagram.planner_scene_graph, q) if diagram.scenario.obstacles else None)
     return SimulationResult(t=t, end_effector_position=ee, static_margin=static_margin,
                             periods_by_status=np.round(periods).astype(int),
+                            periods_by_binding=np.round(binding).astype(int),
                             clearance=clearance, partial=partial, **fields)

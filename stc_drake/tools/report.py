@@ -32,6 +32,8 @@ def run_metrics(result, robot):
         ("safe stop periods", "", summary["safe_stop_periods"]),
         ("least-tipping stop periods", "", summary["least_tipping_stop_periods"]),
     ]
+    rows += [(f"periods with {family.replace('_', ' ')} rows binding", "", count)
+             for family, count in summary["binding_periods"].items()]
     if result.contact:
         rows += [(f"min normal force p{i + 1}", "N", force) for i, force in enumerate(summary["min_normal_forces"])]
         lift_off = summary["lift_off_time"]
@@ -94,9 +96,11 @@ def format_summary(result, robot):
         The text.
     """
     lines = []
-    for label, unit, value in run_metrics(result, robot):
+    metrics = run_metrics(result, robot)
+    width = max(28, 2 + max(len(label) for label, _, _ in metrics))
+    for label, unit, value in metrics:
         number = _cell(value, 10)
-        lines.append(f"{label:<28}{number} {unit}".rstrip())
+        lines.append(f"{label:<{width}}{number} {unit}".rstrip())
     return "\n".join(lines)
 
 

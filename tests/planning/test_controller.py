@@ -49,8 +49,15 @@ def test_stability_weight_schedule(robot):
     assert controller.qp.stability_weight(5.0, [0.0, 1e-9, 0.0]) == pytest.approx(0.005)
 
 
-def solution_vector(controller, context):
-    return controller.get_velocity_command_output_port().Eval(context)
+def solution_vector(controller, context, program):
+    """The controller's command, followed by the rest of the solution of its last main program
+    (the ground forces' split) as a tight Clarabel solve of that program gives it."""
+    command = controller.get_velocity_command_output_port().Eval(context)
+    if program.num_vars() == command.size:
+        return command
+    reference = ClarabelSolver().Solve(program)
+    assert reference.is_success()
+    return np.concatenate([command, reference.GetSolution(program.decision_variables())[command.size:]])
 
 
 @pytest.mark.slow
@@ -60,12 +67,12 @@ def test_every_solved_qp_satisfies_its_constraints(paper_scenario, name):
     simulator = Simulator(diagram)
     controller = diagram.controller
     context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
-    program = controller.programs(context)[0].main.program  # this context's own
     period = controller.config.period
     for k in range(int(round(10.0 / period))):
         simulator.AdvanceTo((k + 0.5) * period)  # just after the update at k·Δt
         assert controller.get_status_output_port().Eval(context)[0] == ControllerStatus.OK
-        x = solution_vector(controller, context)
+        program = controller.programs(context)[0].main.program  # this context's own
+        x = solution_vector(controller, context, program)
         for binding in program.GetAllConstraints():
             value = binding.evaluator().Eval(x[_indices(program, binding)])
             assert np.all(value >= binding.evaluator().lower_bound() - CONSTRAINT_TOLERANCE), binding
@@ -88,8 +95,8 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
         program = controller.programs(context)[0].main.program
         reference = ClarabelSolver().Solve(program, None, TIGHT_CLARABEL)
         assert reference.is_success()
-        x = solution_vector(controller, context)
-        np.testing.assert_allclose(x, reference.GetSolution(program.decision_variables()),
+        command = controller.get_velocity_command_output_port().Eval(context)
+        np.testing.assert_allclose(command, reference.GetSolution(program.decision_variables())[:command.size],
                                    atol=1e-6)
 
 

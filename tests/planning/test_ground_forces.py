@@ -118,7 +118,7 @@ def test_traction_rows_agree_with_a_brute_force_split(robot, fx, fy, fz, tx, ty,
 
 def test_the_octagon_lies_inside_the_friction_circle(robot):
     contacts = GroundContacts.of(robot.polygon, robot.geometry)
-    C, _, d = split_rows(contacts, _limits(robot))
+    C, _, d, _ = split_rows(contacts, _limits(robot))
     n, left = contacts.count, contacts.wheels[0]
     z = np.zeros(n + 4)
     z[left] = 10.0

@@ -382,7 +382,8 @@ def test_effort_limits_are_the_urdfs_where_an_actuator_carries_them(tiago, urdf)
 
 
 def test_robot_effort_limits_replace_the_models(scenario):
-    overridden = load_scenario("tiago_reach", overrides=["robot.effort_limits={arm_7_joint: 2.5, wheel_left_joint: 4.0}"])
+    overridden = load_scenario("tiago_reach",
+                               overrides=["robot.effort_limits={arm_7_joint: 2.5, wheel_left_joint: 4.0}"])
     with pytest.warns(ModelWarning):
         robot = load_robot(overridden)
     limits = robot.effort_limits()
