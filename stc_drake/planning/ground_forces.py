@@ -31,6 +31,7 @@ The rows on z, at each such point:
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.programs import RowBlock, SlackPrice
@@ -147,13 +148,14 @@ class GroundLimits:
     """What the ground and the wheel motors can give.
 
     Attributes:
-        min_support_force: N_min (N), the least normal load of every support.
+        min_support_force: N_min (N), the least normal load of every support: one for all, or
+            one per support.
         friction: μ at the wheels, or None for no friction cone.
         wheel_efforts: The left and right wheel motor's torque limit (N·m; inf for none).
         wheel_radius: r (m).
     """
 
-    min_support_force: float
+    min_support_force: float | np.ndarray
     friction: float | None
     wheel_efforts: tuple
     wheel_radius: float
@@ -173,12 +175,13 @@ def split_rows(contacts: GroundContacts, limits: GroundLimits):
     n = contacts.count
     size = n + 2 * WHEEL_COUNT
     C, D, d = [], [], []
+    floors = np.broadcast_to(limits.min_support_force, (n,))
     for i in range(n):
         row = np.zeros(size)
         row[i] = -1.0
         C.append(row)
         D.append(np.zeros(WHEEL_COUNT))
-        d.append(-limits.min_support_force)
+        d.append(-floors[i])
     if limits.friction is not None:
         grip = limits.friction * np.cos(np.pi / FRICTION_CONE_FACES)
         for j, index in enumerate(contacts.wheels):
@@ -246,6 +249,52 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
         matrix[rows, nv + k * free:nv + (k + 1) * free] = freedom
         bound[rows] = d - C @ P @ b - D @ c
     return RowBlock(matrix, bound, slack, auxiliary=count * free, family=families * count)
+
+
+def shortfall(contacts: GroundContacts, limits: GroundLimits, wrench, wheel_forces=(0.0, 0.0)) -> float:
+    """How far the best split of a support wrench misses `split_rows`: min over w of the largest
+    row C z + D τ_w − d (N or N·m; ≤ 0 when some split meets them all).
+
+    Args:
+        contacts: The GroundContacts.
+        limits: The GroundLimits.
+        wrench: The support wrench [f; τ] (trunk frame; N, N·m).
+        wheel_forces: The wheel joints' own generalized forces τ_w (N·m), 0 at rest.
+
+    Returns:
+        The shortfall.
+    """
+    C, D, d, _ = split_rows(contacts, limits)
+    base = C @ contacts.loads(wrench) + D @ np.asarray(wheel_forces, dtype=float) - d
+    freedom = C @ contacts.freedom
+    program = MathematicalProgram()
+    w = program.NewContinuousVariables(freedom.shape[1], "w")
+    worst = program.NewContinuousVariables(1, "worst")[0]
+    program.AddLinearCost(worst)
+    program.AddLinearConstraint(np.hstack([freedom, -np.ones((len(d), 1))]), np.full(len(d), -np.inf), -base,
+                                np.append(w, worst))
+    result = ClarabelSolver().Solve(program)
+    if not result.is_success():
+        raise RuntimeError(f"the ground's split could not be solved for: {result.get_solution_result()}")
+    return float(result.GetSolution(worst))
+
+
+def kept_floors(contacts: GroundContacts, limits: GroundLimits, static_wrench) -> np.ndarray:
+    """The floor each support keeps while the robot moves: N_min, or its load at rest now where
+    that is less, so that a support below the floor is never unloaded further.
+
+    Its load at rest is that of E⁺'s split of the wrench at rest (the only one on three supports).
+
+    Args:
+        contacts: The GroundContacts.
+        limits: The GroundLimits.
+        static_wrench: The support wrench at rest at q [f; τ] (N, N·m).
+
+    Returns:
+        One floor per support (N), never below 0.
+    """
+    loads = contacts.loads(static_wrench)[:contacts.count]
+    return np.clip(loads, 0.0, limits.min_support_force)
 
 
 def period_points(linearisation, braking_time: float | None) -> list[WrenchPoint]:

@@ -37,6 +37,7 @@ that stops at its iteration limit is used if it meets them, and otherwise the
 same program goes to Clarabel.
 """
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass
@@ -58,6 +59,7 @@ from stc_drake.planning.ground_forces import (
     GroundContacts,
     GroundLimits,
     ground_block,
+    kept_floors,
     period_points,
 )
 from stc_drake.planning.joint_box import JointBox
@@ -354,10 +356,16 @@ class StcQp:
         blocks = []
         if self.config.enforce_stc:
             blocks += stability_blocks(lin, self.robot.polygon, self.viability)
+            floors = kept_floors(self.ground, self.ground_limits, lin.static)
+            kept = dataclasses.replace(self.ground_limits, min_support_force=floors)
+            points = period_points(lin, self.braking_time)
             # One block per point, so that a point already out of reach (a push the wheels cannot
             # take at the start) does not hold back the others from giving way less.
-            blocks += [ground_block([point], self.ground, self.ground_limits, GROUND_SLACK)
-                       for point in period_points(lin, self.braking_time)]
+            blocks += [ground_block([point], self.ground, kept, GROUND_SLACK) for point in points]
+            if np.any(floors < self.ground_limits.min_support_force):
+                # A support below the floor: the brake's rest configuration must reach it (what the
+                # relaxed program does first, at the steep price of GROUND_SLACK, when it cannot).
+                blocks.append(ground_block([points[-1]], self.ground, self.ground_limits, GROUND_SLACK))
         blocks += [torque_block(lin, self.efforts, self.braking_time, TORQUE_SLACK), clearance_block(lin)]
         return tuple(block for block in blocks if block is not None)
 
@@ -366,9 +374,9 @@ class StcQp:
         """The Qp of the command closest to the task within the hard constraints.
 
         The task equality goes into the cost; the rows whose family allows it
-        (the rest rows, the ground's and the torques' rows, the obstacle rows) may
-        give way, each block by a slack at a steep price, so that a slack is
-        positive only where no command meets them.
+        (the rest rows, the ground's and the torques' rows) may give way, each
+        block by a slack at a steep price, so that a slack is positive only where
+        no command meets them. The ZMP rows and the obstacle rows hold.
         """
         J = lin.task_jacobian
         return Qp(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * main.hessian,
@@ -385,7 +393,9 @@ class StcQp:
         price where they must). LEAST_TIPPING_STOP when no braking command
         keeps that: the one with the smallest largest twist (or, should even
         the braking box be empty, each joint braked on its own). Both keep the
-        obstacle rows, which give way as in the relaxed program where they must.
+        obstacle rows; only where no braking command meets them (the robot inside
+        d_s, or the closest features switched faster than the brake follows) do
+        they give way, at their steep price.
 
         Args:
             linearisation: The robot after the previous command.
@@ -402,19 +412,25 @@ class StcQp:
         lower, upper = self.braking_box(previous)
         if not np.all(lower <= upper):
             return self.limits.decelerate(previous), ControllerStatus.LEAST_TIPPING_STOP
-        clearance = clearance_block(lin)
         now = ground = None
         if self.config.enforce_stc:
             margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
             matrix, offset = lin.command_wrench()
             now = RowBlock(margin_rows @ matrix, -margin_rows @ offset)
-            ground = ground_block(period_points(lin, None), self.ground, self.ground_limits, GROUND_SLACK)
+            kept = dataclasses.replace(self.ground_limits,
+                                       min_support_force=kept_floors(self.ground, self.ground_limits, lin.static))
+            ground = ground_block(period_points(lin, None), self.ground, kept, GROUND_SLACK)
         torques = torque_block(lin, self.efforts, None, TORQUE_SLACK)
-        blocks = tuple(block for block in (now, ground, torques, clearance) if block is not None)
-        stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_auxiliaries().with_slacks()
-        command = self._solve_stop(programs.stop, stop, previous)
-        if command is not None:
-            return command, ControllerStatus.SAFE_STOP
+        # The obstacle rows hold; only where no braking command meets them do they give way.
+        for yielding, program in ((False, programs.stop), (True, programs.yielding_stop)):
+            clearance = clearance_block(lin, yielding=yielding)
+            if yielding and clearance is None:
+                break
+            blocks = tuple(block for block in (now, ground, torques, clearance) if block is not None)
+            stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_auxiliaries().with_slacks()
+            command = self._solve_stop(program, stop, previous)
+            if command is not None:
+                return command, ControllerStatus.SAFE_STOP
         if programs.tipping is None:
             return self.limits.decelerate(previous), ControllerStatus.SAFE_STOP
         # The least-tipping stop: one more variable s ≥ every twist of `now`, minimised.
@@ -445,7 +461,7 @@ class StcQp:
     def _program_set(self, pairs):
         """The four programs for `pairs` obstacle rows (each takes its shape from its first Qp)."""
         return ProgramSet(main=Program(with_task=True), relaxed=Program(with_task=False),
-                          stop=Program(with_task=False),
+                          stop=Program(with_task=False), yielding_stop=Program(with_task=False),
                           tipping=Program(with_task=False) if self.config.enforce_stc else None)
 
 

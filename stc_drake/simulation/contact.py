@@ -188,7 +188,8 @@ def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
 
 
 def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
-                     qddot_v: ArrayLike, *, external_force: ArrayLike | None = None) -> np.ndarray:
+                     qddot_v: ArrayLike, *, external_force: ArrayLike | None = None,
+                     drive_wheels: bool = True) -> np.ndarray:
     """The torques that the motion (q, q̇_v, q̈_v) of `robot` needs at its joints.
 
     Gravity included, less what an `external_force` [τ; f] on the end effector (world frame,
@@ -204,15 +205,18 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
         qdot_v: q̇_v (rad/s).
         qddot_v: q̈_v (rad/s²).
         external_force: [τ; f] on the end effector (world frame, at its origin; N·m, N), or None.
+        drive_wheels: Add the wheels' share of the ground's longitudinal forces (False: the
+            wheels' own inertia alone, as for wheels held still by their PD).
 
     Returns:
         The torques (N·m), in the plant's actuator order P of `actuator_order`.
     """
     forces = robot.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force=external_force)
     joints = robot.joint_generalized_forces(forces)
-    wrench = robot.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
-    joints[:WHEEL_COUNT] += wheel_drive_torques(GroundContacts.of(robot.polygon, robot.geometry), wrench,
-                                                robot.geometry.wheel_radius)
+    if drive_wheels:
+        wrench = robot.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
+        joints[:WHEEL_COUNT] += wheel_drive_torques(GroundContacts.of(robot.polygon, robot.geometry), wrench,
+                                                    robot.geometry.wheel_radius)
     return np.asarray(actuator_matrix) @ joints
 
 

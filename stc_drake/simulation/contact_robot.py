@@ -127,8 +127,9 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
         [joints, np.zeros_like(joints)])))
     builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(instance))
     rest = np.zeros_like(joints)
+    # The wheels are held by their PD, which gives the ground what friction it can take.
     torques = (actuator_torques(model, P, model.plant.CreateDefaultContext(), q0, rest, rest,
-                                external_force=spatial_force(scenario.external_force))
+                                external_force=spatial_force(scenario.external_force), drive_wheels=False)
                if scenario.simulation.feedforward else np.zeros(P.shape[0]))
     feedforward = builder.AddSystem(ConstantVectorSource(torques))
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))

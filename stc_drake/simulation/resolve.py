@@ -12,6 +12,7 @@ ResolvedScenario without checking anything again.
 """
 
 import copy
+import dataclasses
 import warnings
 from dataclasses import dataclass
 
@@ -21,10 +22,13 @@ from pydrake.geometry import SceneGraph
 from stc_drake.config import checks
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, UnstableStartWarning, scenario_error
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
+from stc_drake.planning.ground_forces import shortfall
 from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
+from stc_drake.planning.stc_qp import StcQp
 from stc_drake.robots.model_files import read_robot
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import check_contact_robot
@@ -99,6 +103,8 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         end_effector_start=start, external_force=external_force, braking_time=brake, initial_margin=margin)
     if margin <= 0:
         _warn_of_unstable_start(resolved)
+    elif scenario.controller.enforce_stc:
+        _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context)
     if scenario.obstacles:
         _check_start_clearance(resolved)
     return resolved
@@ -114,6 +120,33 @@ def _check_start_clearance(resolved):
         warnings.warn(UnstableStartWarning(
             f"the robot starts {1e3 * clearance:.1f} mm from an obstacle, inside the safety distance "
             f"({1e3 * safety:.0f} mm): the controller moves it away first"), stacklevel=4)
+
+
+def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
+    """Warns where at rest at q(0) no split of the support wrench keeps every support at the
+    floor, or keeps the wheels inside their friction cones."""
+    qp = StcQp(resolved.robot, resolved.scenario.controller, resolved.scenario.path.duration)
+    at_rest = np.zeros(resolved.robot.reduced_velocity_count)
+    lin = qp.linearisation(plant_context, resolved.initial_configuration, at_rest,
+                           external_force=resolved.external_force)
+    wheels = lin.joint_static[:WHEEL_COUNT]
+    floor_only = dataclasses.replace(qp.ground_limits, friction=None, wheel_efforts=(np.inf, np.inf))
+    controller = resolved.scenario.controller
+    missing = shortfall(qp.ground, floor_only, lin.static, wheels)
+    if missing > 0:
+        loads = qp.ground.loads(lin.static)[:qp.ground.count]
+        least = f" (the least is {np.min(loads):.1f} N)" if qp.ground.count == 3 else ""
+        problem = (f"no split of its weight keeps every support at controller.min_support_force = "
+                   f"{controller.min_support_force:g} N{least}, by {missing:.1f} N")
+    else:
+        missing = shortfall(qp.ground, qp.ground_limits, lin.static, wheels)
+        if missing <= 0:
+            return
+        problem = (f"the wheels cannot hold it without slipping or passing their torque limits: their ground "
+                   f"forces need more than μ = {controller.traction.friction:g} of their loads, by {missing:.1f} N")
+    warnings.warn(UnstableStartWarning(
+        f"at rest in the initial configuration {problem}; the controller first moves to raise the loads and "
+        "relieve the wheels (expect TASK_RELAXED periods)"), stacklevel=4)
 
 
 def _warn_of_unstable_start(resolved):

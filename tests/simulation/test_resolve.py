@@ -1,11 +1,13 @@
 """resolve: a scenario read against its model once, into an immutable description."""
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
 
 from stc_drake import ResolvedScenario, ScenarioError, load_scenario, resolve
+from stc_drake.errors import UnstableStartWarning
 
 
 def test_the_resolved_scenario_holds_what_the_model_and_the_scenario_give():
@@ -40,3 +42,24 @@ def test_a_value_the_model_refuses_is_one_scenario_error():
     scenario.initial_arm_deg = [-120.0, -95.0, -100.0]  # arm joint 2 beyond its ±90°
     with pytest.raises(ScenarioError, match="initial_arm_deg: joint 'arm_joint_2' starts at -95°"):
         resolve(scenario)
+
+
+def test_a_start_below_the_support_force_floor_is_warned_of():
+    """At rest in simulation 1 the right wheel and the caster carry 37.4 and 35.8 N (three
+    supports: the loads are the statics of the weight); a 40 N floor is 4.2 N out of reach."""
+    scenario = load_scenario("paper_sim1", overrides=["controller.min_support_force=40"])
+    with pytest.warns(UnstableStartWarning, match=r"min_support_force = 40 N \(the least is 35.8 N\), by 4.2 N"):
+        resolve(scenario)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        resolve(load_scenario("paper_sim1", overrides=["controller.min_support_force=35"]))
+
+
+def test_a_push_the_wheels_cannot_hold_is_warned_of():
+    """push_force's 20 N at the hand, 0.2 m off the trunk's axis, turns the robot: at rest the
+    right wheel, with 17.5 N on it, would have to give 17.4 N of it, more than μ = 0.6 allows."""
+    with pytest.warns(UnstableStartWarning, match="the wheels cannot hold it without slipping"):
+        resolve(load_scenario("push_force"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        resolve(load_scenario("push_force", overrides=["controller.traction.friction=1.5"]))
