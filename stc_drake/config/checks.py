@@ -8,7 +8,7 @@ import numpy as np
 
 from stc_drake.config.planner import ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
 from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig
-from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, SimulationConfig
+from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, FaultsConfig, SimulationConfig
 from stc_drake.errors import ScenarioError
 
 
@@ -27,12 +27,48 @@ def check_simulation_config(config: SimulationConfig, period: float) -> None:
         raise ValueError(f"simulation.friction must be a finite number ≥ 0, got {config.friction}")
     if not (np.isfinite(config.hold) and config.hold >= 0.0):
         raise ValueError(f"simulation.hold must be a finite duration ≥ 0 (s), got {config.hold}")
+    check_faults_config(config.faults)
     if not config.contact:
+        if config.faults.any:
+            raise ValueError("simulation.faults: only contact mode has a plant to perturb; set simulation.mode: "
+                             "contact")
         return
     steps = period / config.time_step
     if steps < 1.0 - PERIOD_TOLERANCE or abs(steps - round(steps)) > PERIOD_TOLERANCE * steps:
         raise ValueError(f"simulation.time_step must divide the control period controller.period = {period} s "
                          f"into whole steps (and so be at most it), got {config.time_step} s")
+
+
+def check_faults_config(faults: FaultsConfig) -> None:
+    """Raises ValueError naming the first field of `faults` (a FaultsConfig) out of range."""
+    if not (np.isfinite(faults.mass_scale) and faults.mass_scale > 0):
+        raise ValueError(f"simulation.faults.mass_scale must be positive (1 is the nominal robot), "
+                         f"got {faults.mass_scale}")
+    if faults.payload_mass is not None and not (np.isfinite(faults.payload_mass) and faults.payload_mass >= 0):
+        raise ValueError(f"simulation.faults.payload_mass must be ≥ 0 (kg), got {faults.payload_mass}")
+    if len(faults.centre_of_mass_offset) != 3 or not np.all(np.isfinite(faults.centre_of_mass_offset)):
+        raise ValueError(f"simulation.faults.centre_of_mass_offset needs 3 finite numbers (m, trunk frame), "
+                         f"got {faults.centre_of_mass_offset}")
+    if faults.friction is not None and not (np.isfinite(faults.friction) and faults.friction >= 0):
+        raise ValueError(f"simulation.faults.friction must be ≥ 0, got {faults.friction}")
+    for name in ("position", "angle_deg", "velocity"):
+        value = getattr(faults.state_noise, name)
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"simulation.faults.state_noise.{name} must be ≥ 0 (a standard deviation), got {value}")
+    if isinstance(faults.delay_periods, bool) or not float(faults.delay_periods).is_integer() \
+            or faults.delay_periods < 0:
+        raise ValueError(f"simulation.faults.delay_periods must be a whole number ≥ 0 of control periods, "
+                         f"got {faults.delay_periods}")
+    push = faults.push
+    force = np.asarray(push.force, dtype=float)
+    if force.shape != (3,) or not np.all(np.isfinite(force)):
+        raise ValueError(f"simulation.faults.push.force needs 3 finite numbers (N, world frame), got {push.force}")
+    if not (np.isfinite(push.time) and push.time >= 0):
+        raise ValueError(f"simulation.faults.push.time must be ≥ 0 (s), got {push.time}")
+    if not (np.isfinite(push.duration) and push.duration >= 0):
+        raise ValueError(f"simulation.faults.push.duration must be ≥ 0 (s), got {push.duration}")
+    if np.any(force) and push.duration == 0:
+        raise ValueError("simulation.faults.push.duration: a push with a force needs a duration > 0 (s)")
 
 
 def check_payload_config(config: PayloadConfig) -> None:
@@ -206,6 +242,14 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if not (np.isfinite(friction) and 0 < friction <= MAX_FRICTION):
         raise ValueError(f"controller.traction.friction must lie in (0, {MAX_FRICTION:g}] (the Coulomb "
                          f"coefficient μ between wheel and ground), got {friction}")
+    for name in ("payload_mass", "centre_of_mass", "mass_scale"):
+        value = getattr(config.uncertainty, name)
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"controller.uncertainty.{name} must be finite and ≥ 0 (a bound on the error), "
+                             f"got {value}")
+    if config.uncertainty.mass_scale >= 1:
+        raise ValueError(f"controller.uncertainty.mass_scale must be below 1 (a fraction of every mass), "
+                         f"got {config.uncertainty.mass_scale}")
     if not (np.isfinite(config.torque_reserve) and 0 <= config.torque_reserve < 1):
         raise ValueError(f"controller.torque_reserve must lie in [0, 1) (a fraction of each effort limit), "
                          f"got {config.torque_reserve}")

@@ -54,6 +54,21 @@ class TractionConfig:
 
 
 @dataclass
+class UncertaintyConfig:
+    """The model errors the planner's rows hold for: every robot within these bounds.
+
+    Attributes:
+        payload_mass: |Δm| (kg): the mass at the end effector may be off by this either way.
+        centre_of_mass: |Δc| (m) along the trunk's x and y: the centre of mass may be off by this.
+        mass_scale: |s|: every mass and inertia may be off by this fraction either way.
+    """
+
+    payload_mass: float = 0.0
+    centre_of_mass: float = 0.0
+    mass_scale: float = 0.0
+
+
+@dataclass
 class ControllerConfig:
     """Parameters of the STC-QP controller (SI units).
 
@@ -80,6 +95,8 @@ class ControllerConfig:
             prismatic joint): the model's actuator limit or robot.effort_limits.
         torque_reserve: The fraction of every effort limit the plan leaves to the feedback that
             tracks it (the actuators' PD): the plan keeps within (1 − reserve) of each limit.
+        uncertainty: The model errors the stability, ground and torque rows hold for
+            (UncertaintyConfig; 0, the nominal model, by default).
     """
 
     period: float = 0.02
@@ -95,6 +112,7 @@ class ControllerConfig:
     min_support_force: float = 2.0
     enforce_torque_limits: bool = True
     torque_reserve: float = 0.2
+    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
 
 
 @dataclass

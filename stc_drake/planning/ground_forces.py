@@ -219,7 +219,7 @@ class WrenchPoint:
 
 
 def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: GroundLimits,
-                 slack: SlackPrice | None = None) -> RowBlock:
+                 slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
     """The RowBlock asking that each point's wrench have a split meeting `split_rows`.
 
     Each point gets its own n − 2 free variables w (the block's auxiliary variables):
@@ -230,6 +230,8 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
         contacts: The GroundContacts.
         limits: The GroundLimits.
         slack: The SlackPrice at which the block may give way (None: never).
+        tightening: What to take off every row's bound: a number, or a function of the rows on
+            the wrench (k × 6) giving one per row (a model error's worst case).
 
     Returns:
         The RowBlock, k·len(points) rows over (v, w_1 … w_K).
@@ -240,6 +242,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
     free = freedom.shape[1]
     nv = points[0].wrench[0].shape[1]
     count = len(points)
+    margin = tightening(C @ P) if callable(tightening) else tightening
     matrix = np.zeros((count * len(d), nv + count * free))
     bound = np.empty(count * len(d))
     for k, point in enumerate(points):
@@ -247,7 +250,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
         rows = slice(k * len(d), (k + 1) * len(d))
         matrix[rows, :nv] = C @ P @ A + D @ T
         matrix[rows, nv + k * free:nv + (k + 1) * free] = freedom
-        bound[rows] = d - C @ P @ b - D @ c
+        bound[rows] = d - C @ P @ b - D @ c - margin
     return RowBlock(matrix, bound, slack, auxiliary=count * free, family=families * count)
 
 

@@ -9,7 +9,7 @@ J(q)ᵀF (eq. 4). Wrenches are [f; τ] in the trunk frame (N, N·m about its ori
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -50,6 +50,7 @@ class Linearisation:
             gravity and the external force's J(q)ᵀF.
         joint_static: Theirs at rest at q (nv).
         joint_products_rate: The change of their velocity products per unit change of q̇_v (nv × nv).
+        unit_payload: What 1 kg more at the end effector's origin adds (PayloadTerms), or None.
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
     """
 
@@ -67,7 +68,26 @@ class Linearisation:
     joint_bias: np.ndarray | None = None
     joint_static: np.ndarray | None = None
     joint_products_rate: np.ndarray | None = None
+    unit_payload: "PayloadTerms | None" = None
     clearance: tuple | None = None
+
+    def with_payload(self, mass: float) -> "Linearisation":
+        """This Linearisation of a robot carrying `mass` (kg) more at its end effector's origin
+        (less, for a negative mass), the point mass moving with the end effector.
+
+        Args:
+            mass: The extra mass (kg).
+
+        Returns:
+            The Linearisation of the heavier robot (its velocity products those of this one).
+        """
+        extra = self.unit_payload
+        return replace(self, inertia=self.inertia + mass * extra.inertia, bias=self.bias + mass * extra.static,
+                       static=self.static + mass * extra.static,
+                       static_rate=self.static_rate + mass * extra.static_rate,
+                       joint_inertia=self.joint_inertia + mass * extra.joint_inertia,
+                       joint_bias=self.joint_bias + mass * extra.joint_static,
+                       joint_static=self.joint_static + mass * extra.joint_static)
 
     def command_wrench(self):
         """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt.
@@ -120,6 +140,26 @@ class Linearisation:
     def weight(self):
         """f_z at rest (N): the robot's weight m·g, less any upward external force."""
         return float(self.static[FORCE_Z])
+
+
+@dataclass(frozen=True)
+class PayloadTerms:
+    """What a point mass of 1 kg at the end effector's origin adds to a Linearisation.
+
+    Attributes:
+        inertia: To the support wrench per unit q̈_v (6 × nv): its inertia, moving with the end
+            effector (J_v q̈_v; the velocity products left out).
+        static: To the wrench at rest (6): its weight.
+        static_rate: To the wrench at rest's rate per unit q̇_v (6 × nv).
+        joint_inertia: To the joints' generalized forces per unit q̈_v (nv × nv).
+        joint_static: To theirs at rest (nv).
+    """
+
+    inertia: np.ndarray
+    static: np.ndarray
+    static_rate: np.ndarray
+    joint_inertia: np.ndarray
+    joint_static: np.ndarray
 
 
 class Linearising:
@@ -182,6 +222,7 @@ class Linearising:
             weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
             joint_static = joint_static - robot.joint_generalized_forces(
                 robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
+        unit_payload = self._unit_payload(plant_context, q, end_effector_jacobian, end_effector)
         rows = None if clearance is None else clearance(plant_context, K)
         products_rate = self._products_rate(plant_context, q, K, previous_command)
         return Linearisation(
@@ -190,6 +231,7 @@ class Linearising:
             joint_bias=robot.joint_generalized_forces(terms[1]) + joint_static,
             joint_static=joint_static,
             joint_products_rate=robot.joint_generalized_forces(products_rate),
+            unit_payload=unit_payload,
             mass_matrix=K.T @ terms[0],
             task_jacobian=end_effector_jacobian,
             end_effector=end_effector,
@@ -201,6 +243,21 @@ class Linearising:
             period=dt,
             clearance=None if rows is None else (rows.matrix, rows.bound),
         )
+
+    def _unit_payload(self, plant_context, q, task_jacobian, end_effector):
+        """The PayloadTerms of 1 kg at the end effector's origin, at configuration q."""
+        robot = self.robot
+        gravity = robot.plant.gravity_field().gravity_vector()
+        # Its weight is an external force m g at the end effector: the support wrench carries it.
+        static, static_rate = robot.external_support_terms(plant_context, q, task_jacobian,
+                                                           np.concatenate([np.zeros(3), gravity]))
+        R_TW = world_to_trunk(q[2])
+        lever = end_effector - np.array([q[0], q[1], robot.trunk_height])
+        inertia = np.vstack([R_TW @ task_jacobian, R_TW @ np.cross(lever, task_jacobian.T).T])
+        jacobian = robot.end_effector_jacobian(plant_context)  # per plant velocity
+        joint_rows = robot.joint_generalized_forces(jacobian.T)  # nv × 3
+        return PayloadTerms(inertia=inertia, static=static, static_rate=static_rate,
+                            joint_inertia=joint_rows @ task_jacobian, joint_static=-joint_rows @ gravity)
 
     def _products_rate(self, plant_context, q, K, previous_command):
         """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv).

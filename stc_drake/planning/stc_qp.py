@@ -78,10 +78,12 @@ from stc_drake.planning.viability import (
     REST_CENTRE_OF_MASS,
     ZMP,
     ViabilitySettings,
+    centre_of_mass_tightening,
     margin_twist_matrix,
     rest_twists,
     stability_blocks,
 )
+from stc_drake.robots.payload import PAYLOAD_BODY
 from stc_drake.robots.robot_model import RobotModel
 
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
@@ -160,20 +162,27 @@ class StcQp:
         self._dt = float(config.period)
         self.limits = JointBox(robot, config)
         self.braking_time = self.limits.braking_time
-        self.viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin)
+        uncertainty = config.uncertainty
+        self.viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin,
+                                           uncertainty.centre_of_mass)
         self.clearance = Clearance(robot, config.obstacles, self.braking_time)
         self.linearise = Linearising(robot, self._dt)
         self.solvers = SolverCascade()
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._tipping_gradient = np.concatenate([np.zeros(robot.reduced_velocity_count), [1.0]])
         self.ground = GroundContacts.of(robot.polygon, robot.geometry)
+        plant = robot.plant
+        self._payload_mass = (plant.GetBodyByName(PAYLOAD_BODY).default_mass() if plant.HasBodyNamed(PAYLOAD_BODY)
+                              else 0.0)
         nv = robot.reduced_velocity_count
-        # The torques the plan may use: what the feedback that tracks it does not need.
-        self.efforts = ((1.0 - config.torque_reserve) * robot.effort_limits() if config.enforce_torque_limits
-                        else np.full(nv, np.inf))
+        # The torques the plan may use: what the feedback that tracks it does not need, for a
+        # robot up to mass_scale heavier; and a floor that a robot as much lighter still keeps.
+        self.efforts = ((1.0 - config.torque_reserve) / (1.0 + uncertainty.mass_scale) * robot.effort_limits()
+                        if config.enforce_torque_limits else np.full(nv, np.inf))
         traction = config.traction
         self.ground_limits = GroundLimits(
-            min_support_force=config.min_support_force, friction=traction.friction if traction.enabled else None,
+            min_support_force=config.min_support_force / (1.0 - uncertainty.mass_scale),
+            friction=traction.friction if traction.enabled else None,
             wheel_efforts=tuple(self.efforts[:WHEEL_COUNT]), wheel_radius=robot.geometry.wheel_radius)
         self._programs = self.new_programs()
 
@@ -354,20 +363,44 @@ class StcQp:
             The blocks that have rows, in that order.
         """
         blocks = []
-        if self.config.enforce_stc:
-            blocks += stability_blocks(lin, self.robot.polygon, self.viability)
-            floors = kept_floors(self.ground, self.ground_limits, lin.static)
-            kept = dataclasses.replace(self.ground_limits, min_support_force=floors)
-            points = period_points(lin, self.braking_time)
-            # One block per point, so that a point already out of reach (a push the wheels cannot
-            # take at the start) does not hold back the others from giving way less.
-            blocks += [ground_block([point], self.ground, kept, GROUND_SLACK) for point in points]
-            if np.any(floors < self.ground_limits.min_support_force):
-                # A support below the floor: the brake's rest configuration must reach it (what the
-                # relaxed program does first, at the steep price of GROUND_SLACK, when it cannot).
-                blocks.append(ground_block([points[-1]], self.ground, self.ground_limits, GROUND_SLACK))
-        blocks += [torque_block(lin, self.efforts, self.braking_time, TORQUE_SLACK), clearance_block(lin)]
+        for model in self.models(lin):
+            if self.config.enforce_stc:
+                blocks += stability_blocks(model, self.robot.polygon, self.viability)
+                blocks += self._ground_blocks(model, period_points(model, self.braking_time))
+            blocks.append(torque_block(model, self.efforts, self.braking_time, TORQUE_SLACK))
+        blocks.append(clearance_block(lin))
         return tuple(block for block in blocks if block is not None)
+
+    def models(self, lin: Linearisation) -> list[Linearisation]:
+        """The Linearisations the rows must hold for: this one, or, with an uncertain payload,
+        those of the lightest and the heaviest robot (the rows are linear in the mass); the
+        lightest carries no less than nothing.
+
+        Args:
+            lin: The nominal Linearisation.
+
+        Returns:
+            One or two Linearisations.
+        """
+        error = self.config.uncertainty.payload_mass
+        if not error:
+            return [lin]
+        return [lin.with_payload(-min(error, self._payload_mass)), lin.with_payload(error)]
+
+    def _ground_blocks(self, lin, points):
+        """The ground's rows at each of `points`, each its own block (so that a point already out
+        of reach, a push the wheels cannot take at the start, does not hold back the others from
+        giving way less), each support's floor kept (`kept_floors`); and, with a support below
+        the floor, the floor itself at the last point (the brake's rest configuration: what the
+        relaxed program reaches first, at the steep price of GROUND_SLACK, when it cannot)."""
+        floors = kept_floors(self.ground, self.ground_limits, lin.static)
+        kept = dataclasses.replace(self.ground_limits, min_support_force=floors)
+        error = self.config.uncertainty.centre_of_mass
+        tightening = (lambda rows: centre_of_mass_tightening(rows, error, lin.weight)) if error else 0.0
+        blocks = [ground_block([point], self.ground, kept, GROUND_SLACK, tightening) for point in points]
+        if np.any(floors < self.ground_limits.min_support_force) and len(points) > 1:
+            blocks.append(ground_block([points[-1]], self.ground, self.ground_limits, GROUND_SLACK, tightening))
+        return blocks
 
     @staticmethod
     def _relaxed(lin, task_velocity, main):
@@ -412,21 +445,22 @@ class StcQp:
         lower, upper = self.braking_box(previous)
         if not np.all(lower <= upper):
             return self.limits.decelerate(previous), ControllerStatus.LEAST_TIPPING_STOP
-        now = ground = None
+        now = None
+        ground = []
         if self.config.enforce_stc:
             margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
             matrix, offset = lin.command_wrench()
-            now = RowBlock(margin_rows @ matrix, -margin_rows @ offset)
-            kept = dataclasses.replace(self.ground_limits,
-                                       min_support_force=kept_floors(self.ground, self.ground_limits, lin.static))
-            ground = ground_block(period_points(lin, None), self.ground, kept, GROUND_SLACK)
-        torques = torque_block(lin, self.efforts, None, TORQUE_SLACK)
+            tightening = centre_of_mass_tightening(margin_rows, self.config.uncertainty.centre_of_mass, lin.weight)
+            now = RowBlock(margin_rows @ matrix, -margin_rows @ offset - tightening)
+            for model in self.models(lin):
+                ground += self._ground_blocks(model, period_points(model, None))
+        torques = [torque_block(model, self.efforts, None, TORQUE_SLACK) for model in self.models(lin)]
         # The obstacle rows hold; only where no braking command meets them do they give way.
         for yielding, program in ((False, programs.stop), (True, programs.yielding_stop)):
             clearance = clearance_block(lin, yielding=yielding)
             if yielding and clearance is None:
                 break
-            blocks = tuple(block for block in (now, ground, torques, clearance) if block is not None)
+            blocks = tuple(block for block in (now, *ground, *torques, clearance) if block is not None)
             stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_auxiliaries().with_slacks()
             command = self._solve_stop(program, stop, previous)
             if command is not None:

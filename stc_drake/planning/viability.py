@@ -42,11 +42,31 @@ class ViabilitySettings:
         zmp_margin: δ, how far (m) the ZMP keeps inside every edge while moving.
         static_margin: s, how far (m) the centre of mass keeps inside every edge at rest
             (never less than δ).
+        centre_of_mass_error: |Δc| (m): the rows hold for a centre of mass off by this along
+            the trunk's x and y (`centre_of_mass_tightening`).
     """
 
     braking_time: float
     zmp_margin: float
     static_margin: float
+    centre_of_mass_error: float = 0.0
+
+
+def centre_of_mass_tightening(wrench_rows, error, weight):
+    """How much rows r·F ≤ b of a support wrench tighten for a centre of mass off by up to
+    `error` (m) along the trunk's x and y: moved by Δc, the weight W adds the moment
+    (Δc_y W, −Δc_x W, 0), so the worst case adds error·W·(|r_τx| + |r_τy|).
+
+    Args:
+        wrench_rows: The rows r (k × 6), on [f; τ].
+        error: |Δc| (m).
+        weight: W (N).
+
+    Returns:
+        The k amounts (the rows' units).
+    """
+    rows = np.asarray(wrench_rows)
+    return error * weight * (np.abs(rows[:, 3]) + np.abs(rows[:, 4]))
 
 
 def margin_twist_matrix(polygon, margin):
@@ -103,6 +123,10 @@ def stability_rows(linearisation, polygon, settings):
         margin_rows @ lin.static,
         static_twists + lin.weight * kept,
     ])
+    if settings.centre_of_mass_error:
+        moving = centre_of_mass_tightening(margin_rows, settings.centre_of_mass_error, lin.weight)
+        rest = centre_of_mass_tightening(twist_rows, settings.centre_of_mass_error, lin.weight)
+        h -= np.concatenate([moving] * (STABILITY_ROW_BLOCKS - 1) + [rest])
     return G, h
 
 

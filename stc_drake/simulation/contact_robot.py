@@ -45,6 +45,7 @@ from stc_drake.simulation.contact import (
     contact_material,
     deformable_warning_silenced,
 )
+from stc_drake.simulation.faults import EndEffectorPushes, Measurement, noise_scales, perturb_plant, true_scenario
 from stc_drake.simulation.kinematic_robot import RobotPorts
 from stc_drake.simulation.signals import PLANT_STATE
 
@@ -61,7 +62,10 @@ class SettledRobot:
 def contact_plant(builder: DiagramBuilder, scenario: Scenario):
     """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
     model instance, RobotModel of it, actuator matrix P of `actuator_order`). Its casters
-    (the supports off the wheels) are frictionless: they swivel and roll."""
+    (the supports off the wheels) are frictionless: they swivel and roll. It is the true robot
+    of the scenario's faults (`true_scenario`; the masses are set in a context by
+    `perturb_plant`)."""
+    scenario = true_scenario(scenario)
     description = scenario.robot
 
     def add_robot_with_actuators(plant):
@@ -138,6 +142,7 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     with deformable_warning_silenced():  # Drake says it once, at the first context of a contact plant
         context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
+    perturb_plant(plant, plant_context, instance, scenario.robot.base_body, scenario.simulation.faults)
     plant.SetPositions(plant_context, robot.plant_positions(q0))
     keys = support_keys(robot)
     Simulator(diagram, context).AdvanceTo(SETTLING_TIME)
@@ -239,7 +244,22 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
         actuation = builder.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(P.shape[0]))) \
             .get_output_port()
     builder.Connect(actuation, plant.get_actuation_input_port(instance))
-    push_end_effector(builder, plant, robot, scenario.external_force)
+    faults = config.faults
+    if np.any(faults.push.force):
+        pushes = builder.AddNamedSystem("end_effector_pushes", EndEffectorPushes(
+            robot.end_effector_frame, scenario.external_force, faults.push))
+        builder.Connect(pushes.get_applied_forces_output_port(), plant.get_applied_spatial_force_input_port())
+    else:
+        push_end_effector(builder, plant, robot, scenario.external_force)
+    measured_configuration = measured_velocity = None
+    noise = faults.state_noise
+    if faults.delay_periods or noise.position or noise.angle_deg or noise.velocity:
+        measurement = builder.AddNamedSystem("measurement", Measurement(
+            *noise_scales(model, noise), period, faults.delay_periods, scenario.simulation.seed))
+        builder.Connect(adapter.get_configuration_output_port(), measurement.get_configuration_input_port())
+        builder.Connect(adapter.get_velocity_output_port(), measurement.get_velocity_input_port())
+        measured_configuration = measurement.get_configuration_output_port()
+        measured_velocity = measurement.get_velocity_output_port()
     ports = RobotPorts(
         configuration=adapter.get_configuration_output_port(), velocity=adapter.get_velocity_output_port(),
         wheel_angles=adapter.get_wheel_angles_output_port(),
@@ -248,5 +268,6 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
                  "tilt": supports.get_tilt_output_port(),
                  "wheel_slip": supports.get_wheel_slip_output_port(),
                  "joint_torques": torques.get_output_port(),
-                 PLANT_STATE: plant.get_state_output_port()})
+                 PLANT_STATE: plant.get_state_output_port()},
+        measured_configuration=measured_configuration, measured_velocity=measured_velocity)
     return ports, plant, scene_graph

@@ -15,7 +15,7 @@ import dataclasses
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
@@ -23,6 +23,7 @@ from stc_drake.planning.path import CosinePath
 from stc_drake.planning.planner import StcPlanner
 from stc_drake.robots.robot_parts import effort_limits
 from stc_drake.simulation.contact_robot import build_contact_robot
+from stc_drake.simulation.faults import perturb_plant
 from stc_drake.simulation.kinematic_robot import add_geometry_poses, add_kinematic_robot
 from stc_drake.simulation.resolve import resolve
 from stc_drake.simulation.signals import PLANT_STATE, signals
@@ -120,6 +121,21 @@ class StcDiagram(Diagram):
         joints = [plant.GetJointByName(name) for name in description.wheel_joints + description.arm_joints]
         return effort_limits(plant, joints, dataclasses.replace(description, effort_limits={}))
 
+    def set_true_robot(self, context: Context) -> None:
+        """Gives the contact plant in the diagram's `context` the true masses of
+        simulation.faults (nothing in kinematic mode, or without such faults); `simulate`
+        does this, as should a Simulator of your own.
+
+        Args:
+            context: A context of this diagram.
+        """
+        if self.contact_plant is None:
+            return
+        plant = self.contact_plant
+        instance = plant.GetBodyByName(self.scenario.robot.base_body).model_instance()
+        perturb_plant(plant, plant.GetMyMutableContextFromRoot(context), instance, self.scenario.robot.base_body,
+                      self.scenario.simulation.faults)
+
     def _add_robot(self, builder):
         """The robot the planner moves, kinematic or on contact physics, with its configuration
         and velocity fed back to the planner; returns its RobotPorts."""
@@ -136,8 +152,8 @@ class StcDiagram(Diagram):
             ports, self.base, self.arm = add_kinematic_robot(
                 builder, robot, self.scene_graph, self.resolved.initial_configuration, scenario.controller.period,
                 command)
-        builder.Connect(ports.configuration, planner.get_configuration_input_port())
-        builder.Connect(ports.velocity, planner.get_velocity_input_port())
+        builder.Connect(ports.measured_configuration or ports.configuration, planner.get_configuration_input_port())
+        builder.Connect(ports.measured_velocity or ports.velocity, planner.get_velocity_input_port())
         if scenario.obstacles:
             builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.get_geometry_query_input_port())
         return ports

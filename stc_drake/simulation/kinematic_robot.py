@@ -27,12 +27,17 @@ class RobotPorts:
         velocity: The output port of its reduced velocity q̇_v.
         wheel_angles: The output port of its wheel angles.
         signals: Further output ports to log, by name.
+        measured_configuration: Where the planner reads q, if not from `configuration` (a
+            noisy or late measurement of it).
+        measured_velocity: Where the planner reads q̇_v, if not from `velocity`.
     """
 
     configuration: OutputPort
     velocity: OutputPort
     wheel_angles: OutputPort
     signals: dict
+    measured_configuration: OutputPort | None = None
+    measured_velocity: OutputPort | None = None
 
 
 class PlantPositions(LeafSystem):

@@ -20,6 +20,7 @@ import numpy as np
 from pydrake.geometry import SceneGraph
 
 from stc_drake.config import checks
+from stc_drake.config.planner import UncertaintyConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, UnstableStartWarning, scenario_error
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
@@ -29,6 +30,7 @@ from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.stc_qp import StcQp
+from stc_drake.planning.viability import ZMP
 from stc_drake.robots.model_files import read_robot
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import check_contact_robot
@@ -129,9 +131,17 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
     at_rest = np.zeros(resolved.robot.reduced_velocity_count)
     lin = qp.linearisation(plant_context, resolved.initial_configuration, at_rest,
                            external_force=resolved.external_force)
+    controller = resolved.scenario.controller
+    if controller.uncertainty != UncertaintyConfig():
+        zmp = [block for block in qp.hard_blocks(lin) if block.family == ZMP]
+        if any(np.any(block.bound < 0) for block in zmp):  # at rest, v = 0 meets every row with bound ≥ 0
+            warnings.warn(UnstableStartWarning(
+                "the initial configuration keeps the ZMP controller.zmp_margin inside the polygon for the nominal "
+                "robot, but not for every robot within controller.uncertainty: the controller stops until it can "
+                "(expect SAFE_STOP periods)"), stacklevel=4)
+            return
     wheels = lin.joint_static[:WHEEL_COUNT]
     floor_only = dataclasses.replace(qp.ground_limits, friction=None, wheel_efforts=(np.inf, np.inf))
-    controller = resolved.scenario.controller
     missing = shortfall(qp.ground, floor_only, lin.static, wheels)
     if missing > 0:
         loads = qp.ground.loads(lin.static)[:qp.ground.count]

@@ -228,7 +228,9 @@ def simulate(scenario: Scenario, diagram: StcDiagram | None = None, *, meshcat: 
     Simulator monitor, such as ProgressReport, called every step.
     """
     diagram = diagram or build_diagram(scenario, meshcat)
-    simulator = Simulator(diagram)
+    context = diagram.CreateDefaultContext()
+    diagram.set_true_robot(context)
+    simulator = Simulator(diagram, context)
     simulator.set_target_realtime_rate(realtime_rate)
     if progress is not None:
         simulator.set_monitor(progress)

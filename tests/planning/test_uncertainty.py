@@ -1,0 +1,107 @@
+"""The rows under a declared model error: a payload mass, a centre of mass and a mass scale.
+
+A command the uncertain rows admit must meet the nominal rows of every robot in the declared
+set; the sampled robots are the planner's own plant with its masses changed in the context.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig, UncertaintyConfig
+from stc_drake.config.robot import PayloadConfig
+from stc_drake.config.scenario import Scenario
+from stc_drake.config.simulation import FaultsConfig
+from stc_drake.planning.ground_forces import period_points, shortfall
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, Program, Qp, SolverCascade
+from stc_drake.planning.stc_qp import StcQp
+from stc_drake.planning.viability import stability_rows
+from stc_drake.robots.model_files import load_robot
+from stc_drake.simulation.faults import perturb_plant
+
+UNCERTAINTY = UncertaintyConfig(payload_mass=1.0, centre_of_mass=0.003, mass_scale=0.1)
+
+
+@pytest.fixture(scope="module")
+def carrying():
+    """carry_payload's robot (2 kg in the hand) 13 mm from an edge, its arm moving towards it."""
+    scenario = load_scenario("carry_payload")
+    robot = load_robot(scenario)
+    return robot, np.array([0.0, 0.0, 0.0, -1.12, -0.56, 0.38]), np.array([0.0, 0.0, 0.47, 0.27, 0.29])
+
+
+def _fastest_arm(qp, robot, q, previous):
+    """The command that speeds the arm on as much as the rows allow."""
+    lin = qp.linearisation(robot.plant.CreateDefaultContext(), q, previous)
+    lower, upper = qp.joint_box(q, previous)
+    program = Qp(1e-3 * np.eye(5), np.array([0.0, 0.0, -1.0, -1.0, -1.0]), lower, upper,
+                 qp.hard_blocks(lin)).with_auxiliaries()
+    solution = SolverCascade().solve(Program(with_task=False), program, np.zeros(program.size))
+    assert solution is not None
+    return solution[:5]
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=11, max_size=11), st.floats(0.2, 3.0))
+def test_a_linearisation_with_a_payload_is_that_of_the_robot_carrying_it(values, mass):
+    """with_payload(m) against the robot with a point mass m welded at its end effector's origin,
+    linearised from rest (where the velocity products vanish): the same wrench and joint forces."""
+    values = np.array(values)
+    q = np.concatenate([values[:2], [np.pi * values[2]], 1.2 * values[3:6]])
+    command = 0.05 * values[6:11]
+    plain = load_robot(Scenario())
+    carrying = load_robot(Scenario(payload=PayloadConfig(mass=mass)))
+    config = ControllerConfig()
+    rest = np.zeros(5)
+    lin = StcQp(plain, config, 10.0).linearisation(plain.plant.CreateDefaultContext(), q, rest).with_payload(mass)
+    truth = StcQp(carrying, config, 10.0).linearisation(carrying.plant.CreateDefaultContext(), q, rest)
+    for planned, actual in ((lin.command_wrench(), truth.command_wrench()),
+                            (lin.command_joint_forces(), truth.command_joint_forces())):
+        np.testing.assert_allclose(planned[0] @ command + planned[1], actual[0] @ command + actual[1], atol=1e-9)
+    np.testing.assert_allclose(lin.static_rate, truth.static_rate, atol=1e-9)
+
+
+def _sampled_linearisation(robot, q, previous, mass_scale, centre_shift, payload):
+    """The Linearisation of the planner's robot with its bodies scaled, its centre of mass moved by
+    `centre_shift` (m, trunk x and y) and `payload` kg at its end effector."""
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    trunk, total = robot.base_body.default_mass(), plant.CalcTotalMass(context)
+    offset = np.array([*centre_shift, 0.0]) * total / trunk  # the trunk's shift that moves the robot's by it
+    faults = FaultsConfig(mass_scale=mass_scale, centre_of_mass_offset=offset.tolist())
+    instance = robot.base_body.model_instance()
+    perturb_plant(plant, context, instance, robot.base_body.name(), faults)
+    qp = StcQp(robot, ControllerConfig(), 10.0)
+    return qp.linearisation(context, q, previous).with_payload(payload), qp
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_command_the_uncertain_rows_admit_is_safe_for_every_sampled_robot(carrying, seed):
+    """Payload 2 ± 1 kg, centre of mass ± 3 mm, masses ± 10 %: sampled robots within the set."""
+    robot, q, previous = carrying
+    rng = np.random.default_rng(seed)
+    command = _fastest_arm(StcQp(robot, ControllerConfig(uncertainty=UNCERTAINTY), 10.0), robot, q, previous)
+    for _ in range(10):
+        sampled, nominal = _sampled_linearisation(
+            robot, q, previous, 1.0 + rng.uniform(-0.1, 0.1), rng.uniform(-0.003, 0.003, 2), rng.uniform(-1.0, 1.0))
+        G, h = stability_rows(sampled, robot.polygon, nominal.viability)
+        assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
+        for point in period_points(sampled, nominal.braking_time):
+            (A, b), (T, c) = point.wrench, point.wheel_forces
+            assert shortfall(nominal.ground, nominal.ground_limits, A @ command + b, T @ command + c) <= 1e-6
+
+
+def test_the_nominal_rows_alone_admit_a_command_a_robot_of_the_set_refuses(carrying):
+    """Without the declared uncertainty the arm speeds on further than the lightest robot with
+    its centre of mass 3 mm off allows: the tightening is not vacuous."""
+    robot, q, previous = carrying
+    command = _fastest_arm(StcQp(robot, ControllerConfig(), 10.0), robot, q, previous)
+    worst = []
+    for payload in (-1.0, 1.0):
+        for shift in ([0.003, 0.003], [-0.003, -0.003], [0.003, -0.003], [-0.003, 0.003]):
+            sampled, nominal = _sampled_linearisation(robot, q, previous, 0.9, shift, payload)
+            G, h = stability_rows(sampled, robot.polygon, nominal.viability)
+            worst.append(np.max(G @ command - h))
+    assert max(worst) > 0.1  # N·m
