@@ -5,10 +5,17 @@ Manipulators Based on Stability Twist Constraint", as Drake systems.
 """
 
 from stc_drake.config.loading import load_scenario
-from stc_drake.config.planner import ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
+from stc_drake.config.planner import (
+    ControllerConfig,
+    MonitorConfig,
+    ObstacleAvoidanceConfig,
+    PathConfig,
+    TractionConfig,
+    UncertaintyConfig,
+)
 from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescription
 from stc_drake.config.scenario import Scenario
-from stc_drake.config.simulation import SimulationConfig
+from stc_drake.config.simulation import FaultsConfig, PushConfig, SimulationConfig, StateNoiseConfig
 from stc_drake.errors import ModelWarning, ScenarioError, UnstableStartWarning
 from stc_drake.geometry.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
 from stc_drake.geometry.support_polygon import SupportPolygon, stability_twists, zero_moment_point
@@ -27,9 +34,10 @@ from stc_drake.simulation.run import SimulationResult, simulate
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
-    "EndEffectorPathSource", "JointIntegrator", "ModelWarning", "MonitorConfig", "NonholonomicBase",
+    "EndEffectorPathSource", "FaultsConfig", "JointIntegrator", "ModelWarning", "MonitorConfig", "NonholonomicBase",
     "ObstacleAvoidanceConfig",
-    "ObstacleConfig", "PathConfig", "PayloadConfig",
+    "ObstacleConfig", "PathConfig", "PayloadConfig", "PushConfig", "StateNoiseConfig", "TractionConfig",
+    "UncertaintyConfig",
     "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
     "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_robot",

@@ -19,7 +19,8 @@ class MeshError(ValueError):
 
 
 class ScenarioNotice(UserWarning):
-    """Something about a scenario file worth saying that is not wrong (an empty file)."""
+    """Something about a scenario worth saying that is not wrong (an empty file, a planner
+    that assumes more grip than the contact plant's ground gives)."""
 
 
 class ModelWarning(UserWarning):

@@ -22,7 +22,7 @@ from pydrake.geometry import SceneGraph
 from stc_drake.config import checks
 from stc_drake.config.planner import UncertaintyConfig
 from stc_drake.config.scenario import Scenario
-from stc_drake.errors import ScenarioError, UnstableStartWarning, scenario_error
+from stc_drake.errors import ScenarioError, ScenarioNotice, UnstableStartWarning, scenario_error
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ground_forces import shortfall
@@ -109,6 +109,12 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context)
     if scenario.obstacles:
         _check_start_clearance(resolved)
+    traction, plant_friction = scenario.controller.traction, scenario.simulation.faults.friction
+    plant_friction = scenario.simulation.friction if plant_friction is None else plant_friction
+    if scenario.simulation.contact and traction.enabled and traction.friction > plant_friction:
+        warnings.warn(ScenarioNotice(
+            f"controller.traction.friction = {traction.friction:g} assumes more grip than the contact plant's ground "
+            f"gives (μ = {plant_friction:g}): the wheels may slip where the plan says they hold"), stacklevel=3)
     return resolved
 
 

@@ -27,7 +27,8 @@ if TYPE_CHECKING:  # Dask is an optional extra
 
 FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "ok_periods",
            "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods"]
-CONTACT_FIGURES = ["tipped", "max_tilt_deg", "min_normal_force"]
+CONTACT_FIGURES = ["tipped", "max_tilt_deg", "min_normal_force", "max_wheel_slip", "slipping_samples",
+                   "saturated_samples"]
 TABLE = "runs.csv"
 
 
@@ -71,7 +72,9 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
         figures["ok_periods"] = int(result.periods_by_status[0])
         if result.contact:
             figures.update(tipped=bool(result.tipped), max_tilt_deg=summary["max_tilt_deg"],
-                           min_normal_force=float(np.min(result.normal_forces)))
+                           min_normal_force=float(np.min(result.normal_forces)),
+                           **{name: summary[name] for name in ("max_wheel_slip", "slipping_samples",
+                                                               "saturated_samples")})
         if keep:
             result.save(keep)
         figures["error"] = ""

@@ -262,9 +262,9 @@ def expand(spec: SweepSpec) -> list[Run]:
 
 
 def _scenario_of(source, base, values):
-    overrides = []
+    overrides, lists = [], {}  # lists: each list's entries as the run's earlier indexed keys left them
     for key, value in values.items():
-        overrides.append(_override(base, key, value))
+        overrides.append(_override(base, key, value, lists))
     try:
         scenario = load_scenario(source, overrides=overrides)
         check_scenario_values(scenario)  # every value that needs no robot model, before any task
@@ -274,8 +274,9 @@ def _scenario_of(source, base, values):
     return scenario
 
 
-def _override(base, key, value):
-    """The `--set` text that gives `key` the `value` in the base scenario."""
+def _override(base, key, value, lists):
+    """The `--set` text that gives `key` the `value` in the base scenario; `lists` keeps the
+    lists that indexed keys have set so far, so that two entries of one list both hold."""
     if key == DIRECTION_KEY:
         if not _is_number(value):
             raise SweepError(f"{key}: must be a number of degrees, got {value!r}")
@@ -292,7 +293,7 @@ def _override(base, key, value):
             current = getattr(current, part)
         if not isinstance(current, list) or index >= len(current):
             raise SweepError(f"{key}: '{name}' is no list with an entry {index}")
-        entries = list(current)
+        entries = lists.setdefault(name, list(current))
         entries[index] = value
         return f"{name}={json.dumps(entries)}"
     return f"{key}={json.dumps(value)}"
