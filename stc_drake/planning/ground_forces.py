@@ -8,15 +8,19 @@ points where they are not vertices), and a horizontal force t_j at each wheel
 
     z = (N_1 … N_n, t_Lx, t_Ly, t_Rx, t_Ry)       (trunk frame, N)
 
-the balance is E z = F^S, six equations in n + 4 unknowns. Its solutions are
-z = E⁺ F^S + Z w, with w free along the n − 2 directions Z of E's null space:
-with three supports (the reference robot) the loads are fixed by the wrench
-and w is the one indeterminate quantity, the split of the lateral force between
-the two wheels; with more (TIAGo's six) w also spreads the loads. Each point
-at which a wrench is checked gets its own w, a decision variable of the QP: the
-rows ask that *some* split of F^S meet them, which is exact for three supports
-and, for more, assumes the ground shares the load as the planner picks (a
-stiff, level ground shares it by the supports' compliance instead).
+the balance is E z = F^S, six equations in n + 4 unknowns. Both wheels sit on
+the axle and the casters carry no horizontal force, so f_x and τ_z fix the
+wheels' longitudinal forces, and f_y only the sum of their lateral ones: the
+split w between the two is indeterminate, and each point at which a wrench is
+checked gets its own, a decision variable of the QP (Z, one column). With three
+supports (the reference robot) the loads are fixed by the wrench. With more
+(TIAGo's six) statics leaves them indeterminate too; the planner takes those of
+a rigid robot on equally stiff supports on a rigid, level ground, which are
+affine in the supports' positions and are the least-squares split E⁺ F^S (the
+point contacts of the contact plant share the load so while every support
+touches). A support that split unloads is held at the floor, where a split of
+the planner's choosing would let it lift: the rows are conservative against
+every other distribution the ground might take, and exact on three supports.
 
 The rows on z, at each such point:
     N_i ≥ N_min                                      the support-force floor;
@@ -52,8 +56,9 @@ class GroundContacts:
         points: The n supports in the trunk frame (m), the polygon's vertices first.
         wheels: The index in `points` of the left and the right wheel's contact.
         balance: E (6 × (n + 4)): F^S = E z (module docstring).
-        particular: E⁺ ((n + 4) × 6), the least-squares split of a wrench.
-        freedom: Z ((n + 4) × (n − 2)), the splits that add no wrench.
+        particular: E⁺ ((n + 4) × 6), the least-squares split of a wrench: the loads of equally
+            stiff supports, the lateral force shared equally between the wheels.
+        freedom: Z ((n + 4) × 1), the lateral split between the wheels, which adds no wrench.
     """
 
     points: np.ndarray
@@ -86,10 +91,11 @@ class GroundContacts:
                 wheels.append(len(points) - 1)
         points = np.array(points)
         balance = balance_matrix(points, wheels)
-        _, singular, right = np.linalg.svd(balance)
-        rank = int(np.sum(singular > 1e-9 * singular[0]))
-        return cls(points=points, wheels=tuple(wheels), balance=balance,
-                   particular=np.linalg.pinv(balance), freedom=right[rank:].T)
+        n = len(points)
+        split = np.zeros((n + 2 * WHEEL_COUNT, 1))
+        split[n + 1, 0], split[n + 3, 0] = 1.0, -1.0  # t_Ly up, t_Ry down by as much
+        return cls(points=points, wheels=tuple(wheels), balance=balance, particular=np.linalg.pinv(balance),
+                   freedom=split)
 
     @property
     def count(self) -> int:
@@ -99,7 +105,8 @@ class GroundContacts:
     def loads(self, wrench) -> np.ndarray:
         """The least-squares split E⁺ F^S of a support wrench [f; τ] (N, N·m): z (N).
 
-        With three supports its loads are the only ones; its lateral wheel forces one split of many.
+        Its loads are those the rows hold (the only ones on three supports); its lateral wheel
+        forces one split of many.
         """
         return self.particular @ np.asarray(wrench, dtype=float)
 
@@ -222,7 +229,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
                  slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
     """The RowBlock asking that each point's wrench have a split meeting `split_rows`.
 
-    Each point gets its own n − 2 free variables w (the block's auxiliary variables):
+    Each point gets its own lateral split w (the block's auxiliary variable):
     C (E⁺ F^S + Z w) + D τ_w ≤ d.
 
     Args:
