@@ -88,3 +88,14 @@ def test_tiagos_fast_reach_stays_within_its_motors():
     assert np.max(result.tracking_error()) <= 0.003 or result.periods_by_status[ControllerStatus.TASK_RELAXED] > 0
     assert _binding(result, "wheel_torque") > 0
     assert not result.tipped
+
+
+@pytest.mark.parametrize("true_payload", [1.0, 3.0])
+def test_a_declared_payload_error_keeps_a_robot_carrying_more_or_less_up(true_payload):
+    """carry_payload plans for 2 ± 1 kg; the plant carries 1 or 3 kg. It stays up, and every
+    support keeps more than half the 2 N floor."""
+    result = _contact("carry_payload", ["controller.uncertainty.payload_mass=1.0",
+                                        f"simulation.faults.payload_mass={true_payload}"])
+    assert not result.tipped and result.lift_off_time() is None
+    assert np.min(result.normal_forces) >= 0.5 * 2.0
+    assert np.max(result.wheel_slip) <= SLIP_SPEED

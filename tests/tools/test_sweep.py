@@ -152,8 +152,34 @@ def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, caps
 def test_the_bundled_sweeps_expand_and_check():
     from stc_drake.tools.sweep_spec import expand, load_spec
     for name, count in (("sweep_heading_direction", 144), ("sweep_heading_direction_no_stc", 144),
-                        ("sweep_payload", 35)):
+                        ("sweep_payload", 35), ("sweep_faults", 200)):
         assert len(expand(load_spec(name))) == count
+
+
+def test_two_entries_of_one_list_both_hold_in_a_run():
+    """The fault soak draws both horizontal components of its push: each run has both."""
+    from stc_drake.tools.sweep_spec import expand, load_spec
+    for run in expand(load_spec("sweep_faults"))[:5]:
+        force = run.scenario.simulation.faults.push.force
+        assert force[0] == run.values["simulation.faults.push.force[0]"]
+        assert force[1] == run.values["simulation.faults.push.force[1]"]
+        assert np.hypot(force[0], force[1]) <= 20.0 and force[2] == 0.0
+
+
+def test_a_handful_of_the_fault_soak_stays_up(client, tmp_path):
+    """Three runs of diagrams/sweep_faults.yaml on contact physics: none tips, and each row has
+    its largest slip and its saturated samples."""
+    import dataclasses
+
+    from stc_drake.tools.sweep_spec import Parameter, load_spec
+    spec = load_spec("sweep_faults")
+    seeds = Parameter("simulation.seed", values=(0.0, 1.0, 2.0))
+    spec = dataclasses.replace(spec, parameters=(seeds, *spec.parameters[1:]))
+    report = run_sweep(spec, tmp_path, client=client)
+    assert report.failed == 0 and report.runs == 3
+    rows = read_table(report.table)
+    assert all(row["tipped"].lower() == "false" for row in rows)
+    assert all(float(row["max_wheel_slip"]) >= 0.0 and int(row["saturated_samples"]) >= 0 for row in rows)
 
 
 def test_the_throughput_benchmark_runs_a_small_sweep():
