@@ -9,6 +9,7 @@ import numpy as np
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.robots.obstacles import OBSTACLE_COLOUR, footprint
+from stc_drake.simulation.run import SLIP_SPEED
 
 FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels
@@ -20,7 +21,8 @@ TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.
 def run_figure(result, robot, *, title="", obstacles=()):
     """The figure of one run: (a)–(e) of the paper's Fig. 3/4 and the ZMP's path.
 
-    A contact-mode run adds (f) the normal forces and (g) the trunk's tilt.
+    A contact-mode run adds (f) the normal forces, (g) the trunk's tilt, (h) the wheels' slip
+    and (i) the actuators' torques against their limits.
 
     Args:
         result: The run's SimulationResult.
@@ -42,6 +44,7 @@ def run_figure(result, robot, *, title="", obstacles=()):
     _zmp_path_panel(zmp_path, robot, runs)
     if result.contact:
         _contact_panels(axes[3], robot, runs)
+        _grip_and_torque_panels(axes[4], robot, runs)
     if title:
         figure.suptitle(title)
     return figure
@@ -96,15 +99,16 @@ def comparison_figure(runs, robot, title=""):
     _zmp_path_panel(zmp_path, robot, labelled)
     if contact:
         _contact_panels(axes[3], robot, labelled)
+        _grip_and_torque_panels(axes[4], robot, labelled)
     if title:
         figure.suptitle(title)
     return figure
 
 
 def _panels(contact):
-    """The figure and its 3 × 2 axes, or 4 × 2 with the contact panels."""
-    rows = 4 if contact else 3
-    size = (FIGURE_SIZE[0], FIGURE_SIZE[1] + (CONTACT_ROWS_HEIGHT if contact else 0.0))
+    """The figure and its 3 × 2 axes, or 5 × 2 with the contact panels."""
+    rows = 5 if contact else 3
+    size = (FIGURE_SIZE[0], FIGURE_SIZE[1] + (2 * CONTACT_ROWS_HEIGHT if contact else 0.0))
     return plt.subplots(rows, 2, figsize=size, dpi=DPI, constrained_layout=True)
 
 
@@ -124,6 +128,27 @@ def _contact_panels(axes, robot, runs):
     forces.legend(loc="upper left", fontsize="x-small", ncol=2)
     tilt.set(title="(g) trunk tilt from the vertical", xlabel="t (s)", ylabel="deg")
     tilt.legend(loc="best", fontsize="small")
+
+
+def _grip_and_torque_panels(axes, robot, runs):
+    """(h) each wheel's slip speed, (i) each limited actuator's torque over its limit: contact mode."""
+    slip, torque = axes
+    joints = [joint.name() for joint in robot.wheel_joints + robot.arm_joints]
+    for result, label, style in runs:
+        for j, side in enumerate(("left", "right")):
+            slip.plot(result.t, 1e3 * result.wheel_slip[:, j], style, color=f"C{j}", label=_label(label, side))
+        for i, name in enumerate(joints):
+            if np.isfinite(result.effort_limits[i]):
+                torque.plot(result.t, np.abs(result.joint_torques[:, i]) / result.effort_limits[i], style,
+                            color=f"C{i}", lw=0.8, label=_label(label, name))
+    slip.axhline(1e3 * SLIP_SPEED, color="r", lw=0.8, ls="--")
+    slip.set(title=f"(h) wheel slip (a slip past {1e3 * SLIP_SPEED:g} mm/s, dashed, is warned of)", xlabel="t (s)",
+             ylabel="mm/s")
+    slip.legend(loc="upper left", fontsize="x-small")
+    torque.axhline(1.0, color="r", lw=0.8)
+    torque.set_ylim(0.0, 1.1)
+    torque.set(title="(i) actuator torque over its effort limit", xlabel="t (s)", ylabel="|τ| / limit")
+    torque.legend(loc="upper left", fontsize="xx-small", ncol=3)
 
 
 def _support_names(robot):
