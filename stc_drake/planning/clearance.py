@@ -206,26 +206,24 @@ def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
     return least
 
 
-# What giving way on the obstacle rows costs a stop that cannot meet them: (m/s)² per m/s and
-# per (m/s)²; far above any tracking gain, as for the rest rows.
+# What giving way on the obstacle rows costs: (m/s)² per m/s and per (m/s)²; far above any
+# tracking gain, as for the rest rows.
 OBSTACLE = "obstacle"  # the rows' family
 CLEARANCE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
 
 
-def clearance_block(linearisation, *, yielding: bool = False) -> RowBlock | None:
-    """The obstacle rows of a Linearisation as a RowBlock.
+def clearance_block(linearisation) -> RowBlock | None:
+    """The obstacle rows of a Linearisation as a RowBlock that may give way at CLEARANCE_SLACK.
 
-    They hold in every program; only a stop that finds no command meeting them (the closest
-    features of two shapes switched, or the robot is already inside d_s, faster than the
-    brake can follow) lets them give way, at CLEARANCE_SLACK.
+    They may give way where the closest features of two shapes switch, or the base turns,
+    faster than their linearisation follows.
 
     Args:
         linearisation: The Linearisation, with or without obstacle rows.
-        yielding: Let the rows give way at CLEARANCE_SLACK.
 
     Returns:
         The RowBlock, or None without obstacle rows.
     """
     if linearisation.clearance is None:
         return None
-    return RowBlock(*linearisation.clearance, CLEARANCE_SLACK if yielding else None, family=OBSTACLE)
+    return RowBlock(*linearisation.clearance, CLEARANCE_SLACK, family=OBSTACLE)

@@ -291,14 +291,15 @@ class ProgramSet:
         main: With the task.
         relaxed: The task in least squares, slacks on the rows that may give way.
         stop: The stop.
-        yielding_stop: The stop whose obstacle rows give way, where the stop finds no command.
+        plain_stop: The stop without the ground's and the torques' rows, where the stop finds no
+            command.
         tipping: The least-tipping stop; None without the stability conditions.
     """
 
     main: Program
     relaxed: Program
     stop: Program
-    yielding_stop: Program
+    plain_stop: Program
     tipping: Program | None
 
 

@@ -407,9 +407,9 @@ class StcQp:
         """The Qp of the command closest to the task within the hard constraints.
 
         The task equality goes into the cost; the rows whose family allows it
-        (the rest rows, the ground's and the torques' rows) may give way, each
-        block by a slack at a steep price, so that a slack is positive only where
-        no command meets them. The ZMP rows and the obstacle rows hold.
+        (the rest rows, the ground's and the torques' rows, the obstacle rows)
+        may give way, each block by a slack at a steep price, so that a slack is
+        positive only where no command meets them. The ZMP rows hold.
         """
         J = lin.task_jacobian
         return Qp(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * main.hessian,
@@ -422,13 +422,12 @@ class StcQp:
 
         SAFE_STOP: the smallest kinetic energy within the braking box with the
         ZMP δ inside over the period, and the ground's forces and the joint
-        torques within their rows at its start (giving way at their steep
-        price where they must). LEAST_TIPPING_STOP when no braking command
-        keeps that: the one with the smallest largest twist (or, should even
-        the braking box be empty, each joint braked on its own). Both keep the
-        obstacle rows; only where no braking command meets them (the robot inside
-        d_s, or the closest features switched faster than the brake follows) do
-        they give way, at their steep price.
+        torques within their rows at its start where a braking command meets
+        them (else without them). LEAST_TIPPING_STOP when no braking command
+        keeps the ZMP inside: the one with the smallest largest twist (or,
+        should even the braking box be empty, each joint braked on its own).
+        Both keep the obstacle rows, which give way as in the relaxed program
+        where they must.
 
         Args:
             linearisation: The robot after the previous command.
@@ -453,14 +452,15 @@ class StcQp:
             tightening = centre_of_mass_tightening(margin_rows, self.config.uncertainty.centre_of_mass, lin.weight)
             now = RowBlock(margin_rows @ matrix, -margin_rows @ offset - tightening)
             for model in self.models(lin):
-                ground += self._ground_blocks(model, period_points(model, None))
-        torques = [torque_block(model, self.efforts, None, TORQUE_SLACK) for model in self.models(lin)]
-        # The obstacle rows hold; only where no braking command meets them do they give way.
-        for yielding, program in ((False, programs.stop), (True, programs.yielding_stop)):
-            clearance = clearance_block(lin, yielding=yielding)
-            if yielding and clearance is None:
-                break
-            blocks = tuple(block for block in (now, *ground, *torques, clearance) if block is not None)
+                ground += [dataclasses.replace(block, slack=None)
+                           for block in self._ground_blocks(model, period_points(model, None))]
+        torques = [torque_block(model, self.efforts, None) for model in self.models(lin)]
+        clearance = clearance_block(lin)
+        # The ground's and the torques' rows hold where a braking command meets them; where none
+        # does (the wheels already beyond their grip), the stop brakes without them: a stop that
+        # let them give way at a price would rather coast than brake harder than they allow.
+        for program, limits in ((programs.stop, (*ground, *torques)), (programs.plain_stop, ())):
+            blocks = tuple(block for block in (now, *limits, clearance) if block is not None)
             stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_auxiliaries().with_slacks()
             command = self._solve_stop(program, stop, previous)
             if command is not None:
@@ -495,7 +495,7 @@ class StcQp:
     def _program_set(self, pairs):
         """The four programs for `pairs` obstacle rows (each takes its shape from its first Qp)."""
         return ProgramSet(main=Program(with_task=True), relaxed=Program(with_task=False),
-                          stop=Program(with_task=False), yielding_stop=Program(with_task=False),
+                          stop=Program(with_task=False), plain_stop=Program(with_task=False),
                           tipping=Program(with_task=False) if self.config.enforce_stc else None)
 
 

@@ -190,12 +190,13 @@ def test_the_push_scenario_needs_the_stc(paper_scenario):
 
 @pytest.mark.slow
 def test_on_contact_physics_the_pushed_robots_centre_of_pressure_is_the_monitors_zmp(paper_scenario):
-    """The plant, pushed for real, against the monitor's −J(q)ᵀF: where the wheels can grip
-    (μ = 2; at 0.9 the light wheel slides, which the STC does not model)."""
+    """The plant, pushed for real, against the monitor's −J(q)ᵀF, on a ground of μ = 2 (the
+    planner assuming its default 0.6): every support keeps the planner's 2 N floor but for
+    the 0.3 N its loads may miss the plant's (docs/physical_limits.md)."""
     scenario = paper_scenario("push_force")
     scenario.simulation.mode, scenario.simulation.friction = "contact", 2.0
     result = simulate(scenario)
-    assert not result.tipped and np.min(result.normal_forces) > 10.0
+    assert not result.tipped and np.min(result.normal_forces) > scenario.controller.min_support_force - 0.3
     assert result.centre_of_pressure_error() < 1e-3  # m RMS, as for the unpushed paper runs
     # Without the force in the monitor, the same plant's centre of pressure is centimetres off.
     robot = load_robot(scenario)
