@@ -210,6 +210,7 @@ def _require_size(values, size, name, meaning):
         raise ScenarioError(f"{name}: needs {size} entries ({meaning}), got {len(values)}")
 
 
+LOAD_SHARING = ("free", "stiff")  # as stc_drake.planning.ground_forces.LOAD_SHARING
 MAX_FRICTION = 2.0  # the largest Coulomb coefficient a scenario may declare (rubber on dry concrete is ≈ 1)
 
 
@@ -253,6 +254,9 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if not (np.isfinite(config.torque_reserve) and 0 <= config.torque_reserve < 1):
         raise ValueError(f"controller.torque_reserve must lie in [0, 1) (a fraction of each effort limit), "
                          f"got {config.torque_reserve}")
+    if config.traction.load_sharing not in LOAD_SHARING:
+        raise ValueError(f"controller.traction.load_sharing must be one of {', '.join(LOAD_SHARING)}, "
+                         f"got '{config.traction.load_sharing}'")
     if not (np.isfinite(config.min_support_force) and config.min_support_force >= 0):
         raise ValueError(f"controller.min_support_force must be finite and ≥ 0 (N), got {config.min_support_force}")
 

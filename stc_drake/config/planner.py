@@ -47,10 +47,15 @@ class TractionConfig:
         friction: μ, the Coulomb friction the planner assumes between wheel and ground; below
             the contact plant's (0.9 by default), so that a small error in the predicted loads
             or forces does not make a wheel slip.
+        load_sharing: How the loads on more than three supports are shared: "free" (the rows
+            ask that some split of the support wrench meet them) or "stiff" (the split of
+            equally stiff supports on a rigid ground, which holds at the floor a support the
+            "free" split would let lift). Three supports have one split only.
     """
 
     enabled: bool = True
     friction: float = 0.6
+    load_sharing: str = "free"
 
 
 @dataclass

@@ -8,19 +8,21 @@ points where they are not vertices), and a horizontal force t_j at each wheel
 
     z = (N_1 … N_n, t_Lx, t_Ly, t_Rx, t_Ry)       (trunk frame, N)
 
-the balance is E z = F^S, six equations in n + 4 unknowns. Both wheels sit on
-the axle and the casters carry no horizontal force, so f_x and τ_z fix the
-wheels' longitudinal forces, and f_y only the sum of their lateral ones: the
-split w between the two is indeterminate, and each point at which a wrench is
-checked gets its own, a decision variable of the QP (Z, one column). With three
-supports (the reference robot) the loads are fixed by the wrench. With more
-(TIAGo's six) statics leaves them indeterminate too; the planner takes those of
-a rigid robot on equally stiff supports on a rigid, level ground, which are
-affine in the supports' positions and are the least-squares split E⁺ F^S (the
-point contacts of the contact plant share the load so while every support
-touches). A support that split unloads is held at the floor, where a split of
-the planner's choosing would let it lift: the rows are conservative against
-every other distribution the ground might take, and exact on three supports.
+the balance is E z = F^S, six equations in n + 4 unknowns, and the rows take
+z = E⁺ F^S + Z w. Both wheels sit on the axle and the casters carry no
+horizontal force, so f_x and τ_z fix the wheels' longitudinal forces, and f_y
+only the sum of their lateral ones: the split between the two is indeterminate.
+With three supports (the reference robot) the loads are fixed by the wrench,
+and that split is all of w. With more (TIAGo's six) statics leaves the loads
+indeterminate too, and the planner shares them one of two ways (`LOAD_SHARING`):
+"free", w along all n − 2 directions of E's null space, so that the rows ask
+that *some* split meet them (the least the rows can ask; the ground may share
+the load otherwise); or "stiff", w the wheels' split alone and the loads E⁺'s,
+those of a rigid robot on equally stiff supports on a rigid, level ground,
+affine in the supports' positions (what the contact plant's point contacts give
+while every support touches; a support it unloads is held at the floor, where
+"free" would let it lift). Each point at which a wrench is checked gets its own
+w, decision variables of the QP.
 
 The rows on z, at each such point:
     N_i ≥ N_min                                      the support-force floor;
@@ -40,6 +42,7 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.programs import RowBlock, SlackPrice
 
+LOAD_SHARING = ("free", "stiff")  # how the loads on more than three supports are shared (module docstring)
 FRICTION_CONE_FACES = 8  # M: the inscribed polygon misses the circle by 1 − cos(π/8) = 7.6 %
 SAME_POINT = 1e-6  # m: a wheel's contact point this close to a vertex is that vertex
 # What giving way on the ground rows costs the programs that may (relaxed, stops): per N or
@@ -58,7 +61,9 @@ class GroundContacts:
         balance: E (6 × (n + 4)): F^S = E z (module docstring).
         particular: E⁺ ((n + 4) × 6), the least-squares split of a wrench: the loads of equally
             stiff supports, the lateral force shared equally between the wheels.
-        freedom: Z ((n + 4) × 1), the lateral split between the wheels, which adds no wrench.
+        freedom: Z, the splits the rows may choose, which add no wrench: E's null space
+            ((n + 4) × (n − 2)) for "free" load sharing, the wheels' lateral split alone
+            ((n + 4) × 1) for "stiff".
     """
 
     points: np.ndarray
@@ -68,13 +73,14 @@ class GroundContacts:
     freedom: np.ndarray
 
     @classmethod
-    def of(cls, polygon, geometry) -> "GroundContacts":
+    def of(cls, polygon, geometry, sharing: str = "free") -> "GroundContacts":
         """The GroundContacts of a robot: its polygon's vertices, and its wheels' contacts.
 
         Args:
             polygon: The SupportPolygon (trunk frame, m).
             geometry: The DifferentialDriveGeometry (m): the wheels touch the ground at
                 (axle_offset, ±half_track) in the polygon's plane, the left one at +y.
+            sharing: How the loads on more than three supports are shared, one of LOAD_SHARING.
 
         Returns:
             The GroundContacts.
@@ -92,10 +98,14 @@ class GroundContacts:
         points = np.array(points)
         balance = balance_matrix(points, wheels)
         n = len(points)
-        split = np.zeros((n + 2 * WHEEL_COUNT, 1))
-        split[n + 1, 0], split[n + 3, 0] = 1.0, -1.0  # t_Ly up, t_Ry down by as much
+        if sharing == "free":
+            _, singular, right = np.linalg.svd(balance)
+            freedom = right[int(np.sum(singular > 1e-9 * singular[0])):].T
+        else:
+            freedom = np.zeros((n + 2 * WHEEL_COUNT, 1))
+            freedom[n + 1, 0], freedom[n + 3, 0] = 1.0, -1.0  # t_Ly up, t_Ry down by as much
         return cls(points=points, wheels=tuple(wheels), balance=balance, particular=np.linalg.pinv(balance),
-                   freedom=split)
+                   freedom=freedom)
 
     @property
     def count(self) -> int:
@@ -229,7 +239,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
                  slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
     """The RowBlock asking that each point's wrench have a split meeting `split_rows`.
 
-    Each point gets its own lateral split w (the block's auxiliary variable):
+    Each point gets its own split w (the block's auxiliary variables):
     C (E⁺ F^S + Z w) + D τ_w ≤ d.
 
     Args:

@@ -170,7 +170,7 @@ class StcQp:
         self.solvers = SolverCascade()
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._tipping_gradient = np.concatenate([np.zeros(robot.reduced_velocity_count), [1.0]])
-        self.ground = GroundContacts.of(robot.polygon, robot.geometry)
+        self.ground = GroundContacts.of(robot.polygon, robot.geometry, config.traction.load_sharing)
         plant = robot.plant
         self._payload_mass = (plant.GetBodyByName(PAYLOAD_BODY).default_mass() if plant.HasBodyNamed(PAYLOAD_BODY)
                               else 0.0)

@@ -53,6 +53,7 @@ BAD_FILES = [  # (YAML text, words the message must contain)
     ("controller: {traction: {friction: 2.5}}\n", ["controller.traction.friction", "(0, 2]"]),
     ("controller: {traction: {friction: 0}}\n", ["controller.traction.friction", "(0, 2]"]),
     ("controller: {traction: {grip: 0.5}}\n", ["controller.traction.grip", "friction"]),
+    ("controller: {traction: {load_sharing: equal}}\n", ["controller.traction.load_sharing", "free, stiff"]),
     ("controller: {min_support_force: -1}\n", ["controller.min_support_force", "≥ 0"]),
     ("controller: {torque_reserve: 1}\n", ["controller.torque_reserve", "[0, 1)"]),
     ("controller: {uncertainty: {payload_mass: -0.5}}\n", ["controller.uncertainty.payload_mass", "≥ 0"]),

@@ -45,21 +45,24 @@ def test_the_reference_robot_has_three_supports_with_its_wheels_among_them(robot
 
 def test_wheels_off_the_polygon_are_supports_of_their_own(robot):
     """A polygon whose vertices miss the wheels (a ring of casters) gains the two wheel contacts;
-    the only free direction is still the wheels' lateral split."""
+    shared freely, the loads have n − 2 = 5 free directions, shared stiffly only the wheels'
+    lateral split is free."""
     polygon = SupportPolygon(regular_support_polygon(5))
     contacts = GroundContacts.of(polygon, robot.geometry)
     assert contacts.count == 7
     assert set(contacts.wheels) == {5, 6}
-    assert contacts.freedom.shape == (11, 1)
+    assert contacts.freedom.shape == (11, 5)
+    np.testing.assert_allclose(contacts.balance @ contacts.freedom, 0.0, atol=1e-12)
+    assert GroundContacts.of(polygon, robot.geometry, "stiff").freedom.shape == (11, 1)
 
 
 @settings(max_examples=30, deadline=None)
 @given(st.integers(4, 12), st.lists(st.floats(-30, 30), min_size=5, max_size=5))
 def test_on_more_supports_the_loads_are_those_of_equally_stiff_ones(robot, vertices, values):
-    """On n > 3 supports the split is the elastic one: it balances the wrench, its loads are
-    affine in the supports' positions (a rigid body on equal springs), and the one free
-    direction left, the wheels' lateral split, adds no wrench."""
-    contacts = GroundContacts.of(SupportPolygon(regular_support_polygon(vertices)), robot.geometry)
+    """On n > 3 supports shared stiffly the split is the elastic one: it balances the wrench,
+    its loads are affine in the supports' positions (a rigid body on equal springs), and the one
+    free direction left, the wheels' lateral split, adds no wrench."""
+    contacts = GroundContacts.of(SupportPolygon(regular_support_polygon(vertices)), robot.geometry, "stiff")
     wrench = np.array([values[0], values[1], 180.0, values[2] / 5, values[3] / 5, values[4] / 5])
     z = contacts.loads(wrench)
     np.testing.assert_allclose(contacts.balance @ z, wrench, atol=1e-9)
