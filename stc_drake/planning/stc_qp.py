@@ -392,7 +392,12 @@ class StcQp:
         of reach, a push the wheels cannot take at the start, does not hold back the others from
         giving way less), each support's floor kept (`kept_floors`); and, with a support below
         the floor, the floor itself at the last point (the brake's rest configuration: what the
-        relaxed program reaches first, at the steep price of GROUND_SLACK, when it cannot)."""
+        relaxed program reaches first, at the steep price of GROUND_SLACK, when it cannot).
+        None without a floor, a friction cone or a wheel's torque limit: the loads' N ≥ 0 is
+        then the ZMP rows' own."""
+        limits = self.ground_limits
+        if not limits.min_support_force and limits.friction is None and not np.any(np.isfinite(limits.wheel_efforts)):
+            return []
         floors = kept_floors(self.ground, self.ground_limits, lin.static)
         kept = dataclasses.replace(self.ground_limits, min_support_force=floors)
         error = self.config.uncertainty.centre_of_mass

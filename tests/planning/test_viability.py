@@ -46,8 +46,12 @@ def test_paper_sim2_at_a_fast_control_rate(paper_scenario, paper_run, period):
 @pytest.mark.slow
 @pytest.mark.parametrize("vertices", [24, 64])
 def test_a_fine_polygon_at_the_default_weight(paper_scenario, vertices):
+    """The ZMP rows on a polygon of many vertices. Its vertices are no casters: with the ground's
+    rows each would carry the 2 N floor, and the wheels' grip what is left."""
     scenario = paper_scenario("paper_sim2")
     scenario.robot.support_polygon = regular_support_polygon(vertices)
+    scenario.controller.traction.enabled, scenario.controller.min_support_force = False, 0.0
+    scenario.controller.enforce_torque_limits = False
     result = simulate(scenario)
     assert_upright(result)
     assert np.all(result.status == ControllerStatus.OK)

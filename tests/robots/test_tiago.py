@@ -16,7 +16,7 @@ from stc_drake.errors import ModelWarning, ScenarioError
 from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.packages import installed_package_folder
 from stc_drake.simulation.contact import tipped_over
@@ -196,12 +196,15 @@ def test_in_contact_mode_tiago_stays_on_its_wheels_and_casters():
 
 
 def test_the_fast_reach_with_a_load_keeps_a_margin_the_unconstrained_planner_loses():
+    """The wheels' 6 N·m (80 % of it planned) cannot give the base the acceleration the path
+    asks: the STC run gives way there (TASK_RELAXED, its wheel torque rows binding) and keeps its
+    margin; the run without the STC comes within 10 mm of an edge."""
     with_stc, without = simulate(load_scenario("tiago_fast_reach_payload")), \
         simulate(load_scenario("tiago_fast_reach_payload_no_stc"))
-    assert np.all(with_stc.status == ControllerStatus.OK)
+    assert set(np.unique(with_stc.status)) <= {ControllerStatus.OK, ControllerStatus.TASK_RELAXED}
+    assert with_stc.periods_by_binding[BINDING_FAMILIES.index("wheel_torque")] > 0
     assert np.min(with_stc.margin) > 0.04
     assert np.min(without.margin) < 0.01
-    assert np.max(with_stc.tracking_error()) < np.max(without.tracking_error())
 
 
 def test_a_missing_robot_package_names_the_extra_to_install(monkeypatch):
