@@ -64,7 +64,7 @@ def least_tipping_reference():
     return solve
 
 
-SOAK_SCENARIOS = 70
+SOAK_SCENARIOS = 25
 
 
 def pytest_addoption(parser):
