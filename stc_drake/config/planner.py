@@ -63,9 +63,9 @@ class UncertaintyConfig:
     """The model errors the planner's rows hold for: every robot within these bounds.
 
     Attributes:
-        payload_mass: |Δm| (kg): the mass at the end effector may be off by this either way.
-        centre_of_mass: |Δc| (m) along the trunk's x and y: the centre of mass may be off by this.
-        mass_scale: |s|: every mass and inertia may be off by this fraction either way.
+        payload_mass: The mass at the end effector may be off by this either way (kg).
+        centre_of_mass: The centre of mass may be off by this along the trunk's x and y (m).
+        mass_scale: Every mass and inertia may be off by this fraction either way.
     """
 
     payload_mass: float = 0.0

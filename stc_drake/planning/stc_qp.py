@@ -328,7 +328,7 @@ class StcQp:
             programs: The ProgramSets to solve in; None uses this StcQp's own.
 
         Returns:
-            (command, status, the BINDING_FAMILIES binding at the command: none for a stop).
+            (command, status, and the BINDING_FAMILIES that bind at the command; none for a stop).
         """
         lin, previous = linearisation, linearisation.previous
         nv = previous.size
