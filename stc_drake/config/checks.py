@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from stc_drake.config.planner import ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
+from stc_drake.config.planner import SOLVERS, ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
 from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig
 from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, FaultsConfig, SimulationConfig
 from stc_drake.errors import ScenarioError
@@ -259,6 +259,8 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
                          f"got '{config.traction.load_sharing}'")
     if not (np.isfinite(config.min_support_force) and config.min_support_force >= 0):
         raise ValueError(f"controller.min_support_force must be finite and ≥ 0 (N), got {config.min_support_force}")
+    if config.solver not in SOLVERS:
+        raise ValueError(f"controller.solver must be one of {', '.join(SOLVERS)}, got '{config.solver}'")
 
 
 def check_braking_time(braking_time: float, period: float) -> None:

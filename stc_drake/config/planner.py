@@ -4,6 +4,8 @@
 import math
 from dataclasses import dataclass, field
 
+SOLVERS = ("daqp", "osqp")  # controller.solver: DAQP first (the default), or the reference path alone
+
 
 @dataclass
 class ObstacleAvoidanceConfig:
@@ -102,6 +104,9 @@ class ControllerConfig:
             tracks it (the actuators' PD): the plan keeps within (1 − reserve) of each limit.
         uncertainty: The model errors the stability, ground and torque rows hold for
             (UncertaintyConfig; 0, the nominal model, by default).
+        solver: Which solver takes a period's QPs first: "daqp" (a dense active-set solver,
+            exact on these small QPs; OSQP and Clarabel where it fails) or "osqp" (the
+            reference path: OSQP, then Clarabel, through Drake).
     """
 
     period: float = 0.02
@@ -118,6 +123,7 @@ class ControllerConfig:
     enforce_torque_limits: bool = True
     torque_reserve: float = 0.2
     uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
+    solver: str = "daqp"
 
 
 @dataclass

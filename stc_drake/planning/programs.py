@@ -9,8 +9,9 @@ configuration, the obstacle dampers, …); a block may carry a `SlackPrice`, so
 that a program that allows it lets the block give way by one slack σ ≥ 0 at the
 cost penalty·σ + curvature·σ². A `Program` is a Drake MathematicalProgram of a
 fixed shape, built once, whose numbers a `Qp` overwrites; `ProgramSet` holds
-the four programs of one row count. `SolverCascade` solves a program with OSQP
-and Clarabel and accepts only a solution that meets the Qp's constraints.
+the four programs of one row count. `SolverCascade` solves a Qp with DAQP on its
+numbers, or the program with OSQP and Clarabel, and accepts only a solution that meets the
+Qp's constraints.
 """
 
 import copy
@@ -19,6 +20,9 @@ from functools import cached_property
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
+
+from stc_drake.config.planner import SOLVERS
+from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, solve_dense
 
 OSQP_OPTIONS = {
     "eps_abs": 1e-7,
@@ -32,6 +36,8 @@ BINDING_TOLERANCE = 1e-5  # how near its bound a solution's row counts as bindin
 JOINT_LIMITS = "joint_limits"  # the family of the box: the joint velocity and acceleration limits
 ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
 PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
+DAQP, OSQP = SOLVERS  # DAQP on the Qp's numbers first, the reference path where it fails; or the
+# reference path alone: OSQP, then Clarabel, through Drake
 
 
 @dataclass(frozen=True)
@@ -230,57 +236,80 @@ class Qp:
 
 
 class Program:
-    """A QP over x = (v, extra…), built as a Drake MathematicalProgram at its first Qp and
-    changed in place by the next ones of the same shape (rebuilt should the shape change).
+    """A QP over x = (v, extra…) as a Drake MathematicalProgram: the numbers of the last Qp
+    `set`, written into the program when it is first read after (built at the first Qp,
+    changed in place by the next ones of the same shape, rebuilt should the shape change).
 
     It has a box on x, optionally the task J v = b, and rows G x ≤ h.
 
     Args:
         with_task: Whether it has the task J v = b (three rows).
-
-    Attributes:
-        program: The Drake MathematicalProgram (None before the first `set`).
-        x: Its decision variables.
     """
 
     def __init__(self, *, with_task: bool):
         self.with_task = with_task
-        self.program = None
+        self._program = None
         self._shape = None
+        self._qp = None
+        self._written = True
 
-    def _build(self, qp: Qp):
-        size = qp.size
-        rows = 0 if qp.rows is None else qp.rows[1].size
-        self.program = MathematicalProgram()
-        self.x = self.program.NewContinuousVariables(size, "x")
-        self.cost = self.program.AddQuadraticCost(np.eye(size), np.zeros(size), self.x, is_convex=True)
-        self.task = None
-        if self.with_task:
-            nv = qp.task[0].shape[1]
-            self.task = self.program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), self.x[:nv])
-        self.box = self.program.AddBoundingBoxConstraint(np.full(size, -np.inf), np.full(size, np.inf), self.x)
-        self.rows = None
-        if rows:
-            self.rows = self.program.AddLinearConstraint(
-                np.zeros((rows, size)), np.full(rows, -np.inf), np.zeros(rows), self.x)
-            self._no_lower_bound = np.full(rows, -np.inf)
-        self._shape = (size, rows)
+    @property
+    def program(self) -> MathematicalProgram | None:
+        """The Drake MathematicalProgram holding the last Qp's numbers (None before the first
+        `set`)."""
+        if not self._written:
+            self._write(self._qp)
+            self._written = True
+        return self._program
+
+    @property
+    def x(self):
+        """The program's decision variables."""
+        return self.program.decision_variables()
+
+    @property
+    def box(self):
+        """The binding of the box lower ≤ x ≤ upper."""
+        if self.program is None:
+            return None
+        return self._box
 
     def set(self, qp: Qp) -> None:
-        """Overwrites every number of the program with those of `qp`.
+        """Makes `qp`'s numbers the program's.
 
         Args:
             qp: The Qp (with a task exactly when the program has one).
         """
+        self._qp = qp
+        self._written = False
+
+    def _build(self, qp: Qp):
+        size = qp.size
+        rows = 0 if qp.rows is None else qp.rows[1].size
+        self._program = program = MathematicalProgram()
+        x = program.NewContinuousVariables(size, "x")
+        self._cost = program.AddQuadraticCost(np.eye(size), np.zeros(size), x, is_convex=True)
+        self._task = None
+        if self.with_task:
+            nv = qp.task[0].shape[1]
+            self._task = program.AddLinearEqualityConstraint(np.zeros((3, nv)), np.zeros(3), x[:nv])
+        self._box = program.AddBoundingBoxConstraint(np.full(size, -np.inf), np.full(size, np.inf), x)
+        self._rows = None
+        if rows:
+            self._rows = program.AddLinearConstraint(np.zeros((rows, size)), np.full(rows, -np.inf), np.zeros(rows), x)
+            self._no_lower_bound = np.full(rows, -np.inf)
+        self._shape = (size, rows)
+
+    def _write(self, qp: Qp):
         if self._shape != (qp.size, 0 if qp.rows is None else qp.rows[1].size):
             self._build(qp)
-        self.cost.evaluator().UpdateCoefficients(qp.hessian, qp.gradient, 0.0, True)
-        self.box.evaluator().set_bounds(qp.lower, qp.upper)
-        if self.rows is not None:
+        self._cost.evaluator().UpdateCoefficients(qp.hessian, qp.gradient, 0.0, True)
+        self._box.evaluator().set_bounds(qp.lower, qp.upper)
+        if self._rows is not None:
             G, h = qp.rows
-            self.rows.evaluator().UpdateCoefficients(G, self._no_lower_bound, h)
-        if self.task is not None:
-            self.task.evaluator().UpdateCoefficients(*qp.task)
+            self._rows.evaluator().UpdateCoefficients(G, self._no_lower_bound, h)
+        if self._task is not None:
+            self._task.evaluator().UpdateCoefficients(*qp.task)
 
 
 @dataclass(frozen=True)
@@ -365,16 +394,29 @@ def osqp_options(values: dict) -> SolverOptions:
 
 
 class SolverCascade:
-    """OSQP, then Clarabel: a solution is used only if it meets the Qp's constraints.
+    """DAQP on the Qp's numbers, then OSQP, then Clarabel on the program: a solution is used
+    only if it meets the Qp's constraints.
 
-    OSQP's answer is used even when it stopped at its iteration limit, if it
-    meets them. Unless OSQP proved the program infeasible, Clarabel then solves
-    the same program. With `clarabel_first` (programs with steep slack prices,
-    which take OSQP thousands of iterations and Clarabel a few dozen) the order
-    is the other way round, and OSQP is the fallback.
+    With `solver="daqp"` (the default) DAQP solves first (`dense_qp`) any Qp of at most
+    DENSE_SIZE_LIMIT variables; a Qp it proves infeasible has no solution, and one it fails
+    on (or a larger one) goes to the reference path. The
+    reference path (`solver="osqp"`) is OSQP's: its answer is used even when it stopped at
+    its iteration limit, if it meets the constraints; unless OSQP proved the program
+    infeasible, Clarabel then solves the same program. With `clarabel_first` (programs with
+    steep slack prices, which take OSQP thousands of iterations and Clarabel a few dozen)
+    the reference path's order is the other way round, and OSQP is the fallback.
+
+    Args:
+        solver: The first solver: one of SOLVERS.
+
+    Raises:
+        ValueError: If `solver` is not one of SOLVERS.
     """
 
-    def __init__(self):
+    def __init__(self, solver: str = DAQP):
+        if solver not in SOLVERS:
+            raise ValueError(f"the solver must be one of {', '.join(SOLVERS)}, got '{solver}'")
+        self.solver = solver
         self._osqp = OsqpSolver()
         self._clarabel = ClarabelSolver()
         self._polished = osqp_options(OSQP_OPTIONS)
@@ -392,13 +434,25 @@ class SolverCascade:
             qp: Its numbers.
             initial_guess: OSQP's warm start (qp.size entries).
             polished: Let OSQP polish its solution.
-            clarabel_first: Try Clarabel before OSQP.
+            clarabel_first: On the reference path, try Clarabel before OSQP.
 
         Returns:
             The solution x, within qp's box; None when no solver finds one that meets the
             constraints.
         """
         program.set(qp)
+        if self.solver == DAQP and qp.size <= DENSE_SIZE_LIMIT:
+            dense = solve_dense(qp)
+            if dense.x is not None and qp.met_by(dense.x):
+                return qp.onto_box(dense.x)
+            if dense.infeasible:
+                return None
+        return self.reference(program, qp, initial_guess, polished=polished, clarabel_first=clarabel_first)
+
+    def reference(self, program: Program, qp: Qp, initial_guess: np.ndarray, *, polished: bool = True,
+                  clarabel_first: bool = False) -> np.ndarray | None:
+        """The reference path's solution of `program` (set to `qp`): OSQP, then Clarabel (the
+        other way round with `clarabel_first`); arguments and result as `solve`'s."""
         if clarabel_first:
             solution = self._with_clarabel(program, qp)
             if solution is not None:

@@ -167,7 +167,7 @@ class StcQp:
                                            uncertainty.centre_of_mass)
         self.clearance = Clearance(robot, config.obstacles, self.braking_time)
         self.linearise = Linearising(robot, self._dt)
-        self.solvers = SolverCascade()
+        self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._tipping_gradient = np.concatenate([np.zeros(robot.reduced_velocity_count), [1.0]])
         self.ground = GroundContacts.of(robot.polygon, robot.geometry, config.traction.load_sharing)

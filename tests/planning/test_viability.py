@@ -120,9 +120,11 @@ def test_the_brake_after_a_command_keeps_the_zmp_inside(paper_scenario, name, du
 
 
 def test_an_iteration_limited_solve_is_used_or_handed_to_clarabel(paper_scenario):
-    """With OSQP stopped after 3 iterations, the run is that of the converged solver."""
+    """On the reference path, with OSQP stopped after 3 iterations, the run is that of the
+    converged solver."""
     scenario = paper_scenario("paper_sim1")
     scenario.path = PathConfig(duration=1.0, displacement=[0.1, 0.0, 0.0], lift=0.02)
+    scenario.controller.solver = "osqp"
     reference = simulate(scenario)
     diagram = build_diagram(scenario)
     diagram.controller.qp.solvers._polished = osqp_options({**OSQP_OPTIONS, "max_iter": 3})

@@ -1,0 +1,89 @@
+"""A period's Qp solved on its own numbers by DAQP, a dense dual active-set solver.
+
+The Qps of a period are small and dense (tens of variables, a few hundred rows), which is
+what an active-set method is made for: DAQP solves them exactly, in a few dozen
+factorisation updates, where OSQP's first-order iterations need hundreds to thousands for
+the same accuracy. `solve_dense` hands it the Qp's box, rows and task as they are, with no
+Drake MathematicalProgram in between; `SolverCascade` (in `programs`) checks the answer
+against the Qp's constraints and falls back to OSQP and Clarabel on the program when DAQP
+fails.
+
+The dense method's work grows with the cube of the variables, and the ground's split on a
+support polygon of many vertices adds many costless ones (a 29-vertex polygon makes 193, on
+which DAQP takes as long as OSQP and misses rows by centimetres). Qps of more than
+DENSE_SIZE_LIMIT variables therefore go straight to the reference path.
+
+DAQP asks for a positive definite Hessian. The variables a Qp's cost leaves flat (how the
+ground's forces are split, the least-tipping stop's bound) get the tiny curvature
+FLAT_CURVATURE: among the splits that meet the rows it picks the one of least norm. A larger
+one would trade the command's cost against the split's norm: 1e-6 moves TIAGo's relaxed
+commands by 0.2 rad/s. `tests/simulation/test_solver_agreement.py` holds DAQP to the
+reference path on the programs of real periods.
+"""
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import daqp
+import numpy as np
+
+if TYPE_CHECKING:  # `programs` solves through this module
+    from stc_drake.planning.programs import Qp
+
+DENSE_SIZE_LIMIT = 64  # variables: larger Qps (a polygon of many vertices) go to the reference path
+FLAT_CURVATURE = 1e-10  # the cost's curvature given to a variable it leaves flat (per unit²)
+DAQP_INFINITY = 1e30  # DAQP's bound for "none"
+DAQP_EQUALITY = 5  # DAQP's sense of a row that holds with equality
+DAQP_SOLVED = 1  # DAQP's exit flag of an optimal solution
+DAQP_INFEASIBLE = -1  # its exit flag of a program proven infeasible
+
+
+@dataclass(frozen=True)
+class DenseSolution:
+    """What DAQP made of a Qp.
+
+    Attributes:
+        x: The solution (qp.size entries), or None when DAQP found none.
+        infeasible: Whether DAQP proved the Qp infeasible (else a missing x is a failure).
+        iterations: How many active-set iterations it took.
+    """
+
+    x: np.ndarray | None
+    infeasible: bool
+    iterations: int
+
+
+def solve_dense(qp: "Qp") -> DenseSolution:
+    """The solution of `qp` by DAQP (module docstring).
+
+    Args:
+        qp: The Qp.
+
+    Returns:
+        The DenseSolution; its x is not yet checked against the Qp's constraints.
+    """
+    size = qp.size
+    hessian = 0.5 * (qp.hessian + qp.hessian.T)
+    flat = ~np.any(hessian, axis=0)
+    if np.any(flat):
+        hessian[flat, flat] = FLAT_CURVATURE
+    matrices, uppers, lowers, senses = [], [qp.upper], [qp.lower], [np.zeros(size, dtype=np.int32)]
+    rows = qp.rows
+    if rows is not None:
+        G, h = rows
+        matrices.append(G)
+        uppers.append(h)
+        lowers.append(np.full(h.size, -DAQP_INFINITY))
+        senses.append(np.zeros(h.size, dtype=np.int32))
+    if qp.task is not None:
+        J, b = qp.task
+        matrices.append(np.hstack([J, np.zeros((J.shape[0], size - J.shape[1]))]))
+        uppers.append(b)
+        lowers.append(b)
+        senses.append(np.full(b.size, DAQP_EQUALITY, dtype=np.int32))
+    matrix = np.vstack(matrices) if matrices else np.zeros((0, size))
+    upper = np.minimum(np.concatenate(uppers), DAQP_INFINITY)
+    lower = np.maximum(np.concatenate(lowers), -DAQP_INFINITY)
+    x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)
+    solved = flag == DAQP_SOLVED and np.all(np.isfinite(x))
+    return DenseSolution(np.asarray(x) if solved else None, flag == DAQP_INFEASIBLE, int(info["iterations"]))

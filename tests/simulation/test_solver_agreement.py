@@ -1,0 +1,154 @@
+"""DAQP, the default solver, against the reference path (OSQP, then Clarabel, through Drake) on
+the programs of real periods: the bundled scenarios, soak scenarios on both robots (with and
+without obstacles), and stops from random states.
+
+Every program has the same outcome on both (a solution, or none), and DAQP's solution costs no
+more than the reference's, to the reference's own resolution (OBJECTIVE_AGREEMENT). Where the
+program is well conditioned (those with the task) that makes the commands agree to 1e-8
+rad/s; where it is not (the relaxed programs, whose cost is nearly flat in the directions the
+task does not see), OSQP at its tolerance of 1e-7 stops up to
+4e-5 rad/s from a tight interior-point optimum, and no solver can agree with it closer than
+that. DAQP itself answers nearly every program, so the fallback is not what agrees.
+`python tests/simulation/test_solver_agreement.py N` checks the first N soak scenarios and
+prints the counts."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import ControllerConfig
+from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, solve_dense
+from stc_drake.planning.programs import Program, SolverCascade
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp
+from stc_drake.robots.model_files import load_robot
+from stc_drake.simulation.diagram import build_diagram
+from stc_drake.simulation.run import simulate
+
+pytestmark = pytest.mark.slow
+
+COMMAND_AGREEMENT = 1e-8  # rad/s: the commands of well-conditioned programs
+OBJECTIVE_AGREEMENT = 1e-6  # of max(1, |cost|): OSQP's resolution at eps 1e-7 on the KKT residuals
+FALLBACK_SHARE = 0.05  # the share of the programs it takes that DAQP may leave to the reference path
+
+
+class RecordingCascade(SolverCascade):
+    """The default cascade, keeping every Qp it solves with its arguments and solution."""
+
+    def __init__(self):
+        super().__init__()
+        self.solved = []
+
+    def solve(self, program, qp, initial_guess, *, polished=True, clarabel_first=False):
+        x = super().solve(program, qp, initial_guess, polished=polished, clarabel_first=clarabel_first)
+        self.solved.append((qp, initial_guess, polished, clarabel_first, x))
+        return x
+
+
+def disagreements(solved, nv):
+    """(how many Qps DAQP takes, the largest command difference on the programs with the task,
+    how many of them DAQP left to the reference path), after asserting that the reference path
+    finds a solution exactly where the default did, and that the default's costs no more than
+    the reference's."""
+    reference = SolverCascade("osqp")
+    largest, unanswered, taken = 0.0, 0, 0
+    for qp, guess, polished, clarabel_first, x in solved:
+        y = reference.solve(Program(with_task=qp.task is not None), qp, guess, polished=polished,
+                            clarabel_first=clarabel_first)
+        assert (x is None) == (y is None), f"one solver found a solution, the other none ({qp.size} variables)"
+        if x is not None and qp.task is not None:
+            largest = max(largest, float(np.max(np.abs(x[:nv] - y[:nv]))))
+            assert cost(qp, x) <= cost(qp, y) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, y)))
+        if qp.size <= DENSE_SIZE_LIMIT:
+            dense = solve_dense(qp)
+            unanswered += dense.x is None and not dense.infeasible or dense.x is not None and not qp.met_by(dense.x)
+            taken += 1
+    return taken, largest, unanswered
+
+
+def cost(qp, x):
+    """The Qp's cost ½xᵀHx + gᵀx at x."""
+    return 0.5 * x @ qp.hessian @ x + qp.gradient @ x
+
+
+def recorded_run(scenario):
+    """The run of `scenario` with a RecordingCascade, and the Qps it solved."""
+    diagram = build_diagram(scenario)
+    cascade = diagram.controller.qp.solvers = RecordingCascade()
+    result = simulate(scenario, diagram)
+    return result, cascade.solved
+
+
+@pytest.mark.parametrize("name", ["paper_sim2", "tiago_reach", "obstacle_course:around", "push_force"])
+def test_the_bundled_runs_programs_agree(name):
+    scenario = load_scenario(name)
+    _, solved = recorded_run(scenario)
+    count, largest, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
+    assert largest <= COMMAND_AGREEMENT and unanswered <= FALLBACK_SHARE * count
+
+
+def test_relaxed_programs_agree_to_the_references_resolution():
+    """TIAGo's fast reach gives way: its relaxed programs are the ill-conditioned ones."""
+    scenario = load_scenario("tiago_fast_reach_payload")
+    result, solved = recorded_run(scenario)
+    assert result.periods_by_status[ControllerStatus.TASK_RELAXED] > 0
+    count, _, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
+    assert unanswered <= FALLBACK_SHARE * count
+
+
+def test_soak_scenarios_programs_agree():
+    from test_soak import random_scenarios  # noqa: PLC0415 (the soak's generator, in this folder)
+
+    scenarios = [s for s in random_scenarios(30) if s.controller.period >= 0.01
+                 and len(load_robot(s).polygon.vertices) <= 12][:5]  # programs DAQP takes, in a minute
+    assert any(s.obstacles for s in scenarios) and any("tiago" in s.model_url for s in scenarios)
+    taken = 0
+    for scenario in scenarios:
+        _, solved = recorded_run(scenario)
+        count, _, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
+        assert unanswered <= FALLBACK_SHARE * count
+        taken += count
+    assert taken > 0
+
+
+@pytest.mark.parametrize(("name", "expected"), [
+    ("paper_sim1", {ControllerStatus.SAFE_STOP, ControllerStatus.LEAST_TIPPING_STOP}),
+    ("tiago_reach", {ControllerStatus.SAFE_STOP}),  # its hexagon leaves a braking command every time
+])
+def test_stops_from_random_states_agree(name, expected):
+    """Stops from random arm poses and velocities, some of which (on the reference robot) leave
+    no braking command that keeps the ZMP inside: the stop statuses come up, and their
+    programs agree."""
+    scenario = load_scenario(name)
+    robot = load_robot(scenario)
+    qp = StcQp(robot, ControllerConfig(), duration=10.0)
+    qp.solvers = RecordingCascade()
+    rng = np.random.default_rng(7)
+    lower_q, upper_q = robot.arm_position_limits()
+    v_lower, v_upper = robot.velocity_limits()
+    context = robot.plant.CreateDefaultContext()
+    statuses = set()
+    for _ in range(25):
+        q = np.concatenate([[0.0, 0.0, rng.uniform(-np.pi, np.pi)], rng.uniform(lower_q, upper_q)])
+        previous = rng.uniform(v_lower, v_upper)
+        statuses.add(qp.stop(qp.linearisation(context, q, previous))[1])
+    assert statuses == expected
+    count, _, unanswered = disagreements(qp.solvers.solved, robot.reduced_velocity_count)
+    assert unanswered <= FALLBACK_SHARE * count
+
+
+if __name__ == "__main__":
+    from test_soak import random_scenarios
+
+    total, worst, fallbacks = 0, 0.0, 0
+    statuses = np.zeros(len(ControllerStatus), dtype=int)
+    for index, scenario in enumerate(random_scenarios(int(sys.argv[1]))):
+        result, solved = recorded_run(scenario)
+        count, largest, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
+        total, worst, fallbacks = total + count, max(worst, largest), fallbacks + unanswered
+        statuses += result.periods_by_status
+        print(f"scenario {index}: {count} programs, largest difference {largest:.2g} rad/s, "
+              f"{unanswered} DAQP left to the reference path", flush=True)
+    print(f"{total} programs; largest command difference {worst:.2g} rad/s; {fallbacks} left to the reference "
+          f"path; periods " + ", ".join(f"{n} {s.name.lower()}" for n, s in zip(statuses, ControllerStatus)))
