@@ -34,7 +34,7 @@ The rows on z, at each such point:
                                                      force times the radius r.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
@@ -235,12 +235,89 @@ class WrenchPoint:
     wheel_forces: tuple
 
 
+@dataclass(frozen=True)
+class GroundRows:
+    """`split_rows` of one GroundContacts and GroundLimits, through E⁺ and Z, made once: the
+    rows C (E⁺ F^S + Z w) + D τ_w ≤ d of a wrench F^S, a split w and the wheels' forces τ_w.
+
+    Attributes:
+        on_wrench: C E⁺ (k × 6).
+        on_split: C Z (k × free).
+        on_wheels: D (k × 2).
+        bound: d (k).
+        families: The family of each row.
+        supports: How many supports there are (the first rows are their floors).
+    """
+
+    on_wrench: np.ndarray
+    on_split: np.ndarray
+    on_wheels: np.ndarray
+    bound: np.ndarray
+    families: tuple
+    supports: int
+
+    @classmethod
+    def of(cls, contacts: GroundContacts, limits: GroundLimits) -> "GroundRows":
+        """The GroundRows of `contacts` within `limits`.
+
+        Args:
+            contacts: The GroundContacts.
+            limits: The GroundLimits.
+
+        Returns:
+            The GroundRows.
+        """
+        C, D, d, families = split_rows(contacts, limits)
+        return cls(C @ contacts.particular, C @ contacts.freedom, D, d, families, contacts.count)
+
+    def with_floors(self, floors: np.ndarray) -> "GroundRows":
+        """These rows with every support's floor N_i ≥ floors_i (N) instead.
+
+        Args:
+            floors: One floor per support (N).
+
+        Returns:
+            The GroundRows.
+        """
+        bound = self.bound.copy()
+        bound[:self.supports] = -np.asarray(floors, dtype=float)
+        return replace(self, bound=bound)
+
+    def block(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
+        """The RowBlock asking that each point's wrench have a split meeting these rows, each
+        point with its own split w (the block's auxiliary variables).
+
+        Args:
+            points: The WrenchPoints.
+            slack: The SlackPrice at which the block may give way (None: never).
+            tightening: What to take off every row's bound: a number, one per row, or a function
+                of the rows on the wrench (k × 6) giving one per row (a model error's worst case).
+
+        Returns:
+            The RowBlock, k·len(points) rows over (v, w_1 … w_K).
+        """
+        free = self.on_split.shape[1]
+        nv = points[0].wrench[0].shape[1]
+        count, rows_per_point = len(points), self.bound.size
+        margin = tightening(self.on_wrench) if callable(tightening) else tightening
+        matrix = np.zeros((count * rows_per_point, nv + count * free))
+        bound = np.empty(count * rows_per_point)
+        for k, point in enumerate(points):
+            (A, b), (T, c) = point.wrench, point.wheel_forces
+            rows = slice(k * rows_per_point, (k + 1) * rows_per_point)
+            matrix[rows, :nv] = self.on_wrench @ A + self.on_wheels @ T
+            matrix[rows, nv + k * free:nv + (k + 1) * free] = self.on_split
+            bound[rows] = self.bound - self.on_wrench @ b - self.on_wheels @ c - margin
+        return RowBlock(matrix, bound, slack, auxiliary=count * free, family=self.families * count)
+
+
 def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: GroundLimits,
                  slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
     """The RowBlock asking that each point's wrench have a split meeting `split_rows`.
 
     Each point gets its own split w (the block's auxiliary variables):
-    C (E⁺ F^S + Z w) + D τ_w ≤ d.
+    C (E⁺ F^S + Z w) + D τ_w ≤ d. A caller building blocks every period makes the GroundRows
+    once and calls its `block`.
 
     Args:
         points: The WrenchPoints.
@@ -253,22 +330,7 @@ def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: Gr
     Returns:
         The RowBlock, k·len(points) rows over (v, w_1 … w_K).
     """
-    C, D, d, families = split_rows(contacts, limits)
-    P, Z = contacts.particular, contacts.freedom
-    freedom = C @ Z
-    free = freedom.shape[1]
-    nv = points[0].wrench[0].shape[1]
-    count = len(points)
-    margin = tightening(C @ P) if callable(tightening) else tightening
-    matrix = np.zeros((count * len(d), nv + count * free))
-    bound = np.empty(count * len(d))
-    for k, point in enumerate(points):
-        (A, b), (T, c) = point.wrench, point.wheel_forces
-        rows = slice(k * len(d), (k + 1) * len(d))
-        matrix[rows, :nv] = C @ P @ A + D @ T
-        matrix[rows, nv + k * free:nv + (k + 1) * free] = freedom
-        bound[rows] = d - C @ P @ b - D @ c - margin
-    return RowBlock(matrix, bound, slack, auxiliary=count * free, family=families * count)
+    return GroundRows.of(contacts, limits).block(points, slack, tightening)
 
 
 def shortfall(contacts: GroundContacts, limits: GroundLimits, wrench, wheel_forces=(0.0, 0.0)) -> float:

@@ -17,7 +17,7 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.systems.framework import Context
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
-from stc_drake.geometry.frames import world_to_trunk
+from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 
 FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
 
@@ -253,7 +253,7 @@ class Linearising:
                                                            np.concatenate([np.zeros(3), gravity]))
         R_TW = world_to_trunk(q[2])
         lever = end_effector - np.array([q[0], q[1], robot.trunk_height])
-        inertia = np.vstack([R_TW @ task_jacobian, R_TW @ np.cross(lever, task_jacobian.T).T])
+        inertia = np.vstack([R_TW @ task_jacobian, R_TW @ cross_matrix(lever) @ task_jacobian])
         jacobian = robot.end_effector_jacobian(plant_context)  # per plant velocity
         joint_rows = robot.joint_generalized_forces(jacobian.T)  # nv × 3
         return PayloadTerms(inertia=inertia, static=static, static_rate=static_rate,

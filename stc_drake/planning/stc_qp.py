@@ -58,7 +58,7 @@ from stc_drake.planning.ground_forces import (
     WHEEL_TORQUE,
     GroundContacts,
     GroundLimits,
-    ground_block,
+    GroundRows,
     kept_floors,
     period_points,
 )
@@ -184,6 +184,7 @@ class StcQp:
             min_support_force=config.min_support_force / (1.0 - uncertainty.mass_scale),
             friction=traction.friction if traction.enabled else None,
             wheel_efforts=tuple(self.efforts[:WHEEL_COUNT]), wheel_radius=robot.geometry.wheel_radius)
+        self._ground_rows = GroundRows.of(self.ground, self.ground_limits)
         self._programs = self.new_programs()
 
     @property
@@ -399,12 +400,12 @@ class StcQp:
         if not limits.min_support_force and limits.friction is None and not np.any(np.isfinite(limits.wheel_efforts)):
             return []
         floors = kept_floors(self.ground, self.ground_limits, lin.static)
-        kept = dataclasses.replace(self.ground_limits, min_support_force=floors)
+        kept = self._ground_rows.with_floors(floors)
         error = self.config.uncertainty.centre_of_mass
-        tightening = (lambda rows: centre_of_mass_tightening(rows, error, lin.weight)) if error else 0.0
-        blocks = [ground_block([point], self.ground, kept, GROUND_SLACK, tightening) for point in points]
+        tightening = centre_of_mass_tightening(kept.on_wrench, error, lin.weight) if error else 0.0
+        blocks = [kept.block([point], GROUND_SLACK, tightening) for point in points]
         if np.any(floors < self.ground_limits.min_support_force) and len(points) > 1:
-            blocks.append(ground_block([points[-1]], self.ground, self.ground_limits, GROUND_SLACK, tightening))
+            blocks.append(self._ground_rows.block([points[-1]], GROUND_SLACK, tightening))
         return blocks
 
     @staticmethod

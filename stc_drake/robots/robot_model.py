@@ -29,7 +29,7 @@ from stc_drake.geometry.differential_drive import (
     base_acceleration_bias,
     base_velocity_matrix,
 )
-from stc_drake.geometry.frames import world_to_trunk
+from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
 
@@ -399,9 +399,9 @@ class RobotModel:
         trunk_velocity = np.vstack([base[:2], np.zeros((1, self.reduced_velocity_count))])
         heading_rate = base[2]
         R_TW = world_to_trunk(q[2])
-        share_force, share_moment = -R_TW @ force, -R_TW @ (torque + np.cross(r, force))
-        z_cross = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
-        f_cross = np.array([[0.0, -force[2], force[1]], [force[2], 0.0, -force[0]], [-force[1], force[0], 0.0]])
+        share_force, share_moment = -R_TW @ force, -R_TW @ (torque + cross_matrix(r) @ force)
+        z_cross = cross_matrix((0.0, 0.0, 1.0))
+        f_cross = cross_matrix(force)
         rate = np.vstack([
             -np.outer(z_cross @ share_force, heading_rate),
             R_TW @ f_cross @ (task_jacobian - trunk_velocity) - np.outer(z_cross @ share_moment, heading_rate),

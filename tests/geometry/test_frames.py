@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from stc_drake.geometry.frames import world_to_trunk
+from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 
 
 @settings(max_examples=50, deadline=None)
@@ -23,3 +23,11 @@ def test_the_trunks_forward_axis_is_its_x():
     left = np.array([-np.sin(heading), np.cos(heading), 0.0])
     np.testing.assert_allclose(world_to_trunk(heading) @ forward, [1.0, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(world_to_trunk(heading) @ left, [0.0, 1.0, 0.0], atol=1e-15)
+
+
+def test_the_cross_matrix_is_the_cross_product():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(cross_matrix(a) @ b, np.cross(a, b), atol=1e-15)
+        np.testing.assert_allclose(cross_matrix(a), -cross_matrix(a).T, atol=0)
