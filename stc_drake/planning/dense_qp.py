@@ -14,11 +14,15 @@ which DAQP takes as long as OSQP and misses rows by centimetres). Qps of more th
 DENSE_SIZE_LIMIT variables therefore go straight to the reference path.
 
 DAQP asks for a positive definite Hessian. The variables a Qp's cost leaves flat (how the
-ground's forces are split, the least-tipping stop's bound) get the tiny curvature
-FLAT_CURVATURE: among the splits that meet the rows it picks the one of least norm. A larger
-one would trade the command's cost against the split's norm: 1e-6 moves TIAGo's relaxed
-commands by 0.2 rad/s. `tests/simulation/test_solver_agreement.py` holds DAQP to the
-reference path on the programs of real periods.
+ground's forces are split, the least-tipping stop's bound) get the small curvature
+FLAT_CURVATURE: among the splits that meet the rows it picks the one of least norm. Its size
+is a compromise. A larger one trades the command's cost against the split's norm (1e-6 moves
+TIAGo's relaxed commands by 0.2 rad/s); a smaller one costs DAQP's factorisation digits in
+proportion (1e-10 misses a bound by 2e-6). At 1e-8 the commands of the programs with the task
+agree with OSQP's to 4e-10 rad/s on the reference robot and TIAGo; the relaxed programs,
+whose cost is nearly flat wherever the task does not look, would still move by 3e-2 rad/s,
+so `SolverCascade` leaves them to the reference path. `tests/simulation/test_solver_agreement.py`
+holds DAQP to the reference path on the programs of real periods.
 """
 
 from dataclasses import dataclass
@@ -31,7 +35,7 @@ if TYPE_CHECKING:  # `programs` solves through this module
     from stc_drake.planning.programs import Qp
 
 DENSE_SIZE_LIMIT = 64  # variables: larger Qps (a polygon of many vertices) go to the reference path
-FLAT_CURVATURE = 1e-10  # the cost's curvature given to a variable it leaves flat (per unit²)
+FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
 DAQP_INFINITY = 1e30  # DAQP's bound for "none"
 DAQP_EQUALITY = 5  # DAQP's sense of a row that holds with equality
 DAQP_SOLVED = 1  # DAQP's exit flag of an optimal solution

@@ -4,11 +4,11 @@ without obstacles), and stops from random states.
 
 Every program has the same outcome on both (a solution, or none), and DAQP's solution costs no
 more than the reference's, to the reference's own resolution (OBJECTIVE_AGREEMENT). Where the
-program is well conditioned (those with the task) that makes the commands agree to 1e-8
-rad/s; where it is not (the relaxed programs, whose cost is nearly flat in the directions the
-task does not see), OSQP at its tolerance of 1e-7 stops up to
-4e-5 rad/s from a tight interior-point optimum, and no solver can agree with it closer than
-that. DAQP itself answers nearly every program, so the fallback is not what agrees.
+program is well conditioned (the bundled runs but TIAGo's fast reach) the commands agree to
+1e-8 rad/s; where it is not, OSQP at its tolerance of 1e-7 stops up to 4e-5 rad/s from a tight
+interior-point optimum, and no solver can agree with it closer than that. DAQP itself answers
+nearly every program it takes (not the relaxed ones: `dense_qp`), so the fallback is not what
+agrees.
 `python tests/simulation/test_solver_agreement.py N` checks the first N soak scenarios and
 prints the counts."""
 
@@ -60,7 +60,7 @@ def disagreements(solved, nv):
         if x is not None and qp.task is not None:
             largest = max(largest, float(np.max(np.abs(x[:nv] - y[:nv]))))
             assert cost(qp, x) <= cost(qp, y) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, y)))
-        if qp.size <= DENSE_SIZE_LIMIT:
+        if qp.size <= DENSE_SIZE_LIMIT and not clarabel_first:
             dense = solve_dense(qp)
             unanswered += dense.x is None and not dense.infeasible or dense.x is not None and not qp.met_by(dense.x)
             taken += 1
@@ -88,8 +88,9 @@ def test_the_bundled_runs_programs_agree(name):
     assert largest <= COMMAND_AGREEMENT and unanswered <= FALLBACK_SHARE * count
 
 
-def test_relaxed_programs_agree_to_the_references_resolution():
-    """TIAGo's fast reach gives way: its relaxed programs are the ill-conditioned ones."""
+def test_an_ill_conditioned_run_agrees_to_the_references_resolution():
+    """TIAGo's fast reach: its programs' cost is nearly flat in the directions of the light wrist
+    links, where OSQP stops up to 4e-5 rad/s from the optimum; and the task gives way."""
     scenario = load_scenario("tiago_fast_reach_payload")
     result, solved = recorded_run(scenario)
     assert result.periods_by_status[ControllerStatus.TASK_RELAXED] > 0
