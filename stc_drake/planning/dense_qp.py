@@ -19,10 +19,15 @@ FLAT_CURVATURE: among the splits that meet the rows it picks the one of least no
 is a compromise. A larger one trades the command's cost against the split's norm (1e-6 moves
 TIAGo's relaxed commands by 0.2 rad/s); a smaller one costs DAQP's factorisation digits in
 proportion (1e-10 misses a bound by 2e-6). At 1e-8 the commands of the programs with the task
-agree with OSQP's to 4e-10 rad/s on the reference robot and TIAGo; the relaxed programs,
-whose cost is nearly flat wherever the task does not look, would still move by 3e-2 rad/s,
-so `SolverCascade` leaves them to the reference path. `tests/simulation/test_solver_agreement.py`
-holds DAQP to the reference path on the programs of real periods.
+agree with OSQP's to 4e-10 rad/s on the reference robot and TIAGo, but the relaxed programs,
+whose cost is nearly flat wherever the task does not look, would still move by 3e-2 rad/s.
+
+So DAQP's answer is then `polish`ed: on its active set, the KKT system of the Qp as given
+(flat variables flat) is solved, and the answer is certified the exact optimum where the
+system, the multipliers' signs and every row hold to KKT_TOLERANCE. `SolverCascade` takes an
+uncertified answer for a main or stop program, and sends a relaxed program without a
+certified one to the reference path. `tests/simulation/test_solver_agreement.py` holds DAQP
+to the reference path on the programs of real periods.
 """
 
 from dataclasses import dataclass
@@ -36,6 +41,7 @@ if TYPE_CHECKING:  # `programs` solves through this module
 
 DENSE_SIZE_LIMIT = 64  # variables: larger Qps (a polygon of many vertices) go to the reference path
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
+KKT_TOLERANCE = 1e-9  # of the largest of |g| and the bounds: how nearly a polished optimum meets its KKT conditions
 DAQP_INFINITY = 1e30  # DAQP's bound for "none"
 DAQP_EQUALITY = 5  # DAQP's sense of a row that holds with equality
 DAQP_SOLVED = 1  # DAQP's exit flag of an optimal solution
@@ -50,11 +56,15 @@ class DenseSolution:
         x: The solution (qp.size entries), or None when DAQP found none.
         infeasible: Whether DAQP proved the Qp infeasible (else a missing x is a failure).
         iterations: How many active-set iterations it took.
+        certified: Whether x is the exact optimum of the Qp as given (`polish`): the KKT
+            conditions on DAQP's active set hold to KKT_TOLERANCE. Else x solves the Qp
+            with its flat variables curved.
     """
 
     x: np.ndarray | None
     infeasible: bool
     iterations: int
+    certified: bool = False
 
 
 def solve_dense(qp: "Qp") -> DenseSolution:
@@ -89,5 +99,62 @@ def solve_dense(qp: "Qp") -> DenseSolution:
     upper = np.minimum(np.concatenate(uppers), DAQP_INFINITY)
     lower = np.maximum(np.concatenate(lowers), -DAQP_INFINITY)
     x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)
-    solved = flag == DAQP_SOLVED and np.all(np.isfinite(x))
-    return DenseSolution(np.asarray(x) if solved else None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
+    if flag != DAQP_SOLVED or not np.all(np.isfinite(x)):
+        return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
+    polished = polish(qp, np.vstack([np.eye(size), matrix]), upper, lower, np.asarray(info["lam"]))
+    if polished is None:
+        return DenseSolution(np.asarray(x), False, int(info["iterations"]))
+    return DenseSolution(polished, False, int(info["iterations"]), certified=True)
+
+
+def polish(qp: "Qp", rows: np.ndarray, upper: np.ndarray, lower: np.ndarray, multipliers: np.ndarray):
+    """The exact optimum of `qp` on an active set, or None where that set does not give one.
+
+    The rows with a non-zero multiplier hold with equality, each at the bound its sign names;
+    the KKT system H x + g + Aᵀμ = 0, A x = b on them is solved in least squares (the flat
+    variables may leave it singular). The answer is the optimum when the system holds to
+    KKT_TOLERANCE, every multiplier has its sign and every row holds to KKT_TOLERANCE: the
+    KKT conditions of a convex QP.
+
+    Args:
+        qp: The Qp.
+        rows: Every constraint row: the box's identity, then the rows and the task (DAQP's order).
+        upper: Their upper bounds.
+        lower: Their lower bounds.
+        multipliers: DAQP's multiplier of each (positive at an upper bound, negative at a lower).
+
+    Returns:
+        x (qp.size entries), or None.
+    """
+    active = np.flatnonzero(multipliers)
+    at_upper = multipliers[active] > 0
+    equality = upper[active] == lower[active]
+    matrix = rows[active]
+    bound = np.where(at_upper, upper[active], lower[active])
+    size, count = qp.size, active.size
+    kkt = np.zeros((size + count, size + count))
+    kkt[:size, :size] = qp.hessian
+    kkt[:size, size:] = matrix.T
+    kkt[size:, :size] = matrix
+    right = np.concatenate([-qp.gradient, bound])
+    scale = max(1.0, float(np.max(np.abs(right))))
+    solution = _solved(kkt, right)
+    if not np.max(np.abs(kkt @ solution - right)) <= KKT_TOLERANCE * scale:  # NaN too
+        solution = np.linalg.lstsq(kkt, right, rcond=None)[0]  # singular: flat variables the rows leave free
+        if not np.max(np.abs(kkt @ solution - right)) <= KKT_TOLERANCE * scale:
+            return None
+    x, mu = solution[:size], solution[size:]
+    if np.any(~equality & np.where(at_upper, mu < -KKT_TOLERANCE * scale, mu > KKT_TOLERANCE * scale)):
+        return None
+    values = rows @ x
+    if np.any(values > upper + KKT_TOLERANCE * scale) or np.any(values < lower - KKT_TOLERANCE * scale):
+        return None
+    return x
+
+
+def _solved(matrix, right):
+    """matrix⁻¹ right, or NaN where the matrix is singular."""
+    try:
+        return np.linalg.solve(matrix, right)
+    except np.linalg.LinAlgError:
+        return np.full(right.size, np.nan)

@@ -398,9 +398,11 @@ class SolverCascade:
     only if it meets the Qp's constraints.
 
     With `solver="daqp"` (the default) DAQP solves first (`dense_qp`) any Qp of at most
-    DENSE_SIZE_LIMIT variables but the relaxed program (`clarabel_first`); a Qp it proves
-    infeasible has no solution, and one it fails on (or a larger one, or the relaxed
-    program) goes to the reference path. The
+    DENSE_SIZE_LIMIT variables; a Qp it proves infeasible has no solution, and one it fails
+    on (or a larger one) goes to the reference path. A relaxed program (`clarabel_first`)
+    takes DAQP's answer only where it is certified the exact optimum: its cost is nearly
+    flat wherever the task does not look, so that the curvature DAQP gives the flat
+    variables would move its command. The
     reference path (`solver="osqp"`) is OSQP's: its answer is used even when it stopped at
     its iteration limit, if it meets the constraints; unless OSQP proved the program
     infeasible, Clarabel then solves the same program. With `clarabel_first` (programs with
@@ -442,9 +444,9 @@ class SolverCascade:
             constraints.
         """
         program.set(qp)
-        if self.solver == DAQP and qp.size <= DENSE_SIZE_LIMIT and not clarabel_first:
+        if self.solver == DAQP and qp.size <= DENSE_SIZE_LIMIT:
             dense = solve_dense(qp)
-            if dense.x is not None and qp.met_by(dense.x):
+            if dense.x is not None and (dense.certified or not clarabel_first) and qp.met_by(dense.x):
                 return qp.onto_box(dense.x)
             if dense.infeasible:
                 return None

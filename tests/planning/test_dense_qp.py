@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from stc_drake.planning import dense_qp, programs
-from stc_drake.planning.dense_qp import solve_dense
+from stc_drake.planning.dense_qp import polish, solve_dense
 from stc_drake.planning.programs import Program, Qp, RowBlock, SolverCascade
 
 
@@ -58,3 +58,29 @@ def test_a_daqp_answer_that_misses_a_constraint_is_not_used(monkeypatch):
 def test_the_solver_is_checked_by_name():
     with pytest.raises(ValueError, match="daqp, osqp"):
         SolverCascade("qpoases")
+
+
+def test_the_polished_optimum_is_exact_and_a_wrong_active_set_is_refused():
+    """min ½‖x − (2, 2)‖² on the box [−1, 1]²: x = (1, 1), both upper bounds active with
+    multiplier 1. Polishing on that set gives it exactly; on a set that claims the lower bound
+    of x₀ (sign −) or leaves x₀'s bound out (then x₀ = 2 misses its box), it gives nothing."""
+    qp = Qp(np.eye(2), -2.0 * np.ones(2), np.full(2, -1.0), np.full(2, 1.0))
+    solution = solve_dense(qp)
+    assert solution.certified
+    np.testing.assert_array_equal(solution.x, [1.0, 1.0])
+    rows, upper, lower = np.eye(2), np.ones(2), -np.ones(2)
+    np.testing.assert_allclose(polish(qp, rows, upper, lower, np.array([1.0, 1.0])), [1.0, 1.0], atol=1e-15)
+    assert polish(qp, rows, upper, lower, np.array([-1.0, 1.0])) is None
+    assert polish(qp, rows, upper, lower, np.array([0.0, 1.0])) is None
+
+
+def test_a_relaxed_program_takes_only_a_certified_answer(monkeypatch):
+    """An uncertified DAQP answer that meets the constraints (the optimum with its flat variables
+    curved) serves a main or stop program, but a relaxed one (`clarabel_first`) goes to the
+    reference path."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    near = np.array([0.4, 0.4])
+    monkeypatch.setattr(programs, "solve_dense", lambda _: dense_qp.DenseSolution(near, False, 1, certified=False))
+    np.testing.assert_array_equal(SolverCascade().solve(Program(with_task=False), qp, np.zeros(2)), near)
+    relaxed = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
+    np.testing.assert_allclose(relaxed, [0.5, 0.5], atol=1e-6)

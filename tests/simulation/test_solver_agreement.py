@@ -6,9 +6,9 @@ Every program has the same outcome on both (a solution, or none), and DAQP's sol
 more than the reference's, to the reference's own resolution (OBJECTIVE_AGREEMENT). Where the
 program is well conditioned (the bundled runs but TIAGo's fast reach) the commands agree to
 1e-8 rad/s; where it is not, OSQP at its tolerance of 1e-7 stops up to 4e-5 rad/s from a tight
-interior-point optimum, and no solver can agree with it closer than that. DAQP itself answers
-nearly every program it takes (not the relaxed ones: `dense_qp`), so the fallback is not what
-agrees.
+interior-point optimum (and misses rows by up to 2e-6, which lets it cost a little less than
+the optimum), and no solver can agree with it closer than that. DAQP itself answers nearly
+every program it takes, so the fallback is not what agrees.
 `python tests/simulation/test_solver_agreement.py N` checks the first N soak scenarios and
 prints the counts."""
 
@@ -30,7 +30,7 @@ pytestmark = pytest.mark.slow
 
 COMMAND_AGREEMENT = 1e-8  # rad/s: the commands of well-conditioned programs
 OBJECTIVE_AGREEMENT = 1e-6  # of max(1, |cost|): OSQP's resolution at eps 1e-7 on the KKT residuals
-FALLBACK_SHARE = 0.05  # the share of the programs it takes that DAQP may leave to the reference path
+FALLBACK_SHARE = 0.1  # the share of the programs it takes that DAQP may leave to the reference path
 
 
 class RecordingCascade(SolverCascade):
@@ -60,9 +60,10 @@ def disagreements(solved, nv):
         if x is not None and qp.task is not None:
             largest = max(largest, float(np.max(np.abs(x[:nv] - y[:nv]))))
             assert cost(qp, x) <= cost(qp, y) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, y)))
-        if qp.size <= DENSE_SIZE_LIMIT and not clarabel_first:
+        if qp.size <= DENSE_SIZE_LIMIT:
             dense = solve_dense(qp)
-            unanswered += dense.x is None and not dense.infeasible or dense.x is not None and not qp.met_by(dense.x)
+            used = dense.x is not None and (dense.certified or not clarabel_first) and qp.met_by(dense.x)
+            unanswered += not (used or dense.infeasible)
             taken += 1
     return taken, largest, unanswered
 
