@@ -189,7 +189,7 @@ def actuator_order(robot, plant: MultibodyPlant) -> np.ndarray:
 
 def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
                      qddot_v: ArrayLike, *, external_force: ArrayLike | None = None,
-                     drive_wheels: bool = True) -> np.ndarray:
+                     drive_wheels: bool = True, contacts: GroundContacts | None = None) -> np.ndarray:
     """The torques that the motion (q, q̇_v, q̈_v) of `robot` needs at its joints.
 
     Gravity included, less what an `external_force` [τ; f] on the end effector (world frame,
@@ -207,6 +207,7 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
         external_force: [τ; f] on the end effector (world frame, at its origin; N·m, N), or None.
         drive_wheels: Add the wheels' share of the ground's longitudinal forces (False: the
             wheels' own inertia alone, as for wheels held still by their PD).
+        contacts: The robot's GroundContacts (None makes them), for a caller that asks often.
 
     Returns:
         The torques (N·m), in the plant's actuator order P of `actuator_order`.
@@ -215,8 +216,8 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
     joints = robot.joint_generalized_forces(forces)
     if drive_wheels:
         wrench = robot.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
-        joints[:WHEEL_COUNT] += wheel_drive_torques(GroundContacts.of(robot.polygon, robot.geometry), wrench,
-                                                    robot.geometry.wheel_radius)
+        contacts = contacts or GroundContacts.of(robot.polygon, robot.geometry)
+        joints[:WHEEL_COUNT] += wheel_drive_torques(contacts, wrench, robot.geometry.wheel_radius)
     return np.asarray(actuator_matrix) @ joints
 
 
@@ -398,6 +399,7 @@ class InverseDynamicsFeedforward(LeafSystem):
         self._robot = robot
         self._external_force = None if external_force is None else np.asarray(external_force, dtype=float)
         self._actuator_matrix = np.asarray(actuator_matrix, dtype=float)
+        self._contacts = GroundContacts.of(robot.polygon, robot.geometry)  # a constant of the robot
         nv = robot.reduced_velocity_count
         self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
         self._velocity_input = self.DeclareVectorInputPort("velocity_command", nv)
@@ -433,7 +435,7 @@ class InverseDynamicsFeedforward(LeafSystem):
             The torques (N·m), in the plant's actuator order (`actuator_torques`).
         """
         return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v,
-                                external_force=self._external_force)
+                                external_force=self._external_force, contacts=self._contacts)
 
     def _update(self, context, discrete_state):
         q, qdot_v, qddot_v = eval_finite_inputs(

@@ -6,7 +6,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stc_drake.config.planner import ControllerConfig
-from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.joint_torques import torque_block
 from stc_drake.planning.stc_qp import StcQp
 
@@ -69,4 +68,4 @@ def test_the_torque_rows_are_the_limits_two_sided(robot):
     assert torque_block(lin, np.array([1.0, 1.0, np.inf, np.inf, np.inf]), 1.0) is None  # wheels only: none here
     with_brake = torque_block(lin, efforts, qp.braking_time)
     assert with_brake.count == 12
-    assert np.all(np.isfinite(with_brake.matrix)) and WHEEL_COUNT == 2
+    assert np.all(np.isfinite(with_brake.matrix))

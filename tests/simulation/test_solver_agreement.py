@@ -3,7 +3,9 @@ the programs of real periods: the bundled scenarios, soak scenarios on both robo
 without obstacles), and stops from random states.
 
 Every program has the same outcome on both (a solution, or none), and DAQP's solution costs no
-more than the reference's, to the reference's own resolution (OBJECTIVE_AGREEMENT). Where the
+more than the reference's, to the reference's own resolution (OBJECTIVE_AGREEMENT), or, where
+the reference buys cost by missing the task or a row within its tolerance, no more than a
+tight interior-point optimum's. Where the
 program is well conditioned (the bundled runs but TIAGo's fast reach) the commands agree to
 1e-8 rad/s; where it is not, OSQP at its tolerance of 1e-7 stops up to 4e-5 rad/s from a tight
 interior-point optimum (and misses rows by up to 2e-6, which lets it cost a little less than
@@ -16,6 +18,7 @@ import sys
 
 import numpy as np
 import pytest
+from pydrake.solvers import ClarabelSolver, SolverOptions
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import ControllerConfig
@@ -28,6 +31,9 @@ from stc_drake.simulation.run import simulate
 
 pytestmark = pytest.mark.slow
 
+TIGHT_CLARABEL = SolverOptions()
+for _name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
+    TIGHT_CLARABEL.SetOption(ClarabelSolver.id(), _name, 1e-11)
 COMMAND_AGREEMENT = 1e-8  # rad/s: the commands of well-conditioned programs
 OBJECTIVE_AGREEMENT = 1e-6  # of max(1, |cost|): OSQP's resolution at eps 1e-7 on the KKT residuals
 FALLBACK_SHARE = 0.1  # the share of the programs it takes that DAQP may leave to the reference path
@@ -59,13 +65,26 @@ def disagreements(solved, nv):
         assert (x is None) == (y is None), f"one solver found a solution, the other none ({qp.size} variables)"
         if x is not None and qp.task is not None:
             largest = max(largest, float(np.max(np.abs(x[:nv] - y[:nv]))))
-            assert cost(qp, x) <= cost(qp, y) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, y)))
+        if x is not None and cost(qp, x) > cost(qp, y) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, y))):
+            # OSQP's answer may miss the task and the rows by up to CONSTRAINT_TOLERANCE, which
+            # buys it cost: then a tight interior-point optimum is the arbiter.
+            z = tight_optimum(qp)
+            assert cost(qp, x) <= cost(qp, z) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, z)))
         if qp.size <= DENSE_SIZE_LIMIT:
             dense = solve_dense(qp)
             used = dense.x is not None and (dense.certified or not clarabel_first) and qp.met_by(dense.x)
             unanswered += not (used or dense.infeasible)
             taken += 1
     return taken, largest, unanswered
+
+
+def tight_optimum(qp):
+    """The Qp's optimum by Clarabel at tolerances of 1e-11, within its constraints to 1e-9."""
+    program = Program(with_task=qp.task is not None)
+    program.set(qp)
+    result = ClarabelSolver().Solve(program.program, None, TIGHT_CLARABEL)
+    assert result.is_success() and qp.met_by(result.get_x_val(), 1e-9)
+    return result.get_x_val()
 
 
 def cost(qp, x):
