@@ -101,53 +101,64 @@ def solve_dense(qp: "Qp") -> DenseSolution:
     x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)
     if flag != DAQP_SOLVED or not np.all(np.isfinite(x)):
         return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
-    polished = polish(qp, np.vstack([np.eye(size), matrix]), upper, lower, np.asarray(info["lam"]))
+    polished = polish(qp, np.asarray(x), matrix, upper, lower, np.asarray(info["lam"]))
     if polished is None:
         return DenseSolution(np.asarray(x), False, int(info["iterations"]))
     return DenseSolution(polished, False, int(info["iterations"]), certified=True)
 
 
-def polish(qp: "Qp", rows: np.ndarray, upper: np.ndarray, lower: np.ndarray, multipliers: np.ndarray):
+def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, lower: np.ndarray,
+           multipliers: np.ndarray) -> np.ndarray | None:
     """The exact optimum of `qp` on an active set, or None where that set does not give one.
 
-    The rows with a non-zero multiplier hold with equality, each at the bound its sign names;
-    the KKT system H x + g + Aᵀμ = 0, A x = b on them is solved in least squares (the flat
-    variables may leave it singular). The answer is the optimum when the system holds to
-    KKT_TOLERANCE, every multiplier has its sign and every row holds to KKT_TOLERANCE: the
-    KKT conditions of a convex QP.
+    The constraints with a non-zero multiplier hold with equality, each at the bound its sign
+    names, and the KKT system H x + g + Aᵀμ = 0, A x = b on them is solved for every variable
+    but the flat ones no active constraint touches (they keep their value in `start`; without
+    them the system is seldom singular, and least squares takes it where it is). The answer
+    is the optimum when the system holds to KKT_TOLERANCE, every multiplier has its sign and
+    every constraint holds to KKT_TOLERANCE: the KKT conditions of a convex QP.
 
     Args:
         qp: The Qp.
-        rows: Every constraint row: the box's identity, then the rows and the task (DAQP's order).
-        upper: Their upper bounds.
-        lower: Their lower bounds.
-        multipliers: DAQP's multiplier of each (positive at an upper bound, negative at a lower).
+        start: DAQP's solution (qp.size entries).
+        rows: The constraint rows after the box: the Qp's rows and the task, in DAQP's order.
+        upper: The upper bounds of the box, then of the rows.
+        lower: The lower bounds, likewise.
+        multipliers: DAQP's multiplier of each bound and row (positive at an upper bound,
+            negative at a lower one).
 
     Returns:
         x (qp.size entries), or None.
     """
+    size = qp.size
     active = np.flatnonzero(multipliers)
+    on_box, on_rows = active[active < size], active[active >= size] - size
+    matrix = np.zeros((active.size, size))
+    matrix[np.arange(on_box.size), on_box] = 1.0
+    matrix[on_box.size:] = rows[on_rows]
     at_upper = multipliers[active] > 0
-    equality = upper[active] == lower[active]
-    matrix = rows[active]
     bound = np.where(at_upper, upper[active], lower[active])
-    size, count = qp.size, active.size
-    kkt = np.zeros((size + count, size + count))
-    kkt[:size, :size] = qp.hessian
-    kkt[:size, size:] = matrix.T
-    kkt[size:, :size] = matrix
-    right = np.concatenate([-qp.gradient, bound])
+    equality = upper[active] == lower[active]
+    solved = np.any(qp.hessian, axis=0) | np.any(matrix, axis=0)
+    count, kept = active.size, int(np.count_nonzero(solved))
+    kkt = np.zeros((kept + count, kept + count))
+    kkt[:kept, :kept] = qp.hessian[np.ix_(solved, solved)]
+    kkt[:kept, kept:] = matrix[:, solved].T
+    kkt[kept:, :kept] = matrix[:, solved]
+    right = np.concatenate([-qp.gradient[solved], bound])
     scale = max(1.0, float(np.max(np.abs(right))))
     solution = _solved(kkt, right)
     if not np.max(np.abs(kkt @ solution - right)) <= KKT_TOLERANCE * scale:  # NaN too
         solution = np.linalg.lstsq(kkt, right, rcond=None)[0]  # singular: flat variables the rows leave free
         if not np.max(np.abs(kkt @ solution - right)) <= KKT_TOLERANCE * scale:
             return None
-    x, mu = solution[:size], solution[size:]
-    if np.any(~equality & np.where(at_upper, mu < -KKT_TOLERANCE * scale, mu > KKT_TOLERANCE * scale)):
+    x = start.copy()
+    x[solved], mu = solution[:kept], solution[kept:]
+    tolerance = KKT_TOLERANCE * scale
+    if np.any(~equality & np.where(at_upper, mu < -tolerance, mu > tolerance)):
         return None
-    values = rows @ x
-    if np.any(values > upper + KKT_TOLERANCE * scale) or np.any(values < lower - KKT_TOLERANCE * scale):
+    values = np.concatenate([x, rows @ x])
+    if np.any(values > upper + tolerance) or np.any(values < lower - tolerance):
         return None
     return x
 

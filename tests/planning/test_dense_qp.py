@@ -68,10 +68,10 @@ def test_the_polished_optimum_is_exact_and_a_wrong_active_set_is_refused():
     solution = solve_dense(qp)
     assert solution.certified
     np.testing.assert_array_equal(solution.x, [1.0, 1.0])
-    rows, upper, lower = np.eye(2), np.ones(2), -np.ones(2)
-    np.testing.assert_allclose(polish(qp, rows, upper, lower, np.array([1.0, 1.0])), [1.0, 1.0], atol=1e-15)
-    assert polish(qp, rows, upper, lower, np.array([-1.0, 1.0])) is None
-    assert polish(qp, rows, upper, lower, np.array([0.0, 1.0])) is None
+    rows, upper, lower, start = np.zeros((0, 2)), np.ones(2), -np.ones(2), np.zeros(2)
+    np.testing.assert_allclose(polish(qp, start, rows, upper, lower, np.array([1.0, 1.0])), [1.0, 1.0], atol=1e-15)
+    assert polish(qp, start, rows, upper, lower, np.array([-1.0, 1.0])) is None
+    assert polish(qp, start, rows, upper, lower, np.array([0.0, 1.0])) is None
 
 
 def test_a_relaxed_program_takes_only_a_certified_answer(monkeypatch):
