@@ -41,7 +41,7 @@ if TYPE_CHECKING:  # `programs` solves through this module
 
 DENSE_SIZE_LIMIT = 64  # variables: larger Qps (a polygon of many vertices) go to the reference path
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
-KKT_TOLERANCE = 1e-9  # of the largest of |g| and the bounds: how nearly a polished optimum meets its KKT conditions
+KKT_TOLERANCE = 1e-9  # how nearly a polished optimum meets its KKT conditions, of each part's own scale
 DAQP_INFINITY = 1e30  # DAQP's bound for "none"
 DAQP_EQUALITY = 5  # DAQP's sense of a row that holds with equality
 DAQP_SOLVED = 1  # DAQP's exit flag of an optimal solution
@@ -146,19 +146,28 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
     kkt[:kept, kept:] = matrix[:, solved].T
     kkt[kept:, :kept] = matrix[:, solved]
     right = np.concatenate([-qp.gradient[solved], bound])
-    scale = max(1.0, float(np.max(np.abs(right))))
+    # Each part of the KKT conditions to its own scale: the stationarity to the cost's
+    # gradient (a steep slack price is 1e3 or more), the constraints to their bounds.
+    stationarity = KKT_TOLERANCE * max(1.0, float(np.max(np.abs(qp.gradient), initial=0.0)))
+    feasibility = KKT_TOLERANCE * np.maximum(1.0, np.abs(bound))  # each constraint its own
+
+    def holds(solution):
+        residual = np.abs(kkt @ solution - right)
+        return bool(np.all(residual[:kept] <= stationarity) and np.all(residual[kept:] <= feasibility))
+
     solution = _solved(kkt, right)
-    if not np.max(np.abs(kkt @ solution - right)) <= KKT_TOLERANCE * scale:  # NaN too
+    if not holds(solution):  # NaN too
         solution = np.linalg.lstsq(kkt, right, rcond=None)[0]  # singular: flat variables the rows leave free
-        if not np.max(np.abs(kkt @ solution - right)) <= KKT_TOLERANCE * scale:
+        if not holds(solution):
             return None
     x = start.copy()
     x[solved], mu = solution[:kept], solution[kept:]
-    tolerance = KKT_TOLERANCE * scale
-    if np.any(~equality & np.where(at_upper, mu < -tolerance, mu > tolerance)):
+    sign = KKT_TOLERANCE * max(1.0, float(np.max(np.abs(mu), initial=0.0)))
+    if np.any(~equality & np.where(at_upper, mu < -sign, mu > sign)):
         return None
     values = np.concatenate([x, rows @ x])
-    if np.any(values > upper + tolerance) or np.any(values < lower - tolerance):
+    slack = KKT_TOLERANCE * np.maximum(1.0, np.minimum(np.abs(np.concatenate([upper, lower])), 1.0 / KKT_TOLERANCE))
+    if np.any(values > upper + slack[:upper.size]) or np.any(values < lower - slack[upper.size:]):
         return None
     return x
 

@@ -54,7 +54,8 @@ class RecordingCascade(SolverCascade):
 
 def disagreements(solved, nv):
     """(how many Qps DAQP takes, the largest command difference on the programs with the task,
-    how many of them DAQP left to the reference path), after asserting that the reference path
+    how many of them DAQP left to the reference path, not counting the relaxed programs whose
+    answer it does not certify), after asserting that the reference path
     finds a solution exactly where the default did, and that the default's costs no more than
     the reference's."""
     reference = SolverCascade("osqp")
@@ -72,7 +73,9 @@ def disagreements(solved, nv):
             assert cost(qp, x) <= cost(qp, z) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, z)))
         if qp.size <= DENSE_SIZE_LIMIT:
             dense = solve_dense(qp)
-            used = dense.x is not None and (dense.certified or not clarabel_first) and qp.met_by(dense.x)
+            if clarabel_first and not dense.certified:
+                continue  # a relaxed program without a certified answer goes to the reference path by design
+            used = dense.x is not None and qp.met_by(dense.x)
             unanswered += not (used or dense.infeasible)
             taken += 1
     return taken, largest, unanswered
