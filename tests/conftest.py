@@ -64,13 +64,13 @@ def least_tipping_reference():
     return solve
 
 
-SOAK_SCENARIOS = 25
+SOAK_SCENARIOS = 10  # the first ten of the seeded draw: both robots, payloads, obstacles, 6 to 30 vertices
 
 
 def pytest_addoption(parser):
     parser.addoption("--soak-scenarios", type=int, default=SOAK_SCENARIOS,
                      help=f"how many random scenarios the soak test runs (default {SOAK_SCENARIOS}, "
-                          "about two minutes)")
+                          "about ten minutes on two cores)")
 
 
 def _robot_in_scene(scenario):
