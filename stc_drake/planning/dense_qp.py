@@ -113,8 +113,8 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
 
     The constraints with a non-zero multiplier hold with equality, each at the bound its sign
     names, and the KKT system H x + g + Aᵀμ = 0, A x = b on them is solved for every variable
-    but the flat ones no active constraint touches (they keep their value in `start`; without
-    them the system is seldom singular, and least squares takes it where it is). The answer
+    but the costless ones no active constraint touches (they keep their value in `start`;
+    without them the system is seldom singular, and least squares takes it where it is). The answer
     is the optimum when the system holds to KKT_TOLERANCE, every multiplier has its sign and
     every constraint holds to KKT_TOLERANCE: the KKT conditions of a convex QP.
 
@@ -139,7 +139,7 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
     at_upper = multipliers[active] > 0
     bound = np.where(at_upper, upper[active], lower[active])
     equality = upper[active] == lower[active]
-    solved = np.any(qp.hessian, axis=0) | np.any(matrix, axis=0)
+    solved = np.any(qp.hessian, axis=0) | np.any(matrix, axis=0) | (qp.gradient != 0)
     count, kept = active.size, int(np.count_nonzero(solved))
     kkt = np.zeros((kept + count, kept + count))
     kkt[:kept, :kept] = qp.hessian[np.ix_(solved, solved)]

@@ -84,3 +84,12 @@ def test_a_relaxed_program_takes_only_a_certified_answer(monkeypatch):
     np.testing.assert_array_equal(SolverCascade().solve(Program(with_task=False), qp, np.zeros(2)), near)
     relaxed = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
     np.testing.assert_allclose(relaxed, [0.5, 0.5], atol=1e-6)
+
+
+def test_a_costed_variable_no_active_constraint_touches_is_not_left_out_of_the_polish():
+    """min x₀² + x₁ on the box x₀ ∈ [−1, 1], x₁ ∈ [−1, 1], told that nothing is active: x₁'s
+    gradient has no multiplier to balance it, so that no optimum is certified."""
+    qp = Qp(np.diag([2.0, 0.0]), np.array([0.0, 1.0]), np.full(2, -1.0), np.full(2, 1.0))
+    assert polish(qp, np.zeros(2), np.zeros((0, 2)), np.ones(2), -np.ones(2), np.zeros(2)) is None
+    np.testing.assert_allclose(polish(qp, np.zeros(2), np.zeros((0, 2)), np.ones(2), -np.ones(2),
+                                      np.array([0.0, -1.0])), [0.0, -1.0], atol=1e-15)
