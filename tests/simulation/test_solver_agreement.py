@@ -5,12 +5,12 @@ without obstacles), and stops from random states.
 Every program has the same outcome on both (a solution, or none), and DAQP's solution costs no
 more than the reference's, to the reference's own resolution (OBJECTIVE_AGREEMENT), or, where
 the reference buys cost by missing the task or a row within its tolerance, no more than a
-tight interior-point optimum's. Where the
-program is well conditioned (the bundled runs but TIAGo's fast reach) the commands agree to
-1e-8 rad/s; where it is not, OSQP at its tolerance of 1e-7 stops up to 4e-5 rad/s from a tight
-interior-point optimum (and misses rows by up to 2e-6, which lets it cost a little less than
-the optimum), and no solver can agree with it closer than that. DAQP itself answers nearly
-every program it takes, so the fallback is not what agrees.
+tight interior-point optimum's. Where the program is well conditioned (the bundled runs but
+TIAGo's fast reach) the commands agree to 1e-8 rad/s; where it is not, OSQP at its tolerance
+of 1e-7 stops up to 4e-5 rad/s from a tight interior-point optimum (and misses rows by up to
+2e-6, which lets it cost a little less than the optimum), and no solver can agree with it
+closer than that. DAQP itself answers nearly every program it takes, so the fallback is not
+what agrees.
 `python tests/simulation/test_solver_agreement.py N` checks the first N soak scenarios and
 prints the counts."""
 
@@ -55,9 +55,8 @@ class RecordingCascade(SolverCascade):
 def disagreements(solved, nv):
     """(how many Qps DAQP takes, the largest command difference on the programs with the task,
     how many of them DAQP left to the reference path, not counting the relaxed programs whose
-    answer it does not certify), after asserting that the reference path
-    finds a solution exactly where the default did, and that the default's costs no more than
-    the reference's."""
+    answer it does not certify), after asserting that the reference path finds a solution
+    exactly where the default did, and that the default's costs no more than the reference's."""
     reference = SolverCascade("osqp")
     largest, unanswered, taken = 0.0, 0, 0
     for qp, guess, polished, clarabel_first, x in solved:
