@@ -263,11 +263,6 @@ class Program:
         return self._program
 
     @property
-    def x(self):
-        """The program's decision variables."""
-        return self.program.decision_variables()
-
-    @property
     def box(self):
         """The binding of the box lower ≤ x ≤ upper."""
         if self.program is None:
