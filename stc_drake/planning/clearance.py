@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import HalfSpace, QueryObject
-from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
@@ -97,17 +96,21 @@ class Clearance:
         bound = np.ones(self.size)
         distances = np.full(self.size, np.inf)
         by_body = {}
-        for row, (distance, body, point, normal, names) in enumerate(found):
-            if not (np.all(np.isfinite(normal)) and np.all(np.isfinite(point))):
+        for row, (distance, body, point_W, normal, names) in enumerate(found):
+            if not (np.all(np.isfinite(normal)) and np.all(np.isfinite(point_W))):
                 raise ValueError(f"the distance query has no normal between '{names[0]}' and '{names[1]}' "
                                  f"at d = {distance:.3g} m (the shapes touch): the robot has met an obstacle")
-            by_body.setdefault(body, []).append((row, point, normal))
+            by_body.setdefault(body, []).append((row, point_W, normal))
             distances[row] = distance
             bound[row] = self.gain * (distance - d_s) / (d_i - d_s)
         for body, entries in by_body.items():
-            points = np.column_stack([point for _, point, _ in entries])
+            # The closest points where the query has them, fixed in the body where the plant
+            # context has it: the two differ where the query's wheels have turned and the
+            # context's have not, which the tyres' symmetry leaves the distances blind to.
+            points_B = body.EvalPoseInWorld(plant_context).inverse().multiply(
+                np.column_stack([point for _, point, _ in entries]))
             J = plant.CalcJacobianTranslationalVelocity(
-                plant_context, JacobianWrtVariable.kV, body.body_frame(), points, world, world) @ K
+                plant_context, JacobianWrtVariable.kV, body.body_frame(), points_B, world, world) @ K
             for k, (row, _, normal) in enumerate(entries):
                 matrix[row] = -normal @ J[3 * k:3 * k + 3]
         return ClearanceRows(matrix, bound, distances, tuple(names for *_, names in found))
@@ -138,8 +141,8 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
             never changes (a system keeps one per context: `Scratch`); None memoises nothing.
 
     Returns:
-        [(d, robot body, closest point in its frame, unit normal from obstacle to robot (world
-        frame), names)], names being (robot geometry, obstacle).
+        [(d, robot body, the robot's closest point (m, world frame), unit normal from obstacle to
+        robot (world frame), names)], names being (robot geometry, obstacle).
     """
     shapes = {} if shapes is None else shapes
     inspector = query.inspector()
@@ -148,12 +151,12 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
         a = shapes.get(pair.id_A) or shapes.setdefault(pair.id_A, _shape_facts(inspector, plant, pair.id_A))
         b = shapes.get(pair.id_B) or shapes.setdefault(pair.id_B, _shape_facts(inspector, plant, pair.id_B))
         if a.kind == "robot" and b.kind == "obstacle":
-            robot_shape, obstacle, point, normal = a, b, pair.p_ACa, pair.nhat_BA_W
+            robot_shape, obstacle, shape, point, normal = a, b, pair.id_A, pair.p_ACa, pair.nhat_BA_W
         elif a.kind == "obstacle" and b.kind == "robot":
-            robot_shape, obstacle, point, normal = b, a, pair.p_BCb, -pair.nhat_BA_W
+            robot_shape, obstacle, shape, point, normal = b, a, pair.id_B, pair.p_BCb, -pair.nhat_BA_W
         else:
             continue  # two robot shapes, two anchored ones, the ground, or another system's geometry
-        found.append((pair.distance, robot_shape.body, robot_shape.X_BG @ point, normal,
+        found.append((pair.distance, robot_shape.body, query.GetPoseInWorld(shape) @ point, normal,
                       (robot_shape.name, obstacle.name)))
     return found
 
@@ -161,11 +164,10 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
 @dataclass(frozen=True)
 class _ShapeFacts:
     """kind: "robot" (on a body of the plant), "obstacle" (anchored, not a half-space) or
-    "other"; the body, the shape's pose in it, and its name."""
+    "other"; the body and the shape's name."""
 
     kind: str
     body: object
-    X_BG: object
     name: str
 
 
@@ -174,11 +176,9 @@ def _shape_facts(inspector, plant, geometry):
     name = inspector.GetName(geometry)
     if frame == inspector.world_frame_id():
         kind = "other" if isinstance(inspector.GetShape(geometry), HalfSpace) else "obstacle"  # the ground
-        return _ShapeFacts(kind, None, None, name)
+        return _ShapeFacts(kind, None, name)
     body = plant.GetBodyFromFrameId(frame)
-    # A copy: the inspector's own lives in the SceneGraph context of the query, which may go.
-    X_BG = RigidTransform(inspector.GetPoseInFrame(geometry))
-    return _ShapeFacts("robot" if body is not None else "other", body, X_BG, name)
+    return _ShapeFacts("robot" if body is not None else "other", body, name)
 
 
 def least_clearance(robot, scene_graph, configurations) -> np.ndarray:

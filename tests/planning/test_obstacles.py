@@ -57,13 +57,17 @@ def test_a_target_inside_the_crate_relaxes_the_task_and_nothing_enters_it(course
     assert np.min(result.margin) >= 0.0
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_a_damper_row_is_minus_the_rate_of_its_signed_distance(seed, robot_in_scene):
+@pytest.mark.parametrize("seed, wheel_angles", [(0, (0.0, 0.0)), (1, (0.0, 0.0)), (2, (1.3, -2.1)),
+                                                (3, (-0.4, 2.9))])
+def test_a_damper_row_is_minus_the_rate_of_its_signed_distance(seed, wheel_angles, robot_in_scene):
     """Each row against central differences of its pair's signed distance along q̇ = K q̇_v.
 
-    Drake computes the pairs with a sphere, and box–box pairs, exactly; the robot's
-    cylinders against a box or a cylinder go through an iterative (GJK) solver whose
-    witness points are approximate, so those pairs are not held to this tolerance."""
+    The scene may show the wheels turned while the rows' plant context has them at 0, as the
+    controller's has: a tyre's closest point must then still move as the tyre's surface does,
+    not as the wheel's material point at the context's angle would (that one's spin would
+    count as approach). Drake computes the pairs with a sphere, and box–box pairs, exactly;
+    the robot's cylinders against a box or a cylinder go through an iterative (GJK) solver
+    whose witness points are approximate, so those pairs are not held to this tolerance."""
     rng = np.random.default_rng(seed)
     obstacles = [ObstacleConfig(name="box", size=[0.2, 0.3, 0.5], position=[0.35, 0.1, 0.25], rpy_deg=[0, 0, 20]),
                  ObstacleConfig(name="ball", shape="sphere", size=[0.08], position=[-0.1, 0.4, 0.4]),
@@ -77,15 +81,17 @@ def test_a_damper_row_is_minus_the_rate_of_its_signed_distance(seed, robot_in_sc
     q = np.concatenate([rng.uniform(-0.05, 0.05, 2), [rng.uniform(-np.pi, np.pi)], rng.uniform(lower, upper) * 0.8])
 
     def distances(q):
-        plant.SetPositions(plant_context, robot.plant_positions(q))
+        plant.SetPositions(plant_context, robot.plant_positions(q, wheel_angles))
         found = clearance.nearest_pairs(scene_graph.get_query_output_port().Eval(scene_context))
         return {names: distance for distance, *_, names in found}
 
     now = distances(q)
-    rows = clearance.rows(plant_context, robot.velocity_map(q), scene_graph.get_query_output_port().Eval(scene_context))
+    rows_context = plant.CreateDefaultContext()
+    robot.set_state(rows_context, q, np.zeros(robot.reduced_velocity_count))
+    rows = clearance.rows(rows_context, robot.velocity_map(q), scene_graph.get_query_output_port().Eval(scene_context))
     exact = [row for row, names in enumerate(rows.pairs)
              if "ball" in names[1] or "link" not in names[0] and "post" not in names[1]]
-    assert len(exact) >= 6
+    assert len(exact) >= 6 and any("tyre" in rows.pairs[row][0] for row in exact)
     step = 1e-6
     for k in range(robot.reduced_velocity_count):
         dq = robot.velocity_map(q)[robot.configuration_rows, k]
