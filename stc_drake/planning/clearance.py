@@ -206,24 +206,25 @@ def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
     return least
 
 
-# What giving way on the obstacle rows costs: (m/s)² per m/s and per (m/s)²; far above any
-# tracking gain, as for the rest rows.
+# What giving way on the obstacle rows costs the stops that may, where no braking command meets
+# them: (m/s)² per m/s and per (m/s)²; far above any braking cost, as for the rest rows.
 OBSTACLE = "obstacle"  # the rows' family
 CLEARANCE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
 
 
-def clearance_block(linearisation) -> RowBlock | None:
-    """The obstacle rows of a Linearisation as a RowBlock that may give way at CLEARANCE_SLACK.
+def clearance_block(linearisation, slack: SlackPrice | None = None) -> RowBlock | None:
+    """The obstacle rows of a Linearisation as a RowBlock, hard unless given a `slack`.
 
-    They may give way where the closest features of two shapes switch, or the base turns,
-    faster than their linearisation follows.
+    They hold in the main and the relaxed programs and in the first stop; the stops after it
+    let them give way at CLEARANCE_SLACK where no braking command meets them.
 
     Args:
         linearisation: The Linearisation, with or without obstacle rows.
+        slack: The SlackPrice at which they may give way; None holds them.
 
     Returns:
         The RowBlock, or None without obstacle rows.
     """
     if linearisation.clearance is None:
         return None
-    return RowBlock(*linearisation.clearance, CLEARANCE_SLACK, family=OBSTACLE)
+    return RowBlock(*linearisation.clearance, slack, family=OBSTACLE)

@@ -50,7 +50,7 @@ from pydrake.systems.framework import Context
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
-from stc_drake.planning.clearance import OBSTACLE, Clearance, clearance_block
+from stc_drake.planning.clearance import CLEARANCE_SLACK, OBSTACLE, Clearance, clearance_block
 from stc_drake.planning.ground_forces import (
     GROUND_SLACK,
     SUPPORT_FLOOR,
@@ -413,9 +413,9 @@ class StcQp:
         """The Qp of the command closest to the task within the hard constraints.
 
         The task equality goes into the cost; the rows whose family allows it
-        (the rest rows, the ground's and the torques' rows, the obstacle rows)
-        may give way, each block by a slack at a steep price, so that a slack is
-        positive only where no command meets them. The ZMP rows hold.
+        (the rest rows, the ground's and the torques' rows) may give way, each
+        block by a slack at a steep price, so that a slack is positive only where
+        no command meets them. The ZMP rows and the obstacle rows hold.
         """
         J = lin.task_jacobian
         return Qp(2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * main.hessian,
@@ -432,8 +432,9 @@ class StcQp:
         them (else without them). LEAST_TIPPING_STOP when no braking command
         keeps the ZMP inside: the one with the smallest largest twist (or,
         should even the braking box be empty, each joint braked on its own).
-        Both keep the obstacle rows, which give way as in the relaxed program
-        where they must.
+        Both hold the obstacle rows where a braking command meets them; where none
+        does, the second stop, and the least-tipping one, let them give way as
+        little as they can (at CLEARANCE_SLACK).
 
         Args:
             linearisation: The robot after the previous command.
@@ -464,9 +465,13 @@ class StcQp:
         clearance = clearance_block(lin)
         # The ground's and the torques' rows hold where a braking command meets them; where none
         # does (the wheels already beyond their grip), the stop brakes without them: a stop that
-        # let them give way at a price would rather coast than brake harder than they allow.
-        for program, limits in ((programs.stop, (*ground, *torques)), (programs.plain_stop, ())):
-            blocks = tuple(block for block in (now, *limits, clearance) if block is not None)
+        # let them give way at a price would rather coast than brake harder than they allow. The
+        # obstacle rows hold too; where no braking command meets them (a row that jumped by more
+        # than one period's braking takes off: a new pair, or closest features that switched),
+        # the second stop lets them give way, at a price steep enough that it brakes first.
+        for program, limits, obstacles in ((programs.stop, (*ground, *torques), clearance),
+                                           (programs.plain_stop, (), clearance_block(lin, CLEARANCE_SLACK))):
+            blocks = tuple(block for block in (now, *limits, obstacles) if block is not None)
             stop = Qp(2.0 * lin.mass_matrix, np.zeros(nv), lower, upper, blocks).with_auxiliaries().with_slacks()
             command = self._solve_stop(program, stop, previous)
             if command is not None:
@@ -479,7 +484,7 @@ class StcQp:
         blocks = (RowBlock(np.hstack([now.matrix, -np.ones((now.count, 1))]), now.bound),) + (
             () if clearance is None else
             (RowBlock(np.hstack([clearance.matrix, np.zeros((clearance.count, 1))]), clearance.bound,
-                      clearance.slack),))
+                      CLEARANCE_SLACK, family=OBSTACLE),))
         tipping = Qp(hessian, self._tipping_gradient, np.append(lower, -np.inf), np.append(upper, np.inf),
                      blocks).with_slacks()
         command = self._solve_stop(programs.tipping, tipping, np.append(previous, 0.0))

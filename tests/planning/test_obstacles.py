@@ -1,17 +1,20 @@
 """Obstacles: the velocity dampers keep every robot shape at least the safety distance away,
 measured from the logged configurations alone; their rows are the signed distance's rate."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from stc_drake import build_diagram
 from stc_drake.config.loading import load_scenario
-from stc_drake.config.planner import ObstacleAvoidanceConfig
+from stc_drake.config.planner import ControllerConfig, ObstacleAvoidanceConfig
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError
-from stc_drake.planning.clearance import Clearance
-from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.clearance import OBSTACLE, Clearance
+from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.simulation.run import simulate
 
 SAFETY = ObstacleAvoidanceConfig().safety_distance
@@ -178,3 +181,58 @@ def test_one_diagram_simulated_again_in_fresh_contexts_repeats_its_run():
     diagram = build_diagram(load_scenario("obstacle_course:around"))
     pair_counts = [bench.timed_solves(diagram)[1] for _ in range(3)]
     assert pair_counts[0] > 5 and pair_counts[0] == pair_counts[1] == pair_counts[2]
+
+
+def _with_obstacle_row(qp, lin, row, bound):
+    """`lin` with one obstacle row `row`·v ≤ `bound` and the rest of its `clearance.size` rows unused."""
+    matrix = np.zeros((qp.clearance.size, row.size))
+    bounds = np.ones(qp.clearance.size)
+    matrix[0], bounds[0] = row, bound
+    return dataclasses.replace(lin, clearance=(matrix, bounds))
+
+
+@pytest.fixture(scope="module")
+def moving_robot(robot):
+    """An StcQp of the reference robot, and its Linearisation driving forward at 3 rad/s a wheel."""
+    qp = StcQp(robot, ControllerConfig(), duration=10.0)
+    q = np.array([0.0, 0.0, 0.0, np.radians(60), np.radians(-30), np.radians(-100)])
+    previous = np.array([3.0, 3.0, 0.1, -0.1, 0.05])
+    plant_context = robot.plant.CreateDefaultContext()
+    return qp, q, qp.linearisation(plant_context, q, previous)
+
+
+def test_the_relaxed_program_keeps_the_obstacle_rows_however_hard_the_task_pulls(moving_robot):
+    """The hand asked into an obstacle at 1000 m/s: the task gives way, the obstacle row does not
+    (a priced slack would be bought once the task's pull outweighs its price)."""
+    qp, q, lin = moving_robot
+    row = lin.task_jacobian[0]  # the hand's speed along world x, held 1 cm/s below the last command's
+    bound = row @ lin.previous - 0.01
+    command, status, binding = qp.plan(_with_obstacle_row(qp, lin, row, bound), q, np.array([1000.0, 0.0, 0.0]), 0.0)
+    assert status == ControllerStatus.TASK_RELAXED
+    assert row @ command <= bound + CONSTRAINT_TOLERANCE
+    assert OBSTACLE in binding
+
+
+def test_a_stop_keeps_an_obstacle_row_a_braking_command_meets(moving_robot):
+    """A pair that needs the base to keep backing off (d < d_s): the stop brakes no further than it lets."""
+    qp, q, lin = moving_robot
+    row = -np.array([1.0, 1.0, 0.0, 0.0, 0.0])  # −(ω_L + ω_R) ≤ −5.9: the wheels keep turning
+    command, status = qp.stop(_with_obstacle_row(qp, lin, row, -5.9))
+    lower, upper = qp.braking_box(lin.previous)
+    assert status == ControllerStatus.SAFE_STOP
+    assert row @ command <= -5.9 + CONSTRAINT_TOLERANCE
+    assert row @ lower > -5.9  # the hardest braking would not have met it: the row shaped the stop
+
+
+def test_where_no_braking_command_meets_an_obstacle_row_the_stop_brakes_and_misses_it_least(moving_robot):
+    """A row that jumped past what one period's braking takes off (a new pair, features that
+    switched): the stop is still a safe stop, and its command is the braking one that comes
+    nearest to the row, by the braking box's own corner."""
+    qp, q, lin = moving_robot
+    row = lin.task_jacobian[0]
+    lower, upper = qp.braking_box(lin.previous)
+    nearest = np.sum(np.minimum(row * lower, row * upper))  # the least row·v in the box
+    command, status = qp.stop(_with_obstacle_row(qp, lin, row, nearest - 0.05))
+    assert status == ControllerStatus.SAFE_STOP
+    assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
+    assert row @ command == pytest.approx(nearest, abs=1e-6)
