@@ -68,11 +68,14 @@ class UncertaintyConfig:
         payload_mass: The mass at the end effector may be off by this either way (kg).
         centre_of_mass: The centre of mass may be off by this along the trunk's x and y (m).
         mass_scale: Every mass and inertia may be off by this fraction either way.
+        push_force: A horizontal force of up to this (N), in any direction, may push the end
+            effector at any time without the planner being told.
     """
 
     payload_mass: float = 0.0
     centre_of_mass: float = 0.0
     mass_scale: float = 0.0
+    push_force: float = 0.0
 
 
 @dataclass

@@ -229,10 +229,13 @@ class WrenchPoint:
     Attributes:
         wrench: (matrix, offset): F^S = matrix v + offset (6 × nv and 6; N, N·m).
         wheel_forces: (matrix, offset): the wheel joints' generalized forces (2 × nv and 2; N·m).
+        rest_time: How long the wrench at rest's rate acts at this point (s): 0, the period at
+            its end, T_b at the brake's rest.
     """
 
     wrench: tuple
     wheel_forces: tuple
+    rest_time: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -406,9 +409,9 @@ def period_points(linearisation, braking_time: float | None) -> list[WrenchPoint
     at_rest = (np.zeros((WHEEL_COUNT, nv)), lin.joint_static[wheels])
     return [
         start,
-        WrenchPoint((now + lin.static_rate * lin.period, now_offset), start.wheel_forces),
+        WrenchPoint((now + lin.static_rate * lin.period, now_offset), start.wheel_forces, lin.period),
         WrenchPoint((braking, braking_offset), (braking_joints[wheels], braking_joints_offset[wheels])),
         WrenchPoint((-lin.inertia / braking_time, lin.static),
                     (-lin.joint_inertia[wheels] / braking_time, lin.joint_static[wheels])),
-        WrenchPoint((lin.static_rate * braking_time, lin.static), at_rest),
+        WrenchPoint((lin.static_rate * braking_time, lin.static), at_rest, braking_time),
     ]

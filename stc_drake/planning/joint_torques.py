@@ -21,7 +21,7 @@ JOINT_TORQUE = "joint_torque"  # the rows' family
 
 
 def torque_block(linearisation, efforts, braking_time: float | None,
-                 slack: SlackPrice | None = None) -> RowBlock | None:
+                 slack: SlackPrice | None = None, push=None) -> RowBlock | None:
     """The arm joints' torque rows as a RowBlock, or None when no arm joint has a limit.
 
     Args:
@@ -29,6 +29,7 @@ def torque_block(linearisation, efforts, braking_time: float | None,
         efforts: The torque limit per entry of q̇_v (N·m, N; inf for none); the wheels' are not used.
         braking_time: T_b (s), to hold the rows along the brake too; None for this period only.
         slack: The SlackPrice at which the block may give way (None: never).
+        push: The PushBound the rows hold for (`pushes`), or None.
 
     Returns:
         The RowBlock, or None.
@@ -42,6 +43,7 @@ def torque_block(linearisation, efforts, braking_time: float | None,
     forces = [lin.command_joint_forces()]
     if braking_time is not None:
         forces += [lin.braking_joint_forces(braking_time), (-lin.joint_inertia / braking_time, lin.joint_static)]
+    room = efforts[limited] - (0.0 if push is None else push.joint_tightening(lin, limited))
     matrix = np.vstack([sign * A[limited] for A, _ in forces for sign in (1.0, -1.0)])
-    bound = np.concatenate([efforts[limited] - sign * b[limited] for _, b in forces for sign in (1.0, -1.0)])
+    bound = np.concatenate([room - sign * b[limited] for _, b in forces for sign in (1.0, -1.0)])
     return RowBlock(matrix, bound, slack, family=JOINT_TORQUE)

@@ -18,6 +18,7 @@ from pydrake.systems.framework import Context
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
+from stc_drake.planning.pushes import PushTerms
 
 FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
 
@@ -52,6 +53,7 @@ class Linearisation:
         joint_products_rate: The change of their velocity products per unit change of q̇_v (nv × nv).
         unit_payload: What 1 kg more at the end effector's origin adds (PayloadTerms), or None.
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
+        push: What a horizontal force at the end effector adds (`pushes.PushTerms`), or None.
     """
 
     mass_matrix: np.ndarray
@@ -70,6 +72,7 @@ class Linearisation:
     joint_products_rate: np.ndarray | None = None
     unit_payload: "PayloadTerms | None" = None
     clearance: tuple | None = None
+    push: PushTerms | None = None
 
     def with_payload(self, mass: float) -> "Linearisation":
         """This Linearisation of a robot carrying `mass` (kg) more at its end effector's origin
@@ -171,11 +174,13 @@ class Linearising:
     Args:
         robot: The RobotModel.
         period: The control period Δt (s).
+        push_terms: Whether each Linearisation carries its `push` terms (for a declared push).
     """
 
-    def __init__(self, robot, period: float):
+    def __init__(self, robot, period: float, push_terms: bool = False):
         self.robot = robot
         self.period = float(period)
+        self.push_terms = push_terms
         self._no_forces = MultibodyForces(robot.plant)  # a constant, never written
         self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
 
@@ -223,6 +228,7 @@ class Linearising:
             joint_static = joint_static - robot.joint_generalized_forces(
                 robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
         unit_payload = self._unit_payload(plant_context, q, end_effector_jacobian, end_effector)
+        push = self._push(plant_context, q, end_effector_jacobian) if self.push_terms else None
         rows = None if clearance is None else clearance(plant_context, K)
         products_rate = self._products_rate(plant_context, q, K, previous_command)
         return Linearisation(
@@ -242,7 +248,15 @@ class Linearising:
             previous=np.array(previous_command, dtype=float),
             period=dt,
             clearance=None if rows is None else (rows.matrix, rows.bound),
+            push=push,
         )
+
+    def _push(self, plant_context, q, task_jacobian):
+        """The PushTerms of a horizontal world force at the end effector, at configuration q."""
+        terms = [self.robot.external_support_terms(plant_context, q, task_jacobian, force)
+                 for force in ((0.0, 0.0, 0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 1.0, 0.0))]
+        return PushTerms(share=np.column_stack([share for share, _ in terms]),
+                         rates=np.stack([rate for _, rate in terms]))
 
     def _unit_payload(self, plant_context, q, task_jacobian, end_effector):
         """The PayloadTerms of 1 kg at the end effector's origin, at configuration q."""

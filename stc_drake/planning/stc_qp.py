@@ -74,11 +74,13 @@ from stc_drake.planning.programs import (
     RowBlock,
     SolverCascade,
 )
+from stc_drake.planning.pushes import PushBound
 from stc_drake.planning.viability import (
     REST_CENTRE_OF_MASS,
     ZMP,
     ViabilitySettings,
     centre_of_mass_tightening,
+    kept_tightening,
     margin_twist_matrix,
     rest_twists,
     stability_blocks,
@@ -163,10 +165,13 @@ class StcQp:
         self.limits = JointBox(robot, config)
         self.braking_time = self.limits.braking_time
         uncertainty = config.uncertainty
+        # A declared push: its worst case over any command within one period's step of the last.
+        self.push = (PushBound(uncertainty.push_force, np.maximum(-self.limits.step_lower, self.limits.step_upper))
+                     if uncertainty.push_force else None)
         self.viability = ViabilitySettings(self.braking_time, config.zmp_margin, config.static_margin,
-                                           uncertainty.centre_of_mass)
+                                           uncertainty.centre_of_mass, self.push)
         self.clearance = Clearance(robot, config.obstacles, self.braking_time)
-        self.linearise = Linearising(robot, self._dt)
+        self.linearise = Linearising(robot, self._dt, push_terms=self.push is not None)
         self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._tipping_gradient = np.concatenate([np.zeros(robot.reduced_velocity_count), [1.0]])
@@ -368,7 +373,7 @@ class StcQp:
             if self.config.enforce_stc:
                 blocks += stability_blocks(model, self.robot.polygon, self.viability)
                 blocks += self._ground_blocks(model, period_points(model, self.braking_time))
-            blocks.append(torque_block(model, self.efforts, self.braking_time, TORQUE_SLACK))
+            blocks.append(torque_block(model, self.efforts, self.braking_time, TORQUE_SLACK, self.push))
         blocks.append(clearance_block(lin))
         return tuple(block for block in blocks if block is not None)
 
@@ -402,10 +407,12 @@ class StcQp:
         floors = kept_floors(self.ground, self.ground_limits, lin.static)
         kept = self._ground_rows.with_floors(floors)
         error = self.config.uncertainty.centre_of_mass
-        tightening = centre_of_mass_tightening(kept.on_wrench, error, lin.weight) if error else 0.0
-        blocks = [kept.block([point], GROUND_SLACK, tightening) for point in points]
+        moved = centre_of_mass_tightening(kept.on_wrench, error, lin.weight) if error else 0.0
+        tightening = [moved + (0.0 if self.push is None else
+                               self.push.wrench_tightening(kept.on_wrench, lin, point.rest_time)) for point in points]
+        blocks = [kept.block([point], GROUND_SLACK, room) for point, room in zip(points, tightening)]
         if np.any(floors < self.ground_limits.min_support_force) and len(points) > 1:
-            blocks.append(self._ground_rows.block([points[-1]], GROUND_SLACK, tightening))
+            blocks.append(self._ground_rows.block([points[-1]], GROUND_SLACK, tightening[-1]))
         return blocks
 
     @staticmethod
@@ -457,11 +464,14 @@ class StcQp:
             margin_rows = margin_twist_matrix(self.robot.polygon, self.config.zmp_margin)
             matrix, offset = lin.command_wrench()
             tightening = centre_of_mass_tightening(margin_rows, self.config.uncertainty.centre_of_mass, lin.weight)
-            now = RowBlock(margin_rows @ matrix, -margin_rows @ offset - tightening)
+            if self.push is not None:
+                tightening = tightening + self.push.wrench_tightening(margin_rows, lin, 0.0)
+            rows, bound = margin_rows @ matrix, -margin_rows @ offset
+            now = RowBlock(rows, bound - kept_tightening(rows, bound, tightening, previous))
             for model in self.models(lin):
                 ground += [dataclasses.replace(block, slack=None)
                            for block in self._ground_blocks(model, period_points(model, None))]
-        torques = [torque_block(model, self.efforts, None) for model in self.models(lin)]
+        torques = [torque_block(model, self.efforts, None, push=self.push) for model in self.models(lin)]
         clearance = clearance_block(lin)
         # The ground's and the torques' rows hold where a braking command meets them; where none
         # does (the wheels already beyond their grip), the stop brakes without them: a stop that

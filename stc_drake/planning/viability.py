@@ -29,6 +29,7 @@ import numpy as np
 
 from stc_drake.planning.linearisation import FORCE_Z
 from stc_drake.planning.programs import RowBlock, SlackPrice
+from stc_drake.planning.pushes import PushBound
 
 STABILITY_ROW_BLOCKS = 5  # blocks of n rows in `stability_rows`; the last is the rest configuration's
 
@@ -44,12 +45,14 @@ class ViabilitySettings:
             (never less than δ).
         centre_of_mass_error: |Δc| (m): the rows hold for a centre of mass off by this along
             the trunk's x and y (`centre_of_mass_tightening`).
+        push: The PushBound the rows hold for, or None.
     """
 
     braking_time: float
     zmp_margin: float
     static_margin: float
     centre_of_mass_error: float = 0.0
+    push: PushBound | None = None
 
 
 def centre_of_mass_tightening(wrench_rows, error, weight):
@@ -123,11 +126,38 @@ def stability_rows(linearisation, polygon, settings):
         margin_rows @ lin.static,
         static_twists + lin.weight * kept,
     ])
+    tightening = np.zeros_like(h)
     if settings.centre_of_mass_error:
         moving = centre_of_mass_tightening(margin_rows, settings.centre_of_mass_error, lin.weight)
         rest = centre_of_mass_tightening(twist_rows, settings.centre_of_mass_error, lin.weight)
-        h -= np.concatenate([moving] * (STABILITY_ROW_BLOCKS - 1) + [rest])
-    return G, h
+        tightening += np.concatenate([moving] * (STABILITY_ROW_BLOCKS - 1) + [rest])
+    if settings.push is not None:  # each block's rows with its point's rest time, as in G
+        tightening += np.concatenate([settings.push.wrench_tightening(rows, lin, rest_time) for rows, rest_time in (
+            (margin_rows, 0.0), (margin_rows, lin.period), (margin_rows, 0.0), (margin_rows, 0.0),
+            (twist_rows, brake))])
+    moving = slice(0, (STABILITY_ROW_BLOCKS - 1) * polygon.vertex_count)
+    tightening[moving] = kept_tightening(G[moving], h[moving], tightening[moving], lin.previous)
+    return G, h - tightening
+
+
+def kept_tightening(G, h, tightening, previous):
+    """A model error's tightening of ZMP rows G v ≤ h, capped at the room the previous command leaves.
+
+    A robot of the declared set with less room than the worst case is then kept no worse off
+    than the previous command leaves it, never below the nominal rows; the rest rows, which the
+    relaxed program lets give way, lead it back into room. Without the cap a start inside the
+    nominal margin but not the set's would leave no command at all.
+
+    Args:
+        G: The rows (k × nv).
+        h: Their nominal bounds (k).
+        tightening: The model error's worst case per row (k; ≥ 0).
+        previous: The previous command (rad/s).
+
+    Returns:
+        min(tightening, max(h − G v_prev, 0)) per row.
+    """
+    return np.minimum(tightening, np.maximum(h - G @ previous, 0.0))
 
 
 def rest_twists(linearisation, polygon, braking_time):

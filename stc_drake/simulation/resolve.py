@@ -30,7 +30,7 @@ from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.stc_qp import StcQp
-from stc_drake.planning.viability import ZMP
+from stc_drake.planning.viability import centre_of_mass_tightening, margin_twist_matrix
 from stc_drake.robots.model_files import read_robot
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import check_contact_robot
@@ -139,12 +139,18 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
                            external_force=resolved.external_force)
     controller = resolved.scenario.controller
     if controller.uncertainty != UncertaintyConfig():
-        zmp = [block for block in qp.hard_blocks(lin) if block.family == ZMP]
-        if any(np.any(block.bound < 0) for block in zmp):  # at rest, v = 0 meets every row with bound ≥ 0
+        # At rest the ZMP rows' worst case over the set: the lightest and heaviest payload's twists
+        # and the tightening for the centre of mass and a push.
+        rows = margin_twist_matrix(resolved.robot.polygon, controller.zmp_margin)
+        worst = max(np.max(rows @ model.static + centre_of_mass_tightening(
+            rows, controller.uncertainty.centre_of_mass, model.weight) + (
+            0.0 if qp.push is None else qp.push.wrench_tightening(rows, model, 0.0))) for model in qp.models(lin))
+        if np.all(rows @ lin.static <= 0) and worst > 0:
             warnings.warn(UnstableStartWarning(
                 "the initial configuration keeps the ZMP controller.zmp_margin inside the polygon for the nominal "
-                "robot, but not for every robot within controller.uncertainty: the controller stops until it can "
-                "(expect SAFE_STOP periods)"), stacklevel=4)
+                "robot, but not for every robot within controller.uncertainty: the controller keeps it no nearer "
+                "an edge than it starts and first moves it back into room (expect TASK_RELAXED periods)"),
+                stacklevel=4)
             return
     wheels = lin.joint_static[:WHEEL_COUNT]
     floor_only = dataclasses.replace(qp.ground_limits, friction=None, wheel_efforts=(np.inf, np.inf))

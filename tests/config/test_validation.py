@@ -60,6 +60,7 @@ BAD_FILES = [  # (YAML text, words the message must contain)
     ("controller: {uncertainty: {payload_mass: -0.5}}\n", ["controller.uncertainty.payload_mass", "≥ 0"]),
     ("controller: {uncertainty: {centre_of_mass: -0.01}}\n", ["controller.uncertainty.centre_of_mass", "≥ 0"]),
     ("controller: {uncertainty: {mass_scale: 1.0}}\n", ["controller.uncertainty.mass_scale", "below 1"]),
+    ("controller: {uncertainty: {push_force: -5}}\n", ["controller.uncertainty.push_force", "≥ 0"]),
     ("robot: {effort_limits: {arm_joint_2: 0}}\n", ["robot.effort_limits.arm_joint_2", "positive"]),
     ("robot: {effort_limits: {arm_joint_2: -3}}\n", ["robot.effort_limits.arm_joint_2", "positive"]),
     ("robot: {effort_limits: {arm_joint_9: 3}}\n", ["robot.effort_limits.arm_joint_9", "not a wheel or arm joint"]),

@@ -1,4 +1,4 @@
-"""The rows under a declared model error: a payload mass, a centre of mass and a mass scale.
+"""The rows under a declared model error: a payload mass, a centre of mass, a mass scale and a push.
 
 A command the uncertain rows admit must meet the nominal rows of every robot in the declared
 set; the sampled robots are the planner's own plant with its masses changed in the context.
@@ -15,6 +15,7 @@ from stc_drake.config.robot import PayloadConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.simulation import FaultsConfig
 from stc_drake.planning.ground_forces import period_points, shortfall
+from stc_drake.planning.joint_torques import torque_block
 from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, Program, Qp, SolverCascade
 from stc_drake.planning.stc_qp import StcQp
 from stc_drake.planning.viability import stability_rows
@@ -32,12 +33,11 @@ def carrying():
     return robot, np.array([0.0, 0.0, 0.0, -1.12, -0.56, 0.38]), np.array([0.0, 0.0, 0.47, 0.27, 0.29])
 
 
-def _fastest_arm(qp, robot, q, previous):
-    """The command that speeds the arm on as much as the rows allow."""
+def _fastest_arm(qp, robot, q, previous, drive=(0.0, 0.0, 1.0, 1.0, 1.0)):
+    """The command that speeds the arm (or the joints `drive` weighs) on as much as the rows allow."""
     lin = qp.linearisation(robot.plant.CreateDefaultContext(), q, previous)
     lower, upper = qp.joint_box(q, previous)
-    program = Qp(1e-3 * np.eye(5), np.array([0.0, 0.0, -1.0, -1.0, -1.0]), lower, upper,
-                 qp.hard_blocks(lin)).with_auxiliaries()
+    program = Qp(1e-3 * np.eye(5), -np.asarray(drive), lower, upper, qp.hard_blocks(lin)).with_auxiliaries()
     solution = SolverCascade().solve(Program(with_task=False), program, np.zeros(program.size))
     assert solution is not None
     return solution[:5]
@@ -105,3 +105,85 @@ def test_the_nominal_rows_alone_admit_a_command_a_robot_of_the_set_refuses(carry
             G, h = stability_rows(sampled, robot.polygon, nominal.viability)
             worst.append(np.max(G @ command - h))
     assert max(worst) > 0.1  # N·m
+
+
+PUSH = 2.0  # N: what the carrying robot, 13 mm from an edge, has room for
+
+
+def _pushed_rows_hold(robot, q, previous, command, force):
+    """The largest miss (N·m or N) of the nominal rows of the robot pushed at the hand by `force`."""
+    nominal = StcQp(robot, ControllerConfig(), 10.0)
+    pushed = nominal.linearisation(robot.plant.CreateDefaultContext(), q, previous,
+                                   external_force=[0.0, 0.0, 0.0, *force, 0.0])
+    G, h = stability_rows(pushed, robot.polygon, nominal.viability)
+    misses = [np.max(G @ command - h)]
+    for point in period_points(pushed, nominal.braking_time):
+        (A, b), (T, c) = point.wrench, point.wheel_forces
+        misses.append(shortfall(nominal.ground, nominal.ground_limits, A @ command + b, T @ command + c))
+    torques = torque_block(pushed, nominal.efforts, nominal.braking_time)
+    misses.append(np.max(torques.matrix @ command - torques.bound))
+    return max(misses)
+
+
+@pytest.mark.parametrize("seed, drive", [(0, "arm"), (1, "arm"), (2, "wheels"), (3, "wheels")])
+def test_a_command_the_push_rows_admit_is_safe_under_every_sampled_push(carrying, seed, drive):
+    """Pushes of up to 2 N at the hand, on the circle and inside it, each as a known external force
+    (the planner's own path for one, `external_support_terms`): every row of the pushed robot holds,
+    with the arm driven on against the ZMP rows, or the wheels against the ground's."""
+    robot, q, previous = carrying
+    rng = np.random.default_rng(seed)
+    qp = StcQp(robot, ControllerConfig(uncertainty=UncertaintyConfig(push_force=PUSH)), 10.0)
+    weights = {"arm": (0.0, 0.0, 1.0, 1.0, 1.0), "wheels": (1.0, -1.0, 0.0, 0.0, 0.0)}[drive]
+    command = _fastest_arm(qp, robot, q, previous, weights)
+    angles = rng.uniform(0, 2 * np.pi, 8)
+    sizes = np.concatenate([np.full(4, PUSH), rng.uniform(0, PUSH, 4)])
+    for angle, size in zip(angles, sizes):
+        assert _pushed_rows_hold(robot, q, previous, command, size * np.array([np.cos(angle), np.sin(angle)])) <= 1e-6
+
+
+def test_the_nominal_rows_alone_admit_a_command_a_pushed_robot_refuses(carrying):
+    """Without the declared push the arm speeds on further than some 2 N push allows."""
+    robot, q, previous = carrying
+    command = _fastest_arm(StcQp(robot, ControllerConfig(), 10.0), robot, q, previous)
+    worst = max(_pushed_rows_hold(robot, q, previous, command, PUSH * np.array([np.cos(a), np.sin(a)]))
+                for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
+    assert worst > 0.1  # N·m
+
+
+def test_a_declared_push_tightens_a_torque_row_by_its_lever():
+    """An arm joint's torque rows lose P ‖(J_v)_xy,j‖: the push's moment about it at the hand."""
+    robot = load_robot(Scenario())
+    q = np.array([0.0, 0.0, 0.3, 0.4, -0.6, 0.9])
+    plain = StcQp(robot, ControllerConfig(), 10.0)
+    pushed = StcQp(robot, ControllerConfig(uncertainty=UncertaintyConfig(push_force=10.0)), 10.0)
+    lin = pushed.linearisation(robot.plant.CreateDefaultContext(), q, np.zeros(5))
+    loose, tight = torque_block(lin, plain.efforts, None), torque_block(lin, pushed.efforts, None, push=pushed.push)
+    levers = np.linalg.norm(lin.task_jacobian[:2, 2:], axis=0)  # m: the hand's horizontal speed per joint rate
+    np.testing.assert_allclose(loose.bound - tight.bound, 10.0 * np.concatenate([levers, levers]), rtol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=22, max_size=22), st.sampled_from([0.0, 0.02, 4 / 3]))
+def test_a_push_tightening_bounds_the_push_on_any_row_for_any_command_within_a_step(values, rest_time):
+    """PushBound.wrench_tightening against the push's own share and rate (`external_support_terms`),
+    for a random row, a push on the circle |F| = P and a command within one step of the last; and
+    without a rate (τ = 0) the push along the row's own direction meets the bound exactly."""
+    values = np.array(values)
+    robot = load_robot(Scenario())
+    q = np.concatenate([values[:2], [np.pi * values[2]], 1.2 * values[3:6]])
+    previous = values[6:11]
+    qp = StcQp(robot, ControllerConfig(uncertainty=UncertaintyConfig(push_force=PUSH)), 10.0)
+    context = robot.plant.CreateDefaultContext()
+    lin = qp.linearisation(context, q, previous)
+    row = values[11:17]
+    command = previous + values[17:22] * qp.push.steps
+    bound = qp.push.wrench_tightening(row[np.newaxis], lin, rest_time)[0]
+    for angle in np.linspace(0.0, 2 * np.pi, 72, endpoint=False):  # every 5°
+        force = PUSH * np.array([np.cos(angle), np.sin(angle)])
+        share, rate = robot.external_support_terms(context, q, lin.task_jacobian, [0.0, 0.0, 0.0, *force, 0.0])
+        assert row @ (share + rest_time * rate @ command) <= bound + 1e-9
+    lever = row @ lin.push.share
+    if rest_time == 0.0 and np.linalg.norm(lever) > 1e-9:
+        aligned = PUSH * lever / np.linalg.norm(lever)
+        worst, _ = robot.external_support_terms(context, q, lin.task_jacobian, [0.0, 0.0, 0.0, *aligned, 0.0])
+        assert row @ worst == pytest.approx(bound, rel=1e-12)

@@ -2,10 +2,13 @@
 stay within their torques and every support keeps its load; where the new rows are not needed,
 the paper's runs are what they were without them."""
 
+import warnings
+
 import numpy as np
 import pytest
 
 from stc_drake.config.loading import load_scenario
+from stc_drake.errors import UnstableStartWarning
 from stc_drake.planning.ground_forces import GroundContacts
 from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
 from stc_drake.robots.model_files import load_robot
@@ -99,3 +102,26 @@ def test_a_declared_payload_error_keeps_a_robot_carrying_more_or_less_up(true_pa
     assert not result.tipped and result.lift_off_time() is None
     assert np.min(result.normal_forces) >= 0.5 * 2.0
     assert np.max(result.wheel_slip) <= SLIP_SPEED
+
+
+# Fault soak run 154 (`diagrams/sweep_faults.yaml`): 3 kg in the hand, masses +7 %, the state
+# noisy and a period late, and an unannounced push of 15 N for 0.2 s near the end of the path.
+PUSHED_RUN = [
+    "initial_heading_deg=63.19", "initial_arm_deg=[-72.618, 0.0, -100.0]", "path.displacement=[-0.6997, 0.3065, 0.0]",
+    "path.duration=4.658", "controller.uncertainty.payload_mass=1.0", "controller.uncertainty.mass_scale=0.1",
+    "simulation.seed=154", "simulation.faults.mass_scale=1.068", "simulation.faults.payload_mass=2.998",
+    "simulation.faults.state_noise.position=0.001", "simulation.faults.state_noise.angle_deg=0.5",
+    "simulation.faults.delay_periods=1", "simulation.faults.push.time=3.884", "simulation.faults.push.duration=0.2",
+    "simulation.faults.push.force=[-13.399, 7.263, 0.0]"]
+
+
+def test_a_declared_push_keeps_up_a_robot_an_unannounced_one_tips():
+    """Planned for the nominal robot and its declared masses alone, the run tips over under the
+    push; planned for a push of up to 8 N as well, it keeps every support loaded through it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstableStartWarning)  # the start is short of the set's room
+        unprepared = _contact("carry_payload", PUSHED_RUN)
+        prepared = _contact("carry_payload", [*PUSHED_RUN, "controller.uncertainty.push_force=8"])
+    assert unprepared.tipped
+    assert not prepared.tipped and np.degrees(np.max(prepared.tilt)) < 1.0
+    assert np.min(prepared.normal_forces) > 0.0
