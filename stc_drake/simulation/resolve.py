@@ -141,16 +141,21 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
     if controller.uncertainty != UncertaintyConfig():
         # At rest the ZMP rows' worst case over the set: the lightest and heaviest payload's twists
         # and the tightening for the centre of mass and a push.
+        # The payload's two ends are rows of their own, held as they are; the centre of mass's
+        # and the push's room is kept no smaller than it is (`viability.kept_tightening`).
         rows = margin_twist_matrix(resolved.robot.polygon, controller.zmp_margin)
+        models = qp.models(lin)
+        payloads = max(np.max(rows @ model.static) for model in models)
         worst = max(np.max(rows @ model.static + centre_of_mass_tightening(
             rows, controller.uncertainty.centre_of_mass, model.weight) + (
-            0.0 if qp.push is None else qp.push.wrench_tightening(rows, model, 0.0))) for model in qp.models(lin))
+            0.0 if qp.push is None else qp.push.wrench_tightening(rows, model, 0.0))) for model in models)
         if np.all(rows @ lin.static <= 0) and worst > 0:
+            then = ("the controller stops until it can (expect SAFE_STOP periods)" if payloads > 0 else
+                    "the controller keeps it no nearer an edge than it starts and first moves it back into room "
+                    "(expect TASK_RELAXED periods)")
             warnings.warn(UnstableStartWarning(
                 "the initial configuration keeps the ZMP controller.zmp_margin inside the polygon for the nominal "
-                "robot, but not for every robot within controller.uncertainty: the controller keeps it no nearer "
-                "an edge than it starts and first moves it back into room (expect TASK_RELAXED periods)"),
-                stacklevel=4)
+                f"robot, but not for every robot within controller.uncertainty: {then}"), stacklevel=4)
             return
     wheels = lin.joint_static[:WHEEL_COUNT]
     floor_only = dataclasses.replace(qp.ground_limits, friction=None, wheel_efforts=(np.inf, np.inf))

@@ -14,13 +14,15 @@ from stc_drake.config.planner import ControllerConfig, UncertaintyConfig
 from stc_drake.config.robot import PayloadConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.simulation import FaultsConfig
+from stc_drake.errors import UnstableStartWarning
 from stc_drake.planning.ground_forces import period_points, shortfall
 from stc_drake.planning.joint_torques import torque_block
 from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, Program, Qp, SolverCascade
-from stc_drake.planning.stc_qp import StcQp
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.planning.viability import stability_rows
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.faults import perturb_plant
+from stc_drake.simulation.run import simulate
 
 UNCERTAINTY = UncertaintyConfig(payload_mass=1.0, centre_of_mass=0.003, mass_scale=0.1)
 
@@ -187,3 +189,21 @@ def test_a_push_tightening_bounds_the_push_on_any_row_for_any_command_within_a_s
         aligned = PUSH * lever / np.linalg.norm(lever)
         worst, _ = robot.external_support_terms(context, q, lin.task_jacobian, [0.0, 0.0, 0.0, *aligned, 0.0])
         assert row @ worst == pytest.approx(bound, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_a_start_short_of_a_declared_push_s_room_is_warned_of_and_moved_back_into_it():
+    """carry_payload starts 19 mm inside; 8 N at the hand, 0.6 m up, needs 24 mm more on a robot
+    of 196 N. Warned of, the robot is never taken nearer an edge than it starts, and ends with
+    the room the push needs."""
+    scenario = load_scenario("carry_payload", overrides=["controller.uncertainty.push_force=8"])
+    with pytest.warns(UnstableStartWarning, match="moves it back into room"):
+        result = simulate(scenario)
+    assert result.periods_by_status[ControllerStatus.TASK_RELAXED] > 0
+    assert np.min(result.margin) >= result.margin[0] - 1e-4  # m: the monitor's exact ZMP, the rows linearised
+    robot = load_robot(scenario)
+    context = robot.plant.CreateDefaultContext()
+    robot.set_state(context, result.configuration[-1], np.zeros(robot.reduced_velocity_count))
+    hand_height = robot.end_effector_position(context)[2]
+    weight = robot.plant.CalcTotalMass(context) * 9.81
+    assert result.static_margin[-1] >= 8.0 * hand_height / weight
