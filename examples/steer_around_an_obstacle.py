@@ -29,7 +29,7 @@ def main(picture=PICTURE):
     axes = figure.axes[0]
     axes.plot(*unaware.configuration[:, :2].T, "C3--", lw=1.0, label="trunk origin without dampers")
     deepest = int(unaware.clearance.argmin())
-    axes.fill(*plotting.trunk_footprint_in_world(robot, unaware.configuration[deepest]).T, fill=False,
+    axes.fill(*plotting.footprint_in_world(robot, unaware.configuration[deepest]).T, fill=False,
               edgecolor="C3", ls="--",
               label=f"its trunk at t = {unaware.t[deepest]:.1f} s, {-1e3 * unaware.clearance[deepest]:.0f} mm "
                     "into the crate")

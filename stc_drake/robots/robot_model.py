@@ -65,6 +65,7 @@ class RobotModel:
         self.description = parts.description
         self.geometry = parts.geometry
         self.polygon = parts.polygon
+        self.footprint = parts.footprint  # the base seen from above (k × 2, trunk frame, m)
         # SI units per scenario unit of each arm joint: degrees for revolute joints, metres for prismatic ones.
         self.arm_scenario_scale = np.array(
             [1.0 if isinstance(joint, PrismaticJoint) else math.pi / 180.0 for joint in self.arm_joints])

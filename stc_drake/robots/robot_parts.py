@@ -23,6 +23,7 @@ from stc_drake.config.robot import RobotDescription
 from stc_drake.geometry.differential_drive import WHEEL_COUNT, DifferentialDriveGeometry
 from stc_drake.geometry.support_polygon import SupportPolygon
 from stc_drake.robots.base_from_model import BaseFromModel, read_base, wheel_axle
+from stc_drake.robots.footprint import base_footprint
 
 PLURALS = {"joint": "joints", "body": "bodies", "frame": "frames"}
 GEOMETRY_TOLERANCE = 1e-6  # m, agreement between the model's wheels and the base geometry given
@@ -44,6 +45,9 @@ class RobotParts:
         description: the RobotDescription with the base geometry and polygon filled in.
         geometry: the DifferentialDriveGeometry (m).
         polygon: the SupportPolygon in the base body's frame (m).
+        footprint: the outline of the base seen from above (k × 2, clockwise, base frame, m):
+            its collision shapes' shadow and the polygon (`footprint.base_footprint`), or the
+            polygon alone without an inspector.
     """
 
     plant: MultibodyPlant
@@ -55,6 +59,7 @@ class RobotParts:
     description: RobotDescription
     geometry: DifferentialDriveGeometry
     polygon: SupportPolygon
+    footprint: np.ndarray
 
 
 def find_robot_parts(plant: MultibodyPlant, description: RobotDescription | None = None,
@@ -96,9 +101,12 @@ def find_robot_parts(plant: MultibodyPlant, description: RobotDescription | None
         geometry = DifferentialDriveGeometry(description.wheel_radius, description.half_track, description.axle_offset)
     except ValueError as error:
         raise ValueError(f"robot.{error}") from None
+    polygon = _polygon(description.support_polygon)
+    footprint = (polygon.vertices[:, :2] if inspector is None else
+                 base_footprint(plant, inspector, base_body, wheel_joints, polygon.vertices))
     parts = RobotParts(plant=plant, base_body=base_body, wheel_joints=wheel_joints, arm_joints=arm_joints,
                        end_effector_frame=end_effector_frame, from_model=from_model, description=description,
-                       geometry=geometry, polygon=_polygon(description.support_polygon))
+                       geometry=geometry, polygon=polygon, footprint=footprint)
     _check_wheel_placement(parts)
     _check_planned_joints(parts)
     _check_limits(parts)

@@ -15,7 +15,6 @@ FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels
 DPI = 100
 SNAPSHOT_COUNT = 6
-TRUNK_FOOTPRINT = np.array([[0.115, -0.10], [-0.185, -0.10], [-0.185, 0.10], [0.115, 0.10]])  # m
 
 
 def run_figure(result, robot, *, title="", obstacles=()):
@@ -246,8 +245,8 @@ def _trunk_to_world(robot, q, points_xy):
     return points_xy @ X_WT.rotation().matrix()[:2, :2].T + X_WT.translation()[:2]
 
 
-def trunk_footprint_in_world(robot, q):
-    """The outline of the trunk's footprint at configuration q.
+def footprint_in_world(robot, q):
+    """The outline of the robot's base seen from above (`RobotModel.footprint`) at configuration q.
 
     Args:
         robot: The RobotModel.
@@ -256,7 +255,7 @@ def trunk_footprint_in_world(robot, q):
     Returns:
         (k, 2) outline (m, world x y).
     """
-    return _trunk_to_world(robot, q, TRUNK_FOOTPRINT)
+    return _trunk_to_world(robot, q, robot.footprint)
 
 
 def _snapshot_panel(ax, result, robot, obstacles=()):
@@ -273,7 +272,7 @@ def _snapshot_panel(ax, result, robot, obstacles=()):
     shades = plt.cm.viridis(np.linspace(0.0, 0.85, indices.size))
     for k, shade in zip(indices, shades):
         q = result.configuration[k]
-        ax.fill(*_trunk_to_world(robot, q, TRUNK_FOOTPRINT).T, color=shade, alpha=0.15)
+        ax.fill(*footprint_in_world(robot, q).T, color=shade, alpha=0.15)
         ax.plot(*_closed(_trunk_to_world(robot, q, robot.polygon.vertices[:, :2])).T, color=shade, lw=1.0)
         heading = q[:2] + 0.15 * np.array([np.cos(q[2]), np.sin(q[2])])
         ax.annotate("", heading, q[:2], arrowprops=dict(arrowstyle="->", color=shade))
