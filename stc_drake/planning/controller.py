@@ -32,7 +32,8 @@ class StcQpController(LeafSystem):
     ControllerStatus), `periods_by_status`: how many periods so far ended
     in each status, in the order of ControllerStatus, and `periods_by_binding`:
     how many periods so far had rows of each family binding at the command, in
-    the order of BINDING_FAMILIES.
+    the order of BINDING_FAMILIES; `relaxed_periods_by_binding`: the same, of the
+    TASK_RELAXED periods alone (what held the task back).
 
     A thin periodic wrapper: the maths is `qp`, an StcQp, which plans every
     period from the inputs and the last command held in the state.
@@ -63,6 +64,7 @@ class StcQpController(LeafSystem):
         - status
         - periods_by_status
         - periods_by_binding
+        - relaxed_periods_by_binding
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float,
@@ -86,6 +88,7 @@ class StcQpController(LeafSystem):
         self._status_state = self.DeclareDiscreteState(1)
         self._status_count_state = self.DeclareDiscreteState(len(ControllerStatus))
         self._binding_count_state = self.DeclareDiscreteState(len(BINDING_FAMILIES))
+        self._relaxed_binding_count_state = self.DeclareDiscreteState(len(BINDING_FAMILIES))
         self.DeclarePeriodicDiscreteUpdateEvent(float(config.period), 0.0, self._update)
         self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
         self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
@@ -93,6 +96,8 @@ class StcQpController(LeafSystem):
         self._status_output = self.DeclareStateOutputPort("status", self._status_state)
         self._status_count_output = self.DeclareStateOutputPort("periods_by_status", self._status_count_state)
         self._binding_count_output = self.DeclareStateOutputPort("periods_by_binding", self._binding_count_state)
+        self._relaxed_binding_count_output = self.DeclareStateOutputPort(
+            "relaxed_periods_by_binding", self._relaxed_binding_count_state)
         # Per context: a plant context to linearise in, the programs it solves, and the
         # memoised facts of the obstacle shapes; so that two contexts never share numbers.
         self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
@@ -133,6 +138,9 @@ class StcQpController(LeafSystem):
 
     def get_periods_by_binding_output_port(self) -> OutputPort:
         return self._binding_count_output
+
+    def get_relaxed_periods_by_binding_output_port(self) -> OutputPort:
+        return self._relaxed_binding_count_output
 
     def programs(self, context: Context) -> ProgramSets:
         """The programs this controller solves in `context` (its own per context).
@@ -197,5 +205,9 @@ class StcQpController(LeafSystem):
         discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(result.status))
         counts = discrete_state.get_mutable_vector(self._status_count_state)
         counts.SetAtIndex(int(result.status), counts.GetAtIndex(int(result.status)) + 1.0)
+        bound = np.array([family in result.binding for family in BINDING_FAMILIES], dtype=float)
         binding = discrete_state.get_mutable_vector(self._binding_count_state)
-        binding.SetFromVector(binding.get_value() + [family in result.binding for family in BINDING_FAMILIES])
+        binding.SetFromVector(binding.get_value() + bound)
+        if result.status == ControllerStatus.TASK_RELAXED:
+            relaxed = discrete_state.get_mutable_vector(self._relaxed_binding_count_state)
+            relaxed.SetFromVector(relaxed.get_value() + bound)

@@ -38,8 +38,9 @@ class StcPlanner(Diagram):
     among obstacles, for the controller's velocity dampers.
     Outputs: the controller's `velocity_command` (rad/s), `acceleration`
     (rad/s²), `predicted_stability_twists` (N·m), `status`,
-    `periods_by_status`, `periods_by_binding`; the monitor's `support_wrench`, `stability_twists`,
-    `zmp`, `margin` and `replan` (trunk frame; see ZmpMonitor); with a path,
+    `periods_by_status`, `periods_by_binding`, `relaxed_periods_by_binding`; the monitor's
+    `support_wrench`, `stability_twists`, `zmp`, `margin` and `replan` (trunk frame; see
+    ZmpMonitor); with a path,
     `end_effector_desired_position` (m).
 
     Args:
@@ -80,6 +81,7 @@ class StcPlanner(Diagram):
         - status
         - periods_by_status
         - periods_by_binding
+        - relaxed_periods_by_binding
         - support_wrench
         - stability_twists
         - zmp
@@ -130,6 +132,7 @@ class StcPlanner(Diagram):
         for port in (controller.get_velocity_command_output_port(), controller.get_acceleration_output_port(),
                      controller.get_predicted_stability_twists_output_port(), controller.get_status_output_port(),
                      controller.get_periods_by_status_output_port(), controller.get_periods_by_binding_output_port(),
+                     controller.get_relaxed_periods_by_binding_output_port(),
                      monitor.get_support_wrench_output_port(),
                      monitor.get_stability_twists_output_port(), monitor.get_zmp_output_port(),
                      monitor.get_margin_output_port(), monitor.get_replan_output_port()):
@@ -175,6 +178,9 @@ class StcPlanner(Diagram):
 
     def get_periods_by_binding_output_port(self) -> OutputPort:
         return self.GetOutputPort("periods_by_binding")
+
+    def get_relaxed_periods_by_binding_output_port(self) -> OutputPort:
+        return self.GetOutputPort("relaxed_periods_by_binding")
 
     def get_support_wrench_output_port(self) -> OutputPort:
         return self.GetOutputPort("support_wrench")

@@ -109,6 +109,8 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context)
     if scenario.obstacles:
         _check_start_clearance(resolved)
+    for hint in unit_hints(scenario, robot):
+        warnings.warn(ScenarioNotice(hint), stacklevel=3)
     traction, plant_friction = scenario.controller.traction, scenario.simulation.faults.friction
     plant_friction = scenario.simulation.friction if plant_friction is None else plant_friction
     if scenario.simulation.contact and traction.enabled and traction.friction > plant_friction:
@@ -116,6 +118,35 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
             f"controller.traction.friction = {traction.friction:g} assumes more grip than the contact plant's ground "
             f"gives (μ = {plant_friction:g}): the wheels may slip where the plan says they hold"), stacklevel=3)
     return resolved
+
+
+LONG_DISPLACEMENT = 10.0  # m: a path this long is more likely millimetres than metres
+
+
+def unit_hints(scenario: Scenario, robot: RobotModel) -> list[str]:
+    """Notices of values that look given in the wrong unit: a scenario's angles are degrees, its
+    lengths metres.
+
+    Args:
+        scenario: The Scenario.
+        robot: Its RobotModel (which arm joints are revolute).
+
+    Returns:
+        One line per implausible value: arm angles all under 2π in magnitude (and not all 0), a
+        heading under 2π (and not 0), a displacement over LONG_DISPLACEMENT.
+    """
+    hints = []
+    revolute = np.asarray(scenario.initial_arm_deg, dtype=float)[robot.arm_scenario_scale != 1.0]
+    if revolute.size and np.any(revolute) and np.all(np.abs(revolute) < 2 * np.pi):
+        hints.append(f"initial_arm_deg: every angle is under 2π in magnitude ({np.round(revolute, 3).tolist()}), "
+                     "as radians would be; the scenario's angles are degrees")
+    heading = scenario.initial_heading_deg
+    if heading and abs(heading) < 2 * np.pi:
+        hints.append(f"initial_heading_deg: {heading:g} is under 2π, as radians would be; it is read as degrees")
+    length = float(np.linalg.norm(scenario.path.displacement))
+    if length > LONG_DISPLACEMENT:
+        hints.append(f"path.displacement: {length:.3g} m is a long way for one path; its unit is metres")
+    return hints
 
 
 def _check_start_clearance(resolved):

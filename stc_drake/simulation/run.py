@@ -56,6 +56,7 @@ class SimulationResult:
             the controller.
         periods_by_binding: how many control periods had rows of each family binding at the
             command, in the order of `stc_drake.planning.stc_qp.BINDING_FAMILIES`.
+        relaxed_periods_by_binding: the same, of the TASK_RELAXED periods alone.
         normal_forces: contact mode only (None in kinematic mode, as the next three), where the
             run goes on to the end of the hold: the ground's normal force on each support
             polygon vertex (N).
@@ -88,6 +89,7 @@ class SimulationResult:
     static_margin: np.ndarray
     periods_by_status: np.ndarray
     periods_by_binding: np.ndarray | None = None
+    relaxed_periods_by_binding: np.ndarray | None = None
     normal_forces: np.ndarray | None = None
     centre_of_pressure: np.ndarray | None = None
     tilt: np.ndarray | None = None
@@ -291,6 +293,7 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     controller_context = controller.GetMyContextFromRoot(context)
     periods = controller.get_periods_by_status_output_port().Eval(controller_context)
     binding = controller.get_periods_by_binding_output_port().Eval(controller_context)
+    relaxed_binding = controller.get_relaxed_periods_by_binding_output_port().Eval(controller_context)
     if "joint_torques" in fields:
         fields["effort_limits"] = diagram.contact_effort_limits
     if "tilt" in fields:
@@ -299,4 +302,5 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     return SimulationResult(t=t, end_effector_position=ee, static_margin=static_margin,
                             periods_by_status=np.round(periods).astype(int),
                             periods_by_binding=np.round(binding).astype(int),
+                            relaxed_periods_by_binding=np.round(relaxed_binding).astype(int),
                             clearance=clearance, partial=partial, **fields)

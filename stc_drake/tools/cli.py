@@ -18,9 +18,11 @@ from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import InterruptedRun, ProgressReport, simulate
 from stc_drake.simulation.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
 from stc_drake.tools import plotting
+from stc_drake.tools.relaxation import relaxation_warning
 from stc_drake.tools.report import comparison_csv, comparison_table, format_summary, tipping_warnings
 
 TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
+RELAXED_EXIT_CODE = 4  # with --fail-on-relaxed, a run whose task gave way
 INTERRUPTED_EXIT_CODE = 130  # Ctrl-C, as a shell reports SIGINT
 CONTACT_HELP = ("run on contact physics: the robot as a dynamic plant standing on the ground, "
                 "its actuators tracking the plan (the scenario's simulation section, mode contact)")
@@ -37,7 +39,8 @@ def main(argv: list[str] | None = None) -> int:
 
     Returns:
         The exit status: 0 on success, 1 when `diagram` found no Graphviz, 2 for an error,
-        TIPPED_EXIT_CODE when asked with --fail-on-tip and a robot tipped, and
+        TIPPED_EXIT_CODE when asked with --fail-on-tip and a robot tipped, RELAXED_EXIT_CODE
+        when asked with --fail-on-relaxed and the task gave way (and it did not tip), and
         INTERRUPTED_EXIT_CODE when interrupted.
     """
     args = _parser().parse_args(argv)
@@ -79,6 +82,9 @@ def _parser():
     run.add_argument("--fail-on-tip", action="store_true",
                      help=f"exit with {TIPPED_EXIT_CODE} if the ZMP left the support polygon, the run "
                           "ends statically unstable, or (with --contact) the robot fell over")
+    run.add_argument("--fail-on-relaxed", action="store_true",
+                     help=f"exit with {RELAXED_EXIT_CODE} if the task gave way (TASK_RELAXED periods): the path "
+                          "asked more than the robot's limits allow")
     run.add_argument("--contact", action="store_true", help=CONTACT_HELP)
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     run.set_defaults(run=_simulate)
@@ -198,9 +204,14 @@ def _simulate(args):
     print(format_summary(result, robot))
     print("wrote " + ", ".join(str(path) for path in written))
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})
+    relaxation = relaxation_warning(result, robot, scenario.controller)
+    if relaxation is not None:
+        print(f"stc-drake: warning: {scenario_label(args.scenario)}: {relaxation}", file=sys.stderr)
     if args.meshcat and sys.stdin.isatty():
         input("press Enter to close Meshcat ")
-    return TIPPED_EXIT_CODE if tipped and args.fail_on_tip else 0
+    if tipped and args.fail_on_tip:
+        return TIPPED_EXIT_CODE
+    return RELAXED_EXIT_CODE if relaxation is not None and args.fail_on_relaxed else 0
 
 
 def _warn_of_tipping(results):

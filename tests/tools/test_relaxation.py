@@ -1,0 +1,92 @@
+"""An infeasible request does not look like a success: a warning names what held the task back,
+--fail-on-relaxed exits 4, and values in the wrong unit get a notice."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from stc_drake.config.loading import load_scenario
+from stc_drake.config.planner import PathConfig
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioNotice
+from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.robots.model_files import load_robot
+from stc_drake.simulation.resolve import resolve
+from stc_drake.simulation.run import simulate
+from stc_drake.tools import cli
+from stc_drake.tools.relaxation import joint_limits_binding, relaxation_warning
+
+
+@pytest.fixture(scope="module")
+def fast_run():
+    """Simulation 1's path in 2 s instead of 10: far beyond the wheels' acceleration."""
+    scenario = load_scenario("paper_sim1", overrides=["path.duration=2"])
+    return scenario, simulate(scenario)
+
+
+@pytest.mark.slow
+def test_a_too_fast_path_exits_4_with_one_line_naming_the_limits(tmp_path, capsys, fast_run):
+    status = cli.main(["simulate", "paper_sim1", "--set", "path.duration=2", "--out", str(tmp_path),
+                       "--fail-on-relaxed"])
+    assert status == cli.RELAXED_EXIT_CODE
+    lines = [line for line in capsys.readouterr().err.splitlines() if "the task gave way" in line]
+    assert len(lines) == 1
+    _, result = fast_run
+    relaxed = result.periods_by_status[ControllerStatus.TASK_RELAXED]
+    assert f"gave way in {relaxed} of {np.sum(result.periods_by_status)} control periods" in lines[0]
+    assert f"largest tracking error {1e3 * np.max(result.tracking_error()):.1f} mm" in lines[0]
+    assert "acceleration limit of left_wheel_joint" in lines[0]
+    assert cli.main(["simulate", "paper_sim1", "--set", "path.duration=2", "--out", str(tmp_path)]) == 0
+
+
+@pytest.mark.slow
+def test_the_wheels_acceleration_limit_is_named_where_the_commands_meet_it(fast_run):
+    """Counted against the logs by hand: the samples of a relaxed period whose wheel's command
+    changed by its acceleration limit over the period."""
+    scenario, result = fast_run
+    robot = load_robot(scenario)
+    counts = joint_limits_binding(result, robot, scenario.controller)
+    lower, upper = robot.acceleration_limits()
+    relaxed = result.status == ControllerStatus.TASK_RELAXED
+    for wheel, name in enumerate(robot.description.wheel_joints):
+        a = result.acceleration[relaxed, wheel]
+        by_hand = np.count_nonzero((a >= upper[wheel] - 1e-3) | (a <= lower[wheel] + 1e-3))
+        assert counts["acceleration limit", name] == by_hand > 0
+    # The families the controller counts come from its TASK_RELAXED periods alone.
+    assert np.all(result.relaxed_periods_by_binding <= result.periods_by_binding)
+    assert np.max(result.relaxed_periods_by_binding) <= result.periods_by_status[ControllerStatus.TASK_RELAXED]
+
+
+@pytest.mark.slow
+def test_an_arm_joint_asked_past_its_limit_is_named_at_its_position_limit():
+    scenario = Scenario(initial_arm_deg=[60.0, 80.0, 100.0],
+                        path=PathConfig(duration=3.0, displacement=[0.0, 0.0, -0.3], lift=0.0))
+    result = simulate(scenario)
+    line = relaxation_warning(result, load_robot(scenario), scenario.controller)
+    assert "position limit of arm_joint_2" in line
+
+
+@pytest.mark.slow
+def test_a_run_that_tracks_has_no_warning():
+    scenario = load_scenario("paper_sim1")
+    result = simulate(scenario)
+    assert relaxation_warning(result, load_robot(scenario), scenario.controller) is None
+    assert not np.any(result.relaxed_periods_by_binding)
+
+
+@pytest.mark.parametrize("override, key", [
+    ("initial_arm_deg=[1.05, -0.5, -1.7]", "initial_arm_deg"),
+    ("initial_heading_deg=1.57", "initial_heading_deg"),
+    ("path.displacement=[500.0, 0.0, 0.0]", "path.displacement"),
+])
+def test_a_value_in_the_wrong_unit_gets_a_notice_naming_it(override, key):
+    with pytest.warns(ScenarioNotice, match=key):
+        resolve(load_scenario("paper_sim1", overrides=[override]))
+
+
+def test_the_paper_s_values_get_no_unit_notice():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ScenarioNotice)
+        resolve(load_scenario("paper_sim1"))
+        resolve(load_scenario("paper_sim2"))
