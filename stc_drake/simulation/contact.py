@@ -67,15 +67,19 @@ NEAR_RIGID_THRESHOLD = 0.1
 SETTLING_TIME = 0.5  # s the robot rests on the ground before a run starts
 SUPPORT_MATCH_TOLERANCE = 0.005  # m, from a support polygon vertex to its contact point
 LOADED_FORCE = 1.0  # N: a support carrying less than this is unloaded (lifted off)
-TIPPED_TILT = math.radians(20.0)  # rad: a trunk tilted further than this has tipped over
+TIPPED_TILT = math.radians(5.0)  # rad: a trunk tilted further than this has tipped over
+RESTING_TILT = math.radians(1.0)  # rad: a trunk tilted less than this at the end stands (at rest on the
+# stiff contacts it tilts by about 0.1°)
 
 
 def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> bool:
-    """Whether a contact run tipped.
+    """Whether a contact run tipped over, as a person would say it did.
 
-    It tipped when its trunk tilted past TIPPED_TILT (rad), or the supports still loaded
-    (≥ LOADED_FORCE) at its end span no polygon. On three supports that is any one lifted; on
-    TIAGo's six, the rear casters may unload while the robot stands.
+    It tipped when its trunk tilted past TIPPED_TILT at any time, or when at its end the
+    supports still loaded (≥ LOADED_FORCE) span no polygon while the trunk is tilted by more
+    than RESTING_TILT: it is going over. On three supports that is any one lifted; on TIAGo's
+    six, the rear casters may unload while the robot stands. A support unloaded under a level
+    trunk is a wheel chattering as it slips, which the slip reports, not a fall.
 
     Args:
         tilt: The trunk's tilt over the run (rad).
@@ -86,10 +90,11 @@ def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> boo
     Returns:
         True when the run tipped.
     """
+    tilt = np.asarray(tilt, dtype=float)
     if np.max(tilt) > TIPPED_TILT:
         return True
     standing = polygon.vertices[np.asarray(final_normal_forces) >= LOADED_FORCE]
-    return len(clockwise_hull(standing[:, :2])) < 3
+    return len(clockwise_hull(standing[:, :2])) < 3 and tilt[-1] > RESTING_TILT
 
 
 def contact_material(friction: float) -> ProximityProperties:

@@ -66,8 +66,8 @@ class SimulationResult:
             right (m/s).
         joint_torques: the actuators' torques, in the order of q̇_v (N·m, N for a prismatic joint).
         effort_limits: each joint's torque limit in the contact plant (inf where none).
-        tipped: the tilt passed 20°, or the supports still loaded (1 N or more) at the end span
-            no polygon (on three supports: any one unloaded).
+        tipped: the tilt passed 5°, or at the end the supports still loaded (1 N or more) span
+            no polygon while the trunk tilts past 1° (`contact.tipped_over`).
         clearance: with obstacles (None without), the least signed distance from the robot's
             shapes to any obstacle (m), at the level pose.
         partial: the run was stopped (Ctrl-C) before its end.
