@@ -29,6 +29,7 @@ from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import add_contact_robot
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
+from stc_drake.simulation.kinematic_robot import add_kinematic_robot
 from stc_drake.simulation.resolve import ResolvedScenario, resolve
 from stc_drake.simulation.run import SimulationResult, simulate
 
@@ -40,7 +41,7 @@ __all__ = [
     "UncertaintyConfig",
     "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
-    "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_robot",
+    "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_kinematic_robot", "add_robot",
     "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
     "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists", "zero_moment_point",
 ]

@@ -97,7 +97,8 @@ def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
     Args:
         builder: The DiagramBuilder to add the systems to.
         robot: A RobotModel whose plant is registered with `scene_graph`.
-        scene_graph: The SceneGraph.
+        scene_graph: The SceneGraph, in `builder`, to place the robot's geometry in (for
+            obstacles or a visualizer); None places none.
         q0: The initial configuration (m, rad).
         period: The control period (s), at which the integrators sample.
         command: The output port of the held velocity command q̇_v (rad/s).
@@ -114,7 +115,8 @@ def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
     builder.Connect(split.get_output_port(1), arm.get_velocity_input_port())
     builder.Connect(base.get_pose_output_port(), mux.get_input_port(0))
     builder.Connect(arm.get_position_output_port(), mux.get_input_port(1))
-    add_geometry_poses(builder, robot, scene_graph, mux.get_output_port(0), base.get_wheel_angles_output_port())
+    if scene_graph is not None:
+        add_geometry_poses(builder, robot, scene_graph, mux.get_output_port(0), base.get_wheel_angles_output_port())
     ports = RobotPorts(configuration=mux.get_output_port(0), velocity=command,
                        wheel_angles=base.get_wheel_angles_output_port(), signals={})
     return ports, base, arm
