@@ -10,11 +10,14 @@ robot beside the planned motion.
 
 from dataclasses import dataclass
 
-from pydrake.systems.framework import LeafSystem, OutputPort
+from numpy.typing import ArrayLike
+from pydrake.geometry import SceneGraph
+from pydrake.systems.framework import DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 
 
@@ -91,7 +94,8 @@ def add_geometry_poses(builder, robot, scene_graph, configuration, wheel_angles,
     builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(robot.plant.get_source_id()))
 
 
-def add_kinematic_robot(builder, robot, scene_graph, q0, period, command):
+def add_kinematic_robot(builder: DiagramBuilder, robot: RobotModel, scene_graph: SceneGraph | None, q0: ArrayLike,
+                        period: float, command: OutputPort) -> tuple[RobotPorts, NonholonomicBase, JointIntegrator]:
     """Adds the base and arm integrators that move `robot` from q0, and the plant's geometry poses.
 
     Args:
