@@ -286,6 +286,13 @@ def check_path_config(config: PathConfig) -> None:
         raise ValueError(f"path.displacement must be 3 finite numbers (m, world frame), got {config.displacement}")
     if not np.isfinite(config.lift):
         raise ValueError(f"path.lift must be finite, got {config.lift}")
+    for k, row in enumerate(config.waypoints):
+        if len(row) != 4 or not np.all(np.isfinite(np.asarray(row, dtype=float))):
+            raise ValueError(f"path.waypoints[{k}] must be 4 finite numbers [t, dx, dy, dz] (s, m), got {row}")
+    times = [row[0] for row in config.waypoints]
+    if times and not (times[0] > 0 and np.all(np.diff(times) > 0) and times[-1] <= config.duration):
+        raise ValueError(f"path.waypoints: their times must increase from above 0 to at most path.duration = "
+                         f"{config.duration:g} s, got {times}")
 
 
 def check_monitor_config(config: MonitorConfig) -> None:

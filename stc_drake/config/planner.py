@@ -147,14 +147,19 @@ PAPER_LIFT = PAPER_DURATION / (20.0 * math.pi)  # m
 
 @dataclass
 class PathConfig:
-    """Duration T (s), world displacement d (m) and lift h (m) of the path.
+    """Duration T (s), world displacement d (m) and lift h (m) of the path, or its waypoints.
 
     Attributes:
         duration: T (s).
         displacement: d (m), world frame.
         lift: h (m).
+        waypoints: [t, dx, dy, dz] rows (s, m, world frame): where the end effector should be,
+            as an offset from its start, at each time t in (0, T], increasing. A cubic through
+            the start at 0 and each in turn, at rest at both ends (`planning.path`), replaces
+            the cosine move; displacement and lift are then not used. Empty: the cosine move.
     """
 
     duration: float = PAPER_DURATION
     displacement: list[float] = field(default_factory=lambda: [PAPER_DISPLACEMENT, 0.0, 0.0])
     lift: float = PAPER_LIFT
+    waypoints: list[list[float]] = field(default_factory=list)

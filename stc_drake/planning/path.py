@@ -1,9 +1,14 @@
-"""The desired end-effector path: the paper's cosine curve, generalised.
+"""The desired end-effector path: the paper's cosine curve, generalised, or waypoints.
 
 p(t) = p0 + d · (1 − cos(πt/T)) / 2 + ẑ · h · (1 − cos(2πt/T)) / 2 in the world
 frame (m), for 0 ≤ t ≤ T: a smooth move by the displacement d with a rise and
 fall of height h on the way. Before 0 the path rests at p0, after T at p0 + d.
 With d = (6T/(25π), 0, 0) and h = T/(20π) this is the paper's x(t), z(t).
+
+With `PathConfig.waypoints` the path is instead a Drake PiecewisePolynomial: the cubic
+with continuous second derivatives through p0 at 0 and p0 + offset at each waypoint's time,
+at rest at both ends, resting at its last point after it (`WaypointPath`);
+`end_effector_path` picks the one a PathConfig asks for.
 """
 
 import math
@@ -11,6 +16,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, OutputPort
+from pydrake.trajectories import PiecewisePolynomial
 
 from stc_drake.config.planner import PathConfig
 
@@ -79,6 +85,61 @@ class CosinePath:
         return math.pi * min(max(t, 0.0), self.duration) / self.duration
 
 
+class WaypointPath:
+    """The cubic through `config.waypoints` from `start` (module docstring), as CosinePath offers it.
+
+    Args:
+        config: The path's duration T (s) and its waypoints [t, dx, dy, dz] (s, m, world frame).
+        start: p0 (world frame, m).
+
+    Attributes:
+        duration: T (s).
+        start: p0 (world frame, m).
+        curve: The PiecewisePolynomial of the offset p(t) − p0 (m), on [0, last waypoint's time].
+    """
+
+    def __init__(self, config: PathConfig, start: ArrayLike):
+        self.duration = float(config.duration)
+        self.start = np.asarray(start, dtype=float)
+        rows = np.asarray(config.waypoints, dtype=float)
+        times = np.concatenate([[0.0], rows[:, 0]])
+        offsets = np.vstack([np.zeros(3), rows[:, 1:]]).T
+        self.curve = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+            times, offsets, np.zeros(3), np.zeros(3))
+        self._rate = self.curve.MakeDerivative()
+
+    def position(self, t: float) -> np.ndarray:
+        """p(t) in the world frame (m): p0 before 0, the last waypoint after it."""
+        return self.start + self.offset(t)
+
+    def offset(self, t: float) -> np.ndarray:
+        """p(t) − p0 (world frame, m)."""
+        return self.curve.value(self._clamped(t))[:, 0]
+
+    def velocity(self, t: float) -> np.ndarray:
+        """ṗ(t) in the world frame (m/s); zero outside the waypoints' times."""
+        if not self.curve.start_time() < t < self.curve.end_time():
+            return np.zeros(3)
+        return self._rate.value(t)[:, 0]
+
+    def _clamped(self, t):
+        return min(max(t, self.curve.start_time()), self.curve.end_time())
+
+
+def end_effector_path(config: PathConfig, start: ArrayLike):
+    """The path `config` asks for from `start` (world frame, m): a WaypointPath if it has
+    waypoints, else a CosinePath.
+
+    Args:
+        config: The PathConfig.
+        start: p0 (world frame, m).
+
+    Returns:
+        The path, with `duration`, `position(t)`, `offset(t)` and `velocity(t)`.
+    """
+    return WaypointPath(config, start) if config.waypoints else CosinePath(config, start)
+
+
 class EndEffectorPathSource(LeafSystem):
     """Outputs the desired end-effector `position` (m) and `velocity` (m/s), world frame.
 
@@ -99,7 +160,7 @@ class EndEffectorPathSource(LeafSystem):
 
     def __init__(self, config: PathConfig, start: ArrayLike = (0.0, 0.0, 0.0)):
         super().__init__()
-        self._path = CosinePath(config, np.zeros(3))  # the shape; the start lives in the context
+        self._path = end_effector_path(config, np.zeros(3))  # the shape; the start lives in the context
         self._start_parameter = self.DeclareNumericParameter(BasicVector(np.asarray(start, dtype=float)))
         self._position_output = self.DeclareVectorOutputPort(
             "position", 3, self._calc_position,

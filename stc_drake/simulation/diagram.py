@@ -19,7 +19,7 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
-from stc_drake.planning.path import CosinePath
+from stc_drake.planning.path import end_effector_path
 from stc_drake.planning.planner import StcPlanner
 from stc_drake.robots.robot_parts import effort_limits
 from stc_drake.simulation.contact_robot import build_contact_robot
@@ -192,7 +192,7 @@ class StcDiagram(Diagram):
             "stability_visualizer", StabilityVisualizer(meshcat, self.robot, period))
         builder.Connect(configuration, stability.get_configuration_input_port())
         builder.Connect(self.planner.get_zmp_output_port(), stability.get_zmp_input_port())
-        path = CosinePath(self.scenario.path, start)
+        path = end_effector_path(self.scenario.path, start)
         times = np.linspace(0.0, path.duration, PATH_DRAWING_SAMPLES)
         points = np.array([path.position(t) for t in times])
         draw_path(meshcat, "desired_path", points, DESIRED_PATH_COLOUR)

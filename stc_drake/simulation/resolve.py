@@ -133,7 +133,7 @@ def unit_hints(scenario: Scenario, robot: RobotModel) -> list[str]:
 
     Returns:
         One line per implausible value: arm angles all under 2π in magnitude (and not all 0), a
-        heading under 2π (and not 0), a displacement over LONG_DISPLACEMENT.
+        heading under 2π (and not 0), a displacement (or a waypoint) over LONG_DISPLACEMENT.
     """
     hints = []
     revolute = np.asarray(scenario.initial_arm_deg, dtype=float)[robot.arm_scenario_scale != 1.0]
@@ -143,9 +143,13 @@ def unit_hints(scenario: Scenario, robot: RobotModel) -> list[str]:
     heading = scenario.initial_heading_deg
     if heading and abs(heading) < 2 * np.pi:
         hints.append(f"initial_heading_deg: {heading:g} is under 2π, as radians would be; it is read as degrees")
-    length = float(np.linalg.norm(scenario.path.displacement))
+    if scenario.path.waypoints:
+        length = float(np.max(np.linalg.norm(np.asarray(scenario.path.waypoints, dtype=float)[:, 1:], axis=1)))
+        key = "path.waypoints"
+    else:
+        length, key = float(np.linalg.norm(scenario.path.displacement)), "path.displacement"
     if length > LONG_DISPLACEMENT:
-        hints.append(f"path.displacement: {length:.3g} m is a long way for one path; its unit is metres")
+        hints.append(f"{key}: {length:.3g} m is a long way for one path; its unit is metres")
     return hints
 
 

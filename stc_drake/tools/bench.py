@@ -26,7 +26,7 @@ from pydrake.systems.analysis import Simulator
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
-from stc_drake.planning.path import CosinePath
+from stc_drake.planning.path import end_effector_path
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
 from stc_drake.simulation.diagram import build_diagram
@@ -48,7 +48,7 @@ def percentiles(runs):
 def controller_update_times(diagram, result):
     """µs per controller update, replaying every period of `result`."""
     controller = diagram.controller
-    path = CosinePath(diagram.scenario.path, result.end_effector_desired_position[0])
+    path = end_effector_path(diagram.scenario.path, result.end_effector_desired_position[0])
     context = controller.CreateDefaultContext()
     times = []
     for k in range(result.t.size - 1):
@@ -152,7 +152,7 @@ def differential_ik_times(scenario, result):
     for name, value in zip(scenario.robot.arm_joints, q0[3:]):
         positions[plant.GetJointByName(name).position_start()] = value
     velocities = np.zeros(plant.num_velocities())
-    path = CosinePath(scenario.path, result.end_effector_desired_position[0])
+    path = end_effector_path(scenario.path, result.end_effector_desired_position[0])
     gain, dt = scenario.controller.position_gain, scenario.controller.period
     times = []
     for t in result.t[:-1]:
