@@ -49,12 +49,21 @@ def check_contact_actuators(plant: MultibodyPlant, joints: list, gains: dict[str
         ValueError: naming the joint, and how to give it an actuator or gains.
     """
     actuators = [plant.get_joint_actuator(index) for index in plant.GetJointActuatorIndices()]
+    without_gains = []
     for joint in joints:
         driving = [actuator for actuator in actuators if actuator.joint().index() == joint.index()]
         if len(driving) > 1:
             raise ValueError(f"joint '{joint.name()}' needs one actuator for contact mode, the model has "
                              f"{len(driving)} (declare a <transmission> with <drake:controller_gains>)")
         if joint.name() not in gains and not (driving and driving[0].has_controller()):
-            raise ValueError(f"the actuator of joint '{joint.name()}' has no PD gains for contact mode "
-                             "(add <drake:controller_gains p=... d=.../> to its <actuator>, or give "
-                             f"robot.actuator_gains.{joint.name()}: [p, d])")
+            without_gains.append(joint.name())
+    if len(without_gains) == 1:
+        name = without_gains[0]
+        raise ValueError(f"the actuator of joint '{name}' has no PD gains for contact mode "
+                         "(add <drake:controller_gains p=... d=.../> to its <actuator>, or give "
+                         f"robot.actuator_gains.{name}: [p, d])")
+    if without_gains:
+        named = ", ".join(f"'{name}'" for name in without_gains)
+        raise ValueError(f"the actuators of joints {named} have no PD gains for contact mode "
+                         "(add <drake:controller_gains p=... d=.../> to each <actuator>, or give "
+                         f"robot.actuator_gains: {{{', '.join(f'{name}: [p, d]' for name in without_gains)}}})")

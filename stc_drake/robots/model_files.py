@@ -102,8 +102,8 @@ def check_urdf_limits(path: str | Path) -> ElementTree.ElementTree:
         Its element tree.
 
     Raises:
-        ValueError: If the file cannot be read as XML, or a joint's <limit> lower or upper is
-            no number or lower exceeds upper.
+        ValueError: If the file cannot be read as XML, a joint's <limit> lower or upper is
+            no number or lower exceeds upper, or a link's mass is negative.
     """
     try:
         tree = ElementTree.parse(path)
@@ -122,7 +122,21 @@ def check_urdf_limits(path: str | Path) -> ElementTree.ElementTree:
         if lower > upper:
             raise ValueError(f"joint '{joint.get('name')}' in '{path}': <limit> lower = {lower:.6g} is "
                              f"above upper = {upper:.6g}")
+    negative = [(link.get("name"), mass.get("value")) for link in root.iter("link")
+                for mass in link.iterfind("inertial/mass") if _number(mass.get("value")) < 0]
+    if negative:  # Drake would run it on a mass of its own choosing
+        named = ", ".join(f"'{name}' ({value} kg)" for name, value in negative)
+        raise ValueError(f"the robot model '{path}' gives {'links' if len(negative) > 1 else 'link'} {named} a "
+                         "negative <mass value>: a mass must be ≥ 0 kg")
     return tree
+
+
+def _number(text):
+    """The float of an attribute's text; NaN for none or no number (Drake says which)."""
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return float("nan")
 
 
 def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",

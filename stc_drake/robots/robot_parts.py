@@ -185,20 +185,25 @@ def _check_limits(parts):
             raise ValueError(f"robot.effort_limits.{name}: must be positive and finite (N·m, N for a "
                              f"prismatic joint), got {bound}")
     accelerations = acceleration_limits(joints, parts.description)
-    for i, joint in enumerate(joints):
+    for joint in joints:
         low, high = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
         if not low <= high:
             raise ValueError(f"joint '{joint.name()}' of the model: position lower limit {low:.6g} "
                              f"is above the upper limit {high:.6g}")
-        for kind, limits in (("velocity", (joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])),
-                             ("acceleration", (accelerations[0][i], accelerations[1][i]))):
-            low, high = limits
-            if not (np.isfinite(low) and np.isfinite(high) and low < 0 < high):
-                where = ("<limit velocity>" if kind == "velocity"
-                         else f"drake:acceleration in the model file, or robot.acceleration_limits.{joint.name()}")
-                raise ValueError(
-                    f"joint '{joint.name()}' of the model: {kind} limits must be finite with "
-                    f"lower < 0 < upper, got [{low:.6g}, {high:.6g}] (set {where})")
+    velocities = joint_limits(joints, "velocity_lower_limits", "velocity_upper_limits")
+    for kind, (lower, upper) in (("velocity", velocities), ("acceleration", accelerations)):
+        bad = [(joint.name(), low, high) for joint, low, high in zip(joints, lower, upper)
+               if not (np.isfinite(low) and np.isfinite(high) and low < 0 < high)]
+        if not bad:
+            continue
+        where = ("<limit velocity>" if kind == "velocity" else
+                 "drake:acceleration in the model file, or robot.acceleration_limits."
+                 + ("/".join(name for name, _, _ in bad) if len(bad) > 1 else bad[0][0]))
+        which = (f"joint '{bad[0][0]}'" if len(bad) == 1 else
+                 "joints " + ", ".join(f"'{name}'" for name, _, _ in bad))
+        got = ", ".join(f"[{low:.6g}, {high:.6g}]" for _, low, high in bad)
+        raise ValueError(f"{which} of the model: {kind} limits must be finite with lower < 0 < upper, "
+                         f"got {got} (set {where})")
 
 
 def _check_planned_joints(parts):

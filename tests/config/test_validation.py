@@ -152,3 +152,23 @@ def test_a_scenario_file_overrides_another(tmp_path):
     combined = load_scenario(change, defaults=load_scenario(base))
     assert combined.initial_heading_deg == 180
     assert combined.controller.stability_weight == 0.01 and not combined.controller.enforce_stc
+
+
+def test_every_joint_missing_an_acceleration_limit_is_named_in_one_error(tmp_path):
+    tree = reference_model()
+    for joint in ("arm_joint_1", "arm_joint_3"):
+        del joint_limit(tree, joint).attrib[ACCELERATION]
+    with pytest.raises(ScenarioError) as error:
+        build_diagram(Scenario(model_url=write_model(tree, tmp_path / "two_missing.urdf")))
+    message = str(error.value)
+    assert "joints 'arm_joint_1', 'arm_joint_3' of the model: acceleration limits must be finite" in message
+    assert "robot.acceleration_limits.arm_joint_1/arm_joint_3" in message
+
+
+def test_a_negative_link_mass_is_refused_by_name(tmp_path):
+    """Drake would run such a link on a mass of its own choosing, not the model's."""
+    tree = reference_model()
+    link = next(link for link in tree.getroot().iter("link") if link.get("name") == "link2")
+    link.find("inertial/mass").set("value", "-8.4")
+    with pytest.raises(ScenarioError, match=r"link 'link2' \(-8.4 kg\) a negative <mass value>"):
+        build_diagram(Scenario(model_url=write_model(tree, tmp_path / "negative_mass.urdf")))

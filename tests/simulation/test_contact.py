@@ -258,6 +258,18 @@ def test_contact_mode_gives_a_joint_without_an_actuator_one_with_the_scenarios_g
     build_diagram(scenario)
 
 
+def test_every_joint_without_gains_is_named_in_one_error(tmp_path):
+    """The reference model with two of its arm's transmissions left out."""
+    tree = reference_model()
+    root = tree.getroot()
+    for name in ("arm_joint_1", "arm_joint_3"):
+        root.remove(next(t for t in root.iter("transmission") if t.find("joint").get("name") == name))
+    scenario = contact(Scenario(model_url=write_model(tree, tmp_path / "two_without_actuators.urdf")))
+    with pytest.raises(ScenarioError, match=r"joints 'arm_joint_1', 'arm_joint_3' have no PD gains.*"
+                                            r"robot.actuator_gains: \{arm_joint_1: \[p, d\], arm_joint_3: \[p, d\]\}"):
+        resolve(scenario)
+
+
 def test_contact_settings_a_period_of_whole_steps_is_accepted():
     scenario = contact(Scenario())
     scenario.controller.period, scenario.simulation.time_step = 0.0015, 0.0005  # 3 steps, give or take a rounding
