@@ -276,8 +276,29 @@ def write_atomically(path: Path, text: str) -> None:
     os.replace(temporary, path)
 
 
-def urdf_with_usable_meshes(path: str | Path, package_map,
-                            tree: ElementTree.ElementTree | None = None) -> tuple[str, list[str], list[str]]:
+def cached_copy(path: str | Path, tree: ElementTree.ElementTree) -> str:
+    """The file of an edited URDF element tree, in the mesh cache under a name of its text's hash.
+
+    Args:
+        path: The URDF file the tree was read from (its name starts the copy's).
+        tree: The edited tree.
+
+    Returns:
+        The copy's path.
+
+    Raises:
+        MeshError: If the cache cannot be used.
+    """
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # Drake reads drake:… by its prefix
+    text = ElementTree.tostring(tree.getroot(), encoding="unicode")
+    copy = cache_directory() / f"{Path(path).stem}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not copy.is_file():
+        write_atomically(copy, text)
+    return str(copy)
+
+
+def urdf_with_usable_meshes(path: str | Path, package_map, tree: ElementTree.ElementTree | None = None,
+                            edited: bool = False) -> tuple[str, list[str], list[str]]:
     """A URDF file equal to the one at `path` but for its meshes.
 
     Meshes Drake cannot use are rewritten as OBJ, and a shape whose mesh cannot be
@@ -287,6 +308,8 @@ def urdf_with_usable_meshes(path: str | Path, package_map,
         path: The URDF file.
         package_map: Resolves the mesh URLs.
         tree: Its element tree, if already read; this edits it.
+        edited: Whether `tree` holds edits of its own, so that a copy is written whatever
+            the meshes need.
 
     Returns:
         (the file to parse, the notes on shapes left out, the conversions made); the file
@@ -298,7 +321,7 @@ def urdf_with_usable_meshes(path: str | Path, package_map,
     path = Path(path)
     ElementTree.register_namespace("drake", DRAKE_NAMESPACE)  # Drake reads drake:… by its prefix
     tree = tree or ElementTree.parse(path)
-    changed, omitted, converted = False, [], []
+    changed, omitted, converted = edited, [], []
     for link in tree.getroot().iter("link"):
         for shape in [*link.findall("visual"), *link.findall("collision")]:
             mesh = shape.find("geometry/mesh")
@@ -325,10 +348,7 @@ def urdf_with_usable_meshes(path: str | Path, package_map,
             mesh.set("filename", str(usable.resolve()))
     if not changed:
         return str(path), [], converted
-    text = ElementTree.tostring(tree.getroot(), encoding="unicode")
-    rewritten = cache_directory() / f"{path.stem}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
-    if not rewritten.is_file():
-        write_atomically(rewritten, text)
+    rewritten = cached_copy(path, tree)
     notes = []
     if omitted:
         notes.append(f"left out {len(omitted)} shapes whose mesh it cannot read: " + "; ".join(omitted)

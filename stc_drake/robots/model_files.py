@@ -1,6 +1,7 @@
 """Finding and loading robot model files: the package map, the URDF checks, and a
 scenario's robot as a finalized plant with its RobotModel (`load_robot`)."""
 
+from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING
 from xml.etree import ElementTree
@@ -14,7 +15,7 @@ from stc_drake.config.checks import check_robot_values
 from stc_drake.config.data_files import PACKAGE_NAME, REFERENCE_ROBOT_URL, package_data_directory
 from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.robots.held_joints import hold_joints
-from stc_drake.robots.meshes import urdf_with_usable_meshes
+from stc_drake.robots.meshes import cached_copy, urdf_with_usable_meshes
 from stc_drake.robots.obstacles import add_obstacles
 from stc_drake.robots.packages import models_directory, register_packages, require_packages
 from stc_drake.robots.parser_warnings import LOGGER, collected_drake_warnings, report
@@ -42,12 +43,14 @@ def register_package(parser: Parser, packages: dict[str, str] | None = None) -> 
 
 
 def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, *, parser: Parser | None = None,
-              packages: dict[str, str] | None = None) -> ModelInstanceIndex:
+              packages: dict[str, str] | None = None, held: Collection[str] = ()) -> ModelInstanceIndex:
     """Adds the robot model at `url` to `plant`; the plant is not finalized here.
 
     Drake's parser warnings become one ModelWarning. For a plant with a
     SceneGraph, URDF meshes Drake cannot read (STL, COLLADA) are read as OBJ,
-    and a shape whose mesh cannot be read is left out, with that warning.
+    and a shape whose mesh cannot be read is left out, with that warning. A URDF
+    `<mimic>` joint (a Panda's second finger) is read without its coupling when it and
+    the joint it follows are both `held`, so that both can be welded; any other is refused.
 
     Args:
         plant: The plant, not yet finalized.
@@ -55,6 +58,7 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, *, parser: 
         parser: The parser to use (default: a new one of `plant`).
         packages: Package folders (name → path); a package installed from PyPI is found
             by its name.
+        held: The joints the scenario holds (robot.held_joints).
 
     Returns:
         The robot's ModelInstanceIndex.
@@ -76,10 +80,13 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, *, parser: 
         tree = check_urdf_limits(path)
         require_packages(package_map, " ".join(  # the URLs of its elements, not of its comments
             value for element in tree.iter() for value in element.attrib.values()))
+        uncoupled = uncouple_held_mimics(tree, held)
         if plant.geometry_source_is_registered():
-            path, notes, converted = urdf_with_usable_meshes(path, package_map, tree)
+            path, notes, converted = urdf_with_usable_meshes(path, package_map, tree, edited=uncoupled)
             for conversion in converted:
                 LOGGER.debug("%s: read %s", url, conversion)
+        elif uncoupled:  # without a SceneGraph the parser reads no mesh, so its paths may stay relative
+            path = cached_copy(path, tree)
     with collected_drake_warnings() as messages:
         try:
             (instance,) = parser.AddModels(file_name=path)
@@ -87,6 +94,38 @@ def add_robot(plant: MultibodyPlant, url: str = REFERENCE_ROBOT_URL, *, parser: 
             raise ValueError(f"could not load the robot model '{url}': {error}") from None
     report(url, messages, notes, Path(path).read_text(errors="replace") if path.endswith(".urdf") else "")
     return instance
+
+
+def uncouple_held_mimics(tree: ElementTree.ElementTree, held: Collection[str]) -> bool:
+    """Removes the `<mimic>` of every joint that is held with the joint it follows.
+
+    stc-drake plans and holds every joint on its own; Drake reads a `<mimic>` as a coupler
+    constraint, which a held (welded) joint cannot keep.
+
+    Args:
+        tree: The URDF's element tree; this edits it.
+        held: The held joints' names.
+
+    Returns:
+        Whether any `<mimic>` was removed.
+
+    Raises:
+        ValueError: Naming a `<mimic>` joint that is not held with the joint it follows.
+    """
+    removed = False
+    for joint in tree.getroot().iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is None:
+            continue
+        name, leader = joint.get("name"), mimic.get("joint")
+        if name not in held or leader not in held:
+            raise ValueError(
+                f"joint '{name}' follows '{leader}' through a <mimic>, and stc-drake plans and holds every "
+                f"joint on its own: hold both (robot.held_joints: {{{name}: …, {leader}: …}}) or remove the "
+                "<mimic> from the model")
+        joint.remove(mimic)
+        removed = True
+    return removed
 
 
 def check_urdf_limits(path: str | Path) -> ElementTree.ElementTree:
@@ -159,7 +198,8 @@ def add_scenario_robot(plant: MultibodyPlant, scenario: "Scenario",
         ScenarioError: Naming the field at fault.
     """
     try:
-        instance = add_robot(plant, scenario.model_url, packages=scenario.packages)
+        instance = add_robot(plant, scenario.model_url, packages=scenario.packages,
+                             held=scenario.robot.held_joints)
     except ValueError as error:
         raise ScenarioError(f"{'' if str(error).startswith('packages.') else 'model_url: '}{error}") from None
     try:

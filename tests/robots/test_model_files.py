@@ -5,7 +5,9 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from stc_drake.robots.model_files import add_robot, models_directory
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError
+from stc_drake.robots.model_files import add_robot, load_robot, models_directory
 
 BODIES = {  # mass (kg), CoM in the body frame (m), principal inertia (kg·m²)
     "base_link": (10.23, [0, 0, 0], [3.06, 2.12, 1.51]),
@@ -78,3 +80,47 @@ def test_model_loads_through_any_parsers_package_map():
 def test_missing_model_is_a_clear_error():
     with pytest.raises(ValueError, match="could not find the robot model.*no_such_robot.urdf"):
         add_robot(MultibodyPlant(0.0), "package://stc_drake/no_such_robot.urdf")
+
+
+def _with_mimic_fingers(tmp_path):
+    """The reference model with two prismatic fingers on its last link, the second a <mimic> of the
+    first, as a Panda's hand has."""
+    from xml.etree import ElementTree
+
+    from stc_drake.robots.synthetic import reference_model, write_model
+    tree = reference_model()
+    root = tree.getroot()
+    for k in (1, 2):
+        link = ElementTree.SubElement(root, "link", name=f"finger{k}")
+        inertial = ElementTree.SubElement(link, "inertial")
+        ElementTree.SubElement(inertial, "mass", value="0.01")
+        ElementTree.SubElement(inertial, "inertia", ixx="1e-6", iyy="1e-6", izz="1e-6", ixy="0", ixz="0", iyz="0")
+        joint = ElementTree.SubElement(root, "joint", name=f"finger_joint{k}", type="prismatic")
+        ElementTree.SubElement(joint, "parent", link="link3")
+        ElementTree.SubElement(joint, "child", link=f"finger{k}")
+        ElementTree.SubElement(joint, "origin", xyz=f"0 {0.01 * (-1) ** k} 0.3")
+        ElementTree.SubElement(joint, "axis", xyz="0 1 0")
+        ElementTree.SubElement(joint, "limit", lower="0", upper="0.04", effort="20", velocity="0.2")
+        if k == 2:
+            ElementTree.SubElement(joint, "mimic", joint="finger_joint1")
+    return write_model(tree, tmp_path / "mimic_fingers.urdf")
+
+
+def test_mimic_fingers_held_together_run_with_both_welded(tmp_path):
+    scenario = Scenario(model_url=_with_mimic_fingers(tmp_path))
+    scenario.robot.held_joints = {"finger_joint1": 0.02, "finger_joint2": 0.02}
+    robot = load_robot(scenario)
+    assert robot.plant.num_constraints() == 0  # the coupling goes with the welds
+    for name in ("finger_joint1", "finger_joint2"):
+        assert robot.plant.GetJointByName(name).num_velocities() == 0
+    from stc_drake.simulation.diagram import build_diagram
+    assert build_diagram(scenario).initial_margin > 0  # and the whole scenario resolves
+
+
+@pytest.mark.parametrize("held", [{}, {"finger_joint1": 0.02}])
+def test_a_mimic_joint_not_held_with_its_leader_is_refused_by_name(tmp_path, held):
+    scenario = Scenario(model_url=_with_mimic_fingers(tmp_path))
+    scenario.robot.held_joints = held
+    with pytest.raises(ScenarioError, match=r"joint 'finger_joint2' follows 'finger_joint1' through a <mimic>.*"
+                                            r"hold both \(robot.held_joints"):
+        load_robot(scenario)
