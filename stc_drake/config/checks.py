@@ -263,12 +263,17 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
         raise ValueError(f"controller.solver must be one of {', '.join(SOLVERS)}, got '{config.solver}'")
 
 
-def check_braking_time(braking_time: float, period: float) -> None:
+def check_braking_time(braking_time: float, period: float, given: bool = False) -> None:
     """Raises ValueError unless the brake's time constant `braking_time` exceeds the control
-    period `period` (both s)."""
-    if not braking_time > period:
-        raise ValueError(f"controller.braking_time must exceed the control period ({period} s), "
-                         f"got {braking_time} s")
+    period `period` (both s), naming the key that was set: controller.braking_time where it was
+    `given`, else controller.period (the brake's time then comes from the joint limits)."""
+    if braking_time > period:
+        return
+    if given:
+        raise ValueError(f"controller.braking_time must exceed the control period ({period:g} s), "
+                         f"got {braking_time:g} s")
+    raise ValueError(f"controller.period must be below the brake's time constant, {braking_time:.4g} s (the "
+                     f"longest any joint takes to stop from its velocity limit), got {period:g} s")
 
 
 def check_duration(duration: float) -> None:

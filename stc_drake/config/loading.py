@@ -77,7 +77,7 @@ def resolve_scenario(name: str | Path) -> Path:
     bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
     if path.suffix in ("", ".yaml") and path.parent == Path(".") and bundled.is_file():
         return bundled
-    known = sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml") if not p.stem.startswith("sweep_"))
+    known = bundled_scenario_names()
     kind = "is a folder, not a scenario file" if path.is_dir() else "is no scenario file"
     raise ScenarioError(f"'{name}' {kind} (bundled scenarios: {', '.join(known)})")
 
@@ -178,6 +178,11 @@ def _merge(data, change):
 
 def _first_line(error):
     return " ".join(str(error).split())
+
+
+def bundled_scenario_names() -> list[str]:
+    """The names of the bundled scenario files, sorted (the sweep specs beside them left out)."""
+    return sorted(p.stem for p in bundled_scenarios_directory().glob("*.yaml") if not p.stem.startswith("sweep_"))
 
 
 def bundled_scenarios_directory() -> Path:

@@ -263,5 +263,5 @@ def check_planner_settings(robot: RobotModel, controller_config: ControllerConfi
     checks.check_monitor_config(monitor_config)
     checks.check_controller_config(controller_config, robot.reduced_velocity_count)
     brake = braking_time(controller_config, robot.velocity_limits(), robot.acceleration_limits())
-    checks.check_braking_time(brake, controller_config.period)
+    checks.check_braking_time(brake, controller_config.period, controller_config.braking_time > 0)
     checks.check_obstacle_avoidance_config(controller_config.obstacles, brake)

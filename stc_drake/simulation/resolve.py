@@ -87,7 +87,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         checks.check_against_model(scenario, robot)
         checks.check_controller_config(scenario.controller, robot.reduced_velocity_count)
         brake = braking_time(scenario.controller, robot.velocity_limits(), robot.acceleration_limits())
-        checks.check_braking_time(brake, scenario.controller.period)
+        checks.check_braking_time(brake, scenario.controller.period, scenario.controller.braking_time > 0)
         checks.check_obstacle_avoidance_config(scenario.controller.obstacles, brake)
         if scenario.simulation.contact:
             check_contact_robot(scenario, robot)

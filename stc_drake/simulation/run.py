@@ -1,5 +1,6 @@
 """Running a scenario and collecting its logs as numpy arrays."""
 
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -157,7 +158,7 @@ class SimulationResult:
             "max_tracking_error": float(np.max(self.tracking_error())),
             "peak_wheel_speed": float(np.max(np.abs(self.velocity_command[:, :WHEEL_COUNT]))),
             "peak_arm_speeds": np.max(np.abs(self.velocity_command[:, WHEEL_COUNT:]), axis=0).tolist(),
-            "final_heading_deg": float(np.degrees(self.configuration[-1, 2])),
+            "final_heading_deg": wrapped_degrees(float(np.degrees(self.configuration[-1, 2]))),
             "final_static_margin": float(self.static_margin[-1]),
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
@@ -190,6 +191,16 @@ class SimulationResult:
         sample_period = float(np.median(np.diff(self.t))) if self.t.size > 1 else 0.0
         return (float(self.t[outside][0]), np.count_nonzero(outside) * sample_period,
                 float(-np.min(self.margin)))
+
+
+def wrapped_degrees(angle: float) -> float:
+    """An angle (degrees) in (−180, 180]: the logged heading runs on past ±180 with the turns."""
+    wrapped = math.fmod(angle, 360.0)
+    if wrapped > 180.0:
+        wrapped -= 360.0
+    elif wrapped <= -180.0:
+        wrapped += 360.0
+    return wrapped
 
 
 class ProgressReport:

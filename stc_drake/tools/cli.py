@@ -11,7 +11,7 @@ from pathlib import Path
 
 import matplotlib
 
-from stc_drake.config.loading import load_scenario, scenario_label
+from stc_drake.config.loading import bundled_scenario_names, load_scenario, scenario_label
 from stc_drake.errors import ScenarioNotice, UnstableStartWarning
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram
@@ -69,7 +69,7 @@ def _parser():
     parser.add_argument("--version", action="version", version=f"%(prog)s {version('stc-drake')}")
     commands = parser.add_subparsers(dest="command", required=True)
     scenario_help = ("a scenario YAML file, FILE:NAME for one of a file's named scenarios, or the name of a "
-                     "bundled one (paper_sim1, paper_sim2, paper_sim1_no_stc, paper_sim2_no_stc)")
+                     f"bundled one: {', '.join(bundled_scenario_names())}")
     set_help = ("override a scenario key, typed and checked as in the file, e.g. --set controller.period=0.005 "
                 "(repeatable)")
 
@@ -196,7 +196,7 @@ def _simulate(args):
     args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / "result.npz", args.out / "figure.png"]
     result.save(written[0])
-    figure = plotting.run_figure(result, robot, title=scenario_label(args.scenario), obstacles=scenario.obstacles)
+    figure = plotting.run_figure(result, robot, title=run_title(args), obstacles=scenario.obstacles)
     plotting.save(figure, written[1])
     if not args.meshcat:
         written.append(args.out / "recording.html")
@@ -212,6 +212,12 @@ def _simulate(args):
     if tipped and args.fail_on_tip:
         return TIPPED_EXIT_CODE
     return RELAXED_EXIT_CODE if relaxation is not None and args.fail_on_relaxed else 0
+
+
+def run_title(args) -> str:
+    """A figure's title: the scenario's label, with --contact and every --set it was run with."""
+    changes = (["contact"] if args.contact else []) + list(args.set)
+    return scenario_label(args.scenario) + (f" ({', '.join(changes)})" if changes else "")
 
 
 def _warn_of_tipping(results):

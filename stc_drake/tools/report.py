@@ -38,7 +38,7 @@ def run_metrics(result, robot):
         rows += [(f"min normal force p{i + 1}", "N", force) for i, force in enumerate(summary["min_normal_forces"])]
         lift_off = summary["lift_off_time"]
         rows += [
-            ("lift-off time", "s", "never" if lift_off is None else lift_off),
+            ("lift-off time", "", "never") if lift_off is None else ("lift-off time", "s", lift_off),
             ("max tilt", "deg", summary["max_tilt_deg"]),
             ("tipped", "", "yes" if summary["tipped"] else "no"),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),

@@ -56,6 +56,8 @@ BAD_FILES = [  # (YAML text, words the message must contain)
     ("controller: {traction: {load_sharing: equal}}\n", ["controller.traction.load_sharing", "free, stiff"]),
     ("controller: {min_support_force: -1}\n", ["controller.min_support_force", "≥ 0"]),
     ("controller: {torque_reserve: 1}\n", ["controller.torque_reserve", "[0, 1)"]),
+    ("controller: {period: 20}\n", ["controller.period must be below the brake's time constant", "got 20 s"]),
+    ("controller: {braking_time: 0.01}\n", ["controller.braking_time must exceed the control period"]),
     ("controller: {solver: gurobi}\n", ["controller.solver", "daqp, osqp", "gurobi"]),
     ("controller: {uncertainty: {payload_mass: -0.5}}\n", ["controller.uncertainty.payload_mass", "≥ 0"]),
     ("controller: {uncertainty: {centre_of_mass: -0.01}}\n", ["controller.uncertainty.centre_of_mass", "≥ 0"]),

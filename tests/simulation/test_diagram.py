@@ -77,7 +77,9 @@ def test_cli_simulate_writes_the_result_and_a_summary(tmp_path, capsys):
     result = SimulationResult.load(tmp_path / "result.npz")
     assert result.t.size == 501
     heading = next(line for line in printed.splitlines() if line.startswith("final heading"))
-    assert float(heading.split()[-2]) == pytest.approx(np.degrees(result.configuration[-1, 2]), abs=1e-3)
+    turned = np.degrees(result.configuration[-1, 2])  # from 180°: the logged heading runs on past it
+    assert -180 < float(heading.split()[-2]) <= 180
+    assert float(heading.split()[-2]) == pytest.approx((turned + 180) % 360 - 180, abs=1e-3)
 
 
 def test_cli_names_a_missing_scenario(tmp_path, capsys):
@@ -138,3 +140,10 @@ def test_every_signal_is_named_as_the_port_it_is_logged_from(paper_scenario, mod
                                       diagram.planner.GetOutputPort(name).Eval(planner_context), err_msg=name)
     assert not np.allclose(diagram.GetOutputPort("stability_twists").Eval(context),
                            diagram.GetOutputPort("predicted_stability_twists").Eval(context))
+
+
+@pytest.mark.parametrize("angle, wrapped", [(180.0, 180.0), (-180.0, 180.0), (540.0, 180.0), (-203.513, 156.487),
+                                            (195.85, -164.15), (0.0, 0.0), (-179.9, -179.9), (720.5, 0.5)])
+def test_the_summary_s_heading_is_wrapped_to_the_half_open_circle(angle, wrapped):
+    from stc_drake.simulation.run import wrapped_degrees
+    assert wrapped_degrees(angle) == pytest.approx(wrapped, abs=1e-9)

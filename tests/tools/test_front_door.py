@@ -189,3 +189,10 @@ def test_a_misspelt_section_is_named_as_a_typo_not_as_a_scenario(tmp_path):
     path.write_text("contoller: {period: 0.01}\n")
     with pytest.raises(ScenarioError, match="contoller: unknown key; did you mean 'controller'"):
         load_scenario(path)
+
+
+def test_a_figure_s_title_shows_how_the_scenario_was_run():
+    args = cli._parser().parse_args(["simulate", "paper_sim1", "--out", "x", "--contact",
+                                     "--set", "path.duration=2", "--set", "controller.period=0.01"])
+    assert cli.run_title(args) == "paper_sim1 (contact, path.duration=2, controller.period=0.01)"
+    assert cli.run_title(cli._parser().parse_args(["simulate", "paper_sim1", "--out", "x"])) == "paper_sim1"
