@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.geometry import Mesh, SceneGraph
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.geometry.hull import clockwise_hull
@@ -49,10 +50,24 @@ def test_the_reference_robot_s_footprint_is_its_trunk_and_tyres_seen_from_above(
 
 
 @pytest.mark.slow
-def test_tiago_s_footprint_is_its_round_base_not_the_reference_trunk():
-    robot = load_robot(load_scenario("tiago_reach"))
+def test_tiago_s_footprint_is_its_base_mesh_seen_from_above():
+    """Against the vertices of the base's collision mesh read from its file: the footprint holds
+    their shadow, and is no more than the casters, wheels and antennas beyond it."""
+    scene_graph = SceneGraph()
+    robot = load_robot(load_scenario("tiago_reach"), scene_graph)
+    inspector = scene_graph.model_inspector()
+    plant = robot.plant
+    ((body, mesh_id),) = [(body, g) for body in plant.GetBodiesWeldedTo(robot.base_body)
+                          for g in plant.GetCollisionGeometriesForBody(body) if isinstance(inspector.GetShape(g), Mesh)]
+    mesh = inspector.GetShape(mesh_id)
+    with open(mesh.source().path(), encoding="utf-8") as obj:
+        vertices = np.array([[float(x) for x in line.split()[1:4]] for line in obj if line.startswith("v ")])
+    X_BG = plant.CalcRelativeTransform(plant.CreateDefaultContext(), robot.base_body.body_frame(),
+                                       body.body_frame()) @ inspector.GetPoseInFrame(mesh_id)
+    shadow = clockwise_hull((X_BG.rotation().matrix() @ (mesh.scale3() * vertices).T).T[:, :2]
+                            + X_BG.translation()[:2])
     outline = robot.footprint
-    radii = np.linalg.norm(outline, axis=1)
+    assert _inside(outline, shadow)
     assert _inside(outline, robot.polygon.vertices[:, :2])
-    assert np.min(radii) > 0.2 and np.max(radii) < 0.3  # m: TIAGo's base is a disc of about 0.25 m
-    assert _area(outline) > 2 * 0.30 * 0.20  # far larger than the reference trunk
+    assert _area(outline) == pytest.approx(_area(shadow), rel=0.05)
+    assert _area(outline) > 2 * 0.30 * 0.20  # far larger than the reference trunk's 0.30 × 0.20 m
