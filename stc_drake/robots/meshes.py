@@ -3,7 +3,8 @@
 Drake takes the convex hull of every collision mesh and draws meshes in
 Meshcat from .obj, .gltf and .vtk files; robot descriptions from ROS mostly
 ship STL and COLLADA (.dae). An STL file (binary or ASCII) becomes an OBJ with
-the same triangles. A COLLADA file becomes an OBJ of its triangles in metres,
+the same triangles. A COLLADA file becomes an OBJ of its triangles in metres
+(its <lines>, edges that bound no surface, skipped: a Panda's visuals hold some),
 its node matrices applied and its up_axis ignored, as ROS's tools ignore it
 (TIAGo's Y_UP collision meshes match their STL visuals only so); one whose
 geometry or transforms this reader does not know raises MeshError, and the
@@ -201,8 +202,8 @@ def _read_collada(data):
     for scene in scenes:
         for node in scene.findall(tag("node")):
             visit(node, np.eye(4))
-    if not vertices:
-        raise MeshError("no geometry instance in its scene")
+    if not vertices or not sum(len(f) for f in faces):
+        raise MeshError("no triangles in its scene's geometry")
     return scale * np.vstack(vertices), np.vstack(faces)
 
 
@@ -225,11 +226,11 @@ def _collada_triangles(geometry, tag):
     triangles = []
     for primitive in mesh:
         name = primitive.tag.removeprefix(tag(""))
-        if name in ("source", "vertices", "extra"):
+        if name in ("source", "vertices", "extra", "lines", "linestrips"):  # lines bound no surface
             continue
         if name not in ("triangles", "polylist"):
-            raise MeshError(f"geometry '{geometry.get('id')}' has <{name}> primitives (only triangles "
-                            "and polylists are read)")
+            raise MeshError(f"geometry '{geometry.get('id')}' has <{name}> primitives (only triangles, "
+                            "polylists and lines, which are skipped, are read)")
         inputs = primitive.findall(tag("input"))
         stride = 1 + max(int(i.get("offset", "0")) for i in inputs)
         offset = next(int(i.get("offset", "0")) for i in inputs if i.get("semantic") == "VERTEX")
@@ -242,8 +243,8 @@ def _collada_triangles(geometry, tag):
         for start, n in zip(starts, counts):  # a polygon as a fan of triangles
             fan = [[indices[start], indices[start + k], indices[start + k + 1]] for k in range(1, n - 1)]
             triangles.append(np.array(fan, dtype=int).reshape(-1, 3))
-    if not triangles:
-        raise MeshError(f"geometry '{geometry.get('id')}' has no triangles")
+    if not triangles:  # lines alone: nothing to draw or to collide with
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=int)
     return points, np.vstack(triangles)
 
 

@@ -77,6 +77,36 @@ def test_a_collada_file_is_read_in_metres_with_its_node_matrices():
         read_collada(text.replace("<matrix>", "<rotate>0 0 1 90</rotate><matrix>").encode())
 
 
+def test_a_collada_file_s_lines_are_skipped_and_its_triangles_kept():
+    """A Panda's visuals hold <lines> (edges drawn for a CAD look) beside their triangles; a
+    geometry of lines alone adds nothing, and a file of lines alone has no mesh."""
+    positions = " ".join(f"{v}" for v in TETRAHEDRON.ravel())
+    triangles = " ".join(f"{i}" for face in FACES for i in face)
+    geometry = """<geometry id="{id}"><mesh>
+    <source id="p{id}"><float_array id="a{id}" count="12">{positions}</float_array></source>
+    <vertices id="v{id}"><input semantic="POSITION" source="#p{id}"/></vertices>{primitives}
+  </mesh></geometry>"""
+    lines = '<lines count="2"><input semantic="VERTEX" source="#v{id}" offset="0"/><p>0 1 2 3</p></lines>'
+    solid = (f'<triangles count="4"><input semantic="VERTEX" source="#v{{id}}" offset="0"/>'
+             f'<p>{triangles}</p></triangles>')
+
+    def collada(*parts):
+        geometries = "".join(geometry.format(id=i, positions=positions, primitives=p.format(id=i))
+                             for i, p in parts)
+        instances = "".join(f'<instance_geometry url="#{i}"/>' for i, _ in parts)
+        return f"""<?xml version="1.0"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_geometries>{geometries}</library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n">{instances}</node></visual_scene></library_visual_scenes>
+</COLLADA>""".encode()
+
+    vertices, faces = read_collada(collada(("g", lines + solid), ("edges", lines)))
+    np.testing.assert_allclose(vertices, TETRAHEDRON, atol=1e-12)
+    np.testing.assert_array_equal(faces, FACES)
+    with pytest.raises(MeshError, match="no triangles"):
+        read_collada(collada(("edges", lines)))
+
+
 def test_a_shape_whose_mesh_cannot_be_read_is_left_out_with_one_warning(tmp_path):
     (tmp_path / "part.stl").write_bytes(binary_stl(TETRAHEDRON[np.array(FACES)].reshape(-1, 3)))
     (tmp_path / "part.ply").write_text("ply\n")
