@@ -38,7 +38,7 @@ def run_metrics(result, robot):
         rows += [(f"min normal force p{i + 1}", "N", force) for i, force in enumerate(summary["min_normal_forces"])]
         lift_off = summary["lift_off_time"]
         rows += [
-            ("lift-off time", "", "never") if lift_off is None else ("lift-off time", "s", lift_off),
+            ("lift-off time", "s", "never" if lift_off is None else lift_off),
             ("max tilt", "deg", summary["max_tilt_deg"]),
             ("tipped", "", "yes" if summary["tipped"] else "no"),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
@@ -100,6 +100,7 @@ def format_summary(result, robot):
     width = max(28, 2 + max(len(label) for label, _, _ in metrics))
     for label, unit, value in metrics:
         number = _cell(value, 10)
+        unit = "" if isinstance(value, str) else unit  # "never" has no unit
         lines.append(f"{label:<{width}}{number} {unit}".rstrip())
     return "\n".join(lines)
 
@@ -117,14 +118,11 @@ def comparison_table(results, robot):
     labels = list(results)
     columns = [run_metrics(results[label], robot) for label in labels]
     width = max(12, *(len(label) + 2 for label in labels))
-    header = f"{'':<32}" + "".join(f"{label:>{width}}" for label in labels)
-    lines = [header]
-    for i, (name, unit, _) in enumerate(columns[0]):
-        cells = []
-        for column in columns:
-            value = column[i][2]
-            cells.append(_cell(value, width))
-        lines.append(f"{name + (f' ({unit})' if unit else ''):<32}" + "".join(cells))
+    names = [name + (f" ({unit})" if unit else "") for name, unit, _ in columns[0]]
+    name_width = max(32, 2 + max(len(name) for name in names))  # long joint names stay in line
+    lines = [f"{'':<{name_width}}" + "".join(f"{label:>{width}}" for label in labels)]
+    for i, name in enumerate(names):
+        lines.append(f"{name:<{name_width}}" + "".join(_cell(column[i][2], width) for column in columns))
     return "\n".join(lines)
 
 

@@ -9,7 +9,9 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from stc_drake.simulation.run import ProgressReport, SimulationResult
+from stc_drake.config.loading import load_scenario
+from stc_drake.robots.model_files import load_robot
+from stc_drake.simulation.run import ProgressReport, SimulationResult, simulate
 from stc_drake.tools import cli, plotting
 
 SHORT_SCENARIO = """
@@ -148,3 +150,12 @@ def test_the_recording_and_the_figure_draw_obstacles_and_the_payload(tmp_path, c
     assert "least obstacle clearance" in capsys.readouterr().out
     commands = meshcat_commands((out / "recording.html").read_text())
     assert b"visualizer/obstacle_crate" in commands and b"payload" in commands
+
+
+def test_the_comparison_table_keeps_its_columns_in_line_past_long_row_names():
+    from stc_drake.tools.report import comparison_table
+    scenario = load_scenario("paper_sim1", overrides=["path.duration=0.4"])
+    result = simulate(scenario)
+    table = comparison_table({"first": result, "second run": result}, load_robot(scenario)).splitlines()
+    assert any(len(line.split("  ")[0]) > 32 for line in table[1:])  # "periods with rest centre of mass …"
+    assert len({len(line) for line in table}) == 1  # every cell right-aligned to the same columns
