@@ -16,7 +16,13 @@ from stc_drake.errors import ScenarioNotice, UnstableStartWarning
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import InterruptedRun, ProgressReport, simulate
-from stc_drake.simulation.visualization import ACTUAL_PATH_COLOUR, draw_path, start_meshcat, write_recording
+from stc_drake.simulation.visualization import (
+    ACTUAL_PATH_COLOUR,
+    draw_path,
+    recording_camera,
+    start_meshcat,
+    write_recording,
+)
 from stc_drake.tools import plotting
 from stc_drake.tools.relaxation import relaxation_warning
 from stc_drake.tools.report import comparison_csv, comparison_table, format_summary, tipping_warnings
@@ -200,7 +206,8 @@ def _simulate(args):
     plotting.save(figure, written[1])
     if not args.meshcat:
         written.append(args.out / "recording.html")
-        write_recording(meshcat, written[-1])
+        write_recording(meshcat, written[-1],
+                        recording_camera(result.configuration[:, :2], result.end_effector_position))
     print(format_summary(result, robot))
     print("wrote " + ", ".join(str(path) for path in written))
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})

@@ -159,3 +159,25 @@ def test_the_comparison_table_keeps_its_columns_in_line_past_long_row_names():
     table = comparison_table({"first": result, "second run": result}, load_robot(scenario)).splitlines()
     assert any(len(line.split("  ")[0]) > 32 for line in table[1:])  # "periods with rest centre of mass …"
     assert len({len(line) for line in table}) == 1  # every cell right-aligned to the same columns
+
+
+@pytest.mark.parametrize("extent", [0.1, 1.0, 4.0])
+def test_the_recording_s_camera_frames_the_run(extent):
+    """The camera aims at the middle of the run, 0.3 m up, and sees every point of it within the
+    view: no further off its axis than VIEW_FILL of half the field, and no nearer than 0.5 m."""
+    from stc_drake.simulation.visualization import CAMERA_FIELD, VIEW_FILL, recording_camera
+    rng = np.random.default_rng(int(10 * extent))
+    trunk = rng.uniform(-extent / 2, extent / 2, (50, 2)) + [3.0, -1.0]
+    hand = np.column_stack([trunk + rng.uniform(-0.3, 0.3, (50, 2)), rng.uniform(0.2, 0.9, 50)])
+    position, target = recording_camera(trunk, hand)
+    points = np.vstack([np.column_stack([trunk, np.zeros(50)]), hand])
+    middle = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    np.testing.assert_allclose(target, [middle[0], middle[1], 0.3])
+    axis = (target - position) / np.linalg.norm(target - position)
+    rays = points - position
+    angles = np.arccos(rays @ axis / np.linalg.norm(rays, axis=1))
+    assert np.max(angles) < 0.5 * CAMERA_FIELD
+    assert np.linalg.norm(position - target) > 0.5
+    assert position[2] > target[2] and position[1] < target[1]  # from above, on the −y side
+    if extent >= 1.0:  # a large run fills the view: it reaches out over half of the field's half-angle
+        assert np.max(angles) > 0.5 * VIEW_FILL * 0.5 * CAMERA_FIELD
