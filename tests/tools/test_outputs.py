@@ -3,6 +3,7 @@
 import base64
 import io
 import re
+import struct
 
 import matplotlib
 import matplotlib.image
@@ -12,6 +13,7 @@ import pytest
 from stc_drake.config.loading import load_scenario
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.run import ProgressReport, SimulationResult, simulate
+from stc_drake.simulation.visualization import recording_camera
 from stc_drake.tools import cli, plotting
 
 SHORT_SCENARIO = """
@@ -54,6 +56,12 @@ def test_simulate_writes_result_figure_and_recording(short_scenario, tmp_path, c
     assert b"set_animation" in commands
     for path in [b"/stc/support/zmp", b"/stc/desired_path", b"/stc/end_effector_path", b"link3"]:
         assert path in commands
+    # The page keeps the camera aimed at the run: its frame moved to the run's middle.
+    marker = b"\xb0/Cameras/default\xa6matrix\xdc\x00\x10"  # msgpack: the path, then 16 doubles
+    start = commands.rindex(marker) + len(marker)
+    matrix = [struct.unpack(">d", commands[start + 9 * k + 1:start + 9 * k + 9])[0] for k in range(16)]
+    _, target = recording_camera(result.configuration[:, :2], result.end_effector_position)
+    np.testing.assert_allclose(matrix[12:15], target, atol=1e-9)  # column-major: the translation last
 
 
 def test_plotting_is_headless():
