@@ -298,3 +298,15 @@ def test_tilt_and_heading_of_a_tilted_trunk_against_its_rotation_matrix(robot):
         assert robot.configuration_from_plant(positions)[2] == pytest.approx(expected_heading, abs=1e-9)
         pose = robot.trunk_pose_from_plant(positions)
         np.testing.assert_allclose(pose.rotation().matrix(), R, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_wheels_that_slip_under_a_level_trunk_are_slip_not_a_fall():
+    """Simulation 1's path in 2 s on a ground of μ = 0.3, half the planned 0.6: the wheels slide
+    at up to 6 cm/s and their contact forces chatter to 0 N, while the trunk stays level."""
+    result = simulate(load_scenario("paper_sim1", overrides=[
+        "simulation.mode=contact", "path.duration=2", "simulation.friction=0.3"]))
+    assert np.max(result.wheel_slip) > 0.02 and np.any(result.slipping())
+    assert np.min(result.normal_forces) < LOADED_FORCE  # the chatter a fall verdict once took for lift-off
+    assert np.degrees(np.max(result.tilt)) < 1.0
+    assert not result.tipped
