@@ -467,7 +467,9 @@ class StcQp:
             if self.push is not None:
                 tightening = tightening + self.push.wrench_tightening(margin_rows, lin, 0.0)
             rows, bound = margin_rows @ matrix, -margin_rows @ offset
-            now = RowBlock(rows, bound - kept_tightening(rows, bound, tightening, previous))
+            if np.any(tightening):
+                bound = bound - kept_tightening(rows, bound, tightening, previous)
+            now = RowBlock(rows, bound)
             for model in self.models(lin):
                 ground += [dataclasses.replace(block, slack=None)
                            for block in self._ground_blocks(model, period_points(model, None))]

@@ -126,6 +126,8 @@ def stability_rows(linearisation, polygon, settings):
         margin_rows @ lin.static,
         static_twists + lin.weight * kept,
     ])
+    if not settings.centre_of_mass_error and settings.push is None:
+        return G, h  # the nominal model: nothing to tighten, nor to cap
     tightening = np.zeros_like(h)
     if settings.centre_of_mass_error:
         moving = centre_of_mass_tightening(margin_rows, settings.centre_of_mass_error, lin.weight)
