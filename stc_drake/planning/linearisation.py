@@ -9,7 +9,8 @@ J(q)ᵀF (eq. 4). Wrenches are [f; τ] in the trunk frame (N, N·m about its ori
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -51,7 +52,8 @@ class Linearisation:
             gravity and the external force's J(q)ᵀF.
         joint_static: Theirs at rest at q (nv).
         joint_products_rate: The change of their velocity products per unit change of q̇_v (nv × nv).
-        unit_payload: What 1 kg more at the end effector's origin adds (PayloadTerms), or None.
+        payload_terms: A callable returning the `unit_payload` terms (evaluated when first asked
+            for), or None.
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
         push: What a horizontal force at the end effector adds (`pushes.PushTerms`), or None.
     """
@@ -70,9 +72,14 @@ class Linearisation:
     joint_bias: np.ndarray | None = None
     joint_static: np.ndarray | None = None
     joint_products_rate: np.ndarray | None = None
-    unit_payload: "PayloadTerms | None" = None
+    payload_terms: "Callable[[], PayloadTerms] | None" = field(default=None, repr=False, compare=False)
     clearance: tuple | None = None
     push: PushTerms | None = None
+
+    @cached_property
+    def unit_payload(self) -> "PayloadTerms | None":
+        """What 1 kg more at the end effector's origin adds (PayloadTerms), or None."""
+        return None if self.payload_terms is None else self.payload_terms()
 
     def with_payload(self, mass: float) -> "Linearisation":
         """This Linearisation of a robot carrying `mass` (kg) more at its end effector's origin
@@ -85,7 +92,8 @@ class Linearisation:
             The Linearisation of the heavier robot (its velocity products those of this one).
         """
         extra = self.unit_payload
-        return replace(self, inertia=self.inertia + mass * extra.inertia, bias=self.bias + mass * extra.static,
+        return replace(self, payload_terms=lambda: extra,
+                       inertia=self.inertia + mass * extra.inertia, bias=self.bias + mass * extra.static,
                        static=self.static + mass * extra.static,
                        static_rate=self.static_rate + mass * extra.static_rate,
                        joint_inertia=self.joint_inertia + mass * extra.joint_inertia,
@@ -204,6 +212,7 @@ class Linearising:
             ValueError: If `clearance` does (`Clearance.rows`: a robot shape touches an obstacle).
         """
         robot, plant, dt = self.robot, self.robot.plant, self.period
+        configuration = np.array(q, dtype=float)  # kept for the payload terms, which are evaluated when asked for
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
         # previous command; their change with q̇_v is `products_rate` below.
         terms = robot.dynamics_terms(plant_context, q, previous_command)
@@ -219,16 +228,17 @@ class Linearising:
         static_rate = np.zeros((6, nv))
         static_rate[3, WHEEL_COUNT:] = weight[2] * com_rate[1]
         static_rate[4, WHEEL_COUNT:] = -weight[2] * com_rate[0]
-        end_effector_jacobian = robot.end_effector_jacobian(plant_context) @ K
+        plant_jacobian = robot.end_effector_jacobian(plant_context)  # per plant velocity
+        end_effector_jacobian = plant_jacobian @ K
         end_effector = robot.end_effector_position(plant_context)
         joint_static = -robot.joint_generalized_forces(terms[2])
         if external_force is not None and np.any(external_force):
-            share, share_rate = robot.external_support_terms(plant_context, q, end_effector_jacobian, external_force)
+            share, share_rate = robot.external_support_terms_at(end_effector, q, end_effector_jacobian,
+                                                                external_force)
             weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
             joint_static = joint_static - robot.joint_generalized_forces(
                 robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
-        unit_payload = self._unit_payload(plant_context, q, end_effector_jacobian, end_effector)
-        push = self._push(plant_context, q, end_effector_jacobian) if self.push_terms else None
+        push = self._push(end_effector, q, end_effector_jacobian) if self.push_terms else None
         rows = None if clearance is None else clearance(plant_context, K)
         products_rate = self._products_rate(plant_context, q, K, previous_command)
         return Linearisation(
@@ -237,7 +247,8 @@ class Linearising:
             joint_bias=robot.joint_generalized_forces(terms[1]) + joint_static,
             joint_static=joint_static,
             joint_products_rate=robot.joint_generalized_forces(products_rate),
-            unit_payload=unit_payload,
+            payload_terms=lambda: self._unit_payload(configuration, plant_jacobian, end_effector_jacobian,
+                                                     end_effector),
             mass_matrix=K.T @ terms[0],
             task_jacobian=end_effector_jacobian,
             end_effector=end_effector,
@@ -251,25 +262,25 @@ class Linearising:
             push=push,
         )
 
-    def _push(self, plant_context, q, task_jacobian):
+    def _push(self, end_effector, q, task_jacobian):
         """The PushTerms of a horizontal world force at the end effector, at configuration q."""
-        terms = [self.robot.external_support_terms(plant_context, q, task_jacobian, force)
+        terms = [self.robot.external_support_terms_at(end_effector, q, task_jacobian, force)
                  for force in ((0.0, 0.0, 0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 1.0, 0.0))]
         return PushTerms(share=np.column_stack([share for share, _ in terms]),
                          rates=np.stack([rate for _, rate in terms]))
 
-    def _unit_payload(self, plant_context, q, task_jacobian, end_effector):
-        """The PayloadTerms of 1 kg at the end effector's origin, at configuration q."""
+    def _unit_payload(self, q, plant_jacobian, task_jacobian, end_effector):
+        """The PayloadTerms of 1 kg at the end effector's origin, at configuration q, from the end
+        effector's Jacobian per plant velocity and per q̇_v and its world position."""
         robot = self.robot
         gravity = robot.plant.gravity_field().gravity_vector()
         # Its weight is an external force m g at the end effector: the support wrench carries it.
-        static, static_rate = robot.external_support_terms(plant_context, q, task_jacobian,
-                                                           np.concatenate([np.zeros(3), gravity]))
+        static, static_rate = robot.external_support_terms_at(end_effector, q, task_jacobian,
+                                                              np.concatenate([np.zeros(3), gravity]))
         R_TW = world_to_trunk(q[2])
         lever = end_effector - np.array([q[0], q[1], robot.trunk_height])
         inertia = np.vstack([R_TW @ task_jacobian, R_TW @ cross_matrix(lever) @ task_jacobian])
-        jacobian = robot.end_effector_jacobian(plant_context)  # per plant velocity
-        joint_rows = robot.joint_generalized_forces(jacobian.T)  # nv × 3
+        joint_rows = robot.joint_generalized_forces(plant_jacobian.T)  # nv × 3
         return PayloadTerms(inertia=inertia, static=static, static_rate=static_rate,
                             joint_inertia=joint_rows @ task_jacobian, joint_static=-joint_rows @ gravity)
 

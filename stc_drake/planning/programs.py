@@ -128,6 +128,11 @@ class Qp:
         """(G, h) of all blocks, or None without rows (stacked once, when first asked for)."""
         return stacked(list(self.blocks))
 
+    @cached_property
+    def row_families(self) -> tuple:
+        """The family of each row of `rows`, in order."""
+        return tuple(family for block in self.blocks for family in block.families())
+
     def with_auxiliaries(self) -> "Qp":
         """This Qp with the blocks' own variables (`RowBlock.auxiliary`) as variables of x.
 
@@ -193,10 +198,10 @@ class Qp:
             The set of family names.
         """
         found = set()
-        for block in self.blocks:
-            active = np.flatnonzero(block.matrix @ x >= block.bound - tolerance)
-            families = block.families()
-            found.update(families[i] for i in active)
+        if self.rows is not None:
+            G, h = self.rows
+            families = self.row_families
+            found.update(families[i] for i in np.flatnonzero(G @ x >= h - tolerance))
         nv = self.size if self.task is None else self.task[0].shape[1]
         lower, upper, v = self.lower[:nv], self.upper[:nv], x[:nv]
         if np.any((v <= lower + tolerance) | (v >= upper - tolerance)):

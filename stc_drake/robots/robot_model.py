@@ -393,8 +393,24 @@ class RobotModel:
             (its share [f; τ] of the support wrench in the trunk frame, and that share's rate
             per unit of q̇_v held for one second, 6 × nv).
         """
+        return self.external_support_terms_at(self.end_effector_position(plant_context), q, task_jacobian,
+                                              external_force)
+
+    def external_support_terms_at(self, end_effector: np.ndarray, q: ArrayLike, task_jacobian: np.ndarray,
+                                  external_force: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """`external_support_terms` with the end effector at the world position `end_effector` (m).
+
+        Args:
+            end_effector: The end effector's world position at configuration q (m).
+            q: Configuration (m, rad).
+            task_jacobian: The end effector's world velocity per q̇_v.
+            external_force: A spatial force [τ; f] at the end effector, world frame (N·m and N).
+
+        Returns:
+            As `external_support_terms`.
+        """
         torque, force = np.asarray(external_force[:3], dtype=float), np.asarray(external_force[3:], dtype=float)
-        r = self.end_effector_position(plant_context) - np.array([q[0], q[1], self.trunk_height])
+        r = end_effector - np.array([q[0], q[1], self.trunk_height])
         base = np.zeros((3, self.reduced_velocity_count))  # (ẋ_t, ẏ_t, θ̇_t) per q̇_v: the wheels' block of K(q)
         base[:, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
         trunk_velocity = np.vstack([base[:2], np.zeros((1, self.reduced_velocity_count))])
