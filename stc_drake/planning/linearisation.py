@@ -292,13 +292,18 @@ class Linearising:
         robot, plant = self.robot, self.robot.plant
         v0 = K @ previous_command
         bias0 = robot.velocity_map_bias(q, previous_command)  # K̇ q̇_v depends on the wheel rates only
-        columns = []
-        for k, step in enumerate(np.eye(robot.reduced_velocity_count)):
-            sides = []
-            for sign in (1.0, -1.0):
-                bias = robot.velocity_map_bias(q, previous_command + sign * step) if k < WHEEL_COUNT else bias0
-                plant.SetVelocities(plant_context, v0 + sign * K[:, k])
-                sides.append(plant.CalcInverseDynamics(plant_context, bias, self._no_forces))
-            columns.append(0.5 * (sides[0] - sides[1]))
+        rates = np.empty((v0.size, robot.reduced_velocity_count))
+        for k, (ahead, behind) in enumerate(zip((v0[:, np.newaxis] + K).T, (v0[:, np.newaxis] - K).T)):
+            if k < WHEEL_COUNT:
+                step = np.zeros(rates.shape[1])
+                step[k] = 1.0
+                biases = (robot.velocity_map_bias(q, previous_command + step),
+                          robot.velocity_map_bias(q, previous_command - step))
+            else:
+                biases = (bias0, bias0)
+            plant.SetVelocities(plant_context, ahead)
+            forces_ahead = plant.CalcInverseDynamics(plant_context, biases[0], self._no_forces)
+            plant.SetVelocities(plant_context, behind)
+            rates[:, k] = 0.5 * (forces_ahead - plant.CalcInverseDynamics(plant_context, biases[1], self._no_forces))
         plant.SetVelocities(plant_context, v0)
-        return np.column_stack(columns)
+        return rates
