@@ -114,7 +114,8 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
     The constraints with a non-zero multiplier hold with equality, each at the bound its sign
     names, and the KKT system H x + g + Aᵀμ = 0, A x = b on them is solved for every variable
     but the costless ones no active constraint touches (they keep their value in `start`;
-    without them the system is seldom singular, and least squares takes it where it is). The answer
+    without them the system is seldom singular, and where it is, the least-squares correction of
+    `start` solves it, leaving the split the active rows do not fix where DAQP put it). The answer
     is the optimum when the system holds to KKT_TOLERANCE, every multiplier has its sign and
     every constraint holds to KKT_TOLERANCE: the KKT conditions of a convex QP.
 
@@ -157,7 +158,11 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
 
     solution = _solved(kkt, right)
     if not holds(solution):  # NaN too
-        solution = np.linalg.lstsq(kkt, right, rcond=None)[0]  # singular: flat variables the rows leave free
+        # Singular: flat variables the active rows leave free. The least-squares correction of
+        # DAQP's answer keeps them where DAQP put them, inside the rows it left inactive (the
+        # least-norm solution of the system itself may take them out).
+        guess = np.concatenate([start[solved], multipliers[active]])
+        solution = guess + np.linalg.lstsq(kkt, right - kkt @ guess, rcond=None)[0]
         if not holds(solution):
             return None
     x = start.copy()

@@ -93,3 +93,22 @@ def test_a_costed_variable_no_active_constraint_touches_is_not_left_out_of_the_p
     assert polish(qp, np.zeros(2), np.zeros((0, 2)), np.ones(2), -np.ones(2), np.zeros(2)) is None
     np.testing.assert_allclose(polish(qp, np.zeros(2), np.zeros((0, 2)), np.ones(2), -np.ones(2),
                                       np.array([0.0, -1.0])), [0.0, -1.0], atol=1e-15)
+
+
+def test_a_split_the_active_rows_leave_free_stays_inside_the_rows_left_inactive():
+    """min (v − 4)² over (v, w₁, w₂), w costless, with v + w₁ + w₂ ≤ 1 and w₁ + w₂ ≥ −2 active
+    (multiplier 2 each) and w₁ ≥ 3 inactive: v = 3, and w may move along (1, −1). The KKT system
+    on that set is singular; its least-norm solution, w = (−1, −1), leaves w₁ ≥ 3. The polish
+    keeps the start's split (3.5, −5.5), which meets every row, and certifies v = 3."""
+    rows = np.array([[1.0, 1.0, 1.0], [0.0, -1.0, -1.0], [0.0, -1.0, 0.0]])
+    bounds = np.array([1.0, 2.0, -3.0])
+    box = np.full(3, 10.0)
+    qp = Qp(np.diag([2.0, 0.0, 0.0]), np.array([-8.0, 0.0, 0.0]), -box, box, (RowBlock(rows, bounds),))
+    start = np.array([3.0, 3.5, -5.5])
+    upper = np.concatenate([box, bounds])
+    lower = np.concatenate([-box, np.full(3, -dense_qp.DAQP_INFINITY)])
+    multipliers = np.array([0.0, 0.0, 0.0, 2.0, 2.0, 0.0])
+    polished = polish(qp, start, rows, upper, lower, multipliers)
+    assert polished is not None
+    np.testing.assert_allclose(polished, start, atol=1e-12)
+    assert np.all(rows @ polished <= bounds + 1e-12)
