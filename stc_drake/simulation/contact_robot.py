@@ -21,7 +21,7 @@ from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import CoulombFriction, ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, MatrixGain
 
 from stc_drake.config.checks import check_simulation_config
@@ -119,10 +119,19 @@ def free_casters(plant: MultibodyPlant, scene_graph: SceneGraph, robot: RobotMod
             scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
 
 
-def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
-    """The SettledRobot of `scenario`: its robot standing at the initial pose, joints held by
-    their PD (with the gravity feed-forward of `model`, the planner's RobotModel, if the
-    scenario asks for feed-forward), for SETTLING_TIME."""
+def held_robot(scenario: Scenario, model: RobotModel) -> tuple[Diagram, Context, RobotModel]:
+    """The contact plant of `scenario` alone, without a planner: its robot at the initial pose,
+    every joint held there by its PD (with the gravity feed-forward of `model`, the planner's
+    RobotModel, if the scenario asks for feed-forward).
+
+    Args:
+        scenario: The Scenario.
+        model: The planner's RobotModel.
+
+    Returns:
+        (the Diagram, its context with the robot at the initial pose, the contact plant's
+        RobotModel).
+    """
     builder = DiagramBuilder()
     plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)
     q0 = scenario.initial_configuration(model)
@@ -144,9 +153,16 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     plant_context = plant.GetMyMutableContextFromRoot(context)
     perturb_plant(plant, plant_context, instance, scenario.robot.base_body, scenario.simulation.faults)
     plant.SetPositions(plant_context, robot.plant_positions(q0))
-    keys = support_keys(robot)
+    return diagram, context, robot
+
+
+def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
+    """The SettledRobot of `scenario`: its `held_robot` standing at the initial pose for
+    SETTLING_TIME."""
+    diagram, context, robot = held_robot(scenario, model)
     Simulator(diagram, context).AdvanceTo(SETTLING_TIME)
-    return SettledRobot(positions=plant.GetPositions(plant_context), support_keys=keys)
+    positions = robot.plant.GetPositions(robot.plant.GetMyContextFromRoot(context))
+    return SettledRobot(positions=positions, support_keys=support_keys(robot))
 
 
 def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: RobotModel, force) -> None:

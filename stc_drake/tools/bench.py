@@ -27,8 +27,10 @@ from stc_drake.config.loading import load_scenario
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.path import end_effector_path
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
+from stc_drake.simulation.contact_robot import held_robot
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import collect_result
 
@@ -45,8 +47,9 @@ def percentiles(runs):
             "p95_us": float(np.median([np.percentile(samples, 95) for samples in runs]))}
 
 
-def controller_update_times(diagram, result):
-    """µs per controller update, replaying every period of `result`."""
+def controller_update_times(diagram, result, statuses=None):
+    """µs per controller update, replaying every period of `result`; with a list `statuses`,
+    each period's ControllerStatus is appended to it."""
     controller = diagram.controller
     path = end_effector_path(diagram.scenario.path, result.end_effector_desired_position[0])
     context = controller.CreateDefaultContext()
@@ -62,7 +65,10 @@ def controller_update_times(diagram, result):
         start = time.perf_counter()
         update = controller.EvalUniquePeriodicDiscreteUpdate(context)
         times.append(time.perf_counter() - start)
-        command = controller.update_of(update).command
+        replayed = controller.update_of(update)
+        command = replayed.command
+        if statuses is not None:
+            statuses.append(replayed.status)
         if not np.allclose(command, result.velocity_command[k + 1], rtol=0, atol=REPLAY_TOLERANCE):
             raise RuntimeError(f"replaying period {k} gave another command than the simulation")
     return 1e6 * np.array(times)
@@ -173,13 +179,29 @@ def peak_memory_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def held_plant_times(scenario, runs):
+    """Wall time (s) of each of `runs` simulations, as long as the scenario's, of its contact
+    plant alone: the robot at its initial pose with every joint held by its PD, no planner."""
+    walls = []
+    for _ in range(runs):
+        diagram, context, _ = held_robot(scenario, load_robot(scenario))
+        start = time.perf_counter()
+        Simulator(diagram, context).AdvanceTo(scenario.end_time)
+        walls.append(time.perf_counter() - start)
+    return np.array(walls)
+
+
 def contact_figures(scenario, runs):
-    """Wall time and real-time factor of the scenario run in contact mode, as a dict."""
+    """Wall time and real-time factor of the scenario run in contact mode, and what the planner
+    adds to the wall time of the same contact plant with its joints held, as a dict."""
     contact = replace(scenario, simulation=replace(scenario.simulation, mode="contact"))
     diagram = build_diagram(contact)
     walls, result = simulation_times(diagram, runs)
+    held = held_plant_times(contact, runs)
     return {"time_step_s": contact.simulation.time_step, "simulated_s": contact.end_time,
             "wall_s": float(np.median(walls)), "real_time_factor": float(contact.end_time / np.median(walls)),
+            "held_wall_s": float(np.median(held)),
+            "planner_share": float(np.median(walls) / np.median(held) - 1.0),
             "tipped": bool(result.tipped)}
 
 
@@ -190,9 +212,9 @@ def benchmark_scenario(scenario, runs):
     scenario = replace(scenario, log_period=scenario.controller.period)
     diagram = build_diagram(scenario)
     walls, result = simulation_times(diagram, runs)
-    controller, monitor, diff_ik = [], [], []
+    controller, monitor, diff_ik, statuses = [], [], [], []
     for _ in range(runs):  # interleaved, so that a slow spell of the machine hits all three
-        controller.append(controller_update_times(diagram, result))
+        controller.append(controller_update_times(diagram, result, statuses if not statuses else None))
         monitor.append(monitor_update_times(diagram, result))
         diff_ik.append(differential_ik_times(scenario, result))
     duration = scenario.path.duration
@@ -202,6 +224,7 @@ def benchmark_scenario(scenario, runs):
         "monitor": percentiles(monitor),
         "differential_ik": percentiles(diff_ik),
         "controller_over_differential_ik": float(np.median(ratios)),
+        "controller_by_status": status_costs(controller, statuses),
         "simulation_wall_s": float(np.median(walls)),
         "real_time_factor": float(duration / np.median(walls)),
         "construction_s": float(np.median(construction)),
@@ -209,6 +232,14 @@ def benchmark_scenario(scenario, runs):
         "periods_not_ok": int(np.sum(result.periods_by_status[1:])),
         "contact": contact_figures(scenario, runs),
     }
+
+
+def status_costs(runs, statuses):
+    """The median controller update (µs) of each ControllerStatus the periods ended in, over
+    the runs (each run's samples in the order of `statuses`), by status name."""
+    statuses = np.array([int(status) for status in statuses])
+    return {ControllerStatus(code).name: float(np.median([np.median(samples[statuses == code]) for samples in runs]))
+            for code in np.unique(statuses)}
 
 
 def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duration=2.0):
@@ -257,7 +288,8 @@ def obstacle_course(count):
 
 def timed_solves(diagram):
     """µs per controller solve (linearisation, distance queries and QPs) during a simulation of
-    `diagram`, and the mean number of obstacle pairs constrained per period.
+    `diagram`, the mean number of obstacle pairs constrained per period, and each period's
+    ControllerStatus.
 
     The simulation stops before each control period's update; the controller's inputs are
     evaluated there, untimed, and its update of that instant is computed and timed
@@ -270,7 +302,7 @@ def timed_solves(diagram):
     context = controller.GetMyContextFromRoot(simulator.get_context())
     query = controller.get_geometry_query_input_port()
     period, end = controller.config.period, diagram.scenario.end_time
-    times, pairs = [], []
+    times, pairs, statuses = [], [], []
     inputs = [controller.get_input_port(i) for i in range(controller.num_input_ports())]
     for k in range(int(math.floor(end / period + 1e-9)) + 1):
         simulator.AdvanceTo(k * period)
@@ -278,12 +310,13 @@ def timed_solves(diagram):
             if port.HasValue(context):
                 port.Eval(context)
         start = time.perf_counter()
-        controller.next_update(context)
+        update = controller.next_update(context)
         times.append(time.perf_counter() - start)
+        statuses.append(update.status)
         if query.HasValue(context):
             pairs.append(len(controller.qp.clearance.nearest_pairs(query.Eval(context))))
     simulator.AdvanceTo(end)
-    return 1e6 * np.array(times), float(np.mean(pairs)) if pairs else 0.0
+    return 1e6 * np.array(times), float(np.mean(pairs)) if pairs else 0.0, statuses
 
 
 def obstacle_rows(runs=3):
@@ -292,8 +325,27 @@ def obstacle_rows(runs=3):
     for count in OBSTACLE_COUNTS:
         diagram = build_diagram(obstacle_course(count))
         samples = [timed_solves(diagram) for _ in range(runs)]
-        entries.append({"obstacles": count, "controller": percentiles([times for times, _ in samples]),
+        entries.append({"obstacles": count, "controller": percentiles([times for times, _, _ in samples]),
                         "mean_pairs": samples[0][1]})
+    return entries
+
+
+STATUS_SCENARIOS = ("obstacle_course:into", "tiago_fast_reach_payload")  # periods of every status but the last
+
+
+def status_rows(runs=3):
+    """The controller's median cost per period of each ControllerStatus, on scenarios whose
+    periods do not all end OK, with each status's count and its cost over an OK period's."""
+    entries = []
+    for name in STATUS_SCENARIOS:
+        diagram = build_diagram(load_scenario(name))
+        samples = [timed_solves(diagram) for _ in range(runs)]
+        statuses = samples[0][2]
+        costs = status_costs([times for times, _, _ in samples], statuses)
+        counts = {ControllerStatus(code).name: int(n) for code, n in zip(*np.unique(
+            [int(status) for status in statuses], return_counts=True))}
+        entries.append({"scenario": name, "median_us": costs, "periods": counts,
+                        "over_ok": {status: cost / costs["OK"] for status, cost in costs.items()}})
     return entries
 
 
@@ -363,6 +415,8 @@ def format_report(figures):
     row("diagram construction (s)", lambda v: v["construction_s"], "{:.3f}")
     row("contact run wall time (s)", lambda v: v["contact"]["wall_s"], "{:.3f}")
     row("contact run real-time factor", lambda v: v["contact"]["real_time_factor"], "{:.1f}")
+    row("held contact plant wall time (s)", lambda v: v["contact"]["held_wall_s"], "{:.3f}")
+    row("planner's share of contact wall", lambda v: v["contact"]["planner_share"], "{:.0%}")
     lines.append(f"{'peak memory (MB)':34}{figures['peak_memory_mb']:>14.0f}")
     for entry in figures.get("scaling", []):
         if entry is figures["scaling"][0]:
@@ -378,6 +432,12 @@ def format_report(figures):
         c = entry["controller"]
         lines.append(f"{entry['obstacles']:>9} {entry['mean_pairs']:>18.1f} "
                      f"{c['median_us']:>18.0f} / {c['p95_us']:<7.0f}")
+    for entry in figures.get("statuses", []):
+        if entry is figures["statuses"][0]:
+            lines += ["", f"{'scenario':>26} {'status':>20} {'periods':>8} {'median (µs)':>12} {'over OK':>8}"]
+        for status, cost in entry["median_us"].items():
+            lines.append(f"{entry['scenario']:>26} {status:>20} {entry['periods'][status]:>8} {cost:>12.0f} "
+                         f"{entry['over_ok'][status]:>8.2f}")
     sweep = figures.get("sweep")
     if sweep:
         lines += ["", f"sweep of {sweep['runs']} kinematic runs: plain loop {sweep['loop_runs_per_s']:.2f} runs/s; "

@@ -311,6 +311,7 @@ def _bench(args):
     if args.scaling:
         figures["scaling"] = bench.scaling_rows(scenarios["paper_sim2"], range(3, 9), range(3, 8), args.runs)
     figures["obstacles"] = bench.obstacle_rows(args.runs)
+    figures["statuses"] = bench.status_rows(args.runs)
     if args.sweep:
         figures["sweep"] = bench.sweep_throughput()
     figures["peak_memory_mb"] = bench.peak_memory_mb()

@@ -35,6 +35,9 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio)
     assert contact["simulated_s"] == pytest.approx(1.0 + short_scenario.simulation.hold)
     assert contact["real_time_factor"] == pytest.approx(contact["simulated_s"] / contact["wall_s"])
     assert contact["tipped"] is False
+    assert contact["held_wall_s"] > 0
+    assert contact["planner_share"] == pytest.approx(contact["wall_s"] / contact["held_wall_s"] - 1.0)
+    assert set(figures["controller_by_status"]) == {"OK"}
 
 
 @pytest.mark.slow
@@ -46,6 +49,14 @@ def test_replay_reproduces_the_simulation(paper_scenario):
     result.velocity_command[200] += 0.01  # a command the controller did not give
     with pytest.raises(RuntimeError, match="period 199"):
         bench.controller_update_times(diagram, result)
+
+
+def test_status_costs_are_the_median_of_each_status_over_the_runs():
+    """Two runs of four periods, OK, relaxed, OK, safe stop: each status's median within a run,
+    then the median of those over the runs."""
+    runs = [np.array([1.0, 10.0, 3.0, 7.0]), np.array([5.0, 30.0, 7.0, 9.0])]
+    statuses = [0, 1, 0, 2]
+    assert bench.status_costs(runs, statuses) == {"OK": 4.0, "TASK_RELAXED": 20.0, "SAFE_STOP": 8.0}
 
 
 def test_holonomic_surrogate_tracks_the_same_task(short_scenario):
@@ -96,4 +107,11 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     assert set(figures["scenarios"]) == {"paper_sim1", "paper_sim2", "tiago_reach"}
     assert figures["scenarios"]["tiago_reach"]["controller"]["median_us"] > 0
     assert figures["peak_memory_mb"] > 0
-    assert "controller update median" in capsys.readouterr().out
+    statuses = {entry["scenario"]: entry for entry in figures["statuses"]}
+    assert set(statuses) == set(bench.STATUS_SCENARIOS)
+    into = statuses["obstacle_course:into"]
+    assert set(into["periods"]) == {"OK", "TASK_RELAXED", "SAFE_STOP"}
+    assert into["over_ok"]["TASK_RELAXED"] == pytest.approx(into["median_us"]["TASK_RELAXED"] / into["median_us"]["OK"])
+    report = capsys.readouterr().out
+    assert "controller update median" in report and "planner's share of contact wall" in report
+    assert "TASK_RELAXED" in report
