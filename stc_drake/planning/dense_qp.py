@@ -25,8 +25,11 @@ whose cost is nearly flat wherever the task does not look, would still move by 3
 So DAQP's answer is then `polish`ed: on its active set, the KKT system of the Qp as given
 (flat variables flat) is solved, and the answer is certified the exact optimum where the
 system, the multipliers' signs and every row hold to KKT_TOLERANCE. `SolverCascade` takes an
-uncertified answer for a main or stop program, and sends a relaxed program without a
-certified one to the reference path. `tests/simulation/test_solver_agreement.py` holds DAQP
+uncertified answer for a main or stop program. A relaxed program without a certified answer
+is solved once more at the curvature RETRY_CURVATURE: its answer is nearer the flat optimum,
+so that its active set is more often the optimum's, and what the polish certifies is exact
+whatever the curvature's digits cost. Only a relaxed program uncertified twice goes to the
+reference path. `tests/simulation/test_solver_agreement.py` holds DAQP
 to the reference path on the programs of real periods.
 """
 
@@ -41,6 +44,7 @@ if TYPE_CHECKING:  # `programs` solves through this module
 
 DENSE_SIZE_LIMIT = 64  # variables: larger Qps (a polygon of many vertices) go to the reference path
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
+RETRY_CURVATURE = 1e-10  # the curvature of a relaxed program's second try, where the first is not certified
 KKT_TOLERANCE = 1e-9  # how nearly a polished optimum meets its KKT conditions, of each part's own scale
 DAQP_INFINITY = 1e30  # DAQP's bound for "none"
 DAQP_EQUALITY = 5  # DAQP's sense of a row that holds with equality
@@ -67,11 +71,12 @@ class DenseSolution:
     certified: bool = False
 
 
-def solve_dense(qp: "Qp") -> DenseSolution:
+def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSolution:
     """The solution of `qp` by DAQP (module docstring).
 
     Args:
         qp: The Qp.
+        flat_curvature: The curvature given to the variables its cost leaves flat (per unit²).
 
     Returns:
         The DenseSolution; its x is not yet checked against the Qp's constraints.
@@ -80,7 +85,7 @@ def solve_dense(qp: "Qp") -> DenseSolution:
     hessian = 0.5 * (qp.hessian + qp.hessian.T)
     flat = ~np.any(hessian, axis=0)
     if np.any(flat):
-        hessian[flat, flat] = FLAT_CURVATURE
+        hessian[flat, flat] = flat_curvature
     matrices, uppers, lowers, senses = [], [qp.upper], [qp.lower], [np.zeros(size, dtype=np.int32)]
     rows = qp.rows
     if rows is not None:

@@ -22,7 +22,7 @@ import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolutionResult, SolverOptions
 
 from stc_drake.config.planner import SOLVERS
-from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, solve_dense
+from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, RETRY_CURVATURE, solve_dense
 
 OSQP_OPTIONS = {
     "eps_abs": 1e-7,
@@ -400,9 +400,9 @@ class SolverCascade:
     With `solver="daqp"` (the default) DAQP solves first (`dense_qp`) any Qp of at most
     DENSE_SIZE_LIMIT variables; a Qp it proves infeasible has no solution, and one it fails
     on (or a larger one) goes to the reference path. A relaxed program (`clarabel_first`)
-    takes DAQP's answer only where it is certified the exact optimum: its cost is nearly
-    flat wherever the task does not look, so that the curvature DAQP gives the flat
-    variables would move its command. The
+    takes DAQP's answer only where it is certified the exact optimum (at FLAT_CURVATURE, or
+    else at RETRY_CURVATURE): its cost is nearly flat wherever the task does not look, so
+    that the curvature DAQP gives the flat variables would move its command. The
     reference path (`solver="osqp"`) is OSQP's: its answer is used even when it stopped at
     its iteration limit, if it meets the constraints; unless OSQP proved the program
     infeasible, Clarabel then solves the same program. With `clarabel_first` (programs with
@@ -446,6 +446,8 @@ class SolverCascade:
         program.set(qp)
         if self.solver == DAQP and qp.size <= DENSE_SIZE_LIMIT:
             dense = solve_dense(qp)
+            if clarabel_first and dense.x is not None and not dense.certified:
+                dense = solve_dense(qp, RETRY_CURVATURE)
             if dense.x is not None and (dense.certified or not clarabel_first) and qp.met_by(dense.x):
                 return qp.onto_box(dense.x)
             if dense.infeasible:

@@ -80,10 +80,30 @@ def test_a_relaxed_program_takes_only_a_certified_answer(monkeypatch):
     reference path."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
     near = np.array([0.4, 0.4])
-    monkeypatch.setattr(programs, "solve_dense", lambda _: dense_qp.DenseSolution(near, False, 1, certified=False))
+    monkeypatch.setattr(programs, "solve_dense", lambda *_: dense_qp.DenseSolution(near, False, 1, certified=False))
     np.testing.assert_array_equal(SolverCascade().solve(Program(with_task=False), qp, np.zeros(2)), near)
     relaxed = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
     np.testing.assert_allclose(relaxed, [0.5, 0.5], atol=1e-6)
+
+
+def test_a_relaxed_program_uncertified_at_the_first_curvature_is_tried_at_the_second(monkeypatch):
+    """Where DAQP's first answer is not certified, a relaxed program takes the certified one of its
+    second try at RETRY_CURVATURE, and the reference path is not called."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    tried = []
+
+    def dense(qp, flat_curvature=dense_qp.FLAT_CURVATURE):
+        tried.append(flat_curvature)
+        certified = flat_curvature == dense_qp.RETRY_CURVATURE
+        return dense_qp.DenseSolution(np.array([0.5, 0.5]), False, 1, certified=certified)
+
+    def no_reference(*args, **kwargs):
+        raise AssertionError("the reference path was called")
+    monkeypatch.setattr(programs, "solve_dense", dense)
+    monkeypatch.setattr(SolverCascade, "reference", no_reference)
+    solution = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
+    np.testing.assert_array_equal(solution, [0.5, 0.5])
+    assert tried == [dense_qp.FLAT_CURVATURE, dense_qp.RETRY_CURVATURE]
 
 
 def test_a_costed_variable_no_active_constraint_touches_is_not_left_out_of_the_polish():
