@@ -83,8 +83,8 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     """
     size = qp.size
     hessian = 0.5 * (qp.hessian + qp.hessian.T)
-    flat = ~np.any(hessian, axis=0)
-    if np.any(flat):
+    flat = ~hessian.any(axis=0)
+    if flat.any():
         hessian[flat, flat] = flat_curvature
     matrices, uppers, lowers, senses = [], [qp.upper], [qp.lower], [np.zeros(size, dtype=np.int32)]
     rows = qp.rows
@@ -145,10 +145,10 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
     at_upper = multipliers[active] > 0
     bound = np.where(at_upper, upper[active], lower[active])
     equality = upper[active] == lower[active]
-    solved = np.any(qp.hessian, axis=0) | np.any(matrix, axis=0) | (qp.gradient != 0)
+    solved = qp.hessian.any(axis=0) | matrix.any(axis=0) | (qp.gradient != 0)
     count, kept = active.size, int(np.count_nonzero(solved))
     kkt = np.zeros((kept + count, kept + count))
-    kkt[:kept, :kept] = qp.hessian[np.ix_(solved, solved)]
+    kkt[:kept, :kept] = qp.hessian[solved][:, solved]
     kkt[:kept, kept:] = matrix[:, solved].T
     kkt[kept:, :kept] = matrix[:, solved]
     right = np.concatenate([-qp.gradient[solved], bound])
