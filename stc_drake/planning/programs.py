@@ -447,7 +447,9 @@ class SolverCascade:
         if self.solver == DAQP and qp.size <= DENSE_SIZE_LIMIT:
             dense = solve_dense(qp)
             if clarabel_first and dense.x is not None and not dense.certified:
-                dense = solve_dense(qp, RETRY_CURVATURE)
+                retry = solve_dense(qp, RETRY_CURVATURE)  # its infeasible flag is not trusted: the first found an x
+                if retry.certified:
+                    dense = retry
             if dense.x is not None and (dense.certified or not clarabel_first) and qp.met_by(dense.x):
                 return qp.onto_box(dense.x)
             if dense.infeasible:

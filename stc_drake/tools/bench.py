@@ -30,7 +30,7 @@ from stc_drake.planning.path import end_effector_path
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
-from stc_drake.simulation.contact_robot import held_robot
+from stc_drake.simulation.contact_robot import held_robot, settle
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import collect_result
 
@@ -181,10 +181,14 @@ def peak_memory_mb():
 
 def held_plant_times(scenario, runs):
     """Wall time (s) of each of `runs` simulations, as long as the scenario's, of its contact
-    plant alone: the robot at its initial pose with every joint held by its PD, no planner."""
+    plant alone: the robot settled at its initial pose (where the contact run starts) with
+    every joint held by its PD, no planner."""
+    model = load_robot(scenario)
+    settled = settle(scenario, model)
     walls = []
     for _ in range(runs):
-        diagram, context, _ = held_robot(scenario, load_robot(scenario))
+        diagram, context, robot = held_robot(scenario, model)
+        robot.plant.SetPositions(robot.plant.GetMyMutableContextFromRoot(context), settled.positions)
         start = time.perf_counter()
         Simulator(diagram, context).AdvanceTo(scenario.end_time)
         walls.append(time.perf_counter() - start)
@@ -345,7 +349,8 @@ def status_rows(runs=3):
         counts = {ControllerStatus(code).name: int(n) for code, n in zip(*np.unique(
             [int(status) for status in statuses], return_counts=True))}
         entries.append({"scenario": name, "median_us": costs, "periods": counts,
-                        "over_ok": {status: cost / costs["OK"] for status, cost in costs.items()}})
+                        "over_ok": ({status: cost / costs["OK"] for status, cost in costs.items()} if "OK" in costs
+                                    else {})})
     return entries
 
 
@@ -436,8 +441,9 @@ def format_report(figures):
         if entry is figures["statuses"][0]:
             lines += ["", f"{'scenario':>26} {'status':>20} {'periods':>8} {'median (µs)':>12} {'over OK':>8}"]
         for status, cost in entry["median_us"].items():
+            over = entry["over_ok"].get(status)
             lines.append(f"{entry['scenario']:>26} {status:>20} {entry['periods'][status]:>8} {cost:>12.0f} "
-                         f"{entry['over_ok'][status]:>8.2f}")
+                         + ("" if over is None else f"{over:>8.2f}"))
     sweep = figures.get("sweep")
     if sweep:
         lines += ["", f"sweep of {sweep['runs']} kinematic runs: plain loop {sweep['loop_runs_per_s']:.2f} runs/s; "

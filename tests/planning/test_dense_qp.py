@@ -106,6 +106,18 @@ def test_a_relaxed_program_uncertified_at_the_first_curvature_is_tried_at_the_se
     assert tried == [dense_qp.FLAT_CURVATURE, dense_qp.RETRY_CURVATURE]
 
 
+def test_a_retry_that_claims_infeasibility_after_a_first_answer_leaves_the_program_to_the_reference(monkeypatch):
+    """A program DAQP found an answer for is feasible whatever its second try at a smaller curvature
+    says (at 1e-10 DAQP can report a feasible program infeasible): the reference path solves it."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    answers = iter([dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),
+                    dense_qp.DenseSolution(None, True, 1)])
+    monkeypatch.setattr(programs, "solve_dense", lambda *_: next(answers))
+    monkeypatch.setattr(SolverCascade, "reference", lambda *args, **kwargs: np.array([0.5, 0.5]))
+    solution = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
+    np.testing.assert_array_equal(solution, [0.5, 0.5])
+
+
 def test_a_costed_variable_no_active_constraint_touches_is_not_left_out_of_the_polish():
     """min x₀² + x₁ on the box x₀ ∈ [−1, 1], x₁ ∈ [−1, 1], told that nothing is active: x₁'s
     gradient has no multiplier to balance it, so that no optimum is certified."""
