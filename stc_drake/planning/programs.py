@@ -15,7 +15,7 @@ Qp's constraints.
 """
 
 import copy
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -154,11 +154,10 @@ class Qp:
             matrix = np.zeros((block.count, size + extra))
             matrix[:, :size] = block.matrix[:, :size]
             matrix[:, start:start + count] = block.matrix[:, size:]
-            blocks.append(replace(block, matrix=matrix, auxiliary=0))
+            blocks.append(RowBlock(matrix, block.bound, block.slack, 0, block.family))
             start += count
-        return replace(self, hessian=hessian, gradient=np.append(self.gradient, np.zeros(extra)),
-                       lower=np.append(self.lower, np.full(extra, -np.inf)),
-                       upper=np.append(self.upper, np.full(extra, np.inf)), blocks=tuple(blocks))
+        return Qp(hessian, np.append(self.gradient, np.zeros(extra)), np.append(self.lower, np.full(extra, -np.inf)),
+                  np.append(self.upper, np.full(extra, np.inf)), tuple(blocks), self.task)
 
     def with_slacks(self) -> "Qp":
         """This Qp with one more variable σ ≥ 0 for each block that has a SlackPrice.
@@ -169,22 +168,25 @@ class Qp:
         Returns:
             The grown Qp (this one when no block has a SlackPrice).
         """
-        qp = self
+        slacked = [i for i, block in enumerate(self.blocks) if block.slack is not None and block.count]
+        if not slacked:
+            return self
+        size, extra = self.size, len(slacked)
+        hessian = np.zeros((size + extra, size + extra))
+        hessian[:size, :size] = self.hessian
+        columns = dict(zip(slacked, range(size, size + extra)))
+        blocks = []
         for index, block in enumerate(self.blocks):
-            if block.slack is not None and block.count:
-                qp = qp._with_slack(index, block.slack)
-        return qp
-
-    def _with_slack(self, index, price):
-        size = self.size
-        grown = np.zeros((size + 1, size + 1))
-        grown[:size, :size] = self.hessian
-        grown[size, size] = 2.0 * price.curvature
-        blocks = tuple(
-            replace(block, matrix=np.hstack([block.matrix, np.full((block.count, 1), -1.0 if i == index else 0.0)]))
-            for i, block in enumerate(self.blocks))
-        return replace(self, hessian=grown, gradient=np.append(self.gradient, price.penalty),
-                       lower=np.append(self.lower, 0.0), upper=np.append(self.upper, np.inf), blocks=blocks)
+            matrix = np.zeros((block.count, size + extra))
+            matrix[:, :size] = block.matrix
+            if index in columns:
+                column = columns[index]
+                matrix[:, column] = -1.0
+                hessian[column, column] = 2.0 * block.slack.curvature
+            blocks.append(RowBlock(matrix, block.bound, block.slack, block.auxiliary, block.family))
+        penalties = [self.blocks[index].slack.penalty for index in slacked]
+        return Qp(hessian, np.append(self.gradient, penalties), np.append(self.lower, np.zeros(extra)),
+                  np.append(self.upper, np.full(extra, np.inf)), tuple(blocks), self.task)
 
     def binding(self, x: np.ndarray, tolerance: float = BINDING_TOLERANCE) -> set:
         """The families of the rows that x meets with equality (within `tolerance`), and
