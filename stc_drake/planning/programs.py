@@ -15,6 +15,7 @@ Qp's constraints.
 """
 
 import copy
+import itertools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -131,7 +132,7 @@ class Qp:
     @cached_property
     def row_families(self) -> tuple:
         """The family of each row of `rows`, in order."""
-        return tuple(family for block in self.blocks for family in block.families())
+        return tuple(itertools.chain.from_iterable(block.families() for block in self.blocks))
 
     def with_auxiliaries(self) -> "Qp":
         """This Qp with the blocks' own variables (`RowBlock.auxiliary`) as variables of x.
