@@ -217,8 +217,8 @@ def benchmark_scenario(scenario, runs):
     diagram = build_diagram(scenario)
     walls, result = simulation_times(diagram, runs)
     controller, monitor, diff_ik, statuses = [], [], [], []
-    for _ in range(runs):  # interleaved, so that a slow spell of the machine hits all three
-        controller.append(controller_update_times(diagram, result, statuses if not statuses else None))
+    for run in range(runs):  # interleaved, so that a slow spell of the machine hits all three
+        controller.append(controller_update_times(diagram, result, statuses if run == 0 else None))
         monitor.append(monitor_update_times(diagram, result))
         diff_ik.append(differential_ik_times(scenario, result))
     duration = scenario.path.duration
