@@ -8,10 +8,11 @@ Drake MathematicalProgram in between; `SolverCascade` (in `programs`) checks the
 against the Qp's constraints and falls back to OSQP and Clarabel on the program when DAQP
 fails.
 
-The dense method's work grows with the cube of the variables, and the ground's split on a
-support polygon of many vertices adds many costless ones (a 29-vertex polygon makes 193, on
-which DAQP takes as long as OSQP and misses rows by centimetres). Qps of more than
-DENSE_SIZE_LIMIT variables therefore go straight to the reference path.
+The dense method's work grows with the cube of the variables: on 193 (the ground's full
+split on a 29-vertex polygon, before its other loads were eliminated) DAQP takes as long as
+OSQP and misses rows by centimetres. Qps of more than DENSE_SIZE_LIMIT variables therefore
+go straight to the reference path; with the ground's three variables per point, a period's
+Qps stay under it on any polygon (31 on a 30-vertex one).
 
 DAQP asks for a positive definite Hessian. The variables a Qp's cost leaves flat (how the
 ground's forces are split, the least-tipping stop's bound) get the small curvature
@@ -42,7 +43,7 @@ import numpy as np
 if TYPE_CHECKING:  # `programs` solves through this module
     from stc_drake.planning.programs import Qp
 
-DENSE_SIZE_LIMIT = 64  # variables: larger Qps (a polygon of many vertices) go to the reference path
+DENSE_SIZE_LIMIT = 64  # variables: larger Qps go to the reference path
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
 RETRY_CURVATURE = 1e-10  # the curvature of a relaxed program's second try, where the first is not certified
 KKT_TOLERANCE = 1e-9  # how nearly a polished optimum meets its KKT conditions, of each part's own scale

@@ -22,7 +22,10 @@ those of a rigid robot on equally stiff supports on a rigid, level ground,
 affine in the supports' positions (what the contact plant's point contacts give
 while every support touches; a support it unloads is held at the floor, where
 "free" would let it lift). Each point at which a wrench is checked gets its own
-w, decision variables of the QP.
+w, decision variables of the QP. On many supports shared freely the loads of
+the supports that are not wheels are eliminated (`eliminated_rows`): the rows then
+ask the same of the wrench with three variables per point, whatever n (from
+eight supports on).
 
 The rows on z, at each such point:
     N_i ≥ N_min                                      the support-force floor;
@@ -40,6 +43,7 @@ import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.geometry.hull import clockwise_hull
 from stc_drake.planning.programs import RowBlock, SlackPrice
 
 LOAD_SHARING = ("free", "stiff")  # how the loads on more than three supports are shared (module docstring)
@@ -240,28 +244,41 @@ class WrenchPoint:
 
 @dataclass(frozen=True)
 class GroundRows:
-    """`split_rows` of one GroundContacts and GroundLimits, through E⁺ and Z, made once: the
-    rows C (E⁺ F^S + Z w) + D τ_w ≤ d of a wrench F^S, a split w and the wheels' forces τ_w.
+    """`split_rows` of one GroundContacts and GroundLimits, made once into the rows a period
+    imposes on a wrench F^S, a split w and the wheels' forces τ_w.
+
+    Their bounds come from the split rows' own, each less a margin (a model error's worst case
+    on its row on the wrench, C E⁺): the imposed rows' bound is K (d − margins). As made by
+    `of`, the imposed rows are either the split rows themselves, C (E⁺ F^S + Z w) + D τ_w ≤ d
+    with w along Z (K the identity), or, on many supports shared freely, those rows with the
+    loads of the supports that are not wheels eliminated (`eliminated_rows`).
 
     Attributes:
-        on_wrench: C E⁺ (k × 6).
-        on_split: C Z (k × free).
-        on_wheels: D (k × 2).
-        bound: d (k).
-        families: The family of each row.
-        supports: How many supports there are (the first rows are their floors).
+        split_on_wrench: C E⁺ (k × 6): the split rows on the wrench, on which margins are taken.
+        split_bound: d (k).
+        on_wrench: The imposed rows on the wrench (k' × 6).
+        on_split: The imposed rows on the split w (k' × free).
+        on_wheels: The imposed rows on the wheels' forces τ_w (k' × 2).
+        from_split: K (k' × k, ≥ 0), or None for the identity.
+        families: The family of each imposed row.
+        supports: How many supports there are (the first split rows are their floors).
     """
 
+    split_on_wrench: np.ndarray
+    split_bound: np.ndarray
     on_wrench: np.ndarray
     on_split: np.ndarray
     on_wheels: np.ndarray
-    bound: np.ndarray
+    from_split: np.ndarray | None
     families: tuple
     supports: int
 
     @classmethod
     def of(cls, contacts: GroundContacts, limits: GroundLimits) -> "GroundRows":
-        """The GroundRows of `contacts` within `limits`.
+        """The GroundRows of `contacts` within `limits`: with the other supports' loads
+        eliminated (`eliminated_rows`) where that at least halves the split's variables, from
+        n − 2 to 3 on eight supports or more. On fewer (TIAGo's six) the few it saves are not
+        worth a change of the programs, so the split stays.
 
         Args:
             contacts: The GroundContacts.
@@ -271,7 +288,13 @@ class GroundRows:
             The GroundRows.
         """
         C, D, d, families = split_rows(contacts, limits)
-        return cls(C @ contacts.particular, C @ contacts.freedom, D, d, families, contacts.count)
+        split_on_wrench = C @ contacts.particular
+        eliminated = eliminated_rows(contacts, C, D, families)
+        if eliminated is not None and 2 * eliminated[1].shape[1] <= contacts.freedom.shape[1]:
+            on_wrench, on_split, on_wheels, from_split, imposed_families = eliminated
+            return cls(split_on_wrench, d, on_wrench, on_split, on_wheels, from_split, imposed_families,
+                       contacts.count)
+        return cls(split_on_wrench, d, split_on_wrench, C @ contacts.freedom, D, None, families, contacts.count)
 
     def with_floors(self, floors: np.ndarray) -> "GroundRows":
         """These rows with every support's floor N_i ≥ floors_i (N) instead.
@@ -282,9 +305,9 @@ class GroundRows:
         Returns:
             The GroundRows.
         """
-        bound = self.bound.copy()
+        bound = self.split_bound.copy()
         bound[:self.supports] = -np.asarray(floors, dtype=float)
-        return replace(self, bound=bound)
+        return replace(self, split_bound=bound)
 
     def block(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
         """The RowBlock asking that each point's wrench have a split meeting these rows, each
@@ -293,16 +316,20 @@ class GroundRows:
         Args:
             points: The WrenchPoints.
             slack: The SlackPrice at which the block may give way (None: never).
-            tightening: What to take off every row's bound: a number, one per row, or a function
-                of the rows on the wrench (k × 6) giving one per row (a model error's worst case).
+            tightening: What to take off every split row's bound: a number, one per split row, or a
+                function of the split rows on the wrench (k × 6) giving one per row (a model
+                error's worst case).
 
         Returns:
-            The RowBlock, k·len(points) rows over (v, w_1 … w_K).
+            The RowBlock, k'·len(points) rows over (v, w_1 … w_K).
         """
         free = self.on_split.shape[1]
         nv = points[0].wrench[0].shape[1]
-        count, rows_per_point = len(points), self.bound.size
-        margin = tightening(self.on_wrench) if callable(tightening) else tightening
+        margin = tightening(self.split_on_wrench) if callable(tightening) else tightening
+        bound_of_split = self.split_bound - margin
+        if self.from_split is not None:
+            bound_of_split = self.from_split @ np.broadcast_to(bound_of_split, self.split_bound.shape)
+        count, rows_per_point = len(points), self.on_wrench.shape[0]
         matrix = np.zeros((count * rows_per_point, nv + count * free))
         bound = np.empty(count * rows_per_point)
         for k, point in enumerate(points):
@@ -310,8 +337,67 @@ class GroundRows:
             rows = slice(k * rows_per_point, (k + 1) * rows_per_point)
             matrix[rows, :nv] = self.on_wrench @ A + self.on_wheels @ T
             matrix[rows, nv + k * free:nv + (k + 1) * free] = self.on_split
-            bound[rows] = self.bound - self.on_wrench @ b - self.on_wheels @ c - margin
+            bound[rows] = bound_of_split - self.on_wrench @ b - self.on_wheels @ c
         return RowBlock(matrix, bound, slack, auxiliary=count * free, family=self.families * count)
+
+
+def eliminated_rows(contacts: GroundContacts, C, D, families):
+    """The split rows C z + D τ_w ≤ d with the loads of the supports that are not wheels
+    eliminated, or None where their hull is not a polygon.
+
+    Those loads N_o enter only their floors −N_o ≤ −d_o and the balance. The balance's f_x, f_y
+    and τ_z leave them out: they fix the wheels' part z_w = (N_L, N_R, t_L, t_R) up to three
+    directions u, z_w = P F^S + U u. What f_z, τ_x and τ_y leave for the others, the residual
+    r = S (F^S − E_w z_w), must then be what loads at or above their floors give: r − S E_o N_min
+    in the cone of the columns g_i = (1, y_i, −x_i), the loads' ZMP inside the hull of their
+    points. That is one row φ·r ≤ φ·(S E_o N_min) per edge of the hull (outward normal n, offset
+    h: φ = (−h, n_y, −n_x)), and the floors' bounds enter it through K_i = −φ·g_i ≥ 0. The wheels'
+    own rows (their floors, friction cones and motor torques) stay, on z_w. The same wrenches and
+    wheel forces meet these rows as the split rows, with 3 free variables where the split has n − 2.
+
+    Args:
+        contacts: The GroundContacts, shared freely.
+        C, D: The split rows (`split_rows`), d left out: the imposed rows take K (d − margins).
+        families: The split rows' families.
+
+    Returns:
+        (on_wrench, on_split, on_wheels, K, families) of the imposed rows, or None.
+    """
+    n = contacts.count
+    others = [i for i in range(n) if i not in contacts.wheels]
+    hull = clockwise_hull(contacts.points[others, :2])
+    if len(hull) < 3:
+        return None
+    wheel_part = list(contacts.wheels) + list(range(n, n + 2 * WHEEL_COUNT))
+    E = contacts.balance
+    in_plane, out_of_plane = [0, 1, 5], [2, 3, 4]  # f_x, f_y, τ_z; f_z, τ_x, τ_y
+    fixing = E[np.ix_(in_plane, wheel_part)]
+    _, singular, right = np.linalg.svd(fixing)
+    if np.sum(singular > 1e-9 * singular[0]) < len(in_plane):
+        return None
+    P = np.zeros((len(wheel_part), 6))
+    P[:, in_plane] = np.linalg.pinv(fixing)
+    U = right[len(in_plane):].T
+    residual = np.eye(6)[out_of_plane] - E[np.ix_(out_of_plane, wheel_part)] @ P  # r = residual F − … U u
+    residual_split = -E[np.ix_(out_of_plane, wheel_part)] @ U
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    offsets = np.sum(normals * hull, axis=1)
+    phi = np.column_stack([-offsets, normals[:, 1], -normals[:, 0]])
+    on_others = np.zeros(C.shape[0], dtype=bool)
+    on_others[others] = True
+    kept = ~on_others
+    if np.any(C[np.ix_(kept, others)]) or np.any(D[on_others]):
+        return None  # an other support in a row besides its floor: not the rows this eliminates
+    kept_rows = C[np.ix_(kept, wheel_part)]
+    K = np.zeros((hull.shape[0] + int(np.sum(kept)), C.shape[0]))
+    K[np.arange(hull.shape[0])[:, None], others] = -(phi @ E[np.ix_(out_of_plane, others)])
+    K[hull.shape[0] + np.arange(int(np.sum(kept))), np.flatnonzero(kept)] = 1.0
+    on_wrench = np.vstack([phi @ residual, kept_rows @ P])
+    on_split = np.vstack([phi @ residual_split, kept_rows @ U])
+    on_wheels = np.vstack([np.zeros((hull.shape[0], WHEEL_COUNT)), D[kept]])
+    imposed = (SUPPORT_FLOOR,) * hull.shape[0] + tuple(f for f, keep in zip(families, kept) if keep)
+    return on_wrench, on_split, on_wheels, np.maximum(K, 0.0), imposed
 
 
 def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: GroundLimits,

@@ -6,20 +6,25 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
+from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.geometry.hull import clockwise_hull
 from stc_drake.geometry.support_polygon import SupportPolygon
 from stc_drake.planning.ground_forces import (
     FRICTION_CONE_FACES,
     GroundContacts,
     GroundLimits,
+    GroundRows,
     WrenchPoint,
     ground_block,
     period_points,
     split_rows,
 )
 from stc_drake.planning.stc_qp import StcQp
+from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.synthetic import regular_support_polygon
 
 FRICTION = 0.6
@@ -195,3 +200,78 @@ def test_wheel_torque_is_the_plants_inverse_dynamics_with_the_ground_forces(robo
     np.testing.assert_allclose(generalized[start:start + 6], 0.0, atol=1e-8)
     wheel_motor = T @ command + c + robot.geometry.wheel_radius * z[[n, n + 2]]
     np.testing.assert_allclose(robot.joint_generalized_forces(generalized)[:WHEEL_COUNT], wheel_motor, atol=1e-9)
+
+
+def _split_form(contacts, limits):
+    """The split rows themselves, C (E⁺ F + Z w) + D τ_w ≤ d, with every load a variable."""
+    C, D, d, families = split_rows(contacts, limits)
+    on_wrench = C @ contacts.particular
+    return GroundRows(on_wrench, d, on_wrench, C @ contacts.freedom, D, None, families, contacts.count)
+
+
+def _largest_step(rows, start, step, wheel_forces, margins):
+    """The largest s in [0, 100] for which start + s·step has a split meeting `rows` (an LP)."""
+    point = WrenchPoint((np.asarray(step)[:, None], np.asarray(start)),
+                        (np.zeros((WHEEL_COUNT, 1)), np.asarray(wheel_forces)))
+    block = rows.block([point], tightening=margins)
+    program = MathematicalProgram()
+    x = program.NewContinuousVariables(block.matrix.shape[1], "x")
+    program.AddLinearCost(-x[0])
+    program.AddBoundingBoxConstraint(0.0, 100.0, x[0])
+    program.AddLinearConstraint(block.matrix, np.full(block.count, -np.inf), block.bound, x)
+    result = ClarabelSolver().Solve(program)
+    return float(result.GetSolution(x[0])) if result.is_success() else None
+
+
+def _ring_polygon(robot, rng, casters, wheels_on_hull):
+    """A support polygon of `casters` random points on a ring, with the wheels' contacts among its
+    vertices or inside it."""
+    radius = 0.25 if not wheels_on_hull else rng.uniform(0.1, 0.16)
+    angles = np.sort(rng.uniform(0.6, 2 * np.pi - 0.6, casters)) if wheels_on_hull else np.sort(
+        rng.uniform(0, 2 * np.pi, casters))
+    points = np.column_stack([-0.05 + radius * np.cos(angles), radius * np.sin(angles)])
+    if wheels_on_hull:
+        g = robot.geometry
+        points = np.vstack([points, [[g.axle_offset, g.half_track], [g.axle_offset, -g.half_track]]])
+    hull = clockwise_hull(points)
+    return SupportPolygon(np.column_stack([hull, np.full(len(hull), -0.1)]))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_eliminating_the_other_loads_keeps_the_wrenches_that_have_a_split(robot, seed):
+    """On many supports shared freely the imposed rows leave 3 variables per point, not n − 2,
+    and still admit exactly the wrenches the split rows do: along a random line from the robot's
+    weight, the largest step either admits agrees to the LP's accuracy, with random floors, a
+    torque limit and a random margin on every split row."""
+    rng = np.random.default_rng(seed)
+    polygon = _ring_polygon(robot, rng, int(rng.integers(8, 30)), wheels_on_hull=seed % 2 == 0)
+    contacts = GroundContacts.of(polygon, robot.geometry)
+    limits = _limits(robot, floor=rng.uniform(0.0, 4.0, contacts.count), efforts=(6.0, 5.0))
+    rows = GroundRows.of(contacts, limits)
+    assert contacts.freedom.shape[1] == contacts.count - 2 >= 6
+    assert rows.on_split.shape[1] == 3 and rows.from_split is not None
+    split = _split_form(contacts, limits)
+    margins = rng.uniform(0.0, 1.0, split.split_bound.size)
+    centre = polygon.chebyshev_centre()
+    weight = 200.0
+    start = np.array([0.0, 0.0, weight, weight * centre[1], -weight * centre[0], 0.0])
+    for _ in range(5):
+        step = rng.normal(size=6) * [20, 20, 20, 5, 5, 3]
+        wheel_forces = rng.uniform(-1.0, 1.0, 2)
+        reference = _largest_step(split, start, step, wheel_forces, margins)
+        assert reference is not None and reference < 100.0
+        assert _largest_step(rows, start, step, wheel_forces, margins) == pytest.approx(reference, rel=1e-6,
+                                                                                          abs=1e-6)
+
+
+def test_few_supports_keep_the_split_rows(robot):
+    """Three supports (the reference robot), TIAGo's six (four free directions, against the
+    three elimination leaves), or loads shared stiffly: the split rows stay."""
+    tiago = load_robot(load_scenario("tiago_reach"))
+    cases = [(GroundContacts.of(robot.polygon, robot.geometry), 1),
+             (GroundContacts.of(tiago.polygon, tiago.geometry), 4),
+             (GroundContacts.of(SupportPolygon(regular_support_polygon(12)), robot.geometry, "stiff"), 1)]
+    for contacts, free in cases:
+        rows = GroundRows.of(contacts, _limits(robot))
+        assert rows.from_split is None
+        assert rows.on_split.shape[1] == contacts.freedom.shape[1] == free

@@ -135,6 +135,21 @@ def test_soak_scenarios_programs_agree():
     assert taken > 0
 
 
+def test_polygons_of_many_vertices_programs_go_to_daqp_and_agree():
+    """Polygons of 20 or more vertices, with and without obstacles: with the other supports'
+    loads eliminated from the ground's rows, their programs are within DAQP's size, and agree."""
+    from test_soak import random_scenarios  # noqa: PLC0415 (the soak's generator, in this folder)
+
+    candidates = [s for s in random_scenarios(40) if s.controller.period >= 0.01 and "tiago" not in s.model_url
+                  and len(load_robot(s).polygon.vertices) >= 20]
+    scenarios = [next(s for s in candidates if not s.obstacles), next(s for s in candidates if s.obstacles)]
+    for scenario in scenarios:
+        _, solved = recorded_run(scenario)
+        assert max(qp.size for qp, *_ in solved) <= DENSE_SIZE_LIMIT
+        count, _, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
+        assert count > 0.5 * len(solved) and unanswered <= FALLBACK_SHARE * count
+
+
 @pytest.mark.parametrize(("name", "expected"), [
     ("paper_sim1", {ControllerStatus.SAFE_STOP, ControllerStatus.LEAST_TIPPING_STOP}),
     ("tiago_reach", {ControllerStatus.SAFE_STOP}),  # its hexagon leaves a braking command every time
