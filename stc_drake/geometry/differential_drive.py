@@ -105,7 +105,11 @@ def base_velocity(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDr
     Returns:
         (ẋ_t, ẏ_t, θ̇_t) in m/s and rad/s.
     """
-    return base_velocity_matrix(theta, geometry) @ np.asarray(wheel_rates, dtype=float)[:WHEEL_COUNT]
+    v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
+    d = geometry.axle_offset
+    c, s = math.cos(theta), math.sin(theta)
+    # The axle centre moves forward at v; the trunk origin, d behind it, sideways at −d θ̇ too.
+    return np.array([c * v + s * d * yaw_rate, s * v - c * d * yaw_rate, yaw_rate])
 
 
 def base_acceleration_bias(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:

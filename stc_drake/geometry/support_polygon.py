@@ -52,6 +52,10 @@ class SupportPolygon:
         # Row i of the twist matrix is ξ_iᵀ acting on [f; τ] (paper: [−(ê_i × p_i)ᵀ, ê_iᵀ]).
         self._twist_matrix = np.hstack([-np.cross(self._unit_edges, points), self._unit_edges])
         self._twist_matrix.setflags(write=False)
+        # Each edge's inward normal (the interior lies to the right of a clockwise edge) and
+        # its line's offset along it: a point's distance from edge i is n_i·p − c_i.
+        self._inward_normals = np.column_stack([self._unit_edges[:, 1], -self._unit_edges[:, 0]])
+        self._edge_offsets = np.sum(self._inward_normals * points[:, :2], axis=1)
 
     @property
     def vertices(self):
@@ -87,9 +91,7 @@ class SupportPolygon:
         Returns:
             (n,) distances, one per edge.
         """
-        offset = np.asarray(point_xy, dtype=float)[:2] - self._vertices[:, :2]
-        # The interior lies to the right of each edge for a clockwise polygon.
-        return self._unit_edges[:, 1] * offset[:, 0] - self._unit_edges[:, 0] * offset[:, 1]
+        return self._inward_normals @ np.asarray(point_xy, dtype=float)[:2] - self._edge_offsets
 
     def margin(self, point_xy: ArrayLike) -> float:
         """Signed distance (m) from a ground point to the nearest edge line, positive inside.
@@ -100,7 +102,7 @@ class SupportPolygon:
         Returns:
             The least of `edge_distances` (m).
         """
-        return float(np.min(self.edge_distances(point_xy)))
+        return float(self.edge_distances(point_xy).min())
 
     def chebyshev_centre(self) -> np.ndarray:
         """The ground point farthest from all edges (the incentre for a triangle).

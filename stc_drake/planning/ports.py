@@ -1,5 +1,7 @@
 """Reading a system's input ports safely."""
 
+import math
+
 import numpy as np
 
 
@@ -21,13 +23,12 @@ def eval_finite_inputs(system, context, ports, optional=None):
     """
     ports = tuple(ports)
     connected = optional is not None and optional.HasValue(context)
-    values = [port.Eval(context) for port in ports + ((optional,) if connected else ())]
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflowing sum is only a hint
-        total = sum(value.sum() for value in values)
-    if not np.isfinite(total):  # one cheap test per call; the loop says which port
-        for port, value in zip(ports + ((optional,) if connected else ()), values):
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
+    evaluated = ports + ((optional,) if connected else ())
+    values = [port.Eval(context) for port in evaluated]
+    for port, value in zip(evaluated, values):
+        # NaN and ±inf carry into v·v; a finite v whose square overflows is caught by the test after.
+        if not math.isfinite(value @ value) and not np.isfinite(value).all():
+            raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
     if optional is not None and not connected:
         values.append(None)
     return values

@@ -27,6 +27,7 @@ from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
     WHEEL_COUNT,
     base_acceleration_bias,
+    base_velocity,
     base_velocity_matrix,
 )
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
@@ -78,6 +79,8 @@ class RobotModel:
         self._base_velocities = self.base_body.floating_velocities_start_in_v()
         joints = self.wheel_joints + self.arm_joints
         self._joint_positions = np.array([j.position_start() for j in joints])
+        self._wheel_positions = self._joint_positions[:WHEEL_COUNT]
+        self._arm_positions = self._joint_positions[WHEEL_COUNT:]
         self._joint_velocities = np.array([j.velocity_start() for j in joints])
         # K(q) of eq. 3 in the plant's velocity order. A floating body's velocity is
         # [ω; v] in the world frame, so ẋ_t, ẏ_t, θ̇_t are its v_x, v_y and ω_z; the arm
@@ -88,6 +91,16 @@ class RobotModel:
         self._velocity_map[self._joint_velocities, np.arange(self.reduced_velocity_count)] = 1.0
         self.configuration_rows = np.concatenate([self._base_rows, self._joint_velocities[WHEEL_COUNT:]])
         self._no_forces = MultibodyForces(plant)  # no applied forces: a constant, never written
+        self._plant_velocity_count = plant.num_velocities()
+        # Where every moving body hangs from the base, gravity is the base accelerating up at g:
+        # every body then accelerates up at g with no turn, so M v̇_g = −τ_g, and one inverse-dynamics
+        # call of v̇ + v̇_g gives M v̇ + C v − τ_g (`inverse_dynamics`).
+        self._gravity_as_base_acceleration = None
+        if plant.GetFloatingBaseBodies() == {self.base_body.index()}:
+            self._gravity_as_base_acceleration = np.zeros(plant.num_velocities())
+            self._gravity_as_base_acceleration[base + 3:base + 6] = -plant.gravity_field().gravity_vector()
+        self._level_positions = np.zeros(plant.num_positions())
+        self._level_positions[self._base_positions + 6] = self.trunk_height
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
@@ -152,13 +165,16 @@ class RobotModel:
         Returns:
             The plant's positions.
         """
-        q = np.asarray(q, dtype=float)
-        positions = np.zeros(self.plant.num_positions())
-        x, y, theta = q[:BASE_POSE_SIZE]
+        positions = self._level_positions.copy()  # the trunk at its height, every joint at 0
         start = self._base_positions
-        positions[start:start + 7] = (
-            math.cos(0.5 * theta), 0.0, 0.0, math.sin(0.5 * theta), x, y, self.trunk_height)
-        positions[self._joint_positions] = np.concatenate([wheel_angles, q[BASE_POSE_SIZE:]])
+        half_heading = 0.5 * q[2]
+        positions[start] = math.cos(half_heading)
+        positions[start + 3] = math.sin(half_heading)
+        positions[start + 4] = q[0]
+        positions[start + 5] = q[1]
+        if wheel_angles[0] or wheel_angles[1]:
+            positions[self._wheel_positions] = wheel_angles
+        positions[self._arm_positions] = q[BASE_POSE_SIZE:]
         return positions
 
     def velocity_map(self, q: ArrayLike) -> np.ndarray:
@@ -176,6 +192,21 @@ class RobotModel:
         K = self._velocity_map.copy()
         K[self._base_rows, :WHEEL_COUNT] = base_velocity_matrix(q[2], self.geometry)
         return K
+
+    def plant_velocities(self, q: ArrayLike, qdot_v: ArrayLike) -> np.ndarray:
+        """K_plant(q) q̇_v, without forming K_plant: the plant's generalized velocities.
+
+        Args:
+            q: Configuration (m, rad).
+            qdot_v: Reduced velocity q̇_v (rad/s, m/s for a prismatic joint).
+
+        Returns:
+            One entry per plant velocity.
+        """
+        velocities = np.zeros(self._plant_velocity_count)
+        velocities[self._joint_velocities] = qdot_v
+        velocities[self._base_rows] = base_velocity(q[2], qdot_v, self.geometry)
+        return velocities
 
     def velocity_map_bias(self, q, qdot_v):
         """K̇_plant q̇_v: the plant's v̇ at zero q̈_v.
@@ -328,11 +359,15 @@ class RobotModel:
         Returns:
             The generalized forces, one entry per plant velocity.
         """
-        K = self.set_state(plant_context, q, qdot_v)
-        vdot = K @ np.asarray(qddot_v, dtype=float) + self.velocity_map_bias(q, qdot_v)
         plant = self.plant
-        forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
-                  - plant.CalcGravityGeneralizedForces(plant_context))
+        plant.SetPositionsAndVelocities(
+            plant_context, np.concatenate([self.plant_positions(q), self.plant_velocities(q, qdot_v)]))
+        vdot = self.plant_velocities(q, qddot_v) + self.velocity_map_bias(q, qdot_v)
+        if self._gravity_as_base_acceleration is None:
+            forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
+                      - plant.CalcGravityGeneralizedForces(plant_context))
+        else:
+            forces = plant.CalcInverseDynamics(plant_context, vdot + self._gravity_as_base_acceleration, self._no_forces)
         if external_force is not None and np.any(external_force):
             forces -= self.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float)
         return forces
@@ -372,8 +407,12 @@ class RobotModel:
             (f, τ) in the trunk frame (N, N·m about the trunk origin).
         """
         forces = self.inverse_dynamics(plant_context, q, qdot_v, qddot_v, external_force=external_force)
-        wrench = self.trunk_wrench_matrix(q, forces[:, np.newaxis])[:, 0]
-        return wrench[:3], wrench[3:]
+        start = self._base_velocities
+        c, s = math.cos(q[2]), math.sin(q[2])
+        moment_x, moment_y, moment_z, force_x, force_y, force_z = forces[start:start + 6]  # [τ; f], world frame
+        # Seen from the level trunk at heading θ: R_TW, a yaw by −θ (`world_to_trunk`).
+        return (np.array([c * force_x + s * force_y, c * force_y - s * force_x, force_z]),
+                np.array([c * moment_x + s * moment_y, c * moment_y - s * moment_x, moment_z]))
 
     def external_support_terms(self, plant_context: Context, q: ArrayLike, task_jacobian: np.ndarray,
                                external_force: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

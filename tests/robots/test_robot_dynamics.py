@@ -2,11 +2,14 @@
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import MultibodyForces
 
+from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_map
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.robots.model_files import load_robot
 
 GRAVITY = 9.81
 CONFIGURATIONS = [
@@ -202,3 +205,26 @@ def test_support_wrench_port_is_force_then_moment_in_the_trunk_frame(robot):
     com_T = trunk_frame_point(robot, q, robot.plant.CalcCenterOfMassPositionInWorld(plant_context))
     np.testing.assert_allclose(wrench[:3], [0, 0, weight], atol=1e-9)
     np.testing.assert_allclose(wrench[3:], np.cross(com_T, [0, 0, weight]), atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["paper_sim2", "carry_payload", "tiago_fast_reach_payload"])
+def test_inverse_dynamics_is_the_plants_with_gravity_apart(name):
+    """`inverse_dynamics` takes gravity as the base accelerating up at g, in one call: on random
+    states of the reference robot, with a payload, and of TIAGo (torso, held head and payload),
+    it is Drake's M v̇ + C v less the plant's own gravity forces, every entry, to 1e-9 of their
+    scale."""
+    robot = load_robot(load_scenario(name))
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    lower, upper = robot.arm_position_limits()
+    nv = robot.reduced_velocity_count
+    for _ in range(10):
+        q = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(lower, upper)])
+        qdot_v, qddot_v = rng.uniform(-2, 2, nv), rng.uniform(-5, 5, nv)
+        forces = robot.inverse_dynamics(context, q, qdot_v, qddot_v)
+        K = robot.set_state(context, q, qdot_v)
+        vdot = K @ qddot_v + robot.velocity_map_bias(q, qdot_v)
+        expected = (plant.CalcInverseDynamics(context, vdot, MultibodyForces(plant))
+                    - plant.CalcGravityGeneralizedForces(context))
+        np.testing.assert_allclose(forces, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
