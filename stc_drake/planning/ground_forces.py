@@ -351,9 +351,12 @@ def eliminated_rows(contacts: GroundContacts, C, D, families):
     r = S (F^S − E_w z_w), must then be what loads at or above their floors give: r − S E_o N_min
     in the cone of the columns g_i = (1, y_i, −x_i), the loads' ZMP inside the hull of their
     points. That is one row φ·r ≤ φ·(S E_o N_min) per edge of the hull (outward normal n, offset
-    h: φ = (−h, n_y, −n_x)), and the floors' bounds enter it through K_i = −φ·g_i ≥ 0. The wheels'
-    own rows (their floors, friction cones and motor torques) stay, on z_w. The same wrenches and
-    wheel forces meet these rows as the split rows, with 3 free variables where the split has n − 2.
+    h: φ = (−h, n_y, −n_x)), and the floors' bounds enter it through K_i = −φ·g_i ≥ 0 (point i's
+    distance inside that edge, m); each such row is divided by Σ_i K_i, so that it is in newtons
+    of floor. The wheels' own rows (their floors, friction cones and motor torques) stay, on z_w.
+    The same wrenches and wheel forces meet these rows as the split rows, with 3 free variables
+    where the split has n − 2; and a slack σ on every row admits the same as it does on every
+    split row.
 
     Args:
         contacts: The GroundContacts, shared freely.
@@ -393,11 +396,16 @@ def eliminated_rows(contacts: GroundContacts, C, D, families):
     K = np.zeros((hull.shape[0] + int(np.sum(kept)), C.shape[0]))
     K[np.arange(hull.shape[0])[:, None], others] = -(phi @ E[np.ix_(out_of_plane, others)])
     K[hull.shape[0] + np.arange(int(np.sum(kept))), np.flatnonzero(kept)] = 1.0
-    on_wrench = np.vstack([phi @ residual, kept_rows @ P])
-    on_split = np.vstack([phi @ residual_split, kept_rows @ U])
+    K = np.maximum(K, 0.0)
+    # Each edge's row in newtons of floor: divided by Σ_i K_i, a slack σ on it gives way as σ on
+    # every floor of the split rows does (K (d − m + σ) = K (d − m) + σ Σ_i K_i), so that the
+    # programs that may give way pay the same for it.
+    scale = np.concatenate([K[:hull.shape[0]].sum(axis=1), np.ones(int(np.sum(kept)))])[:, None]
+    on_wrench = np.vstack([phi @ residual, kept_rows @ P]) / scale
+    on_split = np.vstack([phi @ residual_split, kept_rows @ U]) / scale
     on_wheels = np.vstack([np.zeros((hull.shape[0], WHEEL_COUNT)), D[kept]])
     imposed = (SUPPORT_FLOOR,) * hull.shape[0] + tuple(f for f, keep in zip(families, kept) if keep)
-    return on_wrench, on_split, on_wheels, np.maximum(K, 0.0), imposed
+    return on_wrench, on_split, on_wheels, K / scale, imposed
 
 
 def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: GroundLimits,

@@ -223,6 +223,21 @@ def _largest_step(rows, start, step, wheel_forces, margins):
     return float(result.GetSolution(x[0])) if result.is_success() else None
 
 
+def _least_slack(rows, wrench, wheel_forces, margins):
+    """The least σ (negative inside) by which every row must give way for `wrench` to have a
+    split meeting `rows`: the measure the programs that may give way pay for (an LP)."""
+    block = rows.block([_constant_point(wrench, 1, wheel_forces)], tightening=margins)
+    program = MathematicalProgram()
+    x = program.NewContinuousVariables(block.matrix.shape[1] + 1, "x")
+    program.AddLinearCost(x[-1])
+    program.AddBoundingBoxConstraint(0.0, 0.0, x[0])  # the command, which this wrench does not depend on
+    program.AddLinearConstraint(np.hstack([block.matrix, -np.ones((block.count, 1))]), np.full(block.count, -np.inf),
+                                block.bound, x)
+    result = ClarabelSolver().Solve(program)
+    assert result.is_success()
+    return float(result.GetSolution(x[-1]))
+
+
 def _ring_polygon(robot, rng, casters, wheels_on_hull):
     """A support polygon of `casters` random points on a ring, with the wheels' contacts among its
     vertices or inside it."""
@@ -242,7 +257,8 @@ def test_eliminating_the_other_loads_keeps_the_wrenches_that_have_a_split(robot,
     """On many supports shared freely the imposed rows leave 3 variables per point, not n − 2,
     and still admit exactly the wrenches the split rows do: along a random line from the robot's
     weight, the largest step either admits agrees to the LP's accuracy, with random floors, a
-    torque limit and a random margin on every split row."""
+    torque limit and a random margin on every split row; and beyond it both need the same slack
+    on every row to admit the wrench."""
     rng = np.random.default_rng(seed)
     polygon = _ring_polygon(robot, rng, int(rng.integers(8, 30)), wheels_on_hull=seed % 2 == 0)
     contacts = GroundContacts.of(polygon, robot.geometry)
@@ -262,6 +278,10 @@ def test_eliminating_the_other_loads_keeps_the_wrenches_that_have_a_split(robot,
         assert reference is not None and reference < 100.0
         assert _largest_step(rows, start, step, wheel_forces, margins) == pytest.approx(reference, rel=1e-6,
                                                                                           abs=1e-6)
+        # Far along the line, where the rows must give way: as much slack on either.
+        beyond = start + 2.0 * reference * step
+        assert _least_slack(rows, beyond, wheel_forces, margins) == pytest.approx(
+            _least_slack(split, beyond, wheel_forces, margins), rel=1e-6, abs=1e-6)
 
 
 def test_few_supports_keep_the_split_rows(robot):

@@ -21,7 +21,8 @@ import pytest
 from pydrake.solvers import ClarabelSolver, SolverOptions
 
 from stc_drake.config.loading import load_scenario
-from stc_drake.config.planner import ControllerConfig
+from stc_drake.config.planner import ControllerConfig, UncertaintyConfig
+from stc_drake.planning import ground_forces
 from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, solve_dense
 from stc_drake.planning.programs import Program, SolverCascade
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
@@ -148,6 +149,43 @@ def test_polygons_of_many_vertices_programs_go_to_daqp_and_agree():
         assert max(qp.size for qp, *_ in solved) <= DENSE_SIZE_LIMIT
         count, _, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
         assert count > 0.5 * len(solved) and unanswered <= FALLBACK_SHARE * count
+
+
+def test_eliminated_and_split_ground_rows_make_programs_of_one_optimum(monkeypatch):
+    """A 30-vertex soak polygon with every uncertainty declared, so that the relaxed program's
+    ground rows give way: with the other loads eliminated or with the full split, each of the
+    first periods' programs has a solution in both or in neither, and the same optimal cost and
+    command (a tight interior-point optimum of each), the slack's price included."""
+    from test_soak import random_scenarios  # noqa: PLC0415 (the soak's generator, in this folder)
+
+    scenario = random_scenarios(1)[0]
+    assert load_robot(scenario).polygon.vertex_count == 30
+    scenario.controller.uncertainty = UncertaintyConfig(centre_of_mass=0.005, mass_scale=0.1, push_force=3.0)
+    scenario.path.duration = 3 * scenario.controller.period
+    _, eliminated = recorded_run(scenario)
+    monkeypatch.setattr(ground_forces, "eliminated_rows", lambda *_: None)
+    _, split = recorded_run(scenario)
+    assert [qp.task is None for qp, *_ in eliminated] == [qp.task is None for qp, *_ in split]
+    assert any(qp.task is None for qp, *_ in eliminated)  # a relaxed program among them
+    nv = load_robot(scenario).reduced_velocity_count
+    for (small, *_, answer), (large, *_, other) in zip(eliminated, split):
+        assert large.size > small.size + 100
+        assert (answer is None) == (other is None)  # the main program has no solution in either
+        if answer is None:
+            continue
+        x, y = loose_optimum(small), loose_optimum(large)
+        assert cost(small, x) == pytest.approx(cost(large, y), rel=1e-7, abs=1e-9)
+        np.testing.assert_allclose(x[:nv], y[:nv], atol=1e-7)
+
+
+def loose_optimum(qp):
+    """The Qp's optimum by Clarabel at tolerances of 1e-11, whatever rows it misses by its last
+    digits (a program of 193 variables misses some by more than `tight_optimum` allows)."""
+    program = Program(with_task=qp.task is not None)
+    program.set(qp)
+    result = ClarabelSolver().Solve(program.program, None, TIGHT_CLARABEL)
+    assert result.is_success() and qp.met_by(result.get_x_val(), 1e-6)
+    return result.get_x_val()
 
 
 @pytest.mark.parametrize(("name", "expected"), [
