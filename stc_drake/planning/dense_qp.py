@@ -11,8 +11,9 @@ fails.
 The dense method's work grows with the cube of the variables: on 193 (the ground's full
 split on a 29-vertex polygon, before its other loads were eliminated) DAQP takes as long as
 OSQP and misses rows by centimetres. Qps of more than DENSE_SIZE_LIMIT variables therefore
-go straight to the reference path; with the ground's three variables per point, a period's
-Qps stay under it on any polygon (31 on a 30-vertex one).
+go straight to the reference path; with at most five ground variables per point (n − 2 on
+up to seven supports, three from eight on), a period's Qps stay under it on any polygon (31
+variables on a 30-vertex one).
 
 DAQP asks for a positive definite Hessian. The variables a Qp's cost leaves flat (how the
 ground's forces are split, the least-tipping stop's bound) get the small curvature
