@@ -37,7 +37,7 @@ The rows on z, at each such point:
                                                      force times the radius r.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
@@ -296,20 +296,8 @@ class GroundRows:
                        contacts.count)
         return cls(split_on_wrench, d, split_on_wrench, C @ contacts.freedom, D, None, families, contacts.count)
 
-    def with_floors(self, floors: np.ndarray) -> "GroundRows":
-        """These rows with every support's floor N_i ≥ floors_i (N) instead.
-
-        Args:
-            floors: One floor per support (N).
-
-        Returns:
-            The GroundRows.
-        """
-        bound = self.split_bound.copy()
-        bound[:self.supports] = -np.asarray(floors, dtype=float)
-        return replace(self, split_bound=bound)
-
-    def block(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
+    def block(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightening=0.0,
+              floors: np.ndarray | None = None) -> RowBlock:
         """The RowBlock asking that each point's wrench have a split meeting these rows, each
         point with its own split w (the block's auxiliary variables).
 
@@ -319,6 +307,7 @@ class GroundRows:
             tightening: What to take off every split row's bound: a number, one per split row, or a
                 function of the split rows on the wrench (k × 6) giving one per row (a model
                 error's worst case).
+            floors: Every support's floor N_i ≥ floors_i (N) in place of the limits' own, or None.
 
         Returns:
             The RowBlock, k'·len(points) rows over (v, w_1 … w_K).
@@ -326,7 +315,11 @@ class GroundRows:
         free = self.on_split.shape[1]
         nv = points[0].wrench[0].shape[1]
         margin = tightening(self.split_on_wrench) if callable(tightening) else tightening
-        bound_of_split = self.split_bound - margin
+        split_bound = self.split_bound
+        if floors is not None:
+            split_bound = split_bound.copy()
+            split_bound[:self.supports] = -np.asarray(floors, dtype=float)
+        bound_of_split = split_bound - margin
         if self.from_split is not None:
             bound_of_split = self.from_split @ np.broadcast_to(bound_of_split, self.split_bound.shape)
         count, rows_per_point = len(points), self.on_wrench.shape[0]
@@ -473,7 +466,7 @@ def kept_floors(contacts: GroundContacts, limits: GroundLimits, static_wrench) -
         One floor per support (N), never below 0.
     """
     loads = contacts.loads(static_wrench)[:contacts.count]
-    return np.clip(loads, 0.0, limits.min_support_force)
+    return np.minimum(np.maximum(loads, 0.0), limits.min_support_force)
 
 
 def period_points(linearisation, braking_time: float | None) -> list[WrenchPoint]:

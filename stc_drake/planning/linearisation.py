@@ -107,8 +107,7 @@ class Linearisation:
             (matrix, offset), 6 × nv and 6, with the support wrench [f; τ] = matrix v + offset
             (N, N·m).
         """
-        matrix = self.inertia / self.period + self.products_rate
-        return matrix, self.bias - matrix @ self.previous
+        return self._memo(("command wrench",), lambda: self._over_period(self.inertia, self.products_rate, self.bias))
 
     def braking_wrench(self, braking_time):
         """(matrix, offset) of the support wrench as the brake starts from v.
@@ -122,8 +121,8 @@ class Linearisation:
             (matrix, offset), 6 × nv and 6, with the support wrench [f; τ] = matrix v + offset
             (N, N·m).
         """
-        matrix = -self.inertia / braking_time + self.products_rate
-        return matrix, self.bias - self.products_rate @ self.previous
+        return self._memo(("braking wrench", braking_time), lambda: (
+            -self.inertia / braking_time + self.products_rate, self.bias - self.products_rate @ self.previous))
 
     def command_joint_forces(self):
         """(matrix, offset) of the joints' generalized forces over this period, as `command_wrench`.
@@ -131,8 +130,8 @@ class Linearisation:
         Returns:
             (matrix, offset), nv × nv and nv, with the forces = matrix v + offset (N·m, N).
         """
-        matrix = self.joint_inertia / self.period + self.joint_products_rate
-        return matrix, self.joint_bias - matrix @ self.previous
+        return self._memo(("command joint forces",), lambda: self._over_period(
+            self.joint_inertia, self.joint_products_rate, self.joint_bias))
 
     def braking_joint_forces(self, braking_time):
         """(matrix, offset) of the joints' generalized forces as the brake starts from v, as
@@ -144,8 +143,25 @@ class Linearisation:
         Returns:
             (matrix, offset), nv × nv and nv (N·m, N).
         """
-        matrix = -self.joint_inertia / braking_time + self.joint_products_rate
-        return matrix, self.joint_bias - self.joint_products_rate @ self.previous
+        return self._memo(("braking joint forces", braking_time), lambda: (
+            -self.joint_inertia / braking_time + self.joint_products_rate,
+            self.joint_bias - self.joint_products_rate @ self.previous))
+
+    def _over_period(self, inertia, products_rate, bias):
+        """(matrix, offset) of inertia q̈_v + products at q̈_v = (v − v_prev)/Δt: matrix v + offset."""
+        matrix = inertia / self.period + products_rate
+        return matrix, bias - matrix @ self.previous
+
+    def _memo(self, key, make):
+        """make()'s (matrix, offset), made once per Linearisation (the rows of a period ask for
+        the same ones several times) and read-only, so that no caller changes another's."""
+        memo = self.__dict__.setdefault("_memoised", {})  # a frozen value's cache, as `cached_property`'s
+        if key not in memo:
+            terms = make()
+            for array in terms:
+                array.setflags(write=False)
+            memo[key] = terms
+        return memo[key]
 
     @property
     def weight(self):

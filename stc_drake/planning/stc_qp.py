@@ -405,15 +405,15 @@ class StcQp:
         if not limits.min_support_force and limits.friction is None and not np.any(np.isfinite(limits.wheel_efforts)):
             return []
         floors = kept_floors(self.ground, self.ground_limits, lin.static)
-        kept = self._ground_rows.with_floors(floors)
         error = self.config.uncertainty.centre_of_mass
-        rows = kept.split_on_wrench
+        rows = self._ground_rows.split_on_wrench
         moved = centre_of_mass_tightening(rows, error, lin.weight) if error else 0.0
         tightening = [moved + (0.0 if self.push is None else self.push.wrench_tightening(rows, lin, point.rest_time))
                       for point in points]
-        blocks = [kept.block([point], GROUND_SLACK, room) for point, room in zip(points, tightening)]
+        ground = self._ground_rows
+        blocks = [ground.block([point], GROUND_SLACK, room, floors) for point, room in zip(points, tightening)]
         if np.any(floors < self.ground_limits.min_support_force) and len(points) > 1:
-            blocks.append(self._ground_rows.block([points[-1]], GROUND_SLACK, tightening[-1]))
+            blocks.append(ground.block([points[-1]], GROUND_SLACK, tightening[-1]))
         return blocks
 
     @staticmethod

@@ -367,7 +367,8 @@ class RobotModel:
             forces = (plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
                       - plant.CalcGravityGeneralizedForces(plant_context))
         else:
-            forces = plant.CalcInverseDynamics(plant_context, vdot + self._gravity_as_base_acceleration, self._no_forces)
+            vdot += self._gravity_as_base_acceleration
+            forces = plant.CalcInverseDynamics(plant_context, vdot, self._no_forces)
         if external_force is not None and np.any(external_force):
             forces -= self.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float)
         return forces
