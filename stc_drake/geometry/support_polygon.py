@@ -151,14 +151,14 @@ def zero_moment_point(force: ArrayLike, moment: ArrayLike, plane_height: float) 
     Raises:
         ValueError: If f_z is not positive.
     """
-    fx, fy, fz = force
+    fz = force[2]
     if not fz > 0:
         raise ValueError(
             f"the support force f_z = {fz:.6g} N is not positive: the robot is not pressed "
             "onto the ground and has no zero-moment point")
     return np.array([
-        (plane_height * fx - moment[1]) / fz,
-        (plane_height * fy + moment[0]) / fz,
+        (plane_height * force[0] - moment[1]) / fz,
+        (plane_height * force[1] + moment[0]) / fz,
     ])
 
 

@@ -199,7 +199,8 @@ class ZmpMonitor(LeafSystem):
         q, qdot_v, qddot_v, force = eval_finite_inputs(
             self, context, (self._configuration_input, self._velocity_input, self._acceleration_input),
             optional=self._force_input)
-        value.set_value(self.evaluate(self._plant_context.get(context), q, qdot_v, qddot_v, external_force=force))
+        value.set_value(stability_reading(self.robot, self._plant_context.get(context), q, qdot_v, qddot_v,
+                                          external_force=force))
 
     def _calc_replan(self, context, output):
         unstable = self.reading(context).margin < self.config.replan_margin

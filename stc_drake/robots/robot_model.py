@@ -218,10 +218,9 @@ class RobotModel:
         Returns:
             The plant's v̇, one entry per plant velocity.
         """
-        bias = np.zeros(self.plant.num_velocities())
-        x_ddot, y_ddot, _ = base_acceleration_bias(q[2], qdot_v[:WHEEL_COUNT], self.geometry)
-        bias[self._base_velocities + 3] = x_ddot
-        bias[self._base_velocities + 4] = y_ddot
+        bias = np.zeros(self._plant_velocity_count)
+        start = self._base_velocities + 3  # ẍ_t, ÿ_t: the base's translational acceleration
+        bias[start:start + 2] = base_acceleration_bias(q[2], qdot_v, self.geometry)[:2]
         return bias
 
     def set_state(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike) -> np.ndarray:
