@@ -34,6 +34,52 @@ from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
 
+GRAVITY_ROUTE_TOLERANCE = 1e-9  # of the gravity forces' largest: how nearly the base's acceleration gives them
+
+
+def gravity_as_base_acceleration(plant: MultibodyPlant, base_body, no_forces: MultibodyForces) -> np.ndarray | None:
+    """v̇_g, the plant's v̇ of the base accelerating up at g, or None where another body floats.
+
+    Where every moving body hangs from the base, every body then accelerates up at g with no
+    turn, so M v̇_g = −τ_g, and one inverse-dynamics call of v̇ + v̇_g gives M v̇ + C v − τ_g
+    (`RobotModel.inverse_dynamics`). Checked against the plant's own gravity forces at its
+    default state (`check_gravity_route`).
+
+    Args:
+        plant: The robot's finalized MultibodyPlant.
+        base_body: Its floating base body.
+        no_forces: MultibodyForces of the plant, all zero.
+
+    Returns:
+        v̇_g (one entry per plant velocity), or None.
+
+    Raises:
+        RuntimeError: If the plant's inverse dynamics of v̇_g is not −τ_g (`check_gravity_route`).
+    """
+    if plant.GetFloatingBaseBodies() != {base_body.index()}:
+        return None
+    vdot = np.zeros(plant.num_velocities())
+    start = base_body.floating_velocities_start_in_v() + 3  # a floating body moves at [ω; v]: v, in the world
+    vdot[start:start + 3] = -plant.gravity_field().gravity_vector()
+    check_gravity_route(plant, vdot, no_forces)
+    return vdot
+
+
+def check_gravity_route(plant: MultibodyPlant, vdot: np.ndarray, no_forces: MultibodyForces) -> None:
+    """Checks that the plant's inverse dynamics of `vdot` (at rest, at its default state) is
+    −τ_g, its gravity forces negated, to GRAVITY_ROUTE_TOLERANCE.
+
+    Raises:
+        RuntimeError: Naming both, if they differ.
+    """
+    context = plant.CreateDefaultContext()
+    route = plant.CalcInverseDynamics(context, vdot, no_forces)
+    expected = -plant.CalcGravityGeneralizedForces(context)
+    if not np.allclose(route, expected, rtol=0.0, atol=GRAVITY_ROUTE_TOLERANCE * max(1.0, np.max(np.abs(expected)))):
+        raise RuntimeError(f"the plant's gravity forces are −τ_g = {expected.tolist()}, but its inverse dynamics of "
+                           f"the base accelerating up at g gives {route.tolist()}: inverse dynamics cannot take "
+                           f"gravity that way for this plant")
+
 
 class RobotModel:
     """The plant, the base geometry and the support polygon of one robot.
@@ -92,13 +138,7 @@ class RobotModel:
         self.configuration_rows = np.concatenate([self._base_rows, self._joint_velocities[WHEEL_COUNT:]])
         self._no_forces = MultibodyForces(plant)  # no applied forces: a constant, never written
         self._plant_velocity_count = plant.num_velocities()
-        # Where every moving body hangs from the base, gravity is the base accelerating up at g:
-        # every body then accelerates up at g with no turn, so M v̇_g = −τ_g, and one inverse-dynamics
-        # call of v̇ + v̇_g gives M v̇ + C v − τ_g (`inverse_dynamics`).
-        self._gravity_as_base_acceleration = None
-        if plant.GetFloatingBaseBodies() == {self.base_body.index()}:
-            self._gravity_as_base_acceleration = np.zeros(plant.num_velocities())
-            self._gravity_as_base_acceleration[base + 3:base + 6] = -plant.gravity_field().gravity_vector()
+        self._gravity_as_base_acceleration = gravity_as_base_acceleration(plant, self.base_body, self._no_forces)
         self._level_positions = np.zeros(plant.num_positions())
         self._level_positions[self._base_positions + 6] = self.trunk_height
 

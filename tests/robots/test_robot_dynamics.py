@@ -10,6 +10,7 @@ from stc_drake.geometry.differential_drive import base_acceleration_bias, nonhol
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.robots.model_files import load_robot
+from stc_drake.robots.robot_model import check_gravity_route, gravity_as_base_acceleration
 
 GRAVITY = 9.81
 CONFIGURATIONS = [
@@ -228,3 +229,13 @@ def test_inverse_dynamics_is_the_plants_with_gravity_apart(name):
         expected = (plant.CalcInverseDynamics(context, vdot, MultibodyForces(plant))
                     - plant.CalcGravityGeneralizedForces(context))
         np.testing.assert_allclose(forces, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
+
+
+def test_a_gravity_route_that_is_not_the_plants_gravity_is_refused(robot):
+    """The build-time check of the route: the base accelerating up at 2 g is not gravity, and
+    the error gives the plant's gravity forces and what the route made of them."""
+    plant = robot.plant
+    vdot = gravity_as_base_acceleration(plant, robot.base_body, MultibodyForces(plant))
+    check_gravity_route(plant, vdot, MultibodyForces(plant))  # the route itself passes
+    with pytest.raises(RuntimeError, match=r"gravity forces are −τ_g = \[.*\], but .* gives \[.*\]"):
+        check_gravity_route(plant, 2.0 * vdot, MultibodyForces(plant))
