@@ -49,6 +49,7 @@ from stc_drake.planning.programs import RowBlock, SlackPrice
 LOAD_SHARING = ("free", "stiff")  # how the loads on more than three supports are shared (module docstring)
 FRICTION_CONE_FACES = 8  # M: the inscribed polygon misses the circle by 1 − cos(π/8) = 7.6 %
 SAME_POINT = 1e-6  # m: a wheel's contact point this close to a vertex is that vertex
+ELIMINATED_FREEDOM = 3  # the free variables per point with the other loads eliminated: N_L, N_R and the lateral split
 # What giving way on the ground rows costs the programs that may (relaxed, stops): per N or
 # N·m and per its square, far above any tracking gain, so that σ > 0 only where no command meets them.
 GROUND_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
@@ -289,8 +290,9 @@ class GroundRows:
         """
         C, D, d, families = split_rows(contacts, limits)
         split_on_wrench = C @ contacts.particular
-        eliminated = eliminated_rows(contacts, C, D, families)
-        if eliminated is not None and 2 * eliminated[1].shape[1] <= contacts.freedom.shape[1]:
+        halved = contacts.freedom.shape[1] >= 2 * ELIMINATED_FREEDOM
+        eliminated = eliminated_rows(contacts, C, D, families) if halved else None
+        if eliminated is not None:
             on_wrench, on_split, on_wheels, from_split, imposed_families = eliminated
             return cls(split_on_wrench, d, on_wrench, on_split, on_wheels, from_split, imposed_families,
                        contacts.count)
@@ -321,7 +323,7 @@ class GroundRows:
             split_bound[:self.supports] = -np.asarray(floors, dtype=float)
         bound_of_split = split_bound - margin
         if self.from_split is not None:
-            bound_of_split = self.from_split @ np.broadcast_to(bound_of_split, self.split_bound.shape)
+            bound_of_split = self.from_split @ bound_of_split
         count, rows_per_point = len(points), self.on_wrench.shape[0]
         matrix = np.zeros((count * rows_per_point, nv + count * free))
         bound = np.empty(count * rows_per_point)
@@ -347,8 +349,8 @@ def eliminated_rows(contacts: GroundContacts, C, D, families):
     h: φ = (−h, n_y, −n_x)), and the floors' bounds enter it through K_i = −φ·g_i ≥ 0 (point i's
     distance inside that edge, m); each such row is divided by Σ_i K_i, so that it is in newtons
     of floor. The wheels' own rows (their floors, friction cones and motor torques) stay, on z_w.
-    The same wrenches and wheel forces meet these rows as the split rows, with 3 free variables
-    where the split has n − 2; and a slack σ on every row admits the same as it does on every
+    The same wrenches and wheel forces meet these rows as the split rows, with ELIMINATED_FREEDOM
+    free variables where the split has n − 2; and a slack σ on every row admits the same as it does on every
     split row.
 
     Args:

@@ -212,8 +212,7 @@ class RobotModel:
         positions[start + 3] = math.sin(half_heading)
         positions[start + 4] = q[0]
         positions[start + 5] = q[1]
-        if wheel_angles[0] or wheel_angles[1]:
-            positions[self._wheel_positions] = wheel_angles
+        positions[self._wheel_positions] = wheel_angles
         positions[self._arm_positions] = q[BASE_POSE_SIZE:]
         return positions
 

@@ -10,6 +10,7 @@ from stc_drake.geometry.differential_drive import (
     DifferentialDriveGeometry,
     advance_base_pose,
     base_acceleration_bias,
+    base_velocity,
     nonholonomic_constraint,
     nonholonomic_map,
 )
@@ -79,13 +80,15 @@ def test_base_system_follows_the_closed_form_arc(wheel_rates):
 @settings(max_examples=100)
 @given(angles, rates, rates)
 def test_exact_arc_solves_the_kinematic_ode(theta, left, right):
-    """d/dt of the advanced pose equals K(q) q̇_v, and its second derivative K̇ q̇_v."""
+    """d/dt of the advanced pose equals K(q) q̇_v (as the matrix and as `base_velocity`'s
+    scalars), and its second derivative K̇ q̇_v."""
     pose = np.array([0.1, 0.2, theta])
     h = 1e-4
     plus = advance_base_pose(pose, (left, right), h, GEOMETRY)
     minus = advance_base_pose(pose, (left, right), -h, GEOMETRY)
     velocity = nonholonomic_map(pose, GEOMETRY) @ [left, right]
     np.testing.assert_allclose((plus - minus) / (2 * h), velocity, atol=1e-6)
+    np.testing.assert_allclose(base_velocity(theta, (left, right), GEOMETRY), velocity, rtol=0, atol=1e-12)
     acceleration = (plus - 2 * pose + minus) / h**2
     np.testing.assert_allclose(acceleration, base_acceleration_bias(theta, (left, right), GEOMETRY),
                                atol=1e-4)

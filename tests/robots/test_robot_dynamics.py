@@ -190,6 +190,9 @@ def test_plant_velocity_map_is_the_papers_K_in_the_plants_order(robot, q):
     np.testing.assert_array_equal(K_plant[wheel_rows], np.eye(2, 5))
     other = np.setdiff1d(np.arange(K_plant.shape[0]), np.concatenate([robot.configuration_rows, wheel_rows]))
     np.testing.assert_array_equal(K_plant[other], 0.0)
+    # `plant_velocities`, which writes K q̇_v without forming K, is that product.
+    qdot_v = np.array([3.0, -1.0, 0.5, -0.4, 0.3])
+    np.testing.assert_allclose(robot.plant_velocities(q, qdot_v), K_plant @ qdot_v, rtol=0, atol=1e-15)
 
 
 def test_support_wrench_port_is_force_then_moment_in_the_trunk_frame(robot):
