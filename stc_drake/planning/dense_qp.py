@@ -24,9 +24,14 @@ proportion (1e-10 misses a bound by 2e-6). At 1e-8 the commands of the programs 
 agree with OSQP's to 4e-10 rad/s on the reference robot and TIAGo, but the relaxed programs,
 whose cost is nearly flat wherever the task does not look, would still move by 3e-2 rad/s.
 
-So DAQP's answer is then `polish`ed: on its active set, the KKT system of the Qp as given
-(flat variables flat) is solved, and the answer is certified the exact optimum where the
-system, the multipliers' signs and every row hold to KKT_TOLERANCE. `SolverCascade` takes an
+Where no active bound or row acts on a flat variable, the curvature acts on nothing: those
+variables are 0 at DAQP's optimum, whose KKT conditions are then the Qp's own, and the answer
+is certified where every bound and row holds to KKT_TOLERANCE (DAQP itself leaves out a row
+it misses by less than its primal tolerance, 1e-6). That is most programs: their flat
+variables, the ground's splits, are free where no ground row binds. Elsewhere DAQP's answer
+is `polish`ed: on its active set, the KKT system of the Qp as given (flat variables flat) is
+solved, and the answer is certified the exact optimum where the system, the multipliers'
+signs and every row hold to KKT_TOLERANCE. `SolverCascade` takes an
 uncertified answer for a main or stop program. A relaxed program without a certified answer
 is solved once more at the curvature RETRY_CURVATURE: its answer is nearer the flat optimum,
 so that its active set is more often the optimum's, and what the polish certifies is exact
@@ -108,10 +113,29 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)
     if flag != DAQP_SOLVED or not np.all(np.isfinite(x)):
         return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
-    polished = polish(qp, np.asarray(x), matrix, upper, lower, np.asarray(info["lam"]))
+    x, multipliers, iterations = np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
+    if not _curvature_acts(flat, matrix, multipliers):
+        return DenseSolution(x, False, iterations, certified=_within_bounds(x, matrix, upper, lower))
+    polished = polish(qp, x, matrix, upper, lower, multipliers)
     if polished is None:
-        return DenseSolution(np.asarray(x), False, int(info["iterations"]))
-    return DenseSolution(polished, False, int(info["iterations"]), certified=True)
+        return DenseSolution(x, False, iterations)
+    return DenseSolution(polished, False, iterations, certified=True)
+
+
+def _curvature_acts(flat, rows, multipliers):
+    """Whether the curvature DAQP gave the `flat` variables can have moved its optimum off the
+    Qp's own: only where an active bound or row acts on one. Else they are 0 at DAQP's optimum
+    (costless, in no active constraint, least norm), so that its KKT conditions are the Qp's.
+
+    Args:
+        flat: Which variables the Qp's cost leaves flat.
+        rows: The constraint rows after the box, in DAQP's order.
+        multipliers: DAQP's multiplier of each bound and row.
+    """
+    if not flat.any():
+        return False
+    size = flat.size
+    return bool(np.any(multipliers[:size][flat]) or rows[np.flatnonzero(multipliers[size:])][:, flat].any())
 
 
 def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, lower: np.ndarray,
@@ -177,11 +201,14 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
     sign = KKT_TOLERANCE * max(1.0, float(np.max(np.abs(mu), initial=0.0)))
     if np.any(~equality & np.where(at_upper, mu < -sign, mu > sign)):
         return None
+    return x if _within_bounds(x, rows, upper, lower) else None
+
+
+def _within_bounds(x, rows, upper, lower):
+    """Whether x meets the box and the rows to KKT_TOLERANCE of each bound's own scale."""
     values = np.concatenate([x, rows @ x])
     slack = KKT_TOLERANCE * np.maximum(1.0, np.minimum(np.abs(np.concatenate([upper, lower])), 1.0 / KKT_TOLERANCE))
-    if np.any(values > upper + slack[:upper.size]) or np.any(values < lower - slack[upper.size:]):
-        return None
-    return x
+    return not (np.any(values > upper + slack[:upper.size]) or np.any(values < lower - slack[upper.size:]))
 
 
 def _solved(matrix, right):

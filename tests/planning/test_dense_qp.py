@@ -144,3 +144,56 @@ def test_a_split_the_active_rows_leave_free_stays_inside_the_rows_left_inactive(
     assert polished is not None
     np.testing.assert_allclose(polished, start, atol=1e-12)
     assert np.all(rows @ polished <= bounds + 1e-12)
+
+
+def _flat_qp():
+    """min (v − 1)² over (v, w), w costless, with v + w ≤ 3 and v − w ≤ 3 (inactive at v = 1)."""
+    rows = RowBlock(np.array([[1.0, 1.0], [1.0, -1.0]]), np.array([3.0, 3.0]))
+    return Qp(np.diag([2.0, 0.0]), np.array([-2.0, 0.0]), np.array([-5.0, -np.inf]), np.array([5.0, np.inf]),
+              (rows,))
+
+
+def test_daqps_optimum_is_the_qps_own_where_no_active_constraint_acts_on_a_flat_variable(monkeypatch):
+    """On `_flat_qp` the optimum is v = 1 with no active row, so that the curvature DAQP gives w
+    acts on nothing: w = 0 at DAQP's optimum, which is certified without a polish."""
+    def no_polish(*args):
+        raise AssertionError("polished")
+    monkeypatch.setattr(dense_qp, "polish", no_polish)
+    solution = solve_dense(_flat_qp())
+    assert solution.certified
+    np.testing.assert_allclose(solution.x, [1.0, 0.0], atol=1e-15)
+
+
+def test_an_active_constraint_on_a_flat_variable_is_polished(monkeypatch):
+    """min v² with v + w₁ + w₂ ≥ 1 (active, on the flat w): DAQP's optimum is that of the curved
+    Qp, so that it is polished; as it is where a flat variable's bound is active (w ≥ 0.5 on
+    `_flat_qp`, which the curvature pulls w onto)."""
+    polished = []
+
+    def spy(*args):
+        polished.append(True)
+        return polish(*args)
+    monkeypatch.setattr(dense_qp, "polish", spy)
+    block = RowBlock(np.array([[-1.0, -1.0, -1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), np.array([-1.0, 0.25, 0.25]))
+    qp = Qp(np.diag([2.0, 0.0, 0.0]), np.zeros(3), np.array([-5.0, -np.inf, -np.inf]),
+            np.array([5.0, np.inf, np.inf]), (block,))
+    solution = solve_dense(qp)
+    assert polished == [True] and solution.certified
+    np.testing.assert_allclose(solution.x, [0.5, 0.25, 0.25], atol=1e-12)
+    bounded = _flat_qp()
+    bounded = Qp(bounded.hessian, bounded.gradient, np.array([-5.0, 0.5]), bounded.upper, bounded.blocks)
+    solution = solve_dense(bounded)
+    assert polished == [True, True] and solution.certified
+    np.testing.assert_allclose(solution.x[0], 1.0, atol=1e-12)
+
+
+def test_an_unpolished_answer_that_misses_an_inactive_row_is_not_certified(monkeypatch):
+    """DAQP leaves out a row it misses by less than its own primal tolerance (1e-6): an answer it
+    reports solved, v = 1 and w = 2.000001 against v + w ≤ 3, with no active constraint, meets
+    `met_by` but not KKT_TOLERANCE, and is not certified; on the row itself it is."""
+    qp = _flat_qp()
+    for w, certified in ((2.0 + 1e-6, False), (2.0, True)):
+        answer = (np.array([1.0, w]), 0.0, dense_qp.DAQP_SOLVED, {"lam": np.zeros(4), "iterations": 1})
+        monkeypatch.setattr(dense_qp.daqp, "solve", lambda *args, answer=answer, **kwargs: answer)
+        solution = solve_dense(qp)
+        assert solution.certified == certified and qp.met_by(solution.x)
