@@ -336,6 +336,48 @@ class GroundRows:
         return RowBlock(matrix, bound, slack, auxiliary=count * free, family=self.families * count)
 
 
+    def point_blocks(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightenings=None,
+                     floors: np.ndarray | None = None) -> list[RowBlock]:
+        """`block([point], slack, tightening, floors)` of each point, each with its own tightening,
+        made for all points at once.
+
+        Args:
+            points: The WrenchPoints.
+            slack: The SlackPrice at which each block may give way (None: never).
+            tightenings: Each point's tightening: a number or one per split row (as `block`'s,
+                but not a function); None for none.
+            floors: Every support's floor N_i ≥ floors_i (N) in place of the limits' own, or None.
+
+        Returns:
+            One RowBlock per point, k' rows over (v, w) with w that point's split.
+        """
+        count, rows_per_point, free = len(points), self.on_wrench.shape[0], self.on_split.shape[1]
+        nv = points[0].wrench[0].shape[1]
+        split_bound = self.split_bound
+        if floors is not None:
+            split_bound = split_bound.copy()
+            split_bound[:self.supports] = -np.asarray(floors, dtype=float)
+        bounds_of_split = split_bound[np.newaxis, :]  # one row per point, or one for all
+        if tightenings is not None:
+            margins = np.zeros((count, split_bound.size))
+            for margin, tightening in zip(margins, tightenings):
+                margin[:] = tightening
+            bounds_of_split = bounds_of_split - margins
+        if self.from_split is not None:
+            bounds_of_split = bounds_of_split @ self.from_split.T
+        A = np.concatenate([point.wrench[0] for point in points], axis=1)  # 6 × count·nv
+        T = np.concatenate([point.wheel_forces[0] for point in points], axis=1)  # 2 × count·nv
+        b = np.array([point.wrench[1] for point in points])  # count × 6
+        c = np.array([point.wheel_forces[1] for point in points])  # count × 2
+        on_command = (self.on_wrench @ A + self.on_wheels @ T).reshape(rows_per_point, count, nv)
+        bounds = bounds_of_split - (b @ self.on_wrench.T + c @ self.on_wheels.T)  # count × k'
+        matrices = np.empty((count, rows_per_point, nv + free))
+        matrices[:, :, :nv] = on_command.transpose(1, 0, 2)
+        matrices[:, :, nv:] = self.on_split
+        return [RowBlock(matrix, bound, slack, auxiliary=free, family=self.families)
+                for matrix, bound in zip(matrices, bounds)]
+
+
 def eliminated_rows(contacts: GroundContacts, C, D, families):
     """The split rows C z + D τ_w ≤ d with the loads of the supports that are not wheels
     eliminated, or None where their hull is not a polygon.

@@ -411,7 +411,7 @@ class StcQp:
         tightening = [moved + (0.0 if self.push is None else self.push.wrench_tightening(rows, lin, point.rest_time))
                       for point in points]
         ground = self._ground_rows
-        blocks = [ground.block([point], GROUND_SLACK, room, floors) for point, room in zip(points, tightening)]
+        blocks = ground.point_blocks(points, GROUND_SLACK, tightening, floors)
         if np.any(floors < self.ground_limits.min_support_force) and len(points) > 1:
             blocks.append(ground.block([points[-1]], GROUND_SLACK, tightening[-1]))
         return blocks

@@ -15,6 +15,7 @@ from stc_drake.geometry.hull import clockwise_hull
 from stc_drake.geometry.support_polygon import SupportPolygon
 from stc_drake.planning.ground_forces import (
     FRICTION_CONE_FACES,
+    GROUND_SLACK,
     GroundContacts,
     GroundLimits,
     GroundRows,
@@ -295,3 +296,30 @@ def test_few_supports_keep_the_split_rows(robot):
         rows = GroundRows.of(contacts, _limits(robot))
         assert rows.from_split is None
         assert rows.on_split.shape[1] == contacts.freedom.shape[1] == free
+
+
+@pytest.mark.parametrize("wheels_on_hull", [True, False])
+def test_each_points_block_made_at_once_is_the_block_of_that_point(robot, wheels_on_hull):
+    """`point_blocks` makes every point's rows in a few products over all points: each block is
+    `block([point])` of that point, with its own tightening (none, a number, one per split row)
+    and the kept floors, on the reference robot's split rows and on a ring polygon's eliminated
+    ones."""
+    rng = np.random.default_rng(int(wheels_on_hull))
+    polygon = _ring_polygon(robot, rng, 12, wheels_on_hull)
+    nv = 5
+    for contacts in (GroundContacts.of(robot.polygon, robot.geometry), GroundContacts.of(polygon, robot.geometry)):
+        rows = GroundRows.of(contacts, _limits(robot, floor=2.0, efforts=(6.0, 5.0)))
+        points = [WrenchPoint((rng.normal(size=(6, nv)), rng.normal(size=6) * 50),
+                              (rng.normal(size=(WHEEL_COUNT, nv)), rng.normal(size=WHEEL_COUNT)), rest)
+                  for rest in (0.0, 0.02, 0.0, 0.0, 0.5)]
+        floors = rng.uniform(0.0, 2.0, contacts.count)
+        per_row = rng.uniform(0.0, 1.0, rows.split_bound.size)
+        for tightenings in (None, [0.0, 0.3, per_row, 0.0, 2.0 * per_row]):
+            blocks = rows.point_blocks(points, GROUND_SLACK, tightenings, floors)
+            assert len(blocks) == len(points)
+            for k, (block, point) in enumerate(zip(blocks, points)):
+                one = rows.block([point], GROUND_SLACK, 0.0 if tightenings is None else tightenings[k], floors)
+                scale = max(1.0, float(np.max(np.abs(one.bound))))
+                np.testing.assert_allclose(block.matrix, one.matrix, rtol=0, atol=1e-12 * scale)
+                np.testing.assert_allclose(block.bound, one.bound, rtol=0, atol=1e-12 * scale)
+                assert (block.auxiliary, block.families(), block.slack) == (one.auxiliary, one.families(), one.slack)
