@@ -111,7 +111,7 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     upper = np.minimum(np.concatenate(uppers), DAQP_INFINITY)
     lower = np.maximum(np.concatenate(lowers), -DAQP_INFINITY)
     x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)
-    if flag != DAQP_SOLVED or not np.all(np.isfinite(x)):
+    if flag != DAQP_SOLVED or not np.isfinite(x).all():
         return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
     x, multipliers, iterations = np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
     if not _curvature_acts(flat, matrix, multipliers):
@@ -135,7 +135,7 @@ def _curvature_acts(flat, rows, multipliers):
     if not flat.any():
         return False
     size = flat.size
-    return bool(np.any(multipliers[:size][flat]) or rows[np.flatnonzero(multipliers[size:])][:, flat].any())
+    return bool(multipliers[:size][flat].any() or rows[np.flatnonzero(multipliers[size:])][:, flat].any())
 
 
 def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, lower: np.ndarray,
@@ -185,7 +185,7 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
 
     def holds(solution):
         residual = np.abs(kkt @ solution - right)
-        return bool(np.all(residual[:kept] <= stationarity) and np.all(residual[kept:] <= feasibility))
+        return bool((residual[:kept] <= stationarity).all() and (residual[kept:] <= feasibility).all())
 
     solution = _solved(kkt, right)
     if not holds(solution):  # NaN too
@@ -208,7 +208,7 @@ def _within_bounds(x, rows, upper, lower):
     """Whether x meets the box and the rows to KKT_TOLERANCE of each bound's own scale."""
     values = np.concatenate([x, rows @ x])
     slack = KKT_TOLERANCE * np.maximum(1.0, np.minimum(np.abs(np.concatenate([upper, lower])), 1.0 / KKT_TOLERANCE))
-    return not (np.any(values > upper + slack[:upper.size]) or np.any(values < lower - slack[upper.size:]))
+    return not ((values > upper + slack[:upper.size]).any() or (values < lower - slack[upper.size:]).any())
 
 
 def _solved(matrix, right):

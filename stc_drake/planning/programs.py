@@ -207,7 +207,7 @@ class Qp:
             found.update(families[i] for i in np.flatnonzero(G @ x >= h - tolerance))
         nv = self.size if self.task is None else self.task[0].shape[1]
         lower, upper, v = self.lower[:nv], self.upper[:nv], x[:nv]
-        if np.any((v <= lower + tolerance) | (v >= upper - tolerance)):
+        if ((v <= lower + tolerance) | (v >= upper - tolerance)).any():
             found.add(JOINT_LIMITS)
         return found
 
@@ -232,14 +232,14 @@ class Qp:
         Returns:
             True when the box, the rows and the task all hold within `tolerance`.
         """
-        ok = bool(np.all(x >= self.lower - tolerance) and np.all(x <= self.upper + tolerance))
+        ok = bool((x >= self.lower - tolerance).all() and (x <= self.upper + tolerance).all())
         rows = self.rows
         if ok and rows is not None:
             G, h = rows
-            ok = bool(np.all(G @ x <= h + tolerance))
+            ok = bool((G @ x <= h + tolerance).all())
         if ok and self.task is not None:
             J, b = self.task
-            ok = bool(np.all(np.abs(J @ x[:J.shape[1]] - b) <= tolerance))
+            ok = bool((np.abs(J @ x[:J.shape[1]] - b) <= tolerance).all())
         return ok
 
 

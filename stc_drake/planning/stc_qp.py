@@ -345,7 +345,7 @@ class StcQp:
         hessian = 2.0 * (lin.mass_matrix + weighted @ rest)
         gradient = 2.0 * (weighted @ rest_offset)
         lower, upper = self.joint_box(q, previous)
-        if np.all(lower <= upper):  # else the limits alone leave no command
+        if (lower <= upper).all():  # else the limits alone leave no command
             nominal = Qp(hessian, gradient, lower, upper, blocks, (lin.task_jacobian, task_velocity))
             main = nominal.with_auxiliaries()
             solution = self.solvers.solve(programs.main, main, _padded(previous, main.size))
@@ -412,7 +412,7 @@ class StcQp:
                       for point in points]
         ground = self._ground_rows
         blocks = ground.point_blocks(points, GROUND_SLACK, tightening, floors)
-        if np.any(floors < self.ground_limits.min_support_force) and len(points) > 1:
+        if (floors < self.ground_limits.min_support_force).any() and len(points) > 1:
             blocks.append(ground.block([points[-1]], GROUND_SLACK, tightening[-1]))
         return blocks
 
