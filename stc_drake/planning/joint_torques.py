@@ -44,6 +44,9 @@ def torque_block(linearisation, efforts, braking_time: float | None,
     if braking_time is not None:
         forces += [lin.braking_joint_forces(braking_time), (-lin.joint_inertia / braking_time, lin.joint_static)]
     room = efforts[limited] - (0.0 if push is None else push.joint_tightening(lin, limited))
-    matrix = np.vstack([sign * A[limited] for A, _ in forces for sign in (1.0, -1.0)])
-    bound = np.concatenate([room - sign * b[limited] for _, b in forces for sign in (1.0, -1.0)])
+    A = np.array([A[limited] for A, _ in forces])  # one matrix per point, its limited joints' rows
+    b = np.array([b[limited] for _, b in forces])
+    # Each point's rows τ ≤ e, then −τ ≤ e.
+    matrix = np.stack([A, -A], axis=1).reshape(-1, A.shape[2])
+    bound = np.stack([room - b, room + b], axis=1).reshape(-1)
     return RowBlock(matrix, bound, slack, family=JOINT_TORQUE)
