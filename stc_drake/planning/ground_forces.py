@@ -317,11 +317,7 @@ class GroundRows:
         free = self.on_split.shape[1]
         nv = points[0].wrench[0].shape[1]
         margin = tightening(self.split_on_wrench) if callable(tightening) else tightening
-        split_bound = self.split_bound
-        if floors is not None:
-            split_bound = split_bound.copy()
-            split_bound[:self.supports] = -np.asarray(floors, dtype=float)
-        bound_of_split = split_bound - margin
+        bound_of_split = self._floored(floors) - margin
         if self.from_split is not None:
             bound_of_split = self.from_split @ bound_of_split
         count, rows_per_point = len(points), self.on_wrench.shape[0]
@@ -353,10 +349,7 @@ class GroundRows:
         """
         count, rows_per_point, free = len(points), self.on_wrench.shape[0], self.on_split.shape[1]
         nv = points[0].wrench[0].shape[1]
-        split_bound = self.split_bound
-        if floors is not None:
-            split_bound = split_bound.copy()
-            split_bound[:self.supports] = -np.asarray(floors, dtype=float)
+        split_bound = self._floored(floors)
         bounds_of_split = split_bound[np.newaxis, :]  # one row per point, or one for all
         if tightenings is not None:
             margins = np.zeros((count, split_bound.size))
@@ -376,6 +369,15 @@ class GroundRows:
         matrices[:, :, nv:] = self.on_split
         return [RowBlock(matrix, bound, slack, auxiliary=free, family=self.families)
                 for matrix, bound in zip(matrices, bounds)]
+
+
+    def _floored(self, floors):
+        """d, every support's floor −floors_i (N) in place of the limits' own where `floors` is given."""
+        if floors is None:
+            return self.split_bound
+        split_bound = self.split_bound.copy()
+        split_bound[:self.supports] = -np.asarray(floors, dtype=float)
+        return split_bound
 
 
 def eliminated_rows(contacts: GroundContacts, C, D, families):
