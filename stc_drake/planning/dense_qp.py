@@ -24,20 +24,21 @@ proportion (1e-10 misses a bound by 2e-6). At 1e-8 the commands of the programs 
 agree with OSQP's to 4e-10 rad/s on the reference robot and TIAGo, but the relaxed programs,
 whose cost is nearly flat wherever the task does not look, would still move by 3e-2 rad/s.
 
-Where no active bound or row acts on a flat variable, the curvature acts on nothing: those
-variables are 0 at DAQP's optimum, whose KKT conditions are then the Qp's own, and the answer
-is certified where every bound and row holds to KKT_TOLERANCE (DAQP itself leaves out a row
-it misses by less than its primal tolerance, 1e-6). That is most programs: their flat
-variables, the ground's splits, are free where no ground row binds. Elsewhere DAQP's answer
-is `polish`ed: on its active set, the KKT system of the Qp as given (flat variables flat) is
-solved, and the answer is certified the exact optimum where the system, the multipliers'
-signs and every row hold to KKT_TOLERANCE. `SolverCascade` takes an
-uncertified answer for a main or stop program. A relaxed program without a certified answer
-is solved once more at the curvature RETRY_CURVATURE: its answer is nearer the flat optimum,
-so that its active set is more often the optimum's, and what the polish certifies is exact
-whatever the curvature's digits cost. Only a relaxed program uncertified twice goes to the
-reference path. `tests/simulation/test_solver_agreement.py` holds DAQP
-to the reference path on the programs of real periods.
+Where no flat variable has a linear cost and no active bound or row acts on one, the
+curvature acts on nothing: those variables are 0 at DAQP's optimum, whose KKT conditions are
+then the Qp's own, and the answer is certified where every bound and row holds to
+KKT_TOLERANCE (DAQP itself leaves out a row it misses by less than its primal tolerance,
+1e-6). That is most programs: their flat variables, the ground's splits, are free where no
+ground row binds. Elsewhere DAQP's answer is `polish`ed: on its active set, the KKT system of
+the Qp as given (flat variables flat) is solved, and the answer is certified the exact optimum
+where the system, the multipliers' signs and every row hold to KKT_TOLERANCE.
+
+`SolverCascade` takes an uncertified answer for a main or stop program. A relaxed program
+without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer
+is nearer the flat optimum, so that its active set is more often the optimum's, and what the
+polish certifies is exact whatever the curvature's digits cost. Only a relaxed program
+uncertified twice goes to the reference path. `tests/simulation/test_solver_agreement.py`
+holds DAQP to the reference path on the programs of real periods.
 """
 
 from dataclasses import dataclass
@@ -114,7 +115,7 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     if flag != DAQP_SOLVED or not np.isfinite(x).all():
         return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
     x, multipliers, iterations = np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
-    if not _curvature_acts(flat, matrix, multipliers):
+    if not _curvature_acts(flat, qp.gradient, matrix, multipliers):
         return DenseSolution(x, False, iterations, certified=_within_bounds(x, matrix, upper, lower))
     polished = polish(qp, x, matrix, upper, lower, multipliers)
     if polished is None:
@@ -122,20 +123,23 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     return DenseSolution(polished, False, iterations, certified=True)
 
 
-def _curvature_acts(flat, rows, multipliers):
+def _curvature_acts(flat, gradient, rows, multipliers):
     """Whether the curvature DAQP gave the `flat` variables can have moved its optimum off the
-    Qp's own: only where an active bound or row acts on one. Else they are 0 at DAQP's optimum
-    (costless, in no active constraint, least norm), so that its KKT conditions are the Qp's.
+    Qp's own: where one has a cost's gradient (a linear cost, which only a constraint bounds),
+    or an active bound or row acts on one. Else they are 0 at DAQP's optimum (costless, in no
+    active constraint, least norm), so that its KKT conditions are the Qp's.
 
     Args:
-        flat: Which variables the Qp's cost leaves flat.
+        flat: Which variables the Qp's Hessian leaves flat.
+        gradient: The Qp's gradient.
         rows: The constraint rows after the box, in DAQP's order.
         multipliers: DAQP's multiplier of each bound and row.
     """
     if not flat.any():
         return False
     size = flat.size
-    return bool(multipliers[:size][flat].any() or rows[np.flatnonzero(multipliers[size:])][:, flat].any())
+    return bool(gradient[flat].any() or multipliers[:size][flat].any()
+                or rows[np.flatnonzero(multipliers[size:])][:, flat].any())
 
 
 def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, lower: np.ndarray,

@@ -331,7 +331,6 @@ class GroundRows:
             bound[rows] = bound_of_split - self.on_wrench @ b - self.on_wheels @ c
         return RowBlock(matrix, bound, slack, auxiliary=count * free, family=self.families * count)
 
-
     def point_blocks(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightenings=None,
                      floors: np.ndarray | None = None) -> list[RowBlock]:
         """`block([point], slack, tightening, floors)` of each point, each with its own tightening,
@@ -369,7 +368,6 @@ class GroundRows:
         matrices[:, :, nv:] = self.on_split
         return [RowBlock(matrix, bound, slack, auxiliary=free, family=self.families)
                 for matrix, bound in zip(matrices, bounds)]
-
 
     def _floored(self, floors):
         """d, every support's floor −floors_i (N) in place of the limits' own where `floors` is given."""

@@ -187,6 +187,16 @@ def test_an_active_constraint_on_a_flat_variable_is_polished(monkeypatch):
     np.testing.assert_allclose(solution.x[0], 1.0, atol=1e-12)
 
 
+def test_a_flat_variable_with_a_linear_cost_and_no_active_constraint_is_not_certified():
+    """min v² + w with w ∈ [−1e9, 1e9]: the Qp's w runs down to its bound, but DAQP, w curved,
+    stops at w = −1/FLAT_CURVATURE = −1e8 with no constraint active. The curvature acts there,
+    so that the answer goes to the polish, which finds no optimum on that active set."""
+    qp = Qp(np.diag([2.0, 0.0]), np.array([0.0, 1.0]), np.array([-5.0, -1e9]), np.array([5.0, 1e9]))
+    solution = solve_dense(qp)
+    assert solution.x is not None and not solution.certified
+    assert solution.x[1] == pytest.approx(-1.0 / dense_qp.FLAT_CURVATURE, rel=1e-6)
+
+
 def test_an_unpolished_answer_that_misses_an_inactive_row_is_not_certified(monkeypatch):
     """DAQP leaves out a row it misses by less than its own primal tolerance (1e-6): an answer it
     reports solved, v = 1 and w = 2.000001 against v + w ≤ 3, with no active constraint, meets
