@@ -101,6 +101,8 @@ class StcQpController(LeafSystem):
         # Per context: a plant context to linearise in, the programs it solves, and the
         # memoised facts of the obstacle shapes; so that two contexts never share numbers.
         self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
+        self._merged_context = (None if robot.merged is None else
+                                Scratch(self, "merged plant context", robot.merged.plant.CreateDefaultContext))
         self._programs = Scratch(self, "programs", self.qp.new_programs)
         self._shape_facts = Scratch(self, "obstacle shape facts", dict)
 
@@ -198,7 +200,8 @@ class StcQpController(LeafSystem):
             self._plant_context.get(context), context.get_time(), q, previous, desired_position, desired_velocity,
             external_force=None if force is None else spatial_force(force),
             query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
-            shape_facts=self._shape_facts.get(context), programs=self._programs.get(context))
+            shape_facts=self._shape_facts.get(context), programs=self._programs.get(context),
+            merged_context=None if self._merged_context is None else self._merged_context.get(context))
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)

@@ -206,10 +206,12 @@ class Linearising:
         self.period = float(period)
         self.push_terms = push_terms
         self._no_forces = MultibodyForces(robot.plant)  # a constant, never written
+        self._merged_no_forces = None if robot.merged is None else MultibodyForces(robot.merged.plant)
         self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
 
     def __call__(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
-                 external_force: ArrayLike | None = None, clearance: Callable | None = None) -> Linearisation:
+                 external_force: ArrayLike | None = None, clearance: Callable | None = None, *,
+                 merged_context: Context | None = None) -> Linearisation:
         """The Linearisation at configuration q after `previous_command`.
 
         Args:
@@ -220,6 +222,9 @@ class Linearising:
                 its origin (N·m, N), or None.
             clearance: A callable (plant_context, K) → ClearanceRows of the obstacle rows at q,
                 or None for no obstacle rows.
+            merged_context: Scratch context of the robot's `merged` plant, on which the velocity
+                products' rate is then taken (the same numbers in fewer bodies); None takes it on
+                the plant.
 
         Returns:
             The Linearisation.
@@ -256,7 +261,7 @@ class Linearising:
                 robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
         push = self._push(end_effector, q, end_effector_jacobian) if self.push_terms else None
         rows = None if clearance is None else clearance(plant_context, K)
-        products_rate = self._products_rate(plant_context, q, K, previous_command)
+        products_rate = self._products_rate(plant_context, q, K, previous_command, merged_context)
         return Linearisation(
             products_rate=robot.trunk_wrench_matrix(q, products_rate),
             joint_inertia=robot.joint_generalized_forces(terms[0]),
@@ -300,12 +305,19 @@ class Linearising:
         return PayloadTerms(inertia=inertia, static=static, static_rate=static_rate,
                             joint_inertia=joint_rows @ task_jacobian, joint_static=-joint_rows @ gravity)
 
-    def _products_rate(self, plant_context, q, K, previous_command):
-        """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv).
+    def _products_rate(self, plant_context, q, K, previous_command, merged_context=None):
+        """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv),
+        on the merged plant when `merged_context` is given (`plant_context` holds q).
 
         They are quadratic in q̇_v, so a central difference of any step is exact.
         """
-        robot, plant = self.robot, self.robot.plant
+        robot = self.robot
+        if merged_context is None:
+            plant, context, no_forces, order = robot.plant, plant_context, self._no_forces, slice(None)
+        else:
+            merged = robot.merged
+            plant, context, no_forces, order = merged.plant, merged_context, self._merged_no_forces, merged.velocities
+            plant.SetPositions(context, robot.plant.GetPositions(plant_context)[merged.positions])
         v0 = K @ previous_command
         bias0 = robot.velocity_map_bias(q, previous_command)  # K̇ q̇_v depends on the wheel rates only
         rates = np.empty((v0.size, robot.reduced_velocity_count))
@@ -317,9 +329,10 @@ class Linearising:
                           robot.velocity_map_bias(q, previous_command - step))
             else:
                 biases = (bias0, bias0)
-            plant.SetVelocities(plant_context, ahead)
-            forces_ahead = plant.CalcInverseDynamics(plant_context, biases[0], self._no_forces)
-            plant.SetVelocities(plant_context, behind)
-            rates[:, k] = 0.5 * (forces_ahead - plant.CalcInverseDynamics(plant_context, biases[1], self._no_forces))
-        plant.SetVelocities(plant_context, v0)
+            plant.SetVelocities(context, ahead[order])
+            forces_ahead = plant.CalcInverseDynamics(context, biases[0][order], no_forces)
+            plant.SetVelocities(context, behind[order])
+            rates[order, k] = 0.5 * (forces_ahead - plant.CalcInverseDynamics(context, biases[1][order], no_forces))
+        if merged_context is None:
+            plant.SetVelocities(plant_context, v0)
         return rates

@@ -32,6 +32,7 @@ from stc_drake.geometry.differential_drive import (
 )
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
+from stc_drake.robots.merged_plant import MergedPlant
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
 
 GRAVITY_ROUTE_TOLERANCE = 1e-9  # of the gravity forces' largest: how nearly the base's acceleration gives them
@@ -85,7 +86,9 @@ class RobotModel:
     """The plant, the base geometry and the support polygon of one robot.
 
     Holds no time-varying state: every method takes the plant context it
-    works on.
+    works on. `merged` is the plant with its welded bodies merged (a `MergedPlant`, checked
+    against the plant when built), or None where nothing is welded: the planner takes its
+    many inverse-dynamics calls on it.
 
     Args:
         plant: The finalized plant holding the robot.
@@ -141,6 +144,7 @@ class RobotModel:
         self._gravity_as_base_acceleration = gravity_as_base_acceleration(plant, self.base_body, self._no_forces)
         self._level_positions = np.zeros(plant.num_positions())
         self._level_positions[self._base_positions + 6] = self.trunk_height
+        self.merged = MergedPlant.of(plant)  # the same dynamics in fewer bodies, or None: nothing welded
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
