@@ -3,8 +3,9 @@
 A model's fixed links (covers, sensors, a held head, a payload at the end effector) are
 bodies of their own in a MultibodyPlant, and every inverse-dynamics call walks them all:
 TIAGo's plant has 39 bodies, 27 of them welded, and a call with its state set costs about
-three times the reference robot's 7. Merged, each mobilized body carries the spatial inertia
-of everything welded to it, and the dynamics are the same in 12 bodies. The merged plant is
+three times as much as on the reference robot's 7 bodies. Merged, each body that moves
+carries the spatial inertia of everything welded to it, and the dynamics are the same in 12
+bodies (the world's among them). The merged plant is
 built from the robot's own plant (its joints, frames and inertias at its default state), so
 the plant stays the one model of the robot; `check_merged_plant` holds the merged plant's mass
 matrix, velocity products and gravity forces to the plant's when it is built.
