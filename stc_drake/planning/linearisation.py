@@ -230,9 +230,12 @@ class Linearising:
             The Linearisation.
 
         Raises:
-            ValueError: If `clearance` does (`Clearance.rows`: a robot shape touches an obstacle).
+            ValueError: If `clearance` does (`Clearance.rows`: a robot shape touches an obstacle), or
+                a `merged_context` is given for a robot without a merged plant.
         """
         robot, plant, dt = self.robot, self.robot.plant, self.period
+        if merged_context is not None and robot.merged is None:
+            raise ValueError("merged_context: this robot has no merged plant (no body is welded to another)")
         configuration = np.array(q, dtype=float)  # kept for the payload terms, which are evaluated when asked for
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
         # previous command; their change with q̇_v is `products_rate` below.

@@ -65,8 +65,14 @@ def test_tiagos_welded_bodies_merge_into_twelve_with_the_same_dynamics(tiagos):
                    merged.generalized_forces(merged.plant.CalcGravityGeneralizedForces(merged_context)))
 
 
-def test_a_plant_with_nothing_welded_has_no_merged_plant(robot):
+def test_a_plant_with_nothing_welded_has_no_merged_plant(robot, tiagos):
+    """The reference robot's 7 bodies all move: it has no merged plant, and a context of another
+    robot's is refused by name."""
     assert robot.plant.num_bodies() == 7 and robot.merged is None
+    with pytest.raises(ValueError, match="merged_context: this robot has no merged plant"):
+        Linearising(robot, 0.02)(robot.plant.CreateDefaultContext(), np.zeros(robot.configuration_size),
+                                 np.zeros(robot.reduced_velocity_count),
+                                 merged_context=tiagos[0].merged.plant.CreateDefaultContext())
 
 
 def test_a_merged_plant_of_another_robot_is_refused(tiagos):
