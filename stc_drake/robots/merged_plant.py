@@ -26,7 +26,8 @@ from pydrake.multibody.tree import (
     SpatialInertia,
 )
 
-MERGED_PLANT_TOLERANCE = 1e-9  # of each term's largest entry: how nearly the merged plant's dynamics are the plant's
+from stc_drake.robots.dynamics_checks import require_same_term
+
 CHECK_VELOCITY = 0.5  # rad/s, m/s: every velocity of the state the check compares the velocity products at
 COPIED_JOINTS = (RevoluteJoint, PrismaticJoint, QuaternionFloatingJoint)  # the moving joints a merged plant copies
 
@@ -136,10 +137,6 @@ class MergedPlant:
         self.plant.SetPositionsAndVelocities(context, np.concatenate([positions[self.positions],
                                                                        velocities[self.velocities]]))
 
-    def set_velocities(self, context, velocities: np.ndarray) -> None:
-        """Puts the plant's velocities into a context of the merged plant."""
-        self.plant.SetVelocities(context, velocities[self.velocities])
-
     def generalized_forces(self, merged_forces: np.ndarray) -> np.ndarray:
         """The plant's generalized forces of the merged plant's (same units, the plant's order)."""
         forces = np.empty(merged_forces.size)
@@ -149,15 +146,15 @@ class MergedPlant:
 
 def check_merged_plant(plant: MultibodyPlant, merged: MergedPlant) -> None:
     """Checks that the merged plant's mass matrix, velocity products (C v, at every velocity
-    CHECK_VELOCITY) and gravity forces are the plant's at its default positions, each to
-    MERGED_PLANT_TOLERANCE of its largest entry.
+    CHECK_VELOCITY) and gravity forces are the plant's at its default positions
+    (`require_same_term`).
 
     Args:
         plant: The robot's plant.
         merged: The MergedPlant made of it.
 
     Raises:
-        RuntimeError: Naming the term, and both values, if one differs.
+        RuntimeError: Naming the term, the entry that differs most and both values, if one differs.
     """
     context, merged_context = plant.CreateDefaultContext(), merged.plant.CreateDefaultContext()
     velocities = np.full(plant.num_velocities(), CHECK_VELOCITY)
@@ -176,11 +173,4 @@ def check_merged_plant(plant: MultibodyPlant, merged: MergedPlant) -> None:
                            merged.generalized_forces(merged.plant.CalcGravityGeneralizedForces(merged_context))),
     }
     for name, (expected, got) in terms.items():
-        difference = np.abs(got - expected)
-        if np.max(difference) > MERGED_PLANT_TOLERANCE * max(1.0, float(np.max(np.abs(expected)))):
-            worst = np.unravel_index(np.argmax(difference), difference.shape)
-            raise RuntimeError(
-                f"the plant with its welded bodies merged does not have the plant's {name}: at "
-                f"{tuple(map(int, worst))} the plant's is {float(expected[worst])!r} and the merged plant's "
-                f"{float(got[worst])!r}; the plant's is "
-                f"{np.asarray(expected).tolist()}, the merged plant's {np.asarray(got).tolist()}")
+        require_same_term(name, expected, got, "the plant with its welded bodies merged")

@@ -32,10 +32,9 @@ from stc_drake.geometry.differential_drive import (
 )
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
+from stc_drake.robots.dynamics_checks import require_same_term
 from stc_drake.robots.merged_plant import MergedPlant
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
-
-GRAVITY_ROUTE_TOLERANCE = 1e-9  # of the gravity forces' largest: how nearly the base's acceleration gives them
 
 
 def gravity_as_base_acceleration(plant: MultibodyPlant, base_body, no_forces: MultibodyForces) -> np.ndarray | None:
@@ -68,18 +67,15 @@ def gravity_as_base_acceleration(plant: MultibodyPlant, base_body, no_forces: Mu
 
 def check_gravity_route(plant: MultibodyPlant, vdot: np.ndarray, no_forces: MultibodyForces) -> None:
     """Checks that the plant's inverse dynamics of `vdot` (at rest, at its default state) is
-    −τ_g, its gravity forces negated, to GRAVITY_ROUTE_TOLERANCE.
+    −τ_g, its gravity forces negated (`require_same_term`).
 
     Raises:
-        RuntimeError: Naming both, if they differ.
+        RuntimeError: Naming the entry that differs most and both values, if they differ.
     """
     context = plant.CreateDefaultContext()
-    route = plant.CalcInverseDynamics(context, vdot, no_forces)
-    expected = -plant.CalcGravityGeneralizedForces(context)
-    if not np.allclose(route, expected, rtol=0.0, atol=GRAVITY_ROUTE_TOLERANCE * max(1.0, np.max(np.abs(expected)))):
-        raise RuntimeError(f"the plant's gravity forces are −τ_g = {expected.tolist()}, but its inverse dynamics of "
-                           f"the base accelerating up at g gives {route.tolist()}: inverse dynamics cannot take "
-                           f"gravity that way for this plant")
+    require_same_term("gravity forces negated, −τ_g", -plant.CalcGravityGeneralizedForces(context),
+                      plant.CalcInverseDynamics(context, vdot, no_forces),
+                      "the inverse dynamics of the base accelerating up at g")
 
 
 class RobotModel:
@@ -87,8 +83,8 @@ class RobotModel:
 
     Holds no time-varying state: every method takes the plant context it
     works on. `merged` is the plant with its welded bodies merged (a `MergedPlant`, checked
-    against the plant when built), or None where nothing is welded: the planner takes its
-    many inverse-dynamics calls on it.
+    against the plant when built), or None where nothing is welded: the linearisation takes
+    the velocity products' rate, its many inverse-dynamics calls, on it.
 
     Args:
         plant: The finalized plant holding the robot.

@@ -79,9 +79,9 @@ def test_a_merged_plant_of_another_robot_is_refused(tiagos):
     """The payload's 1 kg at the end effector is missing from the merged plant of TIAGo without
     it: the check names the term and both values."""
     plain, carrying = tiagos
-    with pytest.raises(RuntimeError, match=r"does not have the plant's mass matrix: at \(\d+, \d+\) the plant's is "
-                                           r"[-0-9.e]+ and the merged plant's [-0-9.e]+; the plant's is \[\[.*, "
-                                           r"the merged plant's \[\["):
+    with pytest.raises(RuntimeError, match=r"welded bodies merged does not give the plant's mass matrix: at "
+                                           r"\(\d+, \d+\) the plant's is [-0-9.e]+ and the route's [-0-9.e]+; "
+                                           r"the plant's is \[\[.*, the route's \[\["):
         check_merged_plant(carrying.plant, plain.merged)
     check_merged_plant(carrying.plant, MergedPlant.of(carrying.plant))
 

@@ -240,5 +240,7 @@ def test_a_gravity_route_that_is_not_the_plants_gravity_is_refused(robot):
     plant = robot.plant
     vdot = gravity_as_base_acceleration(plant, robot.base_body, MultibodyForces(plant))
     check_gravity_route(plant, vdot, MultibodyForces(plant))  # the route itself passes
-    with pytest.raises(RuntimeError, match=r"gravity forces are −τ_g = \[.*\], but .* gives \[.*\]"):
+    with pytest.raises(RuntimeError, match=r"accelerating up at g does not give the plant's gravity forces negated, "
+                                           r"−τ_g: at \(\d+,\) the plant's is [-0-9.e]+ and the route's [-0-9.e]+; "
+                                           r"the plant's is \[.*\], the route's \[.*\]"):
         check_gravity_route(plant, 2.0 * vdot, MultibodyForces(plant))
