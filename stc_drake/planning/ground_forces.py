@@ -314,22 +314,17 @@ class GroundRows:
         Returns:
             The RowBlock, k'·len(points) rows over (v, w_1 … w_K).
         """
-        free = self.on_split.shape[1]
-        nv = points[0].wrench[0].shape[1]
         margin = tightening(self.split_on_wrench) if callable(tightening) else tightening
-        bound_of_split = self._floored(floors) - margin
-        if self.from_split is not None:
-            bound_of_split = self.from_split @ bound_of_split
-        count, rows_per_point = len(points), self.on_wrench.shape[0]
-        matrix = np.zeros((count * rows_per_point, nv + count * free))
-        bound = np.empty(count * rows_per_point)
-        for k, point in enumerate(points):
-            (A, b), (T, c) = point.wrench, point.wheel_forces
+        each = self.point_blocks(points, slack, [margin] * len(points), floors)
+        free, rows_per_point = self.on_split.shape[1], self.on_wrench.shape[0]
+        nv = points[0].wrench[0].shape[1]
+        matrix = np.zeros((len(points) * rows_per_point, nv + len(points) * free))
+        for k, block in enumerate(each):  # each point's split in its own columns
             rows = slice(k * rows_per_point, (k + 1) * rows_per_point)
-            matrix[rows, :nv] = self.on_wrench @ A + self.on_wheels @ T
+            matrix[rows, :nv] = block.matrix[:, :nv]
             matrix[rows, nv + k * free:nv + (k + 1) * free] = self.on_split
-            bound[rows] = bound_of_split - self.on_wrench @ b - self.on_wheels @ c
-        return RowBlock(matrix, bound, slack, auxiliary=count * free, family=self.families * count)
+        return RowBlock(matrix, np.concatenate([block.bound for block in each]), slack,
+                        auxiliary=len(points) * free, family=self.families * len(points))
 
     def point_blocks(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightenings=None,
                      floors: np.ndarray | None = None) -> list[RowBlock]:

@@ -300,10 +300,11 @@ def test_few_supports_keep_the_split_rows(robot):
 
 @pytest.mark.parametrize("wheels_on_hull", [True, False])
 def test_each_points_block_made_at_once_is_the_block_of_that_point(robot, wheels_on_hull):
-    """`point_blocks` makes every point's rows in a few products over all points: each block is
-    `block([point])` of that point, with its own tightening (none, a number, one per split row)
-    and the kept floors, on the reference robot's split rows and on a ring polygon's eliminated
-    ones."""
+    """`point_blocks` makes every point's rows in a few products over all points, with its own
+    tightening (none, a number, one per split row) and the kept floors, on the reference robot's
+    split rows and on a ring polygon's eliminated ones: each block is the imposed rows of its
+    point's wrench and wheel forces (as by hand, point by point), and `block` of all points
+    stacks them, each point's split in its own columns."""
     rng = np.random.default_rng(int(wheels_on_hull))
     polygon = _ring_polygon(robot, rng, 12, wheels_on_hull)
     nv = 5
@@ -317,9 +318,26 @@ def test_each_points_block_made_at_once_is_the_block_of_that_point(robot, wheels
         for tightenings in (None, [0.0, 0.3, per_row, 0.0, 2.0 * per_row]):
             blocks = rows.point_blocks(points, GROUND_SLACK, tightenings, floors)
             assert len(blocks) == len(points)
+            split_bound = rows.split_bound.copy()
+            split_bound[:contacts.count] = -floors
             for k, (block, point) in enumerate(zip(blocks, points)):
-                one = rows.block([point], GROUND_SLACK, 0.0 if tightenings is None else tightenings[k], floors)
-                scale = max(1.0, float(np.max(np.abs(one.bound))))
-                np.testing.assert_allclose(block.matrix, one.matrix, rtol=0, atol=1e-12 * scale)
-                np.testing.assert_allclose(block.bound, one.bound, rtol=0, atol=1e-12 * scale)
-                assert (block.auxiliary, block.families(), block.slack) == (one.auxiliary, one.families(), one.slack)
+                (A, b), (T, c) = point.wrench, point.wheel_forces
+                margin = 0.0 if tightenings is None else tightenings[k]
+                imposed = split_bound - margin if rows.from_split is None else rows.from_split @ (split_bound - margin)
+                by_hand = np.hstack([rows.on_wrench @ A + rows.on_wheels @ T, rows.on_split])
+                bound = imposed - rows.on_wrench @ b - rows.on_wheels @ c
+                scale = max(1.0, float(np.max(np.abs(bound))))
+                np.testing.assert_allclose(block.matrix, by_hand, rtol=0, atol=1e-12 * scale)
+                np.testing.assert_allclose(block.bound, bound, rtol=0, atol=1e-12 * scale)
+                assert (block.auxiliary, block.families(), block.slack) == (
+                    rows.on_split.shape[1], rows.families, GROUND_SLACK)
+            shared = 0.0 if tightenings is None else tightenings[2]  # `block` takes one for all points
+            together = rows.block(points, GROUND_SLACK, shared, floors)
+            free, k_rows = rows.on_split.shape[1], rows.on_wrench.shape[0]
+            for k, block in enumerate(rows.point_blocks(points, GROUND_SLACK, [shared] * len(points), floors)):
+                own = slice(k * k_rows, (k + 1) * k_rows)
+                np.testing.assert_array_equal(together.matrix[own, :nv], block.matrix[:, :nv])
+                np.testing.assert_array_equal(together.matrix[own, nv + k * free:nv + (k + 1) * free], rows.on_split)
+                np.testing.assert_array_equal(together.bound[own], block.bound)
+            splits = np.kron(np.eye(len(points)), rows.on_split)  # each point's split in its own columns only
+            np.testing.assert_array_equal(together.matrix[:, nv:], splits)
