@@ -126,14 +126,25 @@ def base_acceleration_bias(theta: float, wheel_rates: ArrayLike, geometry: Diffe
     Returns:
         (ẍ_t, ÿ_t, θ̈_t), world frame (m/s², rad/s²).
     """
+    return np.array([*base_translation_bias(theta, wheel_rates, geometry), 0.0])
+
+
+def base_translation_bias(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> tuple:
+    """(ẍ_t, ÿ_t) of `base_acceleration_bias`, for one command or for several at once.
+
+    Args:
+        theta: Heading θ_t (rad).
+        wheel_rates: (ω_L, ω_R) (rad/s); or two rows, ω_L and ω_R of several commands (further
+            entries, or rows, are ignored).
+        geometry: The base geometry.
+
+    Returns:
+        (ẍ_t, ÿ_t), world frame (m/s²): floats, or arrays with one entry per command.
+    """
     v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
     c, s = math.cos(theta), math.sin(theta)
-    return np.array([
-        yaw_rate * (-s * v + c * d * yaw_rate),
-        yaw_rate * (c * v + s * d * yaw_rate),
-        0.0,
-    ])
+    return yaw_rate * (-s * v + c * d * yaw_rate), yaw_rate * (c * v + s * d * yaw_rate)
 
 
 def advance_base_pose(pose: ArrayLike, wheel_rates: ArrayLike, duration: float,

@@ -239,9 +239,9 @@ class Linearising:
         configuration = np.array(q, dtype=float)  # kept for the payload terms, which are evaluated when asked for
         # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
         # previous command; their change with q̇_v is `products_rate` below.
-        terms = robot.dynamics_terms(plant_context, q, previous_command)
-        inertia, products, weight = robot.support_wrench_terms(q, terms)
         K = robot.velocity_map(q)
+        terms = robot.dynamics_terms(plant_context, q, previous_command, K)
+        inertia, products, weight = robot.support_wrench_terms(q, terms)
         nv = robot.reduced_velocity_count
         # The wrench at rest is m g (0, 0, 1, c_y, −c_x, 0) for the centre of mass c in the
         # trunk frame, which only the arm joints move.
@@ -322,20 +322,23 @@ class Linearising:
             plant, context, no_forces, order = merged.plant, merged_context, self._merged_no_forces, merged.velocities
             plant.SetPositions(context, robot.plant.GetPositions(plant_context)[merged.positions])
         v0 = K @ previous_command
-        bias0 = robot.velocity_map_bias(q, previous_command)  # K̇ q̇_v depends on the wheel rates only
-        rates = np.empty((v0.size, robot.reduced_velocity_count))
-        for k, (ahead, behind) in enumerate(zip((v0[:, np.newaxis] + K).T, (v0[:, np.newaxis] - K).T)):
-            if k < WHEEL_COUNT:
-                step = np.zeros(rates.shape[1])
-                step[k] = 1.0
-                biases = (robot.velocity_map_bias(q, previous_command + step),
-                          robot.velocity_map_bias(q, previous_command - step))
-            else:
-                biases = (bias0, bias0)
-            plant.SetVelocities(context, ahead[order])
-            forces_ahead = plant.CalcInverseDynamics(context, biases[0][order], no_forces)
-            plant.SetVelocities(context, behind[order])
-            rates[order, k] = 0.5 * (forces_ahead - plant.CalcInverseDynamics(context, biases[1][order], no_forces))
+        nv = robot.reduced_velocity_count
+        # K̇ q̇_v depends on the wheel rates only: the arm's columns take the previous command's,
+        # a wheel's the previous command's with that wheel one step ahead or behind.
+        wheel_steps = np.eye(WHEEL_COUNT, nv)
+        biases = robot.velocity_map_biases(q, previous_command + np.vstack([
+            np.zeros((1, nv)), wheel_steps, -wheel_steps]))[:, order]
+        aheads, behinds = (v0 + K.T)[:, order], (v0 - K.T)[:, order]
+        columns = np.empty((nv, aheads.shape[1]))
+        for k in range(nv):
+            wheel = k < WHEEL_COUNT
+            plant.SetVelocities(context, aheads[k])
+            forces_ahead = plant.CalcInverseDynamics(context, biases[1 + k] if wheel else biases[0], no_forces)
+            plant.SetVelocities(context, behinds[k])
+            columns[k] = 0.5 * (forces_ahead - plant.CalcInverseDynamics(
+                context, biases[1 + WHEEL_COUNT + k] if wheel else biases[0], no_forces))
+        rates = np.empty((v0.size, nv))
+        rates[order] = columns.T
         if merged_context is None:
             plant.SetVelocities(plant_context, v0)
         return rates

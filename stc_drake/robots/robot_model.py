@@ -26,7 +26,7 @@ from stc_drake.config.robot import RobotDescription
 from stc_drake.geometry.differential_drive import (
     BASE_POSE_SIZE,
     WHEEL_COUNT,
-    base_acceleration_bias,
+    base_translation_bias,
     base_velocity,
     base_velocity_matrix,
 )
@@ -259,21 +259,39 @@ class RobotModel:
         """
         bias = np.zeros(self._plant_velocity_count)
         start = self._base_velocities + 3  # ẍ_t, ÿ_t: the base's translational acceleration
-        bias[start:start + 2] = base_acceleration_bias(q[2], qdot_v, self.geometry)[:2]
+        bias[start], bias[start + 1] = base_translation_bias(q[2], qdot_v, self.geometry)
         return bias
 
-    def set_state(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike) -> np.ndarray:
+    def velocity_map_biases(self, q, commands):
+        """`velocity_map_bias` of several reduced velocities at once.
+
+        Args:
+            q: Configuration (m, rad).
+            commands: One q̇_v per row (rad/s, m/s for a prismatic joint).
+
+        Returns:
+            The plant's v̇ at zero q̈_v, one row per command.
+        """
+        commands = np.asarray(commands, dtype=float)
+        biases = np.zeros((commands.shape[0], self._plant_velocity_count))
+        start = self._base_velocities + 3
+        biases[:, start], biases[:, start + 1] = base_translation_bias(q[2], commands.T, self.geometry)
+        return biases
+
+    def set_state(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,
+                  velocity_map: np.ndarray | None = None) -> np.ndarray:
         """Puts configuration q and reduced velocity q̇_v into a plant context.
 
         Args:
             plant_context: The plant context to set.
             q: Configuration (m, rad).
             qdot_v: Reduced velocity q̇_v.
+            velocity_map: K_plant(q) when the caller has it already; None makes it.
 
         Returns:
             K_plant(q), the velocity map used.
         """
-        K = self.velocity_map(q)
+        K = self.velocity_map(q) if velocity_map is None else velocity_map
         self.plant.SetPositionsAndVelocities(
             plant_context, np.concatenate([self.plant_positions(q), K @ np.asarray(qdot_v, dtype=float)]))
         return K
@@ -359,7 +377,7 @@ class RobotModel:
         """
         return np.asarray(generalized_forces)[self._joint_velocities]
 
-    def dynamics_terms(self, plant_context, q, qdot_v):
+    def dynamics_terms(self, plant_context, q, qdot_v, velocity_map=None):
         """The plant's generalized forces for the motion (q, q̇_v, q̈_v) as M K q̈_v + p − τ_g.
 
         The one place where stc-drake writes the equations of motion.
@@ -368,12 +386,13 @@ class RobotModel:
             plant_context: A scratch plant context; its state is set to (q, v), v = K q̇_v.
             q: Configuration (m, rad).
             qdot_v: Reduced velocity q̇_v.
+            velocity_map: K_plant(q) when the caller has it already; None makes it.
 
         Returns:
             (M K (plant velocities × nv), the velocity products p = M K̇ q̇_v + C v, and
             the gravity forces τ_g), with v = K q̇_v.
         """
-        K = self.set_state(plant_context, q, qdot_v)
+        K = self.set_state(plant_context, q, qdot_v, velocity_map)
         plant = self.plant
         # Inverse dynamics of v̇ = K̇ q̇_v, without gravity, is M K̇ q̇_v + C v.
         products = plant.CalcInverseDynamics(plant_context, self.velocity_map_bias(q, qdot_v), self._no_forces)
@@ -521,7 +540,10 @@ class RobotModel:
         start = self._base_velocities
         R_TW = world_to_trunk(q[2])
         rows = generalized_force_matrix[start:start + 6]
-        return np.vstack([R_TW @ rows[3:], R_TW @ rows[:3]])
+        wrenches = np.empty((6, rows.shape[1]))
+        np.matmul(R_TW, rows[3:], out=wrenches[:3])
+        np.matmul(R_TW, rows[:3], out=wrenches[3:])
+        return wrenches
 
     def end_effector_position_at(self, q: ArrayLike) -> np.ndarray:
         """World position of the end-effector frame's origin (m) at configuration q.

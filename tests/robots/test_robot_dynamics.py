@@ -234,6 +234,20 @@ def test_inverse_dynamics_is_the_plants_with_gravity_apart(name):
         np.testing.assert_allclose(forces, expected, rtol=0, atol=1e-9 * np.max(np.abs(expected)))
 
 
+@pytest.mark.parametrize("q", CONFIGURATIONS)
+def test_biases_of_several_commands_are_each_commands_bias(robot, q):
+    """`velocity_map_biases` gives, row by row, `velocity_map_bias` of each command to the
+    last bit (the products' rate steps each wheel by ±1 rad/s and relies on it), and K̇ q̇_v
+    is quadratic in the wheel rates: the bias of 2 q̇_v is four times that of q̇_v."""
+    rng = np.random.default_rng(7)
+    commands = rng.uniform(-3, 3, (5, robot.reduced_velocity_count))
+    biases = robot.velocity_map_biases(q, commands)
+    for command, bias in zip(commands, biases):
+        np.testing.assert_array_equal(bias, robot.velocity_map_bias(q, command))
+    np.testing.assert_allclose(robot.velocity_map_biases(q, 2.0 * commands), 4.0 * biases, rtol=1e-14, atol=0)
+    assert np.abs(biases).max() > 0.01  # m/s²: the wheels turn, so the test sees the turning terms
+
+
 def test_a_gravity_route_that_is_not_the_plants_gravity_is_refused(robot):
     """The build-time check of the route: the base accelerating up at 2 g is not gravity, and
     the error gives the plant's gravity forces and what the route made of them."""
