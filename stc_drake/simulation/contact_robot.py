@@ -16,13 +16,21 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import CoulombFriction, ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, MatrixGain
+from pydrake.systems.primitives import (
+    ConstantValueSource,
+    ConstantVectorSource,
+    LogVectorOutput,
+    MatrixGain,
+    TrajectorySource,
+)
+from pydrake.trajectories import PiecewisePolynomial
 
 from stc_drake.config.checks import check_simulation_config
 from stc_drake.config.scenario import Scenario
@@ -154,6 +162,68 @@ def held_robot(scenario: Scenario, model: RobotModel) -> tuple[Diagram, Context,
     perturb_plant(plant, plant_context, instance, scenario.robot.base_body, scenario.simulation.faults)
     plant.SetPositions(plant_context, robot.plant_positions(q0))
     return diagram, context, robot
+
+
+def replayed_robot(scenario: Scenario, model: RobotModel, times: ArrayLike, commands: ArrayLike,
+                   accelerations: ArrayLike) -> tuple[Diagram, Context, MultibodyPlant]:
+    """The contact robot of a run of `scenario`, driven by the planner's logged outputs in place
+    of the planner: the same robot, on the same motion, without a planner to pay for.
+
+    It is built as a run builds it (`build_contact_robot`: settled, with its actuators,
+    feed-forward and faults), and logs the robot's signals (its configuration, wheel angles,
+    normal forces, …, and the plant's state) every log period in loggers named `log_<signal>`.
+
+    A sample at t holds the planner's output of the period that ends at t, so each is held
+    from half a plant step after the sample before: at the period's first step the plant
+    still reads the last period's (as it does the planner's, whose update of that instant it
+    does not see), and the feed-forward's update one step later reads the new one. Given the
+    `velocity_command` and `acceleration` of a contact run logged every control period, the
+    robot moves exactly as it did in that run.
+
+    Args:
+        scenario: The Scenario, in contact mode.
+        model: The planner's RobotModel.
+        times: The sample times (s): 0, Δt, 2Δt, … for the control period Δt.
+        commands: The planner's velocity_command at each (rad/s), one row per sample.
+        accelerations: Its acceleration at each (rad/s²), one row per sample.
+
+    Returns:
+        (the Diagram, its context with the true robot of the faults, the contact plant).
+
+    Raises:
+        ValueError: If the times are not the control period's multiples from 0, or the commands
+            or accelerations are not one row of q̇_v's size per sample.
+    """
+    times = np.asarray(times, dtype=float)
+    period = scenario.controller.period
+    if times.ndim != 1 or times.size < 2 or not np.allclose(times, period * np.arange(times.size),
+                                                            rtol=0, atol=1e-9):
+        raise ValueError(f"times: a run logged at its control period ({period} s) from 0 is replayed, not "
+                         f"samples at {times[:3]}…")
+    rows = (times.size, model.reduced_velocity_count)
+    held = []
+    for name, values in (("commands", commands), ("accelerations", accelerations)):
+        values = np.asarray(values, dtype=float)
+        if values.shape != rows:
+            raise ValueError(f"{name}: one row of {rows[1]} per sample time ({rows}), not {values.shape}")
+        held.append(PiecewisePolynomial.ZeroOrderHold(
+            np.concatenate([[0.0], times + 0.5 * scenario.simulation.time_step]),
+            np.vstack([values, values[-1:]]).T))
+    builder = DiagramBuilder()
+    command, acceleration = (builder.AddNamedSystem(f"replayed_{name}", TrajectorySource(trajectory))
+                             for name, trajectory in zip(("command", "acceleration"), held))
+    ports, plant, _ = build_contact_robot(builder, scenario, model, command.get_output_port(),
+                                          acceleration.get_output_port())
+    for name, port in {"configuration": ports.configuration, "wheel_angles": ports.wheel_angles,
+                       **ports.signals}.items():  # the robot's signals, logged as a run logs them
+        LogVectorOutput(port, builder, scenario.log_period).set_name(f"log_{name}")
+    diagram = builder.Build()
+    with deformable_warning_silenced():
+        context = diagram.CreateDefaultContext()
+    instance = plant.GetBodyByName(scenario.robot.base_body).model_instance()
+    perturb_plant(plant, plant.GetMyMutableContextFromRoot(context), instance, scenario.robot.base_body,
+                  scenario.simulation.faults)
+    return diagram, context, plant
 
 
 def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:

@@ -30,7 +30,7 @@ from stc_drake.planning.path import end_effector_path
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
-from stc_drake.simulation.contact_robot import held_robot, settle
+from stc_drake.simulation.contact_robot import held_robot, replayed_robot, settle
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import collect_result
 
@@ -195,17 +195,37 @@ def held_plant_times(scenario, runs):
     return np.array(walls)
 
 
+def replayed_robot_times(scenario, result, runs):
+    """Wall time (s) of each of `runs` simulations of the contact robot of `scenario` driven
+    by the planner's outputs of its contact run `result` (logged every control period), no
+    planner: the same motion, at the cost of the robot alone (`replayed_robot`)."""
+    model = load_robot(scenario)
+    walls = []
+    for _ in range(runs):
+        diagram, context, _ = replayed_robot(scenario, model, result.t, result.velocity_command, result.acceleration)
+        start = time.perf_counter()
+        Simulator(diagram, context).AdvanceTo(scenario.end_time)
+        walls.append(time.perf_counter() - start)
+    return np.array(walls)
+
+
 def contact_figures(scenario, runs):
     """Wall time and real-time factor of the scenario run in contact mode, and what the planner
-    adds to the wall time of the same contact plant with its joints held, as a dict."""
-    contact = replace(scenario, simulation=replace(scenario.simulation, mode="contact"))
+    adds to the wall time of the same contact plant with its joints held, and to that of the
+    contact robot replaying the run's motion without a planner, as a dict."""
+    contact = replace(scenario, simulation=replace(scenario.simulation, mode="contact"),
+                      log_period=scenario.controller.period)
     diagram = build_diagram(contact)
     walls, result = simulation_times(diagram, runs)
     held = held_plant_times(contact, runs)
+    replayed = replayed_robot_times(contact, result, runs)
+    wall = float(np.median(walls))
     return {"time_step_s": contact.simulation.time_step, "simulated_s": contact.end_time,
-            "wall_s": float(np.median(walls)), "real_time_factor": float(contact.end_time / np.median(walls)),
+            "wall_s": wall, "real_time_factor": float(contact.end_time / wall),
             "held_wall_s": float(np.median(held)),
-            "planner_share": float(np.median(walls) / np.median(held) - 1.0),
+            "planner_share": float(wall / np.median(held) - 1.0),
+            "replayed_wall_s": float(np.median(replayed)),
+            "planner_share_of_motion": float(wall / np.median(replayed) - 1.0),
             "tipped": bool(result.tipped)}
 
 
@@ -422,6 +442,8 @@ def format_report(figures):
     row("contact run real-time factor", lambda v: v["contact"]["real_time_factor"], "{:.1f}")
     row("held contact plant wall time (s)", lambda v: v["contact"]["held_wall_s"], "{:.3f}")
     row("planner's share of contact wall", lambda v: v["contact"]["planner_share"], "{:.0%}")
+    row("replayed-motion robot wall (s)", lambda v: v["contact"]["replayed_wall_s"], "{:.3f}")
+    row("planner over the replayed motion", lambda v: v["contact"]["planner_share_of_motion"], "{:.0%}")
     lines.append(f"{'peak memory (MB)':34}{figures['peak_memory_mb']:>14.0f}")
     for entry in figures.get("scaling", []):
         if entry is figures["scaling"][0]:

@@ -17,9 +17,9 @@ from stc_drake.errors import ScenarioError
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.synthetic import reference_model, write_model
 from stc_drake.simulation.contact import LOADED_FORCE, PlantStateAdapter
-from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant
+from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant, replayed_robot
 from stc_drake.simulation.resolve import resolve
-from stc_drake.simulation.run import SimulationResult, simulate
+from stc_drake.simulation.run import SimulationResult, collect_result, simulate
 from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
 
 pytestmark = pytest.mark.slow
@@ -310,3 +310,35 @@ def test_wheels_that_slip_under_a_level_trunk_are_slip_not_a_fall():
     assert np.min(result.normal_forces) < LOADED_FORCE  # the chatter a fall verdict once took for lift-off
     assert np.degrees(np.max(result.tilt)) < 1.0
     assert not result.tipped
+
+
+def test_the_planners_logged_outputs_replayed_move_the_robot_as_the_run_did():
+    """A contact run's velocity_command and acceleration, logged every control period, drive
+    `replayed_robot` through the run's motion to the last bit: the bench times the robot on
+    it without the planner. The true robot is heavier than declared, so the replay must set
+    the faults' masses as the run does."""
+    scenario = load_scenario("paper_sim2", overrides=[
+        "simulation.mode=contact", "simulation.hold=0.2", "simulation.faults.mass_scale=1.1",
+        "path.duration=0.6", "path.displacement=[0.05, 0.0, 0.02]"])
+    scenario.log_period = scenario.controller.period
+    diagram = build_diagram(scenario)
+    simulator = Simulator(diagram)
+    diagram.set_true_robot(simulator.get_mutable_context())
+    simulator.AdvanceTo(scenario.end_time)
+    result = collect_result(diagram, simulator.get_context())
+    run_state = diagram.contact_plant.GetPositionsAndVelocities(
+        diagram.contact_plant.GetMyContextFromRoot(simulator.get_context()))
+
+    replay, context, plant = replayed_robot(scenario, load_robot(scenario), result.t, result.velocity_command,
+                                            result.acceleration)
+    Simulator(replay, context).AdvanceTo(scenario.end_time)
+    np.testing.assert_array_equal(plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context)), run_state)
+    replayed_forces = replay.GetSubsystemByName("log_normal_forces").FindLog(context).data().T
+    np.testing.assert_array_equal(replayed_forces, result.normal_forces)  # logged as the run logs them
+    assert np.abs(result.velocity_command).max() > 0.1  # rad/s: the robot did move
+
+    with pytest.raises(ValueError, match=r"times: a run logged at its control period \(0\.02 s\)"):
+        replayed_robot(scenario, load_robot(scenario), result.t[::2], result.velocity_command[::2],
+                       result.acceleration[::2])
+    with pytest.raises(ValueError, match=r"accelerations: one row of 5 per sample time"):
+        replayed_robot(scenario, load_robot(scenario), result.t, result.velocity_command, result.acceleration[:, :4])

@@ -37,6 +37,8 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio)
     assert contact["tipped"] is False
     assert contact["held_wall_s"] > 0
     assert contact["planner_share"] == pytest.approx(contact["wall_s"] / contact["held_wall_s"] - 1.0)
+    assert contact["replayed_wall_s"] > 0
+    assert contact["planner_share_of_motion"] == pytest.approx(contact["wall_s"] / contact["replayed_wall_s"] - 1.0)
     assert set(figures["controller_by_status"]) == {"OK"}
 
 
