@@ -150,15 +150,21 @@ class Qp:
         size = self.size
         hessian = np.zeros((size + extra, size + extra))
         hessian[:size, :size] = self.hessian
-        blocks, start = [], size
+        # The grown rows are laid out once, one below the other: each block's matrix is its
+        # rows of the stack, which is the grown Qp's `rows`.
+        stack = np.zeros((sum(block.count for block in self.blocks), size + extra))
+        blocks, start, first = [], size, 0
         for block, count in zip(self.blocks, sizes):
-            matrix = np.zeros((block.count, size + extra))
+            matrix = stack[first:first + block.count]
             matrix[:, :size] = block.matrix[:, :size]
             matrix[:, start:start + count] = block.matrix[:, size:]
             blocks.append(RowBlock(matrix, block.bound, block.slack, 0, block.family))
-            start += count
-        return Qp(hessian, np.append(self.gradient, np.zeros(extra)), np.append(self.lower, np.full(extra, -np.inf)),
-                  np.append(self.upper, np.full(extra, np.inf)), tuple(blocks), self.task)
+            start, first = start + count, first + block.count
+        grown = Qp(hessian, np.append(self.gradient, np.zeros(extra)), np.append(self.lower, np.full(extra, -np.inf)),
+                   np.append(self.upper, np.full(extra, np.inf)), tuple(blocks), self.task)
+        if first:  # `rows` made here rather than stacked again (a frozen value's cache, as cached_property's)
+            grown.__dict__["rows"] = (stack, np.concatenate([block.bound for block in self.blocks]))
+        return grown
 
     def with_slacks(self) -> "Qp":
         """This Qp with one more variable σ ≥ 0 for each block that has a SlackPrice.
@@ -203,8 +209,10 @@ class Qp:
         found = set()
         if self.rows is not None:
             G, h = self.rows
-            families = self.row_families
-            found.update(families[i] for i in np.flatnonzero(G @ x >= h - tolerance))
+            hits = np.flatnonzero(G @ x >= h - tolerance)
+            if hits.size:
+                families = self.row_families
+                found.update(families[i] for i in hits)
         nv = self.size if self.task is None else self.task[0].shape[1]
         lower, upper, v = self.lower[:nv], self.upper[:nv], x[:nv]
         if ((v <= lower + tolerance) | (v >= upper - tolerance)).any():

@@ -25,6 +25,24 @@ def test_blocks_and_slacks_keep_their_order():
     np.testing.assert_array_equal(h, [1.0, 2.0])
 
 
+def test_the_grown_rows_are_the_grown_blocks_one_below_the_other():
+    """with_auxiliaries lays the rows out once: its `rows` are what stacking its blocks gives,
+    an empty block and a block without own variables among them, each block in its columns."""
+    a = RowBlock(np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]), np.array([1.0, 2.0]), auxiliary=1, family="a")
+    empty = RowBlock(np.zeros((0, 2)), np.zeros(0), family="empty")
+    b = RowBlock(np.array([[7.0, 8.0, 9.0, 10.0]]), np.array([3.0]), auxiliary=2, family="b")
+    plain = RowBlock(np.array([[11.0, 12.0]]), np.array([4.0]), family="plain")
+    qp = Qp(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (a, empty, b, plain)).with_auxiliaries()
+    G, h = qp.rows
+    np.testing.assert_array_equal(G, [[1.0, 2.0, 3.0, 0.0, 0.0], [4.0, 5.0, 6.0, 0.0, 0.0],
+                                      [7.0, 8.0, 0.0, 9.0, 10.0], [11.0, 12.0, 0.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(h, [1.0, 2.0, 3.0, 4.0])
+    restacked = Qp(qp.hessian, qp.gradient, qp.lower, qp.upper, qp.blocks).rows
+    np.testing.assert_array_equal(G, restacked[0])
+    np.testing.assert_array_equal(h, restacked[1])
+    assert qp.row_families == ("a", "a", "b", "plain")
+
+
 def test_binding_names_the_families_met_with_equality_and_the_box():
     rows = RowBlock(np.array([[1.0, 0.0], [0.0, 1.0]]), np.array([1.0, 5.0]), family=("zmp", "traction"))
     qp = Qp(np.eye(2), np.zeros(2), np.array([-2.0, -2.0]), np.array([2.0, 2.0]), (rows,))
