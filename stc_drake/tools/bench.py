@@ -38,13 +38,18 @@ REPLAY_TOLERANCE = 1e-9  # rad/s, a replayed solve must reproduce the simulation
 
 
 def percentiles(runs):
-    """Median and 95th percentile (µs) of each run's samples, each the median over the runs.
+    """Median and 95th percentile (µs) of each run's samples, each the median over the runs;
+    and the median and 95th percentile of each sample's least over the runs.
 
     This machine's speed drifts from run to run, so each run is summarised on
-    its own and the summaries are combined.
+    its own and the summaries are combined. A sample's least over runs that replay the
+    same periods is its cost with the least of the machine's interruptions in it (a
+    period's replays differ by 1.6 times at the median on a busy virtual machine).
     """
+    least = np.min(np.vstack(runs), axis=0)
     return {"median_us": float(np.median([np.median(samples) for samples in runs])),
-            "p95_us": float(np.median([np.percentile(samples, 95) for samples in runs]))}
+            "p95_us": float(np.median([np.percentile(samples, 95) for samples in runs])),
+            "least_median_us": float(np.median(least)), "least_p95_us": float(np.percentile(least, 95))}
 
 
 def controller_update_times(diagram, result, statuses=None):
@@ -243,11 +248,14 @@ def benchmark_scenario(scenario, runs):
         diff_ik.append(differential_ik_times(scenario, result))
     duration = scenario.path.duration
     ratios = [np.median(c) / np.median(d) for c, d in zip(controller, diff_ik)]
+    costs = {"controller": percentiles(controller), "monitor": percentiles(monitor),
+             "differential_ik": percentiles(diff_ik)}
+    least_ik = costs["differential_ik"]["least_median_us"]
     return {
-        "controller": percentiles(controller),
-        "monitor": percentiles(monitor),
-        "differential_ik": percentiles(diff_ik),
+        **costs,
         "controller_over_differential_ik": float(np.median(ratios)),
+        "least_controller_over_differential_ik": costs["controller"]["least_median_us"] / least_ik,
+        "least_monitor_over_differential_ik": costs["monitor"]["least_median_us"] / least_ik,
         "controller_by_status": status_costs(controller, statuses),
         "simulation_wall_s": float(np.median(walls)),
         "real_time_factor": float(duration / np.median(walls)),
@@ -435,6 +443,8 @@ def format_report(figures):
     row("monitor update p95 (µs)", lambda v: v["monitor"]["p95_us"], "{:.0f}")
     row("Drake diff IK median (µs)", lambda v: v["differential_ik"]["median_us"], "{:.0f}")
     row("controller / diff IK", lambda v: v["controller_over_differential_ik"], "{:.2f}")
+    row("  each period's least of the runs", lambda v: v["least_controller_over_differential_ik"], "{:.2f}")
+    row("monitor / diff IK, least of runs", lambda v: v["least_monitor_over_differential_ik"], "{:.2f}")
     row("simulation wall time (s)", lambda v: v["simulation_wall_s"], "{:.3f}")
     row("real-time factor", lambda v: v["real_time_factor"], "{:.0f}")
     row("diagram construction (s)", lambda v: v["construction_s"], "{:.3f}")

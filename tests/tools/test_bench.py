@@ -28,6 +28,9 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio)
     figures = bench.benchmark_scenario(short_scenario, runs=1)
     for part in ("controller", "monitor", "differential_ik"):
         assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]
+        assert 0 < figures[part]["least_median_us"] <= figures[part]["least_p95_us"]
+    assert figures["least_controller_over_differential_ik"] == pytest.approx(
+        figures["controller"]["least_median_us"] / figures["differential_ik"]["least_median_us"])
     assert figures["control_periods"] == 51
     assert figures["real_time_factor"] == pytest.approx(1.0 / figures["simulation_wall_s"])
     assert figures["periods_not_ok"] == 0
@@ -51,6 +54,17 @@ def test_replay_reproduces_the_simulation(paper_scenario):
     result.velocity_command[200] += 0.01  # a command the controller did not give
     with pytest.raises(RuntimeError, match="period 199"):
         bench.controller_update_times(diagram, result)
+
+
+def test_percentiles_summarise_each_run_and_each_periods_least_over_the_runs():
+    """Two replays of three periods: each run's median (3 and 5) and p95, their medians; and
+    each period's least over the runs (1, 2, 3), its median and p95."""
+    runs = [np.array([1.0, 10.0, 3.0]), np.array([5.0, 2.0, 7.0])]
+    figures = bench.percentiles(runs)
+    assert figures["median_us"] == 4.0
+    assert figures["p95_us"] == pytest.approx(0.5 * (np.percentile(runs[0], 95) + np.percentile(runs[1], 95)))
+    assert figures["least_median_us"] == 2.0
+    assert figures["least_p95_us"] == pytest.approx(2.9)
 
 
 def test_status_costs_are_the_median_of_each_status_over_the_runs():
