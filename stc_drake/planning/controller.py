@@ -98,11 +98,12 @@ class StcQpController(LeafSystem):
         self._binding_count_output = self.DeclareStateOutputPort("periods_by_binding", self._binding_count_state)
         self._relaxed_binding_count_output = self.DeclareStateOutputPort(
             "relaxed_periods_by_binding", self._relaxed_binding_count_state)
-        # Per context: a plant context to linearise in, the programs it solves, and the
-        # memoised facts of the obstacle shapes; so that two contexts never share numbers.
+        # Per context: a plant context to linearise in (and one of the robot's plant copies, for
+        # the products' rate), the programs it solves, and the memoised facts of the obstacle
+        # shapes; so that two contexts never share numbers.
         self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
-        self._merged_context = (None if robot.merged is None else
-                                Scratch(self, "merged plant context", robot.merged.plant.CreateDefaultContext))
+        self._copies_context = (None if robot.copies is None else
+                                Scratch(self, "plant copies context", robot.copies.plant.CreateDefaultContext))
         self._programs = Scratch(self, "programs", self.qp.new_programs)
         self._shape_facts = Scratch(self, "obstacle shape facts", dict)
 
@@ -201,7 +202,7 @@ class StcQpController(LeafSystem):
             external_force=None if force is None else spatial_force(force),
             query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
             shape_facts=self._shape_facts.get(context), programs=self._programs.get(context),
-            merged_context=None if self._merged_context is None else self._merged_context.get(context))
+            copies_context=None if self._copies_context is None else self._copies_context.get(context))
         discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
         discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
         discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)

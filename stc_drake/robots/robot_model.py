@@ -8,6 +8,7 @@ velocities are v = K_plant(q) q̇_v.
 """
 
 import math
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -34,6 +35,7 @@ from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
 from stc_drake.robots.dynamics_checks import require_same_term
 from stc_drake.robots.merged_plant import MergedPlant
+from stc_drake.robots.plant_copies import PlantCopies
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
 
 
@@ -83,8 +85,9 @@ class RobotModel:
 
     Holds no time-varying state: every method takes the plant context it
     works on. `merged` is the plant with its welded bodies merged (a `MergedPlant`, checked
-    against the plant when built), or None where nothing is welded: the linearisation takes
-    the velocity products' rate, its many inverse-dynamics calls, on it.
+    against the plant when built), or None where nothing is welded; `copies` holds that many
+    copies of it (or of the plant) as the velocity products' rate makes inverse-dynamics calls,
+    so that the linearisation makes them in one.
 
     Args:
         plant: The finalized plant holding the robot.
@@ -141,6 +144,16 @@ class RobotModel:
         self._level_positions = np.zeros(plant.num_positions())
         self._level_positions[self._base_positions + 6] = self.trunk_height
         self.merged = MergedPlant.of(plant)  # the same dynamics in fewer bodies, or None: nothing welded
+
+    @cached_property
+    def copies(self) -> PlantCopies | None:
+        """2 nv copies of the robot's dynamics in one plant (of `merged`, where there is one), for
+        the linearisation's products' rate in one call (`PlantCopies`); None where a joint is of a
+        kind they cannot copy. Built, and checked against the plant, when first asked for."""
+        count = 2 * self.reduced_velocity_count
+        if self.merged is None:
+            return PlantCopies.of(self.plant, count)
+        return PlantCopies.of(self.plant, count, self.merged.plant, self.merged.positions, self.merged.velocities)
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
@@ -272,10 +285,10 @@ class RobotModel:
         Returns:
             The plant's v̇ at zero q̈_v, one row per command.
         """
-        commands = np.asarray(commands, dtype=float)
-        biases = np.zeros((commands.shape[0], self._plant_velocity_count))
+        biases = np.zeros((len(commands), self._plant_velocity_count))
         start = self._base_velocities + 3
-        biases[:, start], biases[:, start + 1] = base_translation_bias(q[2], commands.T, self.geometry)
+        for bias, command in zip(biases, commands):  # a few commands: scalars are quicker than arrays of them
+            bias[start], bias[start + 1] = base_translation_bias(q[2], command, self.geometry)
         return biases
 
     def set_state(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike,

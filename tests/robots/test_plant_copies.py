@@ -1,0 +1,109 @@
+"""Copies of the robot's dynamics in one plant: many inverse-dynamics calls in one."""
+
+import warnings
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces, PlanarJoint, SpatialInertia
+
+from stc_drake.config.loading import load_scenario
+from stc_drake.planning.linearisation import Linearising
+from stc_drake.robots.model_files import load_robot
+from stc_drake.robots.plant_copies import PlantCopies
+
+TOLERANCE = 1e-12  # of each term's largest entry: a merged plant sums TIAGo's terms in another order
+
+
+def _robot(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # TIAGo's URDF's own warnings, tested in test_tiago
+        return load_robot(load_scenario(name))
+
+
+@pytest.fixture(scope="module")
+def robots():
+    """The reference robot, TIAGo with its torso and held head, and TIAGo carrying a payload."""
+    return [_robot("paper_sim2"), _robot("tiago_reach"), _robot("tiago_fast_reach_payload")]
+
+
+def _agree(expected, got):
+    np.testing.assert_allclose(got, expected, rtol=0, atol=TOLERANCE * max(1.0, float(np.max(np.abs(expected)))))
+
+
+def test_each_copy_at_its_own_velocity_and_acceleration_is_the_robot(robots):
+    """On random states, copy c's generalized forces at its own velocities and accelerations are
+    the plant's inverse dynamics at those, every copy at the same configuration: 2 nv copies
+    of the plant (the reference robot, nothing welded) or of the merged plant (TIAGo)."""
+    rng = np.random.default_rng(1)
+    for robot in robots:
+        plant, copies = robot.plant, robot.copies
+        assert copies.count == 2 * robot.reduced_velocity_count
+        source = plant if robot.merged is None else robot.merged.plant
+        assert copies.plant.num_bodies() == 1 + copies.count * (source.num_bodies() - 1)
+        context, copies_context = plant.CreateDefaultContext(), copies.plant.CreateDefaultContext()
+        nv = plant.num_velocities()
+        for _ in range(5):
+            q = np.concatenate([rng.uniform(-1, 1, 2), [rng.uniform(-np.pi, np.pi)],
+                                rng.uniform(-0.5, 0.5, robot.arm_joint_count)])
+            positions = robot.plant_positions(q, rng.uniform(-3, 3, 2))
+            velocities, accelerations = rng.normal(size=(copies.count, nv)), rng.normal(size=(copies.count, nv))
+            copies.set_state(copies_context, positions, velocities)
+            forces = copies.inverse_dynamics(copies_context, accelerations, MultibodyForces(copies.plant))
+            for number in range(copies.count):
+                plant.SetPositionsAndVelocities(context, np.concatenate([positions, velocities[number]]))
+                _agree(plant.CalcInverseDynamics(context, accelerations[number], MultibodyForces(plant)),
+                       forces[number])
+
+
+def test_the_products_rate_in_one_call_is_the_central_difference_call_by_call(robots):
+    """The linearisation's products' rate on the copies is the one taken call by call on the
+    merged plant, to the last bit (each copy does the same arithmetic), and the plant's to
+    TOLERANCE; the plant's context keeps its state."""
+    rng = np.random.default_rng(2)
+    for robot in robots:
+        scenario_period = 0.02
+        linearising = Linearising(robot, scenario_period)
+        context = robot.plant.CreateDefaultContext()
+        copies_context = robot.copies.plant.CreateDefaultContext()
+        merged_context = None if robot.merged is None else robot.merged.plant.CreateDefaultContext()
+        nv = robot.reduced_velocity_count
+        for _ in range(5):
+            q = np.concatenate([rng.uniform(-1, 1, 2), [rng.uniform(-np.pi, np.pi)],
+                                rng.uniform(-0.5, 0.5, robot.arm_joint_count)])
+            previous = rng.uniform(-2, 2, nv)
+            in_one = linearising(context, q, previous, copies_context=copies_context)
+            state = robot.plant.GetPositionsAndVelocities(context)
+            call_by_call = linearising(context, q, previous, merged_context=merged_context)
+            on_the_plant = linearising(context, q, previous)
+            np.testing.assert_array_equal(in_one.products_rate, call_by_call.products_rate)
+            np.testing.assert_array_equal(in_one.joint_products_rate, call_by_call.joint_products_rate)
+            _agree(on_the_plant.products_rate, in_one.products_rate)
+            np.testing.assert_array_equal(robot.plant.GetPositionsAndVelocities(context), state)
+            assert np.abs(in_one.products_rate).max() > 1e-3  # the velocity products do change with q̇_v
+
+
+def test_copies_of_another_robot_are_refused_by_the_term_and_copy(robots):
+    """Copies of TIAGo's merged plant without its payload are not TIAGo with it: the build check
+    names the copy, the term and both values."""
+    reach, payload = robots[1], robots[2]
+    merged = reach.merged
+    with pytest.raises(RuntimeError, match=r"copy 0 of the robot's plant does not give the plant's mass matrix: "
+                                           r"at \(\d+, \d+\) the plant's is"):
+        PlantCopies.of(payload.plant, 2, merged.plant, merged.positions, merged.velocities)
+
+
+def test_a_count_that_is_not_a_positive_whole_number_is_refused(robots):
+    for count in (0, -2, 2.5):
+        with pytest.raises(ValueError, match=r"count: a positive whole number of copies"):
+            PlantCopies.of(robots[0].plant, count)
+
+
+def test_a_plant_with_a_joint_they_cannot_copy_has_no_copies():
+    """A planar joint is none of COPIED_JOINTS: no copies, and the linearisation keeps its
+    call-by-call route."""
+    plant = MultibodyPlant(time_step=0.0)
+    body = plant.AddRigidBody("body", SpatialInertia.SolidSphereWithMass(1.0, 0.1))
+    plant.AddJoint(PlanarJoint("planar", plant.world_frame(), body.body_frame()))
+    plant.Finalize()
+    assert PlantCopies.of(plant, 2) is None
