@@ -104,11 +104,11 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
         senses.append(np.zeros(h.size, dtype=np.int32))
     if qp.task is not None:
         J, b = qp.task
-        matrices.append(np.hstack([J, np.zeros((J.shape[0], size - J.shape[1]))]))
+        matrices.append(np.concatenate([J, np.zeros((J.shape[0], size - J.shape[1]))], axis=1))
         uppers.append(b)
         lowers.append(b)
         senses.append(np.full(b.size, DAQP_EQUALITY, dtype=np.int32))
-    matrix = np.vstack(matrices) if matrices else np.zeros((0, size))
+    matrix = np.concatenate(matrices) if matrices else np.zeros((0, size))
     upper = np.minimum(np.concatenate(uppers), DAQP_INFINITY)
     lower = np.maximum(np.concatenate(lowers), -DAQP_INFINITY)
     x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)

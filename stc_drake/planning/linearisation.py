@@ -344,7 +344,7 @@ class Linearising:
         if copies_context is not None:
             # Copy k steps column k ahead, copy nv + k behind.
             robot.copies.set_state(copies_context, robot.plant.GetPositions(plant_context),
-                                   np.vstack([v0 + K.T, v0 - K.T]))
+                                   np.concatenate([v0 + K.T, v0 - K.T]))
             forces = robot.copies.inverse_dynamics(copies_context, biases[self._copy_biases], self._copies_no_forces)
             return (0.5 * (forces[:nv] - forces[nv:])).T
         if merged_context is None:

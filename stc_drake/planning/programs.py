@@ -160,8 +160,9 @@ class Qp:
             matrix[:, start:start + count] = block.matrix[:, size:]
             blocks.append(RowBlock(matrix, block.bound, block.slack, 0, block.family))
             start, first = start + count, first + block.count
-        grown = Qp(hessian, np.append(self.gradient, np.zeros(extra)), np.append(self.lower, np.full(extra, -np.inf)),
-                   np.append(self.upper, np.full(extra, np.inf)), tuple(blocks), self.task)
+        grown = Qp(hessian, np.concatenate([self.gradient, np.zeros(extra)]),
+                   np.concatenate([self.lower, np.full(extra, -np.inf)]),
+                   np.concatenate([self.upper, np.full(extra, np.inf)]), tuple(blocks), self.task)
         if first:  # `rows` made here rather than stacked again (a frozen value's cache, as cached_property's)
             grown.__dict__["rows"] = (stack, np.concatenate([block.bound for block in self.blocks]))
         return grown

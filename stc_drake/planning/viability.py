@@ -117,8 +117,8 @@ def stability_rows(linearisation, polygon, settings):
     distances_now = -static_twists / lin.weight
     kept = np.minimum(settings.static_margin, distances_now)
     period_end = now_matrix + lin.static_rate * lin.period
-    G = np.vstack([margin_rows @ now_matrix, margin_rows @ period_end, margin_rows @ braking,
-                   margin_rows @ without_products, rest_matrix])
+    G = np.concatenate([margin_rows @ now_matrix, margin_rows @ period_end, margin_rows @ braking,
+                        margin_rows @ without_products, rest_matrix])
     h = -np.concatenate([
         margin_rows @ now_offset,
         margin_rows @ now_offset,

@@ -455,7 +455,8 @@ class RobotModel:
             in the trunk frame (N, N·m about the trunk origin).
         """
         MK, products, gravity = dynamics_terms
-        wrenches = self.trunk_wrench_matrix(q, np.column_stack([MK, products, -gravity]))
+        wrenches = self.trunk_wrench_matrix(
+            q, np.concatenate([MK, products[:, np.newaxis], -gravity[:, np.newaxis]], axis=1))
         nv = self.reduced_velocity_count
         return wrenches[:, :nv], wrenches[:, nv], wrenches[:, nv + 1]
 
