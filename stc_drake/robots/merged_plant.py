@@ -108,13 +108,7 @@ class MergedPlant:
 
         pairs = []
         for joint in moving:
-            parent, child = merged_frame(joint.frame_on_parent()), merged_frame(joint.frame_on_child())
-            if isinstance(joint, RevoluteJoint):
-                copy = RevoluteJoint(joint.name(), parent, child, joint.revolute_axis())
-            elif isinstance(joint, PrismaticJoint):
-                copy = PrismaticJoint(joint.name(), parent, child, joint.translation_axis())
-            else:
-                copy = QuaternionFloatingJoint(joint.name(), parent, child)
+            copy = copied_joint(joint, merged_frame(joint.frame_on_parent()), merged_frame(joint.frame_on_child()))
             pairs.append((joint, merged.AddJoint(copy)))
         merged.Finalize()
         positions = np.zeros(merged.num_positions(), dtype=int)
@@ -142,6 +136,16 @@ class MergedPlant:
         forces = np.empty(merged_forces.size)
         forces[self.velocities] = merged_forces
         return forces
+
+
+def copied_joint(joint, parent, child):
+    """A new joint of `joint`'s kind (one of COPIED_JOINTS), name and axis between the frames
+    `parent` and `child` of another plant."""
+    if isinstance(joint, RevoluteJoint):
+        return RevoluteJoint(joint.name(), parent, child, joint.revolute_axis())
+    if isinstance(joint, PrismaticJoint):
+        return PrismaticJoint(joint.name(), parent, child, joint.translation_axis())
+    return QuaternionFloatingJoint(joint.name(), parent, child)
 
 
 def check_merged_plant(plant: MultibodyPlant, merged: MergedPlant) -> None:

@@ -15,19 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import (
-    BodyIndex,
-    FixedOffsetFrame,
-    JointIndex,
-    MultibodyForces,
-    PrismaticJoint,
-    QuaternionFloatingJoint,
-    RevoluteJoint,
-)
+from pydrake.multibody.tree import BodyIndex, FixedOffsetFrame, JointIndex, MultibodyForces
 
 from stc_drake.robots.dynamics_checks import require_same_term
+from stc_drake.robots.merged_plant import COPIED_JOINTS, copied_joint
 
-COPIED_JOINTS = (RevoluteJoint, PrismaticJoint, QuaternionFloatingJoint)  # the joints a copy is made of
 CHECK_VELOCITY = 0.5  # rad/s, m/s: copy c's velocities at the check are (c + 1) times this
 
 
@@ -99,13 +91,7 @@ class PlantCopies:
                                                        frame.GetFixedPoseInBodyFrame(), instance))
 
             for joint in joints:
-                parent, child = copied(joint.frame_on_parent()), copied(joint.frame_on_child())
-                if isinstance(joint, RevoluteJoint):
-                    copy = RevoluteJoint(joint.name(), parent, child, joint.revolute_axis())
-                elif isinstance(joint, PrismaticJoint):
-                    copy = PrismaticJoint(joint.name(), parent, child, joint.translation_axis())
-                else:
-                    copy = QuaternionFloatingJoint(joint.name(), parent, child)
+                copy = copied_joint(joint, copied(joint.frame_on_parent()), copied(joint.frame_on_child()))
                 pairs.append((number, joint, plant.AddJoint(copy)))
         plant.Finalize()
         copy_positions = np.zeros(plant.num_positions(), dtype=int)
