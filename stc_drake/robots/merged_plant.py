@@ -98,13 +98,17 @@ class MergedPlant:
                     -X_RB.translation())
             bodies[root.index()] = merged.AddRigidBody(root.name(), inertia)
 
+        frames = {}  # each frame once, however many joints it carries
+
         def merged_frame(frame):
             """`frame` as a frame of the merged body it is welded to."""
-            root = mobilized(frame.body())
-            body = merged.world_body() if root.index() == world.index() else bodies[root.index()]
-            return merged.AddFrame(FixedOffsetFrame(
-                f"{frame.name()} of {frame.body().name()}", body.body_frame(),
-                plant.CalcRelativeTransform(context, root.body_frame(), frame)))
+            if frame.index() not in frames:
+                root = mobilized(frame.body())
+                body = merged.world_body() if root.index() == world.index() else bodies[root.index()]
+                frames[frame.index()] = merged.AddFrame(FixedOffsetFrame(
+                    f"{frame.name()} of {frame.body().name()}", body.body_frame(),
+                    plant.CalcRelativeTransform(context, root.body_frame(), frame)))
+            return frames[frame.index()]
 
         pairs = []
         for joint in moving:

@@ -84,11 +84,16 @@ class PlantCopies:
                                                 source.get_body(BodyIndex(index)).CalcSpatialInertiaInBodyFrame(context))
                       for index in range(1, source.num_bodies())}
 
+            frames = {}  # each frame once, however many joints it carries
+
             def copied(frame):
                 """`frame` as a frame of its body's copy (the world's, on the world)."""
-                body = plant.world_body() if frame.body().index() == 0 else bodies[int(frame.body().index())]
-                return plant.AddFrame(FixedOffsetFrame(f"{frame.name()} of {frame.body().name()}", body.body_frame(),
-                                                       frame.GetFixedPoseInBodyFrame(), instance))
+                if frame.index() not in frames:
+                    body = plant.world_body() if frame.body().index() == 0 else bodies[int(frame.body().index())]
+                    frames[frame.index()] = plant.AddFrame(FixedOffsetFrame(
+                        f"{frame.name()} of {frame.body().name()}", body.body_frame(), frame.GetFixedPoseInBodyFrame(),
+                        instance))
+                return frames[frame.index()]
 
             for joint in joints:
                 copy = copied_joint(joint, copied(joint.frame_on_parent()), copied(joint.frame_on_child()))

@@ -169,7 +169,7 @@ def replayed_robot(scenario: Scenario, model: RobotModel, times: ArrayLike, comm
     """The contact robot of a run of `scenario`, driven by the planner's logged outputs in place
     of the planner: the same robot, on the same motion, without a planner to pay for.
 
-    It is built as a run builds it (`build_contact_robot`: settled, with its actuators,
+    It is built as a run builds it (`add_contact_robot`: settled, with its actuators,
     feed-forward and faults), and logs the robot's signals (its configuration, wheel angles,
     normal forces, …, and the plant's state) every log period in loggers named `log_<signal>`.
 
@@ -178,10 +178,12 @@ def replayed_robot(scenario: Scenario, model: RobotModel, times: ArrayLike, comm
     still reads the last period's (as it does the planner's, whose update of that instant it
     does not see), and the feed-forward's update one step later reads the new one. Given the
     `velocity_command` and `acceleration` of a contact run logged every control period, the
-    robot moves exactly as it did in that run.
+    robot moves exactly as it did in that run (those of a kinematic run play its plan open
+    loop on contact physics).
 
     Args:
-        scenario: The Scenario, in contact mode.
+        scenario: The Scenario, whose simulation section sets the contact robot up (its mode
+            aside).
         model: The planner's RobotModel.
         times: The sample times (s): 0, Δt, 2Δt, … for the control period Δt.
         commands: The planner's velocity_command at each (rad/s), one row per sample.
@@ -193,6 +195,7 @@ def replayed_robot(scenario: Scenario, model: RobotModel, times: ArrayLike, comm
     Raises:
         ValueError: If the times are not the control period's multiples from 0, or the commands
             or accelerations are not one row of q̇_v's size per sample.
+        ScenarioError: What contact physics cannot run of the scenario (`add_contact_robot`).
     """
     times = np.asarray(times, dtype=float)
     period = scenario.controller.period
@@ -212,8 +215,8 @@ def replayed_robot(scenario: Scenario, model: RobotModel, times: ArrayLike, comm
     builder = DiagramBuilder()
     command, acceleration = (builder.AddNamedSystem(f"replayed_{name}", TrajectorySource(trajectory))
                              for name, trajectory in zip(("command", "acceleration"), held))
-    ports, plant, _ = build_contact_robot(builder, scenario, model, command.get_output_port(),
-                                          acceleration.get_output_port())
+    ports, plant, _ = add_contact_robot(builder, scenario, model, command.get_output_port(),
+                                        acceleration.get_output_port())
     for name, port in {"configuration": ports.configuration, "wheel_angles": ports.wheel_angles,
                        **ports.signals}.items():  # the robot's signals, logged as a run logs them
         LogVectorOutput(port, builder, scenario.log_period).set_name(f"log_{name}")

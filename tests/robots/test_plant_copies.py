@@ -4,11 +4,20 @@ import warnings
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces, PlanarJoint, SpatialInertia
+from pydrake.multibody.tree import (
+    MultibodyForces,
+    PlanarJoint,
+    QuaternionFloatingJoint,
+    RevoluteJoint,
+    SpatialInertia,
+    WeldJoint,
+)
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.planning.linearisation import Linearising
+from stc_drake.robots.merged_plant import MergedPlant
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.plant_copies import PlantCopies
 
@@ -107,3 +116,32 @@ def test_a_plant_with_a_joint_they_cannot_copy_has_no_copies():
     plant.AddJoint(PlanarJoint("planar", plant.world_frame(), body.body_frame()))
     plant.Finalize()
     assert PlantCopies.of(plant, 2) is None
+
+
+def _two_arms_on_one_frame(weld_a_link=False):
+    """A floating body with two revolute links, both joints on the body's own frame (as a
+    URDF's joints at the parent's origin are); optionally a link welded to the first arm."""
+    plant = MultibodyPlant(time_step=0.0)
+    base = plant.AddRigidBody("base", SpatialInertia.SolidSphereWithMass(2.0, 0.2))
+    plant.AddJoint(QuaternionFloatingJoint("float", plant.world_frame(), base.body_frame()))
+    for name, axis in (("left", [0.0, 1.0, 0.0]), ("right", [1.0, 0.0, 0.0])):
+        link = plant.AddRigidBody(name, SpatialInertia.SolidBoxWithMass(0.5, 0.3, 0.05, 0.05))
+        plant.AddJoint(RevoluteJoint(name, base.body_frame(), link.body_frame(), axis))
+    if weld_a_link:
+        tip = plant.AddRigidBody("tip", SpatialInertia.SolidSphereWithMass(0.3, 0.05))
+        plant.AddJoint(WeldJoint("tip", plant.GetBodyByName("left").body_frame(), tip.body_frame(),
+                                 RigidTransform([0.2, 0.0, 0.0])))
+    plant.Finalize()
+    return plant
+
+
+def test_joints_that_share_a_frame_are_copied_and_merged():
+    """Two joints on one frame of their parent: each copy (and the merged plant) gets that frame
+    once, and its dynamics are the plant's."""
+    plant = _two_arms_on_one_frame()
+    copies = PlantCopies.of(plant, 3)
+    assert copies.plant.num_velocities() == 3 * plant.num_velocities()
+    welded = _two_arms_on_one_frame(weld_a_link=True)
+    merged = MergedPlant.of(welded)
+    assert merged.plant.num_bodies() == welded.num_bodies() - 1
+    assert PlantCopies.of(welded, 2, merged.plant, merged.positions, merged.velocities).count == 2
