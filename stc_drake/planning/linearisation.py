@@ -206,7 +206,6 @@ class Linearising:
         self.period = float(period)
         self.push_terms = push_terms
         self._no_forces = MultibodyForces(robot.plant)  # a constant, never written
-        self._merged_no_forces = None if robot.merged is None else MultibodyForces(robot.merged.plant)
         self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
         # The commands whose K̇ q̇_v the products' rate takes: the previous one, then each wheel
         # one rad/s ahead, then each behind; and which of them each copy of `copies` takes
@@ -225,7 +224,7 @@ class Linearising:
 
     def __call__(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
                  external_force: ArrayLike | None = None, clearance: Callable | None = None, *,
-                 merged_context: Context | None = None, copies_context: Context | None = None) -> Linearisation:
+                 copies_context: Context | None = None) -> Linearisation:
         """The Linearisation at configuration q after `previous_command`.
 
         Args:
@@ -236,24 +235,19 @@ class Linearising:
                 its origin (N·m, N), or None.
             clearance: A callable (plant_context, K) → ClearanceRows of the obstacle rows at q,
                 or None for no obstacle rows.
-            merged_context: Scratch context of the robot's `merged` plant, on which the velocity
-                products' rate is then taken (the same numbers in fewer bodies); None takes it on
-                the plant.
             copies_context: Scratch context of the robot's `copies`, on which the velocity
-                products' rate is then taken in one call (the same numbers); it comes before
-                `merged_context`.
+                products' rate is then taken in one call; None takes it call by call on the plant
+                (the same numbers, but that TIAGo's copies, of its merged plant, sum them in
+                another order).
 
         Returns:
             The Linearisation.
 
         Raises:
             ValueError: If `clearance` does (`Clearance.rows`: a robot shape touches an obstacle), or
-                a `merged_context` is given for a robot without a merged plant, or a
-                `copies_context` for one without copies.
+                a `copies_context` is given for a robot without copies.
         """
         robot, plant, dt = self.robot, self.robot.plant, self.period
-        if merged_context is not None and robot.merged is None:
-            raise ValueError("merged_context: this robot has no merged plant (no body is welded to another)")
         if copies_context is not None and robot.copies is None:
             raise ValueError("copies_context: this robot has no plant copies (a joint is of a kind they cannot copy)")
         configuration = np.array(q, dtype=float)  # kept for the payload terms, which are evaluated when asked for
@@ -284,7 +278,7 @@ class Linearising:
                 robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
         push = self._push(end_effector, q, end_effector_jacobian) if self.push_terms else None
         rows = None if clearance is None else clearance(plant_context, K)
-        products_rate = self._products_rate(plant_context, q, K, previous_command, merged_context, copies_context)
+        products_rate = self._products_rate(plant_context, q, K, previous_command, copies_context)
         return Linearisation(
             products_rate=robot.trunk_wrench_matrix(q, products_rate),
             joint_inertia=robot.joint_generalized_forces(terms[0]),
@@ -328,43 +322,28 @@ class Linearising:
         return PayloadTerms(inertia=inertia, static=static, static_rate=static_rate,
                             joint_inertia=joint_rows @ task_jacobian, joint_static=-joint_rows @ gravity)
 
-    def _products_rate(self, plant_context, q, K, previous_command, merged_context=None, copies_context=None):
+    def _products_rate(self, plant_context, q, K, previous_command, copies_context=None):
         """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv),
-        in one call on the robot's `copies` when `copies_context` is given, else on the merged plant
-        when `merged_context` is, else on the plant (`plant_context` holds q).
+        in one call on the robot's `copies` when `copies_context` is given, else call by call on the
+        plant (`plant_context` holds q, and is left at the previous command).
 
         They are quadratic in q̇_v, so a central difference of any step is exact.
         """
-        robot = self.robot
+        robot, plant = self.robot, self.robot.plant
         v0 = K @ previous_command
         nv = robot.reduced_velocity_count
         # K̇ q̇_v depends on the wheel rates only: the arm's columns take the previous command's,
-        # a wheel's the previous command's with that wheel one step ahead or behind.
-        biases = robot.velocity_map_biases(q, previous_command + self._bias_steps)
+        # a wheel's the previous command's with that wheel one step ahead or behind. Copy k (or
+        # call k) steps column k ahead, copy nv + k behind.
+        biases = robot.velocity_map_biases(q, previous_command + self._bias_steps)[self._copy_biases]
+        velocities = np.concatenate([v0 + K.T, v0 - K.T])
         if copies_context is not None:
-            # Copy k steps column k ahead, copy nv + k behind.
-            robot.copies.set_state(copies_context, robot.plant.GetPositions(plant_context),
-                                   np.concatenate([v0 + K.T, v0 - K.T]))
-            forces = robot.copies.inverse_dynamics(copies_context, biases[self._copy_biases], self._copies_no_forces)
-            return (0.5 * (forces[:nv] - forces[nv:])).T
-        if merged_context is None:
-            plant, context, no_forces, order = robot.plant, plant_context, self._no_forces, slice(None)
+            robot.copies.set_state(copies_context, plant.GetPositions(plant_context), velocities)
+            forces = robot.copies.inverse_dynamics(copies_context, biases, self._copies_no_forces)
         else:
-            merged = robot.merged
-            plant, context, no_forces, order = merged.plant, merged_context, self._merged_no_forces, merged.velocities
-            plant.SetPositions(context, robot.plant.GetPositions(plant_context)[merged.positions])
-        biases = biases[:, order]
-        aheads, behinds = (v0 + K.T)[:, order], (v0 - K.T)[:, order]
-        columns = np.empty((nv, aheads.shape[1]))
-        for k in range(nv):
-            wheel = k < WHEEL_COUNT
-            plant.SetVelocities(context, aheads[k])
-            forces_ahead = plant.CalcInverseDynamics(context, biases[1 + k] if wheel else biases[0], no_forces)
-            plant.SetVelocities(context, behinds[k])
-            columns[k] = 0.5 * (forces_ahead - plant.CalcInverseDynamics(
-                context, biases[1 + WHEEL_COUNT + k] if wheel else biases[0], no_forces))
-        rates = np.empty((v0.size, nv))
-        rates[order] = columns.T
-        if merged_context is None:
+            forces = np.empty_like(velocities)
+            for k, (velocity, bias) in enumerate(zip(velocities, biases)):
+                plant.SetVelocities(plant_context, velocity)
+                forces[k] = plant.CalcInverseDynamics(plant_context, bias, self._no_forces)
             plant.SetVelocities(plant_context, v0)
-        return rates
+        return (0.5 * (forces[:nv] - forces[nv:])).T

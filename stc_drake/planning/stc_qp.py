@@ -211,7 +211,7 @@ class StcQp:
               desired_position: ArrayLike, desired_velocity: ArrayLike, *,
               external_force: ArrayLike | None = None, query_object: QueryObject | None = None,
               shape_facts: dict | None = None, programs: ProgramSets | None = None,
-              merged_context: Context | None = None, copies_context: Context | None = None) -> StcQpResult:
+              copies_context: Context | None = None) -> StcQpResult:
         """The StcQpResult of one control period at time t.
 
         Args:
@@ -228,7 +228,6 @@ class StcQp:
             shape_facts: A dict memoising what the query's model says of each shape (one
                 per context); None looks them up afresh.
             programs: The ProgramSets to solve in (`new_programs()`); None uses this StcQp's own.
-            merged_context: Scratch context of the robot's `merged` plant (`Linearising`), or None.
             copies_context: Scratch context of the robot's `copies` (`Linearising`), or None.
 
         Returns:
@@ -238,8 +237,7 @@ class StcQp:
             ValueError: If a robot shape touches an obstacle in `query_object` (`Clearance.rows`).
         """
         lin = self.linearisation(plant_context, q, previous_command, external_force=external_force,
-                                 query_object=query_object, shape_facts=shape_facts, merged_context=merged_context,
-                                 copies_context=copies_context)
+                                 query_object=query_object, shape_facts=shape_facts, copies_context=copies_context)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
                                              programs=programs)
@@ -267,8 +265,7 @@ class StcQp:
 
     def linearisation(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
                       *, external_force: ArrayLike | None = None, query_object: QueryObject | None = None,
-                      shape_facts: dict | None = None, merged_context: Context | None = None,
-                      copies_context: Context | None = None) -> Linearisation:
+                      shape_facts: dict | None = None, copies_context: Context | None = None) -> Linearisation:
         """The robot at configuration q after the previous command, as a Linearisation.
 
         Args:
@@ -280,7 +277,6 @@ class StcQp:
             query_object: A SceneGraph query for the obstacle rows (none without one).
             shape_facts: A dict memoising what the query's model says of each shape; None
                 looks them up afresh.
-            merged_context: Scratch context of the robot's `merged` plant (`Linearising`), or None.
             copies_context: Scratch context of the robot's `copies` (`Linearising`), or None.
 
         Returns:
@@ -292,7 +288,7 @@ class StcQp:
         clearance = (None if query_object is None else
                      lambda context, K: self.clearance.rows(context, K, query_object, shape_facts))
         return self.linearise(plant_context, q, previous_command, external_force, clearance,
-                              merged_context=merged_context, copies_context=copies_context)
+                              copies_context=copies_context)
 
     def command_twists(self, linearisation: Linearisation) -> tuple[np.ndarray, np.ndarray]:
         """(A_T, B_T) with ū = A_T v + B_T over this period (N·m).

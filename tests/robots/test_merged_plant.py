@@ -7,7 +7,6 @@ import pytest
 from pydrake.multibody.tree import MultibodyForces
 
 from stc_drake.config.loading import load_scenario
-from stc_drake.planning.linearisation import Linearising
 from stc_drake.robots.merged_plant import MergedPlant, check_merged_plant
 from stc_drake.robots.model_files import load_robot
 
@@ -65,14 +64,9 @@ def test_tiagos_welded_bodies_merge_into_twelve_with_the_same_dynamics(tiagos):
                    merged.generalized_forces(merged.plant.CalcGravityGeneralizedForces(merged_context)))
 
 
-def test_a_plant_with_nothing_welded_has_no_merged_plant(robot, tiagos):
-    """The reference robot's 7 bodies all move: it has no merged plant, and a context of another
-    robot's is refused by name."""
+def test_a_plant_with_nothing_welded_has_no_merged_plant(robot):
+    """The reference robot's 7 bodies all move: it has no merged plant."""
     assert robot.plant.num_bodies() == 7 and robot.merged is None
-    with pytest.raises(ValueError, match="merged_context: this robot has no merged plant"):
-        Linearising(robot, 0.02)(robot.plant.CreateDefaultContext(), np.zeros(robot.configuration_size),
-                                 np.zeros(robot.reduced_velocity_count),
-                                 merged_context=tiagos[0].merged.plant.CreateDefaultContext())
 
 
 def test_a_merged_plant_of_another_robot_is_refused(tiagos):
@@ -84,23 +78,3 @@ def test_a_merged_plant_of_another_robot_is_refused(tiagos):
                                            r"the plant's is \[\[.*, the route's \[\["):
         check_merged_plant(carrying.plant, plain.merged)
     check_merged_plant(carrying.plant, MergedPlant.of(carrying.plant))
-
-
-def test_the_products_rate_on_the_merged_plant_is_the_plants(tiagos):
-    """The linearisation's velocity products' rate, taken on the merged plant, is the one taken on
-    the plant, on random configurations and previous commands; the plant's context is left at
-    the previous command either way."""
-    rng = np.random.default_rng(1)
-    robot = tiagos[1]
-    linearise = Linearising(robot, 0.02)
-    context, merged_context = robot.plant.CreateDefaultContext(), robot.merged.plant.CreateDefaultContext()
-    for _ in range(5):
-        q = _random_configuration(robot, rng)
-        previous = rng.normal(size=robot.reduced_velocity_count)
-        on_plant = linearise(context, q, previous)
-        velocities = robot.plant.GetVelocities(context)
-        on_merged = linearise(context, q, previous, merged_context=merged_context)
-        np.testing.assert_array_equal(robot.plant.GetVelocities(context), velocities)
-        for name in ("products_rate", "joint_products_rate"):
-            _agree(getattr(on_plant, name), getattr(on_merged, name))
-        np.testing.assert_array_equal(on_plant.inertia, on_merged.inertia)

@@ -65,31 +65,63 @@ def test_each_copy_at_its_own_velocity_and_acceleration_is_the_robot(robots):
                        forces[number])
 
 
+def _central_difference(robot, q, previous):
+    """The velocity products' rate written out: column k is half the difference of the inverse
+    dynamics at v = K q̇_v ± K e_k, each with the K̇ q̇_v of q̇_v ± e_k as the acceleration, one
+    call at a time on the plant the copies copy (the merged plant for TIAGo), in the plant's
+    order."""
+    source = robot.plant if robot.merged is None else robot.merged.plant
+    order = np.arange(robot.plant.num_velocities()) if robot.merged is None else robot.merged.velocities
+    positions = robot.plant_positions(q)
+    if robot.merged is not None:
+        positions = positions[robot.merged.positions]
+    context, forces = source.CreateDefaultContext(), MultibodyForces(source)
+    source.SetPositions(context, positions)
+    K = robot.velocity_map(q)
+    rate = np.empty((robot.plant.num_velocities(), robot.reduced_velocity_count))
+    for k, step in enumerate(np.eye(robot.reduced_velocity_count)):
+        ends = []
+        for command, velocity in ((previous + step, K @ previous + K[:, k]), (previous - step, K @ previous - K[:, k])):
+            source.SetVelocities(context, velocity[order])
+            ends.append(source.CalcInverseDynamics(context, robot.velocity_map_bias(q, command)[order], forces))
+        rate[order, k] = 0.5 * (ends[0] - ends[1])
+    return rate
+
+
 def test_the_products_rate_in_one_call_is_the_central_difference_call_by_call(robots):
-    """The linearisation's products' rate on the copies is the one taken call by call on the
-    merged plant, to the last bit (each copy does the same arithmetic), and the plant's to
-    TOLERANCE; the plant's context keeps its state."""
+    """The linearisation's products' rate on the copies is the central difference written out
+    call by call on the plant they copy, to the last bit (each copy does the same arithmetic);
+    and the linearisation's own call-by-call route on the plant gives it to TOLERANCE. The
+    plant's context keeps its state."""
     rng = np.random.default_rng(2)
     for robot in robots:
-        scenario_period = 0.02
-        linearising = Linearising(robot, scenario_period)
+        linearising = Linearising(robot, 0.02)
         context = robot.plant.CreateDefaultContext()
         copies_context = robot.copies.plant.CreateDefaultContext()
-        merged_context = None if robot.merged is None else robot.merged.plant.CreateDefaultContext()
-        nv = robot.reduced_velocity_count
         for _ in range(5):
             q = np.concatenate([rng.uniform(-1, 1, 2), [rng.uniform(-np.pi, np.pi)],
                                 rng.uniform(-0.5, 0.5, robot.arm_joint_count)])
-            previous = rng.uniform(-2, 2, nv)
+            previous = rng.uniform(-2, 2, robot.reduced_velocity_count)
             in_one = linearising(context, q, previous, copies_context=copies_context)
             state = robot.plant.GetPositionsAndVelocities(context)
-            call_by_call = linearising(context, q, previous, merged_context=merged_context)
             on_the_plant = linearising(context, q, previous)
-            np.testing.assert_array_equal(in_one.products_rate, call_by_call.products_rate)
-            np.testing.assert_array_equal(in_one.joint_products_rate, call_by_call.joint_products_rate)
-            _agree(on_the_plant.products_rate, in_one.products_rate)
             np.testing.assert_array_equal(robot.plant.GetPositionsAndVelocities(context), state)
+            np.testing.assert_array_equal(in_one.products_rate,
+                                          robot.trunk_wrench_matrix(q, _central_difference(robot, q, previous)))
+            _agree(on_the_plant.products_rate, in_one.products_rate)
+            _agree(on_the_plant.joint_products_rate, in_one.joint_products_rate)
             assert np.abs(in_one.products_rate).max() > 1e-3  # the velocity products do change with q̇_v
+
+
+def test_a_copies_context_for_a_robot_without_copies_is_refused(robots):
+    """A robot with a joint the copies cannot copy has none, and a copies context given for it
+    is refused by name."""
+    robot = _robot("paper_sim2")
+    robot.__dict__["copies"] = None  # as a robot with, say, a planar joint has
+    with pytest.raises(ValueError, match="copies_context: this robot has no plant copies"):
+        Linearising(robot, 0.02)(robot.plant.CreateDefaultContext(), np.zeros(robot.configuration_size),
+                                 np.zeros(robot.reduced_velocity_count),
+                                 copies_context=robots[0].copies.plant.CreateDefaultContext())
 
 
 def test_copies_of_another_robot_are_refused_by_the_term_and_copy(robots):
