@@ -79,6 +79,59 @@ class DenseSolution:
     certified: bool = False
 
 
+@dataclass(frozen=True)
+class DaqpProblem:
+    """A Qp laid out as DAQP takes it.
+
+    Attributes:
+        hessian: The Hessian, symmetrised, with FLAT_CURVATURE (or another) on its flat variables.
+        gradient: The gradient.
+        matrix: The rows after the box: the Qp's rows, then the task (zero on the auxiliaries).
+        upper: The upper bounds of the box, then of the rows (DAQP_INFINITY for none).
+        lower: The lower bounds, likewise.
+        senses: DAQP's sense of each bound and row (DAQP_EQUALITY on the task's).
+        flat: Which variables the Qp's Hessian leaves flat.
+    """
+
+    hessian: np.ndarray
+    gradient: np.ndarray
+    matrix: np.ndarray
+    upper: np.ndarray
+    lower: np.ndarray
+    senses: np.ndarray
+    flat: np.ndarray
+
+    @classmethod
+    def of(cls, qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> "DaqpProblem":
+        """The DaqpProblem of `qp`, its flat variables given `flat_curvature` (per unit²)."""
+        size = qp.size
+        hessian = 0.5 * (qp.hessian + qp.hessian.T)
+        flat = ~hessian.any(axis=0)
+        if flat.any():
+            hessian[flat, flat] = flat_curvature
+        matrices, uppers, lowers, senses = [], [qp.upper], [qp.lower], [np.zeros(size, dtype=np.int32)]
+        rows = qp.rows
+        if rows is not None:
+            G, h = rows
+            matrices.append(G)
+            uppers.append(h)
+            lowers.append(np.full(h.size, -DAQP_INFINITY))
+            senses.append(np.zeros(h.size, dtype=np.int32))
+        if qp.task is not None:
+            J, b = qp.task
+            matrices.append(np.concatenate([J, np.zeros((J.shape[0], size - J.shape[1]))], axis=1))
+            uppers.append(b)
+            lowers.append(b)
+            senses.append(np.full(b.size, DAQP_EQUALITY, dtype=np.int32))
+        matrix = np.concatenate(matrices) if matrices else np.zeros((0, size))
+        return cls(hessian, qp.gradient, matrix, np.minimum(np.concatenate(uppers), DAQP_INFINITY),
+                   np.maximum(np.concatenate(lowers), -DAQP_INFINITY), np.concatenate(senses), flat)
+
+    def solve(self):
+        """DAQP's (x, objective, exit flag, info) for this problem, its proximal term off."""
+        return daqp.solve(self.hessian, self.gradient, self.matrix, self.upper, self.lower, self.senses, eps_prox=0.0)
+
+
 def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSolution:
     """The solution of `qp` by DAQP (module docstring).
 
@@ -89,33 +142,13 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     Returns:
         The DenseSolution; its x is not yet checked against the Qp's constraints.
     """
-    size = qp.size
-    hessian = 0.5 * (qp.hessian + qp.hessian.T)
-    flat = ~hessian.any(axis=0)
-    if flat.any():
-        hessian[flat, flat] = flat_curvature
-    matrices, uppers, lowers, senses = [], [qp.upper], [qp.lower], [np.zeros(size, dtype=np.int32)]
-    rows = qp.rows
-    if rows is not None:
-        G, h = rows
-        matrices.append(G)
-        uppers.append(h)
-        lowers.append(np.full(h.size, -DAQP_INFINITY))
-        senses.append(np.zeros(h.size, dtype=np.int32))
-    if qp.task is not None:
-        J, b = qp.task
-        matrices.append(np.concatenate([J, np.zeros((J.shape[0], size - J.shape[1]))], axis=1))
-        uppers.append(b)
-        lowers.append(b)
-        senses.append(np.full(b.size, DAQP_EQUALITY, dtype=np.int32))
-    matrix = np.concatenate(matrices) if matrices else np.zeros((0, size))
-    upper = np.minimum(np.concatenate(uppers), DAQP_INFINITY)
-    lower = np.maximum(np.concatenate(lowers), -DAQP_INFINITY)
-    x, _, flag, info = daqp.solve(hessian, qp.gradient, matrix, upper, lower, np.concatenate(senses), eps_prox=0.0)
+    problem = DaqpProblem.of(qp, flat_curvature)
+    x, _, flag, info = problem.solve()
     if flag != DAQP_SOLVED or not np.isfinite(x).all():
         return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
     x, multipliers, iterations = np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
-    if not _curvature_acts(flat, qp.gradient, matrix, multipliers):
+    matrix, upper, lower = problem.matrix, problem.upper, problem.lower
+    if not _curvature_acts(problem.flat, qp.gradient, matrix, multipliers):
         return DenseSolution(x, False, iterations, certified=_within_bounds(x, matrix, upper, lower))
     polished = polish(qp, x, matrix, upper, lower, multipliers)
     if polished is None:

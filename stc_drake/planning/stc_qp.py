@@ -342,15 +342,9 @@ class StcQp:
         """
         lin, previous = linearisation, linearisation.previous
         nv = previous.size
-        blocks = self.hard_blocks(lin)
         programs = (programs or self._programs)[self._pair_count(lin)]
-        rest, rest_offset = rest_twists(lin, self.robot.polygon, self.braking_time)
-        weighted = weight * (rest.T @ self._variance)
-        hessian = 2.0 * (lin.mass_matrix + weighted @ rest)
-        gradient = 2.0 * (weighted @ rest_offset)
-        lower, upper = self.joint_box(q, previous)
-        if (lower <= upper).all():  # else the limits alone leave no command
-            nominal = Qp(hessian, gradient, lower, upper, blocks, (lin.task_jacobian, task_velocity))
+        nominal = self.nominal_qp(lin, q, task_velocity, weight)
+        if nominal is not None:
             main = nominal.with_auxiliaries()
             solution = self.solvers.solve(programs.main, main, _padded(previous, main.size))
             if solution is not None:
@@ -361,6 +355,31 @@ class StcQp:
             if solution is not None:
                 return solution[:nv], ControllerStatus.TASK_RELAXED, frozenset(relaxed.binding(solution))
         return (*self._stop(lin, programs), frozenset())
+
+    def nominal_qp(self, linearisation: Linearisation, q: ArrayLike, task_velocity: ArrayLike,
+                   weight: float) -> Qp | None:
+        """The period's program (eqs. 14–16 with the rows of `hard_blocks`), the task an
+        equality, before its auxiliaries; None when the joint limits alone leave no command.
+
+        Args:
+            linearisation: The robot after the previous command.
+            q: The configuration (m, rad).
+            task_velocity: The end-effector velocity asked of J_v v (m/s, world).
+            weight: λ of this period.
+
+        Returns:
+            The Qp over q̇_v (rad/s), or None.
+        """
+        lin = linearisation
+        blocks = self.hard_blocks(lin)
+        rest, rest_offset = rest_twists(lin, self.robot.polygon, self.braking_time)
+        weighted = weight * (rest.T @ self._variance)
+        hessian = 2.0 * (lin.mass_matrix + weighted @ rest)
+        gradient = 2.0 * (weighted @ rest_offset)
+        lower, upper = self.joint_box(q, lin.previous)
+        if not (lower <= upper).all():
+            return None
+        return Qp(hessian, gradient, lower, upper, blocks, (lin.task_jacobian, task_velocity))
 
     def hard_blocks(self, lin: Linearisation) -> tuple:
         """The RowBlocks of the main and relaxed programs: the stability conditions and the

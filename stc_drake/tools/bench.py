@@ -20,12 +20,13 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
+from pydrake.multibody.tree import FixedOffsetFrame, JacobianWrtVariable, MultibodyForces, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, DaqpProblem
 from stc_drake.planning.path import end_effector_path
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
@@ -76,6 +77,62 @@ def controller_update_times(diagram, result, statuses=None):
             statuses.append(replayed.status)
         if not np.allclose(command, result.velocity_command[k + 1], rtol=0, atol=REPLAY_TOLERANCE):
             raise RuntimeError(f"replaying period {k} gave another command than the simulation")
+    return 1e6 * np.array(times)
+
+
+def compiled_call_times(diagram, result):
+    """µs per period of the compiled work in the controller's update, at the state of every
+    period of `result` but the last: the Drake calls of its linearisation (the plant's state,
+    inverse dynamics, mass matrix, gravity forces, centre-of-mass and end-effector Jacobians, the
+    end effector's pose; the velocity products' rate on the robot's copies, else call by call)
+    and DAQP's solve of its main program. Each period's inputs are laid out before the clock
+    starts, so that no Python of the planner's runs in between: what a period would cost were
+    its glue free. These calls cost the same whatever their numbers, so the accelerations are
+    zeros. The scenario must have no obstacles (their SceneGraph query is not among the calls)."""
+    controller = diagram.controller
+    qp = controller.qp
+    robot, plant = qp.robot, qp.robot.plant
+    if diagram.scenario.obstacles:
+        raise ValueError("compiled_call_times: the scenario's obstacle query is not timed; give one without obstacles")
+    copies = robot.copies
+    path = end_effector_path(diagram.scenario.path, result.end_effector_desired_position[0])
+    plant_context, no_forces = plant.CreateDefaultContext(), MultibodyForces(plant)
+    copies_context = None if copies is None else copies.plant.CreateDefaultContext()
+    copies_forces = None if copies is None else MultibodyForces(copies.plant)
+    world, frame = plant.world_frame(), robot.end_effector_frame
+    no_acceleration, origin = np.zeros(plant.num_velocities()), np.zeros(3)
+    gain = diagram.scenario.controller.position_gain
+    times = []
+    for k in range(result.t.size - 1):
+        t, q = result.t[k], result.configuration[k]
+        lin = qp.linearisation(plant_context, q, result.velocity_command[k], copies_context=copies_context)
+        state = plant.GetPositionsAndVelocities(plant_context)
+        velocity = plant.GetVelocities(plant_context)
+        task_velocity = path.velocity(t) + gain * (result.end_effector_desired_position[k] - lin.end_effector)
+        nominal = qp.nominal_qp(lin, q, task_velocity, qp.stability_weight(t, path.velocity(t)))
+        main = None if nominal is None else nominal.with_auxiliaries()
+        problem = None if main is None or main.size > DENSE_SIZE_LIMIT else DaqpProblem.of(main)
+        if copies is not None:
+            copies_state = copies.plant.GetPositionsAndVelocities(copies_context)
+            copies_acceleration = np.zeros(copies.plant.num_velocities())
+        start = time.perf_counter()
+        plant.SetPositionsAndVelocities(plant_context, state)
+        plant.CalcInverseDynamics(plant_context, no_acceleration, no_forces)
+        plant.CalcMassMatrix(plant_context)
+        plant.CalcGravityGeneralizedForces(plant_context)
+        plant.CalcJacobianCenterOfMassTranslationalVelocity(plant_context, JacobianWrtVariable.kV, world, world)
+        plant.CalcJacobianTranslationalVelocity(plant_context, JacobianWrtVariable.kV, frame, origin, world, world)
+        frame.CalcPoseInWorld(plant_context)
+        if copies is not None:
+            copies.plant.SetPositionsAndVelocities(copies_context, copies_state)
+            copies.plant.CalcInverseDynamics(copies_context, copies_acceleration, copies_forces)
+        else:
+            for _ in range(2 * robot.reduced_velocity_count):
+                plant.SetVelocities(plant_context, velocity)
+                plant.CalcInverseDynamics(plant_context, no_acceleration, no_forces)
+        if problem is not None:
+            problem.solve()
+        times.append(time.perf_counter() - start)
     return 1e6 * np.array(times)
 
 
@@ -241,21 +298,23 @@ def benchmark_scenario(scenario, runs):
     scenario = replace(scenario, log_period=scenario.controller.period)
     diagram = build_diagram(scenario)
     walls, result = simulation_times(diagram, runs)
-    controller, monitor, diff_ik, statuses = [], [], [], []
-    for run in range(runs):  # interleaved, so that a slow spell of the machine hits all three
+    controller, monitor, diff_ik, compiled, statuses = [], [], [], [], []
+    for run in range(runs):  # interleaved, so that a slow spell of the machine hits all four
         controller.append(controller_update_times(diagram, result, statuses if run == 0 else None))
         monitor.append(monitor_update_times(diagram, result))
         diff_ik.append(differential_ik_times(scenario, result))
+        compiled.append(compiled_call_times(diagram, result))
     duration = scenario.path.duration
     ratios = [np.median(c) / np.median(d) for c, d in zip(controller, diff_ik)]
     costs = {"controller": percentiles(controller), "monitor": percentiles(monitor),
-             "differential_ik": percentiles(diff_ik)}
+             "differential_ik": percentiles(diff_ik), "compiled_calls": percentiles(compiled)}
     least_ik = costs["differential_ik"]["least_median_us"]
     return {
         **costs,
         "controller_over_differential_ik": float(np.median(ratios)),
         "least_controller_over_differential_ik": costs["controller"]["least_median_us"] / least_ik,
         "least_monitor_over_differential_ik": costs["monitor"]["least_median_us"] / least_ik,
+        "least_compiled_calls_over_differential_ik": costs["compiled_calls"]["least_median_us"] / least_ik,
         "controller_by_status": status_costs(controller, statuses),
         "simulation_wall_s": float(np.median(walls)),
         "real_time_factor": float(duration / np.median(walls)),
@@ -445,6 +504,8 @@ def format_report(figures):
     row("controller / diff IK", lambda v: v["controller_over_differential_ik"], "{:.2f}")
     row("  each period's least of the runs", lambda v: v["least_controller_over_differential_ik"], "{:.2f}")
     row("monitor / diff IK, least of runs", lambda v: v["least_monitor_over_differential_ik"], "{:.2f}")
+    row("controller's compiled calls (µs)", lambda v: v["compiled_calls"]["least_median_us"], "{:.0f}")
+    row("  over diff IK, least of runs", lambda v: v["least_compiled_calls_over_differential_ik"], "{:.2f}")
     row("simulation wall time (s)", lambda v: v["simulation_wall_s"], "{:.3f}")
     row("real-time factor", lambda v: v["real_time_factor"], "{:.0f}")
     row("diagram construction (s)", lambda v: v["construction_s"], "{:.3f}")

@@ -26,11 +26,13 @@ def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio)
     """Whatever the scenario's log period, the replays see every control period."""
     short_scenario.log_period = log_ratio * short_scenario.controller.period
     figures = bench.benchmark_scenario(short_scenario, runs=1)
-    for part in ("controller", "monitor", "differential_ik"):
+    for part in ("controller", "monitor", "differential_ik", "compiled_calls"):
         assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]
         assert 0 < figures[part]["least_median_us"] <= figures[part]["least_p95_us"]
     assert figures["least_controller_over_differential_ik"] == pytest.approx(
         figures["controller"]["least_median_us"] / figures["differential_ik"]["least_median_us"])
+    assert figures["least_compiled_calls_over_differential_ik"] == pytest.approx(
+        figures["compiled_calls"]["least_median_us"] / figures["differential_ik"]["least_median_us"])
     assert figures["control_periods"] == 51
     assert figures["real_time_factor"] == pytest.approx(1.0 / figures["simulation_wall_s"])
     assert figures["periods_not_ok"] == 0
@@ -54,6 +56,38 @@ def test_replay_reproduces_the_simulation(paper_scenario):
     result.velocity_command[200] += 0.01  # a command the controller did not give
     with pytest.raises(RuntimeError, match="period 199"):
         bench.controller_update_times(diagram, result)
+
+
+@pytest.mark.parametrize("name", ["paper_sim2", "tiago_reach"])
+def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_scenario, monkeypatch, name):
+    """The DAQP problem timed in each period is the main program the controller solved there:
+    its command is the logged one. And the robot's copies are asked for their inverse dynamics
+    once a period, where it has copies."""
+    from stc_drake.planning.dense_qp import DaqpProblem
+    from stc_drake.simulation.diagram import build_diagram
+    scenario = short_scenario if name == "paper_sim2" else paper_scenario(name)
+    scenario.log_period = scenario.controller.period
+    diagram = build_diagram(scenario)
+    _, result = bench.simulation_times(diagram, 1)
+    solutions = []
+    solve = DaqpProblem.solve
+    monkeypatch.setattr(DaqpProblem, "solve", lambda problem: solutions.append(solve(problem)[0]))
+    times = bench.compiled_call_times(diagram, result)
+    periods = result.t.size - 1
+    assert times.shape == (periods,) and np.all(times > 0)
+    assert len(solutions) == periods and np.all(result.periods_by_status[1:] == 0)
+    nv = result.velocity_command.shape[1]
+    commands = np.array([x[:nv] for x in solutions])
+    np.testing.assert_allclose(commands, result.velocity_command[1:], rtol=0, atol=1e-8)
+
+
+def test_compiled_calls_refuse_a_scenario_with_obstacles(short_scenario):
+    from stc_drake.config.robot import ObstacleConfig
+    from stc_drake.simulation.diagram import build_diagram
+    short_scenario.obstacles = [ObstacleConfig(name="post", shape="cylinder", size=[0.05, 1.0],
+                                               position=[3.0, 3.0, 0.5])]
+    with pytest.raises(ValueError, match="obstacle"):
+        bench.compiled_call_times(build_diagram(short_scenario), None)
 
 
 def test_percentiles_summarise_each_run_and_each_periods_least_over_the_runs():
