@@ -47,6 +47,6 @@ def torque_block(linearisation, efforts, braking_time: float | None,
     A = np.array([A[limited] for A, _ in forces])  # one matrix per point, its limited joints' rows
     b = np.array([b[limited] for _, b in forces])
     # Each point's rows τ ≤ e, then −τ ≤ e.
-    matrix = np.stack([A, -A], axis=1).reshape(-1, A.shape[2])
-    bound = np.stack([room - b, room + b], axis=1).reshape(-1)
+    matrix = np.concatenate((A, -A), axis=1).reshape(-1, A.shape[2])
+    bound = np.concatenate((room - b, room + b), axis=1).reshape(-1)
     return RowBlock(matrix, bound, slack, family=JOINT_TORQUE)

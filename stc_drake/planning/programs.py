@@ -229,7 +229,7 @@ class Qp:
         Returns:
             x clipped to lower ≤ x ≤ upper.
         """
-        return np.clip(x, self.lower, self.upper)
+        return np.minimum(np.maximum(x, self.lower), self.upper)  # np.clip's numbers, without its wrapper
 
     def met_by(self, x: np.ndarray, tolerance: float = CONSTRAINT_TOLERANCE) -> bool:
         """Whether x meets every constraint within `tolerance` (False for NaN).
