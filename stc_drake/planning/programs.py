@@ -155,11 +155,15 @@ class Qp:
         stack = np.zeros((sum(block.count for block in self.blocks), size + extra))
         blocks, start, first = [], size, 0
         for block, count in zip(self.blocks, sizes):
-            matrix = stack[first:first + block.count]
-            matrix[:, :size] = block.matrix[:, :size]
-            matrix[:, start:start + count] = block.matrix[:, size:]
+            rows = block.bound.shape[0]
+            matrix = stack[first:first + rows]
+            if count:
+                matrix[:, :size] = block.matrix[:, :size]
+                matrix[:, start:start + count] = block.matrix[:, size:]
+            else:
+                matrix[:, :size] = block.matrix
             blocks.append(RowBlock(matrix, block.bound, block.slack, 0, block.family))
-            start, first = start + count, first + block.count
+            start, first = start + count, first + rows
         grown = Qp(hessian, np.concatenate([self.gradient, np.zeros(extra)]),
                    np.concatenate([self.lower, np.full(extra, -np.inf)]),
                    np.concatenate([self.upper, np.full(extra, np.inf)]), tuple(blocks), self.task)
