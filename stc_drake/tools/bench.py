@@ -504,7 +504,7 @@ def format_report(figures):
     row("controller / diff IK", lambda v: v["controller_over_differential_ik"], "{:.2f}")
     row("  each period's least of the runs", lambda v: v["least_controller_over_differential_ik"], "{:.2f}")
     row("monitor / diff IK, least of runs", lambda v: v["least_monitor_over_differential_ik"], "{:.2f}")
-    row("controller's compiled calls (µs)", lambda v: v["compiled_calls"]["least_median_us"], "{:.0f}")
+    row("compiled calls alone, least (µs)", lambda v: v["compiled_calls"]["least_median_us"], "{:.0f}")
     row("  over diff IK, least of runs", lambda v: v["least_compiled_calls_over_differential_ik"], "{:.2f}")
     row("simulation wall time (s)", lambda v: v["simulation_wall_s"], "{:.3f}")
     row("real-time factor", lambda v: v["real_time_factor"], "{:.0f}")
