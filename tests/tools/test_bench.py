@@ -61,8 +61,7 @@ def test_replay_reproduces_the_simulation(paper_scenario):
 @pytest.mark.parametrize("name", ["paper_sim2", "tiago_reach"])
 def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_scenario, monkeypatch, name):
     """The DAQP problem timed in each period is the main program the controller solved there:
-    its command is the logged one. And the robot's copies are asked for their inverse dynamics
-    once a period, where it has copies."""
+    its command is the logged one, in every period (all OK)."""
     from stc_drake.planning.dense_qp import DaqpProblem
     from stc_drake.simulation.diagram import build_diagram
     scenario = short_scenario if name == "paper_sim2" else paper_scenario(name)
