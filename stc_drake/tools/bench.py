@@ -333,6 +333,17 @@ def status_costs(runs, statuses):
             for code in np.unique(statuses)}
 
 
+def least_status_costs(runs, statuses):
+    """The median over each ControllerStatus's periods of each period's least over the runs
+    (µs), by status name: a slow spell of the machine in one run then lands on no status."""
+    return status_costs([np.min(np.vstack(runs), axis=0)], statuses)
+
+
+def over_ok(costs):
+    """Each status's cost over the OK periods' (none without OK periods)."""
+    return {status: cost / costs["OK"] for status, cost in costs.items()} if "OK" in costs else {}
+
+
 def scaling_rows(base_scenario, vertex_counts, arm_joint_counts, runs=3, duration=2.0):
     """Per-period controller and monitor cost for other polygons and arms."""
     short = replace(base_scenario, log_period=base_scenario.controller.period, path=replace(
@@ -433,11 +444,11 @@ def status_rows(runs=3):
         samples = [timed_solves(diagram) for _ in range(runs)]
         statuses = samples[0][2]
         costs = status_costs([times for times, _, _ in samples], statuses)
+        least = least_status_costs([times for times, _, _ in samples], statuses)
         counts = {ControllerStatus(code).name: int(n) for code, n in zip(*np.unique(
             [int(status) for status in statuses], return_counts=True))}
-        entries.append({"scenario": name, "median_us": costs, "periods": counts,
-                        "over_ok": ({status: cost / costs["OK"] for status, cost in costs.items()} if "OK" in costs
-                                    else {})})
+        entries.append({"scenario": name, "median_us": costs, "periods": counts, "over_ok": over_ok(costs),
+                        "least_median_us": least, "least_over_ok": over_ok(least)})
     return entries
 
 
@@ -532,11 +543,14 @@ def format_report(figures):
                      f"{c['median_us']:>18.0f} / {c['p95_us']:<7.0f}")
     for entry in figures.get("statuses", []):
         if entry is figures["statuses"][0]:
-            lines += ["", f"{'scenario':>26} {'status':>20} {'periods':>8} {'median (µs)':>12} {'over OK':>8}"]
+            lines += ["", f"{'scenario':>26} {'status':>20} {'periods':>8} {'median (µs)':>12} {'over OK':>8}"
+                          f" {'least (µs)':>11} {'over OK':>8}"]
         for status, cost in entry["median_us"].items():
-            over = entry["over_ok"].get(status)
+            over, least_over = entry["over_ok"].get(status), entry["least_over_ok"].get(status)
             lines.append(f"{entry['scenario']:>26} {status:>20} {entry['periods'][status]:>8} {cost:>12.0f} "
-                         + ("" if over is None else f"{over:>8.2f}"))
+                         + ("" if over is None else f"{over:>8.2f}")
+                         + f" {entry['least_median_us'][status]:>11.0f}"
+                         + ("" if least_over is None else f" {least_over:>8.2f}"))
     sweep = figures.get("sweep")
     if sweep:
         lines += ["", f"sweep of {sweep['runs']} kinematic runs: plain loop {sweep['loop_runs_per_s']:.2f} runs/s; "

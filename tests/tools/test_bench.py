@@ -108,6 +108,16 @@ def test_status_costs_are_the_median_of_each_status_over_the_runs():
     assert bench.status_costs(runs, statuses) == {"OK": 4.0, "TASK_RELAXED": 20.0, "SAFE_STOP": 8.0}
 
 
+def test_least_status_costs_take_each_periods_least_over_the_runs_first():
+    """The same runs: each period's least (1, 10, 3, 7), then each status's median; the OK
+    periods' median of 2 divides the others."""
+    runs = [np.array([1.0, 10.0, 3.0, 7.0]), np.array([5.0, 30.0, 7.0, 9.0])]
+    least = bench.least_status_costs(runs, [0, 1, 0, 2])
+    assert least == {"OK": 2.0, "TASK_RELAXED": 10.0, "SAFE_STOP": 7.0}
+    assert bench.over_ok(least) == {"OK": 1.0, "TASK_RELAXED": 5.0, "SAFE_STOP": 3.5}
+    assert bench.over_ok({"SAFE_STOP": 7.0}) == {}
+
+
 def test_holonomic_surrogate_tracks_the_same_task(short_scenario):
     plant, frame, params = bench.holonomic_surrogate(short_scenario)
     assert plant.num_velocities() == 3 + 2 + 3
@@ -161,6 +171,8 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     into = statuses["obstacle_course:into"]
     assert set(into["periods"]) == {"OK", "TASK_RELAXED", "SAFE_STOP"}
     assert into["over_ok"]["TASK_RELAXED"] == pytest.approx(into["median_us"]["TASK_RELAXED"] / into["median_us"]["OK"])
+    assert into["least_over_ok"]["SAFE_STOP"] == pytest.approx(
+        into["least_median_us"]["SAFE_STOP"] / into["least_median_us"]["OK"])
     report = capsys.readouterr().out
     assert "controller update median" in report and "planner's share of contact wall" in report
     assert "TASK_RELAXED" in report
