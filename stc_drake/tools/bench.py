@@ -28,6 +28,7 @@ from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, DaqpProblem
 from stc_drake.planning.path import end_effector_path
+from stc_drake.planning.programs import DAQP
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
@@ -85,20 +86,29 @@ def compiled_call_times(diagram, result):
     period of `result` but the last: the Drake calls of its linearisation (the plant's state,
     inverse dynamics, mass matrix, gravity forces, centre-of-mass and end-effector Jacobians, the
     end effector's pose; the velocity products' rate on the robot's copies, else call by call)
-    and DAQP's solve of its main program. Each period's inputs are laid out before the clock
-    starts, so that no Python of the planner's runs in between: what a period would cost were
-    its glue free. These calls cost the same whatever their numbers, so the accelerations are
-    zeros. The scenario must have no obstacles (their SceneGraph query is not among the calls)."""
+    and DAQP's solve of its main program (none where the program is too large for DAQP). Each
+    period's inputs are laid out before the clock starts, so that no Python of the planner's
+    runs in between: what an OK period would cost were its glue free. These calls cost the same
+    whatever their numbers, so the accelerations are zeros.
+
+    Raises:
+        ValueError: If the scenario has obstacles or an external force on the end effector
+            (their calls are not among these), or its controller does not solve with DAQP.
+    """
     controller = diagram.controller
     qp = controller.qp
     robot, plant = qp.robot, qp.robot.plant
-    if diagram.scenario.obstacles:
-        raise ValueError("compiled_call_times: the scenario's obstacle query is not timed; give one without obstacles")
+    scenario = diagram.scenario
+    if scenario.obstacles or np.any(scenario.external_force) or scenario.controller.solver != DAQP:
+        raise ValueError("compiled_call_times: times the calls of a scenario without obstacles or an external force, "
+                         f"solved with {DAQP!r}; this one has {len(scenario.obstacles)} obstacle(s), external force "
+                         f"{list(scenario.external_force)} and solver {scenario.controller.solver!r}")
     copies = robot.copies
     path = end_effector_path(diagram.scenario.path, result.end_effector_desired_position[0])
     plant_context, no_forces = plant.CreateDefaultContext(), MultibodyForces(plant)
     copies_context = None if copies is None else copies.plant.CreateDefaultContext()
     copies_forces = None if copies is None else MultibodyForces(copies.plant)
+    copies_acceleration = None if copies is None else np.zeros(copies.plant.num_velocities())
     world, frame = plant.world_frame(), robot.end_effector_frame
     no_acceleration, origin = np.zeros(plant.num_velocities()), np.zeros(3)
     gain = diagram.scenario.controller.position_gain
@@ -114,7 +124,6 @@ def compiled_call_times(diagram, result):
         problem = None if main is None or main.size > DENSE_SIZE_LIMIT else DaqpProblem.of(main)
         if copies is not None:
             copies_state = copies.plant.GetPositionsAndVelocities(copies_context)
-            copies_acceleration = np.zeros(copies.plant.num_velocities())
         start = time.perf_counter()
         plant.SetPositionsAndVelocities(plant_context, state)
         plant.CalcInverseDynamics(plant_context, no_acceleration, no_forces)
@@ -548,9 +557,9 @@ def format_report(figures):
         for status, cost in entry["median_us"].items():
             over, least_over = entry["over_ok"].get(status), entry["least_over_ok"].get(status)
             lines.append(f"{entry['scenario']:>26} {status:>20} {entry['periods'][status]:>8} {cost:>12.0f} "
-                         + ("" if over is None else f"{over:>8.2f}")
-                         + f" {entry['least_median_us'][status]:>11.0f}"
-                         + ("" if least_over is None else f" {least_over:>8.2f}"))
+                         + ("" if over is None else f"{over:>8.2f}").rjust(8)
+                         + f" {entry['least_median_us'][status]:>11.0f} "
+                         + ("" if least_over is None else f"{least_over:>8.2f}"))
     sweep = figures.get("sweep")
     if sweep:
         lines += ["", f"sweep of {sweep['runs']} kinematic runs: plain loop {sweep['loop_runs_per_s']:.2f} runs/s; "

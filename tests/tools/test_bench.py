@@ -1,6 +1,7 @@
 """The benchmark's machinery (its timings are reported by `stc-drake bench`, never asserted)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from stc_drake.config.planner import PathConfig
+from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.support_polygon import SupportPolygon
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_robot_urdf
 from stc_drake.tools import bench, cli
@@ -58,15 +60,21 @@ def test_replay_reproduces_the_simulation(paper_scenario):
         bench.controller_update_times(diagram, result)
 
 
-@pytest.mark.parametrize("name", ["paper_sim2", "tiago_reach"])
-def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_scenario, monkeypatch, name):
+@pytest.mark.parametrize("name, copies", [("paper_sim2", True), ("paper_sim2", False),
+                                           pytest.param("tiago_reach", True, marks=pytest.mark.slow)])
+def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_scenario, monkeypatch, name, copies):
     """The DAQP problem timed in each period is the main program the controller solved there:
-    its command is the logged one, in every period (all OK)."""
+    its command is the logged one, in every period (all OK); with the robot's copies, and
+    without them (the products' rate call by call)."""
     from stc_drake.planning.dense_qp import DaqpProblem
+    from stc_drake.robots.robot_model import RobotModel
     from stc_drake.simulation.diagram import build_diagram
     scenario = short_scenario if name == "paper_sim2" else paper_scenario(name)
     scenario.log_period = scenario.controller.period
+    if not copies:  # as for a robot whose joints cannot be copied
+        monkeypatch.setattr(RobotModel, "copies", property(lambda robot: None))
     diagram = build_diagram(scenario)
+    assert (diagram.controller.qp.robot.copies is None) != copies
     _, result = bench.simulation_times(diagram, 1)
     solutions = []
     solve = DaqpProblem.solve
@@ -80,13 +88,19 @@ def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_sce
     np.testing.assert_allclose(commands, result.velocity_command[1:], rtol=0, atol=1e-8)
 
 
-def test_compiled_calls_refuse_a_scenario_with_obstacles(short_scenario):
-    from stc_drake.config.robot import ObstacleConfig
+@pytest.mark.parametrize("change, named", [
+    ({"obstacles": [ObstacleConfig(name="post", shape="cylinder", size=[0.05, 1.0], position=[3.0, 3.0, 0.5])]},
+     "1 obstacle"),
+    ({"external_force": [0.0, 0.0, -5.0]}, "external force [0.0, 0.0, -5.0]"),
+    ({"solver": "osqp"}, "solver 'osqp'")])
+def test_compiled_calls_refuse_calls_they_do_not_time(short_scenario, change, named):
+    """Obstacles and an external force add Drake calls, and OSQP another solver: refused by name."""
     from stc_drake.simulation.diagram import build_diagram
-    short_scenario.obstacles = [ObstacleConfig(name="post", shape="cylinder", size=[0.05, 1.0],
-                                               position=[3.0, 3.0, 0.5])]
-    with pytest.raises(ValueError, match="obstacle"):
-        bench.compiled_call_times(build_diagram(short_scenario), None)
+    for key, value in change.items():
+        setattr(short_scenario.controller if key == "solver" else short_scenario, key, value)
+    diagram = build_diagram(short_scenario)
+    with pytest.raises(ValueError, match=re.escape(named)):
+        bench.compiled_call_times(diagram, None)
 
 
 def test_percentiles_summarise_each_run_and_each_periods_least_over_the_runs():
@@ -176,3 +190,4 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     report = capsys.readouterr().out
     assert "controller update median" in report and "planner's share of contact wall" in report
     assert "TASK_RELAXED" in report
+    assert "compiled calls alone, least (µs)" in report and "least (µs)" in report
