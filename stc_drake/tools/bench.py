@@ -81,6 +81,12 @@ def controller_update_times(diagram, result, statuses=None):
     return 1e6 * np.array(times)
 
 
+def compiled_calls_timeable(scenario):
+    """Whether `compiled_call_times` can time the scenario's periods: no obstacles, no external
+    force on the end effector, and DAQP as the controller's solver."""
+    return not scenario.obstacles and not np.any(scenario.external_force) and scenario.controller.solver == DAQP
+
+
 def compiled_call_times(diagram, result):
     """µs per period of the compiled work in the controller's update, at the state of every
     period of `result` but the last: the Drake calls of its linearisation (the plant's state,
@@ -99,7 +105,7 @@ def compiled_call_times(diagram, result):
     qp = controller.qp
     robot, plant = qp.robot, qp.robot.plant
     scenario = diagram.scenario
-    if scenario.obstacles or np.any(scenario.external_force) or scenario.controller.solver != DAQP:
+    if not compiled_calls_timeable(scenario):
         raise ValueError("compiled_call_times: times the calls of a scenario without obstacles or an external force, "
                          f"solved with {DAQP!r}; this one has {len(scenario.obstacles)} obstacle(s), external force "
                          f"{list(scenario.external_force)} and solver {scenario.controller.solver!r}")
@@ -302,7 +308,8 @@ def contact_figures(scenario, runs):
 
 def benchmark_scenario(scenario, runs):
     """The figures of one scenario, as a dict. The replays need a sample at every control
-    period, so the timed runs log at the control period whatever `scenario.log_period` says."""
+    period, so the timed runs log at the control period whatever `scenario.log_period` says.
+    The compiled calls alone are timed where `compiled_calls_timeable` (else left out)."""
     construction = construction_times(scenario, runs)
     scenario = replace(scenario, log_period=scenario.controller.period)
     diagram = build_diagram(scenario)
@@ -312,18 +319,23 @@ def benchmark_scenario(scenario, runs):
         controller.append(controller_update_times(diagram, result, statuses if run == 0 else None))
         monitor.append(monitor_update_times(diagram, result))
         diff_ik.append(differential_ik_times(scenario, result))
-        compiled.append(compiled_call_times(diagram, result))
+        if compiled_calls_timeable(scenario):
+            compiled.append(compiled_call_times(diagram, result))
     duration = scenario.path.duration
     ratios = [np.median(c) / np.median(d) for c, d in zip(controller, diff_ik)]
     costs = {"controller": percentiles(controller), "monitor": percentiles(monitor),
-             "differential_ik": percentiles(diff_ik), "compiled_calls": percentiles(compiled)}
+             "differential_ik": percentiles(diff_ik)}
     least_ik = costs["differential_ik"]["least_median_us"]
+    compiled_figures = {} if not compiled else {"compiled_calls": percentiles(compiled)}
+    if compiled:
+        compiled_figures["least_compiled_calls_over_differential_ik"] = (
+            compiled_figures["compiled_calls"]["least_median_us"] / least_ik)
     return {
         **costs,
+        **compiled_figures,
         "controller_over_differential_ik": float(np.median(ratios)),
         "least_controller_over_differential_ik": costs["controller"]["least_median_us"] / least_ik,
         "least_monitor_over_differential_ik": costs["monitor"]["least_median_us"] / least_ik,
-        "least_compiled_calls_over_differential_ik": costs["compiled_calls"]["least_median_us"] / least_ik,
         "controller_by_status": status_costs(controller, statuses),
         "simulation_wall_s": float(np.median(walls)),
         "real_time_factor": float(duration / np.median(walls)),
@@ -515,7 +527,8 @@ def format_report(figures):
     lines = [f"{'':34}" + "".join(f"{name:>14}" for name in figures["scenarios"])]
 
     def row(label, pick, fmt):
-        lines.append(f"{label:34}" + "".join(f"{fmt.format(pick(v)):>14}" for v in figures["scenarios"].values()))
+        lines.append(f"{label:34}" + "".join(f"{fmt.format(pick(v)) if pick(v) is not None else '—':>14}"
+                                             for v in figures["scenarios"].values()))
     row("controller update median (µs)", lambda v: v["controller"]["median_us"], "{:.0f}")
     row("controller update p95 (µs)", lambda v: v["controller"]["p95_us"], "{:.0f}")
     row("monitor update median (µs)", lambda v: v["monitor"]["median_us"], "{:.0f}")
@@ -524,8 +537,8 @@ def format_report(figures):
     row("controller / diff IK", lambda v: v["controller_over_differential_ik"], "{:.2f}")
     row("  each period's least of the runs", lambda v: v["least_controller_over_differential_ik"], "{:.2f}")
     row("monitor / diff IK, least of runs", lambda v: v["least_monitor_over_differential_ik"], "{:.2f}")
-    row("compiled calls alone, least (µs)", lambda v: v["compiled_calls"]["least_median_us"], "{:.0f}")
-    row("  over diff IK, least of runs", lambda v: v["least_compiled_calls_over_differential_ik"], "{:.2f}")
+    row("compiled calls alone, least (µs)", lambda v: v.get("compiled_calls", {}).get("least_median_us"), "{:.0f}")
+    row("  over diff IK, least of runs", lambda v: v.get("least_compiled_calls_over_differential_ik"), "{:.2f}")
     row("simulation wall time (s)", lambda v: v["simulation_wall_s"], "{:.3f}")
     row("real-time factor", lambda v: v["real_time_factor"], "{:.0f}")
     row("diagram construction (s)", lambda v: v["construction_s"], "{:.3f}")

@@ -23,10 +23,23 @@ def short_scenario(paper_scenario):
 
 
 @pytest.mark.slow
+def test_benchmark_leaves_out_the_compiled_calls_it_cannot_time(short_scenario):
+    """With OSQP as the controller's solver, every figure but the compiled calls' (DAQP's)."""
+    short_scenario.controller.solver = "osqp"
+    assert not bench.compiled_calls_timeable(short_scenario)
+    figures = bench.benchmark_scenario(short_scenario, runs=1)
+    assert "compiled_calls" not in figures and "least_compiled_calls_over_differential_ik" not in figures
+    assert figures["controller"]["median_us"] > 0
+    report = bench.format_report({"scenarios": {"pushed": figures}, "peak_memory_mb": 1.0})
+    assert re.search(r"compiled calls alone, least \(µs\) +—", report)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("log_ratio", [1.0, 0.5, 2.0])
 def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio):
     """Whatever the scenario's log period, the replays see every control period."""
     short_scenario.log_period = log_ratio * short_scenario.controller.period
+    assert bench.compiled_calls_timeable(short_scenario)
     figures = bench.benchmark_scenario(short_scenario, runs=1)
     for part in ("controller", "monitor", "differential_ik", "compiled_calls"):
         assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]
