@@ -130,16 +130,15 @@ def base_acceleration_bias(theta: float, wheel_rates: ArrayLike, geometry: Diffe
 
 
 def base_translation_bias(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> tuple:
-    """(ẍ_t, ÿ_t) of `base_acceleration_bias`, for one command or for several at once.
+    """(ẍ_t, ÿ_t) of `base_acceleration_bias`, as two floats.
 
     Args:
         theta: Heading θ_t (rad).
-        wheel_rates: (ω_L, ω_R) (rad/s); or two rows, ω_L and ω_R of several commands (further
-            entries, or rows, are ignored).
+        wheel_rates: (ω_L, ω_R) (rad/s); further entries (the arm's rates) are ignored.
         geometry: The base geometry.
 
     Returns:
-        (ẍ_t, ÿ_t), world frame (m/s²): floats, or arrays with one entry per command.
+        (ẍ_t, ÿ_t), world frame (m/s²).
     """
     v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset

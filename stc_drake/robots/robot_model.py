@@ -270,13 +270,11 @@ class RobotModel:
         Returns:
             The plant's v̇, one entry per plant velocity.
         """
-        bias = np.zeros(self._plant_velocity_count)
-        start = self._base_velocities + 3  # ẍ_t, ÿ_t: the base's translational acceleration
-        bias[start], bias[start + 1] = base_translation_bias(q[2], qdot_v, self.geometry)
-        return bias
+        return self.velocity_map_biases(q, (qdot_v,))[0]
 
     def velocity_map_biases(self, q, commands):
-        """`velocity_map_bias` of several reduced velocities at once.
+        """`velocity_map_bias` of several reduced velocities at once: only the base's
+        translational acceleration (ẍ_t, ÿ_t) is not zero.
 
         Args:
             q: Configuration (m, rad).
@@ -286,7 +284,7 @@ class RobotModel:
             The plant's v̇ at zero q̈_v, one row per command.
         """
         biases = np.zeros((len(commands), self._plant_velocity_count))
-        start = self._base_velocities + 3
+        start = self._base_velocities + 3  # ẍ_t, ÿ_t: the base's translational acceleration
         for bias, command in zip(biases, commands):  # a few commands: scalars are quicker than arrays of them
             bias[start], bias[start + 1] = base_translation_bias(q[2], command, self.geometry)
         return biases

@@ -235,15 +235,21 @@ def test_inverse_dynamics_is_the_plants_with_gravity_apart(name):
 
 
 @pytest.mark.parametrize("q", CONFIGURATIONS)
-def test_biases_of_several_commands_are_each_commands_bias(robot, q):
-    """`velocity_map_biases` gives, row by row, `velocity_map_bias` of each command to the
-    last bit (the products' rate steps each wheel by ±1 rad/s and relies on it), and K̇ q̇_v
-    is quadratic in the wheel rates: the bias of 2 q̇_v is four times that of q̇_v."""
+def test_biases_of_several_commands_are_each_commands_base_acceleration(robot, q):
+    """`velocity_map_biases` puts each command's base acceleration bias (ẍ_t, ÿ_t of
+    `base_acceleration_bias`, held to a finite difference of the base's motion in its own test)
+    at the base's translational velocities of the plant, zero elsewhere, row by row; one
+    command's `velocity_map_bias` is its row; and K̇ q̇_v is quadratic in the wheel rates: the
+    bias of 2 q̇_v is four times that of q̇_v."""
     rng = np.random.default_rng(7)
     commands = rng.uniform(-3, 3, (5, robot.reduced_velocity_count))
     biases = robot.velocity_map_biases(q, commands)
+    base = robot.base_body.floating_velocities_start_in_v()  # its velocities are [ω; v], v in the world
     for command, bias in zip(commands, biases):
-        np.testing.assert_array_equal(bias, robot.velocity_map_bias(q, command))
+        expected = np.zeros(robot.plant.num_velocities())
+        expected[base + 3:base + 5] = base_acceleration_bias(q[2], command[:2], robot.geometry)[:2]
+        np.testing.assert_allclose(bias, expected, rtol=1e-15, atol=0)
+        np.testing.assert_array_equal(robot.velocity_map_bias(q, command), bias)
     np.testing.assert_allclose(robot.velocity_map_biases(q, 2.0 * commands), 4.0 * biases, rtol=1e-14, atol=0)
     assert np.abs(biases).max() > 0.01  # m/s²: the wheels turn, so the test sees the turning terms
 
