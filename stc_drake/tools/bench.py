@@ -110,14 +110,14 @@ def compiled_call_times(diagram, result):
                          f"solved with {DAQP!r}; this one has {len(scenario.obstacles)} obstacle(s), external force "
                          f"{list(scenario.external_force)} and solver {scenario.controller.solver!r}")
     copies = robot.copies
-    path = end_effector_path(diagram.scenario.path, result.end_effector_desired_position[0])
+    path = end_effector_path(scenario.path, result.end_effector_desired_position[0])
     plant_context, no_forces = plant.CreateDefaultContext(), MultibodyForces(plant)
     copies_context = None if copies is None else copies.plant.CreateDefaultContext()
     copies_forces = None if copies is None else MultibodyForces(copies.plant)
     copies_acceleration = None if copies is None else np.zeros(copies.plant.num_velocities())
     world, frame = plant.world_frame(), robot.end_effector_frame
     no_acceleration, origin = np.zeros(plant.num_velocities()), np.zeros(3)
-    gain = diagram.scenario.controller.position_gain
+    gain = scenario.controller.position_gain
     times = []
     for k in range(result.t.size - 1):
         t, q = result.t[k], result.configuration[k]
@@ -315,21 +315,23 @@ def benchmark_scenario(scenario, runs):
     diagram = build_diagram(scenario)
     walls, result = simulation_times(diagram, runs)
     controller, monitor, diff_ik, compiled, statuses = [], [], [], [], []
+    timeable = compiled_calls_timeable(scenario)
     for run in range(runs):  # interleaved, so that a slow spell of the machine hits all four
         controller.append(controller_update_times(diagram, result, statuses if run == 0 else None))
         monitor.append(monitor_update_times(diagram, result))
         diff_ik.append(differential_ik_times(scenario, result))
-        if compiled_calls_timeable(scenario):
+        if timeable:
             compiled.append(compiled_call_times(diagram, result))
     duration = scenario.path.duration
     ratios = [np.median(c) / np.median(d) for c, d in zip(controller, diff_ik)]
     costs = {"controller": percentiles(controller), "monitor": percentiles(monitor),
              "differential_ik": percentiles(diff_ik)}
     least_ik = costs["differential_ik"]["least_median_us"]
-    compiled_figures = {} if not compiled else {"compiled_calls": percentiles(compiled)}
+    compiled_figures = {}
     if compiled:
-        compiled_figures["least_compiled_calls_over_differential_ik"] = (
-            compiled_figures["compiled_calls"]["least_median_us"] / least_ik)
+        compiled_costs = percentiles(compiled)
+        compiled_figures = {"compiled_calls": compiled_costs,
+                            "least_compiled_calls_over_differential_ik": compiled_costs["least_median_us"] / least_ik}
     return {
         **costs,
         **compiled_figures,
