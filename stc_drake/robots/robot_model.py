@@ -5,10 +5,12 @@ inverse dynamics yields the whole six-dimensional support wrench. The trunk is
 held level at the height of the support polygon above the ground and moves in
 the ground plane as the nonholonomic base dictates: the plant's generalized
 velocities are v = K_plant(q) q̇_v.
+
+`RobotModel` is built here, and assembled from the classes of its other jobs: the quicker
+routes to the same dynamics (`fast_routes`).
 """
 
 import math
-from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,54 +35,14 @@ from stc_drake.geometry.differential_drive import (
 )
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
-from stc_drake.robots.dynamics_checks import require_same_term
+from stc_drake.robots.fast_routes import FastRoutes, check_gravity_route, gravity_as_base_acceleration
 from stc_drake.robots.merged_plant import MergedPlant
-from stc_drake.robots.plant_copies import PlantCopies
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
 
-
-def gravity_as_base_acceleration(plant: MultibodyPlant, base_body, no_forces: MultibodyForces) -> np.ndarray | None:
-    """v̇_g, the plant's v̇ of the base accelerating up at g, or None where another body floats.
-
-    Where every moving body hangs from the base, every body then accelerates up at g with no
-    turn, so M v̇_g = −τ_g, and one inverse-dynamics call of v̇ + v̇_g gives M v̇ + C v − τ_g
-    (`RobotModel.inverse_dynamics`). Checked against the plant's own gravity forces at its
-    default state (`check_gravity_route`).
-
-    Args:
-        plant: The robot's finalized MultibodyPlant.
-        base_body: Its floating base body.
-        no_forces: MultibodyForces of the plant, all zero.
-
-    Returns:
-        v̇_g (one entry per plant velocity), or None.
-
-    Raises:
-        RuntimeError: If the plant's inverse dynamics of v̇_g is not −τ_g (`check_gravity_route`).
-    """
-    if plant.GetFloatingBaseBodies() != {base_body.index()}:
-        return None
-    vdot = np.zeros(plant.num_velocities())
-    start = base_body.floating_velocities_start_in_v() + 3  # a floating body moves at [ω; v]: v, in the world
-    vdot[start:start + 3] = -plant.gravity_field().gravity_vector()
-    check_gravity_route(plant, vdot, no_forces)
-    return vdot
+__all__ = ["RobotModel", "check_gravity_route", "gravity_as_base_acceleration"]
 
 
-def check_gravity_route(plant: MultibodyPlant, vdot: np.ndarray, no_forces: MultibodyForces) -> None:
-    """Checks that the plant's inverse dynamics of `vdot` (at rest, at its default state) is
-    −τ_g, its gravity forces negated (`require_same_term`).
-
-    Raises:
-        RuntimeError: Naming the entry that differs most and both values, if they differ.
-    """
-    context = plant.CreateDefaultContext()
-    require_same_term("gravity forces negated, −τ_g", -plant.CalcGravityGeneralizedForces(context),
-                      plant.CalcInverseDynamics(context, vdot, no_forces),
-                      "the inverse dynamics of the base accelerating up at g")
-
-
-class RobotModel:
+class RobotModel(FastRoutes):
     """The plant, the base geometry and the support polygon of one robot.
 
     Holds no time-varying state: every method takes the plant context it
@@ -144,16 +106,6 @@ class RobotModel:
         self._level_positions = np.zeros(plant.num_positions())
         self._level_positions[self._base_positions + 6] = self.trunk_height
         self.merged = MergedPlant.of(plant)  # the same dynamics in fewer bodies, or None: nothing welded
-
-    @cached_property
-    def copies(self) -> PlantCopies | None:
-        """2 nv copies of the robot's dynamics in one plant (of `merged`, where there is one), for
-        the linearisation's products' rate in one call (`PlantCopies`); None where a joint is of a
-        kind they cannot copy. Built, and checked against the plant, when first asked for."""
-        count = 2 * self.reduced_velocity_count
-        if self.merged is None:
-            return PlantCopies.of(self.plant, count)
-        return PlantCopies.of(self.plant, count, self.merged.plant, self.merged.positions, self.merged.velocities)
 
     # Limits, in the order of q̇_v (wheels, then arm joints).
 
