@@ -6,8 +6,9 @@ held level at the height of the support polygon above the ground and moves in
 the ground plane as the nonholonomic base dictates: the plant's generalized
 velocities are v = K_plant(q) q̇_v.
 
-`RobotModel` is built here, and assembled from the classes of its other jobs: the quicker
-routes to the same dynamics (`fast_routes`).
+`RobotModel` is built here, and assembled from the classes of its other jobs: the end
+effector's kinematics (`end_effector`) and the quicker routes to the same dynamics
+(`fast_routes`).
 """
 
 import math
@@ -19,7 +20,6 @@ from pydrake.geometry import SceneGraphInspector
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
-    JacobianWrtVariable,
     MultibodyForces,
     PrismaticJoint,
 )
@@ -35,6 +35,7 @@ from stc_drake.geometry.differential_drive import (
 )
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.geometry.support_polygon import zero_moment_point
+from stc_drake.robots.end_effector import EndEffectorKinematics
 from stc_drake.robots.fast_routes import FastRoutes, check_gravity_route, gravity_as_base_acceleration
 from stc_drake.robots.merged_plant import MergedPlant
 from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, find_robot_parts, joint_limits
@@ -42,7 +43,7 @@ from stc_drake.robots.robot_parts import acceleration_limits, effort_limits, fin
 __all__ = ["RobotModel", "check_gravity_route", "gravity_as_base_acceleration"]
 
 
-class RobotModel(FastRoutes):
+class RobotModel(EndEffectorKinematics, FastRoutes):
     """The plant, the base geometry and the support polygon of one robot.
 
     Holds no time-varying state: every method takes the plant context it
@@ -508,59 +509,6 @@ class RobotModel(FastRoutes):
         np.matmul(R_TW, rows[3:], out=wrenches[:3])
         np.matmul(R_TW, rows[:3], out=wrenches[3:])
         return wrenches
-
-    def end_effector_position_at(self, q: ArrayLike) -> np.ndarray:
-        """World position of the end-effector frame's origin (m) at configuration q.
-
-        Args:
-            q: Configuration (m, rad).
-
-        Returns:
-            The position (m), world frame.
-        """
-        plant_context = self.plant.CreateDefaultContext()
-        self.plant.SetPositions(plant_context, self.plant_positions(q))
-        return self.end_effector_position(plant_context)
-
-    def end_effector_position(self, plant_context: Context) -> np.ndarray:
-        """World position of the end-effector frame's origin (m) in a plant context.
-
-        Args:
-            plant_context: The plant context.
-
-        Returns:
-            The position (m), world frame.
-        """
-        return self.end_effector_frame.CalcPoseInWorld(plant_context).translation()
-
-    def end_effector_jacobian(self, plant_context):
-        """3 × plant-velocity Jacobian of the end-effector origin's world velocity.
-
-        Args:
-            plant_context: The plant context.
-
-        Returns:
-            The Jacobian.
-        """
-        world = self.plant.world_frame()
-        return self.plant.CalcJacobianTranslationalVelocity(
-            plant_context, JacobianWrtVariable.kV, self.end_effector_frame,
-            np.zeros(3), world, world)
-
-    def end_effector_spatial_jacobian(self, plant_context):
-        """6 × plant-velocity Jacobian of the end-effector frame's spatial velocity [ω; v] in the world.
-
-        Its transpose maps a spatial force [τ; f] at the frame's origin to generalized forces.
-
-        Args:
-            plant_context: The plant context.
-
-        Returns:
-            The Jacobian.
-        """
-        world = self.plant.world_frame()
-        return self.plant.CalcJacobianSpatialVelocity(
-            plant_context, JacobianWrtVariable.kV, self.end_effector_frame, np.zeros(3), world, world)
 
     def centre_of_mass_in_trunk(self, plant_context, q):
         """The whole robot's centre of mass in the trunk frame (m).
