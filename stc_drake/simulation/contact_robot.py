@@ -44,7 +44,6 @@ from stc_drake.simulation.contact import (
     SETTLING_TIME,
     SUPPORT_MATCH_TOLERANCE,
     InverseDynamicsFeedforward,
-    JointReference,
     PlantStateAdapter,
     SupportContacts,
     actuator_order,
@@ -54,6 +53,7 @@ from stc_drake.simulation.contact import (
     deformable_warning_silenced,
 )
 from stc_drake.simulation.faults import EndEffectorPushes, Measurement, noise_scales, perturb_plant, true_scenario
+from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import RobotPorts
 from stc_drake.simulation.signals import PLANT_STATE
 
