@@ -44,7 +44,6 @@ from stc_drake.simulation.contact import (
     SETTLING_TIME,
     SUPPORT_MATCH_TOLERANCE,
     InverseDynamicsFeedforward,
-    PlantStateAdapter,
     SupportContacts,
     actuator_order,
     actuator_torques,
@@ -55,6 +54,7 @@ from stc_drake.simulation.contact import (
 from stc_drake.simulation.faults import EndEffectorPushes, Measurement, noise_scales, perturb_plant, true_scenario
 from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import RobotPorts
+from stc_drake.simulation.plant_state_adapter import PlantStateAdapter
 from stc_drake.simulation.signals import PLANT_STATE
 
 

@@ -16,8 +16,9 @@ from stc_drake.config.simulation import SimulationConfig
 from stc_drake.errors import ScenarioError
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.synthetic import reference_model, write_model
-from stc_drake.simulation.contact import LOADED_FORCE, PlantStateAdapter
+from stc_drake.simulation.contact import LOADED_FORCE
 from stc_drake.simulation.contact_robot import add_contact_robot, contact_plant, replayed_robot
+from stc_drake.simulation.plant_state_adapter import PlantStateAdapter
 from stc_drake.simulation.resolve import resolve
 from stc_drake.simulation.run import SimulationResult, collect_result, simulate
 from stc_drake.tools.cli import TIPPED_EXIT_CODE, main
