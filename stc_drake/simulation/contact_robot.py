@@ -44,7 +44,6 @@ from stc_drake.simulation.contact import (
     SETTLING_TIME,
     SUPPORT_MATCH_TOLERANCE,
     InverseDynamicsFeedforward,
-    SupportContacts,
     actuator_order,
     actuator_torques,
     add_contact_plant,
@@ -56,6 +55,7 @@ from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import RobotPorts
 from stc_drake.simulation.plant_state_adapter import PlantStateAdapter
 from stc_drake.simulation.signals import PLANT_STATE
+from stc_drake.simulation.support_contacts import SupportContacts
 
 
 @dataclass
