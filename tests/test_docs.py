@@ -13,9 +13,9 @@ from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import EndEffectorPathSource
 from stc_drake.planning.planner import StcPlanner
-from stc_drake.simulation.contact import InverseDynamicsFeedforward
 from stc_drake.simulation.contact_robot import contact_plant
 from stc_drake.simulation.diagram import StcDiagram
+from stc_drake.simulation.feedforward import InverseDynamicsFeedforward
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import PlantPositions

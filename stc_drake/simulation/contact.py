@@ -1,12 +1,13 @@
-"""The robot as a dynamic plant on the ground: contact, actuators and what they measure.
+"""The robot as a dynamic plant on the ground: the contact plant, its actuators, and a fall.
 
 A discrete MultibodyPlant (SAP, point contact) holds the robot with its trunk
 floating over a ground half-space. Every wheel and arm joint has an actuator
 whose PD gains (declared in the model) make it track a desired state: the
-motion the planner commands (`joint_reference`). The plant's state becomes
-what the planner reads in `plant_state_adapter`, and its contact forces
-per-support normal forces, the centre of pressure and the trunk's tilt in
-`support_contacts`; the feed-forward torques are here.
+motion the planner commands (`joint_reference`). The systems that turn the
+plant's state into what the planner reads (`plant_state_adapter`), give the
+feed-forward torques (`feedforward`) and turn its contact forces into
+per-support normal forces, the centre of pressure and the trunk's tilt
+(`support_contacts`) have modules of their own; `contact_robot` wires them.
 """
 
 import contextlib
@@ -25,26 +26,13 @@ from pydrake.geometry import (
     RoleAssign,
 )
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    CoulombFriction,
-    MultibodyPlant,
-    MultibodyPlantConfig,
-)
-from pydrake.systems.framework import (
-    Context,
-    DiagramBuilder,
-    InputPort,
-    LeafSystem,
-    OutputPort,
-)
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import Context, DiagramBuilder
 
 from stc_drake.config.simulation import SimulationConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.hull import clockwise_hull
 from stc_drake.planning.ground_forces import GroundContacts, wheel_drive_torques
-from stc_drake.planning.ports import eval_finite_inputs
-from stc_drake.planning.scratch import Scratch
 
 # Ground contact: a stiff point contact (N/m, combined k₁k₂/(k₁+k₂) = 5e5 N/m) sinks the
 # robot by about 0.2 mm. SAP's near-rigid regime would otherwise soften the wheels'
@@ -213,83 +201,3 @@ def actuator_torques(robot, actuator_matrix: ArrayLike, plant_context: Context, 
         contacts = contacts or GroundContacts.of(robot.polygon, robot.geometry)
         joints[:WHEEL_COUNT] += wheel_drive_torques(contacts, wrench, robot.geometry.wheel_radius)
     return np.asarray(actuator_matrix) @ joints
-
-
-class InverseDynamicsFeedforward(LeafSystem):
-    """Actuator torques (N·m, the plant's actuator order) for the commanded motion.
-
-    Inputs `configuration` q (m, rad) of the robot as it is, and the planner's
-    `velocity_command` (rad/s) and `acceleration` (rad/s²). Every control
-    period, one plant step after the planner's update so that it sees the new
-    command, the output `actuation` is set to the joint rows of the whole
-    robot's inverse dynamics, gravity included, less what a constant
-    `external_force` [τ; f] on the end effector (world frame) supplies, and held.
-
-    Args:
-        robot: The RobotModel.
-        actuator_matrix: P of `actuator_order`.
-        period: The control period (s).
-        time_step: The plant's time step (s), by which the update follows the planner's.
-        external_force: The constant [τ; f] (N·m, N) on the end effector, or None.
-
-    .. pydrake_system::
-
-        name: InverseDynamicsFeedforward
-        input_ports:
-        - configuration
-        - velocity_command
-        - acceleration
-        output_ports:
-        - actuation
-    """
-
-    def __init__(self, robot, actuator_matrix: ArrayLike, period: float, time_step: float,
-                 external_force: ArrayLike | None = None):
-        super().__init__()
-        self._robot = robot
-        self._external_force = None if external_force is None else np.asarray(external_force, dtype=float)
-        self._actuator_matrix = np.asarray(actuator_matrix, dtype=float)
-        self._contacts = GroundContacts.of(robot.polygon, robot.geometry)  # a constant of the robot
-        nv = robot.reduced_velocity_count
-        self._configuration_input = self.DeclareVectorInputPort("configuration", robot.configuration_size)
-        self._velocity_input = self.DeclareVectorInputPort("velocity_command", nv)
-        self._acceleration_input = self.DeclareVectorInputPort("acceleration", nv)
-        self._torque_state = self.DeclareDiscreteState(self._actuator_matrix.shape[0])
-        self.DeclareInitializationDiscreteUpdateEvent(self._update)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, time_step, self._update)
-        self.DeclareStateOutputPort("actuation", self._torque_state)
-        self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
-
-    def get_configuration_input_port(self) -> InputPort:
-        return self._configuration_input
-
-    def get_velocity_command_input_port(self) -> InputPort:
-        return self._velocity_input
-
-    def get_acceleration_input_port(self) -> InputPort:
-        return self._acceleration_input
-
-    def get_actuation_output_port(self) -> OutputPort:
-        return self.GetOutputPort("actuation")
-
-    def torques(self, plant_context: Context, q: ArrayLike, qdot_v: ArrayLike, qddot_v: ArrayLike) -> np.ndarray:
-        """The actuator torques (N·m) of the motion (q, q̇_v, q̈_v).
-
-        Args:
-            plant_context: Scratch context of the robot's plant (its state is overwritten).
-            q: The configuration (m, rad).
-            qdot_v: q̇_v (rad/s).
-            qddot_v: q̈_v (rad/s²).
-
-        Returns:
-            The torques (N·m), in the plant's actuator order (`actuator_torques`).
-        """
-        return actuator_torques(self._robot, self._actuator_matrix, plant_context, q, qdot_v, qddot_v,
-                                external_force=self._external_force, contacts=self._contacts)
-
-    def _update(self, context, discrete_state):
-        q, qdot_v, qddot_v = eval_finite_inputs(
-            self, context, (self._configuration_input, self._velocity_input, self._acceleration_input))
-        plant_context = self._plant_context.get(context)
-        discrete_state.get_mutable_vector(self._torque_state).SetFromVector(
-            self.torques(plant_context, q, qdot_v, qddot_v))

@@ -43,7 +43,6 @@ from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact import (
     SETTLING_TIME,
     SUPPORT_MATCH_TOLERANCE,
-    InverseDynamicsFeedforward,
     actuator_order,
     actuator_torques,
     add_contact_plant,
@@ -51,6 +50,7 @@ from stc_drake.simulation.contact import (
     deformable_warning_silenced,
 )
 from stc_drake.simulation.faults import EndEffectorPushes, Measurement, noise_scales, perturb_plant, true_scenario
+from stc_drake.simulation.feedforward import InverseDynamicsFeedforward
 from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import RobotPorts
 from stc_drake.simulation.plant_state_adapter import PlantStateAdapter
