@@ -49,7 +49,7 @@ def least_tipping_reference():
     (that smallest largest twist, a function giving the largest twist of a command).
     """
     def solve(controller, lin, lower, upper):
-        from stc_drake.planning.viability import margin_twist_matrix
+        from stc_drake.planning.rows.zmp import margin_twist_matrix
         rows = margin_twist_matrix(controller.robot.polygon, controller.config.zmp_margin)
         matrix, offset = lin.command_wrench()
         prog = MathematicalProgram()
@@ -121,3 +121,18 @@ def obstacle_clearance():
                              for a in robot_shapes for b in obstacles))
         return np.array(least)
     return clearance
+
+
+@pytest.fixture(scope="session")
+def stability_rows():
+    """(G, h) of the ZMP's and the brake's rest rows of an StcQp's recipe for a moving period,
+    the rows G v ≤ h on the command of a Linearisation: `stability_rows(qp, lin)`."""
+    from stc_drake.planning.rows import Phase
+    from stc_drake.planning.rows.rest import RestRows
+    from stc_drake.planning.rows.zmp import ZmpRows
+
+    def rows(qp, lin):
+        families = [family for family in qp.recipe if isinstance(family, (ZmpRows, RestRows))]
+        blocks = qp.blocks(lin, Phase.MOVING, families)
+        return np.vstack([block.matrix for block in blocks]), np.concatenate([block.bound for block in blocks])
+    return rows

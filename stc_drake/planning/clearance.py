@@ -8,7 +8,7 @@ together is bounded,
 
 with n̂ the world unit normal from the obstacle to the robot, J_p the
 translational Jacobian of the robot's closest point and d_s the safety
-distance. The geometric brake that certifies every command (`viability`)
+distance. The geometric brake that certifies every command (`rows.zmp`)
 moves the robot by v·T_b in all, so with ξ ≤ (d_i − d_s)/T_b the brake after
 an admitted command stops short of d_s too: the default ξ is that bound.
 
@@ -26,7 +26,6 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from stc_drake.config.planner import ObstacleAvoidanceConfig, damper_gain
-from stc_drake.planning.programs import RowBlock, SlackPrice
 
 
 @dataclass(frozen=True)
@@ -44,6 +43,10 @@ class ClearanceRows:
     bound: np.ndarray
     distances: np.ndarray
     pairs: tuple
+
+    def as_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(matrix, bound): the rows matrix v ≤ bound, as a Linearisation carries them."""
+        return self.matrix, self.bound
 
 
 class Clearance:
@@ -204,27 +207,3 @@ def least_clearance(robot, scene_graph, configurations) -> np.ndarray:
         query = scene_graph.get_query_output_port().Eval(scene_context)
         least[k] = min((entry[0] for entry in robot_obstacle_pairs(query, plant, np.inf)), default=np.inf)
     return least
-
-
-# What giving way on the obstacle rows costs the stops that may, where no braking command meets
-# them: (m/s)² per m/s and per (m/s)²; far above any braking cost, as for the rest rows.
-OBSTACLE = "obstacle"  # the rows' family
-CLEARANCE_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
-
-
-def clearance_block(linearisation, slack: SlackPrice | None = None) -> RowBlock | None:
-    """The obstacle rows of a Linearisation as a RowBlock, hard unless given a `slack`.
-
-    They hold in the main and the relaxed programs and in the first stop; the stops after it
-    let them give way at CLEARANCE_SLACK where no braking command meets them.
-
-    Args:
-        linearisation: The Linearisation, with or without obstacle rows.
-        slack: The SlackPrice at which they may give way; None holds them.
-
-    Returns:
-        The RowBlock, or None without obstacle rows.
-    """
-    if linearisation.clearance is None:
-        return None
-    return RowBlock(*linearisation.clearance, slack, family=OBSTACLE)

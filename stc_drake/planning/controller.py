@@ -2,6 +2,8 @@
 StcQp (`stc_drake.planning.stc_qp`, where the maths and its description live) on its inputs.
 """
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
@@ -10,9 +12,10 @@ from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSy
 
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
-from stc_drake.planning.programs import ProgramSets
+from stc_drake.planning.rows import RowFamily
 from stc_drake.planning.scratch import Scratch
-from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus, StcQp, StcQpResult
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
+from stc_drake.planning.workspace import Workspace
 from stc_drake.robots.robot_model import RobotModel
 
 
@@ -32,7 +35,7 @@ class StcQpController(LeafSystem):
     ControllerStatus), `periods_by_status`: how many periods so far ended
     in each status, in the order of ControllerStatus, and `periods_by_binding`:
     how many periods so far had rows of each family binding at the command, in
-    the order of BINDING_FAMILIES; `relaxed_periods_by_binding`: the same, of the
+    the order of `qp.binding_families`; `relaxed_periods_by_binding`: the same, of the
     TASK_RELAXED periods alone (what held the task back).
 
     A thin periodic wrapper: the maths is `qp`, an StcQp, which plans every
@@ -44,6 +47,7 @@ class StcQpController(LeafSystem):
         duration: T (s), the path's duration, which shapes λ(t).
         external_force_size: The components of `end_effector_external_force`: 3 (a force f,
             N) or 6 (a spatial force [τ; f], N·m and N).
+        recipe: The StcQp's row families; None for those of `config` (`planning.recipe`).
 
     Raises:
         ValueError: If `external_force_size` is neither 3 nor 6.
@@ -68,10 +72,10 @@ class StcQpController(LeafSystem):
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float,
-                 external_force_size: int = 3):
+                 external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None):
         super().__init__()
         check_external_force_size(external_force_size)
-        self.qp = StcQp(robot, config, duration)
+        self.qp = StcQp(robot, config, duration, recipe)
         self.robot, self.config, self.duration = robot, config, self.qp.duration
         nv = robot.reduced_velocity_count
         ne = robot.polygon.vertex_count
@@ -87,8 +91,8 @@ class StcQpController(LeafSystem):
         self._twist_state = self.DeclareDiscreteState(ne)
         self._status_state = self.DeclareDiscreteState(1)
         self._status_count_state = self.DeclareDiscreteState(len(ControllerStatus))
-        self._binding_count_state = self.DeclareDiscreteState(len(BINDING_FAMILIES))
-        self._relaxed_binding_count_state = self.DeclareDiscreteState(len(BINDING_FAMILIES))
+        self._binding_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
+        self._relaxed_binding_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
         self.DeclarePeriodicDiscreteUpdateEvent(float(config.period), 0.0, self._update)
         self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
         self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
@@ -98,14 +102,9 @@ class StcQpController(LeafSystem):
         self._binding_count_output = self.DeclareStateOutputPort("periods_by_binding", self._binding_count_state)
         self._relaxed_binding_count_output = self.DeclareStateOutputPort(
             "relaxed_periods_by_binding", self._relaxed_binding_count_state)
-        # Per context: a plant context to linearise in (and one of the robot's plant copies, for
-        # the products' rate), the programs it solves, and the memoised facts of the obstacle
-        # shapes; so that two contexts never share numbers.
-        self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
-        self._copies_context = (None if robot.copies is None else
-                                Scratch(self, "plant copies context", robot.copies.plant.CreateDefaultContext))
-        self._programs = Scratch(self, "programs", self.qp.new_programs)
-        self._shape_facts = Scratch(self, "obstacle shape facts", dict)
+        # Per context, so that two contexts never share numbers: what the StcQp overwrites every
+        # period (its plant contexts, the programs it solves).
+        self._workspace = Scratch(self, "workspace", self.qp.new_workspace)
 
     # Ports.
 
@@ -145,16 +144,17 @@ class StcQpController(LeafSystem):
     def get_relaxed_periods_by_binding_output_port(self) -> OutputPort:
         return self._relaxed_binding_count_output
 
-    def programs(self, context: Context) -> ProgramSets:
-        """The programs this controller solves in `context` (its own per context).
+    def workspace(self, context: Context) -> Workspace:
+        """The Workspace this controller solves in, in `context` (its own per context): its
+        programs hold the numbers of the last period solved there.
 
         Args:
             context: A context of this controller.
 
         Returns:
-            The ProgramSets, holding the numbers of the last period solved there.
+            The Workspace.
         """
-        return self._programs.get(context)
+        return self._workspace.get(context)
 
     def next_update(self, context: Context) -> StcQpResult:
         """What the next periodic update of `context` would set, as an StcQpResult.
@@ -198,20 +198,21 @@ class StcQpController(LeafSystem):
             optional=self._force_input)
         previous = context.get_discrete_state(self._command_state).get_value()
         result = self.qp.solve(
-            self._plant_context.get(context), context.get_time(), q, previous, desired_position, desired_velocity,
+            context.get_time(), q, previous, desired_position, desired_velocity,
             external_force=None if force is None else spatial_force(force),
             query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
-            shape_facts=self._shape_facts.get(context), programs=self._programs.get(context),
-            copies_context=None if self._copies_context is None else self._copies_context.get(context))
-        discrete_state.get_mutable_vector(self._command_state).SetFromVector(result.command)
-        discrete_state.get_mutable_vector(self._acceleration_state).SetFromVector(result.acceleration)
-        discrete_state.get_mutable_vector(self._twist_state).SetFromVector(result.predicted_stability_twists)
-        discrete_state.get_mutable_vector(self._status_state).SetAtIndex(0, float(result.status))
+            workspace=self._workspace.get(context))
+        status = int(result.status)
+        discrete_state.set_value(self._command_state, result.command)
+        discrete_state.set_value(self._acceleration_state, result.acceleration)
+        discrete_state.set_value(self._twist_state, result.predicted_stability_twists)
+        discrete_state.set_value(self._status_state, [status])
         counts = discrete_state.get_mutable_vector(self._status_count_state)
-        counts.SetAtIndex(int(result.status), counts.GetAtIndex(int(result.status)) + 1.0)
-        bound = np.array([family in result.binding for family in BINDING_FAMILIES], dtype=float)
-        binding = discrete_state.get_mutable_vector(self._binding_count_state)
-        binding.SetFromVector(binding.get_value() + bound)
-        if result.status == ControllerStatus.TASK_RELAXED:
-            relaxed = discrete_state.get_mutable_vector(self._relaxed_binding_count_state)
-            relaxed.SetFromVector(relaxed.get_value() + bound)
+        counts.SetAtIndex(status, counts.GetAtIndex(status) + 1.0)
+        if result.binding:
+            bound = np.array([name in result.binding for name in self.qp.binding_families], dtype=float)
+            binding = discrete_state.get_mutable_vector(self._binding_count_state)
+            binding.SetFromVector(binding.get_value() + bound)
+            if status == ControllerStatus.TASK_RELAXED:
+                relaxed = discrete_state.get_mutable_vector(self._relaxed_binding_count_state)
+                relaxed.SetFromVector(relaxed.get_value() + bound)

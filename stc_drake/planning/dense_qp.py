@@ -3,17 +3,19 @@
 The Qps of a period are small and dense (tens of variables, a few hundred rows), which is
 what an active-set method is made for: DAQP solves them exactly, in a few dozen
 factorisation updates, where OSQP's first-order iterations need hundreds to thousands for
-the same accuracy. `solve_dense` hands it the Qp's box, rows and task as they are, with no
-Drake MathematicalProgram in between; `SolverCascade` (in `programs`) checks the answer
-against the Qp's constraints and falls back to OSQP and Clarabel on the program when DAQP
-fails.
+the same accuracy. A `Qp` is laid out as DAQP takes it, so that `DaqpModel` hands DAQP its
+arrays as they are, with no Drake MathematicalProgram in between. A controller keeps one
+DaqpModel per program: set up at its first solve, updated in place at every solve after, and
+started from the active set of its last solve, which a period later is most often the
+optimum's or near it. The optimum does not depend on where DAQP starts (every Qp here is
+strictly convex once its flat variables are curved), only the number of iterations does, and
+a warm solve that fails or is not certified is done again from scratch. `SolverCascade` (in
+`solvers`) checks the answer against the Qp's constraints and falls back to OSQP and
+Clarabel when DAQP fails.
 
-The dense method's work grows with the cube of the variables: on 193 (the ground's full
-split on a 29-vertex polygon, before its other loads were eliminated) DAQP takes as long as
-OSQP and misses rows by centimetres. Qps of more than DENSE_SIZE_LIMIT variables therefore
-go straight to the reference path; with at most five ground variables per point (n − 2 on
-up to seven supports, three from eight on), a period's Qps stay under it on any polygon (31
-variables on a 30-vertex one).
+The dense method's work grows with the cube of the variables; with at most five ground
+variables per point (n − 2 on up to seven supports, three from eight on), a period's Qps
+stay small on any polygon (31 variables on a 30-vertex one).
 
 DAQP asks for a positive definite Hessian. The variables a Qp's cost leaves flat (how the
 ground's forces are split, the least-tipping stop's bound) get the small curvature
@@ -33,6 +35,18 @@ ground row binds. Elsewhere DAQP's answer is `polish`ed: on its active set, the 
 the Qp as given (flat variables flat) is solved, and the answer is certified the exact optimum
 where the system, the multipliers' signs and every row hold to KKT_TOLERANCE.
 
+DAQP 0.11 takes a Cholesky pivot below `zero_tol` times the Hessian's largest diagonal entry for
+a sign that the Hessian is not positive definite: a flat variable's 1e-8 beside a slack's
+curvature of 2e3 is 5e-12 of it, under DAQP's default of 1e-11, and would be refused, so that
+`zero_tol` is ZERO_TOLERANCE here (the 1e-8 is the curvature chosen above, not a round-off). Where
+a pivot of its active set's factors falls below `refactor_tol` (1e-9), DAQP 0.11 refactors them in
+another order; the flat variables give such pivots by design, and on relaxed programs that repair
+can end in a verdict of infeasibility that is false (Clarabel solves them, DAQP 0.7 did in 83
+steps), so that `refactor_tol` is 0: the factors are updated as DAQP 0.7 updated them. Its pivot
+tolerance (1e-8, against 0.7's 1e-6) lets a persistent model take the same relaxed programs for
+infeasible, so that it is 0.7's, and so is the step limit (1000, against 10000), after which the
+reference path takes over.
+
 `SolverCascade` takes an uncertified answer for a main or stop program. A relaxed program
 without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer
 is nearer the flat optimum, so that its active set is more often the optimum's, and what the
@@ -41,27 +55,26 @@ uncertified twice goes to the reference path. `tests/simulation/test_solver_agre
 holds DAQP to the reference path on the programs of real periods.
 """
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import NamedTuple
 
 import daqp
 import numpy as np
 
-if TYPE_CHECKING:  # `programs` solves through this module
-    from stc_drake.planning.programs import Qp
+from stc_drake.planning.qp import Qp
 
-DENSE_SIZE_LIMIT = 64  # variables: larger Qps go to the reference path
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
 RETRY_CURVATURE = 1e-10  # the curvature of a relaxed program's second try, where the first is not certified
 KKT_TOLERANCE = 1e-9  # how nearly a polished optimum meets its KKT conditions, of each part's own scale
-DAQP_INFINITY = 1e30  # DAQP's bound for "none"
-DAQP_EQUALITY = 5  # DAQP's sense of a row that holds with equality
+ZERO_TOLERANCE = 1e-14  # DAQP's zero_tol: its pivots' least share of the Hessian's diagonal (module docstring)
+# No proximal term, no elimination of the task's equalities (the program solved is the Qp as laid out),
+# no repair of the factors, and DAQP 0.7's pivot tolerance and step limit (module docstring).
+DAQP_SETTINGS = {"eps_prox": 0.0, "eq_reduction": -1, "zero_tol": ZERO_TOLERANCE, "refactor_tol": 0.0,
+                 "pivot_tol": 1e-6, "iter_limit": 1000}
 DAQP_SOLVED = 1  # DAQP's exit flag of an optimal solution
 DAQP_INFEASIBLE = -1  # its exit flag of a program proven infeasible
 
 
-@dataclass(frozen=True)
-class DenseSolution:
+class DenseSolution(NamedTuple):
     """What DAQP made of a Qp.
 
     Attributes:
@@ -71,69 +84,64 @@ class DenseSolution:
         certified: Whether x is the exact optimum of the Qp as given (`polish`): the KKT
             conditions on DAQP's active set hold to KKT_TOLERANCE. Else x solves the Qp
             with its flat variables curved.
+        values: The Qp's `values` at x, or None.
     """
 
     x: np.ndarray | None
     infeasible: bool
     iterations: int
     certified: bool = False
+    values: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class DaqpProblem:
-    """A Qp laid out as DAQP takes it.
+class DaqpModel:
+    """DAQP's workspace on one laid-out Qp (module docstring): set up at the first solve, updated
+    in place at each after, each solve started from the last one's active set unless told not to.
 
-    Attributes:
-        hessian: The Hessian, symmetrised, with FLAT_CURVATURE (or another) on its flat variables.
-        gradient: The gradient.
-        matrix: The rows after the box: the Qp's rows, then the task (zero on the auxiliaries).
-        upper: The upper bounds of the box, then of the rows (DAQP_INFINITY for none).
-        lower: The lower bounds, likewise.
-        senses: DAQP's sense of each bound and row (DAQP_EQUALITY on the task's).
-        flat: Which variables the Qp's Hessian leaves flat.
+    Args:
+        qp: The Qp, whose arrays the workspace reads at every solve (`Qp.write` changes them).
     """
 
-    hessian: np.ndarray
-    gradient: np.ndarray
-    matrix: np.ndarray
-    upper: np.ndarray
-    lower: np.ndarray
-    senses: np.ndarray
-    flat: np.ndarray
+    def __init__(self, qp: Qp):
+        self.qp = qp
+        self._model = None
 
-    @classmethod
-    def of(cls, qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> "DaqpProblem":
-        """The DaqpProblem of `qp`, its flat variables given `flat_curvature` (per unit²)."""
-        size = qp.size
-        hessian = 0.5 * (qp.hessian + qp.hessian.T)
-        flat = ~hessian.any(axis=0)
-        if flat.any():
-            hessian[flat, flat] = flat_curvature
-        matrices, uppers, lowers, senses = [], [qp.upper], [qp.lower], [np.zeros(size, dtype=np.int32)]
-        rows = qp.rows
-        if rows is not None:
-            G, h = rows
-            matrices.append(G)
-            uppers.append(h)
-            lowers.append(np.full(h.size, -DAQP_INFINITY))
-            senses.append(np.zeros(h.size, dtype=np.int32))
-        if qp.task is not None:
-            J, b = qp.task
-            matrices.append(np.concatenate([J, np.zeros((J.shape[0], size - J.shape[1]))], axis=1))
-            uppers.append(b)
-            lowers.append(b)
-            senses.append(np.full(b.size, DAQP_EQUALITY, dtype=np.int32))
-        matrix = np.concatenate(matrices) if matrices else np.zeros((0, size))
-        return cls(hessian, qp.gradient, matrix, np.minimum(np.concatenate(uppers), DAQP_INFINITY),
-                   np.maximum(np.concatenate(lowers), -DAQP_INFINITY), np.concatenate(senses), flat)
+    def solve(self, flat_curvature: float = FLAT_CURVATURE, *, warm: bool = True) -> DenseSolution:
+        """DAQP's solution of the Qp's present numbers (module docstring).
 
-    def solve(self):
-        """DAQP's (x, objective, exit flag, info) for this problem, its proximal term off."""
-        return daqp.solve(self.hessian, self.gradient, self.matrix, self.upper, self.lower, self.senses, eps_prox=0.0)
+        Args:
+            flat_curvature: The curvature given to the variables its cost leaves flat (per unit²).
+            warm: Start from the last solve's active set; else from none.
+
+        Returns:
+            The DenseSolution; its x is not yet checked against the Qp's constraints.
+        """
+        self.qp.curve_flat(flat_curvature)
+        x, flag, info = self.daqp_solve(warm=warm)
+        return certified_solution(self.qp, x, flag, info)
+
+    def daqp_solve(self, *, warm: bool = True):
+        """DAQP's own (x, exit flag, info) on the Qp's arrays as they stand (its flat variables
+        curved already): set up at the first call, updated in place after."""
+        qp = self.qp
+        arrays = (qp.solver_hessian, qp.gradient, qp.constraints, qp.upper_bounds, qp.lower_bounds)
+        if self._model is None:
+            model = daqp.Model()
+            model.settings = DAQP_SETTINGS
+            flag, _ = model.setup(*arrays, qp.senses)
+            if flag < 0:
+                return None, flag, {"iterations": 0}
+            self._model = model
+        elif warm:
+            self._model.update(*arrays)
+        else:
+            self._model.update(*arrays, sense=qp.senses)
+        x, _, flag, info = self._model.solve()
+        return x, flag, info
 
 
-def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSolution:
-    """The solution of `qp` by DAQP (module docstring).
+def solve_dense(qp: Qp, flat_curvature: float = FLAT_CURVATURE) -> DenseSolution:
+    """The solution of `qp` by DAQP from no active set (module docstring).
 
     Args:
         qp: The Qp.
@@ -142,37 +150,31 @@ def solve_dense(qp: "Qp", flat_curvature: float = FLAT_CURVATURE) -> DenseSoluti
     Returns:
         The DenseSolution; its x is not yet checked against the Qp's constraints.
     """
-    problem = DaqpProblem.of(qp, flat_curvature)
-    x, _, flag, info = problem.solve()
-    if flag != DAQP_SOLVED or not np.isfinite(x).all():
-        return DenseSolution(None, flag == DAQP_INFEASIBLE, int(info["iterations"]))
-    x, multipliers, iterations = np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
-    matrix, upper, lower = problem.matrix, problem.upper, problem.lower
-    if not _curvature_acts(problem.flat, qp.gradient, matrix, multipliers):
-        return DenseSolution(x, False, iterations, certified=_within_bounds(x, matrix, upper, lower))
+    return DaqpModel(qp).solve(flat_curvature, warm=False)
+
+
+def certified_solution(qp: Qp, x, flag: int, info: dict) -> DenseSolution:
+    """The DenseSolution of DAQP's answer (x, exit flag, info) on `qp`: certified where it is the
+    Qp's own optimum as it stands, or as `polish` makes it, else not.
+
+    The curvature DAQP gave the flat variables can have moved its optimum off the Qp's own where
+    one has a cost's gradient (a linear cost, which only a constraint bounds), or an active bound
+    or row acts on one (`Qp.flat_watch`). Else they are 0 at DAQP's optimum (costless, in no
+    active constraint, least norm), so that its KKT conditions are the Qp's, and the answer is
+    certified where it meets every bound and row to KKT_TOLERANCE.
+    """
+    iterations = int(info["iterations"])
+    if flag != DAQP_SOLVED or x is None or not np.isfinite(x).all():
+        return DenseSolution(None, flag == DAQP_INFEASIBLE, iterations)
+    multipliers = info["lam"]
+    matrix, upper, lower = qp.constraints, qp.upper_bounds, qp.lower_bounds
+    if not qp.flat_gradient and not multipliers[qp.flat_watch].any():
+        values = matrix @ x
+        return DenseSolution(x, False, iterations, _within_bounds(x, values, upper, lower), values)
     polished = polish(qp, x, matrix, upper, lower, multipliers)
     if polished is None:
         return DenseSolution(x, False, iterations)
-    return DenseSolution(polished, False, iterations, certified=True)
-
-
-def _curvature_acts(flat, gradient, rows, multipliers):
-    """Whether the curvature DAQP gave the `flat` variables can have moved its optimum off the
-    Qp's own: where one has a cost's gradient (a linear cost, which only a constraint bounds),
-    or an active bound or row acts on one. Else they are 0 at DAQP's optimum (costless, in no
-    active constraint, least norm), so that its KKT conditions are the Qp's.
-
-    Args:
-        flat: Which variables the Qp's Hessian leaves flat.
-        gradient: The Qp's gradient.
-        rows: The constraint rows after the box, in DAQP's order.
-        multipliers: DAQP's multiplier of each bound and row.
-    """
-    if not flat.any():
-        return False
-    size = flat.size
-    return bool(gradient[flat].any() or multipliers[:size][flat].any()
-                or rows[np.flatnonzero(multipliers[size:])][:, flat].any())
+    return DenseSolution(polished, False, iterations, True)
 
 
 def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, lower: np.ndarray,
@@ -238,13 +240,13 @@ def polish(qp: "Qp", start: np.ndarray, rows: np.ndarray, upper: np.ndarray, low
     sign = KKT_TOLERANCE * max(1.0, float(np.max(np.abs(mu), initial=0.0)))
     if np.any(~equality & np.where(at_upper, mu < -sign, mu > sign)):
         return None
-    return x if _within_bounds(x, rows, upper, lower) else None
+    return x if _within_bounds(x, rows @ x, upper, lower) else None
 
 
-def _within_bounds(x, rows, upper, lower):
-    """Whether x meets the box and the rows to KKT_TOLERANCE of each bound's own scale."""
-    values = np.concatenate([x, rows @ x])
-    slack = KKT_TOLERANCE * np.maximum(1.0, np.minimum(np.abs(np.concatenate([upper, lower])), 1.0 / KKT_TOLERANCE))
+def _within_bounds(x, values, upper, lower):
+    """Whether x (and its rows' `values`) meet the box and the rows to KKT_TOLERANCE of each bound's own scale."""
+    values = np.concatenate([x, values])
+    slack = KKT_TOLERANCE * np.clip(np.abs(np.concatenate([upper, lower])), 1.0, 1.0 / KKT_TOLERANCE)
     return not ((values > upper + slack[:upper.size]).any() or (values < lower - slack[upper.size:]).any())
 
 

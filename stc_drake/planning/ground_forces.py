@@ -37,14 +37,14 @@ The rows on z, at each such point:
                                                      force times the radius r.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.hull import clockwise_hull
-from stc_drake.planning.programs import RowBlock, SlackPrice
+from stc_drake.planning.qp import RowBlock, SlackPrice
 
 LOAD_SHARING = ("free", "stiff")  # how the loads on more than three supports are shared (module docstring)
 FRICTION_CONE_FACES = 8  # M: the inscribed polygon misses the circle by 1 − cos(π/8) = 7.6 %
@@ -228,28 +228,13 @@ def split_rows(contacts: GroundContacts, limits: GroundLimits):
 
 
 @dataclass(frozen=True)
-class WrenchPoint:
-    """A support wrench and the wheel joints' own forces, both affine in the command v.
-
-    Attributes:
-        wrench: (matrix, offset): F^S = matrix v + offset (6 × nv and 6; N, N·m).
-        wheel_forces: (matrix, offset): the wheel joints' generalized forces (2 × nv and 2; N·m).
-        rest_time: How long the wrench at rest's rate acts at this point (s): 0, the period at
-            its end, T_b at the brake's rest.
-    """
-
-    wrench: tuple
-    wheel_forces: tuple
-    rest_time: float = 0.0
-
-
-@dataclass(frozen=True)
 class GroundRows:
     """`split_rows` of one GroundContacts and GroundLimits, made once into the rows a period
     imposes on a wrench F^S, a split w and the wheels' forces τ_w.
 
     Their bounds come from the split rows' own, each less a margin (a model error's worst case
-    on its row on the wrench, C E⁺): the imposed rows' bound is K (d − margins). As made by
+    on its row on the wrench, C E⁺): the imposed rows' bound is K (d − margins). The rows on a
+    point's wrench and wheel forces are laid out once (`on_loads`). As made by
     `of`, the imposed rows are either the split rows themselves, C (E⁺ F^S + Z w) + D τ_w ≤ d
     with w along Z (K the identity), or, on many supports shared freely, those rows with the
     loads of the supports that are not wheels eliminated (`eliminated_rows`).
@@ -263,6 +248,8 @@ class GroundRows:
         from_split: K (k' × k, ≥ 0), or None for the identity.
         families: The family of each imposed row.
         supports: How many supports there are (the first split rows are their floors).
+        on_loads: The imposed rows on a point's wrench and wheel joints' forces [f; τ; τ_w]
+            (k' × 8), laid out once: every period's rows are these times the points' loads.
     """
 
     split_on_wrench: np.ndarray
@@ -273,6 +260,10 @@ class GroundRows:
     from_split: np.ndarray | None
     families: tuple
     supports: int
+    on_loads: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "on_loads", np.concatenate([self.on_wrench, self.on_wheels], axis=1))
 
     @classmethod
     def of(cls, contacts: GroundContacts, limits: GroundLimits) -> "GroundRows":
@@ -298,71 +289,32 @@ class GroundRows:
                        contacts.count)
         return cls(split_on_wrench, d, split_on_wrench, C @ contacts.freedom, D, None, families, contacts.count)
 
-    def block(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightening=0.0,
-              floors: np.ndarray | None = None) -> RowBlock:
-        """The RowBlock asking that each point's wrench have a split meeting these rows, each
-        point with its own split w (the block's auxiliary variables).
+    def point_blocks(self, matrices: np.ndarray, offsets: np.ndarray, slack: SlackPrice | None = None,
+                     tightenings: np.ndarray | None = None, floors: np.ndarray | None = None) -> list[RowBlock]:
+        """The RowBlocks asking that each point's wrench have a split meeting these rows, each point
+        with its own split w (the block's own variables), made for all points in a few products.
 
         Args:
-            points: The WrenchPoints.
-            slack: The SlackPrice at which the block may give way (None: never).
-            tightening: What to take off every split row's bound: a number, one per split row, or a
-                function of the split rows on the wrench (k × 6) giving one per row (a model
-                error's worst case).
-            floors: Every support's floor N_i ≥ floors_i (N) in place of the limits' own, or None.
-
-        Returns:
-            The RowBlock, k'·len(points) rows over (v, w_1 … w_K).
-        """
-        margin = tightening(self.split_on_wrench) if callable(tightening) else tightening
-        each = self.point_blocks(points, slack, [margin] * len(points), floors)
-        free, rows_per_point = self.on_split.shape[1], self.on_wrench.shape[0]
-        nv = points[0].wrench[0].shape[1]
-        matrix = np.zeros((len(points) * rows_per_point, nv + len(points) * free))
-        for k, block in enumerate(each):  # each point's split in its own columns
-            rows = slice(k * rows_per_point, (k + 1) * rows_per_point)
-            matrix[rows, :nv] = block.matrix[:, :nv]
-            matrix[rows, nv + k * free:nv + (k + 1) * free] = self.on_split
-        return RowBlock(matrix, np.concatenate([block.bound for block in each]), slack,
-                        auxiliary=len(points) * free, family=self.families * len(points))
-
-    def point_blocks(self, points: list[WrenchPoint], slack: SlackPrice | None = None, tightenings=None,
-                     floors: np.ndarray | None = None) -> list[RowBlock]:
-        """`block([point], slack, tightening, floors)` of each point, each with its own tightening,
-        made for all points at once.
-
-        Args:
-            points: The WrenchPoints.
+            matrices: Each point's support wrench and wheel joints' forces per unit v
+                (points × 8 × nv: [f; τ], then τ_w; N, N·m).
+            offsets: Theirs at v = 0 (points × 8).
             slack: The SlackPrice at which each block may give way (None: never).
-            tightenings: Each point's tightening: a number or one per split row (as `block`'s,
-                but not a function); None for none.
+            tightenings: What to take off each point's split rows' bounds (points × k: a model
+                error's worst case on each row), or None for nothing.
             floors: Every support's floor N_i ≥ floors_i (N) in place of the limits' own, or None.
 
         Returns:
-            One RowBlock per point, k' rows over (v, w) with w that point's split.
+            One RowBlock per point, k' rows on v, and on that point's split w.
         """
-        count, rows_per_point, free = len(points), self.on_wrench.shape[0], self.on_split.shape[1]
-        nv = points[0].wrench[0].shape[1]
-        split_bound = self._floored(floors)
-        bounds_of_split = split_bound[np.newaxis, :]  # one row per point, or one for all
+        bounds_of_split = self._floored(floors)  # one for all points, or one row per point
         if tightenings is not None:
-            margins = np.zeros((count, split_bound.size))
-            for margin, tightening in zip(margins, tightenings):
-                margin[:] = tightening
-            bounds_of_split = bounds_of_split - margins
+            bounds_of_split = bounds_of_split - tightenings
         if self.from_split is not None:
             bounds_of_split = bounds_of_split @ self.from_split.T
-        A = np.concatenate([point.wrench[0] for point in points], axis=1)  # 6 × count·nv
-        T = np.concatenate([point.wheel_forces[0] for point in points], axis=1)  # 2 × count·nv
-        b = np.array([point.wrench[1] for point in points])  # count × 6
-        c = np.array([point.wheel_forces[1] for point in points])  # count × 2
-        on_command = (self.on_wrench @ A + self.on_wheels @ T).reshape(rows_per_point, count, nv)
-        bounds = bounds_of_split - (b @ self.on_wrench.T + c @ self.on_wheels.T)  # count × k'
-        matrices = np.empty((count, rows_per_point, nv + free))
-        matrices[:, :, :nv] = on_command.transpose(1, 0, 2)
-        matrices[:, :, nv:] = self.on_split
-        return [RowBlock(matrix, bound, slack, auxiliary=free, family=self.families)
-                for matrix, bound in zip(matrices, bounds)]
+        on_command = self.on_loads @ matrices  # points × k' × nv
+        bounds = bounds_of_split - offsets @ self.on_loads.T  # points × k'
+        return [RowBlock(matrix, bound, slack, self.on_split, self.families)
+                for matrix, bound in zip(on_command, bounds)]
 
     def _floored(self, floors):
         """d, every support's floor −floors_i (N) in place of the limits' own where `floors` is given."""
@@ -440,28 +392,6 @@ def eliminated_rows(contacts: GroundContacts, C, D, families):
     return on_wrench, on_split, on_wheels, K / scale, imposed
 
 
-def ground_block(points: list[WrenchPoint], contacts: GroundContacts, limits: GroundLimits,
-                 slack: SlackPrice | None = None, tightening=0.0) -> RowBlock:
-    """The RowBlock asking that each point's wrench have a split meeting `split_rows`.
-
-    Each point gets its own split w (the block's auxiliary variables):
-    C (E⁺ F^S + Z w) + D τ_w ≤ d. A caller building blocks every period makes the GroundRows
-    once and calls its `block`.
-
-    Args:
-        points: The WrenchPoints.
-        contacts: The GroundContacts.
-        limits: The GroundLimits.
-        slack: The SlackPrice at which the block may give way (None: never).
-        tightening: What to take off every row's bound: a number, or a function of the rows on
-            the wrench (k × 6) giving one per row (a model error's worst case).
-
-    Returns:
-        The RowBlock, k·len(points) rows over (v, w_1 … w_K).
-    """
-    return GroundRows.of(contacts, limits).block(points, slack, tightening)
-
-
 def shortfall(contacts: GroundContacts, limits: GroundLimits, wrench, wheel_forces=(0.0, 0.0)) -> float:
     """How far the best split of a support wrench misses `split_rows`: min over w of the largest
     row C z + D τ_w − d (N or N·m; ≤ 0 when some split meets them all).
@@ -475,15 +405,31 @@ def shortfall(contacts: GroundContacts, limits: GroundLimits, wrench, wheel_forc
     Returns:
         The shortfall.
     """
-    C, D, d, _ = split_rows(contacts, limits)
-    base = C @ contacts.loads(wrench) + D @ np.asarray(wheel_forces, dtype=float) - d
-    freedom = C @ contacts.freedom
+    loads = np.concatenate([np.asarray(wrench, dtype=float), np.asarray(wheel_forces, dtype=float)])
+    block, = GroundRows.of(contacts, limits).point_blocks(np.zeros((1, loads.size, 1)), loads[np.newaxis])
+    return block_shortfall(block)
+
+
+def block_shortfall(block: RowBlock) -> float:
+    """How far a block of rows misses at v = 0 with the best choice of its own variables w: min over w
+    of the largest row auxiliary·w − bound (the rows' units; ≤ 0 when some w meets them all).
+
+    Args:
+        block: The RowBlock, whose rows at v = 0 are `auxiliary` w ≤ `bound`.
+
+    Returns:
+        The shortfall.
+    """
     program = MathematicalProgram()
-    w = program.NewContinuousVariables(freedom.shape[1], "w")
     worst = program.NewContinuousVariables(1, "worst")[0]
     program.AddLinearCost(worst)
-    program.AddLinearConstraint(np.hstack([freedom, -np.ones((len(d), 1))]), np.full(len(d), -np.inf), -base,
-                                np.append(w, worst))
+    count = block.count
+    if block.own_variables:
+        w = program.NewContinuousVariables(block.own_variables, "w")
+        program.AddLinearConstraint(np.hstack([block.auxiliary, -np.ones((count, 1))]), np.full(count, -np.inf),
+                                    block.bound, np.append(w, worst))
+    else:
+        program.AddLinearConstraint(-np.ones((count, 1)), np.full(count, -np.inf), block.bound, [worst])
     result = ClarabelSolver().Solve(program)
     if not result.is_success():
         raise RuntimeError(f"the ground's split could not be solved for: {result.get_solution_result()}")
@@ -506,38 +452,3 @@ def kept_floors(contacts: GroundContacts, limits: GroundLimits, static_wrench) -
     """
     loads = contacts.loads(static_wrench)[:contacts.count]
     return np.minimum(np.maximum(loads, 0.0), limits.min_support_force)
-
-
-def period_points(linearisation, braking_time: float | None) -> list[WrenchPoint]:
-    """The WrenchPoints at which the ground rows hold.
-
-    This period's start and end (the arm moved by vΔt), and, with a brake: the brake's start
-    with and without the velocity products and its rest configuration (q + v T_b), whose
-    convex hull holds the whole brake (`stc_drake.planning.viability`).
-
-    Args:
-        linearisation: The Linearisation of this period.
-        braking_time: T_b (s), or None for this period's start alone (a stop).
-
-    Returns:
-        The WrenchPoints.
-    """
-    lin = linearisation
-    wheels = slice(0, WHEEL_COUNT)
-    now, now_offset = lin.command_wrench()
-    joints, joints_offset = lin.command_joint_forces()
-    start = WrenchPoint((now, now_offset), (joints[wheels], joints_offset[wheels]))
-    if braking_time is None:
-        return [start]
-    nv = lin.previous.size
-    braking, braking_offset = lin.braking_wrench(braking_time)
-    braking_joints, braking_joints_offset = lin.braking_joint_forces(braking_time)
-    at_rest = (np.zeros((WHEEL_COUNT, nv)), lin.joint_static[wheels])
-    return [
-        start,
-        WrenchPoint((now + lin.static_rate * lin.period, now_offset), start.wheel_forces, lin.period),
-        WrenchPoint((braking, braking_offset), (braking_joints[wheels], braking_joints_offset[wheels])),
-        WrenchPoint((-lin.inertia / braking_time, lin.static),
-                    (-lin.joint_inertia[wheels] / braking_time, lin.joint_static[wheels])),
-        WrenchPoint((lin.static_rate * braking_time, lin.static), at_rest, braking_time),
-    ]

@@ -1,16 +1,26 @@
 """The robot at configuration q after the previous command, affine in the next one.
 
-`linearise` evaluates the plant's dynamics once per period: the support wrench
-F^S = inertia q̈_v + products + weight (paper eq. 5) as the next command v = q̇_v
-changes it, with q̈_v = (v − v_prev)/Δt over the period, the velocity products
-at the previous command and their rate, the wrench at rest and its rate, the
-end effector's Jacobian, and any external force on the end effector through
-J(q)ᵀF (eq. 4). Wrenches are [f; τ] in the trunk frame (N, N·m about its origin).
+`Linearising` evaluates the plant's dynamics once per period. What the rows ask of the
+motion are its *loads*: the support wrench F^S = [f; τ] the ground must give (paper eq. 5;
+trunk frame, N and N·m about the trunk origin) and the joints' generalized forces (in the
+order of q̇_v; N·m, N for a prismatic joint), stacked in one vector of 6 + nv. They are
+
+    loads = inertia q̈_v + products + static,
+
+with q̈_v = (v − v_prev)/Δt over the period, the velocity products at the previous command
+and their rate, the loads at rest and their rate, and any external force on the end effector
+through J(q)ᵀF (eq. 4). `LoadPoints` gives them, affine in v, at each point of the period
+where the rows hold: its start and end, and the brake's start (with and without the velocity
+products) and rest (`stc_drake.planning.rows.zmp`).
+
+A period's linearisation is three steps: `plant_inputs` lays out the plant's state (Python),
+`plant_terms` makes the Drake calls on it and nothing else, and the rest assembles the loads.
 """
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cache, cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -19,62 +29,100 @@ from pydrake.systems.framework import Context
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
-from stc_drake.planning.pushes import PushTerms
+from stc_drake.planning.rows.uncertainty import PushTerms
 
 FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
+WRENCH = slice(0, 6)  # the support wrench's rows of a load vector
+START, END, BRAKING, BRAKING_WITHOUT_PRODUCTS, REST = range(5)  # the points of LoadPoints
 
 
-@dataclass(frozen=True)
+class LoadPoints(NamedTuple):
+    """The loads at the points of a period where the rows hold, each affine in the command v:
+    loads_p = matrices[p] v + offsets[p] (module docstring).
+
+    The points, in order: this period's START and its END (the arm moved by vΔt); the brake's
+    start from v with its velocity products (BRAKING) and without them
+    (BRAKING_WITHOUT_PRODUCTS), q̈_v = −v/T_b; and its REST configuration q + v T_b.
+
+    Attributes:
+        matrices: (5 × (6 + nv) × nv).
+        offsets: (5 × (6 + nv)).
+        rest_times: How long the loads at rest's rate acts at each point (s): 0, Δt at the
+            period's end, T_b at the brake's rest.
+    """
+
+    matrices: np.ndarray
+    offsets: np.ndarray
+    rest_times: np.ndarray
+
+
+@cache
+def _point_coefficients(period: float, braking_time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The LoadPoints of a period as weights: matrices on (inertia, products' rate, rest rate),
+    offsets on (bias, static, inertia v_prev, products' rate v_prev), and the rest times."""
+    dt, brake = period, braking_time
+    matrices = np.array([[1 / dt, 1, 0], [1 / dt, 1, dt], [-1 / brake, 1, 0], [-1 / brake, 0, 0], [0, 0, brake]])
+    offsets = np.array([[1, 0, -1 / dt, -1], [1, 0, -1 / dt, -1], [1, 0, 0, -1], [0, 1, 0, 0], [0, 1, 0, 0]])
+    for weights in (matrices, offsets):
+        weights.flags.writeable = False
+    return matrices, offsets.astype(float), np.array([0.0, dt, 0.0, 0.0, brake])
+
+
+@dataclass(eq=False)
 class Linearisation:
     """The robot at configuration q, affine in the next command v = q̇_v (rad/s).
 
-    An external force on the end effector is part of bias, static and static_rate.
+    The loads (module docstring) stack the support wrench [f; τ] and the joints' generalized
+    forces; an external force on the end effector is part of their bias, static and static rate.
 
     Attributes:
         mass_matrix: M_v = Kᵀ M K (kg·m², per q̇_v).
         task_jacobian: J_v, world velocity of the end effector per q̇_v (3 × nv).
         end_effector: Its world position (m).
-        inertia: Support wrench per unit q̈_v (6 × nv).
-        bias: The support wrench at the previous command with q̈_v = 0 (6): gravity and the
-            velocity products.
-        products_rate: The velocity products' wrench per unit change of q̇_v from the previous
-            command (6 × nv); they are quadratic in q̇_v, so bias + products_rate (v − v_prev)
-            misses them by exactly the products of v − v_prev.
-        static: The support wrench at rest at q (6).
-        static_rate: The change of the wrench at rest per unit of q̇_v held for one second
-            (6 × nv; the wheels' columns are zero unless an external force turns with respect to
-            the trunk, since the base's pose does not move the centre of mass in the trunk frame).
+        load_terms: (3 × (6 + nv) × nv) the loads' inertia, per unit q̈_v; their velocity
+            products' rate, per unit change of q̇_v from the previous command (the products are
+            quadratic in q̇_v, so bias + rate (v − v_prev) misses them by exactly the products of
+            v − v_prev); and the change of the loads at rest per unit of q̇_v held for one second
+            (the joints' rows zero; the wheels' columns zero unless an external force turns with
+            respect to the trunk, since the base's pose does not move the centre of mass in the
+            trunk frame).
+        load_constants: (2 × (6 + nv)) the loads at the previous command with q̈_v = 0 (the
+            velocity products, gravity and the external force: the bias), and at rest at q.
         previous: The previous command (rad/s).
         period: Δt (s).
-        joint_inertia: The joints' generalized forces per unit q̈_v (nv × nv; N·m, N for a
-            prismatic joint).
-        joint_bias: Theirs at the previous command with q̈_v = 0 (nv): the velocity products,
-            gravity and the external force's J(q)ᵀF.
-        joint_static: Theirs at rest at q (nv).
-        joint_products_rate: The change of their velocity products per unit change of q̇_v (nv × nv).
+        braking_time: T_b (s) of the brake that certifies a command (`rows.zmp`).
         payload_terms: A callable returning the `unit_payload` terms (evaluated when first asked
             for), or None.
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
-        push: What a horizontal force at the end effector adds (`pushes.PushTerms`), or None.
+        push: What a horizontal force at the end effector adds (`PushTerms`), or None.
+        derived: What the row families derive from this Linearisation once a period (the
+            payload's models), by name.
     """
 
     mass_matrix: np.ndarray
     task_jacobian: np.ndarray
     end_effector: np.ndarray
-    inertia: np.ndarray
-    bias: np.ndarray
-    products_rate: np.ndarray
-    static: np.ndarray
-    static_rate: np.ndarray
+    load_terms: np.ndarray
+    load_constants: np.ndarray
     previous: np.ndarray
     period: float
-    joint_inertia: np.ndarray | None = None
-    joint_bias: np.ndarray | None = None
-    joint_static: np.ndarray | None = None
-    joint_products_rate: np.ndarray | None = None
-    payload_terms: "Callable[[], PayloadTerms] | None" = field(default=None, repr=False, compare=False)
+    braking_time: float
+    payload_terms: "Callable[[], PayloadTerms] | None" = None
     clearance: tuple | None = None
     push: PushTerms | None = None
+    derived: dict = field(default_factory=dict, init=False, repr=False)
+
+    @cached_property
+    def points(self) -> LoadPoints:
+        """The LoadPoints of this period: one product of the loads' terms for the matrices, one for
+        the offsets."""
+        on_matrices, on_offsets, rest_times = _point_coefficients(self.period, self.braking_time)
+        terms = self.load_terms
+        _, size, nv = terms.shape
+        matrices = (on_matrices @ terms.reshape(3, -1)).reshape(-1, size, nv)
+        rates = terms[:2] @ self.previous  # the inertia's and the products' rate's at v_prev
+        offsets = on_offsets @ np.concatenate([self.load_constants, rates])
+        return LoadPoints(matrices, offsets, rest_times)
 
     @cached_property
     def unit_payload(self) -> "PayloadTerms | None":
@@ -92,121 +140,192 @@ class Linearisation:
             The Linearisation of the heavier robot (its velocity products those of this one).
         """
         extra = self.unit_payload
-        return replace(self, payload_terms=lambda: extra,
-                       inertia=self.inertia + mass * extra.inertia, bias=self.bias + mass * extra.static,
-                       static=self.static + mass * extra.static,
-                       static_rate=self.static_rate + mass * extra.static_rate,
-                       joint_inertia=self.joint_inertia + mass * extra.joint_inertia,
-                       joint_bias=self.joint_bias + mass * extra.joint_static,
-                       joint_static=self.joint_static + mass * extra.joint_static)
-
-    def command_wrench(self):
-        """(matrix, offset) of the support wrench over this period: q̈_v = (v − v_prev)/Δt.
-
-        Returns:
-            (matrix, offset), 6 × nv and 6, with the support wrench [f; τ] = matrix v + offset
-            (N, N·m).
-        """
-        return self._memo(("command wrench",), lambda: self._over_period(self.inertia, self.products_rate, self.bias))
-
-    def braking_wrench(self, braking_time):
-        """(matrix, offset) of the support wrench as the brake starts from v.
-
-        There q̈_v = −v/T_b, the velocity products those of v.
-
-        Args:
-            braking_time: T_b (s).
-
-        Returns:
-            (matrix, offset), 6 × nv and 6, with the support wrench [f; τ] = matrix v + offset
-            (N, N·m).
-        """
-        return self._memo(("braking wrench", braking_time), lambda: (
-            -self.inertia / braking_time + self.products_rate, self.bias - self.products_rate @ self.previous))
-
-    def command_joint_forces(self):
-        """(matrix, offset) of the joints' generalized forces over this period, as `command_wrench`.
-
-        Returns:
-            (matrix, offset), nv × nv and nv, with the forces = matrix v + offset (N·m, N).
-        """
-        return self._memo(("command joint forces",), lambda: self._over_period(
-            self.joint_inertia, self.joint_products_rate, self.joint_bias))
-
-    def braking_joint_forces(self, braking_time):
-        """(matrix, offset) of the joints' generalized forces as the brake starts from v, as
-        `braking_wrench`.
-
-        Args:
-            braking_time: T_b (s).
-
-        Returns:
-            (matrix, offset), nv × nv and nv (N·m, N).
-        """
-        return self._memo(("braking joint forces", braking_time), lambda: (
-            -self.joint_inertia / braking_time + self.joint_products_rate,
-            self.joint_bias - self.joint_products_rate @ self.previous))
-
-    def _over_period(self, inertia, products_rate, bias):
-        """(matrix, offset) of inertia q̈_v + products at q̈_v = (v − v_prev)/Δt: matrix v + offset."""
-        matrix = inertia / self.period + products_rate
-        return matrix, bias - matrix @ self.previous
-
-    def _memo(self, key, make):
-        """make()'s (matrix, offset), made once per Linearisation (the rows of a period ask for
-        the same ones several times) and read-only, so that no caller changes another's."""
-        memo = self.__dict__.setdefault("_memoised", {})  # a frozen value's cache, as `cached_property`'s
-        if key not in memo:
-            terms = make()
-            for array in terms:
-                array.setflags(write=False)
-            memo[key] = terms
-        return memo[key]
+        return replace(self, payload_terms=lambda: extra, load_terms=self.load_terms + mass * extra.load_terms,
+                       load_constants=self.load_constants + mass * extra.load_static)
 
     @property
-    def weight(self):
+    def load_inertia(self) -> np.ndarray:
+        """The loads per unit q̈_v ((6 + nv) × nv)."""
+        return self.load_terms[0]
+
+    @property
+    def load_products_rate(self) -> np.ndarray:
+        """The velocity products' loads per unit change of q̇_v ((6 + nv) × nv)."""
+        return self.load_terms[1]
+
+    @property
+    def load_static_rate(self) -> np.ndarray:
+        """The change of the loads at rest per unit of q̇_v held for one second ((6 + nv) × nv)."""
+        return self.load_terms[2]
+
+    @property
+    def load_bias(self) -> np.ndarray:
+        """The loads at the previous command with q̈_v = 0 (6 + nv)."""
+        return self.load_constants[0]
+
+    @property
+    def load_static(self) -> np.ndarray:
+        """The loads at rest at q (6 + nv)."""
+        return self.load_constants[1]
+
+    def command_wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """(matrix, offset) of the support wrench over this period, q̈_v = (v − v_prev)/Δt: [f; τ] =
+        matrix v + offset (6 × nv and 6; N, N·m)."""
+        return self.points.matrices[START, WRENCH], self.points.offsets[START, WRENCH]
+
+    def command_joint_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(matrix, offset) of the joints' generalized forces over this period (nv × nv and nv; N·m, N)."""
+        return self.points.matrices[START, 6:], self.points.offsets[START, 6:]
+
+    def braking_wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """(matrix, offset) of the support wrench as the brake starts from v: q̈_v = −v/T_b, the
+        velocity products those of v."""
+        return self.points.matrices[BRAKING, WRENCH], self.points.offsets[BRAKING, WRENCH]
+
+    def braking_joint_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(matrix, offset) of the joints' generalized forces as the brake starts from v."""
+        return self.points.matrices[BRAKING, 6:], self.points.offsets[BRAKING, 6:]
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """The support wrench per unit q̈_v (6 × nv)."""
+        return self.load_inertia[WRENCH]
+
+    @property
+    def bias(self) -> np.ndarray:
+        """The support wrench at the previous command with q̈_v = 0 (6)."""
+        return self.load_bias[WRENCH]
+
+    @property
+    def products_rate(self) -> np.ndarray:
+        """The velocity products' wrench per unit change of q̇_v (6 × nv)."""
+        return self.load_products_rate[WRENCH]
+
+    @property
+    def static(self) -> np.ndarray:
+        """The support wrench at rest at q (6)."""
+        return self.load_static[WRENCH]
+
+    @property
+    def static_rate(self) -> np.ndarray:
+        """The change of the wrench at rest per unit of q̇_v held for one second (6 × nv)."""
+        return self.load_static_rate[WRENCH]
+
+    @property
+    def joint_inertia(self) -> np.ndarray:
+        """The joints' generalized forces per unit q̈_v (nv × nv)."""
+        return self.load_inertia[6:]
+
+    @property
+    def joint_bias(self) -> np.ndarray:
+        """The joints' generalized forces at the previous command with q̈_v = 0 (nv)."""
+        return self.load_bias[6:]
+
+    @property
+    def joint_products_rate(self) -> np.ndarray:
+        """The change of the joints' velocity products per unit change of q̇_v (nv × nv)."""
+        return self.load_products_rate[6:]
+
+    @property
+    def joint_static(self) -> np.ndarray:
+        """The joints' generalized forces at rest at q (nv)."""
+        return self.load_static[6:]
+
+    @property
+    def weight(self) -> float:
         """f_z at rest (N): the robot's weight m·g, less any upward external force."""
-        return float(self.static[FORCE_Z])
+        return float(self.load_static[FORCE_Z])
 
 
-@dataclass(frozen=True)
-class PayloadTerms:
-    """What a point mass of 1 kg at the end effector's origin adds to a Linearisation.
+class PayloadTerms(NamedTuple):
+    """What a point mass of 1 kg at the end effector's origin adds to a Linearisation's loads.
 
     Attributes:
-        inertia: To the support wrench per unit q̈_v (6 × nv): its inertia, moving with the end
-            effector (J_v q̈_v; the velocity products left out).
-        static: To the wrench at rest (6): its weight.
-        static_rate: To the wrench at rest's rate per unit q̇_v (6 × nv).
-        joint_inertia: To the joints' generalized forces per unit q̈_v (nv × nv).
-        joint_static: To theirs at rest (nv).
+        load_terms: As `Linearisation.load_terms` (3 × (6 + nv) × nv): its inertia, moving with
+            the end effector (J_v q̈_v), no velocity products (left out), and the rate of its
+            weight's share.
+        load_static: At rest (6 + nv): its weight; the bias gains as much.
     """
 
-    inertia: np.ndarray
-    static: np.ndarray
-    static_rate: np.ndarray
-    joint_inertia: np.ndarray
-    joint_static: np.ndarray
+    load_terms: np.ndarray
+    load_static: np.ndarray
+
+
+class PlantInputs(NamedTuple):
+    """A period's inputs to the plant, laid out: the state, the accelerations of the inverse
+    dynamics, and those of the robot's copies (`plant_copies`), or call by call.
+
+    Attributes:
+        velocity_map: K_plant(q) (plant velocities × nv).
+        state: The plant's positions and velocities at (q, v_prev).
+        bias_acceleration: K̇ q̇_v at the previous command (one per plant velocity).
+        copies_state: The copies' positions and velocities, or None without copies.
+        copies_acceleration: Their accelerations, or None without copies.
+        velocities: Without copies, the plant's velocities of each call (2 nv × plant velocities).
+        accelerations: Without copies, the accelerations of each call.
+    """
+
+    velocity_map: np.ndarray
+    state: np.ndarray
+    bias_acceleration: np.ndarray
+    copies_state: np.ndarray | None
+    copies_acceleration: np.ndarray | None
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+
+class PlantTerms(NamedTuple):
+    """What the plant's Drake calls give at a period's PlantInputs.
+
+    Attributes:
+        mass_matrix: M (plant velocities²).
+        products: The velocity products M K̇ q̇_v + C v at the previous command.
+        gravity: The gravity forces τ_g.
+        centre_of_mass_jacobian: The centre of mass's world velocity per plant velocity (3 × …).
+        end_effector_jacobian: The end effector's world velocity per plant velocity (3 × …).
+        end_effector: The end effector's world position (m).
+        stepped_products: The velocity products at each of the 2 nv stepped commands (rows, in
+            the robot plant's velocity order).
+    """
+
+    mass_matrix: np.ndarray
+    products: np.ndarray
+    gravity: np.ndarray
+    centre_of_mass_jacobian: np.ndarray
+    end_effector_jacobian: np.ndarray
+    end_effector: np.ndarray
+    stepped_products: np.ndarray
 
 
 class Linearising:
-    """`linearise` for one robot (a RobotModel) and control period (s).
+    """`linearise` for one robot (a RobotModel), control period (s) and brake (s).
 
-    What it needs is built once: no applied forces, and the arm joints' columns of the plant's
-    velocities.
+    What it needs is built once: no applied forces, and the rows of the plant's generalized
+    forces that make the loads.
 
     Args:
         robot: The RobotModel.
         period: The control period Δt (s).
+        braking_time: T_b (s) of the brake that certifies a command.
         push_terms: Whether each Linearisation carries its `push` terms (for a declared push).
     """
 
-    def __init__(self, robot, period: float, push_terms: bool = False):
+    def __init__(self, robot, period: float, braking_time: float, push_terms: bool = False):
         self.robot = robot
         self.period = float(period)
+        self.braking_time = float(braking_time)
         self.push_terms = push_terms
-        self._no_forces = MultibodyForces(robot.plant)  # a constant, never written
+        plant = robot.plant
+        self._no_forces = MultibodyForces(plant)  # a constant, never written
+        self._copies_no_forces = None if robot.copies is None else MultibodyForces(robot.copies.plant)
+        joints = robot.wheel_joints + robot.arm_joints
         self._arm_velocities = np.array([joint.velocity_start() for joint in robot.arm_joints])
+        base = robot.base_body.floating_velocities_start_in_v()
+        # A floating body's generalized forces are [τ; f] in the world frame: the loads' rows
+        # are its force, then its moment (turned into the trunk frame), then the joints'.
+        self._load_rows = np.array([base + 3, base + 4, base + 5, base, base + 1, base + 2,
+                                    *[joint.velocity_start() for joint in joints]])
+        self._world, self._frame = plant.world_frame(), robot.end_effector_frame
         # The commands whose K̇ q̇_v the products' rate takes: the previous one, then each wheel
         # one rad/s ahead, then each behind; and which of them each copy of `copies` takes
         # (copy k steps column k ahead, copy nv + k behind; the arm's columns leave K̇ q̇_v be).
@@ -216,11 +335,6 @@ class Linearising:
         arm = [0] * (nv - WHEEL_COUNT)
         self._copy_biases = np.array([*range(1, 1 + WHEEL_COUNT), *arm,
                                       *range(1 + WHEEL_COUNT, 1 + 2 * WHEEL_COUNT), *arm])
-
-    @cached_property
-    def _copies_no_forces(self):
-        """No applied forces on the robot's `copies` (a constant, never written)."""
-        return MultibodyForces(self.robot.copies.plant)
 
     def __call__(self, plant_context: Context, q: ArrayLike, previous_command: ArrayLike,
                  external_force: ArrayLike | None = None, clearance: Callable | None = None, *,
@@ -247,57 +361,114 @@ class Linearising:
             ValueError: If `clearance` does (`Clearance.rows`: a robot shape touches an obstacle), or
                 a `copies_context` is given for a robot without copies.
         """
-        robot, plant, dt = self.robot, self.robot.plant, self.period
-        if copies_context is not None and robot.copies is None:
+        inputs = self.plant_inputs(q, previous_command, copies=copies_context is not None)
+        terms = self.plant_terms(plant_context, copies_context, inputs)
+        return self.assemble(plant_context, q, previous_command, inputs, terms, external_force, clearance)
+
+    def plant_inputs(self, q: ArrayLike, previous_command: ArrayLike, *, copies: bool = True) -> PlantInputs:
+        """The PlantInputs at configuration q after `previous_command` (rad/s), for the robot's
+        copies or (`copies` False) call by call.
+
+        Raises:
+            ValueError: If `copies` is asked of a robot without copies.
+        """
+        robot = self.robot
+        if copies and robot.copies is None:
             raise ValueError("copies_context: this robot has no plant copies (a joint is of a kind they cannot copy)")
-        configuration = np.array(q, dtype=float)  # kept for the payload terms, which are evaluated when asked for
-        # F^S = inertia q̈_v + products + weight (paper eq. 5), the velocity products at the
-        # previous command; their change with q̇_v is `products_rate` below.
         K = robot.velocity_map(q)
-        terms = robot.dynamics_terms(plant_context, q, previous_command, K)
-        inertia, products, weight = robot.support_wrench_terms(q, terms)
-        nv = robot.reduced_velocity_count
+        v0 = K @ previous_command
+        state = np.concatenate([robot.plant_positions(q), v0])
+        # K̇ q̇_v depends on the wheel rates only: the arm's columns take the previous command's,
+        # a wheel's the previous command's with that wheel one step ahead or behind. Copy k (or
+        # call k) steps column k ahead, copy nv + k behind.
+        biases = robot.velocity_map_biases(q, previous_command + self._bias_steps)
+        velocities, accelerations = np.concatenate([v0 + K.T, v0 - K.T]), biases[self._copy_biases]
+        copies_state = copies_acceleration = None
+        if copies:
+            layout = robot.copies
+            positions = state[:robot.plant.num_positions()]
+            copies_state = np.concatenate([positions[layout.positions], velocities[layout.copy, layout.velocities]])
+            copies_acceleration = accelerations[layout.copy, layout.velocities]
+        return PlantInputs(K, state, biases[0], copies_state, copies_acceleration, velocities, accelerations)
+
+    def plant_terms(self, plant_context: Context, copies_context: Context | None, inputs: PlantInputs) -> PlantTerms:
+        """The Drake calls of a period at its laid-out `inputs`, and nothing else: the plant's
+        state, inverse dynamics, mass matrix and gravity forces, the centre of mass's and the end
+        effector's Jacobians and the end effector's pose, and the velocity products of the 2 nv
+        stepped commands (on the robot's copies in one call, else call by call, after which
+        `plant_context` is at the previous command)."""
+        plant, world = self.robot.plant, self._world
+        plant.SetPositionsAndVelocities(plant_context, inputs.state)
+        products = plant.CalcInverseDynamics(plant_context, inputs.bias_acceleration, self._no_forces)
+        mass_matrix = plant.CalcMassMatrix(plant_context)
+        gravity = plant.CalcGravityGeneralizedForces(plant_context)
+        centre_of_mass = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, world, world)
+        end_effector_jacobian = plant.CalcJacobianTranslationalVelocity(
+            plant_context, JacobianWrtVariable.kV, self._frame, np.zeros(3), world, world)
+        end_effector = self._frame.CalcPoseInWorld(plant_context).translation()
+        if copies_context is not None:
+            copies = self.robot.copies
+            copies.plant.SetPositionsAndVelocities(copies_context, inputs.copies_state)
+            forces = copies.plant.CalcInverseDynamics(copies_context, inputs.copies_acceleration,
+                                                      self._copies_no_forces)
+            stepped = np.empty_like(inputs.velocities)
+            stepped[copies.copy, copies.velocities] = forces
+        else:
+            stepped = np.empty_like(inputs.velocities)
+            for k, (velocity, acceleration) in enumerate(zip(inputs.velocities, inputs.accelerations)):
+                plant.SetVelocities(plant_context, velocity)
+                stepped[k] = plant.CalcInverseDynamics(plant_context, acceleration, self._no_forces)
+            plant.SetVelocities(plant_context, inputs.state[plant.num_positions():])
+        return PlantTerms(mass_matrix, products, gravity, centre_of_mass, end_effector_jacobian, end_effector, stepped)
+
+    def assemble(self, plant_context, q, previous_command, inputs: PlantInputs, terms: PlantTerms,
+                 external_force=None, clearance=None) -> Linearisation:
+        """The Linearisation of the plant's `terms` at `inputs` (arguments as `__call__`'s)."""
+        robot, nv = self.robot, self.robot.reduced_velocity_count
+        K = inputs.velocity_map
+        # Each load per plant generalized force: the inertia M K, the products' rate (a central
+        # difference of the stepped commands' products, exact since they are quadratic in q̇_v),
+        # the velocity products and the gravity forces.
+        stepped = terms.stepped_products
+        generalized = np.concatenate([terms.mass_matrix @ K, 0.5 * (stepped[:nv] - stepped[nv:]).T,
+                                      terms.products[:, np.newaxis], -terms.gravity[:, np.newaxis]], axis=1)
+        loads = generalized[self._load_rows]
+        R_TW = world_to_trunk(q[2])
+        loads[:3], loads[3:6] = R_TW @ loads[:3], R_TW @ loads[3:6]
+        size = loads.shape[0]
+        load_terms = np.zeros((3, size, nv))
+        load_terms[0], load_terms[1] = loads[:, :nv], loads[:, nv:2 * nv]
+        constants = loads[:, 2 * nv:].T.copy()  # the products, then the loads at rest
         # The wrench at rest is m g (0, 0, 1, c_y, −c_x, 0) for the centre of mass c in the
         # trunk frame, which only the arm joints move.
-        world = plant.world_frame()
-        com_jacobian = plant.CalcJacobianCenterOfMassTranslationalVelocity(
-            plant_context, JacobianWrtVariable.kV, world, world)
-        com_rate = world_to_trunk(q[2]) @ com_jacobian[:, self._arm_velocities]
-        static_rate = np.zeros((6, nv))
-        static_rate[3, WHEEL_COUNT:] = weight[2] * com_rate[1]
-        static_rate[4, WHEEL_COUNT:] = -weight[2] * com_rate[0]
-        plant_jacobian = robot.end_effector_jacobian(plant_context)  # per plant velocity
-        end_effector_jacobian = plant_jacobian @ K
-        end_effector = robot.end_effector_position(plant_context)
-        joint_static = -robot.joint_generalized_forces(terms[2])
+        weight = constants[1, FORCE_Z]
+        com_rate = R_TW[:2] @ terms.centre_of_mass_jacobian[:, self._arm_velocities]
+        load_terms[2, 3, WHEEL_COUNT:] = weight * com_rate[1]
+        load_terms[2, 4, WHEEL_COUNT:] = -weight * com_rate[0]
+        plant_jacobian = terms.end_effector_jacobian
+        task_jacobian = plant_jacobian @ K
+        end_effector = terms.end_effector
         if external_force is not None and np.any(external_force):
-            share, share_rate = robot.external_support_terms_at(end_effector, q, end_effector_jacobian,
-                                                                external_force)
-            weight, static_rate = weight + share, static_rate + share_rate  # the wrench at rest, and so the bias
-            joint_static = joint_static - robot.joint_generalized_forces(
+            share, share_rate = robot.external_support_terms_at(end_effector, q, task_jacobian, external_force)
+            constants[1, WRENCH] += share  # the loads at rest, and so the bias
+            load_terms[2, WRENCH] += share_rate
+            constants[1, 6:] -= robot.joint_generalized_forces(
                 robot.end_effector_spatial_jacobian(plant_context).T @ np.asarray(external_force, dtype=float))
-        push = self._push(end_effector, q, end_effector_jacobian) if self.push_terms else None
-        rows = None if clearance is None else clearance(plant_context, K)
-        products_rate = self._products_rate(plant_context, q, K, previous_command, copies_context)
+        constants[0] += constants[1]  # the bias: the products and the loads at rest
+        configuration = np.array(q, dtype=float)  # kept for the payload terms, which are evaluated when asked for
         return Linearisation(
-            products_rate=robot.trunk_wrench_matrix(q, products_rate),
-            joint_inertia=robot.joint_generalized_forces(terms[0]),
-            joint_bias=robot.joint_generalized_forces(terms[1]) + joint_static,
-            joint_static=joint_static,
-            joint_products_rate=robot.joint_generalized_forces(products_rate),
-            payload_terms=lambda: self._unit_payload(configuration, plant_jacobian, end_effector_jacobian,
-                                                     end_effector),
-            mass_matrix=K.T @ terms[0],
-            task_jacobian=end_effector_jacobian,
+            mass_matrix=K.T @ generalized[:, :nv],
+            task_jacobian=task_jacobian,
             end_effector=end_effector,
-            inertia=inertia,
-            bias=products + weight,
-            static=weight,
-            static_rate=static_rate,
+            load_terms=load_terms,
+            load_constants=constants,
             previous=np.array(previous_command, dtype=float),
-            period=dt,
-            clearance=None if rows is None else (rows.matrix, rows.bound),
-            push=push,
+            period=self.period,
+            braking_time=self.braking_time,
+            payload_terms=lambda: self._unit_payload(configuration, plant_jacobian, task_jacobian, end_effector),
+            clearance=None if clearance is None else clearance(plant_context, K).as_rows(),
+            push=self._push(end_effector, q, task_jacobian) if self.push_terms else None,
         )
 
     def _push(self, end_effector, q, task_jacobian):
@@ -310,40 +481,16 @@ class Linearising:
     def _unit_payload(self, q, plant_jacobian, task_jacobian, end_effector):
         """The PayloadTerms of 1 kg at the end effector's origin, at configuration q, from the end
         effector's Jacobian per plant velocity and per q̇_v and its world position."""
-        robot = self.robot
+        robot, nv = self.robot, self.robot.reduced_velocity_count
         gravity = robot.plant.gravity_field().gravity_vector()
         # Its weight is an external force m g at the end effector: the support wrench carries it.
         static, static_rate = robot.external_support_terms_at(end_effector, q, task_jacobian,
                                                               np.concatenate([np.zeros(3), gravity]))
         R_TW = world_to_trunk(q[2])
         lever = end_effector - np.array([q[0], q[1], robot.trunk_height])
-        inertia = np.vstack([R_TW @ task_jacobian, R_TW @ cross_matrix(lever) @ task_jacobian])
         joint_rows = robot.joint_generalized_forces(plant_jacobian.T)  # nv × 3
-        return PayloadTerms(inertia=inertia, static=static, static_rate=static_rate,
-                            joint_inertia=joint_rows @ task_jacobian, joint_static=-joint_rows @ gravity)
-
-    def _products_rate(self, plant_context, q, K, previous_command, copies_context=None):
-        """d/dq̇_v of the velocity products' generalized forces at the previous command (plant rows × nv),
-        in one call on the robot's `copies` when `copies_context` is given, else call by call on the
-        plant (`plant_context` holds q, and is left at the previous command).
-
-        They are quadratic in q̇_v, so a central difference of any step is exact.
-        """
-        robot, plant = self.robot, self.robot.plant
-        v0 = K @ previous_command
-        nv = robot.reduced_velocity_count
-        # K̇ q̇_v depends on the wheel rates only: the arm's columns take the previous command's,
-        # a wheel's the previous command's with that wheel one step ahead or behind. Copy k (or
-        # call k) steps column k ahead, copy nv + k behind.
-        biases = robot.velocity_map_biases(q, previous_command + self._bias_steps)[self._copy_biases]
-        velocities = np.concatenate([v0 + K.T, v0 - K.T])
-        if copies_context is not None:
-            robot.copies.set_state(copies_context, plant.GetPositions(plant_context), velocities)
-            forces = robot.copies.inverse_dynamics(copies_context, biases, self._copies_no_forces)
-        else:
-            forces = np.empty_like(velocities)
-            for k, (velocity, bias) in enumerate(zip(velocities, biases)):
-                plant.SetVelocities(plant_context, velocity)
-                forces[k] = plant.CalcInverseDynamics(plant_context, bias, self._no_forces)
-            plant.SetVelocities(plant_context, v0)
-        return (0.5 * (forces[:nv] - forces[nv:])).T
+        terms = np.zeros((3, 6 + nv, nv))
+        terms[0] = np.vstack([R_TW @ task_jacobian, R_TW @ cross_matrix(lever) @ task_jacobian,
+                              joint_rows @ task_jacobian])
+        terms[2, WRENCH] = static_rate
+        return PayloadTerms(load_terms=terms, load_static=np.concatenate([static, -joint_rows @ gravity]))

@@ -10,6 +10,8 @@ caller connects the robot's configuration and reduced velocity, from
 kinematic integrators or from a plant, and takes the command.
 """
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
@@ -22,6 +24,7 @@ from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import EndEffectorPathSource
+from stc_drake.planning.rows import RowFamily
 from stc_drake.robots.robot_model import RobotModel
 
 
@@ -54,6 +57,8 @@ class StcPlanner(Diagram):
             (with a path, the path's own is used).
         external_force_size: 3 (a force, N) or 6 (a spatial force [τ; f]) components of
             the `end_effector_external_force` input.
+        recipe: The controller's row families (`stc_drake.planning.rows`); None for those of
+            `controller_config` (`stc_drake.planning.recipe`).
 
     Raises:
         ValueError: If there is neither a path nor a duration, or `external_force_size` is
@@ -93,7 +98,7 @@ class StcPlanner(Diagram):
     def __init__(self, robot: RobotModel, controller_config: ControllerConfig,
                  monitor_config: MonitorConfig | None = None, *, path: PathConfig | None = None,
                  start: ArrayLike | None = None, duration: float | None = None,
-                 external_force_size: int = 3):
+                 external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None):
         super().__init__()
         self.set_name("stc_planner")
         if path is None and duration is None:
@@ -103,7 +108,7 @@ class StcPlanner(Diagram):
         self.path = None if path is None else builder.AddNamedSystem(
             "end_effector_path", EndEffectorPathSource(path, np.zeros(3) if start is None else start))
         self.controller = builder.AddNamedSystem(
-            "stc_controller", StcQpController(robot, controller_config, duration, external_force_size))
+            "stc_controller", StcQpController(robot, controller_config, duration, external_force_size, recipe))
         self.monitor = builder.AddNamedSystem("zmp_monitor", ZmpMonitor(robot, monitor_config, external_force_size))
         configuration = builder.AddNamedSystem("configuration", PassThrough(robot.configuration_size))
         controller, monitor = self.controller, self.monitor
@@ -204,7 +209,7 @@ class StcPlanner(Diagram):
 def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig, *,
                     monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
                     start: ArrayLike | None = None, duration: float | None = None,
-                    external_force_size: int = 3) -> StcPlanner:
+                    external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None) -> StcPlanner:
     """Adds an StcPlanner for `robot` to `builder` and returns it.
 
     Connect the robot's configuration and reduced velocity (for a kinematic robot, the
@@ -223,6 +228,7 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
         duration: The path's duration (s), which shapes λ(t), when the planner has no path.
         external_force_size: 3 (a force, N) or 6 (a spatial force [τ; f]) components of
             the `end_effector_external_force` input.
+        recipe: The controller's row families; None for those of `controller_config`.
 
     Returns:
         The StcPlanner, added to `builder`.
@@ -237,7 +243,8 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
     except ValueError as error:
         raise scenario_error(error) from None
     return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path=path, start=start,
-                                        duration=duration, external_force_size=external_force_size))
+                                        duration=duration, external_force_size=external_force_size,
+                                        recipe=recipe))
 
 
 def check_planner_settings(robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig,

@@ -1,7 +1,5 @@
 """Reading a system's input ports safely."""
 
-import math
-
 import numpy as np
 
 
@@ -25,10 +23,9 @@ def eval_finite_inputs(system, context, ports, optional=None):
     connected = optional is not None and optional.HasValue(context)
     evaluated = ports + ((optional,) if connected else ())
     values = [port.Eval(context) for port in evaluated]
-    for port, value in zip(evaluated, values):
-        # NaN and ±inf carry into v·v; a finite v whose square overflows is caught by the test after.
-        if not math.isfinite(value @ value) and not np.isfinite(value).all():
-            raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
+    if not np.isfinite(np.concatenate(values)).all():
+        port, value = next((port, value) for port, value in zip(evaluated, values) if not np.isfinite(value).all())
+        raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
     if optional is not None and not connected:
         values.append(None)
     return values

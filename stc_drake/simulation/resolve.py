@@ -12,7 +12,6 @@ ResolvedScenario without checking anything again.
 """
 
 import copy
-import dataclasses
 import warnings
 from dataclasses import dataclass
 
@@ -20,17 +19,19 @@ import numpy as np
 from pydrake.geometry import SceneGraph
 
 from stc_drake.config import checks
-from stc_drake.config.planner import UncertaintyConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, ScenarioNotice, UnstableStartWarning, scenario_error
-from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
-from stc_drake.planning.ground_forces import shortfall
+from stc_drake.planning.ground_forces import SUPPORT_FLOOR, block_shortfall
 from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
+from stc_drake.planning.qp import RowBlock
+from stc_drake.planning.rows import Phase
+from stc_drake.planning.rows.ground import GroundForceRows
+from stc_drake.planning.rows.uncertainty import Uncertainty
+from stc_drake.planning.rows.zmp import ZmpRows
 from stc_drake.planning.stc_qp import StcQp
-from stc_drake.planning.viability import centre_of_mass_tightening, margin_twist_matrix
 from stc_drake.robots.model_files import read_robot
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import check_contact_robot
@@ -166,42 +167,45 @@ def _check_start_clearance(resolved):
 
 
 def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
-    """Warns where at rest at q(0) no split of the support wrench keeps every support at the
-    floor, or keeps the wheels inside their friction cones."""
+    """Warns where at rest at q(0) a robot of the declared uncertainty has its ZMP less than δ
+    inside, or no split of the support wrench keeps every support at the floor, or keeps the
+    wheels inside their friction cones: the planner's own rows at rest, without the room it
+    keeps (`ZmpRows` and `GroundForceRows` with their caps off)."""
     qp = StcQp(resolved.robot, resolved.scenario.controller, resolved.scenario.path.duration)
     at_rest = np.zeros(resolved.robot.reduced_velocity_count)
-    lin = qp.linearisation(plant_context, resolved.initial_configuration, at_rest,
-                           external_force=resolved.external_force)
-    controller = resolved.scenario.controller
-    if controller.uncertainty != UncertaintyConfig():
-        # At rest the ZMP rows' worst case over the set: the lightest and heaviest payload's twists
-        # and the tightening for the centre of mass and a push.
-        # The payload's two ends are rows of their own, held as they are; the centre of mass's
-        # and the push's room is kept no smaller than it is (`viability.kept_tightening`).
-        rows = margin_twist_matrix(resolved.robot.polygon, controller.zmp_margin)
-        models = qp.models(lin)
-        payloads = max(np.max(rows @ model.static) for model in models)
-        worst = max(np.max(rows @ model.static + centre_of_mass_tightening(
-            rows, controller.uncertainty.centre_of_mass, model.weight) + (
-            0.0 if qp.push is None else qp.push.wrench_tightening(rows, model, 0.0))) for model in models)
-        if np.all(rows @ lin.static <= 0) and worst > 0:
-            then = ("the controller stops until it can (expect SAFE_STOP periods)" if payloads > 0 else
+    lin = qp.linearisation(resolved.initial_configuration, at_rest, external_force=resolved.external_force)
+    controller, polygon, uncertainty = resolved.scenario.controller, resolved.robot.polygon, qp.uncertainty
+    if uncertainty.declared:
+        # At rest a row holds where its bound is ≥ 0: the nominal robot's; the payload's models'
+        # (rows of their own, held as they are); and the whole set's, whose room for the centre of
+        # mass and a push the planner keeps no smaller than it is (`uncertainty.kept_tightening`).
+        payload_only = Uncertainty(payload_error=uncertainty.payload_error, payload_mass=uncertainty.payload_mass)
+        nominal, payloads, worst = (_least_bound(ZmpRows(polygon, controller.zmp_margin, errors, keep_room=False)
+                                                 .blocks(lin, Phase.STOPPING))
+                                    for errors in (Uncertainty(), payload_only, uncertainty))
+        if nominal >= 0 and worst < 0:
+            then = ("the controller stops until it can (expect SAFE_STOP periods)" if payloads < 0 else
                     "the controller keeps it no nearer an edge than it starts and first moves it back into room "
                     "(expect TASK_RELAXED periods)")
             warnings.warn(UnstableStartWarning(
                 "the initial configuration keeps the ZMP controller.zmp_margin inside the polygon for the nominal "
                 f"robot, but not for every robot within controller.uncertainty: {then}"), stacklevel=4)
             return
-    wheels = lin.joint_static[:WHEEL_COUNT]
-    floor_only = dataclasses.replace(qp.ground_limits, friction=None, wheel_efforts=(np.inf, np.inf))
-    missing = shortfall(qp.ground, floor_only, lin.static, wheels)
+    ground = next(family for family in qp.recipe if isinstance(family, GroundForceRows))
+    at_the_floor = GroundForceRows(ground.contacts, ground.limits, keep_floors=False).blocks(lin, Phase.STOPPING)
+    if not at_the_floor:
+        return  # no floor, friction cone or wheel torque to meet
+    block, = at_the_floor
+    floors = [i for i, name in enumerate(block.families()) if name == SUPPORT_FLOOR]
+    missing = block_shortfall(RowBlock(block.matrix[floors], block.bound[floors], auxiliary=block.auxiliary[floors]))
     if missing > 0:
-        loads = qp.ground.loads(lin.static)[:qp.ground.count]
-        least = f" (the least is {np.min(loads):.1f} N)" if qp.ground.count == 3 else ""
+        contacts = ground.contacts
+        loads = contacts.loads(lin.static)[:contacts.count]
+        least = f" (the least is {np.min(loads):.1f} N)" if contacts.count == 3 else ""
         problem = (f"no split of its weight keeps every support at controller.min_support_force = "
                    f"{controller.min_support_force:g} N{least}, by {missing:.1f} N")
     else:
-        missing = shortfall(qp.ground, qp.ground_limits, lin.static, wheels)
+        missing = block_shortfall(block)
         if missing <= 0:
             return
         problem = (f"the wheels cannot hold it without slipping or passing their torque limits: their ground "
@@ -209,6 +213,11 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
     warnings.warn(UnstableStartWarning(
         f"at rest in the initial configuration {problem}; the controller first moves to raise the loads and "
         "relieve the wheels (expect TASK_RELAXED periods)"), stacklevel=4)
+
+
+def _least_bound(blocks) -> float:
+    """The least bound of a family's rows: at rest, from rest (v = 0), every row holds where it is ≥ 0."""
+    return min(float(np.min(block.bound)) for block in blocks)
 
 
 def _warn_of_unstable_start(resolved):

@@ -17,7 +17,7 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ports import spatial_force
-from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.simulation.contact import LOADED_FORCE, tipped_over
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.signals import PLANT_STATE, SIGNALS, as_result_field
@@ -56,8 +56,10 @@ class SimulationResult:
         periods_by_status: how many control periods ended in each ControllerStatus, counted by
             the controller.
         periods_by_binding: how many control periods had rows of each family binding at the
-            command, in the order of `stc_drake.planning.stc_qp.BINDING_FAMILIES`.
+            command, in the order of `binding_families`.
         relaxed_periods_by_binding: the same, of the TASK_RELAXED periods alone.
+        binding_families: the names of those counts, the planner's own
+            (`stc_drake.planning.stc_qp.StcQp.binding_families`).
         normal_forces: contact mode only (None in kinematic mode, as the next three), where the
             run goes on to the end of the hold: the ground's normal force on each support
             polygon vertex (N).
@@ -91,6 +93,7 @@ class SimulationResult:
     periods_by_status: np.ndarray
     periods_by_binding: np.ndarray | None = None
     relaxed_periods_by_binding: np.ndarray | None = None
+    binding_families: tuple | None = None
     normal_forces: np.ndarray | None = None
     centre_of_pressure: np.ndarray | None = None
     tilt: np.ndarray | None = None
@@ -117,6 +120,8 @@ class SimulationResult:
         for flag in ("tipped", "partial"):
             if flag in values:
                 values[flag] = bool(values[flag])
+        if "binding_families" in values:
+            values["binding_families"] = tuple(str(name) for name in values["binding_families"])
         return cls(**values)
 
     def all_supports_loaded(self) -> np.ndarray:
@@ -163,8 +168,9 @@ class SimulationResult:
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
                if status != ControllerStatus.OK},
-            "binding_periods": ({family: int(count) for family, count in zip(BINDING_FAMILIES, self.periods_by_binding)}
-                                if self.periods_by_binding is not None else {}),
+            "binding_periods": ({name: int(count)
+                                 for name, count in zip(self.binding_families, self.periods_by_binding)}
+                                if self.binding_families is not None else {}),
             **(self._contact_summary() if self.contact else {}),
             **({"min_clearance": float(np.min(self.clearance))} if self.clearance is not None else {}),
         }
@@ -314,4 +320,5 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
                             periods_by_status=np.round(periods).astype(int),
                             periods_by_binding=np.round(binding).astype(int),
                             relaxed_periods_by_binding=np.round(relaxed_binding).astype(int),
-                            clearance=clearance, partial=partial, **fields)
+                            binding_families=controller.qp.binding_families, clearance=clearance, partial=partial,
+                            **fields)

@@ -20,16 +20,18 @@ from pydrake.multibody.inverse_kinematics import (
     DoDifferentialInverseKinematics,
 )
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, JacobianWrtVariable, MultibodyForces, PlanarJoint
+from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
 from pydrake.systems.analysis import Simulator
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
-from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, DaqpProblem
+from stc_drake.planning.dense_qp import FLAT_CURVATURE
 from stc_drake.planning.path import end_effector_path
-from stc_drake.planning.programs import DAQP
+from stc_drake.planning.rows import Phase
+from stc_drake.planning.solvers import DAQP
 from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.planning.workspace import MAIN
 from stc_drake.robots.model_files import add_scenario_robot, load_robot
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_initial_arm_deg, synthetic_robot_urdf
 from stc_drake.simulation.contact_robot import held_robot, replayed_robot, settle
@@ -89,13 +91,13 @@ def compiled_calls_timeable(scenario):
 
 def compiled_call_times(diagram, result):
     """µs per period of the compiled work in the controller's update, at the state of every
-    period of `result` but the last: the Drake calls of its linearisation (the plant's state,
-    inverse dynamics, mass matrix, gravity forces, centre-of-mass and end-effector Jacobians, the
-    end effector's pose; the velocity products' rate on the robot's copies, else call by call)
-    and DAQP's solve of its main program (none where the program is too large for DAQP). Each
-    period's inputs are laid out before the clock starts, so that no Python of the planner's
-    runs in between: what an OK period would cost were its glue free. These calls cost the same
-    whatever their numbers, so the accelerations are zeros.
+    period of `result` but the last: the linearisation's own Drake calls (`Linearising.plant_terms`:
+    the plant's state, inverse dynamics, mass matrix, gravity forces, centre-of-mass and
+    end-effector Jacobians, the end effector's pose, the velocity products' rate on the robot's
+    copies, else call by call) and DAQP's solve of the period's main program, from the last
+    period's active set as the controller's own (`DaqpModel.daqp_solve`). Each period's inputs
+    are laid out before the clock starts, so that no Python of the planner's runs in between:
+    what an OK period would cost were its glue free.
 
     Raises:
         ValueError: If the scenario has obstacles or an external force on the end effector
@@ -103,50 +105,31 @@ def compiled_call_times(diagram, result):
     """
     controller = diagram.controller
     qp = controller.qp
-    robot, plant = qp.robot, qp.robot.plant
     scenario = diagram.scenario
     if not compiled_calls_timeable(scenario):
         raise ValueError("compiled_call_times: times the calls of a scenario without obstacles or an external force, "
                          f"solved with {DAQP!r}; this one has {len(scenario.obstacles)} obstacle(s), external force "
                          f"{list(scenario.external_force)} and solver {scenario.controller.solver!r}")
-    copies = robot.copies
     path = end_effector_path(scenario.path, result.end_effector_desired_position[0])
-    plant_context, no_forces = plant.CreateDefaultContext(), MultibodyForces(plant)
-    copies_context = None if copies is None else copies.plant.CreateDefaultContext()
-    copies_forces = None if copies is None else MultibodyForces(copies.plant)
-    copies_acceleration = None if copies is None else np.zeros(copies.plant.num_velocities())
-    world, frame = plant.world_frame(), robot.end_effector_frame
-    no_acceleration, origin = np.zeros(plant.num_velocities()), np.zeros(3)
+    workspace, linearise = qp.new_workspace(), qp.linearise
     gain = scenario.controller.position_gain
     times = []
     for k in range(result.t.size - 1):
-        t, q = result.t[k], result.configuration[k]
-        lin = qp.linearisation(plant_context, q, result.velocity_command[k], copies_context=copies_context)
-        state = plant.GetPositionsAndVelocities(plant_context)
-        velocity = plant.GetVelocities(plant_context)
+        t, q, previous = result.t[k], result.configuration[k], result.velocity_command[k]
+        inputs = linearise.plant_inputs(q, previous, copies=workspace.copies_context is not None)
+        lin = qp.linearisation(q, previous, workspace=workspace)
         task_velocity = path.velocity(t) + gain * (result.end_effector_desired_position[k] - lin.end_effector)
-        nominal = qp.nominal_qp(lin, q, task_velocity, qp.stability_weight(t, path.velocity(t)))
-        main = None if nominal is None else nominal.with_auxiliaries()
-        problem = None if main is None or main.size > DENSE_SIZE_LIMIT else DaqpProblem.of(main)
-        if copies is not None:
-            copies_state = copies.plant.GetPositionsAndVelocities(copies_context)
+        lower, upper = qp.limits.command_box(q, previous)
+        main = None
+        if (lower <= upper).all():
+            hessian, gradient = qp.nominal_cost(lin, qp.stability_weight(t, path.velocity(t)))
+            main = workspace.program(MAIN, hessian, gradient, lower, upper, qp.blocks(lin, Phase.MOVING),
+                                     (lin.task_jacobian, task_velocity))
+            main.qp.curve_flat(FLAT_CURVATURE)
         start = time.perf_counter()
-        plant.SetPositionsAndVelocities(plant_context, state)
-        plant.CalcInverseDynamics(plant_context, no_acceleration, no_forces)
-        plant.CalcMassMatrix(plant_context)
-        plant.CalcGravityGeneralizedForces(plant_context)
-        plant.CalcJacobianCenterOfMassTranslationalVelocity(plant_context, JacobianWrtVariable.kV, world, world)
-        plant.CalcJacobianTranslationalVelocity(plant_context, JacobianWrtVariable.kV, frame, origin, world, world)
-        frame.CalcPoseInWorld(plant_context)
-        if copies is not None:
-            copies.plant.SetPositionsAndVelocities(copies_context, copies_state)
-            copies.plant.CalcInverseDynamics(copies_context, copies_acceleration, copies_forces)
-        else:
-            for _ in range(2 * robot.reduced_velocity_count):
-                plant.SetVelocities(plant_context, velocity)
-                plant.CalcInverseDynamics(plant_context, no_acceleration, no_forces)
-        if problem is not None:
-            problem.solve()
+        linearise.plant_terms(workspace.plant_context, workspace.copies_context, inputs)
+        if main is not None:
+            main.dense.daqp_solve()
         times.append(time.perf_counter() - start)
     return 1e6 * np.array(times)
 

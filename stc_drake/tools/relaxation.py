@@ -13,8 +13,8 @@ import numpy as np
 
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.planning.joint_box import JointBox, acceleration_scale
-from stc_drake.planning.programs import BINDING_TOLERANCE, JOINT_LIMITS
-from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
+from stc_drake.planning.qp import BINDING_TOLERANCE, JOINT_LIMITS
+from stc_drake.planning.stc_qp import ControllerStatus
 
 # How each row family reads in a sentence.
 FAMILY_NAMES = {
@@ -86,9 +86,9 @@ def relaxation_warning(result, robot, controller) -> str | None:
     per_sample = max(1.0, float(np.median(np.diff(result.t))) / controller.period) if result.t.size > 1 else 1.0
     causes = Counter({f"{limit} of {joint}": round(count * per_sample)
                       for (limit, joint), count in joint_limits_binding(result, robot, controller).items()})
-    if result.relaxed_periods_by_binding is not None:
-        causes.update({FAMILY_NAMES[family]: int(count)
-                       for family, count in zip(BINDING_FAMILIES, result.relaxed_periods_by_binding)
+    if result.binding_families is not None:
+        causes.update({FAMILY_NAMES.get(family, family.replace("_", " ")): int(count)
+                       for family, count in zip(result.binding_families, result.relaxed_periods_by_binding)
                        if family != JOINT_LIMITS and count})
     binding = (", ".join(f"{cause} ({count})" for cause, count in causes.most_common()) if causes
                else "no row met with equality")

@@ -116,13 +116,14 @@ def comparison_table(results, robot):
         The table as text.
     """
     labels = list(results)
-    columns = [run_metrics(results[label], robot) for label in labels]
+    metrics, columns = _aligned_metrics(results, robot)
     width = max(12, *(len(label) + 2 for label in labels))
-    names = [name + (f" ({unit})" if unit else "") for name, unit, _ in columns[0]]
+    names = [name + (f" ({unit})" if unit else "") for name, unit in metrics]
     name_width = max(32, 2 + max(len(name) for name in names))  # long joint names stay in line
     lines = [f"{'':<{name_width}}" + "".join(f"{label:>{width}}" for label in labels)]
-    for i, name in enumerate(names):
-        lines.append(f"{name:<{name_width}}" + "".join(_cell(column[i][2], width) for column in columns))
+    for (metric, _), name in zip(metrics, names):
+        lines.append(f"{name:<{name_width}}" + "".join(_cell(column.get(metric, NOT_COUNTED), width)
+                                                       for column in columns))
     return "\n".join(lines)
 
 
@@ -137,12 +138,28 @@ def comparison_csv(results, robot):
         The CSV text.
     """
     labels = list(results)
-    columns = [run_metrics(results[label], robot) for label in labels]
+    metrics, columns = _aligned_metrics(results, robot)
     lines = ["metric,unit," + ",".join(labels)]
-    for i, (name, unit, _) in enumerate(columns[0]):
+    for name, unit in metrics:
         lines.append(f"{name},{unit}," + ",".join(
-            value if isinstance(value, str) else repr(value) for value in (column[i][2] for column in columns)))
+            value if isinstance(value, str) else repr(value)
+            for value in (column.get(name, NOT_COUNTED) for column in columns)))
     return "\n".join(lines) + "\n"
+
+
+NOT_COUNTED = "—"  # a run whose planner has no rows of a family counts none of their binding
+
+
+def _aligned_metrics(results, robot):
+    """([(metric, unit)] in the order they first appear, and each run's {metric: value}): runs whose
+    planners have different row families have different binding rows."""
+    metrics, columns = {}, []
+    for result in results.values():
+        rows = run_metrics(result, robot)
+        for name, unit, _ in rows:
+            metrics.setdefault(name, unit)
+        columns.append({name: value for name, _, value in rows})
+    return list(metrics.items()), columns
 
 
 def _cell(value, width):

@@ -14,9 +14,10 @@ from stc_drake.errors import ScenarioError
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.planner import add_stc_planner
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE
+from stc_drake.planning.rows.zmp import geometric_brake
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
-from stc_drake.planning.viability import geometric_brake, stability_rows
+from stc_drake.planning.workspace import MAIN
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.resolve import resolve
 
@@ -51,7 +52,7 @@ def test_stability_weight_schedule(robot):
 
 def solution_vector(controller, context, program):
     """The controller's command, followed by the rest of the solution of its last main program
-    (the ground forces' split) as a tight Clarabel solve of that program gives it."""
+    (the ground forces' split) as a Clarabel solve of that program gives it."""
     command = controller.get_velocity_command_output_port().Eval(context)
     if program.num_vars() == command.size:
         return command
@@ -71,7 +72,7 @@ def test_every_solved_qp_satisfies_its_constraints(paper_scenario, name):
     for k in range(int(round(10.0 / period))):
         simulator.AdvanceTo((k + 0.5) * period)  # just after the update at k·Δt
         assert controller.get_status_output_port().Eval(context)[0] == ControllerStatus.OK
-        program = controller.programs(context)[0].main.program  # this context's own
+        program = controller.workspace(context).last[MAIN].drake.write()  # this context's own
         x = solution_vector(controller, context, program)
         for binding in program.GetAllConstraints():
             value = binding.evaluator().Eval(x[_indices(program, binding)])
@@ -92,7 +93,7 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
     for t in (2.51, 5.01, 7.51):
         simulator.AdvanceTo(t)
         context = controller.GetMyContextFromRoot(simulator.get_context())
-        program = controller.programs(context)[0].main.program
+        program = controller.workspace(context).last[MAIN].drake.write()
         reference = ClarabelSolver().Solve(program, None, TIGHT_CLARABEL)
         assert reference.is_success()
         command = controller.get_velocity_command_output_port().Eval(context)
@@ -102,7 +103,7 @@ def test_osqp_solution_matches_an_interior_point_solver(paper_scenario):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])
-def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, name):
+def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, stability_rows, name):
     """Eq. 14's cost with the twists at rest after the brake as variables, the task, the
     joint box and the stability rows give the controller's command."""
     diagram = build_diagram(paper_scenario(name))
@@ -110,7 +111,6 @@ def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, na
     controller = diagram.controller
     robot = controller.robot
     context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
-    plant_context = robot.plant.CreateDefaultContext()
     period, nv, ne = controller.config.period, 5, 3
     for k in (1, 120, 250, 380):
         simulator.AdvanceTo(k * period)  # just before the update at kΔt
@@ -118,7 +118,7 @@ def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, na
         previous = controller.get_velocity_command_output_port().Eval(context)
         desired_position = controller.get_end_effector_desired_position_input_port().Eval(context)
         desired_velocity = controller.get_end_effector_desired_velocity_input_port().Eval(context)
-        lin = controller.qp.linearisation(plant_context, q, previous)
+        lin = controller.qp.linearisation(q, previous)
         prog = MathematicalProgram()
         qdot, u = prog.NewContinuousVariables(nv, "qdot"), prog.NewContinuousVariables(ne, "u_rest")
         weight = controller.qp.stability_weight(k * period, desired_velocity)
@@ -132,8 +132,8 @@ def test_solution_is_that_of_the_program_with_twist_variables(paper_scenario, na
         twist = robot.polygon.twist_matrix
         rest = twist @ lin.static_rate * controller.qp.braking_time
         prog.AddLinearEqualityConstraint(np.hstack([-rest, np.eye(ne)]), twist @ lin.static, both)
-        prog.AddBoundingBoxConstraint(*controller.qp.joint_box(q, previous), qdot)
-        G, h = stability_rows(lin, robot.polygon, controller.qp.viability)
+        prog.AddBoundingBoxConstraint(*controller.qp.limits.command_box(q, previous), qdot)
+        G, h = stability_rows(controller.qp, lin)
         prog.AddLinearConstraint(G, np.full(h.size, -np.inf), h, qdot)
         reference = ClarabelSolver().Solve(prog, None, TIGHT_CLARABEL)
         assert reference.is_success()
@@ -163,7 +163,7 @@ def test_a_feasible_request_is_met_exactly(robot):
     context = fixed_input_context(controller, Q_SIM2, here, velocity, np.zeros(5))
     update = controller.next_update(context)
     assert update.status == ControllerStatus.OK
-    lin = controller.qp.linearisation(plant_context, Q_SIM2, np.zeros(5))
+    lin = controller.qp.linearisation(Q_SIM2, np.zeros(5))
     np.testing.assert_allclose(lin.task_jacobian @ update.command, velocity, atol=1e-6)
 
 
@@ -210,13 +210,13 @@ def test_the_brake_stays_within_the_joint_box(robot, fractions, arm_fractions, p
     controller = make_controller(robot, period=period)
     lower_q, upper_q = robot.arm_position_limits()
     q = np.concatenate([[0.0, 0.0, 0.3], lower_q + np.array(arm_fractions) * (upper_q - lower_q)])
-    lower, upper = controller.qp.joint_box(q, np.zeros(5))
+    lower, upper = controller.qp.limits.command_box(q, np.zeros(5))
     # Reach a command of the box in steps within the acceleration limits, then brake.
     command = np.where(np.array(fractions) > 0, upper, -lower) * np.array(fractions)
     command = np.clip(command, lower, upper)
     steps = int(np.ceil(3 * controller.qp.braking_time / period))
     for brake in geometric_brake(command, period, controller.qp.braking_time, steps):
-        lower, upper = controller.qp.joint_box(q, command)
+        lower, upper = controller.qp.limits.command_box(q, command)
         assert np.all(brake >= lower - 1e-12) and np.all(brake <= upper + 1e-12)
         q = q + period * np.concatenate([[0.0, 0.0, 0.0], command[2:]])
         command = brake
@@ -236,7 +236,7 @@ def test_the_qp_on_its_own_decides_as_the_system_does(robot, enforce_stc, previo
     context = fixed_input_context(controller, Q_SIM2, desired, velocity, previous)
     context.SetTime(3.0)
     system = controller.next_update(context)
-    alone = qp.solve(robot.plant.CreateDefaultContext(), 3.0, Q_SIM2, previous, desired, velocity)
+    alone = qp.solve(3.0, Q_SIM2, previous, desired, velocity)
     assert alone.status == system.status == status
     np.testing.assert_allclose(alone.command, system.command, rtol=0, atol=1e-12)
     np.testing.assert_allclose(alone.acceleration, (alone.command - previous) / controller.config.period)
@@ -261,12 +261,12 @@ def test_each_context_solves_in_programs_of_its_own(robot):
         controller.get_end_effector_desired_position_input_port().FixValue(context, robot.end_effector_position_at(q))
         controller.get_end_effector_desired_velocity_input_port().FixValue(context, np.zeros(3))
         contexts.append(context)
-        boxes.append(controller.qp.joint_box(q, previous))
+        boxes.append(controller.qp.limits.command_box(q, previous))
     for context, (lower, upper) in zip(contexts, boxes):
         assert np.all(lower <= upper)  # so every period sets its main program
         controller.next_update(context)
-    assert controller.programs(contexts[0]) is not controller.programs(contexts[1])
+    assert controller.workspace(contexts[0]) is not controller.workspace(contexts[1])
     for context, (lower, upper) in zip(contexts, boxes):
-        box = controller.programs(context)[0].main.box.evaluator()
-        np.testing.assert_array_equal(box.lower_bound()[:lower.size], lower)  # then the ground forces' split
-        np.testing.assert_array_equal(box.upper_bound()[:upper.size], upper)
+        main = controller.workspace(context).last[MAIN].qp
+        np.testing.assert_array_equal(main.lower[:lower.size], lower)  # then the ground forces' split
+        np.testing.assert_array_equal(main.upper[:upper.size], upper)

@@ -4,9 +4,16 @@ reference path where it fails."""
 import numpy as np
 import pytest
 
-from stc_drake.planning import dense_qp, programs
-from stc_drake.planning.dense_qp import polish, solve_dense
-from stc_drake.planning.programs import Program, Qp, RowBlock, SolverCascade
+from stc_drake.planning import dense_qp
+from stc_drake.planning.dense_qp import DaqpModel, polish, solve_dense
+from stc_drake.planning.qp import SOLVER_INFINITY, Qp, RowBlock
+from stc_drake.planning.solvers import Program, SolverCascade
+
+
+def answers(monkeypatch, answer):
+    """Makes DAQP's solve give `answer(curvature, warm)` (a DenseSolution) instead of its own."""
+    monkeypatch.setattr(DaqpModel, "solve", lambda model, curvature=dense_qp.FLAT_CURVATURE, warm=True:
+                        answer(curvature, warm))
 
 
 def test_the_optimum_of_a_qp_with_box_rows_and_task_is_exact():
@@ -36,23 +43,22 @@ def test_an_infeasible_qp_is_proven_so():
             (RowBlock(np.array([[1.0, 1.0]]), np.array([-3.0])),))
     solution = solve_dense(qp)
     assert solution.x is None and solution.infeasible
-    assert SolverCascade().solve(Program(with_task=False), qp, np.zeros(2)) is None
+    assert SolverCascade().solve(Program(qp), np.zeros(2)) is None
 
 
 def test_the_reference_path_takes_over_where_daqp_fails(monkeypatch):
     """DAQP failing (neither solved nor proven infeasible) hands the Qp to OSQP on its program."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
-    monkeypatch.setattr(programs, "solve_dense", lambda _: dense_qp.DenseSolution(None, False, 0))
-    program = Program(with_task=False)
-    np.testing.assert_allclose(SolverCascade().solve(program, qp, np.zeros(2)), [0.5, 0.5], atol=1e-6)
-    assert program.program is not None  # the program was written for OSQP
+    answers(monkeypatch, lambda *_: dense_qp.DenseSolution(None, False, 0))
+    program = Program(qp)
+    np.testing.assert_allclose(SolverCascade().solve(program, np.zeros(2)), [0.5, 0.5], atol=1e-6)
+    assert program._drake is not None  # the program was written for OSQP
 
 
 def test_a_daqp_answer_that_misses_a_constraint_is_not_used(monkeypatch):
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
-    monkeypatch.setattr(programs, "solve_dense", lambda _: dense_qp.DenseSolution(np.array([1.0, 1.0]), False, 1))
-    np.testing.assert_allclose(SolverCascade().solve(Program(with_task=False), qp, np.zeros(2)), [0.5, 0.5],
-                               atol=1e-6)
+    answers(monkeypatch, lambda *_: dense_qp.DenseSolution(np.array([1.0, 1.0]), False, 1))
+    np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2)), [0.5, 0.5], atol=1e-6)
 
 
 def test_the_solver_is_checked_by_name():
@@ -76,45 +82,47 @@ def test_the_polished_optimum_is_exact_and_a_wrong_active_set_is_refused():
 
 def test_a_relaxed_program_takes_only_a_certified_answer(monkeypatch):
     """An uncertified DAQP answer that meets the constraints (the optimum with its flat variables
-    curved) serves a main or stop program, but a relaxed one (`clarabel_first`) goes to the
+    curved) serves a main or stop program, but a relaxed one goes to the
     reference path."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
     near = np.array([0.4, 0.4])
-    monkeypatch.setattr(programs, "solve_dense", lambda *_: dense_qp.DenseSolution(near, False, 1, certified=False))
-    np.testing.assert_array_equal(SolverCascade().solve(Program(with_task=False), qp, np.zeros(2)), near)
-    relaxed = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
+    answers(monkeypatch, lambda *_: dense_qp.DenseSolution(near, False, 1, certified=False))
+    np.testing.assert_array_equal(SolverCascade().solve(Program(qp), np.zeros(2)), near)
+    relaxed = SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True)
     np.testing.assert_allclose(relaxed, [0.5, 0.5], atol=1e-6)
 
 
 def test_a_relaxed_program_uncertified_at_the_first_curvature_is_tried_at_the_second(monkeypatch):
-    """Where DAQP's first answer is not certified, a relaxed program takes the certified one of its
-    second try at RETRY_CURVATURE, and the reference path is not called."""
+    """Where DAQP's first answers are not certified (warm, then from scratch), a relaxed program
+    takes the certified one of its try at RETRY_CURVATURE, and the reference path is not called."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
     tried = []
 
-    def dense(qp, flat_curvature=dense_qp.FLAT_CURVATURE):
-        tried.append(flat_curvature)
-        certified = flat_curvature == dense_qp.RETRY_CURVATURE
+    def dense(curvature, warm):
+        tried.append((curvature, warm))
+        certified = curvature == dense_qp.RETRY_CURVATURE
         return dense_qp.DenseSolution(np.array([0.5, 0.5]), False, 1, certified=certified)
 
     def no_reference(*args, **kwargs):
         raise AssertionError("the reference path was called")
-    monkeypatch.setattr(programs, "solve_dense", dense)
+    answers(monkeypatch, dense)
     monkeypatch.setattr(SolverCascade, "reference", no_reference)
-    solution = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
+    solution = SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True)
     np.testing.assert_array_equal(solution, [0.5, 0.5])
-    assert tried == [dense_qp.FLAT_CURVATURE, dense_qp.RETRY_CURVATURE]
+    assert tried == [(dense_qp.FLAT_CURVATURE, True), (dense_qp.FLAT_CURVATURE, False),
+                     (dense_qp.RETRY_CURVATURE, False)]
 
 
 def test_a_retry_that_claims_infeasibility_after_a_first_answer_leaves_the_program_to_the_reference(monkeypatch):
     """A program DAQP found an answer for is feasible whatever its second try at a smaller curvature
     says (at 1e-10 DAQP can report a feasible program infeasible): the reference path solves it."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
-    answers = iter([dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),
-                    dense_qp.DenseSolution(None, True, 1)])
-    monkeypatch.setattr(programs, "solve_dense", lambda *_: next(answers))
+    given = iter([dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),
+                  dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),
+                  dense_qp.DenseSolution(None, True, 1)])
+    answers(monkeypatch, lambda *_: next(given))
     monkeypatch.setattr(SolverCascade, "reference", lambda *args, **kwargs: np.array([0.5, 0.5]))
-    solution = SolverCascade().solve(Program(with_task=False), qp, np.zeros(2), clarabel_first=True)
+    solution = SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True)
     np.testing.assert_array_equal(solution, [0.5, 0.5])
 
 
@@ -138,7 +146,7 @@ def test_a_split_the_active_rows_leave_free_stays_inside_the_rows_left_inactive(
     qp = Qp(np.diag([2.0, 0.0, 0.0]), np.array([-8.0, 0.0, 0.0]), -box, box, (RowBlock(rows, bounds),))
     start = np.array([3.0, 3.5, -5.5])
     upper = np.concatenate([box, bounds])
-    lower = np.concatenate([-box, np.full(3, -dense_qp.DAQP_INFINITY)])
+    lower = np.concatenate([-box, np.full(3, -SOLVER_INFINITY)])
     multipliers = np.array([0.0, 0.0, 0.0, 2.0, 2.0, 0.0])
     polished = polish(qp, start, rows, upper, lower, multipliers)
     assert polished is not None
@@ -180,8 +188,9 @@ def test_an_active_constraint_on_a_flat_variable_is_polished(monkeypatch):
     solution = solve_dense(qp)
     assert polished == [True] and solution.certified
     np.testing.assert_allclose(solution.x, [0.5, 0.25, 0.25], atol=1e-12)
-    bounded = _flat_qp()
-    bounded = Qp(bounded.hessian, bounded.gradient, np.array([-5.0, 0.5]), bounded.upper, bounded.blocks)
+    flat = _flat_qp()
+    bounded = Qp(flat.hessian, flat.gradient, np.array([-5.0, 0.5]), flat.upper,
+                 (RowBlock(flat.matrix, flat.bound),))
     solution = solve_dense(bounded)
     assert polished == [True, True] and solution.certified
     np.testing.assert_allclose(solution.x[0], 1.0, atol=1e-12)
@@ -197,13 +206,62 @@ def test_a_flat_variable_with_a_linear_cost_and_no_active_constraint_is_not_cert
     assert solution.x[1] == pytest.approx(-1.0 / dense_qp.FLAT_CURVATURE, rel=1e-6)
 
 
-def test_an_unpolished_answer_that_misses_an_inactive_row_is_not_certified(monkeypatch):
+def test_an_unpolished_answer_that_misses_an_inactive_row_is_not_certified():
     """DAQP leaves out a row it misses by less than its own primal tolerance (1e-6): an answer it
     reports solved, v = 1 and w = 2.000001 against v + w ≤ 3, with no active constraint, meets
     `met_by` but not KKT_TOLERANCE, and is not certified; on the row itself it is."""
     qp = _flat_qp()
     for w, certified in ((2.0 + 1e-6, False), (2.0, True)):
-        answer = (np.array([1.0, w]), 0.0, dense_qp.DAQP_SOLVED, {"lam": np.zeros(4), "iterations": 1})
-        monkeypatch.setattr(dense_qp.daqp, "solve", lambda *args, answer=answer, **kwargs: answer)
-        solution = solve_dense(qp)
+        solution = dense_qp.certified_solution(qp, np.array([1.0, w]), dense_qp.DAQP_SOLVED,
+                                               {"lam": np.zeros(4), "iterations": 1})
         assert solution.certified == certified and qp.met_by(solution.x)
+
+
+def _random_qp(rng, size, rows, task=None):
+    """A strictly convex Qp of `size` variables with `rows` random rows that the origin meets."""
+    root = rng.normal(size=(size, size))
+    block = RowBlock(rng.normal(size=(rows, size)), rng.uniform(0.1, 1.0, rows))
+    return Qp(root @ root.T + np.eye(size), rng.normal(size=size), -np.ones(size), np.ones(size), (block,), task)
+
+
+def test_a_warm_solve_finds_the_cold_optimum_of_new_numbers_in_fewer_iterations():
+    """DAQP's model started from the last solve's active set: after the numbers move a little (as
+    a period later), its optimum is the one a solve from scratch finds, and it takes fewer steps."""
+    rng = np.random.default_rng(3)
+    qp = _random_qp(rng, 12, 60)
+    model = DaqpModel(qp)
+    first = model.solve()
+    assert first.certified
+    gradient = qp.gradient + 0.05 * rng.normal(size=qp.size)
+    qp.write(qp.hessian, gradient, qp.lower, qp.upper, (RowBlock(qp.matrix, qp.bound),))
+    warm, cold = model.solve(), solve_dense(qp)
+    assert warm.certified and cold.certified
+    np.testing.assert_allclose(warm.x, cold.x, rtol=0, atol=1e-12)
+    assert warm.iterations < cold.iterations
+
+
+def test_programs_of_more_than_64_variables_are_solved_by_daqp_as_the_reference_solves_them(monkeypatch):
+    """A Qp of 90 variables, 300 rows and a task: DAQP's certified optimum is the reference path's
+    (OSQP, then Clarabel) to the reference's own tolerance, and the cascade takes DAQP's."""
+    rng = np.random.default_rng(5)
+    task = (rng.normal(size=(3, 90)), np.zeros(3))
+    qp = _random_qp(rng, 90, 300, task)
+    dense = solve_dense(qp)
+    assert dense.certified and qp.met_by(dense.x)
+    reference = SolverCascade().reference(Program(qp), np.zeros(qp.size))
+    np.testing.assert_allclose(dense.x, reference, atol=1e-5)
+    monkeypatch.setattr(SolverCascade, "reference", lambda *args, **kwargs: None)
+    np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(qp.size)), dense.x, atol=1e-12)
+
+
+def test_an_uncertified_warm_solve_is_done_again_from_scratch(monkeypatch):
+    """A warm solve that fails leaves the program to a solve from no active set, whose answer is used."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    tried = []
+
+    def dense(curvature, warm):
+        tried.append(warm)
+        return dense_qp.DenseSolution(np.array([0.5, 0.5]) if not warm else None, False, 1, certified=not warm)
+    answers(monkeypatch, dense)
+    np.testing.assert_array_equal(SolverCascade().solve(Program(qp), np.zeros(2)), [0.5, 0.5])
+    assert tried == [True, False]

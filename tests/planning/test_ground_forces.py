@@ -19,11 +19,10 @@ from stc_drake.planning.ground_forces import (
     GroundContacts,
     GroundLimits,
     GroundRows,
-    WrenchPoint,
-    ground_block,
-    period_points,
     split_rows,
 )
+from stc_drake.planning.linearisation import START
+from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.stc_qp import StcQp
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.synthetic import regular_support_polygon
@@ -37,8 +36,8 @@ def _limits(robot, floor=0.0, friction=FRICTION, efforts=(np.inf, np.inf)):
 
 
 def _constant_point(wrench, nv, wheel_forces=(0.0, 0.0)):
-    return WrenchPoint((np.zeros((6, nv)), np.asarray(wrench, dtype=float)),
-                       (np.zeros((WHEEL_COUNT, nv)), np.asarray(wheel_forces, dtype=float)))
+    """One point's loads [f; τ; τ_w] that the command leaves be: (matrices, offsets) of `point_blocks`."""
+    return np.zeros((1, 8, nv)), np.concatenate([wrench, wheel_forces])[np.newaxis].astype(float)
 
 
 def test_the_reference_robot_has_three_supports_with_its_wheels_among_them(robot):
@@ -128,9 +127,9 @@ def test_traction_rows_agree_with_a_brute_force_split(robot, fx, fy, fz, tx, ty,
     wrench = np.array([fx, fy, fz, tx, ty, tz])
     limits = _limits(robot, floor=floor)
     contacts = GroundContacts.of(robot.polygon, robot.geometry)
-    block = ground_block([_constant_point(wrench, 5)], contacts, limits)
+    block, = GroundRows.of(contacts, limits).point_blocks(*_constant_point(wrench, 5))
     # One free variable, the lateral split: its rows a w ≤ b meet where the interval is not empty.
-    a, b = block.matrix[:, -1], block.bound
+    a, b = block.auxiliary[:, 0], block.bound
     low = np.max((b / a)[a < 0], initial=-np.inf)
     high = np.min((b / a)[a > 0], initial=np.inf)
     violation, loads = _brute_force_violation(robot, wrench, limits)
@@ -171,11 +170,11 @@ def test_wheel_torque_is_the_plants_inverse_dynamics_with_the_ground_forces(robo
     context = plant.CreateDefaultContext()
     q = np.concatenate([rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-1.5, 1.5, 3)])
     command = rng.uniform(-0.05, 0.05, 5)
-    lin = qp.linearisation(context, q, np.zeros(5))
-    point = period_points(lin, None)[0]
-    (A, b), (T, c) = point.wrench, point.wheel_forces
+    lin = qp.linearisation(q, np.zeros(5))
+    A, b = lin.points.matrices[START, :6], lin.points.offsets[START, :6]
+    T, c = lin.points.matrices[START, 6:8], lin.points.offsets[START, 6:8]
     wrench = A @ command + b
-    contacts = qp.ground
+    contacts = next(family for family in qp.recipe if isinstance(family, GroundForceRows)).contacts
     z = contacts.loads(wrench) + contacts.freedom @ rng.uniform(-5, 5, contacts.freedom.shape[1])
     np.testing.assert_allclose(contacts.balance @ z, wrench, atol=1e-9)
     robot.set_state(context, q, np.zeros(5))
@@ -212,14 +211,15 @@ def _split_form(contacts, limits):
 
 def _largest_step(rows, start, step, wheel_forces, margins):
     """The largest s in [0, 100] for which start + s·step has a split meeting `rows` (an LP)."""
-    point = WrenchPoint((np.asarray(step)[:, None], np.asarray(start)),
-                        (np.zeros((WHEEL_COUNT, 1)), np.asarray(wheel_forces)))
-    block = rows.block([point], tightening=margins)
+    matrices = np.concatenate([step, np.zeros(WHEEL_COUNT)])[np.newaxis, :, np.newaxis]
+    offsets = np.concatenate([start, wheel_forces])[np.newaxis]
+    block, = rows.point_blocks(matrices, offsets, tightenings=margins[np.newaxis])
     program = MathematicalProgram()
-    x = program.NewContinuousVariables(block.matrix.shape[1], "x")
+    x = program.NewContinuousVariables(1 + block.own_variables, "x")
     program.AddLinearCost(-x[0])
     program.AddBoundingBoxConstraint(0.0, 100.0, x[0])
-    program.AddLinearConstraint(block.matrix, np.full(block.count, -np.inf), block.bound, x)
+    program.AddLinearConstraint(np.hstack([block.matrix, block.auxiliary]), np.full(block.count, -np.inf),
+                                block.bound, x)
     result = ClarabelSolver().Solve(program)
     return float(result.GetSolution(x[0])) if result.is_success() else None
 
@@ -227,13 +227,12 @@ def _largest_step(rows, start, step, wheel_forces, margins):
 def _least_slack(rows, wrench, wheel_forces, margins):
     """The least σ (negative inside) by which every row must give way for `wrench` to have a
     split meeting `rows`: the measure the programs that may give way pay for (an LP)."""
-    block = rows.block([_constant_point(wrench, 1, wheel_forces)], tightening=margins)
+    block, = rows.point_blocks(*_constant_point(wrench, 1, wheel_forces), tightenings=margins[np.newaxis])
     program = MathematicalProgram()
-    x = program.NewContinuousVariables(block.matrix.shape[1] + 1, "x")
+    x = program.NewContinuousVariables(block.own_variables + 1, "x")
     program.AddLinearCost(x[-1])
-    program.AddBoundingBoxConstraint(0.0, 0.0, x[0])  # the command, which this wrench does not depend on
-    program.AddLinearConstraint(np.hstack([block.matrix, -np.ones((block.count, 1))]), np.full(block.count, -np.inf),
-                                block.bound, x)
+    program.AddLinearConstraint(np.hstack([block.auxiliary, -np.ones((block.count, 1))]),
+                                np.full(block.count, -np.inf), block.bound, x)
     result = ClarabelSolver().Solve(program)
     assert result.is_success()
     return float(result.GetSolution(x[-1]))
@@ -301,43 +300,33 @@ def test_few_supports_keep_the_split_rows(robot):
 @pytest.mark.parametrize("wheels_on_hull", [True, False])
 def test_each_points_block_made_at_once_is_the_block_of_that_point(robot, wheels_on_hull):
     """`point_blocks` makes every point's rows in a few products over all points, with its own
-    tightening (none, a number, one per split row) and the kept floors, on the reference robot's
-    split rows and on a ring polygon's eliminated ones: each block is the imposed rows of its
-    point's wrench and wheel forces (as by hand, point by point), and `block` of all points
-    stacks them, each point's split in its own columns."""
+    tightening (none, or one per split row) and the kept floors, on the reference robot's split
+    rows and on a ring polygon's eliminated ones: each block is the imposed rows of its point's
+    wrench and wheel forces (as by hand, point by point), on the command and on its own split,
+    whose columns are the same array for every point and period."""
     rng = np.random.default_rng(int(wheels_on_hull))
     polygon = _ring_polygon(robot, rng, 12, wheels_on_hull)
-    nv = 5
+    nv, count = 5, 5
     for contacts in (GroundContacts.of(robot.polygon, robot.geometry), GroundContacts.of(polygon, robot.geometry)):
         rows = GroundRows.of(contacts, _limits(robot, floor=2.0, efforts=(6.0, 5.0)))
-        points = [WrenchPoint((rng.normal(size=(6, nv)), rng.normal(size=6) * 50),
-                              (rng.normal(size=(WHEEL_COUNT, nv)), rng.normal(size=WHEEL_COUNT)), rest)
-                  for rest in (0.0, 0.02, 0.0, 0.0, 0.5)]
+        matrices = rng.normal(size=(count, 8, nv))
+        offsets = np.concatenate([rng.normal(size=(count, 6)) * 50, rng.normal(size=(count, 2))], axis=1)
         floors = rng.uniform(0.0, 2.0, contacts.count)
         per_row = rng.uniform(0.0, 1.0, rows.split_bound.size)
-        for tightenings in (None, [0.0, 0.3, per_row, 0.0, 2.0 * per_row]):
-            blocks = rows.point_blocks(points, GROUND_SLACK, tightenings, floors)
-            assert len(blocks) == len(points)
+        for tightenings in (None, np.array([0.0 * per_row, 0.3 + 0.0 * per_row, per_row, 0.0 * per_row,
+                                            2.0 * per_row])):
+            blocks = rows.point_blocks(matrices, offsets, GROUND_SLACK, tightenings, floors)
+            assert len(blocks) == count
             split_bound = rows.split_bound.copy()
             split_bound[:contacts.count] = -floors
-            for k, (block, point) in enumerate(zip(blocks, points)):
-                (A, b), (T, c) = point.wrench, point.wheel_forces
+            for k, block in enumerate(blocks):
+                A, T, b, c = matrices[k, :6], matrices[k, 6:], offsets[k, :6], offsets[k, 6:]
                 margin = 0.0 if tightenings is None else tightenings[k]
                 imposed = split_bound - margin if rows.from_split is None else rows.from_split @ (split_bound - margin)
-                by_hand = np.hstack([rows.on_wrench @ A + rows.on_wheels @ T, rows.on_split])
                 bound = imposed - rows.on_wrench @ b - rows.on_wheels @ c
                 scale = max(1.0, float(np.max(np.abs(bound))))
-                np.testing.assert_allclose(block.matrix, by_hand, rtol=0, atol=1e-12 * scale)
+                np.testing.assert_allclose(block.matrix, rows.on_wrench @ A + rows.on_wheels @ T, rtol=0,
+                                           atol=1e-12 * scale)
                 np.testing.assert_allclose(block.bound, bound, rtol=0, atol=1e-12 * scale)
-                assert (block.auxiliary, block.families(), block.slack) == (
-                    rows.on_split.shape[1], rows.families, GROUND_SLACK)
-            shared = 0.0 if tightenings is None else tightenings[2]  # `block` takes one for all points
-            together = rows.block(points, GROUND_SLACK, shared, floors)
-            free, k_rows = rows.on_split.shape[1], rows.on_wrench.shape[0]
-            for k, block in enumerate(rows.point_blocks(points, GROUND_SLACK, [shared] * len(points), floors)):
-                own = slice(k * k_rows, (k + 1) * k_rows)
-                np.testing.assert_array_equal(together.matrix[own, :nv], block.matrix[:, :nv])
-                np.testing.assert_array_equal(together.matrix[own, nv + k * free:nv + (k + 1) * free], rows.on_split)
-                np.testing.assert_array_equal(together.bound[own], block.bound)
-            splits = np.kron(np.eye(len(points)), rows.on_split)  # each point's split in its own columns only
-            np.testing.assert_array_equal(together.matrix[:, nv:], splits)
+                assert block.auxiliary is rows.on_split
+                assert (block.families(), block.slack) == (rows.families, GROUND_SLACK)

@@ -12,8 +12,9 @@ from stc_drake.config.planner import ControllerConfig, ObstacleAvoidanceConfig
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError
-from stc_drake.planning.clearance import OBSTACLE, Clearance
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.clearance import Clearance
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE
+from stc_drake.planning.rows.obstacles import OBSTACLE
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.simulation.run import simulate
 
@@ -197,8 +198,7 @@ def moving_robot(robot):
     qp = StcQp(robot, ControllerConfig(), duration=10.0)
     q = np.array([0.0, 0.0, 0.0, np.radians(60), np.radians(-30), np.radians(-100)])
     previous = np.array([3.0, 3.0, 0.1, -0.1, 0.05])
-    plant_context = robot.plant.CreateDefaultContext()
-    return qp, q, qp.linearisation(plant_context, q, previous)
+    return qp, q, qp.linearisation(q, previous)
 
 
 def test_the_relaxed_program_keeps_the_obstacle_rows_however_hard_the_task_pulls(moving_robot):
@@ -218,7 +218,7 @@ def test_a_stop_keeps_an_obstacle_row_a_braking_command_meets(moving_robot):
     qp, q, lin = moving_robot
     row = -np.array([1.0, 1.0, 0.0, 0.0, 0.0])  # −(ω_L + ω_R) ≤ −5.9: the wheels keep turning
     command, status = qp.stop(_with_obstacle_row(qp, lin, row, -5.9))
-    lower, upper = qp.braking_box(lin.previous)
+    lower, upper = qp.limits.braking_box(lin.previous)
     assert status == ControllerStatus.SAFE_STOP
     assert row @ command <= -5.9 + CONSTRAINT_TOLERANCE
     assert row @ lower > -5.9  # the hardest braking would not have met it: the row shaped the stop
@@ -230,7 +230,7 @@ def test_where_no_braking_command_meets_an_obstacle_row_the_stop_brakes_and_miss
     nearest to the row, by the braking box's own corner."""
     qp, q, lin = moving_robot
     row = lin.task_jacobian[0]
-    lower, upper = qp.braking_box(lin.previous)
+    lower, upper = qp.limits.braking_box(lin.previous)
     nearest = np.sum(np.minimum(row * lower, row * upper))  # the least row·v in the box
     command, status = qp.stop(_with_obstacle_row(qp, lin, row, nearest - 0.05))
     assert status == ControllerStatus.SAFE_STOP

@@ -90,13 +90,12 @@ def test_the_wrench_at_rest_changes_as_its_rate_says(scenario):
     qp = StcQp(robot, ControllerConfig(), duration=10.0)
     force = np.array([0.5, -1.0, 2.0, 18.0, -7.0, -12.0])
     q = configuration(scenario)
-    context = robot.plant.CreateDefaultContext()
     rest = np.zeros(robot.reduced_velocity_count)
-    lin = qp.linearisation(context, q, rest, external_force=force)
+    lin = qp.linearisation(q, rest, external_force=force)
     step = 1e-6
     for k in range(robot.reduced_velocity_count):
         dq = robot.velocity_map(q)[robot.configuration_rows, k]
-        sides = [qp.linearisation(context, q + sign * step * dq, rest, external_force=force).static
+        sides = [qp.linearisation(q + sign * step * dq, rest, external_force=force).static
                  for sign in (1.0, -1.0)]
         np.testing.assert_allclose(lin.static_rate[:, k], (sides[0] - sides[1]) / (2 * step), atol=1e-6)
     assert np.any(lin.static_rate[:, :2])  # the turning trunk does move the force's share

@@ -12,9 +12,9 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.errors import UnstableStartWarning
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, Qp
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE, Qp
+from stc_drake.planning.rows import Phase
 from stc_drake.planning.stc_qp import ControllerStatus
-from stc_drake.planning.viability import stability_rows
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import simulate
@@ -36,7 +36,7 @@ def controller_context(controller, q, desired_velocity, previous):
     return context, plant_context
 
 
-def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
+def test_an_impossible_request_relaxes_the_task_not_the_limits(robot, stability_rows):
     """50 m/s is far beyond the wheels: the command comes as close as the limits allow."""
     controller = StcQpController(robot, ControllerConfig(), duration=10.0)
     previous = np.array([0.2, 0.1, 0.05, -0.03, 0.02])
@@ -46,18 +46,18 @@ def test_an_impossible_request_relaxes_the_task_not_the_limits(robot):
     command = update.command
     assert update.status == ControllerStatus.TASK_RELAXED
 
-    lower, upper = controller.qp.joint_box(Q, previous)
+    lower, upper = controller.qp.limits.command_box(Q, previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
-    lin = controller.qp.linearisation(plant_context, Q, previous)
+    lin = controller.qp.linearisation(Q, previous)
     A_T, B_T = controller.qp.command_twists(lin)
     assert np.all(A_T @ command + B_T <= CONSTRAINT_TOLERANCE)
     np.testing.assert_allclose(update.predicted_stability_twists, A_T @ command + B_T)
-    G, h = stability_rows(lin, robot.polygon, controller.qp.viability)
+    G, h = stability_rows(controller.qp, lin)
     assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
 
     # Independently: the smallest ‖J q̇ − v‖ within the same hard constraints (with the ground's
     # and the torques' rows, over q̇ and the ground forces' free split w).
-    hard = Qp(np.zeros((5, 5)), np.zeros(5), lower, upper, controller.qp.hard_blocks(lin)).with_auxiliaries()
+    hard = Qp(np.zeros((5, 5)), np.zeros(5), lower, upper, controller.qp.blocks(lin, Phase.MOVING))
     G_all, h_all = hard.rows
     prog = MathematicalProgram()
     x = prog.NewContinuousVariables(hard.size)
@@ -86,12 +86,12 @@ def test_no_braking_command_within_the_hard_constraints_is_a_least_tipping_stop(
     update = controller.next_update(context)
     assert update.status == ControllerStatus.LEAST_TIPPING_STOP
     command = update.command
-    lower, upper = controller.qp.braking_box(previous)
+    lower, upper = controller.qp.limits.braking_box(previous)
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
     assert np.all(np.abs(command) <= np.abs(previous) + CONSTRAINT_TOLERANCE)  # braking, never speeding up
     np.testing.assert_allclose(update.acceleration, (command - previous) / 0.02)
 
-    lin = controller.qp.linearisation(plant_context, Q, previous)
+    lin = controller.qp.linearisation(Q, previous)
     best, largest_twist = least_tipping_reference(controller, lin, lower, upper)
     assert best > 0  # no braking command keeps the ZMP inside
     assert largest_twist(command) == pytest.approx(best, abs=1e-3)  # N·m; the effort term costs a sliver

@@ -15,11 +15,13 @@ from stc_drake.config.robot import PayloadConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.simulation import FaultsConfig
 from stc_drake.errors import UnstableStartWarning
-from stc_drake.planning.ground_forces import period_points, shortfall
-from stc_drake.planning.joint_torques import torque_block
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, Program, Qp, SolverCascade
+from stc_drake.planning.ground_forces import shortfall
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE, Qp
+from stc_drake.planning.rows import Phase
+from stc_drake.planning.rows.ground import GroundForceRows
+from stc_drake.planning.rows.joint_torques import JointTorqueRows
+from stc_drake.planning.solvers import Program, SolverCascade
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
-from stc_drake.planning.viability import stability_rows
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.faults import perturb_plant
 from stc_drake.simulation.run import simulate
@@ -37,12 +39,25 @@ def carrying():
 
 def _fastest_arm(qp, robot, q, previous, drive=(0.0, 0.0, 1.0, 1.0, 1.0)):
     """The command that speeds the arm (or the joints `drive` weighs) on as much as the rows allow."""
-    lin = qp.linearisation(robot.plant.CreateDefaultContext(), q, previous)
-    lower, upper = qp.joint_box(q, previous)
-    program = Qp(1e-3 * np.eye(5), -np.asarray(drive), lower, upper, qp.hard_blocks(lin)).with_auxiliaries()
-    solution = SolverCascade().solve(Program(with_task=False), program, np.zeros(program.size))
+    lin = qp.linearisation(q, previous)
+    lower, upper = qp.limits.command_box(q, previous)
+    program = Qp(1e-3 * np.eye(5), -np.asarray(drive), lower, upper, qp.blocks(lin, Phase.MOVING))
+    solution = SolverCascade().solve(Program(program), np.zeros(program.size))
     assert solution is not None
     return solution[:5]
+
+
+def _family(qp, kind):
+    """The family of `qp`'s recipe of that kind."""
+    return next(family for family in qp.recipe if isinstance(family, kind))
+
+
+def _ground_misses(qp, lin, command):
+    """How far each point of the period misses the ground's rows of `qp` at `command` with the best
+    split (`shortfall`, ≤ 0 where one meets them)."""
+    ground, loads = _family(qp, GroundForceRows), lin.points
+    return [shortfall(ground.contacts, ground.limits, (A @ command + b)[:6], (A @ command + b)[6:8])
+            for A, b in zip(loads.matrices, loads.offsets)]
 
 
 @settings(max_examples=20, deadline=None)
@@ -57,8 +72,8 @@ def test_a_linearisation_with_a_payload_is_that_of_the_robot_carrying_it(values,
     carrying = load_robot(Scenario(payload=PayloadConfig(mass=mass)))
     config = ControllerConfig()
     rest = np.zeros(5)
-    lin = StcQp(plain, config, 10.0).linearisation(plain.plant.CreateDefaultContext(), q, rest).with_payload(mass)
-    truth = StcQp(carrying, config, 10.0).linearisation(carrying.plant.CreateDefaultContext(), q, rest)
+    lin = StcQp(plain, config, 10.0).linearisation(q, rest).with_payload(mass)
+    truth = StcQp(carrying, config, 10.0).linearisation(q, rest)
     for planned, actual in ((lin.command_wrench(), truth.command_wrench()),
                             (lin.command_joint_forces(), truth.command_joint_forces())):
         np.testing.assert_allclose(planned[0] @ command + planned[1], actual[0] @ command + actual[1], atol=1e-9)
@@ -76,11 +91,11 @@ def _sampled_linearisation(robot, q, previous, mass_scale, centre_shift, payload
     instance = robot.base_body.model_instance()
     perturb_plant(plant, context, instance, robot.base_body.name(), faults)
     qp = StcQp(robot, ControllerConfig(), 10.0)
-    return qp.linearisation(context, q, previous).with_payload(payload), qp
+    return qp.linearisation(q, previous).with_payload(payload), qp
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_a_command_the_uncertain_rows_admit_is_safe_for_every_sampled_robot(carrying, seed):
+def test_a_command_the_uncertain_rows_admit_is_safe_for_every_sampled_robot(carrying, stability_rows, seed):
     """Payload 2 ± 1 kg, centre of mass ± 3 mm, masses ± 10 %: sampled robots within the set."""
     robot, q, previous = carrying
     rng = np.random.default_rng(seed)
@@ -88,14 +103,12 @@ def test_a_command_the_uncertain_rows_admit_is_safe_for_every_sampled_robot(carr
     for _ in range(10):
         sampled, nominal = _sampled_linearisation(
             robot, q, previous, 1.0 + rng.uniform(-0.1, 0.1), rng.uniform(-0.003, 0.003, 2), rng.uniform(-1.0, 1.0))
-        G, h = stability_rows(sampled, robot.polygon, nominal.viability)
+        G, h = stability_rows(nominal, sampled)
         assert np.all(G @ command <= h + CONSTRAINT_TOLERANCE)
-        for point in period_points(sampled, nominal.braking_time):
-            (A, b), (T, c) = point.wrench, point.wheel_forces
-            assert shortfall(nominal.ground, nominal.ground_limits, A @ command + b, T @ command + c) <= 1e-6
+        assert max(_ground_misses(nominal, sampled, command)) <= 1e-6
 
 
-def test_the_nominal_rows_alone_admit_a_command_a_robot_of_the_set_refuses(carrying):
+def test_the_nominal_rows_alone_admit_a_command_a_robot_of_the_set_refuses(carrying, stability_rows):
     """Without the declared uncertainty the arm speeds on further than the lightest robot with
     its centre of mass 3 mm off allows: the tightening is not vacuous."""
     robot, q, previous = carrying
@@ -104,7 +117,7 @@ def test_the_nominal_rows_alone_admit_a_command_a_robot_of_the_set_refuses(carry
     for payload in (-1.0, 1.0):
         for shift in ([0.003, 0.003], [-0.003, -0.003], [0.003, -0.003], [-0.003, 0.003]):
             sampled, nominal = _sampled_linearisation(robot, q, previous, 0.9, shift, payload)
-            G, h = stability_rows(sampled, robot.polygon, nominal.viability)
+            G, h = stability_rows(nominal, sampled)
             worst.append(np.max(G @ command - h))
     assert max(worst) > 0.1  # N·m
 
@@ -112,23 +125,19 @@ def test_the_nominal_rows_alone_admit_a_command_a_robot_of_the_set_refuses(carry
 PUSH = 2.0  # N: what the carrying robot, 13 mm from an edge, has room for
 
 
-def _pushed_rows_hold(robot, q, previous, command, force):
+def _pushed_rows_hold(robot, q, previous, command, force, stability_rows):
     """The largest miss (N·m or N) of the nominal rows of the robot pushed at the hand by `force`."""
     nominal = StcQp(robot, ControllerConfig(), 10.0)
-    pushed = nominal.linearisation(robot.plant.CreateDefaultContext(), q, previous,
-                                   external_force=[0.0, 0.0, 0.0, *force, 0.0])
-    G, h = stability_rows(pushed, robot.polygon, nominal.viability)
-    misses = [np.max(G @ command - h)]
-    for point in period_points(pushed, nominal.braking_time):
-        (A, b), (T, c) = point.wrench, point.wheel_forces
-        misses.append(shortfall(nominal.ground, nominal.ground_limits, A @ command + b, T @ command + c))
-    torques = torque_block(pushed, nominal.efforts, nominal.braking_time)
+    pushed = nominal.linearisation(q, previous, external_force=[0.0, 0.0, 0.0, *force, 0.0])
+    G, h = stability_rows(nominal, pushed)
+    misses = [np.max(G @ command - h), *_ground_misses(nominal, pushed, command)]
+    torques, = _family(nominal, JointTorqueRows).blocks(pushed, Phase.MOVING)
     misses.append(np.max(torques.matrix @ command - torques.bound))
     return max(misses)
 
 
 @pytest.mark.parametrize("seed, drive", [(0, "arm"), (1, "arm"), (2, "wheels"), (3, "wheels")])
-def test_a_command_the_push_rows_admit_is_safe_under_every_sampled_push(carrying, seed, drive):
+def test_a_command_the_push_rows_admit_is_safe_under_every_sampled_push(carrying, stability_rows, seed, drive):
     """Pushes of up to 2 N at the hand, on the circle and inside it, each as a known external force
     (the planner's own path for one, `external_support_terms`): every row of the pushed robot holds,
     with the arm driven on against the ZMP rows, or the wheels against the ground's."""
@@ -140,14 +149,15 @@ def test_a_command_the_push_rows_admit_is_safe_under_every_sampled_push(carrying
     angles = rng.uniform(0, 2 * np.pi, 8)
     sizes = np.concatenate([np.full(4, PUSH), rng.uniform(0, PUSH, 4)])
     for angle, size in zip(angles, sizes):
-        assert _pushed_rows_hold(robot, q, previous, command, size * np.array([np.cos(angle), np.sin(angle)])) <= 1e-6
+        force = size * np.array([np.cos(angle), np.sin(angle)])
+        assert _pushed_rows_hold(robot, q, previous, command, force, stability_rows) <= 1e-6
 
 
-def test_the_nominal_rows_alone_admit_a_command_a_pushed_robot_refuses(carrying):
+def test_the_nominal_rows_alone_admit_a_command_a_pushed_robot_refuses(carrying, stability_rows):
     """Without the declared push the arm speeds on further than some 2 N push allows."""
     robot, q, previous = carrying
     command = _fastest_arm(StcQp(robot, ControllerConfig(), 10.0), robot, q, previous)
-    worst = max(_pushed_rows_hold(robot, q, previous, command, PUSH * np.array([np.cos(a), np.sin(a)]))
+    worst = max(_pushed_rows_hold(robot, q, previous, command, PUSH * np.array([np.cos(a), np.sin(a)]), stability_rows)
                 for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
     assert worst > 0.1  # N·m
 
@@ -158,8 +168,8 @@ def test_a_declared_push_tightens_a_torque_row_by_its_lever():
     q = np.array([0.0, 0.0, 0.3, 0.4, -0.6, 0.9])
     plain = StcQp(robot, ControllerConfig(), 10.0)
     pushed = StcQp(robot, ControllerConfig(uncertainty=UncertaintyConfig(push_force=10.0)), 10.0)
-    lin = pushed.linearisation(robot.plant.CreateDefaultContext(), q, np.zeros(5))
-    loose, tight = torque_block(lin, plain.efforts, None), torque_block(lin, pushed.efforts, None, push=pushed.push)
+    lin = pushed.linearisation(q, np.zeros(5))
+    (loose,), (tight,) = (_family(qp, JointTorqueRows).blocks(lin, Phase.STOPPING) for qp in (plain, pushed))
     levers = np.linalg.norm(lin.task_jacobian[:2, 2:], axis=0)  # m: the hand's horizontal speed per joint rate
     np.testing.assert_allclose(loose.bound - tight.bound, 10.0 * np.concatenate([levers, levers]), rtol=1e-12)
 
@@ -176,10 +186,12 @@ def test_a_push_tightening_bounds_the_push_on_any_row_for_any_command_within_a_s
     previous = values[6:11]
     qp = StcQp(robot, ControllerConfig(uncertainty=UncertaintyConfig(push_force=PUSH)), 10.0)
     context = robot.plant.CreateDefaultContext()
-    lin = qp.linearisation(context, q, previous)
+    robot.set_state(context, q, previous)
+    lin = qp.linearisation(q, previous)
     row = values[11:17]
-    command = previous + values[17:22] * qp.push.steps
-    bound = qp.push.wrench_tightening(row[np.newaxis], lin, rest_time)[0]
+    push = qp.uncertainty.push
+    command = previous + values[17:22] * push.steps
+    bound = push.wrench_tightening(row[np.newaxis], lin, rest_time)[0]
     for angle in np.linspace(0.0, 2 * np.pi, 72, endpoint=False):  # every 5°
         force = PUSH * np.array([np.cos(angle), np.sin(angle)])
         share, rate = robot.external_support_terms(context, q, lin.task_jacobian, [0.0, 0.0, 0.0, *force, 0.0])

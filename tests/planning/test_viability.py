@@ -10,9 +10,10 @@ from pydrake.systems.analysis import Simulator
 from stc_drake.config.planner import ControllerConfig, PathConfig
 from stc_drake.geometry.differential_drive import advance_base_pose
 from stc_drake.planning.controller import StcQpController
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE, OSQP_OPTIONS, osqp_options
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE
+from stc_drake.planning.rows.zmp import geometric_brake
+from stc_drake.planning.solvers import OSQP_OPTIONS, osqp_options
 from stc_drake.planning.stc_qp import ControllerStatus
-from stc_drake.planning.viability import geometric_brake
 from stc_drake.robots.synthetic import regular_support_polygon
 from stc_drake.simulation.diagram import build_diagram
 from stc_drake.simulation.run import SimulationResult, collect_result, run_to, simulate
@@ -146,10 +147,10 @@ def test_the_stop_keeps_the_zmp_inside_whenever_a_braking_command_can(
     q = np.concatenate([[0.0, 0.0, heading], lower_q + np.array(arm) * (upper_q - lower_q)])
     v_lower, v_upper = robot.velocity_limits()
     previous = np.where(np.array(speeds) > 0, v_upper, -v_lower) * np.array(speeds)
-    lin = controller.qp.linearisation(robot.plant.CreateDefaultContext(), q, previous)
+    lin = controller.qp.linearisation(q, previous)
     command, status = controller.qp.stop(lin)
 
-    lower, upper = controller.qp.braking_box(previous)
+    lower, upper = controller.qp.limits.braking_box(previous)
     assert np.all(command >= lower) and np.all(command <= upper)
     step = (command - previous) / controller.config.period
     a_lower, a_upper = robot.acceleration_limits()

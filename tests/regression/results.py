@@ -38,6 +38,16 @@ import numpy as np
 
 SOAK_SAMPLE = range(0, 1000, 10)  # the soak's scenarios of the sample
 TOLERANCE = 1e-8  # what "the same numbers" allows, in each array's own units
+# The names of the binding counts of a recording that does not name them (every family, always).
+UNNAMED_BINDING = ("zmp", "rest_centre_of_mass", "support_floor", "traction", "wheel_torque", "joint_torque",
+                   "obstacle", "joint_limits")
+BINDING_COUNTS = ("periods_by_binding", "relaxed_periods_by_binding")
+
+
+def binding_counts(data, key) -> dict:
+    """A recording's binding counts by name (a family the planner has no rows of counts 0)."""
+    names = [str(name) for name in data["binding_families"]] if "binding_families" in data.files else UNNAMED_BINDING
+    return dict(zip(names, data[key].tolist()))
 
 
 def bundled_runs():
@@ -112,8 +122,16 @@ def compare(before: Path, after: Path, tolerance: float) -> int:
             failed += 1
             continue
         with np.load(path) as a, np.load(other) as b:
-            worst, where = 0.0, ""
+            worst, where, counts = 0.0, "", []
+            for key in BINDING_COUNTS:
+                if key in a.files and key in b.files:
+                    counts_a, counts_b = binding_counts(a, key), binding_counts(b, key)
+                    counts += [f"{key}[{name}] {counts_a.get(name, 0)} → {counts_b.get(name, 0)}"
+                               for name in sorted(set(counts_a) | set(counts_b))
+                               if counts_a.get(name, 0) != counts_b.get(name, 0)]
             for key in a.files:
+                if key in BINDING_COUNTS or key == "binding_families":
+                    continue
                 if key not in b.files:
                     print(f"{path.stem}: {key} missing")
                     failed += 1
@@ -132,9 +150,11 @@ def compare(before: Path, after: Path, tolerance: float) -> int:
                     if largest > worst:
                         worst, where = largest, key
         worst_of_all = max(worst_of_all, worst)
-        flag = "" if worst <= tolerance else "  DIFFERS"
-        failed += worst > tolerance
+        flag = "" if worst <= tolerance and not counts else "  DIFFERS"
+        failed += worst > tolerance or bool(counts)
         print(f"{path.stem:45s} worst {worst:.3g}{f' ({where})' if where else ''}{flag}")
+        for line in counts:
+            print(f"    {line}")
     soaks = before / "soak.json", after / "soak.json"
     if all(path.exists() for path in soaks):
         a, b = (json.loads(path.read_text()) for path in soaks)

@@ -95,7 +95,7 @@ def test_the_products_rate_in_one_call_is_the_central_difference_call_by_call(ro
     plant's context keeps its state."""
     rng = np.random.default_rng(2)
     for robot in robots:
-        linearising = Linearising(robot, 0.02)
+        linearising = Linearising(robot, 0.02, 1.0)
         context = robot.plant.CreateDefaultContext()
         copies_context = robot.copies.plant.CreateDefaultContext()
         for _ in range(5):
@@ -119,7 +119,7 @@ def test_a_copies_context_for_a_robot_without_copies_is_refused(robots):
     robot = _robot("paper_sim2")
     robot.__dict__["copies"] = None  # as a robot with, say, a planar joint has
     with pytest.raises(ValueError, match="copies_context: this robot has no plant copies"):
-        Linearising(robot, 0.02)(robot.plant.CreateDefaultContext(), np.zeros(robot.configuration_size),
+        Linearising(robot, 0.02, 1.0)(robot.plant.CreateDefaultContext(), np.zeros(robot.configuration_size),
                                  np.zeros(robot.reduced_velocity_count),
                                  copies_context=robots[0].copies.plant.CreateDefaultContext())
 

@@ -105,7 +105,7 @@ def test_controller_linearisation_is_exact_at_a_steady_command(robot):
     context = robot.plant.CreateDefaultContext()
     q = np.array(CONFIGURATIONS[2])
     command = np.array([3.0, 1.0, 0.5, -0.4, 0.3])
-    A_T, B_T = controller.qp.command_twists(controller.qp.linearisation(context, q, command))
+    A_T, B_T = controller.qp.command_twists(controller.qp.linearisation(q, command))
     actual = ZmpMonitor(robot).evaluate(context, q, command, np.zeros(5)).twists
     np.testing.assert_allclose(A_T @ command + B_T, actual, rtol=1e-10, atol=1e-9)
 
@@ -117,7 +117,7 @@ def test_controller_linearisation_is_exact_from_rest(robot):
     context = robot.plant.CreateDefaultContext()
     q = np.array(CONFIGURATIONS[1])
     command = np.array([-2.0, 4.0, -1.0, 1.0, 2.0]) * 0.01
-    A_T, B_T = controller.qp.command_twists(controller.qp.linearisation(context, q, np.zeros(5)))
+    A_T, B_T = controller.qp.command_twists(controller.qp.linearisation(q, np.zeros(5)))
     actual = ZmpMonitor(robot).evaluate(context, q, np.zeros(5), command / config.period).twists
     np.testing.assert_allclose(A_T @ command + B_T, actual, rtol=1e-10, atol=1e-9)
 
@@ -129,7 +129,7 @@ def test_linearised_wrenches_are_the_monitors(robot, q):
     monitor = ZmpMonitor(robot)
     context = robot.plant.CreateDefaultContext()
     previous = np.array([3.0, 1.0, 0.5, -0.4, 0.3])
-    lin = controller.qp.linearisation(context, np.array(q), previous)
+    lin = controller.qp.linearisation(np.array(q), previous)
 
     def wrench(velocity, acceleration):
         reading = monitor.evaluate(context, np.array(q), velocity, acceleration)
@@ -154,7 +154,7 @@ def test_static_rate_is_the_derivative_of_the_wrench_at_rest(robot, q):
     context = robot.plant.CreateDefaultContext()
     q = np.array(q)
     qdot_v = np.array([2.0, -1.0, 0.3, 0.2, -0.1])
-    lin = controller.qp.linearisation(context, q, np.zeros(5))
+    lin = controller.qp.linearisation(q, np.zeros(5))
     qdot = nonholonomic_map(q, robot.geometry) @ qdot_v
     zero, h = np.zeros(5), 1e-6
 
@@ -171,7 +171,7 @@ def test_end_effector_jacobian_through_the_nonholonomic_map(robot):
     controller = StcQpController(robot, ControllerConfig(), duration=10.0)
     q = np.array(CONFIGURATIONS[3])
     qdot_v = np.array([1.0, 2.0, -0.5, 0.4, 0.3])
-    lin = controller.qp.linearisation(robot.plant.CreateDefaultContext(), q, np.zeros(5))
+    lin = controller.qp.linearisation(q, np.zeros(5))
     qdot = nonholonomic_map(q, robot.geometry) @ qdot_v
     h = 1e-6
 

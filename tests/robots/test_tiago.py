@@ -16,7 +16,7 @@ from stc_drake.errors import ModelWarning, ScenarioError
 from stc_drake.geometry.differential_drive import base_acceleration_bias, nonholonomic_constraint, nonholonomic_map
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.packages import installed_package_folder
 from stc_drake.simulation.contact import tipped_over
@@ -202,7 +202,7 @@ def test_the_fast_reach_with_a_load_keeps_a_margin_the_unconstrained_planner_los
     with_stc, without = simulate(load_scenario("tiago_fast_reach_payload")), \
         simulate(load_scenario("tiago_fast_reach_payload_no_stc"))
     assert set(np.unique(with_stc.status)) <= {ControllerStatus.OK, ControllerStatus.TASK_RELAXED}
-    assert with_stc.periods_by_binding[BINDING_FAMILIES.index("wheel_torque")] > 0
+    assert with_stc.periods_by_binding[with_stc.binding_families.index("wheel_torque")] > 0
     assert np.min(with_stc.margin) > 0.04
     assert np.min(without.margin) < 0.01
 
@@ -361,7 +361,7 @@ def test_tiagos_linearised_wrenches_are_the_monitors(tiago):
     controller = StcQpController(tiago, ControllerConfig(), duration=6.0)
     monitor = ZmpMonitor(tiago)
     context = tiago.plant.CreateDefaultContext()
-    lin = controller.qp.linearisation(context, q, previous)
+    lin = controller.qp.linearisation(q, previous)
 
     def wrench(velocity, acceleration):
         reading = monitor.evaluate(context, q, velocity, acceleration)

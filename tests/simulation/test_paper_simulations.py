@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.simulation.diagram import build_diagram
 

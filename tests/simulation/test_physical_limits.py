@@ -10,7 +10,7 @@ import pytest
 from stc_drake.config.loading import load_scenario
 from stc_drake.errors import UnstableStartWarning
 from stc_drake.planning.ground_forces import GroundContacts
-from stc_drake.planning.stc_qp import BINDING_FAMILIES, ControllerStatus
+from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.run import SLIP_SPEED, simulate
 
@@ -22,7 +22,7 @@ WITHOUT_NEW_ROWS = ["controller.traction.enabled=false", "controller.min_support
 
 
 def _binding(result, family):
-    return result.periods_by_binding[BINDING_FAMILIES.index(family)]
+    return result.periods_by_binding[result.binding_families.index(family)]
 
 
 @pytest.mark.parametrize("name", ["paper_sim1", "paper_sim2"])

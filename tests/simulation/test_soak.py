@@ -25,7 +25,7 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, UnstableStartWarning
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.monitor import ZmpMonitor
-from stc_drake.planning.programs import CONSTRAINT_TOLERANCE
+from stc_drake.planning.qp import CONSTRAINT_TOLERANCE
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.synthetic import regular_support_polygon

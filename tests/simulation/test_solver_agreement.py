@@ -14,6 +14,7 @@ what agrees.
 `python tests/simulation/test_solver_agreement.py N` checks the first N soak scenarios and
 prints the counts."""
 
+import copy
 import sys
 
 import numpy as np
@@ -23,8 +24,8 @@ from pydrake.solvers import ClarabelSolver, SolverOptions
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import ControllerConfig, UncertaintyConfig
 from stc_drake.planning import ground_forces
-from stc_drake.planning.dense_qp import DENSE_SIZE_LIMIT, solve_dense
-from stc_drake.planning.programs import Program, SolverCascade
+from stc_drake.planning.dense_qp import solve_dense
+from stc_drake.planning.solvers import Program, SolverCascade
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram
@@ -38,18 +39,19 @@ for _name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
 COMMAND_AGREEMENT = 1e-8  # rad/s: the commands of well-conditioned programs
 OBJECTIVE_AGREEMENT = 1e-6  # of max(1, |cost|): OSQP's resolution at eps 1e-7 on the KKT residuals
 FALLBACK_SHARE = 0.1  # the share of the programs it takes that DAQP may leave to the reference path
+PERIOD_SIZE = 64  # variables: with the other supports' loads eliminated, a period's programs stay this small
 
 
 class RecordingCascade(SolverCascade):
-    """The default cascade, keeping every Qp it solves with its arguments and solution."""
+    """The default cascade, keeping a copy of every Qp it solves with its arguments and solution."""
 
     def __init__(self):
         super().__init__()
         self.solved = []
 
-    def solve(self, program, qp, initial_guess, *, polished=True, clarabel_first=False):
-        x = super().solve(program, qp, initial_guess, polished=polished, clarabel_first=clarabel_first)
-        self.solved.append((qp, initial_guess, polished, clarabel_first, x))
+    def solve(self, program, initial_guess, *, polished=True, relaxed=False):
+        x = super().solve(program, initial_guess, polished=polished, relaxed=relaxed)
+        self.solved.append((copy.deepcopy(program.qp), initial_guess, polished, relaxed, x))
         return x
 
 
@@ -60,9 +62,8 @@ def disagreements(solved, nv):
     exactly where the default did, and that the default's costs no more than the reference's."""
     reference = SolverCascade("osqp")
     largest, unanswered, taken = 0.0, 0, 0
-    for qp, guess, polished, clarabel_first, x in solved:
-        y = reference.solve(Program(with_task=qp.task is not None), qp, guess, polished=polished,
-                            clarabel_first=clarabel_first)
+    for qp, guess, polished, relaxed, x in solved:
+        y = reference.solve(Program(qp), guess, polished=polished, relaxed=relaxed)
         assert (x is None) == (y is None), f"one solver found a solution, the other none ({qp.size} variables)"
         if x is not None and qp.task is not None:
             largest = max(largest, float(np.max(np.abs(x[:nv] - y[:nv]))))
@@ -71,21 +72,18 @@ def disagreements(solved, nv):
             # buys it cost: then a tight interior-point optimum is the arbiter.
             z = tight_optimum(qp)
             assert cost(qp, x) <= cost(qp, z) + OBJECTIVE_AGREEMENT * max(1.0, abs(cost(qp, z)))
-        if qp.size <= DENSE_SIZE_LIMIT:
-            dense = solve_dense(qp)
-            if clarabel_first and not dense.certified:
-                continue  # a relaxed program without a certified answer goes to the reference path by design
-            used = dense.x is not None and qp.met_by(dense.x)
-            unanswered += not (used or dense.infeasible)
-            taken += 1
+        dense = solve_dense(qp)
+        if relaxed and not dense.certified:
+            continue  # a relaxed program without a certified answer goes to the reference path by design
+        used = dense.x is not None and qp.met_by(dense.x)
+        unanswered += not (used or dense.infeasible)
+        taken += 1
     return taken, largest, unanswered
 
 
 def tight_optimum(qp):
     """The Qp's optimum by Clarabel at tolerances of 1e-11, within its constraints to 1e-9."""
-    program = Program(with_task=qp.task is not None)
-    program.set(qp)
-    result = ClarabelSolver().Solve(program.program, None, TIGHT_CLARABEL)
+    result = ClarabelSolver().Solve(Program(qp).drake.write(), None, TIGHT_CLARABEL)
     assert result.is_success() and qp.met_by(result.get_x_val(), 1e-9)
     return result.get_x_val()
 
@@ -138,7 +136,7 @@ def test_soak_scenarios_programs_agree():
 
 def test_polygons_of_many_vertices_programs_go_to_daqp_and_agree():
     """Polygons of 20 or more vertices, with and without obstacles: with the other supports'
-    loads eliminated from the ground's rows, their programs are within DAQP's size, and agree."""
+    loads eliminated from the ground's rows, their programs stay small, and agree."""
     from test_soak import random_scenarios  # noqa: PLC0415 (the soak's generator, in this folder)
 
     candidates = [s for s in random_scenarios(40) if s.controller.period >= 0.01 and "tiago" not in s.model_url
@@ -146,7 +144,7 @@ def test_polygons_of_many_vertices_programs_go_to_daqp_and_agree():
     scenarios = [next(s for s in candidates if not s.obstacles), next(s for s in candidates if s.obstacles)]
     for scenario in scenarios:
         _, solved = recorded_run(scenario)
-        assert max(qp.size for qp, *_ in solved) <= DENSE_SIZE_LIMIT
+        assert max(qp.size for qp, *_ in solved) <= PERIOD_SIZE
         count, _, unanswered = disagreements(solved, load_robot(scenario).reduced_velocity_count)
         assert count > 0.5 * len(solved) and unanswered <= FALLBACK_SHARE * count
 
@@ -181,9 +179,7 @@ def test_eliminated_and_split_ground_rows_make_programs_of_one_optimum(monkeypat
 def loose_optimum(qp):
     """The Qp's optimum by Clarabel at tolerances of 1e-11, whatever rows it misses by its last
     digits (a program of 193 variables misses some by more than `tight_optimum` allows)."""
-    program = Program(with_task=qp.task is not None)
-    program.set(qp)
-    result = ClarabelSolver().Solve(program.program, None, TIGHT_CLARABEL)
+    result = ClarabelSolver().Solve(Program(qp).drake.write(), None, TIGHT_CLARABEL)
     assert result.is_success() and qp.met_by(result.get_x_val(), 1e-6)
     return result.get_x_val()
 
@@ -203,12 +199,11 @@ def test_stops_from_random_states_agree(name, expected):
     rng = np.random.default_rng(7)
     lower_q, upper_q = robot.arm_position_limits()
     v_lower, v_upper = robot.velocity_limits()
-    context = robot.plant.CreateDefaultContext()
     statuses = set()
     for _ in range(25):
         q = np.concatenate([[0.0, 0.0, rng.uniform(-np.pi, np.pi)], rng.uniform(lower_q, upper_q)])
         previous = rng.uniform(v_lower, v_upper)
-        statuses.add(qp.stop(qp.linearisation(context, q, previous))[1])
+        statuses.add(qp.stop(qp.linearisation(q, previous))[1])
     assert statuses == expected
     count, _, unanswered = disagreements(qp.solvers.solved, robot.reduced_velocity_count)
     assert unanswered <= FALLBACK_SHARE * count

@@ -76,10 +76,10 @@ def test_replay_reproduces_the_simulation(paper_scenario):
 @pytest.mark.parametrize("name, copies", [("paper_sim2", True), ("paper_sim2", False),
                                            pytest.param("tiago_reach", True, marks=pytest.mark.slow)])
 def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_scenario, monkeypatch, name, copies):
-    """The DAQP problem timed in each period is the main program the controller solved there:
+    """The DAQP solve timed in each period is of the main program the controller solved there:
     its command is the logged one, in every period (all OK); with the robot's copies, and
     without them (the products' rate call by call)."""
-    from stc_drake.planning.dense_qp import DaqpProblem
+    from stc_drake.planning.dense_qp import DaqpModel
     from stc_drake.robots.robot_model import RobotModel
     from stc_drake.simulation.diagram import build_diagram
     scenario = short_scenario if name == "paper_sim2" else paper_scenario(name)
@@ -90,8 +90,8 @@ def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_sce
     assert (diagram.controller.qp.robot.copies is None) != copies
     _, result = bench.simulation_times(diagram, 1)
     solutions = []
-    solve = DaqpProblem.solve
-    monkeypatch.setattr(DaqpProblem, "solve", lambda problem: solutions.append(solve(problem)[0]))
+    solve = DaqpModel.daqp_solve
+    monkeypatch.setattr(DaqpModel, "daqp_solve", lambda model, **kwargs: solutions.append(solve(model, **kwargs)[0]))
     times = bench.compiled_call_times(diagram, result)
     periods = result.t.size - 1
     assert times.shape == (periods,) and np.all(times > 0)

@@ -10,7 +10,7 @@ from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import PathConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioNotice
-from stc_drake.planning.programs import BINDING_TOLERANCE
+from stc_drake.planning.qp import BINDING_TOLERANCE
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.resolve import resolve

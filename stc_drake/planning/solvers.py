@@ -1,0 +1,155 @@
+"""The solvers of a period's programs: DAQP on a Qp's own numbers, then OSQP and Clarabel.
+
+A `Program` is one program a controller solves every period: its laid-out Qp, DAQP's
+workspace on it and, made the first time the reference path needs it, its Drake
+MathematicalProgram. `SolverCascade` solves a Program and accepts only a solution that meets
+its Qp's constraints.
+"""
+
+import numpy as np
+from pydrake.solvers import ClarabelSolver, OsqpSolver, SolutionResult, SolverOptions
+
+from stc_drake.config.planner import SOLVERS
+from stc_drake.planning.dense_qp import RETRY_CURVATURE, DaqpModel
+from stc_drake.planning.drake_programs import DrakeProgram
+from stc_drake.planning.qp import Qp
+
+OSQP_OPTIONS = {
+    "eps_abs": 1e-7,
+    "eps_rel": 1e-7,
+    "max_iter": 20000,
+    "polishing": True,
+    "warm_starting": True,
+}
+ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
+PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
+DAQP, OSQP = SOLVERS  # DAQP on the Qp's numbers first, the reference path where it fails; or the
+# reference path alone: OSQP, then Clarabel, through Drake
+
+
+class Program:
+    """One program a controller solves: a laid-out Qp, DAQP's model on it, and its Drake mirror.
+
+    Args:
+        qp: The Qp, rewritten in place (`Qp.write`) for each period it is solved in.
+    """
+
+    def __init__(self, qp: Qp):
+        self.qp = qp
+        self.dense = DaqpModel(qp)
+        self._drake = None
+
+    @property
+    def drake(self) -> DrakeProgram:
+        """The Drake MathematicalProgram of the Qp (made when first asked for)."""
+        if self._drake is None:
+            self._drake = DrakeProgram(self.qp)
+        return self._drake
+
+
+def osqp_options(values: dict) -> SolverOptions:
+    """SolverOptions setting each OSQP option of `values`.
+
+    Args:
+        values: OSQP option values by name.
+
+    Returns:
+        The SolverOptions.
+    """
+    options = SolverOptions()
+    for name, value in values.items():
+        options.SetOption(OsqpSolver.id(), name, value)
+    return options
+
+
+class SolverCascade:
+    """DAQP on the Qp's numbers, then OSQP, then Clarabel on its program: a solution is used
+    only if it meets the Qp's constraints.
+
+    With `solver="daqp"` (the default) DAQP solves first (`dense_qp`), from the active set of
+    the program's last solve; where that answer is not a certified optimum that meets the
+    constraints, from no active set. A Qp it proves infeasible has no solution, and one it fails
+    on goes to the reference path. A relaxed program takes DAQP's answer only where it is
+    certified the exact optimum (at FLAT_CURVATURE, or else at RETRY_CURVATURE): its cost is
+    nearly flat wherever the task does not look, so that the curvature DAQP gives the flat
+    variables would move its command. Nor does it take DAQP's proof of infeasibility, which on
+    those programs' steep slack prices DAQP 0.11 gives for some that have a solution (as a stop
+    is then what follows, the reference path decides). The reference path (`solver="osqp"`) is OSQP's: its
+    answer is used even when it stopped at its iteration limit, if it meets the constraints;
+    unless OSQP proved the program infeasible, Clarabel then solves the same program. For a
+    relaxed program (steep slack prices, which take OSQP thousands of iterations and Clarabel
+    a few dozen) the reference path's order is the other way round, and OSQP is the fallback.
+
+    Args:
+        solver: The first solver: one of SOLVERS.
+
+    Raises:
+        ValueError: If `solver` is not one of SOLVERS.
+    """
+
+    def __init__(self, solver: str = DAQP):
+        if solver not in SOLVERS:
+            raise ValueError(f"the solver must be one of {', '.join(SOLVERS)}, got '{solver}'")
+        self.solver = solver
+        self._osqp = OsqpSolver()
+        self._clarabel = ClarabelSolver()
+        self._polished = osqp_options(OSQP_OPTIONS)
+        # Polishing a solution with no active constraint makes this OSQP build print to
+        # stdout whatever `verbose` says; without the task equality that can happen.
+        self._unpolished = osqp_options({**OSQP_OPTIONS, "polishing": False})
+
+    def solve(self, program: Program, initial_guess: np.ndarray, *, polished: bool = True,
+              relaxed: bool = False) -> np.ndarray | None:
+        """The solution x of `program` as its Qp stands, or None when no solver finds one that
+        meets the constraints.
+
+        Args:
+            program: The Program.
+            initial_guess: OSQP's warm start (qp.size entries).
+            polished: Let OSQP polish its solution.
+            relaxed: A relaxed program: DAQP's answer only certified, and on the reference path
+                Clarabel first.
+
+        Returns:
+            The solution x, within the Qp's box; None when no solver finds one that meets the
+            constraints.
+        """
+        qp = program.qp
+        if self.solver == DAQP:
+            dense = program.dense.solve()
+            met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
+            if not dense.infeasible and not (dense.certified and met):
+                dense = program.dense.solve(warm=False)
+                if relaxed and dense.x is not None and not dense.certified:
+                    retry = program.dense.solve(RETRY_CURVATURE, warm=False)  # its infeasible flag is
+                    if retry.certified:  # not trusted: the first found an x
+                        dense = retry
+                met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
+            if met and (dense.certified or not relaxed):
+                return qp.onto_box(dense.x)
+            if dense.infeasible and not relaxed:
+                return None
+        return self.reference(program, initial_guess, polished=polished, relaxed=relaxed)
+
+    def reference(self, program: Program, initial_guess: np.ndarray, *, polished: bool = True,
+                  relaxed: bool = False) -> np.ndarray | None:
+        """The reference path's solution of `program`: OSQP, then Clarabel (the other way round
+        for a relaxed program); arguments and result as `solve`'s."""
+        qp, drake = program.qp, program.drake.write()
+        if relaxed:
+            solution = self._with_clarabel(drake, qp)
+            if solution is not None:
+                return solution
+        result = self._osqp.Solve(drake, initial_guess, self._polished if polished else self._unpolished)
+        outcome = result.get_solution_result()
+        if outcome in ACCEPTED_OSQP_OUTCOMES and qp.met_by(result.get_x_val()):
+            return qp.onto_box(result.get_x_val())
+        if outcome in PROVEN_INFEASIBLE or relaxed:
+            return None
+        return self._with_clarabel(drake, qp)
+
+    def _with_clarabel(self, drake, qp):
+        result = self._clarabel.Solve(drake)
+        if result.is_success() and qp.met_by(result.get_x_val()):
+            return qp.onto_box(result.get_x_val())
+        return None
