@@ -32,11 +32,15 @@ class Program:
 
     Args:
         qp: The Qp, rewritten in place (`Qp.write`) for each period it is solved in.
+
+    Attributes:
+        values: The Qp's `values` at the solution `SolverCascade.solve` last returned, or None.
     """
 
     def __init__(self, qp: Qp):
         self.qp = qp
         self.dense = DaqpModel(qp)
+        self.values = None
         self._drake = None
 
     @property
@@ -115,6 +119,7 @@ class SolverCascade:
             constraints.
         """
         qp = program.qp
+        program.values = None
         if self.solver == DAQP:
             dense = program.dense.solve()
             met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
@@ -126,6 +131,7 @@ class SolverCascade:
                         dense = retry
                 met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
             if met and (dense.certified or not relaxed):
+                program.values = dense.values
                 return qp.onto_box(dense.x)
             if dense.infeasible and not relaxed:
                 return None

@@ -207,13 +207,14 @@ class StcQp:
             main = workspace.program(MAIN, hessian, gradient, lower, upper, blocks, (J, task_velocity))
             solution = self.solvers.solve(main, _padded(previous, main.qp.size))
             if solution is not None:
-                return solution[:nv], ControllerStatus.OK, frozenset(main.qp.binding(solution))
+                return solution[:nv], ControllerStatus.OK, frozenset(main.qp.binding(solution, values=main.values))
             relaxed = workspace.program(RELAXED, 2.0 * J.T @ J + RELAXED_EFFORT_WEIGHT * hessian,
                                         -2.0 * J.T @ task_velocity + RELAXED_EFFORT_WEIGHT * gradient,
                                         lower, upper, blocks, slacks=True)
             solution = self.solvers.solve(relaxed, _padded(previous, relaxed.qp.size), polished=False, relaxed=True)
             if solution is not None:
-                return solution[:nv], ControllerStatus.TASK_RELAXED, frozenset(relaxed.qp.binding(solution))
+                return (solution[:nv], ControllerStatus.TASK_RELAXED,
+                        frozenset(relaxed.qp.binding(solution, values=relaxed.values)))
         return (*self.stop(lin, workspace=workspace), frozenset())
 
     def stop(self, linearisation: Linearisation, *,
