@@ -297,7 +297,7 @@ def _sweep(args):
 def _bench(args):
     import json
 
-    from stc_drake.tools import bench
+    from stc_drake.tools import bench, bench_sweep
     if args.runs < 1:
         raise ValueError(f"--runs must be at least 1, got {args.runs}")
     if args.json:
@@ -313,7 +313,7 @@ def _bench(args):
     figures["obstacles"] = bench.obstacle_rows(args.runs)
     figures["statuses"] = bench.status_rows(args.runs)
     if args.sweep:
-        figures["sweep"] = bench.sweep_throughput()
+        figures["sweep"] = bench_sweep.sweep_throughput()
     figures["peak_memory_mb"] = bench.peak_memory_mb()
     print(figures["machine"])
     print(bench.format_report(figures))

@@ -12,7 +12,7 @@ from stc_drake.config.planner import PathConfig
 from stc_drake.config.robot import ObstacleConfig
 from stc_drake.geometry.support_polygon import SupportPolygon
 from stc_drake.robots.synthetic import regular_support_polygon, synthetic_robot_urdf
-from stc_drake.tools import bench, cli
+from stc_drake.tools import bench, bench_replays, cli
 
 
 @pytest.fixture
@@ -26,7 +26,7 @@ def short_scenario(paper_scenario):
 def test_benchmark_leaves_out_the_compiled_calls_it_cannot_time(short_scenario):
     """With OSQP as the controller's solver, every figure but the compiled calls' (DAQP's)."""
     short_scenario.controller.solver = "osqp"
-    assert not bench.compiled_calls_timeable(short_scenario)
+    assert not bench_replays.compiled_calls_timeable(short_scenario)
     figures = bench.benchmark_scenario(short_scenario, runs=1)
     assert "compiled_calls" not in figures and "least_compiled_calls_over_differential_ik" not in figures
     assert figures["controller"]["median_us"] > 0
@@ -39,7 +39,7 @@ def test_benchmark_leaves_out_the_compiled_calls_it_cannot_time(short_scenario):
 def test_benchmark_of_a_scenario_reports_every_figure(short_scenario, log_ratio):
     """Whatever the scenario's log period, the replays see every control period."""
     short_scenario.log_period = log_ratio * short_scenario.controller.period
-    assert bench.compiled_calls_timeable(short_scenario)
+    assert bench_replays.compiled_calls_timeable(short_scenario)
     figures = bench.benchmark_scenario(short_scenario, runs=1)
     for part in ("controller", "monitor", "differential_ik", "compiled_calls"):
         assert 0 < figures[part]["median_us"] <= figures[part]["p95_us"]
@@ -67,10 +67,10 @@ def test_replay_reproduces_the_simulation(paper_scenario):
     """The replayed controller updates must give the simulated commands, or timing them means nothing."""
     from stc_drake.simulation.diagram import build_diagram
     diagram = build_diagram(paper_scenario("paper_sim1"))
-    _, result = bench.simulation_times(diagram, 1)
+    _, result = bench_replays.simulation_times(diagram, 1)
     result.velocity_command[200] += 0.01  # a command the controller did not give
     with pytest.raises(RuntimeError, match="period 199"):
-        bench.controller_update_times(diagram, result)
+        bench_replays.controller_update_times(diagram, result)
 
 
 @pytest.mark.parametrize("name, copies", [("paper_sim2", True), ("paper_sim2", False),
@@ -88,11 +88,11 @@ def test_compiled_calls_solve_each_periods_own_program(short_scenario, paper_sce
         monkeypatch.setattr(RobotModel, "copies", property(lambda robot: None))
     diagram = build_diagram(scenario)
     assert (diagram.controller.qp.robot.copies is None) != copies
-    _, result = bench.simulation_times(diagram, 1)
+    _, result = bench_replays.simulation_times(diagram, 1)
     solutions = []
     solve = DaqpModel.daqp_solve
     monkeypatch.setattr(DaqpModel, "daqp_solve", lambda model, **kwargs: solutions.append(solve(model, **kwargs)[0]))
-    times = bench.compiled_call_times(diagram, result)
+    times = bench_replays.compiled_call_times(diagram, result)
     periods = result.t.size - 1
     assert times.shape == (periods,) and np.all(times > 0)
     assert len(solutions) == periods and np.all(result.periods_by_status[1:] == 0)
@@ -113,7 +113,7 @@ def test_compiled_calls_refuse_calls_they_do_not_time(short_scenario, change, na
         setattr(short_scenario.controller if key == "solver" else short_scenario, key, value)
     diagram = build_diagram(short_scenario)
     with pytest.raises(ValueError, match=re.escape(named)):
-        bench.compiled_call_times(diagram, None)
+        bench_replays.compiled_call_times(diagram, None)
 
 
 def test_percentiles_summarise_each_run_and_each_periods_least_over_the_runs():
@@ -146,7 +146,7 @@ def test_least_status_costs_take_each_periods_least_over_the_runs_first():
 
 
 def test_holonomic_surrogate_tracks_the_same_task(short_scenario):
-    plant, frame, params = bench.holonomic_surrogate(short_scenario)
+    plant, frame, params = bench_replays.holonomic_surrogate(short_scenario)
     assert plant.num_velocities() == 3 + 2 + 3
     base = plant.GetJointByName("planar_base").velocity_start()
     lower, upper = params.get_joint_velocity_limits()
@@ -204,3 +204,33 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     assert "controller update median" in report and "planner's share of contact wall" in report
     assert "TASK_RELAXED" in report
     assert "compiled calls alone, least (µs)" in report and "least (µs)" in report
+
+
+def test_the_python_calls_a_period_makes_are_the_profilers_count_of_its_update(short_scenario):
+    """`python_calls_per_period` is what cProfile counts of each update alone, the profiler's own
+    `disable` left out: a profile of every update by hand gives as many."""
+    import cProfile
+    import pstats
+
+    from stc_drake.planning.path import end_effector_path
+    from stc_drake.simulation.diagram import build_diagram
+    short_scenario.log_period = short_scenario.controller.period
+    diagram = build_diagram(short_scenario)
+    _, result = bench_replays.simulation_times(diagram, 1)
+    controller = diagram.controller
+    path = end_effector_path(short_scenario.path, result.end_effector_desired_position[0])
+    context = controller.CreateDefaultContext()
+    profiler = cProfile.Profile()
+    for k in range(result.t.size - 1):
+        context.SetTime(result.t[k])
+        controller.get_configuration_input_port().FixValue(context, result.configuration[k])
+        controller.get_end_effector_desired_position_input_port().FixValue(context,
+                                                                           result.end_effector_desired_position[k])
+        controller.get_end_effector_desired_velocity_input_port().FixValue(context, path.velocity(result.t[k]))
+        controller.set_previous_command(context, result.velocity_command[k])
+        profiler.enable()
+        controller.EvalUniquePeriodicDiscreteUpdate(context)
+        profiler.disable()
+    by_hand = (pstats.Stats(profiler).total_calls - (result.t.size - 1)) / (result.t.size - 1)  # less `disable`
+    counted = bench_replays.python_calls_per_period(diagram, result)
+    assert counted == by_hand and 50 < counted < 2000

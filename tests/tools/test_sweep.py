@@ -183,6 +183,6 @@ def test_a_handful_of_the_fault_soak_stays_up(client, tmp_path):
 
 
 def test_the_throughput_benchmark_runs_a_small_sweep():
-    from stc_drake.tools import bench
-    figures = bench.sweep_throughput(count=4, worker_counts=(1,))
+    from stc_drake.tools import bench_sweep
+    figures = bench_sweep.sweep_throughput(count=4, worker_counts=(1,))
     assert figures["runs"] == 4 and figures["workers_1_runs_per_s"] > 0 and "overhead_per_run_ms" in figures
