@@ -23,7 +23,11 @@ from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import CosinePath, EndEffectorPathSource
 from stc_drake.planning.planner import StcPlanner, add_stc_planner
+from stc_drake.planning.qp import RowBlock
+from stc_drake.planning.recipe import stc_recipe
+from stc_drake.planning.rows import Phase, RowFamily
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
+from stc_drake.planning.workspace import Workspace
 from stc_drake.robots.model_files import add_robot, load_robot, register_package
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import add_contact_robot
@@ -37,11 +41,13 @@ __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
     "EndEffectorPathSource", "FaultsConfig", "JointIntegrator", "ModelWarning", "MonitorConfig", "NonholonomicBase",
     "ObstacleAvoidanceConfig",
-    "ObstacleConfig", "PathConfig", "PayloadConfig", "PushConfig", "StateNoiseConfig", "TractionConfig",
+    "ObstacleConfig", "PathConfig", "PayloadConfig", "Phase", "PushConfig", "RowBlock", "RowFamily",
+    "StateNoiseConfig", "TractionConfig", "Workspace",
     "UncertaintyConfig",
     "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
     "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_kinematic_robot", "add_robot",
     "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
-    "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists", "zero_moment_point",
+    "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists", "stc_recipe",
+    "zero_moment_point",
 ]

@@ -18,9 +18,10 @@ from stc_drake.planning.rows.rest import RestRows
 from stc_drake.planning.rows.uncertainty import PushBound, Uncertainty
 from stc_drake.planning.rows.zmp import ZmpRows
 from stc_drake.robots.payload import PAYLOAD_BODY
+from stc_drake.robots.robot_model import RobotModel
 
 
-def planner_uncertainty(robot, config: ControllerConfig, limits: JointBox) -> Uncertainty:
+def planner_uncertainty(robot: RobotModel, config: ControllerConfig, limits: JointBox) -> Uncertainty:
     """The Uncertainty of `config.uncertainty` for `robot` (a RobotModel): a push's worst case over
     any command within one period's step of the last (`limits`' steps), a payload's models about
     the robot's own payload mass."""
@@ -33,7 +34,7 @@ def planner_uncertainty(robot, config: ControllerConfig, limits: JointBox) -> Un
                        payload_mass=payload)
 
 
-def planned_efforts(robot, config: ControllerConfig) -> np.ndarray:
+def planned_efforts(robot: RobotModel, config: ControllerConfig) -> np.ndarray:
     """The torque each entry of q̇_v may use in the plan (N·m, N; inf for none): what the feedback
     that tracks it does not need (`torque_reserve`), for a robot up to `mass_scale` heavier."""
     if not config.enforce_torque_limits:
@@ -41,7 +42,7 @@ def planned_efforts(robot, config: ControllerConfig) -> np.ndarray:
     return (1.0 - config.torque_reserve) / (1.0 + config.uncertainty.mass_scale) * robot.effort_limits()
 
 
-def ground_limits(robot, config: ControllerConfig) -> GroundLimits:
+def ground_limits(robot: RobotModel, config: ControllerConfig) -> GroundLimits:
     """What the ground and the wheel motors give the plan: a floor that a robot up to `mass_scale`
     lighter still keeps, the traction's μ, and the wheels' planned efforts."""
     traction = config.traction
@@ -51,7 +52,7 @@ def ground_limits(robot, config: ControllerConfig) -> GroundLimits:
                         wheel_radius=robot.geometry.wheel_radius)
 
 
-def stc_recipe(robot, config: ControllerConfig, uncertainty: Uncertainty) -> tuple:
+def stc_recipe(robot: RobotModel, config: ControllerConfig, uncertainty: Uncertainty) -> tuple:
     """The row families of the planner of `config` for `robot` (module docstring).
 
     Args:

@@ -10,6 +10,7 @@ differential-IK integrator keeps its robot context, so that two contexts never s
 
 from stc_drake.planning.qp import Qp, block_shapes
 from stc_drake.planning.solvers import Program
+from stc_drake.robots.robot_model import RobotModel
 
 MAIN, RELAXED, STOP, PLAIN_STOP, LEAST_TIPPING = "main", "relaxed", "stop", "plain stop", "least tipping"
 
@@ -27,7 +28,7 @@ class Workspace:
         last: The Program of each kind (MAIN, RELAXED, …) last written.
     """
 
-    def __init__(self, robot):
+    def __init__(self, robot: RobotModel):
         self._robot = robot
         self.plant_context = robot.plant.CreateDefaultContext()
         self.copies_context = None if robot.copies is None else robot.copies.plant.CreateDefaultContext()
