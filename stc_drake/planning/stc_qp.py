@@ -25,10 +25,8 @@ essential ones alone; if even that cannot be, a fifth brakes with the smallest l
 (`solvers`).
 """
 
-import enum
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,8 +35,10 @@ from pydrake.geometry import QueryObject
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance
+from stc_drake.planning.decision import ControllerStatus, StcQpResult
 from stc_drake.planning.joint_box import JointBox
-from stc_drake.planning.linearisation import Linearisation, Linearising
+from stc_drake.planning.linearisation import Linearisation
+from stc_drake.planning.linearising import Linearising
 from stc_drake.planning.qp import RowBlock
 from stc_drake.planning.recipe import planner_uncertainty, stc_recipe
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
@@ -47,42 +47,10 @@ from stc_drake.planning.solvers import SolverCascade
 from stc_drake.planning.workspace import LEAST_TIPPING, MAIN, PLAIN_STOP, RELAXED, STOP, Workspace
 from stc_drake.robots.robot_model import RobotModel
 
+__all__ = ["ControllerStatus", "StcQp", "StcQpResult"]  # the decision's types are StcQp's words too
+
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
 TIPPING_EFFORT_WEIGHT = 1e-3  # N·m/(kg·m²): the kinetic energy's weight in the least-tipping stop
-
-
-class ControllerStatus(enum.IntEnum):
-    """What the controller did in a control period."""
-
-    OK = 0  # the QP solved: the command tracks the path within every limit, and can stop safely
-    TASK_RELAXED = 1  # the path could not be tracked within the hard constraints: the command
-    # follows it as closely as they allow, and can still stop safely (the centre of mass's rest
-    # margin giving way as little as it can where the linearisation falls behind a fast arm)
-    SAFE_STOP = 2  # no command keeps a safe stop in reach: the command brakes towards rest as
-    # fast as the acceleration limits allow with the ZMP at least δ inside
-    LEAST_TIPPING_STOP = 3  # not even that: the command brakes with the smallest largest twist
-
-
-@dataclass(frozen=True)
-class StcQpResult:
-    """One control period's decision.
-
-    Attributes:
-        command: The velocity command q̇_v (rad/s).
-        acceleration: Its acceleration q̈_v = (command − previous)/Δt (rad/s²).
-        predicted_stability_twists: The predicted stability twists ū (N·m).
-        status: The ControllerStatus.
-        linearisation: The Linearisation it was planned on (None when read back from a state).
-        binding: The names (`StcQp.binding_families`) whose rows bind at the command (OK and
-            TASK_RELAXED periods; empty for a stop).
-    """
-
-    command: np.ndarray
-    acceleration: np.ndarray
-    predicted_stability_twists: np.ndarray
-    status: "ControllerStatus"
-    linearisation: Linearisation | None = None
-    binding: frozenset = frozenset()
 
 
 class StcQp:
