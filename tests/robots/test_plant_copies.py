@@ -16,7 +16,7 @@ from pydrake.multibody.tree import (
 )
 
 from stc_drake.config.loading import load_scenario
-from stc_drake.planning.linearisation import Linearising
+from stc_drake.planning.linearising import Linearising
 from stc_drake.robots.merged_plant import MergedPlant
 from stc_drake.robots.model_files import load_robot
 from stc_drake.robots.plant_copies import PlantCopies
