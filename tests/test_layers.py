@@ -87,3 +87,23 @@ def imported_modules_text(text, package):
     tree = ast.parse(text)
     return [(node.module, node.lineno) for node in ast.walk(tree)
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("stc_drake")]
+
+
+# The row families sit below what assembles a period from them: they take a Linearisation and
+# give RowBlocks, and know nothing of the programs, the solvers or the systems.
+ROW_FAMILIES = PACKAGE / "planning" / "rows"
+BELOW_THE_ROWS = ("stc_drake.errors", "stc_drake.geometry", "stc_drake.config", "stc_drake.planning.qp",
+                  "stc_drake.planning.linearisation", "stc_drake.planning.ground_forces", "stc_drake.planning.rows")
+
+
+@pytest.mark.parametrize("path", sorted(ROW_FAMILIES.glob("*.py")), ids=lambda p: p.stem)
+def test_the_row_families_import_nothing_that_assembles_a_period(path):
+    for target, line in imported_modules(path):
+        assert any(target == allowed or target.startswith(allowed + ".") for allowed in BELOW_THE_ROWS), (
+            f"{module_name(path)}:{line} imports {target}: a row family imports only {', '.join(BELOW_THE_ROWS)}")
+
+
+def test_the_row_families_check_catches_an_import_of_the_planner():
+    """The check itself can fail: a family importing StcQp is caught."""
+    targets = {t for t, _ in imported_modules_text("from stc_drake.planning.stc_qp import StcQp\n", "")}
+    assert not any(t.startswith(allowed) for t in targets for allowed in BELOW_THE_ROWS)

@@ -49,4 +49,4 @@ class DrakeProgram:
 
 def _unbounded(bound):
     """A laid-out bound with SOLVER_INFINITY read as ±inf."""
-    return np.where(np.abs(bound) >= SOLVER_INFINITY, np.sign(bound) * np.inf, bound)
+    return np.where(bound >= SOLVER_INFINITY, np.inf, np.where(bound <= -SOLVER_INFINITY, -np.inf, bound))

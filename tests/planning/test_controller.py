@@ -270,3 +270,16 @@ def test_each_context_solves_in_programs_of_its_own(robot):
         main = controller.workspace(context).last[MAIN].qp
         np.testing.assert_array_equal(main.lower[:lower.size], lower)  # then the ground forces' split
         np.testing.assert_array_equal(main.upper[:upper.size], upper)
+
+
+def test_no_drake_program_is_built_where_daqp_solves_every_period(paper_scenario, monkeypatch):
+    """Simulation 2, every period OK: DAQP takes each program on its laid-out arrays, and no
+    MathematicalProgram is made (the reference path's are made only when it is taken)."""
+    from stc_drake.planning import solvers
+    from stc_drake.simulation.run import simulate
+    made = []
+    build = solvers.DrakeProgram.__init__
+    monkeypatch.setattr(solvers.DrakeProgram, "__init__", lambda self, qp: made.append(qp) or build(self, qp))
+    result = simulate(paper_scenario("paper_sim2"))
+    assert result.periods_by_status[ControllerStatus.OK] == 500
+    assert made == []
