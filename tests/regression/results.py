@@ -13,7 +13,10 @@ and in contact mode, saves its SimulationResult as `NAME[.contact].npz`, and wri
 `runs.json`: each run's CPU time (s) and the controller's periods by status. `--soak` also runs
 the 100-scenario sample of the soak (scenarios 0, 10, …, 990 of `test_soak.random_scenarios`)
 and writes `soak.json`: each scenario's periods by status, least margin (m) and CPU time.
-`--only NAME` (repeatable) records those runs alone.
+`--only NAME` (repeatable) records those runs alone. `--nudge DEG` turns every start's heading by
+that many degrees (1e-9 moves the first command by about its last bit): recorded and compared
+with a recording of the same code, it shows how far each run's closed loop carries a last bit
+of difference, which a change of round-off alone carries as far.
 
 Every run is logged at its control period, so that `replay` can give each of its periods'
 inputs to the controller of the code at hand (as `stc-drake bench` does) and compare the
@@ -66,7 +69,7 @@ def bundled_runs():
     return runs
 
 
-def record(out: Path, soak: bool, only: list[str]) -> None:
+def record(out: Path, soak: bool, only: list[str], nudge: float = 0.0) -> None:
     from stc_drake.config.loading import load_scenario
     from stc_drake.simulation.run import simulate
 
@@ -80,6 +83,7 @@ def record(out: Path, soak: bool, only: list[str]) -> None:
             scenario = load_scenario(source)
             scenario.simulation.mode = mode
             scenario.log_period = scenario.controller.period  # a sample every period: replayable
+            scenario.initial_heading_deg += nudge
             start = time.process_time()
             result = simulate(scenario)
             cpu = time.process_time() - start
@@ -266,6 +270,7 @@ def main(argv=None):
     recording.add_argument("--soak", action="store_true", help="also run the soak sample")
     recording.add_argument("--soak-only", action="store_true", help="run the soak sample alone")
     recording.add_argument("--only", action="append", default=[], help="record this run alone (repeatable)")
+    recording.add_argument("--nudge", type=float, default=0.0, help="turn every start's heading by this (degrees)")
     comparing = commands.add_parser("compare", help="compare two recordings")
     comparing.add_argument("before", type=Path)
     comparing.add_argument("after", type=Path)
@@ -281,7 +286,7 @@ def main(argv=None):
             args.out.mkdir(parents=True, exist_ok=True)
             record_soak(args.out)
         else:
-            record(args.out, args.soak, args.only)
+            record(args.out, args.soak, args.only, args.nudge)
         return 0
     if args.command == "replay":
         return replay(args.before, args.tolerance, args.only, args.verbose)
