@@ -34,7 +34,9 @@ class Program:
         qp: The Qp, rewritten in place (`Qp.write`) for each period it is solved in.
 
     Attributes:
-        values: The Qp's `values` at the solution `SolverCascade.solve` last returned, or None.
+        values: The Qp's `values` at DAQP's answer that `SolverCascade.solve` last returned (before
+            its last digits were put inside the box), or None (none returned, or the answer of the
+            polish or the reference path).
     """
 
     def __init__(self, qp: Qp):
@@ -70,19 +72,21 @@ class SolverCascade:
     """DAQP on the Qp's numbers, then OSQP, then Clarabel on its program: a solution is used
     only if it meets the Qp's constraints.
 
-    With `solver="daqp"` (the default) DAQP solves first (`dense_qp`), from the active set of
-    the program's last solve; where that answer is not a certified optimum that meets the
-    constraints, from no active set. A Qp it proves infeasible has no solution, and one it fails
-    on goes to the reference path. A relaxed program takes DAQP's answer only where it is
-    certified the exact optimum (at FLAT_CURVATURE, or else at RETRY_CURVATURE): its cost is
-    nearly flat wherever the task does not look, so that the curvature DAQP gives the flat
-    variables would move its command. Nor does it take DAQP's proof of infeasibility, which on
-    those programs' steep slack prices DAQP 0.11 gives for some that have a solution (as a stop
-    is then what follows, the reference path decides). The reference path (`solver="osqp"`) is OSQP's: its
-    answer is used even when it stopped at its iteration limit, if it meets the constraints;
-    unless OSQP proved the program infeasible, Clarabel then solves the same program. For a
-    relaxed program (steep slack prices, which take OSQP thousands of iterations and Clarabel
-    a few dozen) the reference path's order is the other way round, and OSQP is the fallback.
+    With `solver="daqp"` (the default) DAQP solves first (`dense_qp`), from the active set
+    of the program's last solve; where that answer is not a certified optimum that meets the
+    constraints (or is a verdict of infeasibility), from no active set. A Qp it then proves
+    infeasible has no solution, and one it fails on goes to the reference path. A relaxed
+    program takes DAQP's answer only where it is certified the exact optimum (at
+    FLAT_CURVATURE, or else at RETRY_CURVATURE): its cost is nearly flat wherever the task
+    does not look, so that the curvature DAQP gives the flat variables would move its
+    command. Nor does it take DAQP's proof of infeasibility, which on those programs' steep
+    slack prices DAQP 0.11 gives for some that have a solution (as a stop is then what
+    follows, the reference path decides). The reference path (`solver="osqp"`) is OSQP's:
+    its answer is used even when it stopped at its iteration limit, if it meets the
+    constraints; unless OSQP proved the program infeasible, Clarabel then solves the same
+    program. For a relaxed program (steep slack prices, which take OSQP thousands of
+    iterations and Clarabel a few dozen) the reference path's order is the other way round,
+    and OSQP is the fallback.
 
     Args:
         solver: The first solver: one of SOLVERS.
@@ -123,7 +127,7 @@ class SolverCascade:
         if self.solver == DAQP:
             dense = program.dense.solve()
             met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
-            if not dense.infeasible and not (dense.certified and met):
+            if not (dense.certified and met):  # a failure, an uncertified answer or a verdict of infeasibility
                 dense = program.dense.solve(warm=False)
                 if relaxed and dense.x is not None and not dense.certified:
                     retry = program.dense.solve(RETRY_CURVATURE, warm=False)  # its infeasible flag is

@@ -254,14 +254,29 @@ def test_programs_of_more_than_64_variables_are_solved_by_daqp_as_the_reference_
     np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(qp.size)), dense.x, atol=1e-12)
 
 
-def test_an_uncertified_warm_solve_is_done_again_from_scratch(monkeypatch):
-    """A warm solve that fails leaves the program to a solve from no active set, whose answer is used."""
+@pytest.mark.parametrize("warm_answer", [
+    dense_qp.DenseSolution(None, False, 1),  # a failure
+    dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),  # feasible, not certified
+    dense_qp.DenseSolution(None, True, 1),  # a verdict of infeasibility
+], ids=["failed", "uncertified", "infeasible"])
+def test_a_warm_solve_that_is_not_a_certified_optimum_is_done_again_from_scratch(monkeypatch, warm_answer):
+    """Whatever a warm solve gives but a certified optimum, the program is solved from no active
+    set, and that answer is the one used."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
     tried = []
 
     def dense(curvature, warm):
         tried.append(warm)
-        return dense_qp.DenseSolution(np.array([0.5, 0.5]) if not warm else None, False, 1, certified=not warm)
+        return warm_answer if warm else dense_qp.DenseSolution(np.array([0.5, 0.5]), False, 1, certified=True)
     answers(monkeypatch, dense)
     np.testing.assert_array_equal(SolverCascade().solve(Program(qp), np.zeros(2)), [0.5, 0.5])
     assert tried == [True, False]
+
+
+def test_a_relaxed_programs_verdict_of_infeasibility_goes_to_the_reference_path(monkeypatch):
+    """DAQP proving a relaxed program infeasible, warm and from scratch, is not taken: the reference
+    path decides (and here finds the program's optimum)."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    answers(monkeypatch, lambda *_: dense_qp.DenseSolution(None, True, 1))
+    np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
+    assert SolverCascade().solve(Program(qp), np.zeros(2)) is None  # a main or stop program takes it
