@@ -135,7 +135,7 @@ class Qp:
         self._own = []  # (rows, columns, the auxiliary written there) of each block with own variables
         first, column = 0, nv
         for block in blocks:
-            if block.own_variables:
+            if block.auxiliary is not None:
                 self._own.append((slice(first, first + block.count), slice(column, column + block.own_variables)))
                 column += block.own_variables
             first += block.count
@@ -148,7 +148,7 @@ class Qp:
             self.gradient[column] = block.slack.penalty
         self.flat = np.zeros(n, dtype=bool)
         self.flat[nv:nv + own] = True
-        self.flat_curvature, self._first_flat = None, 0
+        self.flat_curvature, self._first_flat, self._watch_stale = None, 0, False
         self.write(hessian, gradient, lower, upper, blocks, task)
         self.flat[:nv] = ~self.hessian[:nv].any(axis=1)
         self._first_flat = int(np.argmax(self.flat)) if self.flat.any() else n
@@ -161,6 +161,7 @@ class Qp:
         for name in ("constraints", "upper_bounds", "lower_bounds", "senses", "hessian", "solver_hessian",
                      "gradient", "flat"):
             setattr(copied, name, getattr(self, name).copy())
+        copied._written_own = list(self._written_own)
         copied._view_arrays()
         return copied
 
@@ -205,12 +206,13 @@ class Qp:
                 if auxiliary is not self._written_own[k]:
                     self.matrix[rows, columns] = auxiliary
                     self._written_own[k] = auxiliary
+                    self._watch_stale = True
         if task is not None:
             J, b = self.task
             J[...], b[...] = task
             self._task_lower[...] = b
-        if len(gradient) > nv or self._first_flat < nv:
-            self._watch_flat_variables()  # the flat variables' cost, or the rows on a flat v, written anew
+        if len(gradient) > nv or self._first_flat < nv or self._watch_stale:
+            self._watch_flat_variables()  # the flat variables' cost, or the rows on one, written anew
         return self
 
     def curve_flat(self, curvature: float) -> None:
@@ -226,6 +228,7 @@ class Qp:
         flat = self.flat
         self.flat_watch = np.flatnonzero(np.concatenate([flat, self.constraints[:, flat].any(axis=1)]))
         self.flat_gradient = bool(self.gradient[flat].any())
+        self._watch_stale = False
 
     @property
     def rows(self) -> tuple[np.ndarray, np.ndarray] | None:

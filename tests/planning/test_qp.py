@@ -88,9 +88,40 @@ def test_a_slack_at_zero_is_not_a_joint_limit():
     assert qp.binding(np.array([0.5, 0.0, 0.0, 0.0])) == set()
 
 
-@pytest.mark.parametrize("x, met", [([0.5, 0.5], True), ([0.5, 1.1], False), ([np.nan, 0.0], False),
-                                    ([0.9, 0.3], False)])
-def test_met_by_checks_the_box_the_rows_and_the_task(x, met):
+@pytest.mark.parametrize("x, met", [([0.3, 0.3], True), ([0.6, 0.6], False), ([np.nan, 0.0], False),
+                                    ([0.2, 0.4], False), ([-1.5, -1.5], False)])
+def test_met_by_checks_the_box_the_rows_and_the_task_each_on_its_own(x, met):
+    """The row x₀ + x₁ ≤ 1, the task x₀ = x₁ and the box [−1, 1]²: (0.6, 0.6) misses the row alone,
+    (0.2, 0.4) the task alone, (−1.5, −1.5) the box alone."""
     rows = RowBlock(np.array([[1.0, 1.0]]), np.array([1.0]))
     qp = Qp(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (rows,), (np.array([[1.0, -1.0]]), np.array([0.0])))
     assert qp.met_by(np.array(x)) == met
+
+
+def test_new_own_columns_are_written_and_watched():
+    """A block whose own variables' columns change from one period to the next (another array):
+    the Qp takes them, and what DAQP's certificate watches (the rows on a flat variable) follows."""
+    on_split = np.array([[1.0], [0.0]])
+    block = RowBlock(np.array([[1.0, 0.0], [0.0, 1.0]]), np.array([1.0, 1.0]), auxiliary=on_split)
+    qp = Qp(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (block,))
+    assert qp.flat_watch.tolist() == [2, 3]  # the own variable's bound, and the first row
+    qp.write(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (block._replace(auxiliary=np.array([[0.0], [2.0]])),))
+    np.testing.assert_array_equal(qp.matrix[:, 2], [0.0, 2.0])
+    assert qp.flat_watch.tolist() == [2, 4]
+
+
+def test_a_copy_is_a_qp_of_its_own():
+    """A deep copy's arrays and views are its own: writing one leaves the other as it was."""
+    import copy
+    on_split = np.array([[1.0]])
+    block = RowBlock(np.array([[1.0, 1.0]]), np.array([1.0]), auxiliary=on_split)
+    qp = Qp(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (block,), (np.array([[1.0, 0.0]]), np.array([0.5])))
+    copied, sevens = copy.deepcopy(qp), np.array([[7.0]])
+    copied.write(2.0 * np.eye(2), np.ones(2), -np.ones(2), np.ones(2),
+                 (block._replace(bound=np.array([3.0]), auxiliary=sevens),), (np.array([[0.0, 1.0]]), np.array([0.25])))
+    assert qp.bound[0] == 1.0 and qp.matrix[0, 2] == 1.0 and qp.task[1][0] == 0.5 and qp.hessian[0, 0] == 1.0
+    assert copied.bound[0] == 3.0 and copied.matrix[0, 2] == 7.0 and copied.task[1][0] == 0.25
+    assert copied.lower_bounds[-1] == 0.25  # the task's both sides, in the copy's own arrays
+    qp.write(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (block._replace(auxiliary=sevens),),
+             (np.array([[1.0, 0.0]]), np.array([0.5])))
+    assert qp.matrix[0, 2] == 7.0  # the original writes what it has not written, whatever the copy wrote
