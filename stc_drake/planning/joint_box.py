@@ -70,9 +70,10 @@ class JointBox:
         # Largest change of q̇_v in one period (eq. 11).
         self.step_lower = self.period * alpha * acc_lower
         self.step_upper = self.period * alpha * acc_upper
-        # The brake decelerates by |v|/T_b: within the limits while |v| ≤ α q̈_max T_b.
-        self._brake_speed_lower = alpha * acc_upper * -self.braking_time
-        self._brake_speed_upper = alpha * -acc_lower * self.braking_time
+        # The brake decelerates by |v|/T_b: within the limits while |v| ≤ α q̈_max T_b; a command
+        # also keeps within the velocity limits.
+        self._speed_lower = np.maximum(self.velocity_limits[0], alpha * acc_upper * -self.braking_time)
+        self._speed_upper = np.minimum(self.velocity_limits[1], alpha * -acc_lower * self.braking_time)
 
     def command_box(self, q: ArrayLike, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper q̇_v (rad/s) of a command: eqs. 10–11 and the brake.
@@ -91,11 +92,12 @@ class JointBox:
         Returns:
             (lower, upper) of q̇_v (rad/s); no command lies in it where some lower > upper.
         """
-        lower, upper = self._limit_box(previous_command, self._brake_speed_lower, self._brake_speed_upper)
+        lower = np.maximum(self._speed_lower, previous_command + self.step_lower)
+        upper = np.minimum(self._speed_upper, previous_command + self.step_upper)
         arm = q[BASE_POSE_SIZE:]
         pos_lower, pos_upper = self.position_limits
-        upper[WHEEL_COUNT:] = np.minimum(upper[WHEEL_COUNT:], (pos_upper - arm) / self.braking_time)
-        lower[WHEEL_COUNT:] = np.maximum(lower[WHEEL_COUNT:], (pos_lower - arm) / self.braking_time)
+        np.minimum(upper[WHEEL_COUNT:], (pos_upper - arm) / self.braking_time, out=upper[WHEEL_COUNT:])
+        np.maximum(lower[WHEEL_COUNT:], (pos_lower - arm) / self.braking_time, out=lower[WHEEL_COUNT:])
         return lower, upper
 
     def braking_box(self, previous_command: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

@@ -111,10 +111,10 @@ class StcQp:
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
                                              workspace=workspace)
-        A_T, B_T = self.command_twists(lin)
+        matrix, offset = lin.command_wrench()
         return StcQpResult(command=command, acceleration=(command - previous_command) / self._dt,
-                           predicted_stability_twists=A_T @ command + B_T, status=status, linearisation=lin,
-                           binding=binding)
+                           predicted_stability_twists=self.robot.polygon.twist_matrix @ (matrix @ command + offset),
+                           status=status, linearisation=lin, binding=binding)
 
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` (m/s) is zero
