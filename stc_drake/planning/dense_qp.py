@@ -15,7 +15,8 @@ Clarabel when DAQP fails.
 
 The dense method's work grows with the cube of the variables; with at most five ground
 variables per point (n − 2 on up to seven supports, three from eight on), a period's Qps
-stay small on any polygon (31 variables on a 30-vertex one).
+stay small on any polygon (31 variables on a 30-vertex one, each payload model's points apart).
+There is no limit on the size: a larger Qp is solved the same way, and checked the same way.
 
 DAQP asks for a positive definite Hessian. The variables a Qp's cost leaves flat (how the
 ground's forces are split, the least-tipping stop's bound) get the small curvature
@@ -51,7 +52,7 @@ reference path takes over.
 without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer
 is nearer the flat optimum, so that its active set is more often the optimum's, and what the
 polish certifies is exact whatever the curvature's digits cost. Only a relaxed program
-uncertified twice goes to the reference path. `tests/simulation/test_solver_agreement.py`
+uncertified at both curvatures goes to the reference path. `tests/simulation/test_solver_agreement.py`
 holds DAQP to the reference path on the programs of real periods.
 """
 

@@ -50,7 +50,7 @@ LOAD_SHARING = ("free", "stiff")  # how the loads on more than three supports ar
 FRICTION_CONE_FACES = 8  # M: the inscribed polygon misses the circle by 1 − cos(π/8) = 7.6 %
 SAME_POINT = 1e-6  # m: a wheel's contact point this close to a vertex is that vertex
 ELIMINATED_FREEDOM = 3  # the free variables per point with the other loads eliminated: N_L, N_R and the lateral split
-# What giving way on the ground rows costs the programs that may (relaxed, stops): per N or
+# What giving way on the ground rows costs the relaxed program: per N or
 # N·m and per its square, far above any tracking gain, so that σ > 0 only where no command meets them.
 GROUND_SLACK = SlackPrice(penalty=1e3, curvature=1e3)
 SUPPORT_FLOOR, TRACTION, WHEEL_TORQUE = "support_floor", "traction", "wheel_torque"  # the rows' families

@@ -30,8 +30,9 @@ class PlantInputs(NamedTuple):
         bias_acceleration: K̇ q̇_v at the previous command (one per plant velocity).
         copies_state: The copies' positions and velocities, or None without copies.
         copies_acceleration: Their accelerations, or None without copies.
-        velocities: Without copies, the plant's velocities of each call (2 nv × plant velocities).
-        accelerations: Without copies, the accelerations of each call.
+        velocities: The plant's velocities of each of the 2 nv stepped commands (2 nv × plant
+            velocities), laid out on the copies or given one call at a time.
+        accelerations: Their accelerations, likewise.
     """
 
     velocity_map: np.ndarray

@@ -107,7 +107,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
     if margin <= 0:
         _warn_of_unstable_start(resolved)
     elif scenario.controller.enforce_stc:
-        _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context)
+        _warn_of_a_start_the_ground_cannot_carry(resolved)
     if scenario.obstacles:
         _check_start_clearance(resolved)
     for hint in unit_hints(scenario, robot):
@@ -166,7 +166,7 @@ def _check_start_clearance(resolved):
             f"({1e3 * safety:.0f} mm): the controller moves it away first"), stacklevel=4)
 
 
-def _warn_of_a_start_the_ground_cannot_carry(resolved, plant_context):
+def _warn_of_a_start_the_ground_cannot_carry(resolved):
     """Warns where at rest at q(0) a robot of the declared uncertainty has its ZMP less than δ
     inside, or no split of the support wrench keeps every support at the floor, or keeps the
     wheels inside their friction cones: the planner's own rows at rest, without the room it

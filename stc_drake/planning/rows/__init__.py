@@ -10,10 +10,11 @@ give theirs. The phase says which program asks:
 - `Phase.STOPPING`: the stops, which hold the rows at this period's start.
 
 Each family owns its points of the period, its slack price and its name. A family that is
-`essential` is kept by the plain stop (the stop of last resort), which lets it give way at its
-`stop_slack` where it has one; the stop of least tipping minimises the largest of the stopping
-rows of the family that is `least_tipping` (the ZMP's). A planner variant is another list of
-families (`stc_drake.planning.recipe`).
+`essential` is kept by the plain stop (the stop that follows where no braking command meets
+every family's stopping rows), which lets it give way at its `stop_slack` where it has one; the
+stop of least tipping, after it, minimises the largest of the stopping rows of the family that
+is `least_tipping` (the ZMP's), the other essential families' rows as the plain stop holds
+them. A planner variant is another list of families (`stc_drake.planning.recipe`).
 """
 
 import enum

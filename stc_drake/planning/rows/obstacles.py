@@ -1,9 +1,10 @@
 """The obstacle rows: the velocity dampers of `clearance`, which the linearisation carries
 where the planner has a geometry query.
 
-They hold in every program; the plain stop, where no braking command meets them (a row that
-jumped by more than one period's braking takes off: a new pair, or closest features that
-switched), lets them give way at CLEARANCE_SLACK, a price steep enough that it brakes first.
+They hold in the main, the relaxed and the first stop program; the plain stop and the stop of
+least tipping, where no braking command meets them (a row that jumped by more than one period's
+braking takes off: a new pair, or closest features that switched), let them give way at
+CLEARANCE_SLACK, a price steep enough that they brake first.
 """
 
 from stc_drake.planning.qp import RowBlock, SlackPrice

@@ -60,10 +60,11 @@ class RestRows(RowFamily):
         rows, blocks = self.polygon.twist_matrix, []
         for model in self.uncertainty.models(linearisation):
             loads = model.points
-            # With u_i now the twists at rest, the centre of mass −u_i/W inside edge i: the rows ask
-            # −u_i(v) ≥ W min(s, −u_i/W), that is rows v ≤ max(−u_i − W s, 0).
+            # u_i now the twists at rest, the centre of mass −u_i/W inside edge i: the rows ask
+            # −u_i(v) ≥ W min(s, −u_i/W).
             negated_twists = loads.offsets[REST, WRENCH] @ self._negated_transpose
-            bound = np.maximum(negated_twists - model.weight * self.static_margin, 0.0)
+            weight = model.weight
+            bound = negated_twists - weight * np.minimum(self.static_margin, negated_twists / weight)
             if self.uncertainty.tightens:
                 bound = bound - self.uncertainty.wrench_tightening(rows, model, loads.rest_times[REST:REST + 1])[0]
             blocks.append(RowBlock(rows @ loads.matrices[REST, WRENCH], bound, REST_SLACK, family=REST_CENTRE_OF_MASS))

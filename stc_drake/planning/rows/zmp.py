@@ -73,14 +73,14 @@ def geometric_brake(command, period, braking_time, steps) -> np.ndarray:
 
 class ZmpRows(RowFamily):
     """The ZMP δ inside (module docstring): n rows per point, for every payload model; they
-    never give way, and a stop of last resort keeps them.
+    never give way, the plain stop keeps them, and the stop of least tipping minimises their largest.
 
     Args:
         polygon: The SupportPolygon, with n edges.
         zmp_margin: δ (m).
         uncertainty: The Uncertainty the rows hold for.
-        points: The points of a moving period the rows hold at (an index or slice of
-            LoadPoints'); the default is the brake's certificate.
+        points: The points of a moving period the rows hold at (a slice of LoadPoints', or a
+            list of its indices); the default is the brake's certificate.
         keep_room: Cap a model error's tightening at the room the previous command leaves
             (`kept_tightening`); without, the rows are those of the worst robot of the set.
     """
