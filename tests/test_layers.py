@@ -2,6 +2,7 @@
 layers below it, never from one above (parsed with `ast`, so no import runs)."""
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
@@ -103,7 +104,12 @@ def test_the_row_families_import_nothing_that_assembles_a_period(path):
             f"{module_name(path)}:{line} imports {target}: a row family imports only {', '.join(BELOW_THE_ROWS)}")
 
 
-def test_the_row_families_check_catches_an_import_of_the_planner():
-    """The check itself can fail: a family importing StcQp is caught."""
-    targets = {t for t, _ in imported_modules_text("from stc_drake.planning.stc_qp import StcQp\n", "")}
-    assert not any(t.startswith(allowed) for t in targets for allowed in BELOW_THE_ROWS)
+def test_the_row_families_check_catches_an_import_of_the_planner(tmp_path, monkeypatch):
+    """The check itself can fail: a family that imports StcQp, or a module whose name only starts
+    like an allowed one, is caught by the test above."""
+    for line in ("from stc_drake.planning.stc_qp import StcQp\n", "from stc_drake.planning.qpx import X\n"):
+        probe = tmp_path / "probe.py"
+        probe.write_text('"""A probe."""\n' + line)
+        monkeypatch.setattr(sys.modules[__name__], "module_name", lambda path: "stc_drake.planning.rows.probe")
+        with pytest.raises(AssertionError, match="a row family imports only"):
+            test_the_row_families_import_nothing_that_assembles_a_period(probe)

@@ -22,6 +22,7 @@ from stc_drake.planning.ground_forces import (
     split_rows,
 )
 from stc_drake.planning.linearisation import START
+from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.stc_qp import StcQp
 from stc_drake.robots.model_files import load_robot
@@ -330,3 +331,30 @@ def test_each_points_block_made_at_once_is_the_block_of_that_point(robot, wheels
                 np.testing.assert_allclose(block.bound, bound, rtol=0, atol=1e-12 * scale)
                 assert block.auxiliary is rows.on_split
                 assert (block.families(), block.slack) == (rows.families, GROUND_SLACK)
+
+
+def test_the_ground_family_holds_the_floor_at_rest_where_a_support_is_below_it(robot):
+    """The ground's rows of a moving period: one block per point at GROUND_SLACK, each with its own
+    split; with a support below the floor at rest a sixth, the floor itself at the brake's rest
+    (the kept floors hold the others no lower than the load now); none of that for a stop, whose
+    one block does not give way; and, with the floors not kept, the limits' own floor."""
+    qp = StcQp(robot, ControllerConfig(min_support_force=30.0), 10.0)  # above the caster's load at rest
+    ground = next(family for family in qp.recipe if isinstance(family, GroundForceRows))
+    q = np.array([0.0, 0.0, 0.0, np.radians(60), np.radians(-30), np.radians(-100)])
+    lin = qp.linearisation(q, np.zeros(5))
+    loads = ground.contacts.loads(lin.static)[:ground.contacts.count]
+    assert np.min(loads) < 30.0  # a support below the floor
+    moving = ground.blocks(lin, Phase.MOVING)
+    assert len(moving) == 6 and all(block.slack == GROUND_SLACK for block in moving)
+    floors = [i for i, name in enumerate(moving[0].families()) if name == "support_floor"]
+    at_rest = np.zeros(5)  # v = 0 from rest: each block's floor rows at v = 0 read −(floor − load at the split)
+    kept = [block.bound[floors] for block in moving[:5]]
+    rest_floor = moving[5].bound[floors]
+    # The kept floors: the support below 30 N is held at its load now; the last block asks 30 N of every support.
+    np.testing.assert_allclose(moving[4].matrix @ at_rest, moving[5].matrix @ at_rest)
+    assert np.all(rest_floor <= kept[4] + 1e-9) and np.min(rest_floor - kept[4]) < -1.0
+    stopping = ground.blocks(lin, Phase.STOPPING)
+    assert len(stopping) == 1 and stopping[0].slack is None
+    unkept = GroundForceRows(ground.contacts, ground.limits, keep_floors=False).blocks(lin, Phase.STOPPING)
+    np.testing.assert_allclose(unkept[0].bound[floors] - stopping[0].bound[floors],
+                               np.minimum(loads, 30.0) - 30.0, atol=1e-9)

@@ -1,5 +1,7 @@
 """A planner's rows as a recipe of families: a variant is another list, with no edit of StcQp."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,7 @@ from stc_drake.planning.rows.joint_torques import JointTorqueRows
 from stc_drake.planning.rows.obstacles import ObstacleRows
 from stc_drake.planning.rows.rest import REST_CENTRE_OF_MASS, RestRows
 from stc_drake.planning.rows.zmp import ZmpRows
+from stc_drake.planning.solvers import Program, SolverCascade
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.planning.workspace import MAIN
 
@@ -57,8 +60,12 @@ def test_a_recipe_without_a_family_has_none_of_its_rows_and_the_others_unchanged
     assert result.status == ControllerStatus.OK
     assert workspace.last[MAIN].qp.row_count == sum(block.count for block in variant.blocks(result.linearisation,
                                                                                              Phase.MOVING))
-    zmp, = (block for block in variant.blocks(result.linearisation, Phase.MOVING) if block.family == "zmp")
-    assert np.all(zmp.matrix @ result.command <= zmp.bound + CONSTRAINT_TOLERANCE)
+    # Every row it has, the ground's with their split, holds: the reference path's optimum of the
+    # same program is this command, and meets them all.
+    program = copy.deepcopy(workspace.last[MAIN].qp)
+    reference = SolverCascade("osqp").reference(Program(program), np.zeros(program.size))
+    assert reference is not None and program.met_by(reference)
+    np.testing.assert_allclose(reference[:5], result.command, atol=1e-6)
 
 
 class WheelSpeedCap(RowFamily):

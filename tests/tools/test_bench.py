@@ -206,11 +206,12 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
     assert "compiled calls alone, least (µs)" in report and "least (µs)" in report
 
 
-def test_the_python_calls_a_period_makes_are_the_profilers_count_of_its_update(short_scenario):
-    """`python_calls_per_period` is what cProfile counts of each update alone, the profiler's own
-    `disable` left out: a profile of every update by hand gives as many."""
-    import cProfile
-    import pstats
+def test_the_python_calls_a_period_makes_are_the_calls_of_its_update(short_scenario):
+    """`python_calls_per_period` (cProfile's count) against the calls a profile hook of Python's
+    own sees in the same updates, Python functions and C functions alike: the same to a few
+    calls a period (the two see a few C calls differently), where the replay's harness alone
+    would add tens."""
+    import sys
 
     from stc_drake.planning.path import end_effector_path
     from stc_drake.simulation.diagram import build_diagram
@@ -220,7 +221,10 @@ def test_the_python_calls_a_period_makes_are_the_profilers_count_of_its_update(s
     controller = diagram.controller
     path = end_effector_path(short_scenario.path, result.end_effector_desired_position[0])
     context = controller.CreateDefaultContext()
-    profiler = cProfile.Profile()
+    calls = [0]
+
+    def hook(frame, event, argument):
+        calls[0] += event in ("call", "c_call")
     for k in range(result.t.size - 1):
         context.SetTime(result.t[k])
         controller.get_configuration_input_port().FixValue(context, result.configuration[k])
@@ -228,9 +232,9 @@ def test_the_python_calls_a_period_makes_are_the_profilers_count_of_its_update(s
                                                                            result.end_effector_desired_position[k])
         controller.get_end_effector_desired_velocity_input_port().FixValue(context, path.velocity(result.t[k]))
         controller.set_previous_command(context, result.velocity_command[k])
-        profiler.enable()
+        sys.setprofile(hook)
         controller.EvalUniquePeriodicDiscreteUpdate(context)
-        profiler.disable()
-    by_hand = (pstats.Stats(profiler).total_calls - (result.t.size - 1)) / (result.t.size - 1)  # less `disable`
+        sys.setprofile(None)  # a C call the hook sees, once a period
+    by_hook = calls[0] / (result.t.size - 1) - 1
     counted = bench_replays.python_calls_per_period(diagram, result)
-    assert counted == by_hand and 50 < counted < 2000
+    assert counted == pytest.approx(by_hook, rel=0.03) and 50 < counted < 2000
