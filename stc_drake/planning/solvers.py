@@ -85,8 +85,9 @@ class SolverCascade:
     its answer is used even when it stopped at its iteration limit, if it meets the
     constraints; unless OSQP proved the program infeasible, Clarabel then solves the same
     program. For a relaxed program (steep slack prices, which take OSQP thousands of
-    iterations and Clarabel a few dozen) the reference path's order is the other way round,
-    and OSQP is the fallback.
+    iterations and Clarabel a few dozen) the reference path's order is the other way round:
+    a program Clarabel proves infeasible has no solution, and OSQP is the fallback where
+    Clarabel fails.
 
     Args:
         solver: The first solver: one of SOLVERS.
@@ -147,8 +148,8 @@ class SolverCascade:
         for a relaxed program); arguments and result as `solve`'s."""
         qp, drake = program.qp, program.drake.write()
         if relaxed:
-            solution = self._with_clarabel(drake, qp)
-            if solution is not None:
+            solution, proven_infeasible = self._with_clarabel(drake, qp)
+            if solution is not None or proven_infeasible:
                 return solution
         result = self._osqp.Solve(drake, initial_guess, self._polished if polished else self._unpolished)
         outcome = result.get_solution_result()
@@ -156,10 +157,12 @@ class SolverCascade:
             return qp.onto_box(result.get_x_val())
         if outcome in PROVEN_INFEASIBLE or relaxed:
             return None
-        return self._with_clarabel(drake, qp)
+        return self._with_clarabel(drake, qp)[0]
 
     def _with_clarabel(self, drake, qp):
+        """Clarabel's solution (None where it has none that meets the constraints) and whether
+        it proved the program infeasible."""
         result = self._clarabel.Solve(drake)
         if result.is_success() and qp.met_by(result.get_x_val()):
-            return qp.onto_box(result.get_x_val())
-        return None
+            return qp.onto_box(result.get_x_val()), False
+        return None, result.get_solution_result() in PROVEN_INFEASIBLE

@@ -280,3 +280,29 @@ def test_a_relaxed_programs_verdict_of_infeasibility_goes_to_the_reference_path(
     answers(monkeypatch, lambda *_: dense_qp.DenseSolution(None, True, 1))
     np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
     assert SolverCascade().solve(Program(qp), np.zeros(2)) is None  # a main or stop program takes it
+
+
+def test_a_relaxed_program_clarabel_proves_infeasible_has_no_solution_and_osqp_is_not_asked(monkeypatch):
+    """On the reference path a relaxed program goes to Clarabel first; its proof of infeasibility
+    ends the cascade (OSQP takes thousands of iterations on such programs to say the same), while
+    a program Clarabel fails on still goes to OSQP."""
+    infeasible = Qp(np.eye(2), np.zeros(2), np.full(2, -1.0), np.full(2, 1.0),
+                    (RowBlock(np.array([[1.0, 1.0]]), np.array([-3.0])),))
+    cascade = SolverCascade(solver="osqp")
+    asked = []
+    osqp_solve = type(cascade._osqp).Solve
+
+    class CountingOsqp:
+        def Solve(self, *args):
+            asked.append(True)
+            return osqp_solve(cascade_osqp, *args)
+    cascade_osqp, cascade._osqp = cascade._osqp, CountingOsqp()
+    assert cascade.solve(Program(infeasible), np.zeros(2), relaxed=True) is None
+    assert asked == []
+    assert cascade.solve(Program(infeasible), np.zeros(2)) is None  # a main program: OSQP proves it
+    assert asked == [True]
+
+    feasible = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    monkeypatch.setattr(SolverCascade, "_with_clarabel", lambda *args: (None, False))  # Clarabel fails
+    np.testing.assert_allclose(cascade.solve(Program(feasible), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
+    assert asked == [True, True]
