@@ -92,10 +92,10 @@ def record(out: Path, soak: bool, only: list[str], nudge: float = 0.0) -> None:
             print(f"{key:45s} {cpu:7.2f} s  {result.periods_by_status.tolist()}", flush=True)
     (out / "runs.json").write_text(json.dumps(summary, indent=1))
     if soak:
-        record_soak(out)
+        record_soak(out, nudge)
 
 
-def record_soak(out: Path) -> None:
+def record_soak(out: Path, nudge: float = 0.0) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "simulation"))
     from test_soak import random_scenarios
 
@@ -104,6 +104,7 @@ def record_soak(out: Path) -> None:
     scenarios = random_scenarios(max(SOAK_SAMPLE) + 1)
     rows, total = {}, 0.0
     for index in SOAK_SAMPLE:
+        scenarios[index].initial_heading_deg += nudge
         start = time.process_time()
         result = simulate(scenarios[index])
         cpu = time.process_time() - start
@@ -284,7 +285,7 @@ def main(argv=None):
     if args.command == "record":
         if args.soak_only:
             args.out.mkdir(parents=True, exist_ok=True)
-            record_soak(args.out)
+            record_soak(args.out, args.nudge)
         else:
             record(args.out, args.soak, args.only, args.nudge)
         return 0
