@@ -48,6 +48,14 @@ tolerance (1e-8, against 0.7's 1e-6) lets a persistent model take the same relax
 infeasible, so that it is 0.7's, and so is the step limit (1000, against 10000), after which the
 reference path takes over.
 
+DAQP's verdict that a relaxed program is infeasible is not proof: on their steep slack prices
+DAQP 0.11 gives it for some that have a solution (one period of the pushed `carry_payload` run of
+`tests/simulation/test_physical_limits.py`, which tips over if it is believed). Infeasibility is
+a matter of the constraints alone, so `constraints_infeasible` asks DAQP again for the least-norm x
+that meets them, on a cost that is the identity: where that too finds none the verdict stands.
+On the bundled runs that relax and stop (both modes) and 40 soak scenarios it confirmed all 46
+verdicts that Clarabel confirms, and refuted the pushed run's false one (its x meets every row).
+
 `SolverCascade` takes an uncertified answer for a main or stop program. A relaxed program
 without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer
 is nearer the flat optimum, so that its active set is more often the optimum's, and what the
@@ -152,6 +160,20 @@ def solve_dense(qp: Qp, flat_curvature: float = FLAT_CURVATURE) -> DenseSolution
         The DenseSolution; its x is not yet checked against the Qp's constraints.
     """
     return DaqpModel(qp).solve(flat_curvature, warm=False)
+
+
+def constraints_infeasible(qp: Qp) -> bool:
+    """Whether DAQP proves that no x meets `qp`'s box, rows and task, solving for the least-norm
+    such x (cost ½|x|²): a verdict on the constraints alone, which is what infeasibility is,
+    without the steep slack prices and flat variables of the Qp's own cost (module docstring)."""
+    model = daqp.Model()
+    model.settings = DAQP_SETTINGS
+    flag, _ = model.setup(np.eye(qp.size), np.zeros(qp.size), qp.constraints, qp.upper_bounds, qp.lower_bounds,
+                          qp.senses.copy())
+    if flag < 0:
+        return False
+    _, _, flag, _ = model.solve()
+    return flag == DAQP_INFEASIBLE
 
 
 def certified_solution(qp: Qp, x, flag: int, info: dict) -> DenseSolution:

@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.solvers import ClarabelSolver, OsqpSolver, SolutionResult, SolverOptions
 
 from stc_drake.config.planner import SOLVERS
-from stc_drake.planning.dense_qp import RETRY_CURVATURE, DaqpModel
+from stc_drake.planning.dense_qp import RETRY_CURVATURE, DaqpModel, constraints_infeasible
 from stc_drake.planning.drake_programs import DrakeProgram
 from stc_drake.planning.qp import Qp
 
@@ -79,9 +79,10 @@ class SolverCascade:
     program takes DAQP's answer only where it is certified the exact optimum (at
     FLAT_CURVATURE, or else at RETRY_CURVATURE): its cost is nearly flat wherever the task
     does not look, so that the curvature DAQP gives the flat variables would move its
-    command. Nor does it take DAQP's proof of infeasibility, which on those programs' steep
-    slack prices DAQP 0.11 gives for some that have a solution (as a stop is then what
-    follows, the reference path decides). The reference path (`solver="osqp"`) is OSQP's:
+    command. Nor does it take DAQP's verdict of infeasibility alone, which on those programs'
+    steep slack prices DAQP 0.11 gives for some that have a solution (a stop follows it): the
+    verdict stands where DAQP finds no point of the constraints either (`constraints_infeasible`),
+    else the reference path decides. The reference path (`solver="osqp"`) is OSQP's:
     its answer is used even when it stopped at its iteration limit, if it meets the
     constraints; unless OSQP proved the program infeasible, Clarabel then solves the same
     program. For a relaxed program (steep slack prices, which take OSQP thousands of
@@ -138,7 +139,7 @@ class SolverCascade:
             if met and (dense.certified or not relaxed):
                 program.values = dense.values
                 return qp.onto_box(dense.x)
-            if dense.infeasible and not relaxed:
+            if dense.infeasible and (not relaxed or constraints_infeasible(qp)):
                 return None
         return self.reference(program, initial_guess, polished=polished, relaxed=relaxed)
 

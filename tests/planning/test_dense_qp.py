@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from stc_drake.planning import dense_qp
-from stc_drake.planning.dense_qp import DaqpModel, polish, solve_dense
+from stc_drake.planning.dense_qp import DaqpModel, constraints_infeasible, polish, solve_dense
 from stc_drake.planning.qp import SOLVER_INFINITY, Qp, RowBlock
 from stc_drake.planning.solvers import Program, SolverCascade
 
@@ -306,3 +306,26 @@ def test_a_relaxed_program_clarabel_proves_infeasible_has_no_solution_and_osqp_i
     monkeypatch.setattr(SolverCascade, "_with_clarabel", lambda *args: (None, False))  # Clarabel fails
     np.testing.assert_allclose(cascade.solve(Program(feasible), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
     assert asked == [True, True]
+
+
+def test_the_constraints_alone_decide_infeasibility_whatever_the_cost():
+    """x₀ + x₁ ≤ −3 in the box [−1, 1]² has no point under any cost; x₀ + x₁ ≤ −1 has, even
+    where the cost is steep (a slack price of 1e6 beside a curvature of 1e-8)."""
+    steep = np.diag([1e6, 1e-8])
+    for bound, infeasible in ((-3.0, True), (-1.0, False)):
+        qp = Qp(steep, np.array([1e6, 0.0]), np.full(2, -1.0), np.full(2, 1.0),
+                (RowBlock(np.array([[1.0, 1.0]]), np.array([bound])),))
+        assert constraints_infeasible(qp) is infeasible
+
+
+def test_a_relaxed_verdict_of_infeasibility_the_constraints_confirm_has_no_solution(monkeypatch):
+    """DAQP's verdict on a relaxed program that has no point stands, without the reference path;
+    on one that has, the reference path solves it (`test_a_relaxed_programs_verdict_...`)."""
+    qp = Qp(np.eye(2), np.zeros(2), np.full(2, -1.0), np.full(2, 1.0),
+            (RowBlock(np.array([[1.0, 1.0]]), np.array([-3.0])),))
+    answers(monkeypatch, lambda *_: dense_qp.DenseSolution(None, True, 1))
+
+    def no_reference(*args, **kwargs):
+        raise AssertionError("the reference path was called")
+    monkeypatch.setattr(SolverCascade, "reference", no_reference)
+    assert SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True) is None
