@@ -60,7 +60,12 @@ verdicts that Clarabel confirms, and refuted the pushed run's false one (its x m
 without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer
 is nearer the flat optimum, so that its active set is more often the optimum's, and what the
 polish certifies is exact whatever the curvature's digits cost. Only a relaxed program
-uncertified at both curvatures goes to the reference path. `tests/simulation/test_solver_agreement.py`
+uncertified at both curvatures goes to the reference path. DAQP 0.11 (with `eps_prox` 0) refuses a
+Hessian whose flat curvature 1e-10 sits beside a slack's 2e3 (its factorisation takes it for not
+positive definite, at any `zero_tol`), which DAQP 0.7 took: at 1e-10 the retry of every relaxed
+program would fail, so that RETRY_CURVATURE is 3e-10, twice the least it takes there. A model
+whose update DAQP refuses gives no answer (DAQP would solve on with the numbers before) and is
+set up afresh at its next solve. `tests/simulation/test_solver_agreement.py`
 holds DAQP to the reference path on the programs of real periods.
 """
 
@@ -72,7 +77,7 @@ import numpy as np
 from stc_drake.planning.qp import Qp
 
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
-RETRY_CURVATURE = 1e-10  # the curvature of a relaxed program's second try, where the first is not certified
+RETRY_CURVATURE = 3e-10  # the curvature of a relaxed program's second try, where the first is not certified
 KKT_TOLERANCE = 1e-9  # how nearly a polished optimum meets its KKT conditions, of each part's own scale
 ZERO_TOLERANCE = 1e-14  # DAQP's zero_tol: its pivots' least share of the Hessian's diagonal (module docstring)
 # No proximal term, no elimination of the task's equalities (the program solved is the Qp as laid out),
@@ -141,10 +146,11 @@ class DaqpModel:
             if flag < 0:
                 return None, flag, {"iterations": 0}
             self._model = model
-        elif warm:
-            self._model.update(*arrays)
         else:
-            self._model.update(*arrays, sense=qp.senses)
+            flag = self._model.update(*arrays) if warm else self._model.update(*arrays, sense=qp.senses)
+            if flag < 0:  # DAQP refused the numbers (a Hessian it takes for not positive definite) and
+                self._model = None  # would solve on with the last ones: set up afresh at the next solve
+                return None, flag, {"iterations": 0}
         x, _, flag, info = self._model.solve()
         return x, flag, info
 

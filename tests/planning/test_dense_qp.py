@@ -329,3 +329,21 @@ def test_a_relaxed_verdict_of_infeasibility_the_constraints_confirm_has_no_solut
         raise AssertionError("the reference path was called")
     monkeypatch.setattr(SolverCascade, "reference", no_reference)
     assert SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True) is None
+
+
+def test_numbers_daqp_refuses_give_no_answer_not_the_last_ones():
+    """A Hessian DAQP takes for not positive definite (a pivot of 1e-14 beside 2e3) makes its
+    model's update fail, after which DAQP would solve on with the numbers before: the model gives
+    no answer and is set up afresh for the next numbers, whose optimum it then finds."""
+    rows = (RowBlock(np.array([[1.0, 1.0]]), np.array([0.5])),)
+    qp = Qp(np.diag([2e3, 1.0]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
+    model = DaqpModel(qp)
+    assert model.solve().certified
+    qp.write(np.diag([2e3, 1e-14]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
+    refused = model.solve()
+    assert refused.x is None and not refused.infeasible
+    qp.write(np.diag([2e3, 2.0]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
+    again = model.solve()
+    # min 1e3 x₀² + x₁² − x₀ − x₁ with x₀ + x₁ ≤ 0.5: x₁ = 0.5 − x₀, 2e3 x₀ − 1 = 2 x₁ − 1 → x₀ = 1/2002
+    assert again.certified
+    np.testing.assert_allclose(again.x, [1 / 2002, 0.5 - 1 / 2002], rtol=1e-12)
