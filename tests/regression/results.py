@@ -12,8 +12,9 @@ comparing the two:
 and in contact mode, saves its SimulationResult as `NAME[.contact].npz`, and writes
 `runs.json`: each run's CPU time (s) and the controller's periods by status. `--soak` also runs
 the 100-scenario sample of the soak (scenarios 0, 10, …, 990 of `test_soak.random_scenarios`)
-and writes `soak.json`: each scenario's periods by status, least margin (m) and CPU time.
-`--only NAME` (repeatable) records those runs alone. `--nudge DEG` turns every start's heading by
+and writes `soak.json`: each scenario's periods by status, least margin (m) and CPU time, and
+each scenario's result as `soak-INDEX.npz`; `--soak-index N` (repeatable) runs those scenarios of
+the soak alone. `--only NAME` (repeatable) records those runs alone. `--nudge DEG` turns every start's heading by
 that many degrees (1e-9 moves the first command by about its last bit): recorded and compared
 with a recording of the same code, it shows how far each run's closed loop carries a last bit
 of difference, which a change of round-off alone carries as far.
@@ -69,7 +70,7 @@ def bundled_runs():
     return runs
 
 
-def record(out: Path, soak: bool, only: list[str], nudge: float = 0.0) -> None:
+def record(out: Path, soak: bool, only: list[str], nudge: float = 0.0, soak_indices=SOAK_SAMPLE) -> None:
     from stc_drake.config.loading import load_scenario
     from stc_drake.simulation.run import simulate
 
@@ -92,23 +93,31 @@ def record(out: Path, soak: bool, only: list[str], nudge: float = 0.0) -> None:
             print(f"{key:45s} {cpu:7.2f} s  {result.periods_by_status.tolist()}", flush=True)
     (out / "runs.json").write_text(json.dumps(summary, indent=1))
     if soak:
-        record_soak(out, nudge)
+        record_soak(out, nudge, soak_indices)
 
 
-def record_soak(out: Path, nudge: float = 0.0) -> None:
+def soak_scenarios(indices):
+    """The soak's scenarios of `indices` (`test_soak.random_scenarios`), each logged at its control period."""
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "simulation"))
     from test_soak import random_scenarios
 
+    scenarios = random_scenarios(max(indices) + 1)
+    for index in indices:
+        scenarios[index].log_period = scenarios[index].controller.period  # replayable
+    return {index: scenarios[index] for index in indices}
+
+
+def record_soak(out: Path, nudge: float = 0.0, indices=SOAK_SAMPLE) -> None:
     from stc_drake.simulation.run import simulate
 
-    scenarios = random_scenarios(max(SOAK_SAMPLE) + 1)
     rows, total = {}, 0.0
-    for index in SOAK_SAMPLE:
-        scenarios[index].initial_heading_deg += nudge
+    for index, scenario in soak_scenarios(indices).items():
+        scenario.initial_heading_deg += nudge
         start = time.process_time()
-        result = simulate(scenarios[index])
+        result = simulate(scenario)
         cpu = time.process_time() - start
         total += cpu
+        result.save(out / f"soak-{index}.npz")
         rows[index] = {"periods_by_status": result.periods_by_status.tolist(),
                        "least_margin": float(np.min(result.margin)), "cpu_s": cpu}
         print(f"soak {index:4d} {cpu:8.2f} s  {rows[index]['periods_by_status']}  "
@@ -178,9 +187,13 @@ def compare(before: Path, after: Path, tolerance: float) -> int:
 
 
 def run_of(path: Path):
-    """(label, scenario) of a recording's `NAME[.contact].npz`, logged at its control period."""
+    """(label, scenario) of a recording's `NAME[.contact].npz` or `soak-INDEX.npz`, logged at its
+    control period."""
     from stc_drake.config.loading import load_scenario
 
+    if path.stem.startswith("soak-"):
+        index = int(path.stem.removeprefix("soak-"))
+        return path.stem, soak_scenarios([index])[index]
     label, _, mode = path.stem.partition(".")
     scenario = load_scenario(label.replace("+", ":"))
     scenario.simulation.mode = mode or "kinematic"
@@ -272,6 +285,8 @@ def main(argv=None):
     recording.add_argument("--soak-only", action="store_true", help="run the soak sample alone")
     recording.add_argument("--only", action="append", default=[], help="record this run alone (repeatable)")
     recording.add_argument("--nudge", type=float, default=0.0, help="turn every start's heading by this (degrees)")
+    recording.add_argument("--soak-index", type=int, action="append", default=[],
+                           help="of the soak, run this scenario alone (repeatable)")
     comparing = commands.add_parser("compare", help="compare two recordings")
     comparing.add_argument("before", type=Path)
     comparing.add_argument("after", type=Path)
@@ -285,9 +300,9 @@ def main(argv=None):
     if args.command == "record":
         if args.soak_only:
             args.out.mkdir(parents=True, exist_ok=True)
-            record_soak(args.out, args.nudge)
+            record_soak(args.out, args.nudge, args.soak_index or SOAK_SAMPLE)
         else:
-            record(args.out, args.soak, args.only, args.nudge)
+            record(args.out, args.soak, args.only, args.nudge, args.soak_index or SOAK_SAMPLE)
         return 0
     if args.command == "replay":
         return replay(args.before, args.tolerance, args.only, args.verbose)
