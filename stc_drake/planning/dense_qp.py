@@ -36,37 +36,38 @@ ground row binds. Elsewhere DAQP's answer is `polish`ed: on its active set, the 
 the Qp as given (flat variables flat) is solved, and the answer is certified the exact optimum
 where the system, the multipliers' signs and every row hold to KKT_TOLERANCE.
 
-DAQP 0.11 takes a Cholesky pivot below `zero_tol` times the Hessian's largest diagonal entry for
-a sign that the Hessian is not positive definite: a flat variable's 1e-8 beside a slack's
-curvature of 2e3 is 5e-12 of it, under DAQP's default of 1e-11, and would be refused, so that
-`zero_tol` is ZERO_TOLERANCE here (the 1e-8 is the curvature chosen above, not a round-off). Where
-a pivot of its active set's factors falls below `refactor_tol` (1e-9), DAQP 0.11 refactors them in
-another order; the flat variables give such pivots by design, and on relaxed programs that repair
-can end in a verdict of infeasibility that is false (Clarabel solves them, DAQP 0.7 did in 83
-steps), so that `refactor_tol` is 0: the factors are updated as DAQP 0.7 updated them. Its pivot
-tolerance (1e-8, against 0.7's 1e-6) lets a persistent model take the same relaxed programs for
-infeasible, so that it is 0.7's, and so is the step limit (1000, against 10000), after which the
-reference path takes over.
+DAQP 0.11's settings here are measured on the relaxed programs of real periods (`eps_prox` 0
+throughout, as DAQP 0.7 was used). Its setup refuses their Hessian, as not positive definite,
+with the flat variables at 1e-8 under its default `zero_tol` of 1e-11, and takes it at
+ZERO_TOLERANCE. Where a pivot of its active set's factors falls below `refactor_tol` (1e-9),
+DAQP 0.11 refactors them in another order; the flat variables give such pivots by design, and
+on relaxed programs that repair can end in a verdict of infeasibility that is false (Clarabel
+solves them, DAQP 0.7 did in 83 steps), so that `refactor_tol` is 0: the factors are updated as
+DAQP 0.7 updated them. Its pivot tolerance (1e-8, against 0.7's 1e-6) lets a persistent model
+take the same relaxed programs for infeasible, so that it is 0.7's, and so is the step limit
+(1000, against 10000), after which the reference path takes over. A model whose update DAQP
+refuses gives no answer and is set up afresh at its next solve: DAQP's solve after a refused
+update reports success with an x that is the optimum of neither the numbers before nor the new.
 
-DAQP's verdict that a relaxed program is infeasible is not proof: on their steep slack prices
-DAQP 0.11 gives it for some that have a solution (one period of the pushed `carry_payload` run of
+DAQP's verdict of infeasibility is not proof: on steep slack prices DAQP 0.11 gives it for some
+relaxed programs that have a solution (one period of the pushed `carry_payload` run of
 `tests/simulation/test_physical_limits.py`, which tips over if it is believed). Infeasibility is
-a matter of the constraints alone, so `constraints_infeasible` asks DAQP again for the least-norm x
-that meets them, on a cost that is the identity: where that too finds none the verdict stands.
+a matter of the constraints alone, so `constraints_infeasible` asks DAQP again for the least-norm
+x that meets them, on a cost that is the identity: where that too finds none the verdict stands.
 On the bundled runs that relax and stop (both modes) and 40 soak scenarios it confirmed all 46
-verdicts that Clarabel confirms, and refuted the pushed run's false one (its x meets every row).
+relaxed verdicts that Clarabel confirms, and refuted the pushed run's false one (its x meets
+every row). It is a second opinion of DAQP's, not a certificate (DAQP gives none).
 
 `SolverCascade` takes an uncertified answer for a main or stop program. A relaxed program
-without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer
-is nearer the flat optimum, so that its active set is more often the optimum's, and what the
-polish certifies is exact whatever the curvature's digits cost. Only a relaxed program
-uncertified at both curvatures goes to the reference path. DAQP 0.11 (with `eps_prox` 0) refuses a
-Hessian whose flat curvature 1e-10 sits beside a slack's 2e3 (its factorisation takes it for not
-positive definite, at any `zero_tol`), which DAQP 0.7 took: at 1e-10 the retry of every relaxed
-program would fail, so that RETRY_CURVATURE is 3e-10, twice the least it takes there. A model
-whose update DAQP refuses gives no answer (DAQP would solve on with the numbers before) and is
-set up afresh at its next solve. `tests/simulation/test_solver_agreement.py`
-holds DAQP to the reference path on the programs of real periods.
+without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer is
+nearer the flat optimum, so that its active set is more often the optimum's, and what the polish
+certifies is exact whatever the curvature's digits cost. A relaxed program that DAQP fails on,
+or certifies at neither curvature, goes to the reference path. With the flat variables at 1e-10
+(DAQP 0.7's retry) DAQP 0.11 refuses the relaxed programs' Hessian at any `zero_tol` down to 0,
+and takes it from 1.5e-10: RETRY_CURVATURE is 3e-10, twice that. There it certifies 96 of 106
+relaxed programs of a soak scenario that it does not certify at FLAT_CURVATURE.
+`tests/simulation/test_solver_agreement.py` holds DAQP to the reference path on the programs of
+real periods.
 """
 
 from typing import NamedTuple
@@ -79,7 +80,7 @@ from stc_drake.planning.qp import Qp
 FLAT_CURVATURE = 1e-8  # the cost's curvature given to a variable it leaves flat (per unit²)
 RETRY_CURVATURE = 3e-10  # the curvature of a relaxed program's second try, where the first is not certified
 KKT_TOLERANCE = 1e-9  # how nearly a polished optimum meets its KKT conditions, of each part's own scale
-ZERO_TOLERANCE = 1e-14  # DAQP's zero_tol: its pivots' least share of the Hessian's diagonal (module docstring)
+ZERO_TOLERANCE = 1e-14  # DAQP's zero_tol, its least pivot of a positive definite Hessian (module docstring)
 # No proximal term, no elimination of the task's equalities (the program solved is the Qp as laid out),
 # no repair of the factors, and DAQP 0.7's pivot tolerance and step limit (module docstring).
 DAQP_SETTINGS = {"eps_prox": 0.0, "eq_reduction": -1, "zero_tol": ZERO_TOLERANCE, "refactor_tol": 0.0,
@@ -149,7 +150,7 @@ class DaqpModel:
         else:
             flag = self._model.update(*arrays) if warm else self._model.update(*arrays, sense=qp.senses)
             if flag < 0:  # DAQP refused the numbers (a Hessian it takes for not positive definite) and
-                self._model = None  # would solve on with the last ones: set up afresh at the next solve
+                self._model = None  # would answer anyway (module docstring): set up afresh at the next solve
                 return None, flag, {"iterations": 0}
         x, _, flag, info = self._model.solve()
         return x, flag, info
@@ -169,17 +170,16 @@ def solve_dense(qp: Qp, flat_curvature: float = FLAT_CURVATURE) -> DenseSolution
 
 
 def constraints_infeasible(qp: Qp) -> bool:
-    """Whether DAQP proves that no x meets `qp`'s box, rows and task, solving for the least-norm
+    """Whether DAQP finds that no x meets `qp`'s box, rows and task, solving for the least-norm
     such x (cost ½|x|²): a verdict on the constraints alone, which is what infeasibility is,
     without the steep slack prices and flat variables of the Qp's own cost (module docstring)."""
     model = daqp.Model()
     model.settings = DAQP_SETTINGS
     flag, _ = model.setup(np.eye(qp.size), np.zeros(qp.size), qp.constraints, qp.upper_bounds, qp.lower_bounds,
-                          qp.senses.copy())
-    if flag < 0:
-        return False
-    _, _, flag, _ = model.solve()
-    return flag == DAQP_INFEASIBLE
+                          qp.senses)
+    if flag >= 0:
+        _, _, flag, _ = model.solve()
+    return flag == DAQP_INFEASIBLE  # its setup too says so of crossed bounds
 
 
 def certified_solution(qp: Qp, x, flag: int, info: dict) -> DenseSolution:

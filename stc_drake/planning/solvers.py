@@ -23,6 +23,7 @@ OSQP_OPTIONS = {
 }
 ACCEPTED_OSQP_OUTCOMES = (SolutionResult.kSolutionFound, SolutionResult.kIterationLimit)
 PROVEN_INFEASIBLE = (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded)
+CLARABEL_PROVEN_INFEASIBLE = "PrimalInfeasible"  # Clarabel's status of a certificate at its full tolerances
 DAQP, OSQP = SOLVERS  # DAQP on the Qp's numbers first, the reference path where it fails; or the
 # reference path alone: OSQP, then Clarabel, through Drake
 
@@ -35,8 +36,8 @@ class Program:
 
     Attributes:
         values: The Qp's `values` at DAQP's answer that `SolverCascade.solve` last returned (before
-            its last digits were put inside the box), or None (none returned, or the answer of the
-            polish or the reference path).
+            its last digits were put inside the box), or None where it returned none or an answer
+            that came without them (a polished one, or the reference path's).
     """
 
     def __init__(self, qp: Qp):
@@ -74,21 +75,23 @@ class SolverCascade:
 
     With `solver="daqp"` (the default) DAQP solves first (`dense_qp`), from the active set
     of the program's last solve; where that answer is not a certified optimum that meets the
-    constraints (or is a verdict of infeasibility), from no active set. A Qp it then proves
-    infeasible has no solution, and one it fails on goes to the reference path. A relaxed
-    program takes DAQP's answer only where it is certified the exact optimum (at
+    constraints (a failure, an uncertified answer or a verdict of infeasibility), from no
+    active set. A main or stop program takes DAQP's answer wherever it meets the constraints.
+    A relaxed program takes it only where it is certified the exact optimum (at
     FLAT_CURVATURE, or else at RETRY_CURVATURE): its cost is nearly flat wherever the task
     does not look, so that the curvature DAQP gives the flat variables would move its
-    command. Nor does it take DAQP's verdict of infeasibility alone, which on those programs'
-    steep slack prices DAQP 0.11 gives for some that have a solution (a stop follows it): the
-    verdict stands where DAQP finds no point of the constraints either (`constraints_infeasible`),
-    else the reference path decides. The reference path (`solver="osqp"`) is OSQP's:
-    its answer is used even when it stopped at its iteration limit, if it meets the
-    constraints; unless OSQP proved the program infeasible, Clarabel then solves the same
-    program. For a relaxed program (steep slack prices, which take OSQP thousands of
-    iterations and Clarabel a few dozen) the reference path's order is the other way round:
-    a program Clarabel proves infeasible has no solution, and OSQP is the fallback where
-    Clarabel fails.
+    command. DAQP's verdict of infeasibility, which on steep slack prices DAQP 0.11 gives for
+    some programs that have a solution, stands only where no answer of DAQP met the
+    constraints and DAQP finds no point of the constraints alone either
+    (`constraints_infeasible`); else the reference path decides, and where it finds nothing,
+    a relaxed program's uncertified answer that meets every row is the last resort.
+
+    The reference path (`solver="osqp"`) is OSQP's: its answer is used even when it stopped
+    at its iteration limit, if it meets the constraints; unless OSQP proved the program
+    infeasible, Clarabel then solves the same program. For a relaxed program (steep slack
+    prices, which take OSQP thousands of iterations and Clarabel a few dozen) the order is
+    the other way round: a program Clarabel proves infeasible at its full tolerances has no
+    solution, and OSQP is the fallback where Clarabel fails.
 
     Args:
         solver: The first solver: one of SOLVERS.
@@ -126,22 +129,28 @@ class SolverCascade:
         """
         qp = program.qp
         program.values = None
-        if self.solver == DAQP:
-            dense = program.dense.solve()
-            met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
-            if not (dense.certified and met):  # a failure, an uncertified answer or a verdict of infeasibility
-                dense = program.dense.solve(warm=False)
-                if relaxed and dense.x is not None and not dense.certified:
-                    retry = program.dense.solve(RETRY_CURVATURE, warm=False)  # its infeasible flag is
-                    if retry.certified:  # not trusted: the first found an x
-                        dense = retry
-                met = dense.x is not None and qp.met_by(dense.x, values=dense.values)
-            if met and (dense.certified or not relaxed):
-                program.values = dense.values
-                return qp.onto_box(dense.x)
-            if dense.infeasible and (not relaxed or constraints_infeasible(qp)):
-                return None
-        return self.reference(program, initial_guess, polished=polished, relaxed=relaxed)
+        if self.solver != DAQP:
+            return self.reference(program, initial_guess, polished=polished, relaxed=relaxed)
+        answers = [program.dense.solve()]
+        if not (answers[0].certified and self._meets(qp, answers[0])):  # a failure, an uncertified
+            answers.append(program.dense.solve(warm=False))  # answer or a verdict of infeasibility
+            if relaxed and answers[-1].x is not None and not answers[-1].certified:
+                answers.append(program.dense.solve(RETRY_CURVATURE, warm=False))
+        met = [answer for answer in answers if self._meets(qp, answer)]
+        taken = [answer for answer in met if answer.certified] or ([] if relaxed else met)
+        if taken:
+            program.values = taken[-1].values
+            return qp.onto_box(taken[-1].x)
+        if not met and answers[-1].infeasible and constraints_infeasible(qp):
+            return None
+        solution = self.reference(program, initial_guess, polished=polished, relaxed=relaxed)
+        if solution is None and met:  # a relaxed program's uncertified answer, which meets every row
+            return qp.onto_box(met[-1].x)
+        return solution
+
+    @staticmethod
+    def _meets(qp, answer) -> bool:
+        return answer.x is not None and qp.met_by(answer.x, values=answer.values)
 
     def reference(self, program: Program, initial_guess: np.ndarray, *, polished: bool = True,
                   relaxed: bool = False) -> np.ndarray | None:
@@ -166,4 +175,5 @@ class SolverCascade:
         result = self._clarabel.Solve(drake)
         if result.is_success() and qp.met_by(result.get_x_val()):
             return qp.onto_box(result.get_x_val()), False
-        return None, result.get_solution_result() in PROVEN_INFEASIBLE
+        # Drake reports Clarabel's AlmostPrimalInfeasible (at its reduced tolerances) as infeasible too.
+        return None, result.get_solver_details().status == CLARABEL_PROVEN_INFEASIBLE

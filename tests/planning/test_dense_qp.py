@@ -115,7 +115,7 @@ def test_a_relaxed_program_uncertified_at_the_first_curvature_is_tried_at_the_se
 
 def test_a_retry_that_claims_infeasibility_after_a_first_answer_leaves_the_program_to_the_reference(monkeypatch):
     """A program DAQP found an answer for is feasible whatever its second try at a smaller curvature
-    says (at 1e-10 DAQP can report a feasible program infeasible): the reference path solves it."""
+    says (at a small curvature DAQP can report a feasible program infeasible): the reference path solves it."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
     given = iter([dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),
                   dense_qp.DenseSolution(np.array([0.4, 0.4]), False, 1, certified=False),
@@ -273,13 +273,31 @@ def test_a_warm_solve_that_is_not_a_certified_optimum_is_done_again_from_scratch
     assert tried == [True, False]
 
 
-def test_a_relaxed_programs_verdict_of_infeasibility_goes_to_the_reference_path(monkeypatch):
-    """DAQP proving a relaxed program infeasible, warm and from scratch, is not taken: the reference
-    path decides (and here finds the program's optimum)."""
+def test_a_verdict_of_infeasibility_the_constraints_refute_goes_to_the_reference_path(monkeypatch):
+    """DAQP calling a program infeasible, warm and from scratch, where its constraints have a point
+    is not taken, for a relaxed program or any other: the reference path decides (and here finds
+    the program's optimum)."""
     qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
     answers(monkeypatch, lambda *_: dense_qp.DenseSolution(None, True, 1))
     np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
-    assert SolverCascade().solve(Program(qp), np.zeros(2)) is None  # a main or stop program takes it
+    np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2)), [0.5, 0.5], atol=1e-6)
+
+
+def test_an_answer_that_meets_the_constraints_is_not_lost_to_a_later_verdict(monkeypatch):
+    """A warm answer that meets the constraints but is not certified, then a verdict of
+    infeasibility from scratch: the program has a point, so a main program takes the warm answer,
+    and a relaxed one (which takes only a certified answer) goes to the reference path, and takes
+    the warm answer where the reference path finds nothing."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    near = np.array([0.4, 0.4])
+    answers(monkeypatch, lambda curvature, warm: (dense_qp.DenseSolution(near, False, 1) if warm
+                                                  else dense_qp.DenseSolution(None, True, 1)))
+    monkeypatch.setattr(dense_qp, "constraints_infeasible", lambda qp: True)  # never to be asked
+    monkeypatch.setattr("stc_drake.planning.solvers.constraints_infeasible", lambda qp: True)
+    np.testing.assert_array_equal(SolverCascade().solve(Program(qp), np.zeros(2)), near)
+    np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
+    monkeypatch.setattr(SolverCascade, "reference", lambda *args, **kwargs: None)
+    np.testing.assert_array_equal(SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True), near)
 
 
 def test_a_relaxed_program_clarabel_proves_infeasible_has_no_solution_and_osqp_is_not_asked(monkeypatch):
@@ -308,14 +326,45 @@ def test_a_relaxed_program_clarabel_proves_infeasible_has_no_solution_and_osqp_i
     assert asked == [True, True]
 
 
-def test_the_constraints_alone_decide_infeasibility_whatever_the_cost():
+def test_the_constraints_alone_decide_infeasibility_and_the_qp_is_left_as_it_was():
     """x₀ + x₁ ≤ −3 in the box [−1, 1]² has no point under any cost; x₀ + x₁ ≤ −1 has, even
-    where the cost is steep (a slack price of 1e6 beside a curvature of 1e-8)."""
+    where the cost is steep (a slack price of 1e6 beside a curvature of 1e-8); a box whose lower
+    bound crosses its upper has none (DAQP's setup says so). The Qp's arrays are untouched."""
     steep = np.diag([1e6, 1e-8])
-    for bound, infeasible in ((-3.0, True), (-1.0, False)):
-        qp = Qp(steep, np.array([1e6, 0.0]), np.full(2, -1.0), np.full(2, 1.0),
+    for bound, lower, infeasible in ((-3.0, -1.0, True), (-1.0, -1.0, False), (1.0, 0.7, True)):
+        qp = Qp(steep, np.array([1e6, 0.0]), np.full(2, lower), np.full(2, 0.6 if lower > 0.6 else 1.0),
                 (RowBlock(np.array([[1.0, 1.0]]), np.array([bound])),))
+        before = [array.copy() for array in (qp.solver_hessian, qp.constraints, qp.upper_bounds, qp.lower_bounds,
+                                             qp.senses)]
         assert constraints_infeasible(qp) is infeasible
+        for was, now in zip(before, (qp.solver_hessian, qp.constraints, qp.upper_bounds, qp.lower_bounds, qp.senses)):
+            np.testing.assert_array_equal(now, was)
+
+
+def test_clarabel_almost_proving_infeasibility_leaves_a_relaxed_program_to_osqp(monkeypatch):
+    """Drake reports Clarabel's AlmostPrimalInfeasible (a certificate at its reduced tolerances) as
+    infeasible, as it does PrimalInfeasible: only the latter ends the relaxed reference path."""
+    from pydrake.solvers import SolutionResult
+
+    class Details:
+        status = "AlmostPrimalInfeasible"
+
+    class AlmostInfeasible:
+        def is_success(self):
+            return False
+
+        def get_solution_result(self):
+            return SolutionResult.kInfeasibleConstraints
+
+        def get_solver_details(self):
+            return Details()
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    cascade = SolverCascade(solver="osqp")
+    clarabel = type("Clarabel", (), {"Solve": lambda self, program: AlmostInfeasible()})
+    monkeypatch.setattr(cascade, "_clarabel", clarabel())
+    np.testing.assert_allclose(cascade.solve(Program(qp), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
+    Details.status = "PrimalInfeasible"
+    assert cascade.solve(Program(qp), np.zeros(2), relaxed=True) is None
 
 
 def test_a_relaxed_verdict_of_infeasibility_the_constraints_confirm_has_no_solution(monkeypatch):
@@ -341,7 +390,12 @@ def test_numbers_daqp_refuses_give_no_answer_not_the_last_ones():
     assert model.solve().certified
     qp.write(np.diag([2e3, 1e-14]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
     refused = model.solve()
-    assert refused.x is None and not refused.infeasible
+    assert refused.x is None and not refused.infeasible and model._model is None
+    assert model.solve().certified is False  # a fresh setup refuses the same numbers too
+    qp.write(np.diag([2e3, 1.0]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
+    assert model.solve().certified
+    qp.write(np.diag([2e3, 1e-14]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
+    assert model.solve(warm=False).x is None and model._model is None  # the update from no active set
     qp.write(np.diag([2e3, 2.0]), -np.ones(2), np.full(2, -1.0), np.full(2, 1.0), rows)
     again = model.solve()
     # min 1e3 x₀² + x₁² − x₀ − x₁ with x₀ + x₁ ≤ 0.5: x₁ = 0.5 − x₀, 2e3 x₀ − 1 = 2 x₁ − 1 → x₀ = 1/2002

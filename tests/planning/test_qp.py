@@ -125,3 +125,15 @@ def test_a_copy_is_a_qp_of_its_own():
     qp.write(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), (block._replace(auxiliary=sevens),),
              (np.array([[1.0, 0.0]]), np.array([0.5])))
     assert qp.matrix[0, 2] == 7.0  # the original writes what it has not written, whatever the copy wrote
+
+
+def test_a_block_with_no_own_columns_before_one_with_them_leaves_their_columns_in_place():
+    """A block whose auxiliary has no columns (a ground family on a polygon the command alone
+    fixes) before one with two: rewritten, the second's columns hold its new auxiliary."""
+    def blocks(auxiliary):
+        return (RowBlock(np.array([[1.0, 0.0]]), np.array([1.0]), auxiliary=np.zeros((1, 0))),
+                RowBlock(np.array([[0.0, 1.0]]), np.array([1.0]), auxiliary=auxiliary))
+    qp = Qp(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), blocks(np.array([[1.0, 2.0]])))
+    assert qp.size == 4
+    qp.write(np.eye(2), np.zeros(2), -np.ones(2), np.ones(2), blocks(np.array([[3.0, 4.0]])))
+    np.testing.assert_array_equal(qp.constraints, [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 3.0, 4.0]])
