@@ -141,7 +141,8 @@ class SolverCascade:
         if taken:
             program.values = taken[-1].values
             return qp.onto_box(taken[-1].x)
-        if not met and answers[-1].infeasible and constraints_infeasible(qp):
+        # The verdict is the solve's from no active set (a retry follows an x, so its verdict is none).
+        if not met and answers[1].infeasible and constraints_infeasible(qp):
             return None
         solution = self.reference(program, initial_guess, polished=polished, relaxed=relaxed)
         if solution is None and met:  # a relaxed program's uncertified answer, which meets every row

@@ -401,3 +401,16 @@ def test_numbers_daqp_refuses_give_no_answer_not_the_last_ones():
     # min 1e3 x₀² + x₁² − x₀ − x₁ with x₀ + x₁ ≤ 0.5: x₁ = 0.5 − x₀, 2e3 x₀ − 1 = 2 x₁ − 1 → x₀ = 1/2002
     assert again.certified
     np.testing.assert_allclose(again.x, [1 / 2002, 0.5 - 1 / 2002], rtol=1e-12)
+
+
+def test_a_retrys_verdict_of_infeasibility_is_no_verdict(monkeypatch):
+    """The retry at RETRY_CURVATURE follows an x of DAQP's (here one that misses the box): its
+    claim of infeasibility is not taken even where the constraints check would agree, and the
+    reference path solves the program."""
+    qp = Qp(np.eye(2), -np.ones(2), np.full(2, -0.5), np.full(2, 0.5))
+    outside = np.array([0.9, 0.9])
+    answers(monkeypatch, lambda curvature, warm: (dense_qp.DenseSolution(None, True, 1)
+                                                  if curvature == dense_qp.RETRY_CURVATURE
+                                                  else dense_qp.DenseSolution(outside, False, 1)))
+    monkeypatch.setattr("stc_drake.planning.solvers.constraints_infeasible", lambda qp: True)
+    np.testing.assert_allclose(SolverCascade().solve(Program(qp), np.zeros(2), relaxed=True), [0.5, 0.5], atol=1e-6)
