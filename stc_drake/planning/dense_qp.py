@@ -54,9 +54,9 @@ relaxed programs that have a solution (one period of the pushed `carry_payload` 
 `tests/simulation/test_physical_limits.py`, which tips over if it is believed). Infeasibility is
 a matter of the constraints alone, so `constraints_infeasible` asks DAQP again for the least-norm
 x that meets them, on a cost that is the identity: where that too finds none the verdict stands.
-On the bundled runs that relax and stop (both modes) and 40 soak scenarios it confirmed all 46
-relaxed verdicts that Clarabel confirms, and refuted the pushed run's false one (its x meets
-every row). It is a second opinion of DAQP's, not a certificate (DAQP gives none).
+On 20 soak scenarios Clarabel confirms every one of the 17,636 verdicts that stood
+(`tests/regression/solver_paths.py --every 50`), and it refuted the pushed run's false one (its
+x meets every row). It is a second opinion of DAQP's, not a certificate (DAQP gives none).
 
 `SolverCascade` takes an uncertified answer for a main or stop program. A relaxed program
 without a certified answer is solved once more at the curvature RETRY_CURVATURE: its answer is
@@ -64,8 +64,8 @@ nearer the flat optimum, so that its active set is more often the optimum's, and
 certifies is exact whatever the curvature's digits cost. A relaxed program that DAQP fails on,
 or certifies at neither curvature, goes to the reference path. With the flat variables at 1e-10
 (DAQP 0.7's retry) DAQP 0.11 refuses the relaxed programs' Hessian at any `zero_tol` down to 0,
-and takes it from 1.5e-10: RETRY_CURVATURE is 3e-10, twice that. There it certifies 96 of 106
-relaxed programs of a soak scenario that it does not certify at FLAT_CURVATURE.
+and takes it from 1.5e-10: RETRY_CURVATURE is 3e-10, twice that. There it certifies 2,900 of the
+5,825 relaxed programs of those 20 soak scenarios that it does not certify at FLAT_CURVATURE.
 `tests/simulation/test_solver_agreement.py` holds DAQP to the reference path on the programs of
 real periods.
 """
