@@ -18,7 +18,8 @@ parameters:
   - {key: simulation.faults.mass_scale, uniform: [0.9, 1.1]}
   - {key: simulation.faults.payload_mass, uniform: [1.0, 3.0]}
   - {key: simulation.faults.state_noise.position, values: [0.001]}
-  - {key: simulation.faults.state_noise.angle_deg, values: [0.5]}
+  - {key: simulation.faults.state_noise.heading_deg, values: [0.5]}
+  - {key: simulation.faults.state_noise.joint_angle_deg, values: [0.5]}
   - {key: simulation.faults.delay_periods, values: [1]}
   - {key: simulation.faults.push.time, uniform: [0.5, 4.0]}
   - {key: simulation.faults.push.duration, values: [0.2]}

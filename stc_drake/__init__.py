@@ -7,6 +7,8 @@ Manipulators Based on Stability Twist Constraint", as Drake systems.
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import (
     ControllerConfig,
+    DriftConfig,
+    EstimatorConfig,
     MonitorConfig,
     ObstacleAvoidanceConfig,
     PathConfig,
@@ -15,11 +17,13 @@ from stc_drake.config.planner import (
 )
 from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescription
 from stc_drake.config.scenario import Scenario
-from stc_drake.config.simulation import FaultsConfig, PushConfig, SimulationConfig, StateNoiseConfig
+from stc_drake.config.sensors import StateNoiseConfig
+from stc_drake.config.simulation import FaultsConfig, PushConfig, SimulationConfig
 from stc_drake.errors import ModelWarning, ScenarioError, UnstableStartWarning
 from stc_drake.geometry.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
 from stc_drake.geometry.support_polygon import SupportPolygon, stability_twists, zero_moment_point
 from stc_drake.planning.controller import StcQpController
+from stc_drake.planning.estimator import StateEstimator, add_state_estimator
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import CosinePath, EndEffectorPathSource
 from stc_drake.planning.planner import StcPlanner, add_stc_planner
@@ -38,16 +42,17 @@ from stc_drake.simulation.resolve import ResolvedScenario, resolve
 from stc_drake.simulation.run import SimulationResult, simulate
 
 __all__ = [
-    "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry",
-    "EndEffectorPathSource", "FaultsConfig", "JointIntegrator", "ModelWarning", "MonitorConfig", "NonholonomicBase",
+    "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry", "DriftConfig",
+    "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "JointIntegrator", "ModelWarning", "MonitorConfig",
+    "NonholonomicBase",
     "ObstacleAvoidanceConfig",
     "ObstacleConfig", "PathConfig", "PayloadConfig", "Phase", "PushConfig", "RowBlock", "RowFamily",
-    "StateNoiseConfig", "TractionConfig", "Workspace",
+    "StateEstimator", "StateNoiseConfig", "TractionConfig", "Workspace",
     "UncertaintyConfig",
     "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
     "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_kinematic_robot", "add_robot",
-    "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
+    "add_state_estimator", "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
     "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists", "stc_recipe",
     "zero_moment_point",
 ]

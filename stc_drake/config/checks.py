@@ -6,8 +6,16 @@ import math
 
 import numpy as np
 
-from stc_drake.config.planner import SOLVERS, ControllerConfig, MonitorConfig, ObstacleAvoidanceConfig, PathConfig
+from stc_drake.config.planner import (
+    SOLVERS,
+    ControllerConfig,
+    EstimatorConfig,
+    MonitorConfig,
+    ObstacleAvoidanceConfig,
+    PathConfig,
+)
 from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig
+from stc_drake.config.sensors import StateNoiseConfig
 from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, FaultsConfig, SimulationConfig
 from stc_drake.errors import ScenarioError
 
@@ -39,6 +47,32 @@ def check_simulation_config(config: SimulationConfig, period: float) -> None:
                          f"into whole steps (and so be at most it), got {config.time_step} s")
 
 
+def check_state_noise(noise: StateNoiseConfig, where: str) -> None:
+    """Raises ValueError naming the first standard deviation of `noise` (at key `where`) below 0."""
+    for name in ("position", "heading_deg", "joint_angle_deg", "joint_position", "velocity"):
+        value = getattr(noise, name)
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"{where}.{name} must be ≥ 0 (a standard deviation), got {value}")
+
+
+def check_delay_periods(delay, where: str) -> None:
+    """Raises ValueError unless `delay` (at key `where`) is a whole number ≥ 0 of control periods."""
+    if isinstance(delay, bool) or not float(delay).is_integer() or delay < 0:
+        raise ValueError(f"{where} must be a whole number ≥ 0 of control periods, got {delay}")
+
+
+def check_estimator_config(config: EstimatorConfig) -> None:
+    """Raises ValueError naming the first field of `config` (controller.estimator) out of range."""
+    if config.measurement_noise is not None:
+        check_state_noise(config.measurement_noise, "controller.estimator.measurement_noise")
+    if config.delay_periods is not None:
+        check_delay_periods(config.delay_periods, "controller.estimator.delay_periods")
+    for name in ("position", "angle_deg", "velocity"):
+        value = getattr(config.drift, name)
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"controller.estimator.drift.{name} must be ≥ 0 (a standard deviation), got {value}")
+
+
 def check_faults_config(faults: FaultsConfig) -> None:
     """Raises ValueError naming the first field of `faults` (a FaultsConfig) out of range."""
     if not (np.isfinite(faults.mass_scale) and faults.mass_scale > 0):
@@ -51,14 +85,8 @@ def check_faults_config(faults: FaultsConfig) -> None:
                          f"got {faults.centre_of_mass_offset}")
     if faults.friction is not None and not (np.isfinite(faults.friction) and faults.friction >= 0):
         raise ValueError(f"simulation.faults.friction must be ≥ 0, got {faults.friction}")
-    for name in ("position", "angle_deg", "velocity"):
-        value = getattr(faults.state_noise, name)
-        if not (np.isfinite(value) and value >= 0):
-            raise ValueError(f"simulation.faults.state_noise.{name} must be ≥ 0 (a standard deviation), got {value}")
-    if isinstance(faults.delay_periods, bool) or not float(faults.delay_periods).is_integer() \
-            or faults.delay_periods < 0:
-        raise ValueError(f"simulation.faults.delay_periods must be a whole number ≥ 0 of control periods, "
-                         f"got {faults.delay_periods}")
+    check_state_noise(faults.state_noise, "simulation.faults.state_noise")
+    check_delay_periods(faults.delay_periods, "simulation.faults.delay_periods")
     push = faults.push
     force = np.asarray(push.force, dtype=float)
     if force.shape != (3,) or not np.all(np.isfinite(force)):
@@ -251,6 +279,7 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if config.uncertainty.mass_scale >= 1:
         raise ValueError(f"controller.uncertainty.mass_scale must be below 1 (a fraction of every mass), "
                          f"got {config.uncertainty.mass_scale}")
+    check_estimator_config(config.estimator)
     if not (np.isfinite(config.torque_reserve) and 0 <= config.torque_reserve < 1):
         raise ValueError(f"controller.torque_reserve must lie in [0, 1) (a fraction of each effort limit), "
                          f"got {config.torque_reserve}")

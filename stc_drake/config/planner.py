@@ -3,6 +3,9 @@
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
+
+from stc_drake.config.sensors import StateNoiseConfig
 
 SOLVERS = ("daqp", "osqp")  # controller.solver: DAQP first (the default), or the reference path alone
 
@@ -79,6 +82,46 @@ class UncertaintyConfig:
 
 
 @dataclass
+class DriftConfig:
+    """How far the true robot may move off its command in one control period, as a standard
+    deviation: its tracking error, slip and model error (SI units but for degrees).
+
+    The defaults are twice what the reference robot departs by on contact physics at the
+    paper's period (1e-5 m and 0.0015° per period, simulation 2).
+
+    Attributes:
+        position: Of the base's x and y and of a prismatic joint's position (m per period).
+        angle_deg: Of the base's heading and of a revolute joint's angle (degrees per period).
+        velocity: Of a measured rate from the rate commanded (rad/s, m/s).
+    """
+
+    position: float = 2e-5
+    angle_deg: float = 0.003
+    velocity: float = 0.05
+
+
+@dataclass
+class EstimatorConfig:
+    """The estimate of the state the controller plans from (`stc_drake.planning.estimator`): the
+    motion commanded, corrected by the measurement.
+
+    Attributes:
+        enabled: Estimate the state; false plans from the measurement as it is.
+        measurement_noise: The measurement's noise (StateNoiseConfig), from which the filter's
+            gains follow; None takes a scenario's simulation.faults.state_noise (none outside a
+            scenario). Without noise the estimate is the measurement.
+        delay_periods: How many control periods late the measurement is; None takes a scenario's
+            simulation.faults.delay_periods (0 outside a scenario).
+        drift: How far the robot may move off its command in a period (DriftConfig).
+    """
+
+    enabled: bool = True
+    measurement_noise: Optional[StateNoiseConfig] = None
+    delay_periods: Optional[int] = None
+    drift: DriftConfig = field(default_factory=DriftConfig)
+
+
+@dataclass
 class ControllerConfig:
     """Parameters of the STC-QP controller (SI units).
 
@@ -107,6 +150,7 @@ class ControllerConfig:
             tracks it (the actuators' PD): the plan keeps within (1 − reserve) of each limit.
         uncertainty: The model errors the stability, ground and torque rows hold for
             (UncertaintyConfig; 0, the nominal model, by default).
+        estimator: The estimate of the state the controller plans from (EstimatorConfig).
         solver: Which solver takes a period's QPs first: "daqp" (a dense active-set solver,
             exact on these small QPs; OSQP and Clarabel where it fails) or "osqp" (the
             reference path: OSQP, then Clarabel, through Drake).
@@ -126,6 +170,7 @@ class ControllerConfig:
     enforce_torque_limits: bool = True
     torque_reserve: float = 0.2
     uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     solver: str = "daqp"
 
 

@@ -32,6 +32,9 @@ def check_yaml_against_schema(data, schema, path=""):
     names = [f.name for f in dataclasses.fields(schema)]
     for key, value in data.items():
         where = f"{path}.{key}" if path else str(key)
+        retired = getattr(schema, "RETIRED_KEYS", {})
+        if key in retired:
+            raise ScenarioError(f"{where}: no longer a key: {retired[key]}")
         if key not in names:
             close = difflib.get_close_matches(str(key), names, n=1)
             hint = f"; did you mean '{close[0]}'?" if close else f"; the keys here are {', '.join(names)}"

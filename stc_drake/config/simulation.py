@@ -3,25 +3,12 @@
 from dataclasses import dataclass, field
 from typing import Optional
 
+from stc_drake.config.sensors import StateNoiseConfig
+
 MODES = ("kinematic", "contact")
 
 
 PERIOD_TOLERANCE = 1e-9  # relative: a control period this close to whole plant steps is whole
-
-
-@dataclass
-class StateNoiseConfig:
-    """Gaussian noise on the state the planner measures, one draw per control period.
-
-    Attributes:
-        position: Standard deviation on x_t, y_t and the prismatic joints (m).
-        angle_deg: Standard deviation on θ_t and the revolute joints (degrees).
-        velocity: Standard deviation on the measured joint rates q̇_v (rad/s, m/s).
-    """
-
-    position: float = 0.0
-    angle_deg: float = 0.0
-    velocity: float = 0.0
 
 
 @dataclass

@@ -36,6 +36,7 @@ from stc_drake.config.checks import check_simulation_config
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.planning.estimator import noise_scales
 from stc_drake.planning.ports import spatial_force
 from stc_drake.robots.actuators import check_contact_actuators, complete_actuators
 from stc_drake.robots.model_files import add_scenario_robot
@@ -49,7 +50,7 @@ from stc_drake.simulation.contact import (
     contact_material,
     deformable_warning_silenced,
 )
-from stc_drake.simulation.faults import EndEffectorPushes, Measurement, noise_scales, perturb_plant, true_scenario
+from stc_drake.simulation.faults import EndEffectorPushes, Measurement, perturb_plant, true_scenario
 from stc_drake.simulation.feedforward import InverseDynamicsFeedforward
 from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import RobotPorts
@@ -342,7 +343,7 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
         push_end_effector(builder, plant, robot, scenario.external_force)
     measured_configuration = measured_velocity = None
     noise = faults.state_noise
-    if faults.delay_periods or noise.position or noise.angle_deg or noise.velocity:
+    if faults.delay_periods or noise.any:
         measurement = builder.AddNamedSystem("measurement", Measurement(
             *noise_scales(model, noise), period, faults.delay_periods, scenario.simulation.seed))
         builder.Connect(adapter.get_configuration_output_port(), measurement.get_configuration_input_port())

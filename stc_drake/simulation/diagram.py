@@ -19,6 +19,8 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
+from stc_drake.planning.estimator import add_state_estimator
+from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import end_effector_path
 from stc_drake.planning.planner import StcPlanner
 from stc_drake.robots.robot_parts import effort_limits
@@ -66,6 +68,7 @@ class StcDiagram(Diagram):
         - tilt (optional)
         - wheel_slip (optional)
         - joint_torques (optional)
+        - true_state_margin (optional)
         - plant_state (optional)
         - query_object
     """
@@ -104,10 +107,12 @@ class StcDiagram(Diagram):
         planner = builder.AddSystem(StcPlanner(
             resolved.robot, scenario.controller, scenario.monitor, path=scenario.path,
             start=resolved.end_effector_start))
+        self._external_force = None
         if np.any(scenario.external_force):
             push = builder.AddNamedSystem("end_effector_external_force",
                                           ConstantVectorSource(np.asarray(scenario.external_force, dtype=float)))
             builder.Connect(push.get_output_port(), planner.get_end_effector_external_force_input_port())
+            self._external_force = push.get_output_port()
         return planner
 
     @property
@@ -152,11 +157,30 @@ class StcDiagram(Diagram):
             ports, self.base, self.arm = add_kinematic_robot(
                 builder, robot, self.scene_graph, self.resolved.initial_configuration, scenario.controller.period,
                 command)
-        builder.Connect(ports.measured_configuration or ports.configuration, planner.get_configuration_input_port())
-        builder.Connect(ports.measured_velocity or ports.velocity, planner.get_velocity_input_port())
+        configuration, velocity = add_state_estimator(
+            builder, robot, scenario.controller.estimator, scenario.controller.period,
+            ports.measured_configuration or ports.configuration, ports.measured_velocity or ports.velocity, command,
+            initial_configuration=self.resolved.initial_configuration)
+        builder.Connect(configuration, planner.get_configuration_input_port())
+        builder.Connect(velocity, planner.get_velocity_input_port())
         if scenario.obstacles:
             builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.get_geometry_query_input_port())
+        if scenario.simulation.contact:
+            ports.signals["true_state_margin"] = self._add_true_state_monitor(builder, ports)
         return ports
+
+    def _add_true_state_monitor(self, builder, ports):
+        """A ZmpMonitor on the robot's true state (the planner's monitor reads what it is given);
+        returns its margin port."""
+        planner = self.planner
+        monitor = builder.AddNamedSystem("true_state_monitor", ZmpMonitor(self.robot, self.scenario.monitor))
+        builder.Connect(ports.configuration, monitor.get_configuration_input_port())
+        builder.Connect(ports.velocity, monitor.get_velocity_input_port())
+        builder.Connect(planner.get_acceleration_output_port(), monitor.get_acceleration_input_port())
+        builder.Connect(planner.get_status_output_port(), monitor.get_controller_status_input_port())
+        if self._external_force is not None:
+            builder.Connect(self._external_force, monitor.get_end_effector_external_force_input_port())
+        return monitor.get_margin_output_port()
 
     def _add_logs(self, builder, ports):
         """A VectorLogSink per signal, every log period, each signal also exported under its name."""

@@ -68,22 +68,6 @@ def perturb_plant(plant, context: Context, instance, base_body_name: str, faults
         body.SetSpatialInertiaInBodyFrame(context, about_centre.Shift(-centre))
 
 
-def noise_scales(robot, noise) -> tuple[np.ndarray, np.ndarray]:
-    """(configuration, velocity) standard deviations of the measurement noise.
-
-    Args:
-        robot: The RobotModel.
-        noise: The StateNoiseConfig.
-
-    Returns:
-        One per entry of q (m, rad) and of q̇_v (rad/s, m/s).
-    """
-    angle = np.radians(noise.angle_deg)
-    arm = np.where(robot.arm_scenario_scale == 1.0, noise.position, angle)
-    configuration = np.concatenate([[noise.position, noise.position, angle], arm])
-    return configuration, np.full(robot.reduced_velocity_count, noise.velocity)
-
-
 class Measurement(LeafSystem):
     """The state the planner measures: the true one with noise, some control periods late.
 

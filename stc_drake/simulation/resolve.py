@@ -20,6 +20,7 @@ from pydrake.geometry import SceneGraph
 
 from stc_drake.config import checks
 from stc_drake.config.scenario import Scenario
+from stc_drake.config.sensors import StateNoiseConfig
 from stc_drake.errors import ScenarioError, ScenarioNotice, UnstableStartWarning, scenario_error
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ground_forces import SUPPORT_FLOOR, block_shortfall
@@ -63,6 +64,17 @@ class ResolvedScenario:
     initial_margin: float
 
 
+def _tell_the_estimator(scenario: Scenario) -> None:
+    """Gives controller.estimator the measurement's noise and delay where it leaves them None: the
+    simulation's faults in contact mode (the only mode with a measurement), none in kinematic mode."""
+    estimator, faults = scenario.controller.estimator, scenario.simulation.faults
+    contact = scenario.simulation.contact
+    if estimator.measurement_noise is None:
+        estimator.measurement_noise = copy.deepcopy(faults.state_noise) if contact else StateNoiseConfig()
+    if estimator.delay_periods is None:
+        estimator.delay_periods = faults.delay_periods if contact else 0
+
+
 def resolve(scenario: Scenario) -> ResolvedScenario:
     """The ResolvedScenario of `scenario`: its robot read once, every value checked once.
 
@@ -81,6 +93,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         checks.check_scenario_values(scenario)
     except ValueError as error:
         raise scenario_error(error) from None
+    _tell_the_estimator(scenario)
     scene_graph = SceneGraph()
     robot = read_robot(scenario, scene_graph)
     q0 = scenario.initial_configuration(robot)

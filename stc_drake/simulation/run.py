@@ -73,6 +73,10 @@ class SimulationResult:
             no polygon while the trunk tilts past 1° (`contact.tipped_over`).
         clearance: with obstacles (None without), the least signed distance from the robot's
             shapes to any obstacle (m), at the level pose.
+        true_state_margin: contact mode only: the ZMP's margin (m, positive inside) at the robot's
+            true state, where `margin` is the monitor's on the state the planner reads (measured
+            or estimated).
+        path_duration: T (s), the path's duration: the smoothness figures are taken over [0, T].
         partial: the run was stopped (Ctrl-C) before its end.
     """
 
@@ -102,6 +106,8 @@ class SimulationResult:
     effort_limits: np.ndarray | None = None
     tipped: bool | None = None
     clearance: np.ndarray | None = None
+    true_state_margin: np.ndarray | None = None
+    path_duration: float | None = None
     partial: bool = False  # the run was stopped (Ctrl-C) before its end
 
     @property
@@ -110,8 +116,11 @@ class SimulationResult:
         return self.normal_forces is not None
 
     def save(self, path: str | Path) -> None:
-        """Writes the arrays to an `.npz` file under their field names (those that are set)."""
-        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
+        """Writes the arrays to an `.npz` file under their field names (those that are set), and the
+        command's smoothness figures under `acceleration_rms` and `acceleration_sign_changes_per_s`."""
+        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None},
+                 acceleration_rms=self.acceleration_rms(),
+                 acceleration_sign_changes_per_s=self.acceleration_sign_changes_per_second())
 
     @classmethod
     def load(cls, path: str | Path) -> "SimulationResult":
@@ -120,6 +129,8 @@ class SimulationResult:
         for flag in ("tipped", "partial"):
             if flag in values:
                 values[flag] = bool(values[flag])
+        if "path_duration" in values:
+            values["path_duration"] = float(values["path_duration"])
         if "binding_families" in values:
             values["binding_families"] = tuple(str(name) for name in values["binding_families"])
         return cls(**values)
@@ -151,6 +162,26 @@ class SimulationResult:
         distance = np.linalg.norm(self.centre_of_pressure[loaded] - self.zmp[loaded], axis=1)
         return float(np.sqrt(np.mean(distance ** 2)))
 
+    def _on_the_path(self) -> np.ndarray:
+        """The samples of [0, T] (all of them where T is not known)."""
+        if self.path_duration is None:
+            return np.ones(self.t.size, dtype=bool)
+        return self.t <= self.path_duration * (1.0 + ON_THE_SAME_INSTANT)
+
+    def acceleration_rms(self) -> np.ndarray:
+        """The RMS of each entry of the command's acceleration q̈_v over the path (rad/s², m/s²)."""
+        acceleration = self.acceleration[self._on_the_path()]
+        return np.sqrt(np.mean(acceleration ** 2, axis=0)) if acceleration.size else np.zeros(acceleration.shape[1])
+
+    def acceleration_sign_changes_per_second(self) -> np.ndarray:
+        """How often each entry of the command's acceleration turns round over the path (1/s): the
+        changes of its sign from one sample to the next that is not 0, per second of the path."""
+        on_path = self._on_the_path()
+        span = float(self.t[on_path][-1] - self.t[on_path][0]) if np.count_nonzero(on_path) > 1 else 0.0
+        changes = [np.count_nonzero(np.diff(np.sign(column[column != 0])))
+                   for column in self.acceleration[on_path].T]
+        return np.array(changes, dtype=float) / span if span > 0 else np.zeros(len(changes))
+
     def tracking_error(self) -> np.ndarray:
         """‖ee − ee_desired‖ at each sample (m)."""
         return np.linalg.norm(self.end_effector_position - self.end_effector_desired_position, axis=1)
@@ -165,6 +196,10 @@ class SimulationResult:
             "peak_arm_speeds": np.max(np.abs(self.velocity_command[:, WHEEL_COUNT:]), axis=0).tolist(),
             "final_heading_deg": wrapped_degrees(float(np.degrees(self.configuration[-1, 2]))),
             "final_static_margin": float(self.static_margin[-1]),
+            "acceleration_rms": self.acceleration_rms().tolist(),
+            "acceleration_sign_changes_per_s": self.acceleration_sign_changes_per_second().tolist(),
+            "wheel_acceleration_rms": float(np.max(self.acceleration_rms()[:WHEEL_COUNT])),
+            "wheel_sign_changes_per_s": float(np.max(self.acceleration_sign_changes_per_second()[:WHEEL_COUNT])),
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
                if status != ControllerStatus.OK},
@@ -185,6 +220,8 @@ class SimulationResult:
             "max_wheel_slip": float(np.max(self.wheel_slip)),
             "slipping_samples": int(np.count_nonzero(self.slipping())),
             "saturated_samples": int(np.count_nonzero(self.saturated())),
+            **({"min_true_state_margin": float(np.min(self.true_state_margin))}
+               if self.true_state_margin is not None else {}),
         }
 
     def excursions(self) -> tuple[float, float, float] | None:
@@ -321,4 +358,4 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
                             periods_by_binding=np.round(binding).astype(int),
                             relaxed_periods_by_binding=np.round(relaxed_binding).astype(int),
                             binding_families=controller.qp.binding_families, clearance=clearance, partial=partial,
-                            **fields)
+                            path_duration=float(diagram.scenario.path.duration), **fields)

@@ -40,6 +40,8 @@ SIGNALS = (
            contact_only=True),
     Signal("joint_torques", "the actuators' torques, in the order of q̇_v (N·m, N for a prismatic joint)",
            contact_only=True),
+    Signal("true_state_margin", "the ZMP's margin at the robot's true state (m, positive inside; `margin` is "
+           "the monitor's on the state the planner reads)", "scalar", contact_only=True),
 )
 # Logged for collect_result only: the contact plant's state, which places the end effector.
 PLANT_STATE = "plant_state"

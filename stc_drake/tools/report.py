@@ -26,6 +26,13 @@ def run_metrics(result, robot):
         rows.append((f"peak {name} speed", "m/s" if scale == 1.0 else "rad/s", speed))
     rows += [
         ("final heading", "deg", summary["final_heading_deg"]),
+    ]
+    names = robot.description.wheel_joints + robot.description.arm_joints
+    rows += [(f"{name} acceleration RMS", "rad/s²" if scale != 1.0 else "m/s²", value)
+             for name, scale, value in zip(names, [0.0, 0.0, *robot.arm_scenario_scale], summary["acceleration_rms"])]
+    rows += [(f"{name} acceleration sign changes", "1/s", value)
+             for name, value in zip(names, summary["acceleration_sign_changes_per_s"])]
+    rows += [
         ("final static margin", "mm", 1e3 * summary["final_static_margin"]),
         ("control periods", "", summary["control_periods"]),
         ("task relaxed periods", "", summary["task_relaxed_periods"]),
@@ -45,6 +52,7 @@ def run_metrics(result, robot):
             ("max wheel slip", "mm/s", 1e3 * summary["max_wheel_slip"]),
             ("samples with a wheel slipping", "", summary["slipping_samples"]),
             ("samples with an actuator saturated", "", summary["saturated_samples"]),
+            ("min margin at the true state", "mm", 1e3 * summary["min_true_state_margin"]),
         ]
     if "min_clearance" in summary:
         rows.append(("least obstacle clearance", "mm", 1e3 * summary["min_clearance"]))

@@ -26,9 +26,10 @@ if TYPE_CHECKING:  # Dask is an optional extra
     from dask.distributed import Client
 
 FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "ok_periods",
-           "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods"]
+           "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods",
+           "wheel_acceleration_rms", "wheel_sign_changes_per_s"]
 CONTACT_FIGURES = ["tipped", "max_tilt_deg", "min_normal_force", "max_wheel_slip", "slipping_samples",
-                   "saturated_samples"]
+                   "saturated_samples", "min_true_state_margin"]
 TABLE = "runs.csv"
 
 
@@ -74,7 +75,7 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
             figures.update(tipped=bool(result.tipped), max_tilt_deg=summary["max_tilt_deg"],
                            min_normal_force=float(np.min(result.normal_forces)),
                            **{name: summary[name] for name in ("max_wheel_slip", "slipping_samples",
-                                                               "saturated_samples")})
+                                                               "saturated_samples", "min_true_state_margin")})
         if keep:
             result.save(keep)
         figures["error"] = ""

@@ -5,10 +5,12 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from stc_drake.config.loading import load_scenario
-from stc_drake.config.simulation import PushConfig, StateNoiseConfig
+from stc_drake.config.sensors import StateNoiseConfig
+from stc_drake.config.simulation import PushConfig
 from stc_drake.errors import ScenarioError
+from stc_drake.planning.estimator import noise_scales
 from stc_drake.simulation.contact_robot import contact_plant
-from stc_drake.simulation.faults import EndEffectorPushes, Measurement, noise_scales, perturb_plant, true_scenario
+from stc_drake.simulation.faults import EndEffectorPushes, Measurement, perturb_plant, true_scenario
 from stc_drake.simulation.resolve import resolve
 
 CONTACT = ["simulation.mode=contact"]
@@ -75,8 +77,10 @@ def test_the_noise_is_seeded_and_of_the_asked_size():
 
 
 def test_noise_scales_follow_the_joint_kinds(robot):
-    configuration, velocity = noise_scales(robot, StateNoiseConfig(position=0.001, angle_deg=0.5, velocity=0.01))
-    np.testing.assert_allclose(configuration, [0.001, 0.001] + [np.radians(0.5)] * 4)
+    noise = StateNoiseConfig(position=0.001, heading_deg=0.5, joint_angle_deg=0.2, joint_position=0.003,
+                             velocity=0.01)
+    configuration, velocity = noise_scales(robot, noise)
+    np.testing.assert_allclose(configuration, [0.001, 0.001, np.radians(0.5)] + [np.radians(0.2)] * 3)
     np.testing.assert_allclose(velocity, np.full(5, 0.01))
 
 

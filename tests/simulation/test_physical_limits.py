@@ -110,7 +110,8 @@ PUSHED_RUN = [
     "initial_heading_deg=63.19", "initial_arm_deg=[-72.618, 0.0, -100.0]", "path.displacement=[-0.6997, 0.3065, 0.0]",
     "path.duration=4.658", "controller.uncertainty.payload_mass=1.0", "controller.uncertainty.mass_scale=0.1",
     "simulation.seed=154", "simulation.faults.mass_scale=1.068", "simulation.faults.payload_mass=2.998",
-    "simulation.faults.state_noise.position=0.001", "simulation.faults.state_noise.angle_deg=0.5",
+    "simulation.faults.state_noise.position=0.001", "simulation.faults.state_noise.heading_deg=0.5",
+    "simulation.faults.state_noise.joint_angle_deg=0.5",
     "simulation.faults.delay_periods=1", "simulation.faults.push.time=3.884", "simulation.faults.push.duration=0.2",
     "simulation.faults.push.force=[-13.399, 7.263, 0.0]"]
 
