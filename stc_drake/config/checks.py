@@ -271,7 +271,7 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if not (np.isfinite(friction) and 0 < friction <= MAX_FRICTION):
         raise ValueError(f"controller.traction.friction must lie in (0, {MAX_FRICTION:g}] (the Coulomb "
                          f"coefficient μ between wheel and ground), got {friction}")
-    for name in ("payload_mass", "centre_of_mass", "mass_scale", "push_force"):
+    for name in ("payload_mass", "centre_of_mass", "mass_scale", "push_force", "joint_angle_deg", "joint_position"):
         value = getattr(config.uncertainty, name)
         if not (np.isfinite(value) and value >= 0):
             raise ValueError(f"controller.uncertainty.{name} must be finite and ≥ 0 (a bound on the error), "

@@ -73,12 +73,17 @@ class UncertaintyConfig:
         mass_scale: Every mass and inertia may be off by this fraction either way.
         push_force: A horizontal force of up to this (N), in any direction, may push the end
             effector at any time without the planner being told.
+        joint_angle_deg: The state the planner reads (its estimate) may have each revolute
+            joint's angle off the true one by up to this (degrees).
+        joint_position: And each prismatic joint's position by up to this (m).
     """
 
     payload_mass: float = 0.0
     centre_of_mass: float = 0.0
     mass_scale: float = 0.0
     push_force: float = 0.0
+    joint_angle_deg: float = 0.0
+    joint_position: float = 0.0
 
 
 @dataclass

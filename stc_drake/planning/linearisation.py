@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from stc_drake.planning.rows.uncertainty import PushTerms
+from stc_drake.planning.rows.uncertainty import PushTerms, StateChanges
 
 FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
 WRENCH = slice(0, 6)  # the support wrench's rows of a load vector
@@ -88,6 +88,8 @@ class Linearisation:
             for), or None.
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
         push: What a horizontal force at the end effector adds (`PushTerms`), or None.
+        state_changes: How the LoadPoints change with a state read off (`StateChanges`), for a
+            declared state error; or None.
         derived: What the row families derive from this Linearisation once a period (the
             payload's models), by name.
     """
@@ -103,6 +105,7 @@ class Linearisation:
     payload_terms: "Callable[[], PayloadTerms] | None" = None
     clearance: tuple | None = None
     push: PushTerms | None = None
+    state_changes: StateChanges | None = None
     derived: dict = field(default_factory=dict, init=False, repr=False)
 
     @cached_property

@@ -15,23 +15,27 @@ from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.joint_torques import JointTorqueRows
 from stc_drake.planning.rows.obstacles import ObstacleRows
 from stc_drake.planning.rows.rest import RestRows
-from stc_drake.planning.rows.uncertainty import PushBound, Uncertainty
+from stc_drake.planning.rows.uncertainty import PushBound, StateErrorBound, Uncertainty
 from stc_drake.planning.rows.zmp import ZmpRows
 from stc_drake.robots.payload import PAYLOAD_BODY
 from stc_drake.robots.robot_model import RobotModel
 
 
 def planner_uncertainty(robot: RobotModel, config: ControllerConfig, limits: JointBox) -> Uncertainty:
-    """The Uncertainty of `config.uncertainty` for `robot` (a RobotModel): a push's worst case over
-    any command within one period's step of the last (`limits`' steps), a payload's models about
-    the robot's own payload mass."""
+    """The Uncertainty of `config.uncertainty` for `robot` (a RobotModel): a push's and a state
+    error's worst case over any command within one period's step of the last (`limits`' steps), a
+    payload's models about the robot's own payload mass."""
     declared = config.uncertainty
     plant = robot.plant
     payload = plant.GetBodyByName(PAYLOAD_BODY).default_mass() if plant.HasBodyNamed(PAYLOAD_BODY) else 0.0
-    push = (PushBound(declared.push_force, np.maximum(-limits.step_lower, limits.step_upper))
-            if declared.push_force else None)
+    steps = np.maximum(-limits.step_lower, limits.step_upper)
+    push = PushBound(declared.push_force, steps) if declared.push_force else None
+    state = None
+    if declared.joint_angle_deg or declared.joint_position:
+        arm = np.where(robot.arm_scenario_scale == 1.0, declared.joint_position, np.radians(declared.joint_angle_deg))
+        state = StateErrorBound(np.concatenate([np.zeros(WHEEL_COUNT), arm]), steps)
     return Uncertainty(centre_of_mass=declared.centre_of_mass, push=push, payload_error=declared.payload_mass,
-                       payload_mass=payload)
+                       payload_mass=payload, state=state)
 
 
 def planned_efforts(robot: RobotModel, config: ControllerConfig) -> np.ndarray:

@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 from pydrake.geometry import QueryObject
 
 from stc_drake.config.planner import ControllerConfig
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance
 from stc_drake.planning.decision import ControllerStatus, StcQpResult
@@ -43,6 +44,7 @@ from stc_drake.planning.qp import RowBlock
 from stc_drake.planning.recipe import planner_uncertainty, stc_recipe
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
 from stc_drake.planning.rows.rest import rest_twists
+from stc_drake.planning.rows.uncertainty import StateChanges
 from stc_drake.planning.solvers import SolverCascade
 from stc_drake.planning.workspace import LEAST_TIPPING, MAIN, PLAIN_STOP, RELAXED, STOP, Workspace
 from stc_drake.robots.robot_model import RobotModel
@@ -133,8 +135,29 @@ class StcQp:
         workspace = workspace or self._workspace
         clearance = (None if query_object is None else lambda context, K: self.clearance.rows(
             context, K, query_object, workspace.shape_facts))
-        return self.linearise(workspace.plant_context, q, previous_command, external_force, clearance,
-                              copies_context=workspace.copies_context)
+        moved = None if self.uncertainty.state is None else [
+            self.linearise(workspace.plant_context, q_moved, previous_command, external_force,
+                           copies_context=workspace.copies_context).points
+            for q_moved in self._states_read_off(q)]
+        # Last, so that the plant's context is left at q.
+        lin = self.linearise(workspace.plant_context, q, previous_command, external_force, clearance,
+                             copies_context=workspace.copies_context)
+        if moved is not None:
+            points = lin.points
+            count = len(moved) // 2
+            lin.state_changes = StateChanges(
+                np.reshape([other.matrices - points.matrices for other in moved], (count, 2, *points.matrices.shape)),
+                np.reshape([other.offsets - points.offsets for other in moved], (count, 2, *points.offsets.shape)))
+        return lin
+
+    def _states_read_off(self, q):
+        """q with each arm joint of a declared error off by +δ_j, then by −δ_j, joint by joint."""
+        error = self.uncertainty.state.joint_error
+        for entry in np.flatnonzero(error):
+            for sign in (1.0, -1.0):
+                moved = np.array(q, dtype=float)
+                moved[BASE_POSE_SIZE + entry - WHEEL_COUNT] += sign * error[entry]
+                yield moved
 
     def command_twists(self, linearisation: Linearisation) -> tuple[np.ndarray, np.ndarray]:
         """(A_T, B_T) with ū = A_T v + B_T over this period (N·m; n × nv and n)."""

@@ -20,6 +20,7 @@ from stc_drake.planning.qp import CONSTRAINT_TOLERANCE, Qp
 from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.joint_torques import JointTorqueRows
+from stc_drake.planning.rows.uncertainty import StateErrorBound
 from stc_drake.planning.solvers import Program, SolverCascade
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.robots.model_files import load_robot
@@ -219,3 +220,72 @@ def test_a_start_short_of_a_declared_push_s_room_is_warned_of_and_moved_back_int
     hand_height = robot.end_effector_position(context)[2]
     weight = robot.plant.CalcTotalMass(context) * 9.81
     assert result.static_margin[-1] >= 8.0 * hand_height / weight
+
+
+JOINT_ERROR_DEG = 0.5  # what the estimate may have each arm joint off by
+
+
+def _state_read_misses(robot, q_true, previous, command, stability_rows):
+    """The largest miss (N·m, N) of every nominal row (ZMP, rest, ground, torques) of the robot at
+    its true configuration, for a command planned from another."""
+    nominal = StcQp(robot, ControllerConfig(), 10.0)
+    lin = nominal.linearisation(q_true, previous)
+    G, h = stability_rows(nominal, lin)
+    torques, = _family(nominal, JointTorqueRows).blocks(lin, Phase.MOVING)
+    return max(np.max(G @ command - h), *_ground_misses(nominal, lin, command),
+               np.max(torques.matrix @ command - torques.bound))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_command_planned_from_a_state_read_off_is_safe_for_every_sampled_true_state(carrying, stability_rows,
+                                                                                     seed):
+    """Planned from the read state with the arm joints declared up to 0.5° off: every row of the
+    true robot holds at sampled true states, the box's corners among them (where the weight's
+    lever moves most), with the arm driven on against the rows."""
+    robot, q, previous = carrying
+    rng = np.random.default_rng(seed)
+    declared = UncertaintyConfig(joint_angle_deg=JOINT_ERROR_DEG)
+    command = _fastest_arm(StcQp(robot, ControllerConfig(uncertainty=declared), 10.0), robot, q, previous)
+    bound = np.radians(JOINT_ERROR_DEG)
+    corners = [np.array(signs) for signs in np.ndindex(2, 2, 2)]
+    offsets = [bound * (2 * corner - 1) for corner in corners] + list(rng.uniform(-bound, bound, (6, 3)))
+    for offset in offsets:
+        q_true = q + np.concatenate([np.zeros(3), offset])
+        assert _state_read_misses(robot, q_true, previous, command, stability_rows) <= 1e-6
+
+
+def test_the_nominal_rows_alone_admit_a_command_some_true_state_refuses(carrying, stability_rows):
+    """Without the declared state error the arm speeds on further than a true state 0.5° off allows."""
+    robot, q, previous = carrying
+    command = _fastest_arm(StcQp(robot, ControllerConfig(), 10.0), robot, q, previous)
+    bound = np.radians(JOINT_ERROR_DEG)
+    worst = max(_state_read_misses(robot, q + np.concatenate([np.zeros(3), bound * (2 * np.array(corner) - 1)]),
+                                   previous, command, stability_rows) for corner in np.ndindex(2, 2, 2))
+    assert worst > 0.1  # N·m
+
+
+def test_a_state_error_tightens_a_row_by_its_loads_at_the_joints_read_off():
+    """At the previous command (where the step's reach is all that a command adds) a row tightens
+    by Σ_j max± |r (L(q ± δ_j e_j) − L(q))|, the loads of the robot linearised there by hand."""
+    robot = load_robot(Scenario())
+    q, previous = np.array([0.0, 0.0, 0.3, 0.4, -0.6, 0.9]), np.array([0.5, 0.2, 0.3, -0.2, 0.1])
+    declared = UncertaintyConfig(joint_angle_deg=0.4)
+    qp, plain = StcQp(robot, ControllerConfig(uncertainty=declared), 10.0), StcQp(robot, ControllerConfig(), 10.0)
+    lin = qp.linearisation(q, previous)
+    rows = np.random.default_rng(1).standard_normal((4, 6))
+    at_q = plain.linearisation(q, previous).points
+    expected = np.zeros((5, 4))
+    for joint in range(3):
+        changes = []
+        for sign in (1.0, -1.0):
+            moved = q.copy()
+            moved[3 + joint] += sign * np.radians(0.4)
+            loads = plain.linearisation(moved, previous).points
+            changes.append(np.abs(np.einsum("kl,plv->pkv", rows, loads.matrices[:, :6] - at_q.matrices[:, :6])
+                                  @ previous + (loads.offsets[:, :6] - at_q.offsets[:, :6]) @ rows.T))
+        expected += np.maximum(*changes)
+    state = qp.uncertainty.state
+    without_reach = StateErrorBound(state.joint_error, np.zeros(5))
+    np.testing.assert_allclose(without_reach.load_tightenings(rows, lin, slice(None), slice(0, 6)), expected,
+                               rtol=1e-9, atol=1e-12)
+    assert np.all(state.load_tightenings(rows, lin, slice(None), slice(0, 6)) > expected)  # and the step's reach

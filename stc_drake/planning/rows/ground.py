@@ -64,8 +64,7 @@ class GroundForceRows(RowFamily):
             loads = model.points
             matrices, offsets = loads.matrices[points, GROUND_LOADS], loads.offsets[points, GROUND_LOADS]
             floors = kept_floors(self.contacts, self.limits, model.static) if self.keep_floors else None
-            tightenings = self.uncertainty.wrench_tightening(self.rows.split_on_wrench, model,
-                                                             loads.rest_times[points])
+            tightenings = self.uncertainty.wrench_tightening(self.rows.split_on_wrench, model, points)
             blocks += self.rows.point_blocks(matrices, offsets, slack, tightenings, floors)
             if moving and floors is not None and (floors < self.limits.min_support_force).any():
                 blocks += self.rows.point_blocks(matrices[-1:], offsets[-1:], slack,

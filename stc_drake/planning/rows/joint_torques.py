@@ -51,14 +51,14 @@ class JointTorqueRows(RowFamily):
     def blocks(self, linearisation, phase: Phase) -> list[RowBlock]:
         if not self.limited.size:
             return []
-        points, push = self._points[phase], self.uncertainty.push
+        points, uncertainty = np.atleast_1d(self._points[phase]), self.uncertainty
         slack = TORQUE_SLACK if phase is Phase.MOVING else None
         blocks = []
-        for model in self.uncertainty.models(linearisation):
+        for model in uncertainty.models(linearisation):
             loads = model.points
-            room = self._efforts if push is None else self._efforts - np.tile(
-                push.joint_tightening(model, self.limited), 2)
-            matrix = self._signed @ loads.matrices[points]  # (points ×) 2 limited × nv
+            tightening = uncertainty.load_tightening(self._signed, model, points)
+            room = self._efforts if tightening is None else self._efforts - tightening  # (points ×) 2 limited
+            matrix = self._signed @ loads.matrices[points]  # points × 2 limited × nv
             bound = room - loads.offsets[points] @ self._signed.T
             blocks.append(RowBlock(matrix.reshape(-1, matrix.shape[-1]), bound.reshape(-1), slack, family=JOINT_TORQUE))
         return blocks

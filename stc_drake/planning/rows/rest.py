@@ -66,6 +66,6 @@ class RestRows(RowFamily):
             weight = model.weight
             bound = negated_twists - weight * np.minimum(self.static_margin, negated_twists / weight)
             if self.uncertainty.tightens:
-                bound = bound - self.uncertainty.wrench_tightening(rows, model, loads.rest_times[REST:REST + 1])[0]
+                bound = bound - self.uncertainty.wrench_tightening(rows, model, slice(REST, REST + 1))[0]
             blocks.append(RowBlock(rows @ loads.matrices[REST, WRENCH], bound, REST_SLACK, family=REST_CENTRE_OF_MASS))
         return blocks

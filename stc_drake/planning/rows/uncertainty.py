@@ -17,6 +17,15 @@ origin) tighten:
 
   An arm joint's torque changes by −(J_vᵀ F)_j, at most P ‖(J_v)_xy,j‖.
 
+- for a state read with each arm joint off by up to δ_j (rad, m; the estimate's error): the
+  loads of every point at q ± δ_j e_j, less those at q, are each affine in v (`StateChanges`);
+  a row r moves by at most Σ_j max± |r (ΔA_j± v + Δb_j±)|, and with v within a step s of v_p,
+
+      Σ_j max± (|r (ΔA_j± v_p + Δb_j±)| + |r ΔA_j±| s).
+
+  Each joint's change is taken whole, its curvature with it; what joints off together add
+  beyond their sum (δ_i δ_j times the loads' mixed second derivatives) is left out.
+
 A payload whose mass is off by up to Δm (kg) is two models of the robot, the lightest and the
 heaviest (the rows are linear in the mass), the lightest carrying no less than nothing: each
 family holds its rows for both.
@@ -38,6 +47,53 @@ class PushTerms:
 
     share: np.ndarray
     rates: np.ndarray
+
+
+@dataclass(frozen=True)
+class StateChanges:
+    """How a Linearisation's LoadPoints change with the state read off: for each arm joint with a
+    declared error, its loads at q + δ_j e_j and at q − δ_j e_j less those at q.
+
+    Attributes:
+        matrices: (joints × 2 × points × loads × nv), the change of `LoadPoints.matrices`.
+        offsets: (joints × 2 × points × loads), the change of `LoadPoints.offsets`.
+    """
+
+    matrices: np.ndarray
+    offsets: np.ndarray
+
+
+@dataclass(frozen=True)
+class StateErrorBound:
+    """A state read with each arm joint off by up to `joint_error`.
+
+    Attributes:
+        joint_error: δ per entry of q̇_v (rad, m; 0 for the wheels).
+        steps: s, the most each entry of q̇_v changes in one period (rad/s).
+    """
+
+    joint_error: np.ndarray
+    steps: np.ndarray
+
+    def load_tightenings(self, rows, linearisation, points, loads=slice(None)) -> np.ndarray:
+        """How much rows r·L ≤ b on `loads` of the load vectors tighten at `points` (module docstring).
+
+        Args:
+            rows: The rows r (k × the selected loads).
+            linearisation: The Linearisation, with its `state_changes`.
+            points: The LoadPoints' points (an index array or a slice).
+            loads: Which entries of a load vector the rows are on.
+
+        Returns:
+            (points × k) amounts, the rows' units.
+        """
+        changes = linearisation.state_changes
+        matrices = changes.matrices[:, :, points][..., loads, :]  # joints × 2 × p × l × nv
+        offsets = changes.offsets[:, :, points][..., loads]  # joints × 2 × p × l
+        rows = np.asarray(rows)
+        moved = np.einsum("kl,jsplv->jspkv", rows, matrices)
+        at_previous = moved @ linearisation.previous + offsets @ rows.T
+        return (np.abs(at_previous) + np.abs(moved) @ self.steps).max(axis=1).sum(axis=0)
 
 
 @dataclass(frozen=True)
@@ -138,22 +194,44 @@ class Uncertainty:
         push: The PushBound, or None.
         payload_error: Δm (kg), or 0.
         payload_mass: The nominal payload's mass (kg): the lightest model carries no less than nothing.
+        state: The StateErrorBound of a state read off, or None.
     """
 
     centre_of_mass: float = 0.0
     push: PushBound | None = None
     payload_error: float = 0.0
     payload_mass: float = 0.0
+    state: StateErrorBound | None = None
 
     @property
     def declared(self) -> bool:
         """Whether any error is declared."""
-        return bool(self.centre_of_mass or self.push is not None or self.payload_error)
+        return bool(self.centre_of_mass or self.push is not None or self.payload_error or self.state is not None)
 
     @property
     def tightens(self) -> bool:
-        """Whether a wrench row tightens: a centre of mass off, or a push."""
-        return bool(self.centre_of_mass or self.push is not None)
+        """Whether a wrench row tightens: a centre of mass off, a push, or a state read off."""
+        return bool(self.centre_of_mass or self.push is not None or self.state is not None)
+
+    def load_tightening(self, rows, linearisation, points) -> np.ndarray | None:
+        """The tightening of rows on whole load vectors (a joint's torque rows) at `points` by a push
+        and a state read off (points × k), or None where neither is declared.
+
+        Args:
+            rows: The rows (k × loads), each ± one joint's generalized force.
+            linearisation: The Linearisation.
+            points: The LoadPoints' points (an index array).
+        """
+        if self.push is None and self.state is None:
+            return None
+        rows = np.asarray(rows)
+        amounts = np.zeros((len(points), rows.shape[0]))
+        if self.push is not None:
+            levers = self.push.joint_tightening(linearisation, np.arange(rows.shape[1] - 6))
+            amounts += np.abs(rows[:, 6:]) @ levers  # each ± row of a joint, that joint's lever
+        if self.state is not None:
+            amounts += self.state.load_tightenings(rows, linearisation, points)
+        return amounts
 
     def models(self, linearisation) -> tuple:
         """The Linearisations the rows must hold for: this one, or those of the lightest and the
@@ -167,14 +245,18 @@ class Uncertainty:
                          linearisation.with_payload(self.payload_error))
         return memo[key]
 
-    def wrench_tightening(self, rows, linearisation, rest_times) -> np.ndarray | None:
-        """The centre of mass's and the push's tightening of wrench rows at points with `rest_times`
-        (points × k), or None where neither is declared (`tightens`)."""
+    def wrench_tightening(self, rows, linearisation, points) -> np.ndarray | None:
+        """The centre of mass's, the push's and the state error's tightening of wrench rows at the
+        LoadPoints' `points` (an index array or a slice; points × k), or None where none is declared
+        (`tightens`)."""
         if not self.tightens:
             return None
+        rest_times = np.atleast_1d(linearisation.points.rest_times[points])
         amounts = np.zeros((len(rest_times), np.shape(rows)[0]))
         if self.centre_of_mass:
             amounts += centre_of_mass_tightening(rows, self.centre_of_mass, linearisation.weight)
         if self.push is not None:
             amounts += self.push.wrench_tightenings(rows, linearisation, rest_times)
+        if self.state is not None:
+            amounts += self.state.load_tightenings(rows, linearisation, points, slice(0, 6))
         return amounts

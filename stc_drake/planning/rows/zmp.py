@@ -105,7 +105,7 @@ class ZmpRows(RowFamily):
             G = rows @ loads.matrices[points, WRENCH]  # points × n × nv
             h = loads.offsets[points, WRENCH] @ self._negated_transpose  # points × n
             if self.uncertainty.tightens:
-                tightening = self.uncertainty.wrench_tightening(rows, model, loads.rest_times[points])
+                tightening = self.uncertainty.wrench_tightening(rows, model, points)
                 h = h - (kept_tightening(G, h, tightening, model.previous) if self.keep_room else tightening)
             blocks.append(RowBlock(G.reshape(-1, G.shape[2]), h.reshape(-1), family=ZMP))
         return blocks
