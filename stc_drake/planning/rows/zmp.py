@@ -26,7 +26,11 @@ command it certifies leaves braking certified a period later.
 While moving, the rows hold at the period's start and end (the paper's STC, backed off by δ)
 and at the brake's start with and without the products; the brake's rest is the centre of
 mass's (`rest`). A stop holds them at the period's start. A model error's tightening of them
-is capped at the room the previous command leaves (`uncertainty.kept_tightening`).
+is capped at the room the previous command leaves (`uncertainty.kept_tightening`), and so is
+the margin δ itself: where the previous command leaves the ZMP less than δ inside an edge (a
+start at the edge, a state read off), the row asks that the ZMP get no nearer that edge than
+the previous command has it, and never past it; the brake's rest rows, which the relaxed
+program lets give way, then lead it back into room. Elsewhere the rows are as they were.
 """
 
 import numpy as np
@@ -92,6 +96,7 @@ class ZmpRows(RowFamily):
 
     def __init__(self, polygon, zmp_margin: float, uncertainty: Uncertainty = Uncertainty(),
                  points: slice | list = MOVING_POINTS, *, keep_room: bool = True):
+        self.twist_rows = np.array(polygon.twist_matrix)  # u_i alone
         self.rows = margin_twist_matrix(polygon, zmp_margin)
         self._negated_transpose = -self.rows.T  # h = −(rows · offset) for every point at once
         self.uncertainty = uncertainty
@@ -104,8 +109,21 @@ class ZmpRows(RowFamily):
             loads = model.points
             G = rows @ loads.matrices[points, WRENCH]  # points × n × nv
             h = loads.offsets[points, WRENCH] @ self._negated_transpose  # points × n
+            if self.keep_room:
+                h = h + self._kept_margin(G, h, loads, points, model.previous)
             if self.uncertainty.tightens:
                 tightening = self.uncertainty.wrench_tightening(rows, model, points)
                 h = h - (kept_tightening(G, h, tightening, model.previous) if self.keep_room else tightening)
             blocks.append(RowBlock(G.reshape(-1, G.shape[2]), h.reshape(-1), family=ZMP))
         return blocks
+
+    def _kept_margin(self, G, h, loads, points, previous):
+        """How far each row's bound moves out where the previous command leaves the ZMP within δ of
+        its edge: by what the previous command misses it by, up to δ f_z there (where the row
+        without the margin would bind). Zero wherever the previous command meets the row."""
+        missed = np.maximum(G @ previous - h, 0.0)
+        if not missed.any():
+            return missed
+        vertical = loads.matrices[points, 2] @ previous + loads.offsets[points, 2]  # f_z at v_prev (N)
+        margin = self.rows[:, FORCE_Z] - self.twist_rows[:, FORCE_Z]  # δ per row
+        return np.minimum(missed, np.asarray(vertical)[..., np.newaxis] * margin)
