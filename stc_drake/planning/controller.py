@@ -69,6 +69,7 @@ class StcQpController(LeafSystem):
         - periods_by_status
         - periods_by_binding
         - relaxed_periods_by_binding
+        - relaxed_periods_within_noise
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float,
@@ -93,6 +94,7 @@ class StcQpController(LeafSystem):
         self._status_count_state = self.DeclareDiscreteState(len(ControllerStatus))
         self._binding_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
         self._relaxed_binding_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
+        self._within_noise_count_state = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(float(config.period), 0.0, self._update)
         self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
         self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
@@ -102,6 +104,8 @@ class StcQpController(LeafSystem):
         self._binding_count_output = self.DeclareStateOutputPort("periods_by_binding", self._binding_count_state)
         self._relaxed_binding_count_output = self.DeclareStateOutputPort(
             "relaxed_periods_by_binding", self._relaxed_binding_count_state)
+        self._within_noise_count_output = self.DeclareStateOutputPort(
+            "relaxed_periods_within_noise", self._within_noise_count_state)
         # Per context, so that two contexts never share numbers: what the StcQp overwrites every
         # period (its plant contexts, the programs it solves).
         self._workspace = Scratch(self, "workspace", self.qp.new_workspace)
@@ -143,6 +147,9 @@ class StcQpController(LeafSystem):
 
     def get_relaxed_periods_by_binding_output_port(self) -> OutputPort:
         return self._relaxed_binding_count_output
+
+    def get_relaxed_periods_within_noise_output_port(self) -> OutputPort:
+        return self._within_noise_count_output
 
     def workspace(self, context: Context) -> Workspace:
         """The Workspace this controller solves in, in `context` (its own per context): its
@@ -209,6 +216,9 @@ class StcQpController(LeafSystem):
         discrete_state.set_value(self._status_state, [status])
         counts = discrete_state.get_mutable_vector(self._status_count_state)
         counts.SetAtIndex(status, counts.GetAtIndex(status) + 1.0)
+        if result.within_noise:
+            within = discrete_state.get_mutable_vector(self._within_noise_count_state)
+            within.SetAtIndex(0, within.GetAtIndex(0) + 1.0)
         if result.binding:
             bound = np.array([name in result.binding for name in self.qp.binding_families], dtype=float)
             binding = discrete_state.get_mutable_vector(self._binding_count_state)

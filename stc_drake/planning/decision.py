@@ -32,6 +32,8 @@ class StcQpResult:
         linearisation: The Linearisation it was planned on (None when read back from a state).
         binding: The names (`StcQp.binding_families`) whose rows bind at the command (OK and
             TASK_RELAXED periods; empty for a stop).
+        within_noise: A TASK_RELAXED period whose task gave way by no more than the state's own
+            error asks of it (`StcQp.noise_speed`): the noise's, not the path's.
     """
 
     command: np.ndarray
@@ -40,3 +42,4 @@ class StcQpResult:
     status: "ControllerStatus"
     linearisation: Linearisation | None = None
     binding: frozenset = frozenset()
+    within_noise: bool = False

@@ -41,7 +41,8 @@ class StcPlanner(Diagram):
     among obstacles, for the controller's velocity dampers.
     Outputs: the controller's `velocity_command` (rad/s), `acceleration`
     (rad/s²), `predicted_stability_twists` (N·m), `status`,
-    `periods_by_status`, `periods_by_binding`, `relaxed_periods_by_binding`; the monitor's
+    `periods_by_status`, `periods_by_binding`, `relaxed_periods_by_binding`,
+    `relaxed_periods_within_noise`; the monitor's
     `support_wrench`, `stability_twists`, `zmp`, `margin` and `replan` (trunk frame; see
     ZmpMonitor); with a path,
     `end_effector_desired_position` (m).
@@ -87,6 +88,7 @@ class StcPlanner(Diagram):
         - periods_by_status
         - periods_by_binding
         - relaxed_periods_by_binding
+        - relaxed_periods_within_noise
         - support_wrench
         - stability_twists
         - zmp
@@ -138,6 +140,7 @@ class StcPlanner(Diagram):
                      controller.get_predicted_stability_twists_output_port(), controller.get_status_output_port(),
                      controller.get_periods_by_status_output_port(), controller.get_periods_by_binding_output_port(),
                      controller.get_relaxed_periods_by_binding_output_port(),
+                     controller.get_relaxed_periods_within_noise_output_port(),
                      monitor.get_support_wrench_output_port(),
                      monitor.get_stability_twists_output_port(), monitor.get_zmp_output_port(),
                      monitor.get_margin_output_port(), monitor.get_replan_output_port()):
@@ -186,6 +189,9 @@ class StcPlanner(Diagram):
 
     def get_relaxed_periods_by_binding_output_port(self) -> OutputPort:
         return self.GetOutputPort("relaxed_periods_by_binding")
+
+    def get_relaxed_periods_within_noise_output_port(self) -> OutputPort:
+        return self.GetOutputPort("relaxed_periods_within_noise")
 
     def get_support_wrench_output_port(self) -> OutputPort:
         return self.GetOutputPort("support_wrench")

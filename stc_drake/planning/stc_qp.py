@@ -37,6 +37,7 @@ from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance
 from stc_drake.planning.decision import ControllerStatus, StcQpResult
+from stc_drake.planning.estimator import EstimatorSettings, steady_gain
 from stc_drake.planning.joint_box import JointBox
 from stc_drake.planning.linearisation import Linearisation
 from stc_drake.planning.linearising import Linearising
@@ -51,6 +52,7 @@ from stc_drake.robots.robot_model import RobotModel
 
 __all__ = ["ControllerStatus", "StcQp", "StcQpResult"]  # the decision's types are StcQp's words too
 
+NOISE_DEVIATIONS = 3.0  # a relaxed period within this many deviations of the state's error is the noise's
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
 TIPPING_EFFORT_WEIGHT = 1e-3  # N·m/(kg·m²): the kinetic energy's weight in the least-tipping stop
 
@@ -91,6 +93,7 @@ class StcQp:
         self.linearise = Linearising(robot, self._dt, self.braking_time, push_terms=self.uncertainty.push is not None)
         self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
+        self._state_error = state_error(robot, config.estimator)
         self._workspace = self.new_workspace()
 
     def new_workspace(self) -> Workspace:
@@ -114,9 +117,24 @@ class StcQp:
         command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
                                              workspace=workspace)
         matrix, offset = lin.command_wrench()
+        within_noise = (status == ControllerStatus.TASK_RELAXED and self._state_error is not None and
+                        np.linalg.norm(lin.task_jacobian @ command - task_velocity) <= self.noise_speed(lin, q))
         return StcQpResult(command=command, acceleration=(command - previous_command) / self._dt,
                            predicted_stability_twists=self.robot.polygon.twist_matrix @ (matrix @ command + offset),
-                           status=status, linearisation=lin, binding=binding)
+                           status=status, linearisation=lin, binding=binding, within_noise=within_noise)
+
+    def noise_speed(self, linearisation: Linearisation, q: ArrayLike) -> float:
+        """The end-effector speed (m/s) that the position feedback asks for the state's own error,
+        NOISE_DEVIATIONS times its deviation: k_p ‖∂p/∂q ε‖, ε the error of each coordinate of the
+        state planned from (the estimate's, σ √(L/(2 − L)), or the measurement's σ where it is
+        planned from as it is; `controller.estimator`), 0 without noise."""
+        if self._state_error is None:
+            return 0.0
+        lever = linearisation.end_effector - np.array([q[0], q[1], 0.0])
+        per_coordinate = np.column_stack([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-lever[1], lever[0], 0.0],
+                                          linearisation.task_jacobian[:, WHEEL_COUNT:]])  # ∂p/∂q (m per m, rad)
+        deviation = np.linalg.norm(np.linalg.norm(per_coordinate, axis=0) * self._state_error)
+        return NOISE_DEVIATIONS * self.config.position_gain * float(deviation)
 
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` (m/s) is zero
@@ -249,6 +267,20 @@ class StcQp:
         solution = self.solvers.solve(program, _padded(previous, program.qp.size), polished=False)
         return ((solution[:nv] if solution is not None else self.limits.decelerate(previous)),
                 ControllerStatus.LEAST_TIPPING_STOP)
+
+
+def state_error(robot: RobotModel, config) -> np.ndarray | None:
+    """The deviation of each coordinate of the state planned from (m, rad), by `config` (an
+    EstimatorConfig): the estimate's in steady state where it is enabled, the measurement's
+    where not; None without noise."""
+    settings = EstimatorSettings.of(robot, config)
+    noise = settings.configuration_noise
+    if not np.any(noise):
+        return None
+    if not config.enabled:
+        return noise
+    gain = steady_gain(settings.configuration_drift, noise)
+    return noise * np.sqrt(gain / (2.0 - gain))
 
 
 def _padded(command, size):

@@ -58,6 +58,8 @@ class SimulationResult:
         periods_by_binding: how many control periods had rows of each family binding at the
             command, in the order of `binding_families`.
         relaxed_periods_by_binding: the same, of the TASK_RELAXED periods alone.
+        relaxed_periods_within_noise: how many TASK_RELAXED periods gave way by no more than the
+            state's own error asks (`StcQp.noise_speed`): the noise's, not the path's.
         binding_families: the names of those counts, the planner's own
             (`stc_drake.planning.stc_qp.StcQp.binding_families`).
         normal_forces: contact mode only (None in kinematic mode, as the next three), where the
@@ -97,6 +99,7 @@ class SimulationResult:
     periods_by_status: np.ndarray
     periods_by_binding: np.ndarray | None = None
     relaxed_periods_by_binding: np.ndarray | None = None
+    relaxed_periods_within_noise: int | None = None
     binding_families: tuple | None = None
     normal_forces: np.ndarray | None = None
     centre_of_pressure: np.ndarray | None = None
@@ -131,6 +134,8 @@ class SimulationResult:
                 values[flag] = bool(values[flag])
         if "path_duration" in values:
             values["path_duration"] = float(values["path_duration"])
+        if "relaxed_periods_within_noise" in values:
+            values["relaxed_periods_within_noise"] = int(values["relaxed_periods_within_noise"])
         if "binding_families" in values:
             values["binding_families"] = tuple(str(name) for name in values["binding_families"])
         return cls(**values)
@@ -203,6 +208,7 @@ class SimulationResult:
             "control_periods": int(np.sum(self.periods_by_status)),
             **{f"{status.name.lower()}_periods": int(self.periods_by_status[status]) for status in ControllerStatus
                if status != ControllerStatus.OK},
+            "task_relaxed_within_noise_periods": int(self.relaxed_periods_within_noise or 0),
             "binding_periods": ({name: int(count)
                                  for name, count in zip(self.binding_families, self.periods_by_binding)}
                                 if self.binding_families is not None else {}),
@@ -348,6 +354,7 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     periods = controller.get_periods_by_status_output_port().Eval(controller_context)
     binding = controller.get_periods_by_binding_output_port().Eval(controller_context)
     relaxed_binding = controller.get_relaxed_periods_by_binding_output_port().Eval(controller_context)
+    within_noise = controller.get_relaxed_periods_within_noise_output_port().Eval(controller_context)
     if "joint_torques" in fields:
         fields["effort_limits"] = diagram.contact_effort_limits
     if "tilt" in fields:
@@ -357,5 +364,6 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
                             periods_by_status=np.round(periods).astype(int),
                             periods_by_binding=np.round(binding).astype(int),
                             relaxed_periods_by_binding=np.round(relaxed_binding).astype(int),
+                            relaxed_periods_within_noise=int(round(within_noise[0])),
                             binding_families=controller.qp.binding_families, clearance=clearance, partial=partial,
                             path_duration=float(diagram.scenario.path.duration), **fields)

@@ -92,6 +92,8 @@ def relaxation_warning(result, robot, controller) -> str | None:
                        if family != JOINT_LIMITS and count})
     binding = (", ".join(f"{cause} ({count})" for cause, count in causes.most_common()) if causes
                else "no row met with equality")
-    return (f"the task gave way in {relaxed} of {int(np.sum(result.periods_by_status))} control periods "
+    noise = result.relaxed_periods_within_noise or 0
+    within = f", {noise} of them by no more than the state's own noise asks" if noise else ""
+    return (f"the task gave way in {relaxed} of {int(np.sum(result.periods_by_status))} control periods{within} "
             f"(largest tracking error {1e3 * np.max(result.tracking_error()):.1f} mm); binding while it did, "
             f"in periods: {binding}")

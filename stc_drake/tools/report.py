@@ -36,6 +36,7 @@ def run_metrics(result, robot):
         ("final static margin", "mm", 1e3 * summary["final_static_margin"]),
         ("control periods", "", summary["control_periods"]),
         ("task relaxed periods", "", summary["task_relaxed_periods"]),
+        ("  of them within the state's noise", "", summary["task_relaxed_within_noise_periods"]),
         ("safe stop periods", "", summary["safe_stop_periods"]),
         ("least-tipping stop periods", "", summary["least_tipping_stop_periods"]),
     ]

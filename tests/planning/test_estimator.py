@@ -141,3 +141,29 @@ def test_a_scenario_tells_its_estimator_the_measurement_faults():
 def test_a_bad_or_retired_noise_key_is_one_error_naming_it(override, words):
     with pytest.raises(ScenarioError, match=words):
         resolve(load_scenario("paper_sim2", overrides=["simulation.mode=contact", override]))
+
+
+def test_the_noise_speed_is_the_feedback_on_the_end_effector_s_error(robot):
+    """k_p times NOISE_DEVIATIONS times the deviation of the end effector's position that the
+    state's per-coordinate error gives it, ∂p/∂q by finite differences of the plant's own."""
+    from stc_drake.config.planner import ControllerConfig
+    from stc_drake.planning.stc_qp import NOISE_DEVIATIONS, StcQp, state_error
+
+    config = ControllerConfig(estimator=EstimatorConfig(measurement_noise=NOISE, drift=DRIFT))
+    qp = StcQp(robot, config, 10.0)
+    q = np.array([0.3, -0.1, 0.4, 0.2, -0.5, 0.8])
+    lin = qp.linearisation(q, np.zeros(5))
+    context = robot.plant.CreateDefaultContext()
+
+    def end_effector(configuration):
+        robot.plant.SetPositions(context, robot.plant_positions(configuration))
+        return robot.end_effector_position(context)
+
+    step = 1e-7
+    columns = [(end_effector(q + step * np.eye(6)[j]) - end_effector(q)) / step for j in range(6)]
+    error = state_error(robot, config.estimator)
+    expected = NOISE_DEVIATIONS * config.position_gain * np.linalg.norm(np.linalg.norm(columns, axis=1) * error)
+    assert qp.noise_speed(lin, q) == pytest.approx(expected, rel=1e-5)
+    plain = EstimatorConfig(enabled=False, measurement_noise=NOISE, drift=DRIFT)
+    np.testing.assert_allclose(state_error(robot, plain), EstimatorSettings.of(robot, plain).configuration_noise)
+    assert state_error(robot, EstimatorConfig()) is None

@@ -86,3 +86,19 @@ def test_a_start_at_an_edge_under_faults_stays_up():
     assert not summary["tipped"] and summary["min_true_state_margin"] > 0
     assert np.all(result.normal_forces.min(axis=1)[result.t > 0.05] > LOADED_FORCE)
     assert held_joint_travel(result) < np.radians(0.5) / 3
+
+
+def test_the_summary_tells_the_noise_s_relaxed_periods_from_the_path_s(noisy_runs):
+    """Planned from the raw measurement, the periods that give way do so by no more than the
+    noise's own error asks of the task; TIAGo's fast reach under the same kind of faults gives
+    way because its path asks too much, and none of its relaxed periods is the noise's."""
+    raw = noisy_runs[1].summary()
+    assert raw["task_relaxed_within_noise_periods"] >= 0.9 * raw["task_relaxed_periods"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstableStartWarning)
+        fast = simulate(load_scenario("tiago_fast_reach_payload", overrides=[
+            "simulation.mode=contact", "simulation.seed=5",
+            "simulation.faults={mass_scale: 1.1, delay_periods: 1, state_noise: {position: 0.001, heading_deg: 0.2, "
+            "joint_angle_deg: 0.2, joint_position: 0.001}}"])).summary()
+    assert fast["task_relaxed_periods"] > 10 and fast["task_relaxed_within_noise_periods"] == 0
+    assert fast["saturated_samples"] == 0 and not fast["tipped"]

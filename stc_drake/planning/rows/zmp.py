@@ -26,11 +26,12 @@ command it certifies leaves braking certified a period later.
 While moving, the rows hold at the period's start and end (the paper's STC, backed off by δ)
 and at the brake's start with and without the products; the brake's rest is the centre of
 mass's (`rest`). A stop holds them at the period's start. A model error's tightening of them
-is capped at the room the previous command leaves (`uncertainty.kept_tightening`), and so is
-the margin δ itself: where the previous command leaves the ZMP less than δ inside an edge (a
-start at the edge, a state read off), the row asks that the ZMP get no nearer that edge than
-the previous command has it, and never past it; the brake's rest rows, which the relaxed
-program lets give way, then lead it back into room. Elsewhere the rows are as they were.
+is capped at the room the previous command leaves (`uncertainty.kept_tightening`), and while
+moving so is the margin δ itself: where the previous command leaves the ZMP less than δ inside
+an edge (a start at the edge, a state read off), the row asks that the ZMP get no nearer that
+edge than the previous command has it, and never past it; the brake's rest rows, which the
+relaxed program lets give way, then lead it back into room. Elsewhere the rows are as they
+were, and a stop's are always δ inside (a SAFE_STOP keeps the ZMP δ inside).
 """
 
 import numpy as np
@@ -109,7 +110,7 @@ class ZmpRows(RowFamily):
             loads = model.points
             G = rows @ loads.matrices[points, WRENCH]  # points × n × nv
             h = loads.offsets[points, WRENCH] @ self._negated_transpose  # points × n
-            if self.keep_room:
+            if self.keep_room and phase is Phase.MOVING:
                 h = h + self._kept_margin(G, h, loads, points, model.previous)
             if self.uncertainty.tightens:
                 tightening = self.uncertainty.wrench_tightening(rows, model, points)
