@@ -274,7 +274,7 @@ class StateEstimator(LeafSystem):
 
 
 def add_state_estimator(builder: DiagramBuilder, robot: RobotModel, config: EstimatorConfig, period: float,
-                        configuration: OutputPort, velocity: OutputPort, command: OutputPort, *,
+                        measured_configuration: OutputPort, measured_velocity: OutputPort, command: OutputPort, *,
                         initial_configuration: ArrayLike | None = None) -> tuple[OutputPort, OutputPort]:
     """Puts a StateEstimator between a measured state and the planner, where it has work to do.
 
@@ -283,22 +283,22 @@ def add_state_estimator(builder: DiagramBuilder, robot: RobotModel, config: Esti
         robot: The planner's RobotModel.
         config: The EstimatorConfig; its measurement noise None is none.
         period: The control period Δt (s).
-        configuration: The output port of the measured q.
-        velocity: The output port of the measured q̇_v.
+        measured_configuration: The output port of the measured q.
+        measured_velocity: The output port of the measured q̇_v.
         command: The planner's velocity_command output port.
         initial_configuration: Where the robot stands at rest before t = 0 (m, rad), or None
             (see StateEstimator).
 
     Returns:
-        The (configuration, velocity) ports to give the planner: the estimator's, or the
+        The configuration and velocity ports to give the planner, the estimator's; or the
         measurement's own where it is exact (no noise, no delay) or the estimator is disabled.
     """
     settings = EstimatorSettings.of(robot, config)
     if not config.enabled or settings.exact:
-        return configuration, velocity
+        return measured_configuration, measured_velocity
     estimator = builder.AddNamedSystem("state_estimator",
                                        StateEstimator(robot, settings, period, initial_configuration))
-    builder.Connect(configuration, estimator.get_measured_configuration_input_port())
-    builder.Connect(velocity, estimator.get_measured_velocity_input_port())
+    builder.Connect(measured_configuration, estimator.get_measured_configuration_input_port())
+    builder.Connect(measured_velocity, estimator.get_measured_velocity_input_port())
     builder.Connect(command, estimator.get_velocity_command_input_port())
     return estimator.get_configuration_output_port(), estimator.get_velocity_output_port()
