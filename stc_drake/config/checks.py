@@ -251,6 +251,10 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if not (np.isfinite(config.stability_weight) and config.stability_weight >= 0):
         raise ValueError(
             f"controller.stability_weight must be finite and ≥ 0, got {config.stability_weight}")
+    if config.smoothness_weight is not None and not (np.isfinite(config.smoothness_weight)
+                                                     and config.smoothness_weight >= 0):
+        raise ValueError(f"controller.smoothness_weight must be finite and ≥ 0 (or null), "
+                         f"got {config.smoothness_weight}")
     if not (np.isfinite(config.position_gain) and config.position_gain >= 0):
         raise ValueError(f"controller.position_gain must be finite and ≥ 0, got {config.position_gain}")
     alpha = np.asarray(config.acceleration_scale or [1.0] * nv, dtype=float)

@@ -134,6 +134,11 @@ class ControllerConfig:
         period: Control period Δt (s).
         stability_weight: λ0 of λ(t) = λ0 sin(πt/T), the weight of 9 × the variance
             of the twists against the kinetic energy.
+        smoothness_weight: w ≥ 0 of the command's change in the cost: w M̄ Σ_i ((v_i − v_prev,i)
+            s_max/s_i)², M̄ the mean of M_v's diagonal and s_i each entry's acceleration step
+            (each change as a share of its limit). It keeps a noisy state from flipping light
+            joints between their acceleration limits. None takes 0.03 where the state is measured
+            with noise (`estimator.measurement_noise`) and 0, the paper's cost, elsewhere.
         enforce_stc: Impose the stability conditions (the ZMP inside, a safe stop in reach).
         acceleration_scale: α_i in (0, 1] per entry of q̇_v (eq. 11), the wheels first;
             empty means 1 for all.
@@ -163,6 +168,7 @@ class ControllerConfig:
 
     period: float = 0.02
     stability_weight: float = 0.05
+    smoothness_weight: Optional[float] = None
     enforce_stc: bool = True
     acceleration_scale: list[float] = field(default_factory=list)
     position_gain: float = 5.0

@@ -52,6 +52,7 @@ from stc_drake.robots.robot_model import RobotModel
 
 __all__ = ["ControllerStatus", "StcQp", "StcQpResult"]  # the decision's types are StcQp's words too
 
+SMOOTHNESS_WITH_NOISE = 0.03  # controller.smoothness_weight where the state is measured with noise
 NOISE_DEVIATIONS = 3.0  # a relaxed period within this many deviations of the state's error is the noise's
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
 TIPPING_EFFORT_WEIGHT = 1e-3  # N·m/(kg·m²): the kinetic energy's weight in the least-tipping stop
@@ -94,6 +95,10 @@ class StcQp:
         self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._state_error = state_error(robot, config.estimator)
+        self.smoothness_weight = (config.smoothness_weight if config.smoothness_weight is not None
+                                  else SMOOTHNESS_WITH_NOISE if self._state_error is not None else 0.0)
+        steps = np.maximum(-self.limits.step_lower, self.limits.step_upper)
+        self._change_scales = (steps.max() / steps) ** 2  # (s_max/s_i)²
         self._workspace = self.new_workspace()
 
     def new_workspace(self) -> Workspace:
@@ -189,10 +194,17 @@ class StcQp:
                 for block in family.blocks(linearisation, phase)]
 
     def nominal_cost(self, linearisation: Linearisation, weight: float) -> tuple[np.ndarray, np.ndarray]:
-        """(H, g) of eq. 14 on v: the kinetic energy and λ times the twists' variance at rest."""
+        """(H, g) of eq. 14 on v: the kinetic energy and λ times the twists' variance at rest; with a
+        smoothness weight w, also w M̄ Σ_i ((v_i − v_prev,i) s_max/s_i)² (`ControllerConfig`)."""
         rest, rest_offset = rest_twists(linearisation, self.robot.polygon)
         weighted = weight * (rest.T @ self._variance)
-        return 2.0 * (linearisation.mass_matrix + weighted @ rest), 2.0 * (weighted @ rest_offset)
+        hessian, gradient = linearisation.mass_matrix + weighted @ rest, weighted @ rest_offset
+        if self.smoothness_weight:
+            mass = linearisation.mass_matrix
+            change = self.smoothness_weight * np.trace(mass) / mass.shape[0] * self._change_scales
+            hessian = hessian + np.diag(change)
+            gradient = gradient - change * linearisation.previous
+        return 2.0 * hessian, 2.0 * gradient
 
     def plan(self, linearisation: Linearisation, q: ArrayLike, task_velocity: ArrayLike, weight: float, *,
              workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus, frozenset]:

@@ -167,3 +167,31 @@ def test_the_noise_speed_is_the_feedback_on_the_end_effector_s_error(robot):
     plain = EstimatorConfig(enabled=False, measurement_noise=NOISE, drift=DRIFT)
     np.testing.assert_allclose(state_error(robot, plain), EstimatorSettings.of(robot, plain).configuration_noise)
     assert state_error(robot, EstimatorConfig()) is None
+
+
+def test_the_smoothness_term_weighs_each_change_by_its_share_of_the_joint_s_step(robot):
+    """With noise declared the cost gains w M̄ Σ ((v_i − v_prev,i) s_max/s_i)² (w = 0.03 unless
+    set), checked as cost differences between commands; without noise the cost is the paper's."""
+    from stc_drake.config.planner import ControllerConfig
+    from stc_drake.planning.stc_qp import SMOOTHNESS_WITH_NOISE, StcQp
+
+    q, previous = np.array([0.3, -0.1, 0.4, 0.2, -0.5, 0.8]), np.array([0.4, -0.2, 0.1, 0.3, -0.1])
+    noisy = ControllerConfig(estimator=EstimatorConfig(measurement_noise=NOISE))
+    plain, smooth = StcQp(robot, ControllerConfig(), 10.0), StcQp(robot, noisy, 10.0)
+    assert plain.smoothness_weight == 0.0 and smooth.smoothness_weight == SMOOTHNESS_WITH_NOISE
+    assert StcQp(robot, ControllerConfig(smoothness_weight=0.5), 10.0).smoothness_weight == 0.5
+    lin = plain.linearisation(q, previous)
+    (H0, g0), (H1, g1) = plain.nominal_cost(lin, 0.02), smooth.nominal_cost(lin, 0.02)
+    steps = np.maximum(-plain.limits.step_lower, plain.limits.step_upper)
+    mean_mass = np.mean(np.diag(lin.mass_matrix))
+
+    def added(v):  # the added cost at v, less its value at the previous command
+        return 0.5 * v @ (H1 - H0) @ v + (g1 - g0) @ v + 0.5 * previous @ (H1 - H0) @ previous
+
+    rng = np.random.default_rng(2)
+    for v in rng.uniform(-1.0, 1.0, (5, 5)):
+        expected = SMOOTHNESS_WITH_NOISE * mean_mass * np.sum(((v - previous) * steps.max() / steps) ** 2)
+        assert added(v) == pytest.approx(expected, rel=1e-9)
+    lin_rest = plain.linearisation(q, np.zeros(5))
+    H, g = plain.nominal_cost(lin_rest, 0.0)
+    np.testing.assert_array_equal(H, 2.0 * lin_rest.mass_matrix)  # the paper's kinetic energy, untouched

@@ -102,3 +102,21 @@ def test_the_summary_tells_the_noise_s_relaxed_periods_from_the_path_s(noisy_run
             "joint_angle_deg: 0.2, joint_position: 0.001}}"])).summary()
     assert fast["task_relaxed_periods"] > 10 and fast["task_relaxed_within_noise_periods"] == 0
     assert fast["saturated_samples"] == 0 and not fast["tipped"]
+
+
+TIAGO_FAULTS = ("simulation.faults={mass_scale: 1.1, delay_periods: 1, state_noise: {position: 0.001, "
+                "heading_deg: 0.2, joint_angle_deg: 0.2, joint_position: 0.001}}")
+
+
+def test_the_smoothness_term_keeps_tiago_s_light_joints_from_flipping_its_wheels():
+    """TIAGo reaching, measured 1 mm / 0.2° off, a period late, 10 % heavier: with the paper's
+    cost alone its nearly weightless wrist rides one acceleration limit then the other and the
+    wheels turn their acceleration round with it; with the default smoothness, not half as often,
+    and the reach is tracked as closely."""
+    def reach(*overrides):
+        return simulate(load_scenario("tiago_reach", overrides=[
+            "simulation.mode=contact", "simulation.seed=5", TIAGO_FAULTS, *overrides])).summary()
+    smooth, paper = reach(), reach("controller.smoothness_weight=0")
+    assert smooth["wheel_sign_changes_per_s"] < 0.5 * paper["wheel_sign_changes_per_s"]
+    assert smooth["task_relaxed_periods"] == 0 and smooth["max_tracking_error"] < paper["max_tracking_error"] + 5e-4
+    assert smooth["saturated_samples"] == 0
