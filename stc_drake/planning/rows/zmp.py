@@ -97,7 +97,7 @@ class ZmpRows(RowFamily):
 
     def __init__(self, polygon, zmp_margin: float, uncertainty: Uncertainty = Uncertainty(),
                  points: slice | list = MOVING_POINTS, *, keep_room: bool = True):
-        self.twist_rows = np.array(polygon.twist_matrix)  # u_i alone
+        self._twist_rows = np.array(polygon.twist_matrix)  # u_i alone
         self.rows = margin_twist_matrix(polygon, zmp_margin)
         self._negated_transpose = -self.rows.T  # h = −(rows · offset) for every point at once
         self.uncertainty = uncertainty
@@ -125,6 +125,6 @@ class ZmpRows(RowFamily):
         missed = np.maximum(G @ previous - h, 0.0)
         if not missed.any():
             return missed
-        vertical = loads.matrices[points, 2] @ previous + loads.offsets[points, 2]  # f_z at v_prev (N)
-        margin = self.rows[:, FORCE_Z] - self.twist_rows[:, FORCE_Z]  # δ per row
+        vertical = loads.matrices[points, FORCE_Z] @ previous + loads.offsets[points, FORCE_Z]  # f_z at v_prev (N)
+        margin = self.rows[:, FORCE_Z] - self._twist_rows[:, FORCE_Z]  # δ per row
         return np.minimum(missed, np.asarray(vertical)[..., np.newaxis] * margin)
