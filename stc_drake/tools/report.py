@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.simulation.run import SLIP_SPEED
 
 
@@ -28,8 +29,9 @@ def run_metrics(result, robot):
         ("final heading", "deg", summary["final_heading_deg"]),
     ]
     names = robot.description.wheel_joints + robot.description.arm_joints
-    rows += [(f"{name} acceleration RMS", "rad/s²" if scale != 1.0 else "m/s²", value)
-             for name, scale, value in zip(names, [0.0, 0.0, *robot.arm_scenario_scale], summary["acceleration_rms"])]
+    prismatic = [False] * WHEEL_COUNT + list(robot.arm_scenario_scale == 1.0)
+    rows += [(f"{name} acceleration RMS", "m/s²" if linear else "rad/s²", value)
+             for name, linear, value in zip(names, prismatic, summary["acceleration_rms"])]
     rows += [(f"{name} acceleration sign changes", "1/s", value)
              for name, value in zip(names, summary["acceleration_sign_changes_per_s"])]
     rows += [
