@@ -50,13 +50,14 @@ RESTING_TILT = math.radians(1.0)  # rad: a trunk tilted less than this at the en
 
 
 def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> bool:
-    """Whether a contact run tipped over, as a person would say it did.
+    """Whether a contact run fell over, as a person would say it did: how it ends.
 
-    It tipped when its trunk tilted past TIPPED_TILT at any time, or when at its end the
-    supports still loaded (≥ LOADED_FORCE) span no polygon while the trunk is tilted by more
-    than RESTING_TILT: it is going over. On three supports that is any one lifted; on TIAGo's
-    six, the rear casters may unload while the robot stands. A support unloaded under a level
-    trunk is a wheel chattering as it slips, which the slip reports, not a fall.
+    It fell when at its end the trunk lies tilted past TIPPED_TILT, or the supports still
+    loaded (≥ LOADED_FORCE) span no polygon while the trunk is tilted by more than RESTING_TILT:
+    it is going over. On three supports that is any one lifted; on TIAGo's six, the rear casters
+    may unload while the robot stands. A trunk that tilted further on the way and came back to
+    stand is no fall (`SimulationResult.tilt_recovered` tells of it), nor a support unloaded under
+    a level trunk, a wheel chattering as it slips, which the slip reports.
 
     Args:
         tilt: The trunk's tilt over the run (rad).
@@ -65,10 +66,10 @@ def tipped_over(tilt: ArrayLike, final_normal_forces: ArrayLike, polygon) -> boo
         polygon: The SupportPolygon.
 
     Returns:
-        True when the run tipped.
+        True when the run fell over.
     """
     tilt = np.asarray(tilt, dtype=float)
-    if np.max(tilt) > TIPPED_TILT:
+    if tilt[-1] > TIPPED_TILT:
         return True
     standing = polygon.vertices[np.asarray(final_normal_forces) >= LOADED_FORCE]
     return len(clockwise_hull(standing[:, :2])) < 3 and tilt[-1] > RESTING_TILT

@@ -18,7 +18,7 @@ from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.stc_qp import ControllerStatus
-from stc_drake.simulation.contact import LOADED_FORCE, tipped_over
+from stc_drake.simulation.contact import LOADED_FORCE, TIPPED_TILT, tipped_over
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.signals import PLANT_STATE, SIGNALS, as_result_field
 
@@ -71,14 +71,16 @@ class SimulationResult:
             right (m/s).
         joint_torques: the actuators' torques, in the order of q̇_v (N·m, N for a prismatic joint).
         effort_limits: each joint's torque limit in the contact plant (inf where none).
-        tipped: the tilt passed 5°, or at the end the supports still loaded (1 N or more) span
-            no polygon while the trunk tilts past 1° (`contact.tipped_over`).
+        tipped: it fell: at the end the trunk lies past 5°, or the supports still loaded (1 N or
+            more) span no polygon while it tilts past 1° (`contact.tipped_over`; a tilt it came
+            back from is `tilt_recovered`).
         clearance: with obstacles (None without), the least signed distance from the robot's
             shapes to any obstacle (m), at the level pose.
         true_state_margin: contact mode only: the ZMP's margin (m, positive inside) at the robot's
             true state, where `margin` is the monitor's on the state the planner reads (measured
             or estimated).
         path_duration: T (s), the path's duration: the smoothness figures are taken over [0, T].
+        control_period: Δt (s), the controller's period.
         partial: the run was stopped (Ctrl-C) before its end.
     """
 
@@ -111,6 +113,7 @@ class SimulationResult:
     clearance: np.ndarray | None = None
     true_state_margin: np.ndarray | None = None
     path_duration: float | None = None
+    control_period: float | None = None
     partial: bool = False  # the run was stopped (Ctrl-C) before its end
 
     @property
@@ -132,8 +135,9 @@ class SimulationResult:
         for flag in ("tipped", "partial"):
             if flag in values:
                 values[flag] = bool(values[flag])
-        if "path_duration" in values:
-            values["path_duration"] = float(values["path_duration"])
+        for number in ("path_duration", "control_period"):
+            if number in values:
+                values[number] = float(values[number])
         if "relaxed_periods_within_noise" in values:
             values["relaxed_periods_within_noise"] = int(values["relaxed_periods_within_noise"])
         if "binding_families" in values:
@@ -153,6 +157,30 @@ class SimulationResult:
         """At each sample, whether some actuator is at its effort limit (contact mode)."""
         limits = np.broadcast_to(self.effort_limits, self.joint_torques.shape)
         return np.any(np.abs(self.joint_torques) >= SATURATED_FRACTION * limits, axis=1)
+
+    def support_lifts(self) -> list[tuple[int, float, float]]:
+        """Each time a support carried under 1 N for longer than a control period (contact mode):
+        (its index in the polygon's order, when it began (s), how long it lasted (s)), in time order.
+
+        A stretch of samples under 1 N lasts from its first sample to the first loaded one after
+        it (the run's end, if none)."""
+        period = self.control_period or 0.0
+        lifts = []
+        for support, loaded in enumerate((self.normal_forces >= LOADED_FORCE).T):
+            edges = np.diff(np.concatenate([[1], loaded.astype(int), [1]]))
+            for first, back in zip(np.flatnonzero(edges == -1), np.flatnonzero(edges == 1)):
+                end = self.t[back] if back < self.t.size else self.t[-1]
+                if end - self.t[first] > period * (1.0 + ON_THE_SAME_INSTANT):
+                    lifts.append((support, float(self.t[first]), float(end - self.t[first])))
+        return sorted(lifts, key=lambda lift: lift[1])
+
+    def tilt_recovered(self) -> tuple[float, float] | None:
+        """(the largest tilt (rad), when (s)) of a run whose trunk tilted past 5° and came back to
+        stand, or None (contact mode; a run that ends fallen is `tipped`)."""
+        if self.tipped or np.max(self.tilt) <= TIPPED_TILT:
+            return None
+        worst = int(np.argmax(self.tilt))
+        return float(self.tilt[worst]), float(self.t[worst])
 
     def slipping(self) -> np.ndarray:
         """At each sample, whether some wheel slides faster than SLIP_SPEED (contact mode)."""
@@ -222,6 +250,7 @@ class SimulationResult:
             "lift_off_time": self.lift_off_time(),
             "max_tilt_deg": float(np.degrees(np.max(self.tilt))),
             "tipped": bool(self.tipped),
+            "support_lifts": len(self.support_lifts()),
             "centre_of_pressure_rms": self.centre_of_pressure_error(),
             "max_wheel_slip": float(np.max(self.wheel_slip)),
             "slipping_samples": int(np.count_nonzero(self.slipping())),
@@ -366,4 +395,5 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
                             relaxed_periods_by_binding=np.round(relaxed_binding).astype(int),
                             relaxed_periods_within_noise=int(round(within_noise[0])),
                             binding_families=controller.qp.binding_families, clearance=clearance, partial=partial,
-                            path_duration=float(diagram.scenario.path.duration), **fields)
+                            path_duration=float(diagram.scenario.path.duration),
+                            control_period=float(diagram.scenario.controller.period), **fields)

@@ -3,6 +3,7 @@
 import numpy as np
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.simulation.contact import LOADED_FORCE
 from stc_drake.simulation.run import SLIP_SPEED
 
 
@@ -51,6 +52,7 @@ def run_metrics(result, robot):
             ("lift-off time", "s", "never" if lift_off is None else lift_off),
             ("max tilt", "deg", summary["max_tilt_deg"]),
             ("tipped", "", "yes" if summary["tipped"] else "no"),
+            ("times a support carried under 1 N", "", summary["support_lifts"]),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
             ("max wheel slip", "mm/s", 1e3 * summary["max_wheel_slip"]),
             ("samples with a wheel slipping", "", summary["slipping_samples"]),
@@ -82,6 +84,16 @@ def tipping_warnings(result):
         lifted = f"a support lifted off at t = {lift_off:.3f} s and " if lift_off is not None else ""
         lines.append(f"the robot fell over on contact physics: {lifted}the trunk tilted up to "
                      f"{np.degrees(np.max(result.tilt)):.1f}°")
+    if result.contact and result.tilt_recovered() is not None:
+        tilt, when = result.tilt_recovered()
+        lines.append(f"the trunk tilted up to {np.degrees(tilt):.1f}° at t = {when:.3f} s and came back: it ends "
+                     f"standing, {np.degrees(result.tilt[-1]):.2f}° from level")
+    if result.contact and result.support_lifts():
+        lifts = result.support_lifts()
+        support, start, duration = lifts[0]
+        more = f" ({len(lifts)} times in all)" if len(lifts) > 1 else ""
+        lines.append(f"support p{support + 1} carried under {LOADED_FORCE:g} N for {duration:.3f} s from "
+                     f"t = {start:.3f} s{more}")
     if result.contact and np.any(result.slipping()):
         first = float(result.t[result.slipping()][0])
         lines.append(f"a wheel slipped: faster than {1e3 * SLIP_SPEED:g} mm/s from t = {first:.3f} s, at most "

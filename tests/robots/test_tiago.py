@@ -299,10 +299,11 @@ def test_on_contact_physics_tiago_turns_to_reach_sideways():
     assert np.max(result.tracking_error()) < 0.02 and not result.tipped
 
 
-def test_tipped_means_tilted_past_5_degrees_or_going_over_on_supports_that_span_no_polygon(tiago, robot):
+def test_tipped_means_ending_past_5_degrees_or_going_over_on_supports_that_span_no_polygon(tiago, robot):
     """On the reference triangle any support lifted under a tilting trunk is a fall; on TIAGo's
     hexagon the rear casters may unload while it stands on its wheels and front casters, but not
-    both wheels. A support unloaded under a level trunk is a slipping wheel's chatter, no fall."""
+    both wheels. A support unloaded under a level trunk is a slipping wheel's chatter, no fall;
+    nor is a tilt past 5° the robot came back from."""
     going_over = np.radians([0.0, 0.5, 2.0])  # at the end tilted past RESTING_TILT, 1°
     level = np.radians([0.0, 0.3, 0.1])
     assert tipped_over(going_over, [50.0, 0.0, 50.0], robot.polygon)
@@ -313,8 +314,9 @@ def test_tipped_means_tilted_past_5_degrees_or_going_over_on_supports_that_span_
     assert order == list(range(6))  # right wheel, rear casters, left wheel, front casters
     assert not tipped_over(going_over, [100.0, 0.0, 0.0, 100.0, 80.0, 80.0], tiago.polygon)
     assert tipped_over(going_over, [0.0, 0.0, 0.0, 0.0, 200.0, 200.0], tiago.polygon)  # on its front casters
-    assert tipped_over(np.radians([0.0, 5.5, 0.0]), [100.0] * 6, tiago.polygon)  # past 5° once, and back
-    assert not tipped_over(np.radians([0.0, 4.5, 0.0]), [100.0] * 6, tiago.polygon)
+    assert not tipped_over(np.radians([0.0, 6.3, 0.04]), [100.0] * 6, tiago.polygon)  # past 5° once, and back
+    assert tipped_over(np.radians([0.0, 30.0, 73.7]), [0.0, 0.0, 0.0, 0.0, 200.0, 200.0], tiago.polygon)
+    assert tipped_over(np.radians([0.0, 2.0, 6.0]), [100.0] * 6, tiago.polygon)  # lying past 5° at the end
 
 
 def _random_motion(tiago, seed):

@@ -1,0 +1,56 @@
+"""How a contact run reports a fall, a tilt it came back from, and a support that lifted."""
+
+import numpy as np
+
+from stc_drake.simulation.run import SimulationResult
+from stc_drake.tools.report import tipping_warnings
+
+PERIOD = 0.02  # s, the control period, logged every period
+
+
+def contact_result(normal_forces, tilt_deg, tipped):
+    """A SimulationResult of a run logged every period with these supports' loads and tilt."""
+    normal_forces = np.asarray(normal_forces, dtype=float)
+    count = normal_forces.shape[0]
+    zeros = np.zeros((count, 5))
+    return SimulationResult(
+        t=PERIOD * np.arange(count), configuration=np.zeros((count, 6)), velocity_command=zeros,
+        acceleration=zeros, stability_twists=np.full((count, 3), -1.0), predicted_stability_twists=np.zeros((count, 3)),
+        zmp=np.zeros((count, 2)), margin=np.full(count, 0.02), replan=np.zeros(count),
+        end_effector_position=np.zeros((count, 3)), end_effector_desired_position=np.zeros((count, 3)),
+        status=np.zeros(count, dtype=int), wheel_angles=np.zeros((count, 2)), static_margin=np.full(count, 0.05),
+        periods_by_status=np.array([count, 0, 0, 0]), normal_forces=normal_forces,
+        centre_of_pressure=np.zeros((count, 2)), tilt=np.radians(tilt_deg), wheel_slip=np.zeros((count, 2)),
+        joint_torques=zeros, effort_limits=np.full(5, np.inf), tipped=tipped, path_duration=PERIOD * (count - 1),
+        control_period=PERIOD)
+
+
+def test_a_support_under_1_n_for_longer_than_a_period_is_reported_with_its_time():
+    """p3 under 1 N for one period (a blip) is not reported; for three periods from 0.10 s, and
+    again for two from 0.30 s, it is, each from its first sample to the next loaded one."""
+    forces = np.full((20, 3), 20.0)
+    forces[3, 2] = 0.5  # one sample: one period
+    forces[5:8, 2] = 0.0  # 0.10 s to 0.16 s
+    forces[15:17, 2] = 0.9  # 0.30 s to 0.34 s
+    result = contact_result(forces, np.full(20, 0.1), tipped=False)
+    lifts = result.support_lifts()
+    assert [(support, round(start, 9), round(duration, 9)) for support, start, duration in lifts] == [
+        (2, 0.10, 0.06), (2, 0.30, 0.04)]
+    assert result.summary()["support_lifts"] == 2
+    assert "support p3 carried under 1 N for 0.060 s from t = 0.100 s (2 times in all)" in tipping_warnings(result)
+
+
+def test_a_tilt_the_robot_came_back_from_is_no_fall():
+    """Tilted to 6.3° at 0.2 s and back to 0.04°: reported as a tilt it came back from; a run
+    that ends lying is a fall, and says so."""
+    tilt = np.concatenate([np.linspace(0.0, 6.3, 11), np.linspace(6.3, 0.04, 10)[1:]])
+    back = contact_result(np.full((tilt.size, 3), 20.0), tilt, tipped=False)
+    tilt_rad, when = back.tilt_recovered()
+    assert abs(np.degrees(tilt_rad) - 6.3) < 1e-12
+    assert abs(when - 0.2) < 1e-12
+    lines = tipping_warnings(back)
+    assert any(line.startswith("the trunk tilted up to 6.3° at t = 0.200 s and came back") for line in lines)
+    assert not any("fell over" in line for line in lines)
+    fallen = contact_result(np.full((tilt.size, 3), 20.0), np.linspace(0.0, 73.7, tilt.size), tipped=True)
+    assert fallen.tilt_recovered() is None
+    assert any("fell over" in line and "73.7°" in line for line in tipping_warnings(fallen))
