@@ -7,7 +7,10 @@ encoders, and with 1 mm and 0.5° on all; its seeds in a sweep; TIAGo reaching, 
 and the reference robot from a start 1.7 mm inside an edge, below the support-force floor,
 without and with faults.
 
-    python examples/sensor_noise.py [--seeds N] [--no-estimator]
+    python examples/sensor_noise.py [--seeds N] [--tiago-seeds N] [--no-estimator] [--smoothness-weight W]
+
+(`--no-estimator --smoothness-weight 0` is the planner before the estimate and the smoothness
+term: it plans from the measurement as it is, on the paper's cost.)
 
 prints one line per goal: what it asks, what the runs measured (the worst over the seeds), and
 whether that meets it. The smoothness figures are over the path, [0, T]: the RMS of the
@@ -36,9 +39,9 @@ EDGE_FAULTS = ("simulation.faults={mass_scale: 1.1, delay_periods: 1, friction: 
 FLOOR = 2.0  # N: controller.min_support_force, the reference robot's default
 
 
-def run(name, *overrides, estimator=True):
-    """The SimulationResult of `name` on contact physics with `overrides`."""
-    extra = [] if estimator else ["controller.estimator.enabled=false"]
+def run(name, *overrides, planner=()):
+    """The SimulationResult of `name` on contact physics with `overrides`, then the `planner`'s."""
+    extra = list(planner)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableStartWarning)
         return simulate(load_scenario(name, overrides=["simulation.mode=contact", *overrides, *extra]))
@@ -100,38 +103,41 @@ def report(title, figures, goals, rows):
         rows.append((title, name, value, verdict))
 
 
-def main(seeds: int = 20, estimator: bool = True) -> list:
-    """Runs every case and prints each goal's line; returns (case, figure, value, verdict) rows."""
+def main(seeds: int = 20, tiago_seeds: int = 5, planner=()) -> list:
+    """Runs every case, with the `planner` overrides, and prints each goal's line; returns
+    (case, figure, value, verdict) rows. The paper's cases take `seeds` seeds (3 first), the
+    TIAGo reach `tiago_seeds` (5 first), each line the worst of them."""
     rows = []
     clean = run("paper_sim2")
     for title, noise, joint_noise in (("paper_sim2, localiser 1 cm / 1°, encoders 0.05°", LOCALISER, 0.05),
                                       ("paper_sim2, 1 mm / 0.5° on every coordinate", EVERY_JOINT, 0.5)):
-        results = [run("paper_sim2", noise, f"simulation.seed={seed}", estimator=estimator)
+        results = [run("paper_sim2", noise, f"simulation.seed={seed}", planner=planner)
                    for seed in [3, *[s for s in range(seeds) if s != 3]][:max(seeds, 1)]]
         goals = {**PAPER_GOALS, "joint travel in the hold (deg)": ("≤", joint_noise)}
         report(f"{title}: {len(results)} seeds", paper_figures(results, clean), goals, rows)
-    for name in ("tiago_reach", "tiago_fast_reach_payload"):
-        result = run(name, TIAGO_FAULTS, "simulation.seed=5", estimator=estimator)
-        summary = result.summary()
+    for name, case_seeds in (("tiago_reach", [5, 1, 2, 3, 4][:max(tiago_seeds, 1)]), ("tiago_fast_reach_payload", [5])):
+        summaries = [run(name, TIAGO_FAULTS, f"simulation.seed={seed}", planner=planner).summary()
+                     for seed in case_seeds]
         goals = {"samples with an actuator saturated": ("≤", 0), "tipped runs": ("≤", 0)}
         if name == "tiago_reach":  # the fast reach asks more than the robot has: it gives way faultless too
             goals.update({"true tracking (mm)": ("≤", 10.0), "wheel sign changes (1/s)": ("≤", 3.0)})
-        report(f"{name}, 1 mm / 0.2°, a period late, 10 % heavier", {
-            "true tracking (mm)": 1e3 * summary["max_tracking_error"],
-            "wheel sign changes (1/s)": summary["wheel_sign_changes_per_s"],
-            "relaxed periods (%)": 100 * summary["task_relaxed_periods"] / summary["control_periods"],
-            "  of them within the noise (%)": 100 * summary["task_relaxed_within_noise_periods"]
-            / summary["control_periods"],
-            "samples with an actuator saturated": summary["saturated_samples"],
-            "tipped runs": int(summary["tipped"]),
+        report(f"{name}, 1 mm / 0.2°, a period late, 10 % heavier: {len(summaries)} seeds", {
+            "true tracking (mm)": max(1e3 * s["max_tracking_error"] for s in summaries),
+            "wheel sign changes (1/s)": max(s["wheel_sign_changes_per_s"] for s in summaries),
+            "relaxed periods (%)": max(100 * s["task_relaxed_periods"] / s["control_periods"] for s in summaries),
+            "  of them within the noise (%)": max(100 * s["task_relaxed_within_noise_periods"]
+                                                  / s["control_periods"] for s in summaries),
+            "samples with an actuator saturated": max(s["saturated_samples"] for s in summaries),
+            "tipped runs": sum(s["tipped"] for s in summaries),
         }, goals, rows)
     for title, overrides in (("edge start, no faults", ()), ("edge start, faults", (EDGE_FAULTS, "simulation.seed=3"))):
-        result = run("paper_sim2", EDGE_START, *overrides, estimator=estimator)
+        result = run("paper_sim2", EDGE_START, *overrides, planner=planner)
         summary = result.summary()
         report(title, {
             "floor reached at (s)": floor_time(result),
             "stop periods": summary["safe_stop_periods"] + summary["least_tipping_stop_periods"],
             "relaxed periods (%)": 100 * summary["task_relaxed_periods"] / summary["control_periods"],
+            "true tracking (mm)": 1e3 * summary["max_tracking_error"],
             "joint travel in the hold (deg)": hold_travel(result),
             "tipped runs": int(summary["tipped"]),
             "least true-state margin (mm)": 1e3 * summary["min_true_state_margin"],
@@ -143,6 +149,10 @@ def main(seeds: int = 20, estimator: bool = True) -> list:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20, help="seeds of each paper_sim2 noise, seed 3 first")
+    parser.add_argument("--tiago-seeds", type=int, default=5, help="seeds of the TIAGo reach, seed 5 first")
     parser.add_argument("--no-estimator", action="store_true", help="plan from the measurement as it is")
+    parser.add_argument("--smoothness-weight", type=float, help="controller.smoothness_weight (default: the planner's)")
     arguments = parser.parse_args()
-    main(arguments.seeds, not arguments.no_estimator)
+    overrides = (["controller.estimator.enabled=false"] if arguments.no_estimator else []) + (
+        [] if arguments.smoothness_weight is None else [f"controller.smoothness_weight={arguments.smoothness_weight}"])
+    main(arguments.seeds, arguments.tiago_seeds, overrides)

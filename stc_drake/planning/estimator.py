@@ -40,37 +40,28 @@ from stc_drake.planning.ports import eval_finite_inputs
 from stc_drake.robots.robot_model import RobotModel
 
 
+def _per_coordinate(robot: RobotModel, position: float, heading: float, joint_angle: float, joint_position: float,
+                    rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """(one value per entry of q, one per entry of q̇_v): `position` on x_t and y_t, `heading` (rad)
+    on θ_t, `joint_angle` (rad) on each revolute joint and `joint_position` on each prismatic one;
+    `rate` on every rate."""
+    arm = np.where(robot.arm_scenario_scale == 1.0, joint_position, joint_angle)
+    return (np.concatenate([[position, position, heading], arm]),
+            np.full(robot.reduced_velocity_count, float(rate)))
+
+
 def noise_scales(robot: RobotModel, noise: StateNoiseConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(configuration, velocity) standard deviations of a state measurement's noise.
-
-    Args:
-        robot: The RobotModel.
-        noise: The StateNoiseConfig.
-
-    Returns:
-        One per entry of q (m, rad) and of q̇_v (rad/s, m/s).
-    """
-    prismatic = robot.arm_scenario_scale == 1.0
-    arm = np.where(prismatic, noise.joint_position, np.radians(noise.joint_angle_deg))
-    configuration = np.concatenate([[noise.position, noise.position, np.radians(noise.heading_deg)], arm])
-    return configuration, np.full(robot.reduced_velocity_count, float(noise.velocity))
+    """(configuration, velocity) standard deviations of a state measurement's noise: one per
+    entry of q (m, rad) and of q̇_v (rad/s, m/s)."""
+    return _per_coordinate(robot, noise.position, np.radians(noise.heading_deg), np.radians(noise.joint_angle_deg),
+                           noise.joint_position, noise.velocity)
 
 
 def drift_scales(robot: RobotModel, drift: DriftConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(configuration, velocity) standard deviations of the drift from the command in one period.
-
-    Args:
-        robot: The RobotModel.
-        drift: The DriftConfig.
-
-    Returns:
-        One per entry of q (m, rad) and of q̇_v (rad/s, m/s).
-    """
-    prismatic = robot.arm_scenario_scale == 1.0
+    """(configuration, velocity) standard deviations of the drift from the command in one period:
+    one per entry of q (m, rad) and of q̇_v (rad/s, m/s)."""
     angle = np.radians(drift.angle_deg)
-    arm = np.where(prismatic, drift.position, angle)
-    configuration = np.concatenate([[drift.position, drift.position, angle], arm])
-    return configuration, np.full(robot.reduced_velocity_count, float(drift.velocity))
+    return _per_coordinate(robot, drift.position, angle, angle, drift.position, drift.velocity)
 
 
 def steady_gain(drift: ArrayLike, noise: ArrayLike) -> np.ndarray:
@@ -203,11 +194,6 @@ class StateEstimator(LeafSystem):
 
     def get_velocity_output_port(self) -> OutputPort:
         return self.GetOutputPort("velocity")
-
-    def gains(self, context: Context) -> np.ndarray:
-        """The gain L each coordinate of q takes at the next period, in `context`."""
-        prior = context.get_discrete_state(self._variance).get_value() + self._variance_drift
-        return self._gain(prior)
 
     def variance(self, context: Context) -> np.ndarray:
         """P, the variance the filter holds of each coordinate of its estimate (m², rad²)."""

@@ -200,3 +200,34 @@ def test_the_cli_warns_of_a_tip_and_fails_on_it_when_asked(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["simulate", "paper_sim2", "--out", str(tmp_path / "c"), "--fail-on-tip"]) == 0
     assert "warning" not in capsys.readouterr().err
+
+
+def test_a_start_within_the_margin_keeps_the_zmp_where_it_is_and_inside(robot):
+    """The centre of mass 1.7 mm inside an edge, under the 2 mm margin, at rest: each moving ZMP
+    row's bound moves out by what the previous command misses it by, at most δ f_z (f_z from the
+    period's own wrench at that command), so that the previous command meets every kept row and
+    the rows keep the ZMP inside the polygon; rows it meets are untouched, and a stop's rows
+    keep the whole margin."""
+    from stc_drake.planning.rows import Phase
+    from stc_drake.planning.rows.zmp import ZmpRows
+    from stc_drake.planning.stc_qp import StcQp
+
+    config = ControllerConfig()
+    qp = StcQp(robot, config, 10.0)
+    q, rest = np.array([0.0, 0.0, 0.0, *np.radians([180.0, -70.0, -100.0])]), np.zeros(5)
+    lin = qp.linearisation(q, rest)
+    kept, strict = (ZmpRows(robot.polygon, config.zmp_margin, keep_room=keep) for keep in (True, False))
+    (moving,), (plain,) = kept.blocks(lin, Phase.MOVING), strict.blocks(lin, Phase.MOVING)
+    np.testing.assert_array_equal(moving.matrix, plain.matrix)
+    matrix, offset = lin.command_wrench()
+    wrench = matrix @ rest + offset
+    twists = robot.polygon.twist_matrix @ wrench  # u_i at rest, N·m: ≤ 0 inside
+    miss = np.maximum(plain.matrix @ rest - plain.bound, 0.0)
+    n = robot.polygon.vertex_count
+    assert np.all(twists < 0) and miss[:n].max() > 0  # inside the polygon, not δ inside
+    np.testing.assert_allclose(moving.bound[:n] - plain.bound[:n],
+                               np.minimum(miss[:n], config.zmp_margin * wrench[2]), rtol=1e-9, atol=1e-12)
+    assert np.all(moving.matrix @ rest <= moving.bound + 1e-9)
+    assert np.all(moving.bound[:n] - (moving.matrix @ rest)[:n] <= -twists + 1e-9)  # never past the edge
+    (stop,), (stop_plain,) = kept.blocks(lin, Phase.STOPPING), strict.blocks(lin, Phase.STOPPING)
+    np.testing.assert_array_equal(stop.bound, stop_plain.bound)
