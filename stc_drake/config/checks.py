@@ -49,10 +49,27 @@ def check_simulation_config(config: SimulationConfig, period: float) -> None:
 
 def check_state_noise(noise: StateNoiseConfig, where: str) -> None:
     """Raises ValueError naming the first standard deviation of `noise` (at key `where`) below 0."""
-    for name in ("position", "heading_deg", "joint_angle_deg", "joint_position", "velocity"):
-        value = getattr(noise, name)
+    check_deviations(noise, ("position", "heading_deg", "joint_angle_deg", "joint_position", "velocity"), where)
+
+
+def check_deviations(config, names, where: str) -> None:
+    """Raises ValueError naming the first of `names` of `config` (at key `where`) that is no
+    standard deviation (finite and ≥ 0)."""
+    for name in names:
+        value = getattr(config, name)
         if not (np.isfinite(value) and value >= 0):
             raise ValueError(f"{where}.{name} must be ≥ 0 (a standard deviation), got {value}")
+
+
+def check_recovery_config(config) -> None:
+    """Raises ValueError naming the first field of `config` (controller.recovery) out of range."""
+    for name in ("tilt_deg", "resume_tilt_deg", "resume_rate_deg_s"):
+        value = getattr(config, name)
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"controller.recovery.{name} must be finite and > 0, got {value}")
+    if config.resume_tilt_deg >= config.tilt_deg:
+        raise ValueError(f"controller.recovery.resume_tilt_deg must be below tilt_deg ({config.tilt_deg:g}°), "
+                         f"got {config.resume_tilt_deg:g}°")
 
 
 def check_delay_periods(delay, where: str) -> None:
@@ -86,6 +103,7 @@ def check_faults_config(faults: FaultsConfig) -> None:
     if faults.friction is not None and not (np.isfinite(faults.friction) and faults.friction >= 0):
         raise ValueError(f"simulation.faults.friction must be ≥ 0, got {faults.friction}")
     check_state_noise(faults.state_noise, "simulation.faults.state_noise")
+    check_deviations(faults.imu_noise, ("tilt_deg", "rate_deg_s"), "simulation.faults.imu_noise")
     check_delay_periods(faults.delay_periods, "simulation.faults.delay_periods")
     push = faults.push
     force = np.asarray(push.force, dtype=float)
@@ -283,7 +301,17 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
     if config.uncertainty.mass_scale >= 1:
         raise ValueError(f"controller.uncertainty.mass_scale must be below 1 (a fraction of every mass), "
                          f"got {config.uncertainty.mass_scale}")
+    impulse = config.uncertainty.push
+    for name in ("force", "duration"):
+        value = getattr(impulse, name)
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"controller.uncertainty.push.{name} must be finite and ≥ 0 (a bound on the push), "
+                             f"got {value}")
+    if (impulse.force > 0) != (impulse.duration > 0):
+        raise ValueError("controller.uncertainty.push: a push is declared by a force and a duration, both > 0 "
+                         f"(N, s), got force {impulse.force:g} and duration {impulse.duration:g}")
     check_estimator_config(config.estimator)
+    check_recovery_config(config.recovery)
     if not (np.isfinite(config.torque_reserve) and 0 <= config.torque_reserve < 1):
         raise ValueError(f"controller.torque_reserve must lie in [0, 1) (a fraction of each effort limit), "
                          f"got {config.torque_reserve}")

@@ -64,6 +64,25 @@ class TractionConfig:
 
 
 @dataclass
+class PushImpulseConfig:
+    """A push declared by its size and how long it lasts: a force of up to `force` (N), in any
+    direction, at the end effector for up to `duration` (s); 0 and 0 declare none.
+
+    Attributes:
+        force: Its largest force (N).
+        duration: Its longest duration (s).
+    """
+
+    force: float = 0.0
+    duration: float = 0.0
+
+    @property
+    def declared(self) -> bool:
+        """Whether a push is declared."""
+        return self.force > 0 and self.duration > 0
+
+
+@dataclass
 class UncertaintyConfig:
     """The model errors the planner's rows hold for: every robot within these bounds.
 
@@ -72,7 +91,9 @@ class UncertaintyConfig:
         centre_of_mass: The centre of mass may be off by this along the trunk's x and y (m).
         mass_scale: Every mass and inertia may be off by this fraction either way.
         push_force: A horizontal force of up to this (N), in any direction, may push the end
-            effector at any time without the planner being told.
+            effector at any time without the planner being told, for as long as it likes.
+        push: A push of a force for a time (PushImpulseConfig): the robot keeps the room over
+            each edge that the energy such a push gives it cannot take it over.
         joint_angle_deg: The state the planner reads (its estimate) may have each revolute
             joint's angle off the true one by up to this (degrees).
         joint_position: And each prismatic joint's position by up to this (m).
@@ -82,6 +103,7 @@ class UncertaintyConfig:
     centre_of_mass: float = 0.0
     mass_scale: float = 0.0
     push_force: float = 0.0
+    push: PushImpulseConfig = field(default_factory=PushImpulseConfig)
     joint_angle_deg: float = 0.0
     joint_position: float = 0.0
 
@@ -127,6 +149,26 @@ class EstimatorConfig:
 
 
 @dataclass
+class RecoveryConfig:
+    """What the controller does when the trunk's measured tilt says that the robot is not standing
+    on all its supports (`stc_drake.planning.recovery`).
+
+    Attributes:
+        enabled: Recover: a program of its own drives the tilt back to zero, then the path
+            resumes. False goes on planning as if standing (the status says TILTED). The planner
+            without the stability conditions never recovers.
+        tilt_deg: The tilt that starts a recovery (degrees).
+        resume_tilt_deg: The tilt under which the path resumes (degrees) ...
+        resume_rate_deg_s: ... with the tilt's rate under this (degrees/s).
+    """
+
+    enabled: bool = True
+    tilt_deg: float = 1.0
+    resume_tilt_deg: float = 0.25
+    resume_rate_deg_s: float = 2.0
+
+
+@dataclass
 class ControllerConfig:
     """Parameters of the STC-QP controller (SI units).
 
@@ -161,6 +203,7 @@ class ControllerConfig:
         uncertainty: The model errors the stability, ground and torque rows hold for
             (UncertaintyConfig; 0, the nominal model, by default).
         estimator: The estimate of the state the controller plans from (EstimatorConfig).
+        recovery: What it does when the robot tilts off a support (RecoveryConfig).
         solver: Which solver takes a period's QPs first: "daqp" (a dense active-set solver,
             exact on these small QPs; OSQP and Clarabel where it fails) or "osqp" (the
             reference path: OSQP, then Clarabel, through Drake).
@@ -182,6 +225,7 @@ class ControllerConfig:
     torque_reserve: float = 0.2
     uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     solver: str = "daqp"
 
 

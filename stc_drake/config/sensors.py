@@ -1,4 +1,5 @@
-"""What the robot's sensors get wrong: the noise of a measured state (SI units but for degrees)."""
+"""What the robot's sensors get wrong: the noise of a measured state and of the trunk's tilt
+(SI units but for degrees)."""
 
 from dataclasses import dataclass
 
@@ -33,3 +34,17 @@ class StateNoiseConfig:
     def any(self) -> bool:
         """Whether any of the noise is set."""
         return self != StateNoiseConfig()
+
+
+@dataclass
+class ImuNoiseConfig:
+    """Standard deviations of the Gaussian noise on the trunk's tilt as an IMU measures it, one
+    draw per control period.
+
+    Attributes:
+        tilt_deg: On its roll and its pitch (degrees).
+        rate_deg_s: On their rates, the trunk's angular velocity about its x and y axes (degrees/s).
+    """
+
+    tilt_deg: float = 0.0
+    rate_deg_s: float = 0.0

@@ -3,7 +3,7 @@
 from dataclasses import dataclass, field
 from typing import Optional
 
-from stc_drake.config.sensors import StateNoiseConfig
+from stc_drake.config.sensors import ImuNoiseConfig, StateNoiseConfig
 
 MODES = ("kinematic", "contact")
 
@@ -38,6 +38,8 @@ class FaultsConfig:
         centre_of_mass_offset: The true trunk centre of mass, moved by this (m, trunk frame).
         friction: The true Coulomb coefficient of the ground, or None for simulation.friction.
         state_noise: Noise on the measured state (StateNoiseConfig), drawn from simulation.seed.
+        imu_noise: Noise on the trunk's measured tilt and its rates (ImuNoiseConfig), drawn from
+            simulation.seed; the tilt is measured without delay.
         delay_periods: The measured state reaches the planner this many control periods late.
         push: A push the planner is not told of (PushConfig).
     """
@@ -47,6 +49,7 @@ class FaultsConfig:
     centre_of_mass_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     friction: Optional[float] = None
     state_noise: StateNoiseConfig = field(default_factory=StateNoiseConfig)
+    imu_noise: ImuNoiseConfig = field(default_factory=ImuNoiseConfig)
     delay_periods: int = 0
     push: PushConfig = field(default_factory=PushConfig)
 

@@ -15,6 +15,7 @@ from stc_drake.planning.ports import check_external_force_size, eval_finite_inpu
 from stc_drake.planning.rows import RowFamily
 from stc_drake.planning.scratch import Scratch
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
+from stc_drake.planning.tilt import TILT_SIZE
 from stc_drake.planning.workspace import Workspace
 from stc_drake.robots.robot_model import RobotModel
 
@@ -29,7 +30,10 @@ class StcQpController(LeafSystem):
     spatial force [τ; f] (N·m, N) with `external_force_size=6`; unconnected, it
     is zero; optionally `geometry_query`, the QueryObject of a SceneGraph in
     which the robot's plant places its geometry at q among anchored obstacles,
-    for the velocity dampers of `clearance`. Outputs, all from state (no direct feedthrough):
+    for the velocity dampers of `clearance`; optionally `trunk_tilt` (φ, ϑ, ω_x, ω_y), the trunk's
+    roll and pitch (rad) and their rates (rad/s) as an IMU measures them (`planning.tilt`), from
+    which a robot tilted off a support recovers (`recovery`); unconnected, it stands. Outputs,
+    all from state (no direct feedthrough):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
     last step (rad/s²), `predicted_stability_twists` ū (N·m), `status` (a
     ControllerStatus), `periods_by_status`: how many periods so far ended
@@ -61,6 +65,7 @@ class StcQpController(LeafSystem):
         - end_effector_desired_velocity
         - end_effector_external_force (optional)
         - geometry_query (optional)
+        - trunk_tilt (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -86,6 +91,7 @@ class StcQpController(LeafSystem):
         self._velocity_input = self.DeclareVectorInputPort("end_effector_desired_velocity", 3)
         self._force_input = self.DeclareVectorInputPort("end_effector_external_force", external_force_size)
         self._query_input = self.DeclareAbstractInputPort("geometry_query", AbstractValue.Make(QueryObject()))
+        self._tilt_input = self.DeclareVectorInputPort("trunk_tilt", TILT_SIZE)
 
         self._command_state = self.DeclareDiscreteState(nv)
         self._acceleration_state = self.DeclareDiscreteState(nv)
@@ -126,6 +132,9 @@ class StcQpController(LeafSystem):
 
     def get_geometry_query_input_port(self) -> InputPort:
         return self._query_input
+
+    def get_trunk_tilt_input_port(self) -> InputPort:
+        return self._tilt_input
 
     def get_velocity_command_output_port(self) -> OutputPort:
         return self._command_output
@@ -200,15 +209,17 @@ class StcQpController(LeafSystem):
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
     def _update(self, context, discrete_state):
-        q, desired_position, desired_velocity, force = eval_finite_inputs(
+        q, desired_position, desired_velocity, force, tilt = eval_finite_inputs(
             self, context, (self._configuration_input, self._position_input, self._velocity_input),
-            optional=self._force_input)
+            optional=(self._force_input, self._tilt_input))
         previous = context.get_discrete_state(self._command_state).get_value()
+        last_status = context.get_discrete_state(self._status_state).GetAtIndex(0)
         result = self.qp.solve(
             context.get_time(), q, previous, desired_position, desired_velocity,
             external_force=None if force is None else spatial_force(force),
             query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,
-            workspace=self._workspace.get(context))
+            workspace=self._workspace.get(context), tilt=tilt,
+            was_recovering=last_status == ControllerStatus.RECOVERING)
         status = int(result.status)
         discrete_state.set_value(self._command_state, result.command)
         discrete_state.set_value(self._acceleration_state, result.acceleration)

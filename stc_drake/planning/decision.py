@@ -18,6 +18,9 @@ class ControllerStatus(enum.IntEnum):
     SAFE_STOP = 2  # no command keeps a safe stop in reach: the command brakes towards rest as
     # fast as the acceleration limits allow with the ZMP at least δ inside
     LEAST_TIPPING_STOP = 3  # not even that: the command brakes with the smallest largest twist
+    TILTED = 4  # the trunk's measured tilt says the robot is off a support; the planner plans as
+    # if it stood on all of them (controller.recovery off)
+    RECOVERING = 5  # off a support: the recovery's program drives the tilt back (`recovery`)
 
 
 @dataclass(frozen=True)

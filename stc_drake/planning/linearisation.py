@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from stc_drake.planning.pivot import PivotTerms
 from stc_drake.planning.rows.uncertainty import PushTerms, StateChanges
 
 FORCE_Z = 2  # the row of f_z in a wrench [f; τ]
@@ -88,6 +89,7 @@ class Linearisation:
             for), or None.
         clearance: (matrix, bound) of the obstacle rows matrix v ≤ bound (`clearance`), or None.
         push: What a horizontal force at the end effector adds (`PushTerms`), or None.
+        pivots: The robot about each edge of its polygon (`pivot.PivotTerms`), or None.
         state_changes: How the LoadPoints change with a state read off (`StateChanges`), for a
             declared state error; or None.
         derived: What the row families derive from this Linearisation once a period (the
@@ -105,6 +107,7 @@ class Linearisation:
     payload_terms: "Callable[[], PayloadTerms] | None" = None
     clearance: tuple | None = None
     push: PushTerms | None = None
+    pivots: PivotTerms | None = None
     state_changes: StateChanges | None = None
     derived: dict = field(default_factory=dict, init=False, repr=False)
 

@@ -17,6 +17,7 @@ from pydrake.systems.framework import Context
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.geometry.frames import cross_matrix, world_to_trunk
 from stc_drake.planning.linearisation import FORCE_Z, WRENCH, Linearisation, PayloadTerms
+from stc_drake.planning.pivot import pivot_terms
 from stc_drake.planning.rows.uncertainty import PushTerms
 
 
@@ -78,13 +79,15 @@ class Linearising:
         period: The control period Δt (s).
         braking_time: T_b (s) of the brake that certifies a command.
         push_terms: Whether each Linearisation carries its `push` terms (for a declared push).
+        pivot_terms: Whether each carries its `pivots` (for a push declared by its impulse).
     """
 
-    def __init__(self, robot, period: float, braking_time: float, push_terms: bool = False):
+    def __init__(self, robot, period: float, braking_time: float, push_terms: bool = False,
+                 pivot_terms: bool = False):
         self.robot = robot
         self.period = float(period)
         self.braking_time = float(braking_time)
-        self.push_terms = push_terms
+        self.push_terms, self.pivot_terms = push_terms, pivot_terms
         plant = robot.plant
         self._no_forces = MultibodyForces(plant)  # a constant, never written
         self._copies_no_forces = None if robot.copies is None else MultibodyForces(robot.copies.plant)
@@ -239,6 +242,8 @@ class Linearising:
             payload_terms=lambda: self._unit_payload(configuration, plant_jacobian, task_jacobian, end_effector),
             clearance=None if clearance is None else clearance(plant_context, K).as_rows(),
             push=self._push(end_effector, q, task_jacobian) if self.push_terms else None,
+            pivots=(pivot_terms(robot.plant, plant_context, robot.polygon, robot.trunk_pose(q), end_effector)
+                    if self.pivot_terms else None),
         )
 
     def _push(self, end_effector, q, task_jacobian):

@@ -17,6 +17,7 @@ from stc_drake.config.planner import MonitorConfig
 from stc_drake.geometry.support_polygon import stability_twists, zero_moment_point
 from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.planning.scratch import Scratch
+from stc_drake.planning.tilt import TILT_SIZE, Stance, stance
 from stc_drake.robots.robot_model import RobotModel
 
 
@@ -69,12 +70,17 @@ class ZmpMonitor(LeafSystem):
 
     Inputs: `configuration` q (m, rad), `velocity` q̇_v (rad/s) and
     `acceleration` q̈_v (rad/s²); optionally `controller_status` (a
-    ControllerStatus) and `end_effector_external_force` (world frame, at the
+    ControllerStatus), `end_effector_external_force` (world frame, at the
     end effector's origin: f in N, or [τ; f] with `external_force_size=6`;
-    unconnected, zero). Outputs, in the trunk frame: `support_wrench` [f; τ]
-    (N, N·m about the trunk origin), `stability_twists` u (N·m), `zmp` (x, y)
-    (m), `margin` (m, positive inside), and `replan`: 1 when the margin is
-    below the threshold or the controller reports anything but OK, else 0.
+    unconnected, zero) and `trunk_tilt` (φ, ϑ, ω_x, ω_y) (rad, rad/s) as an IMU
+    measures it (unconnected, the robot stands). Outputs, in the trunk frame:
+    `support_wrench` [f; τ] (N, N·m about the trunk origin), `stability_twists`
+    u (N·m), `zmp` (x, y) (m), `margin` (m, positive inside), `measured_tilt`
+    (rad, the trunk's z axis from the vertical), `support_heights`: each
+    support's height above the lowest by that tilt (m; over LIFTED_HEIGHT it
+    is off the ground), and `replan`: 1 when the margin is below the
+    threshold, a support is off the ground or the controller reports anything
+    but OK, else 0.
 
     Args:
         robot: The RobotModel.
@@ -95,11 +101,14 @@ class ZmpMonitor(LeafSystem):
         - acceleration
         - controller_status (optional)
         - end_effector_external_force (optional)
+        - trunk_tilt (optional)
         output_ports:
         - support_wrench
         - stability_twists
         - zmp
         - margin
+        - measured_tilt
+        - support_heights
         - replan
     """
 
@@ -116,6 +125,7 @@ class ZmpMonitor(LeafSystem):
         inputs = {self.input_port_ticket(port.get_index()) for port in
                   (self._configuration_input, self._velocity_input, self._acceleration_input, self._force_input)}
         self._status_input = self.DeclareVectorInputPort("controller_status", 1)
+        self._tilt_input = self.DeclareVectorInputPort("trunk_tilt", TILT_SIZE)
 
         self._plant_context = Scratch(self, "plant context", robot.plant.CreateDefaultContext)
         self._reading_cache = self.DeclareCacheEntry(
@@ -131,8 +141,13 @@ class ZmpMonitor(LeafSystem):
         self._zmp_output = self.DeclareVectorOutputPort("zmp", 2, self._output(lambda r: r.zmp), ticket)
         self._margin_output = self.DeclareVectorOutputPort(
             "margin", 1, self._output(lambda r: [r.margin]), ticket)
+        tilt = {self._tilt_input.ticket()}
+        self._measured_tilt_output = self.DeclareVectorOutputPort(
+            "measured_tilt", 1, lambda context, output: output.SetAtIndex(0, self._stance(context).tilt), tilt)
+        self._support_heights_output = self.DeclareVectorOutputPort(
+            "support_heights", ne, lambda context, output: output.SetFromVector(self._stance(context).heights), tilt)
         self._replan_output = self.DeclareVectorOutputPort(
-            "replan", 1, self._calc_replan, {*ticket, self._status_input.ticket()})
+            "replan", 1, self._calc_replan, {*ticket, *tilt, self._status_input.ticket()})
 
     def get_configuration_input_port(self) -> InputPort:
         return self._configuration_input
@@ -160,6 +175,15 @@ class ZmpMonitor(LeafSystem):
 
     def get_margin_output_port(self) -> OutputPort:
         return self._margin_output
+
+    def get_trunk_tilt_input_port(self) -> InputPort:
+        return self._tilt_input
+
+    def get_measured_tilt_output_port(self) -> OutputPort:
+        return self._measured_tilt_output
+
+    def get_support_heights_output_port(self) -> OutputPort:
+        return self._support_heights_output
 
     def get_replan_output_port(self) -> OutputPort:
         return self._replan_output
@@ -202,10 +226,16 @@ class ZmpMonitor(LeafSystem):
         value.set_value(stability_reading(self.robot, self._plant_context.get(context), q, qdot_v, qddot_v,
                                           external_force=force))
 
+    def _stance(self, context) -> Stance:
+        """The Stance of the measured tilt; a robot without one stands on every support."""
+        (tilt,) = eval_finite_inputs(self, context, (), optional=self._tilt_input)
+        return stance(self.robot.polygon, np.zeros(TILT_SIZE) if tilt is None else tilt)
+
     def _calc_replan(self, context, output):
         unstable = self.reading(context).margin < self.config.replan_margin
+        lifted = self._tilt_input.HasValue(context) and bool(self._stance(context).lifted.any())
         struggling = self._status_input.HasValue(context) and self._status_input.Eval(context)[0] != 0
-        output.SetAtIndex(0, float(unstable or struggling))
+        output.SetAtIndex(0, float(unstable or lifted or struggling))
 
     def _output(self, select):
         def calc(context, output):

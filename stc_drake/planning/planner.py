@@ -38,13 +38,15 @@ class StcPlanner(Diagram):
     `end_effector_external_force` (world frame, 3 or `external_force_size`
     components; see StcQpController), to both the controller and the monitor;
     optionally `geometry_query`, a SceneGraph's QueryObject with the robot
-    among obstacles, for the controller's velocity dampers.
+    among obstacles, for the controller's velocity dampers; optionally
+    `trunk_tilt` (φ, ϑ, ω_x, ω_y) (rad, rad/s), the trunk's tilt as an IMU
+    measures it, to both (a robot tilted off a support recovers, `recovery`).
     Outputs: the controller's `velocity_command` (rad/s), `acceleration`
     (rad/s²), `predicted_stability_twists` (N·m), `status`,
     `periods_by_status`, `periods_by_binding`, `relaxed_periods_by_binding`,
     `relaxed_periods_within_noise`; the monitor's
-    `support_wrench`, `stability_twists`, `zmp`, `margin` and `replan` (trunk frame; see
-    ZmpMonitor); with a path,
+    `support_wrench`, `stability_twists`, `zmp`, `margin`, `measured_tilt`, `support_heights`
+    and `replan` (trunk frame; see ZmpMonitor); with a path,
     `end_effector_desired_position` (m).
 
     Args:
@@ -80,6 +82,7 @@ class StcPlanner(Diagram):
         - end_effector_desired_velocity (optional)
         - end_effector_external_force (optional)
         - geometry_query (optional)
+        - trunk_tilt (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -93,6 +96,8 @@ class StcPlanner(Diagram):
         - stability_twists
         - zmp
         - margin
+        - measured_tilt
+        - support_heights
         - replan
         - end_effector_desired_position (optional)
     """
@@ -124,6 +129,8 @@ class StcPlanner(Diagram):
         builder.ExportInput(controller.get_end_effector_external_force_input_port(), "end_effector_external_force")
         builder.ConnectInput("end_effector_external_force", monitor.get_end_effector_external_force_input_port())
         builder.ExportInput(controller.get_geometry_query_input_port(), "geometry_query")
+        builder.ExportInput(controller.get_trunk_tilt_input_port(), "trunk_tilt")
+        builder.ConnectInput("trunk_tilt", monitor.get_trunk_tilt_input_port())
         if path is None:
             builder.ExportInput(controller.get_end_effector_desired_position_input_port(),
                                 "end_effector_desired_position")
@@ -143,7 +150,8 @@ class StcPlanner(Diagram):
                      controller.get_relaxed_periods_within_noise_output_port(),
                      monitor.get_support_wrench_output_port(),
                      monitor.get_stability_twists_output_port(), monitor.get_zmp_output_port(),
-                     monitor.get_margin_output_port(), monitor.get_replan_output_port()):
+                     monitor.get_margin_output_port(), monitor.get_measured_tilt_output_port(),
+                     monitor.get_support_heights_output_port(), monitor.get_replan_output_port()):
             builder.ExportOutput(port, port.get_name())
         builder.BuildInto(self)
 
@@ -163,6 +171,9 @@ class StcPlanner(Diagram):
 
     def get_end_effector_external_force_input_port(self) -> InputPort:
         return self.GetInputPort("end_effector_external_force")
+
+    def get_trunk_tilt_input_port(self) -> InputPort:
+        return self.GetInputPort("trunk_tilt")
 
     def get_geometry_query_input_port(self) -> InputPort:
         return self.GetInputPort("geometry_query")
@@ -204,6 +215,12 @@ class StcPlanner(Diagram):
 
     def get_margin_output_port(self) -> OutputPort:
         return self.GetOutputPort("margin")
+
+    def get_measured_tilt_output_port(self) -> OutputPort:
+        return self.GetOutputPort("measured_tilt")
+
+    def get_support_heights_output_port(self) -> OutputPort:
+        return self.GetOutputPort("support_heights")
 
     def get_replan_output_port(self) -> OutputPort:
         return self.GetOutputPort("replan")

@@ -4,31 +4,31 @@ import numpy as np
 
 
 def eval_finite_inputs(system, context, ports, optional=None):
-    """The values of `ports`, each checked to be finite, and of an `optional` one.
+    """The values of `ports`, each checked to be finite, and of `optional` ones.
 
     Args:
         system: The system the ports belong to, named in the error.
         context: A context of `system`.
         ports: Its input ports to evaluate.
-        optional: One more input port, which may be left unconnected; None for none.
+        optional: One more input port, or a tuple of them, which may be left unconnected; None
+            for none.
 
     Returns:
-        The ports' values, in the order of `ports`; with `optional`, its value last, or None
-        when it is not connected.
+        The ports' values, in the order of `ports`; then each optional one's value, or None when
+        it is not connected.
 
     Raises:
         ValueError: Naming the first port that holds NaN or ±inf.
     """
-    ports = tuple(ports)
-    connected = optional is not None and optional.HasValue(context)
-    evaluated = ports + ((optional,) if connected else ())
+    optional = () if optional is None else optional if isinstance(optional, tuple) else (optional,)
+    connected = [port for port in optional if port.HasValue(context)]
+    evaluated = tuple(ports) + tuple(connected)
     values = [port.Eval(context) for port in evaluated]
-    if not np.isfinite(np.concatenate(values)).all():
+    if values and not np.isfinite(np.concatenate(values)).all():
         port, value = next((port, value) for port, value in zip(evaluated, values) if not np.isfinite(value).all())
         raise ValueError(f"{system.get_name()}: input '{port.get_name()}' is not finite: {value}")
-    if optional is not None and not connected:
-        values.append(None)
-    return values
+    by_port = dict(zip((port.get_index() for port in evaluated), values))
+    return values[:len(ports)] + [by_port.get(port.get_index()) for port in optional]
 
 
 EXTERNAL_FORCE_SIZES = (3, 6)  # a force f, or a spatial force [τ; f]

@@ -1,8 +1,8 @@
 """The planner's recipe: the row families a ControllerConfig asks for, in the order of its rows.
 
-With the stability conditions on: the ZMP's rows, the brake's rest, and the ground's floor,
-traction and wheel motors; then the arm joints' torques, where limited; then the obstacle
-dampers. A planner variant is another list (`StcQp(..., recipe=...)`).
+With the stability conditions on: the ZMP's rows, the brake's rest, a declared push's static
+room (`rows.push_energy`), and the ground's floor, traction and wheel motors; then the arm
+joints' torques, where limited; then the obstacle dampers. A planner variant is another list (`StcQp(..., recipe=...)`).
 """
 
 import numpy as np
@@ -14,6 +14,7 @@ from stc_drake.planning.joint_box import JointBox
 from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.joint_torques import JointTorqueRows
 from stc_drake.planning.rows.obstacles import ObstacleRows
+from stc_drake.planning.rows.push_energy import PushEnergyRows
 from stc_drake.planning.rows.rest import RestRows
 from stc_drake.planning.rows.uncertainty import PushBound, StateErrorBound, Uncertainty
 from stc_drake.planning.rows.zmp import ZmpRows
@@ -71,8 +72,10 @@ def stc_recipe(robot: RobotModel, config: ControllerConfig, uncertainty: Uncerta
     if config.enforce_stc:
         contacts = GroundContacts.of(polygon, robot.geometry, config.traction.load_sharing)
         families += [ZmpRows(polygon, config.zmp_margin, uncertainty),
-                     RestRows(polygon, config.static_margin, uncertainty),
-                     GroundForceRows(contacts, ground_limits(robot, config), uncertainty)]
+                     RestRows(polygon, config.static_margin, uncertainty)]
+        if config.uncertainty.push.declared:
+            families.append(PushEnergyRows(polygon, config.uncertainty.push, uncertainty))
+        families.append(GroundForceRows(contacts, ground_limits(robot, config), uncertainty))
     if config.enforce_torque_limits:
         families.append(JointTorqueRows(planned_efforts(robot, config), uncertainty))
     families.append(ObstacleRows())

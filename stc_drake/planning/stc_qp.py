@@ -21,8 +21,9 @@ follows it in least squares, the rows that have a slack price giving way as litt
 (TASK_RELAXED); when no command keeps the brake certified either, a third brakes towards rest
 as fast as the limits allow with the families' stopping rows (SAFE_STOP), a fourth with the
 essential ones alone; if even that cannot be, a fifth brakes with the smallest largest twist
-(LEAST_TIPPING_STOP). Every solution is checked against its constraints before it is used
-(`solvers`).
+(LEAST_TIPPING_STOP). Given the trunk's measured tilt, a robot tilted off a support recovers
+instead (RECOVERING: `recovery`), or, with the recovery off, says so (TILTED). Every solution
+is checked against its constraints before it is used (`solvers`).
 """
 
 import math
@@ -38,16 +39,20 @@ from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance
 from stc_drake.planning.decision import ControllerStatus, StcQpResult
 from stc_drake.planning.estimator import EstimatorSettings, steady_gain
+from stc_drake.planning.ground_forces import GroundContacts
 from stc_drake.planning.joint_box import JointBox
 from stc_drake.planning.linearisation import Linearisation
 from stc_drake.planning.linearising import Linearising
+from stc_drake.planning.pivot import pivot_terms
 from stc_drake.planning.qp import RowBlock
 from stc_drake.planning.recipe import planner_uncertainty, stc_recipe
+from stc_drake.planning.recovery import RECOVERY_EFFORT_WEIGHT, Recovery
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
 from stc_drake.planning.rows.rest import rest_twists
 from stc_drake.planning.rows.uncertainty import StateChanges
 from stc_drake.planning.solvers import SolverCascade
-from stc_drake.planning.workspace import LEAST_TIPPING, MAIN, PLAIN_STOP, RELAXED, STOP, Workspace
+from stc_drake.planning.tilt import Stance, stance
+from stc_drake.planning.workspace import LEAST_TIPPING, MAIN, PLAIN_STOP, RECOVER, RELAXED, STOP, Workspace
 from stc_drake.robots.robot_model import RobotModel
 
 __all__ = ["ControllerStatus", "StcQp", "StcQpResult"]  # the decision's types are StcQp's words too
@@ -91,7 +96,10 @@ class StcQp:
         self.recipe = tuple(stc_recipe(robot, config, self.uncertainty) if recipe is None else recipe)
         self.binding_families = binding_names(self.recipe)
         self.clearance = Clearance(robot, config.obstacles, self.braking_time)
-        self.linearise = Linearising(robot, self._dt, self.braking_time, push_terms=self.uncertainty.push is not None)
+        self.linearise = Linearising(robot, self._dt, self.braking_time, push_terms=self.uncertainty.push is not None,
+                                     pivot_terms=config.enforce_stc and config.uncertainty.push.declared)
+        self.recovery = Recovery(config.recovery, enabled=config.enforce_stc)
+        self._wheel_supports = GroundContacts.of(robot.polygon, robot.geometry).wheels
         self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
         self._state_error = state_error(robot, config.estimator)
@@ -107,10 +115,12 @@ class StcQp:
 
     def solve(self, t: float, q: ArrayLike, previous_command: ArrayLike, desired_position: ArrayLike,
               desired_velocity: ArrayLike, *, external_force: ArrayLike | None = None,
-              query_object: QueryObject | None = None, workspace: Workspace | None = None) -> StcQpResult:
+              query_object: QueryObject | None = None, workspace: Workspace | None = None,
+              tilt: ArrayLike | None = None, was_recovering: bool = False) -> StcQpResult:
         """The StcQpResult of one control period at time t (s): q (m, rad), the previous q̇_v
         (rad/s), the end effector's desired position (m) and velocity (m/s) in the world; the
-        rest as `linearisation`'s.
+        trunk's measured tilt (φ, ϑ, ω_x, ω_y) (rad, rad/s; `tilt`), or None for a robot on
+        all its supports, and whether the last period recovered; the rest as `linearisation`'s.
 
         Raises:
             ValueError: If a robot shape touches an obstacle in `query_object` (`Clearance.rows`).
@@ -119,8 +129,14 @@ class StcQp:
         lin = self.linearisation(q, previous_command, external_force=external_force, query_object=query_object,
                                  workspace=workspace)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
-        command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
-                                             workspace=workspace)
+        standing = None if tilt is None else stance(self.robot.polygon, tilt)
+        if self.recovery.recovering(standing, was_recovering):
+            (command, status), binding = self.recover(lin, q, standing, workspace=workspace), frozenset()
+        else:
+            command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
+                                                 workspace=workspace)
+            if self.recovery.tilted(standing) and status in (ControllerStatus.OK, ControllerStatus.TASK_RELAXED):
+                status = ControllerStatus.TILTED
         matrix, offset = lin.command_wrench()
         within_noise = (status == ControllerStatus.TASK_RELAXED and self._state_error is not None and
                         np.linalg.norm(lin.task_jacobian @ command - task_velocity) <= self.noise_speed(lin, q))
@@ -237,6 +253,47 @@ class StcQp:
                 return (solution[:nv], ControllerStatus.TASK_RELAXED,
                         frozenset(relaxed.qp.binding(solution, values=relaxed.values)))
         return (*self.stop(lin, workspace=workspace), frozenset())
+
+    def recover(self, linearisation: Linearisation, q: ArrayLike, pivoting: Stance, *,
+                workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus]:
+        """The command (rad/s) and status of a recovery about the edge the robot pivots on
+        (`recovery`): the twist about it nearest the one that turns the tilt back critically
+        damped, within the command box (a wheel off the ground held at its speed), no other
+        edge's twist above 0 and the ground's and the joints' rows as the plain stop holds them
+        (RECOVERING); where that has no solution, the stop's (`stop`).
+
+        Args:
+            linearisation: The robot after the previous command.
+            q: The configuration (m, rad).
+            pivoting: The Stance of the measured tilt: its pivot, tilt and rate.
+            workspace: Where to solve; None for this StcQp's own.
+        """
+        lin, workspace = linearisation, workspace or self._workspace
+        previous, nv = lin.previous, lin.previous.size
+        lower, upper = self.limits.command_box(q, previous)
+        if not (lower <= upper).all():
+            lower, upper = self.limits.braking_box(previous)
+        if pivoting.lifted[list(self._wheel_supports)].any():  # a wheel in the air: the base brakes
+            lower[:WHEEL_COUNT] = upper[:WHEEL_COUNT] = self.limits.decelerate(previous)[:WHEEL_COUNT]
+        matrix, offset = self.command_twists(lin)
+        pivot = pivoting.pivot
+        inertia = pivot_terms(self.robot.plant, workspace.plant_context, self.robot.polygon, self.robot.trunk_pose(q),
+                              lin.end_effector).inertias[pivot]
+        wanted = self.recovery.twist(inertia, pivoting.tilt, pivoting.rate)
+        others = np.delete(np.arange(matrix.shape[0]), pivot)
+        blocks = [RowBlock(matrix[others], -offset[others], family="zmp"),
+                  *[block if family.stop_slack is None else block._replace(slack=family.stop_slack)
+                    for family in self.recipe if family.essential and not family.least_tipping
+                    for block in family.blocks(lin, Phase.STOPPING)]]
+        if (lower <= upper).all():
+            row = matrix[pivot]
+            hessian = 2.0 * (np.outer(row, row) + RECOVERY_EFFORT_WEIGHT * lin.mass_matrix)
+            program = workspace.program(RECOVER, hessian, 2.0 * row * (offset[pivot] - wanted), lower, upper, blocks,
+                                        slacks=True)
+            solution = self.solvers.solve(program, _padded(previous, program.qp.size), polished=False)
+            if solution is not None:
+                return solution[:nv], ControllerStatus.RECOVERING
+        return self.stop(lin, workspace=workspace)
 
     def stop(self, linearisation: Linearisation, *,
              workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus]:

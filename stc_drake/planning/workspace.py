@@ -13,6 +13,7 @@ from stc_drake.planning.solvers import Program
 from stc_drake.robots.robot_model import RobotModel
 
 MAIN, RELAXED, STOP, PLAIN_STOP, LEAST_TIPPING = "main", "relaxed", "stop", "plain stop", "least tipping"
+RECOVER = "recover"
 
 
 class Workspace:

@@ -3,6 +3,7 @@
         acceleration ─▶ joint_reference ─▶ plant (desired state) ◀── feedforward ◀─ configuration,
                                             │  SAP, ground, actuators            command, acceleration
                                             ├─▶ plant_state_adapter ─▶ configuration, velocity, wheel_angles
+                                            ├─▶ trunk_imu ─▶ trunk_tilt (roll, pitch, their rates)
                                             ├─▶ support_contacts ─▶ normal_forces, centre_of_pressure, tilt,
                                             │                       wheel_slip
                                             └─▶ joint_torques (net actuation, in the order of q̇_v)
@@ -52,6 +53,7 @@ from stc_drake.simulation.contact import (
 )
 from stc_drake.simulation.faults import EndEffectorPushes, Measurement, perturb_plant, true_scenario
 from stc_drake.simulation.feedforward import InverseDynamicsFeedforward
+from stc_drake.simulation.imu import TrunkImu
 from stc_drake.simulation.joint_reference import JointReference
 from stc_drake.simulation.kinematic_robot import RobotPorts
 from stc_drake.simulation.plant_state_adapter import PlantStateAdapter
@@ -350,6 +352,10 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
         builder.Connect(adapter.get_velocity_output_port(), measurement.get_velocity_input_port())
         measured_configuration = measurement.get_configuration_output_port()
         measured_velocity = measurement.get_velocity_output_port()
+    imu = builder.AddNamedSystem("trunk_imu", TrunkImu(
+        robot, math.radians(faults.imu_noise.tilt_deg), math.radians(faults.imu_noise.rate_deg_s), period,
+        scenario.simulation.seed))
+    builder.Connect(plant.get_state_output_port(), imu.get_plant_state_input_port())
     ports = RobotPorts(
         configuration=adapter.get_configuration_output_port(), velocity=adapter.get_velocity_output_port(),
         wheel_angles=adapter.get_wheel_angles_output_port(),
@@ -359,5 +365,6 @@ def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: Robo
                  "wheel_slip": supports.get_wheel_slip_output_port(),
                  "joint_torques": torques.get_output_port(),
                  PLANT_STATE: plant.get_state_output_port()},
-        measured_configuration=measured_configuration, measured_velocity=measured_velocity)
+        measured_configuration=measured_configuration, measured_velocity=measured_velocity,
+        trunk_tilt=imu.get_trunk_tilt_output_port())
     return ports, plant, scene_graph

@@ -69,6 +69,8 @@ class StcDiagram(Diagram):
         - wheel_slip (optional)
         - joint_torques (optional)
         - true_state_margin (optional)
+        - measured_tilt (optional)
+        - support_heights (optional)
         - plant_state (optional)
         - query_object
     """
@@ -163,6 +165,8 @@ class StcDiagram(Diagram):
             initial_configuration=self.resolved.initial_configuration)
         builder.Connect(configuration, planner.get_configuration_input_port())
         builder.Connect(velocity, planner.get_velocity_input_port())
+        if ports.trunk_tilt is not None:
+            builder.Connect(ports.trunk_tilt, planner.get_trunk_tilt_input_port())
         if scenario.obstacles:
             builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.get_geometry_query_input_port())
         if scenario.simulation.contact:
@@ -193,6 +197,8 @@ class StcDiagram(Diagram):
             "predicted_stability_twists": planner.get_predicted_stability_twists_output_port(),
             "zmp": planner.get_zmp_output_port(),
             "margin": planner.get_margin_output_port(),
+            "measured_tilt": planner.get_measured_tilt_output_port(),
+            "support_heights": planner.get_support_heights_output_port(),
             "replan": planner.get_replan_output_port(),
             "status": planner.get_status_output_port(),
             "end_effector_desired_position": planner.get_end_effector_desired_position_output_port(),

@@ -33,6 +33,8 @@ class RobotPorts:
         measured_configuration: Where the planner reads q, if not from `configuration` (a
             noisy or late measurement of it).
         measured_velocity: Where the planner reads q̇_v, if not from `velocity`.
+        trunk_tilt: The trunk's tilt as an IMU measures it (`imu.TrunkImu`), or None for a
+            robot that cannot tilt.
     """
 
     configuration: OutputPort
@@ -41,6 +43,7 @@ class RobotPorts:
     signals: dict
     measured_configuration: OutputPort | None = None
     measured_velocity: OutputPort | None = None
+    trunk_tilt: OutputPort | None = None
 
 
 class PlantPositions(LeafSystem):

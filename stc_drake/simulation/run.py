@@ -25,6 +25,8 @@ from stc_drake.simulation.signals import PLANT_STATE, SIGNALS, as_result_field
 SLIP_SPEED = 0.005  # m/s: a wheel's contact sliding faster than this slips
 SATURATED_FRACTION = 0.999  # an actuator at this fraction of its effort limit is saturated
 ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
+DONE_DISTANCE = 0.01  # m: a run that ends this near the path's end, at rest and standing, did its task
+REST_SPEED = 0.01  # rad/s, m/s: every joint's command under this is at rest
 
 
 @dataclass
@@ -48,7 +50,7 @@ class SimulationResult:
             puts it).
         end_effector_desired_position: where the path wants it (m).
         status: the ControllerStatus of the period up to t (0 ok, 1 task relaxed, 2 safe stop,
-            3 least-tipping stop).
+            3 least-tipping stop, 4 tilted, 5 recovering).
         wheel_angles: the wheel joints' angles, left then right (rad).
         static_margin: how far the centre of mass (under an external force, the zero-moment
             point) lies inside the support polygon (m, positive inside): the margin the robot
@@ -79,6 +81,9 @@ class SimulationResult:
         true_state_margin: contact mode only: the ZMP's margin (m, positive inside) at the robot's
             true state, where `margin` is the monitor's on the state the planner reads (measured
             or estimated).
+        measured_tilt: contact mode only: the trunk's tilt from the vertical as its IMU measures it
+            (rad), the monitor's.
+        support_heights: each support's height above the lowest by that tilt (m), the monitor's.
         path_duration: T (s), the path's duration: the smoothness figures are taken over [0, T].
         control_period: Δt (s), the controller's period.
         partial: the run was stopped (Ctrl-C) before its end.
@@ -112,9 +117,16 @@ class SimulationResult:
     tipped: bool | None = None
     clearance: np.ndarray | None = None
     true_state_margin: np.ndarray | None = None
+    measured_tilt: np.ndarray | None = None
+    support_heights: np.ndarray | None = None
     path_duration: float | None = None
     control_period: float | None = None
     partial: bool = False  # the run was stopped (Ctrl-C) before its end
+
+    def __post_init__(self):
+        # A result of fewer statuses (one saved before the later ones were added) counted none of them.
+        counts = np.asarray(self.periods_by_status)
+        self.periods_by_status = np.concatenate([counts, np.zeros(len(ControllerStatus) - counts.size, dtype=int)])
 
     @property
     def contact(self) -> bool:
@@ -215,6 +227,21 @@ class SimulationResult:
                    for column in self.acceleration[on_path].T]
         return np.array(changes, dtype=float) / span if span > 0 else np.zeros(len(changes))
 
+    def done(self) -> bool:
+        """Whether the run did its task: it ends within DONE_DISTANCE of the path's end, at rest
+        (every joint under REST_SPEED) and standing (not `tipped`)."""
+        end_error = float(self.tracking_error()[-1])
+        at_rest = float(np.max(np.abs(self.velocity_command[-1]))) < REST_SPEED
+        return bool(end_error <= DONE_DISTANCE and at_rest and not self.tipped)
+
+    def recoveries(self) -> list[tuple[float, float]]:
+        """Each recovery of the run: (when it began (s), how long it lasted (s)), in time order."""
+        recovering = (self.status == ControllerStatus.RECOVERING).astype(int)
+        edges = np.diff(np.concatenate([[0], recovering, [0]]))
+        ends = np.minimum(np.flatnonzero(edges == -1), self.t.size - 1)
+        return [(float(self.t[first]), float(self.t[end] - self.t[first]))
+                for first, end in zip(np.flatnonzero(edges == 1), ends)]
+
     def tracking_error(self) -> np.ndarray:
         """‖ee − ee_desired‖ at each sample (m)."""
         return np.linalg.norm(self.end_effector_position - self.end_effector_desired_position, axis=1)
@@ -229,6 +256,8 @@ class SimulationResult:
             "peak_arm_speeds": np.max(np.abs(self.velocity_command[:, WHEEL_COUNT:]), axis=0).tolist(),
             "final_heading_deg": wrapped_degrees(float(np.degrees(self.configuration[-1, 2]))),
             "final_static_margin": float(self.static_margin[-1]),
+            "final_tracking_error": float(self.tracking_error()[-1]),
+            "done": self.done(),
             "acceleration_rms": self.acceleration_rms().tolist(),
             "acceleration_sign_changes_per_s": self.acceleration_sign_changes_per_second().tolist(),
             "wheel_acceleration_rms": float(np.max(self.acceleration_rms()[:WHEEL_COUNT])),
@@ -251,6 +280,7 @@ class SimulationResult:
             "max_tilt_deg": float(np.degrees(np.max(self.tilt))),
             "tipped": bool(self.tipped),
             "support_lifts": len(self.support_lifts()),
+            "recoveries": len(self.recoveries()),
             "centre_of_pressure_rms": self.centre_of_pressure_error(),
             "max_wheel_slip": float(np.max(self.wheel_slip)),
             "slipping_samples": int(np.count_nonzero(self.slipping())),

@@ -40,6 +40,10 @@ SIGNALS = (
            contact_only=True),
     Signal("joint_torques", "the actuators' torques, in the order of q̇_v (N·m, N for a prismatic joint)",
            contact_only=True),
+    Signal("measured_tilt", "the trunk's tilt from the vertical as its IMU measures it, the monitor's (rad)",
+           "scalar", contact_only=True),
+    Signal("support_heights", "each support's height above the lowest by the measured tilt, the monitor's (m)",
+           contact_only=True),
     Signal("true_state_margin", "the ZMP's margin at the robot's true state (m, positive inside; `margin` is "
            "the monitor's on the state the planner reads)", "scalar", contact_only=True),
 )

@@ -118,7 +118,8 @@ def _parser():
     bench.add_argument("--json", type=Path, help="write the figures to this JSON file")
     bench.set_defaults(run=_bench)
 
-    sweep = commands.add_parser("sweep", help="run a sweep spec's runs on Dask into DIR/runs.csv and DIR/map.png",
+    sweep = commands.add_parser("sweep", help="run a sweep spec's runs on Dask into DIR/runs.csv and DIR/map.png "
+                                              "(and, for a spec with variants, DIR/variants.txt)",
                                 formatter_class=defaults)
     sweep.add_argument("spec", type=Path, help="the sweep spec, a YAML file (see stc_drake.tools.sweep_spec)")
     sweep.add_argument("--out", type=Path, required=True, help="folder for runs.csv and map.png; rerun to resume")
@@ -288,9 +289,15 @@ def _sweep(args):
     spec = load_spec(args.spec)
     report = sweep.run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
                              keep_results=args.keep_results)
-    drawn = draw_map(spec, sweep.read_table(report.table), args.out / "map.png")
+    rows = sweep.read_table(report.table)
+    drawn = draw_map(spec, rows, args.out / "map.png")
     print(f"{report.runs} runs: {report.present} already in {report.table}, {report.submitted} run now, "
           f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn else ""))
+    if spec.variants:
+        from stc_drake.tools.sweep_variants import format_variants, variant_figures
+        table = format_variants(variant_figures(rows))
+        (args.out / "variants.txt").write_text(table + "\n", encoding="utf-8")
+        print(table)
     return 0
 
 

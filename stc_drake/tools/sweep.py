@@ -25,8 +25,9 @@ from stc_drake.tools.sweep_spec import Run, SweepSpec, expand, scenario_from_tex
 if TYPE_CHECKING:  # Dask is an optional extra
     from dask.distributed import Client
 
-FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "ok_periods",
-           "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods",
+FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "final_tracking_error", "done",
+           "ok_periods", "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods",
+           "tilted_periods", "recovering_periods",
            "wheel_acceleration_rms", "wheel_sign_changes_per_s"]
 CONTACT_FIGURES = ["tipped", "max_tilt_deg", "min_normal_force", "max_wheel_slip", "slipping_samples",
                    "saturated_samples", "min_true_state_margin"]

@@ -9,12 +9,18 @@ A spec is YAML::
       - {key: payload.mass, uniform: [0.0, 2.0]}
     samples: 20                     # draws of the `uniform` parameters per grid point
     seed: 1
+    variants:                       # optional: every run once per variant, the same draws
+      stc: {}
+      no_stc: {controller.enforce_stc: false}
 
 Keys are dotted scenario keys; `name[i]` picks one entry of a list
 (`initial_arm_deg[1]`), and `path.direction_deg` turns the path's horizontal
-displacement to that world heading (degrees), keeping its length. Every run
-is checked before any starts: its scenario must load, and the values must pass
-the checks of the fields they set.
+displacement to that world heading (degrees), keeping its length, as
+`simulation.faults.push.direction_deg` turns the push's horizontal force (set its
+size first, with `simulation.faults.push.force[0]`). A variant's keys are set
+after the parameters'; its name is the run's `variant`. Every run is checked
+before any starts: its scenario must load, and the values must pass the checks
+of the fields they set.
 """
 
 import dataclasses
@@ -34,8 +40,11 @@ from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, SweepError
 
-DIRECTION_KEY = "path.direction_deg"
-SPEC_KEYS = ("scenario", "parameters", "samples", "seed")
+# A heading key (degrees) and the list whose horizontal part it turns, keeping its length.
+DIRECTION_KEYS = {"path.direction_deg": "path.displacement",
+                  "simulation.faults.push.direction_deg": "simulation.faults.push.force"}
+VARIANT = "variant"  # the column of a run's variant
+SPEC_KEYS = ("scenario", "parameters", "samples", "seed", "variants")
 KINDS = ("values", "linspace", "uniform")
 INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
 
@@ -92,17 +101,19 @@ class SweepSpec:
         parameters: The Parameters, in the spec's order.
         samples: Draws of the `uniform` parameters per grid point.
         seed: The seed of the draws.
+        variants: (name, {key: value}) of each variant, in the spec's order; empty for none.
     """
 
     source: str
     parameters: tuple
     samples: int
     seed: int
+    variants: tuple = ()
 
     @property
     def keys(self):
-        """The varied keys, in the spec's order."""
-        return [parameter.key for parameter in self.parameters]
+        """The varied keys, in the spec's order, then `variant` where the spec has variants."""
+        return [parameter.key for parameter in self.parameters] + ([VARIANT] if self.variants else [])
 
 
 def scenario_text(scenario: Scenario) -> str:
@@ -200,7 +211,21 @@ def parse_spec(data, where="sweep spec") -> SweepSpec:
         raise SweepError(f"{where}: 'samples' goes with 'uniform' parameters, and they with it")
     if not (isinstance(seed, int) and not isinstance(seed, bool)):
         raise SweepError(f"{where}: 'seed' must be a whole number, got {seed!r}")
-    return SweepSpec(data["scenario"], tuple(parameters), samples, seed)
+    return SweepSpec(data["scenario"], tuple(parameters), samples, seed, _variants(data.get("variants"), where))
+
+
+def _variants(entries, where):
+    """The spec's variants: (name, {key: value}) each, in order."""
+    if entries is None:
+        return ()
+    if not isinstance(entries, dict) or not entries:
+        raise SweepError(f"{where}: 'variants' must map each variant's name to its {{key: value}}")
+    variants = []
+    for name, keys in entries.items():
+        if not (isinstance(keys, dict) and all(isinstance(key, str) for key in keys)):
+            raise SweepError(f"{where}: variants.{name} must be a mapping of scenario keys to values")
+        variants.append((str(name), dict(keys)))
+    return tuple(variants)
 
 
 def _parameter(entry, where):
@@ -255,9 +280,11 @@ def expand(spec: SweepSpec) -> list[Run]:
         for _ in range(spec.samples):
             values = dict(zip((p.key for p in grid), point))
             values.update({p.key: float(rng.uniform(*p.bounds)) for p in drawn})
-            values = {key: values[key] for key in spec.keys}  # in the spec's order
-            scenario = _scenario_of(spec.source, base, values)
-            runs.append(Run(values, scenario, scenario_digest(scenario)))
+            values = {p.key: values[p.key] for p in spec.parameters}  # in the spec's order
+            for name, keys in spec.variants or ((None, {}),):
+                scenario = _scenario_of(spec.source, base, {**values, **keys})
+                named = values if name is None else {**values, VARIANT: name}
+                runs.append(Run(named, scenario, scenario_digest(scenario)))
     return runs
 
 
@@ -277,23 +304,31 @@ def _scenario_of(source, base, values):
 def _override(base, key, value, lists):
     """The `--set` text that gives `key` the `value` in the base scenario; `lists` keeps the
     lists that indexed keys have set so far, so that two entries of one list both hold."""
-    if key == DIRECTION_KEY:
+    if key in DIRECTION_KEYS:
         if not _is_number(value):
             raise SweepError(f"{key}: must be a number of degrees, got {value!r}")
-        d = np.asarray(base.path.displacement, dtype=float)
+        name = DIRECTION_KEYS[key]
+        d = np.asarray(lists.get(name, _value_at(base, name)), dtype=float)
         length, angle = math.hypot(d[0], d[1]), math.radians(value)
-        return "path.displacement=" + json.dumps([length * math.cos(angle), length * math.sin(angle), float(d[2])])
+        lists[name] = [length * math.cos(angle), length * math.sin(angle), float(d[2])]
+        return f"{name}={json.dumps(lists[name])}"
     match = INDEXED.match(key)
     if match:
         name, index = match.group(1), int(match.group(2))
-        current = base
-        for part in name.split("."):
-            if not hasattr(current, part):
-                raise SweepError(f"{key}: the scenario has no key '{name}'")
-            current = getattr(current, part)
+        current = _value_at(base, name, key)
         if not isinstance(current, list) or index >= len(current):
             raise SweepError(f"{key}: '{name}' is no list with an entry {index}")
         entries = lists.setdefault(name, list(current))
         entries[index] = value
         return f"{name}={json.dumps(entries)}"
     return f"{key}={json.dumps(value)}"
+
+
+def _value_at(base, name, key=None):
+    """The base scenario's value at the dotted `name` (for the sweep's `key`, named in the error)."""
+    current = base
+    for part in name.split("."):
+        if not hasattr(current, part):
+            raise SweepError(f"{key or name}: the scenario has no key '{name}'")
+        current = getattr(current, part)
+    return current

@@ -152,7 +152,8 @@ def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, caps
 def test_the_bundled_sweeps_expand_and_check():
     from stc_drake.tools.sweep_spec import expand, load_spec
     for name, count in (("sweep_heading_direction", 144), ("sweep_heading_direction_no_stc", 144),
-                        ("sweep_payload", 35), ("sweep_faults", 200)):
+                        ("sweep_payload", 35), ("sweep_faults", 200), ("sweep_pushes", 400),
+                        ("sweep_pushes_tiago", 400)):
         assert len(expand(load_spec(name))) == count
 
 
@@ -164,6 +165,56 @@ def test_two_entries_of_one_list_both_hold_in_a_run():
         assert force[0] == run.values["simulation.faults.push.force[0]"]
         assert force[1] == run.values["simulation.faults.push.force[1]"]
         assert np.hypot(force[0], force[1]) <= 20.0 and force[2] == 0.0
+
+
+def test_a_push_is_turned_to_its_heading_keeping_the_size_drawn_first():
+    """push.force[0] sets the size, push.direction_deg turns it: |F| is the drawn size, at the drawn
+    heading, horizontal; and the pushed soak's variants share their draws, each with its keys."""
+    from stc_drake.tools.sweep_spec import VARIANT, expand, load_spec
+    runs = expand(load_spec("sweep_pushes"))
+    for run in runs[:8]:
+        force = np.asarray(run.scenario.simulation.faults.push.force)
+        size, heading = run.values["simulation.faults.push.force[0]"], run.values["simulation.faults.push.direction_deg"]
+        assert 10.0 <= size <= 20.0 and force[2] == 0.0
+        np.testing.assert_allclose(force[:2], size * np.array([np.cos(np.radians(heading)), np.sin(np.radians(heading))]),
+                                   rtol=1e-12, atol=1e-12)
+    first = runs[:4]
+    assert [run.values[VARIANT] for run in first] == ["recovery_off", "recovery_on", "force_bound", "impulse_bound"]
+    assert all({k: v for k, v in run.values.items() if k != VARIANT} ==
+               {k: v for k, v in first[0].values.items() if k != VARIANT} for run in first)
+    off, on, force, impulse = (run.scenario.controller for run in first)
+    assert not off.recovery.enabled and on.recovery.enabled
+    assert force.uncertainty.push_force == 20.0 and not force.uncertainty.push.declared
+    assert (impulse.uncertainty.push.force, impulse.uncertainty.push.duration) == (20.0, 0.3)
+    assert len({run.digest for run in first}) == 4
+
+
+@pytest.mark.parametrize("variants, message", [
+    ([1, 2], "'variants' must map"), ({"a": 3}, "variants.a must be a mapping")])
+def test_a_malformed_variant_is_named(variants, message):
+    with pytest.raises(SweepError, match=message):
+        parse_spec({**SPEC, "variants": variants})
+
+
+def test_the_variants_are_told_apart_with_their_wilson_intervals():
+    """0 of 100 tipped: [0, 3.70 %]; 5 of 20: [11.2 %, 46.9 %] (Wilson's 95 % interval, as tables
+    give it); the fractions are of all the variant's periods, a failed run kept apart."""
+    from stc_drake.tools.sweep_variants import format_variants, variant_figures, wilson_interval
+    assert wilson_interval(0, 100) == pytest.approx((0.0, 0.0370), abs=5e-5)
+    assert wilson_interval(5, 20) == pytest.approx((0.1119, 0.4687), abs=5e-5)
+    periods = {"ok_periods": "6", "task_relaxed_periods": "2", "safe_stop_periods": "1",
+               "least_tipping_stop_periods": "0", "tilted_periods": "0", "recovering_periods": "1"}
+    rows = [{"variant": "a", "error": "", "tipped": "true", "done": "false", "max_tilt_deg": "80.0", **periods},
+            {"variant": "a", "error": "", "tipped": "false", "done": "true", "max_tilt_deg": "3.0", **periods},
+            {"variant": "b", "error": "", "tipped": "false", "done": "true", "max_tilt_deg": "0.5", **periods},
+            {"variant": "b", "error": "RuntimeError: x"}]
+    a, b = variant_figures(rows)
+    assert (a["runs"], a["tipped"], a["done"], a["max_tilt_deg"]) == (2, 1, 1, 80.0)
+    assert (b["runs"], b["failed"], b["tipped"], b["done"]) == (1, 1, 0, 1)
+    assert a["relaxed_fraction"] == pytest.approx(0.2) and a["stopped_fraction"] == pytest.approx(0.1)
+    assert a["recovering_fraction"] == pytest.approx(0.1)
+    text = format_variants([a, b])
+    assert "1/2 = 50.0 %" in text and "1 failed" in text
 
 
 def test_a_handful_of_the_fault_soak_stays_up(client, tmp_path):
