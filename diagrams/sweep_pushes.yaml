@@ -4,8 +4,8 @@
 # 10–20 N for 0.1–0.3 s, in a random direction at a random time, that the planner is not told
 # of. Every reach runs in four variants of the planner: nothing declared with the recovery off
 # and on, the push declared as a force (20 N, for ever) and as an impulse (20 N for 0.3 s).
-# `stc-drake sweep diagrams/sweep_pushes.yaml --out DIR` runs it, `stc-drake sweep-report DIR`
-# tells the variants apart.
+# `stc-drake sweep diagrams/sweep_pushes.yaml --out DIR` runs it and writes DIR/variants.txt: the variants side by
+# side, with the 95 % Wilson intervals of their tip and done rates.
 scenario: carry_payload
 parameters:
   - {key: simulation.seed, linspace: [0, 99, 100]}

@@ -12,12 +12,14 @@ from stc_drake.config.planner import (
     MonitorConfig,
     ObstacleAvoidanceConfig,
     PathConfig,
+    PushImpulseConfig,
+    RecoveryConfig,
     TractionConfig,
     UncertaintyConfig,
 )
 from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescription
 from stc_drake.config.scenario import Scenario
-from stc_drake.config.sensors import StateNoiseConfig
+from stc_drake.config.sensors import ImuNoiseConfig, StateNoiseConfig
 from stc_drake.config.simulation import FaultsConfig, PushConfig, SimulationConfig
 from stc_drake.errors import ModelWarning, ScenarioError, UnstableStartWarning
 from stc_drake.geometry.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
@@ -36,6 +38,7 @@ from stc_drake.robots.model_files import add_robot, load_robot, register_package
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import add_contact_robot
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
+from stc_drake.simulation.imu import TrunkImu
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 from stc_drake.simulation.kinematic_robot import add_kinematic_robot
 from stc_drake.simulation.resolve import ResolvedScenario, resolve
@@ -43,11 +46,12 @@ from stc_drake.simulation.run import SimulationResult, simulate
 
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry", "DriftConfig",
-    "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "JointIntegrator", "ModelWarning", "MonitorConfig",
+    "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "ImuNoiseConfig", "JointIntegrator", "ModelWarning",
+    "MonitorConfig",
     "NonholonomicBase",
     "ObstacleAvoidanceConfig",
-    "ObstacleConfig", "PathConfig", "PayloadConfig", "Phase", "PushConfig", "RowBlock", "RowFamily",
-    "StateEstimator", "StateNoiseConfig", "TractionConfig", "Workspace",
+    "ObstacleConfig", "PathConfig", "PayloadConfig", "Phase", "PushConfig", "PushImpulseConfig", "RecoveryConfig",
+    "RowBlock", "RowFamily", "StateEstimator", "StateNoiseConfig", "TractionConfig", "TrunkImu", "Workspace",
     "UncertaintyConfig",
     "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
     "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",

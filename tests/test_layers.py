@@ -94,7 +94,8 @@ def imported_modules_text(text, package):
 # give RowBlocks, and know nothing of the programs, the solvers or the systems.
 ROW_FAMILIES = PACKAGE / "planning" / "rows"
 BELOW_THE_ROWS = ("stc_drake.errors", "stc_drake.geometry", "stc_drake.config", "stc_drake.planning.qp",
-                  "stc_drake.planning.linearisation", "stc_drake.planning.ground_forces", "stc_drake.planning.rows")
+                  "stc_drake.planning.linearisation", "stc_drake.planning.ground_forces", "stc_drake.planning.pivot",
+                  "stc_drake.planning.rows")
 
 
 @pytest.mark.parametrize("path", sorted(ROW_FAMILIES.glob("*.py")), ids=lambda p: p.stem)

@@ -14,6 +14,7 @@ from pydrake.systems.framework import BasicVector, InputPort, LeafSystem, Output
 
 from stc_drake.planning.ports import eval_finite_inputs
 from stc_drake.planning.tilt import TILT_SIZE
+from stc_drake.robots.robot_model import RobotModel
 
 IMU_STREAM = 1  # the noise's stream, apart from the state's
 
@@ -43,7 +44,7 @@ class TrunkImu(LeafSystem):
         - trunk_tilt
     """
 
-    def __init__(self, robot, tilt_noise: float = 0.0, rate_noise: float = 0.0, period: float = 0.02,
+    def __init__(self, robot: RobotModel, tilt_noise: float = 0.0, rate_noise: float = 0.0, period: float = 0.02,
                  seed: int = 0):
         super().__init__()
         self._robot = robot

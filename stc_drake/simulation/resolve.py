@@ -25,11 +25,13 @@ from stc_drake.errors import ScenarioError, ScenarioNotice, UnstableStartWarning
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ground_forces import SUPPORT_FLOOR, block_shortfall
 from stc_drake.planning.joint_box import braking_time
+from stc_drake.planning.linearisation import REST, WRENCH
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.qp import RowBlock
 from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.ground import GroundForceRows
+from stc_drake.planning.rows.push_energy import PushEnergyRows
 from stc_drake.planning.rows.uncertainty import Uncertainty
 from stc_drake.planning.rows.zmp import ZmpRows
 from stc_drake.planning.stc_qp import StcQp
@@ -121,6 +123,8 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         _warn_of_unstable_start(resolved)
     elif scenario.controller.enforce_stc:
         _warn_of_a_start_the_ground_cannot_carry(resolved)
+        if scenario.controller.uncertainty.push.declared:
+            _warn_of_a_start_short_of_the_push_room(resolved)
     if scenario.obstacles:
         _check_start_clearance(resolved)
     for hint in unit_hints(scenario, robot):
@@ -226,6 +230,25 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved):
     warnings.warn(UnstableStartWarning(
         f"at rest in the initial configuration {problem}; the controller first moves to raise the loads and "
         "relieve the wheels (expect TASK_RELAXED periods)"), stacklevel=4)
+
+
+def _warn_of_a_start_short_of_the_push_room(resolved):
+    """Warns where the centre of mass starts nearer an edge than the declared push's static room
+    (`rows.push_energy`): the planner keeps it no nearer, but a push over that edge may tip it."""
+    controller = resolved.scenario.controller
+    qp = StcQp(resolved.robot, controller, resolved.scenario.path.duration)
+    lin = qp.linearisation(resolved.initial_configuration, np.zeros(resolved.robot.reduced_velocity_count))
+    family = next(family for family in qp.recipe if isinstance(family, PushEnergyRows))
+    room = family.room(lin, lin.weight)
+    distances = -(resolved.robot.polygon.twist_matrix @ lin.points.offsets[REST, WRENCH]) / lin.weight
+    short = int(np.argmax(room - distances))
+    if distances[short] >= room[short]:
+        return
+    push = controller.uncertainty.push
+    warnings.warn(UnstableStartWarning(
+        f"the centre of mass starts {1e3 * distances[short]:.1f} mm inside edge {short + 1}, short of the "
+        f"{1e3 * room[short]:.1f} mm that controller.uncertainty.push ({push.force:g} N for {push.duration:g} s) "
+        "needs: the controller keeps it no nearer, but such a push over that edge may tip the robot"), stacklevel=4)
 
 
 def _least_bound(blocks) -> float:

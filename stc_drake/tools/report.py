@@ -3,6 +3,7 @@
 import numpy as np
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
+from stc_drake.planning.decision import ControllerStatus
 from stc_drake.simulation.contact import LOADED_FORCE
 from stc_drake.simulation.run import SLIP_SPEED
 
@@ -42,6 +43,8 @@ def run_metrics(result, robot):
         ("  of them within the state's noise", "", summary["task_relaxed_within_noise_periods"]),
         ("safe stop periods", "", summary["safe_stop_periods"]),
         ("least-tipping stop periods", "", summary["least_tipping_stop_periods"]),
+        ("tilted periods", "", summary["tilted_periods"]),
+        ("recovering periods", "", summary["recovering_periods"]),
     ]
     rows += [(f"periods with {family.replace('_', ' ')} rows binding", "", count)
              for family, count in summary["binding_periods"].items()]
@@ -53,6 +56,7 @@ def run_metrics(result, robot):
             ("max tilt", "deg", summary["max_tilt_deg"]),
             ("tipped", "", "yes" if summary["tipped"] else "no"),
             ("times a support carried under 1 N", "", summary["support_lifts"]),
+            ("recoveries from a tilt", "", summary["recoveries"]),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
             ("max wheel slip", "mm/s", 1e3 * summary["max_wheel_slip"]),
             ("samples with a wheel slipping", "", summary["slipping_samples"]),
@@ -71,7 +75,8 @@ def tipping_warnings(result):
         result: The run's SimulationResult.
 
     Returns:
-        The lines: the ZMP outside the polygon, a fall on contact physics, an unstable end.
+        The lines: the ZMP outside the polygon, a fall on contact physics, a tilt come back from,
+        a recovery, a support unloaded, a slip, a saturated actuator, an unstable end.
     """
     lines = []
     excursion = result.excursions()
@@ -88,6 +93,16 @@ def tipping_warnings(result):
         tilt, when = result.tilt_recovered()
         lines.append(f"the trunk tilted up to {np.degrees(tilt):.1f}° at t = {when:.3f} s and came back: it ends "
                      f"standing, {np.degrees(result.tilt[-1]):.2f}° from level")
+    recoveries = result.recoveries()
+    if recoveries:
+        start, duration = recoveries[0]
+        more = f" ({len(recoveries)} times in all)" if len(recoveries) > 1 else ""
+        lines.append(f"the robot tilted off a support at t = {start:.3f} s and recovered (RECOVERING) for "
+                     f"{duration:.3f} s{more}")
+    tilted = np.flatnonzero(result.status == ControllerStatus.TILTED)
+    if tilted.size:
+        lines.append(f"the robot tilted off a support at t = {float(result.t[tilted[0]]):.3f} s, the recovery off "
+                     f"(TILTED in {tilted.size} samples): the planner went on as if it stood")
     if result.contact and result.support_lifts():
         lifts = result.support_lifts()
         support, start, duration = lifts[0]

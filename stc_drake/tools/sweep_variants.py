@@ -55,8 +55,9 @@ def variant_figures(rows: list[dict]) -> list[dict]:
         total = max(sum(periods.values()), 1)
         figures.append({
             "variant": name, "runs": len(good), "failed": len(runs) - len(good),
-            "tipped": tipped, "tip_rate": tipped / max(len(good), 1), "tip_interval": wilson_interval(tipped, len(good)),
-            "done": done, "done_rate": done / max(len(good), 1), "done_interval": wilson_interval(done, len(good)),
+            "tipped": tipped, "tip_rate": tipped / max(len(good), 1),
+            "tip_interval": wilson_interval(tipped, len(good)), "done": done,
+            "done_rate": done / max(len(good), 1), "done_interval": wilson_interval(done, len(good)),
             "relaxed_fraction": periods["task_relaxed_periods"] / total,
             "stopped_fraction": (periods["safe_stop_periods"] + periods["least_tipping_stop_periods"]) / total,
             "recovering_fraction": periods["recovering_periods"] / total,
@@ -71,12 +72,12 @@ def format_variants(figures: list[dict]) -> str:
         return f"{k}/{n} = {100 * k / max(n, 1):.1f} % [{100 * interval[0]:.1f}, {100 * interval[1]:.1f}]"
 
     header = ("variant", "tipped (95 % Wilson)", "done (95 % Wilson)", "relaxed", "stopped", "recovering",
-              "max tilt")
+              "max tilt", "")
     lines = [[f["variant"], rate(f["tipped"], f["runs"], f["tip_interval"]),
               rate(f["done"], f["runs"], f["done_interval"]), f"{100 * f['relaxed_fraction']:.1f} %",
               f"{100 * f['stopped_fraction']:.1f} %", f"{100 * f['recovering_fraction']:.1f} %",
-              f"{f['max_tilt_deg']:.1f}°"] + ([f"{f['failed']} failed"] if f["failed"] else [])
+              f"{f['max_tilt_deg']:.1f}°", f"{f['failed']} failed" if f["failed"] else ""]
              for f in figures]
-    widths = [max(len(str(row[i])) for row in [header, *lines] if i < len(row)) for i in range(len(header))]
-    return "\n".join("  ".join(str(cell).ljust(width) for cell, width in zip(row, widths)).rstrip()
+    widths = [max(len(row[i]) for row in [header, *lines]) for i in range(len(header))]
+    return "\n".join("  ".join(cell.ljust(width) for cell, width in zip(row, widths)).rstrip()
                      for row in [header, *lines])

@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import BodyIndex
 
+from stc_drake.config.planner import RecoveryConfig
 from stc_drake.planning.pivot import ROOM_SEARCH, ROOM_STEPS, pivot_terms, push_energy, push_room, rise_energy
 from stc_drake.planning.recovery import Recovery
-from stc_drake.config.planner import RecoveryConfig
 from stc_drake.planning.tilt import LIFTED_HEIGHT, stance
 
 GRAVITY = 9.81

@@ -53,7 +53,8 @@ def test_every_row_equals_the_same_scenario_run_alone(client, tmp_path):
         summary = alone.summary()
         for name in FIGURES:
             expected = int(alone.periods_by_status[0]) if name == "ok_periods" else summary[name]
-            assert float(row[name]) == expected, name  # exactly: the cells hold every digit
+            cell = row[name] == "true" if isinstance(expected, bool) else float(row[name])
+            assert cell == expected, name  # exactly: the cells hold every digit
         assert row["error"] == ""
     assert draw_map(spec, rows, tmp_path / "map.png") and (tmp_path / "map.png").stat().st_size > 10_000
 
@@ -174,10 +175,11 @@ def test_a_push_is_turned_to_its_heading_keeping_the_size_drawn_first():
     runs = expand(load_spec("sweep_pushes"))
     for run in runs[:8]:
         force = np.asarray(run.scenario.simulation.faults.push.force)
-        size, heading = run.values["simulation.faults.push.force[0]"], run.values["simulation.faults.push.direction_deg"]
+        size = run.values["simulation.faults.push.force[0]"]
+        heading = np.radians(run.values["simulation.faults.push.direction_deg"])
         assert 10.0 <= size <= 20.0 and force[2] == 0.0
-        np.testing.assert_allclose(force[:2], size * np.array([np.cos(np.radians(heading)), np.sin(np.radians(heading))]),
-                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(force[:2], size * np.array([np.cos(heading), np.sin(heading)]), rtol=1e-12,
+                                   atol=1e-12)
     first = runs[:4]
     assert [run.values[VARIANT] for run in first] == ["recovery_off", "recovery_on", "force_bound", "impulse_bound"]
     assert all({k: v for k, v in run.values.items() if k != VARIANT} ==
