@@ -150,3 +150,24 @@ def test_a_pushed_robot_off_its_supports_recovers_then_resumes_its_path():
     lifted = on.support_heights > LIFTED_HEIGHT
     assert lifted[np.flatnonzero(on.status == ControllerStatus.RECOVERING)[0]].any() and not lifted[-1].any()
     np.testing.assert_allclose(on.measured_tilt, on.tilt, atol=1e-9)  # no IMU noise: the tilt itself
+
+
+def test_a_start_short_of_the_declared_pushs_room_is_warned_of_with_both_distances():
+    """carry_payload starts with its centre of mass as far inside edge 1 as its static margin says; a
+    declared 20 N for 0.3 s needs more there, `push_room` at the start says how much: both named."""
+    from stc_drake.errors import UnstableStartWarning
+    from stc_drake.planning.pivot import push_room
+    from stc_drake.simulation.resolve import resolve
+    declared = 'controller.uncertainty.push={"force": 20.0, "duration": 0.3}'
+    scenario = load_scenario("carry_payload", overrides=[declared])
+    with pytest.warns(UnstableStartWarning) as caught:
+        resolved = resolve(scenario)
+    robot, q = resolved.robot, resolved.initial_configuration
+    context = robot.plant.CreateDefaultContext()
+    robot.plant.SetPositions(context, robot.plant_positions(q))
+    terms = pivot_terms(robot.plant, context, robot.polygon, robot.trunk_pose(q), robot.end_effector_position(context))
+    weight = -robot.plant.CalcTotalMass(context) * robot.plant.gravity_field().gravity_vector()[2]
+    room = push_room(20.0, 0.3, terms.levers, terms.inertias, weight, terms.height)
+    message = " ".join(str(warning.message) for warning in caught)
+    assert (f"starts {1e3 * robot.static_margin(context, q):.1f} mm inside edge 1, short of the {1e3 * room[0]:.1f} mm"
+            in message)
