@@ -50,6 +50,7 @@ from stc_drake.planning.recovery import RECOVERY_EFFORT_WEIGHT, Recovery
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
 from stc_drake.planning.rows.rest import rest_twists
 from stc_drake.planning.rows.uncertainty import StateChanges
+from stc_drake.planning.rows.zmp import ZMP
 from stc_drake.planning.solvers import SolverCascade
 from stc_drake.planning.tilt import Stance, stance
 from stc_drake.planning.workspace import LEAST_TIPPING, MAIN, PLAIN_STOP, RECOVER, RELAXED, STOP, Workspace
@@ -258,9 +259,9 @@ class StcQp:
                 workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus]:
         """The command (rad/s) and status of a recovery about the edge the robot pivots on
         (`recovery`): the twist about it nearest the one that turns the tilt back critically
-        damped, within the command box (a wheel off the ground held at its speed), no other
-        edge's twist above 0 and the ground's and the joints' rows as the plain stop holds them
-        (RECOVERING); where that has no solution, the stop's (`stop`).
+        damped, within the command box (with a wheel off the ground, the wheels braking as fast as
+        they can), no other edge's twist above 0 and the ground's and the joints' rows as the plain
+        stop holds them (RECOVERING); where that has no solution, the stop's (`stop`).
 
         Args:
             linearisation: The robot after the previous command.
@@ -281,10 +282,9 @@ class StcQp:
                               lin.end_effector).inertias[pivot]
         wanted = self.recovery.twist(inertia, pivoting.tilt, pivoting.rate)
         others = np.delete(np.arange(matrix.shape[0]), pivot)
-        blocks = [RowBlock(matrix[others], -offset[others], family="zmp"),
-                  *[block if family.stop_slack is None else block._replace(slack=family.stop_slack)
-                    for family in self.recipe if family.essential and not family.least_tipping
-                    for block in family.blocks(lin, Phase.STOPPING)]]
+        blocks = [RowBlock(matrix[others], -offset[others], family=ZMP),
+                  *[block for family, held in self._held_as_the_plain_stop(lin) if not family.least_tipping
+                    for block in held]]
         if (lower <= upper).all():
             row = matrix[pivot]
             hessian = 2.0 * (np.outer(row, row) + RECOVERY_EFFORT_WEIGHT * lin.mass_matrix)
@@ -294,6 +294,13 @@ class StcQp:
             if solution is not None:
                 return solution[:nv], ControllerStatus.RECOVERING
         return self.stop(lin, workspace=workspace)
+
+    def _held_as_the_plain_stop(self, linearisation: Linearisation) -> list:
+        """(family, its stopping RowBlocks) of each essential family, as the plain stop holds them:
+        each giving way at its stop slack where it has one."""
+        return [(family, [block if family.stop_slack is None else block._replace(slack=family.stop_slack)
+                          for block in family.blocks(linearisation, Phase.STOPPING)])
+                for family in self.recipe if family.essential]
 
     def stop(self, linearisation: Linearisation, *,
              workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus]:
@@ -312,9 +319,7 @@ class StcQp:
         if not np.all(lower <= upper):
             return self.limits.decelerate(previous), ControllerStatus.LEAST_TIPPING_STOP
         hessian, gradient = 2.0 * lin.mass_matrix, np.zeros(nv)
-        essential = [(family, [block if family.stop_slack is None else block._replace(slack=family.stop_slack)
-                               for block in family.blocks(lin, Phase.STOPPING)])
-                     for family in self.recipe if family.essential]
+        essential = self._held_as_the_plain_stop(lin)
         plain = [block for _, blocks in essential for block in blocks]
         for kind, blocks in ((STOP, self.blocks(lin, Phase.STOPPING)), (PLAIN_STOP, plain)):
             program = workspace.program(kind, hessian, gradient, lower, upper, blocks, slacks=True)
