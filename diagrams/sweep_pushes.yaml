@@ -3,7 +3,8 @@
 # each pushed once at the hand by
 # 10–20 N for 0.1–0.3 s, in a random direction at a random time, that the planner is not told
 # of. Every reach runs in four variants of the planner: nothing declared with the recovery off
-# and on, the push declared as a force (20 N, for ever) and as an impulse (20 N for 0.3 s).
+# and on, the push declared as a force (20 N, for ever) and as an impulse (20 N for 0.3 s),
+# those two with the recovery on.
 # `stc-drake sweep diagrams/sweep_pushes.yaml --out DIR` runs it and writes DIR/variants.txt: the variants side by
 # side, with the 95 % Wilson intervals of their tip and done rates.
 scenario: carry_payload
@@ -25,6 +26,6 @@ samples: 1
 seed: 35
 variants:
   recovery_off: {controller.recovery.enabled: false}
-  recovery_on: {}
-  force_bound: {controller.uncertainty.push_force: 20.0}
-  impulse_bound: {controller.uncertainty.push: {force: 20.0, duration: 0.3}}
+  recovery_on: {controller.recovery.enabled: true}
+  force_bound: {controller.uncertainty.push_force: 20.0, controller.recovery.enabled: true}
+  impulse_bound: {controller.uncertainty.push: {force: 20.0, duration: 0.3}, controller.recovery.enabled: true}

@@ -2,7 +2,8 @@
 # path direction and pace, every mass 5 % off), each pushed once at the hand by
 # 10–20 N for 0.1–0.3 s, in a random direction at a random time, that the planner is not told
 # of. Every reach runs in four variants of the planner: nothing declared with the recovery off
-# and on, the push declared as a force (20 N, for ever) and as an impulse (20 N for 0.3 s).
+# and on, the push declared as a force (20 N, for ever) and as an impulse (20 N for 0.3 s),
+# those two with the recovery on.
 # `stc-drake sweep diagrams/sweep_pushes_tiago.yaml --out DIR` runs it and writes
 # DIR/variants.txt: the variants side by side, with the 95 % Wilson intervals of their tip and
 # done rates.
@@ -24,6 +25,6 @@ samples: 1
 seed: 36
 variants:
   recovery_off: {controller.recovery.enabled: false}
-  recovery_on: {}
-  force_bound: {controller.uncertainty.push_force: 20.0}
-  impulse_bound: {controller.uncertainty.push: {force: 20.0, duration: 0.3}}
+  recovery_on: {controller.recovery.enabled: true}
+  force_bound: {controller.uncertainty.push_force: 20.0, controller.recovery.enabled: true}
+  impulse_bound: {controller.uncertainty.push: {force: 20.0, duration: 0.3}, controller.recovery.enabled: true}

@@ -155,14 +155,15 @@ class RecoveryConfig:
 
     Attributes:
         enabled: Recover: a program of its own drives the tilt back to zero, then the path
-            resumes. False goes on planning as if standing (the status says TILTED). The planner
-            without the stability conditions never recovers.
+            resumes. False (the default: on the pushed soak it saved no run, docs/pushes.md) goes
+            on planning as if standing, the status saying TILTED. The planner without the
+            stability conditions never recovers.
         tilt_deg: The tilt that starts a recovery (degrees).
         resume_tilt_deg: The tilt under which the path resumes (degrees) ...
         resume_rate_deg_s: ... with the tilt's rate under this (degrees/s).
     """
 
-    enabled: bool = True
+    enabled: bool = False
     tilt_deg: float = 1.0
     resume_tilt_deg: float = 0.25
     resume_rate_deg_s: float = 2.0

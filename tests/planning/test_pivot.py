@@ -48,7 +48,7 @@ def test_a_tilt_about_each_edge_lifts_the_supports_off_it(robot):
 def test_the_recovery_starts_past_its_tilt_and_ends_only_when_the_robot_is_back():
     """Hysteresis: it starts past tilt_deg, goes on between the two tilts or at a rate, and ends under
     resume_tilt_deg at a rate under resume_rate_deg_s; it never starts without a tilt or when off."""
-    recovery = Recovery(RecoveryConfig(tilt_deg=1.0, resume_tilt_deg=0.25, resume_rate_deg_s=2.0))
+    recovery = Recovery(RecoveryConfig(enabled=True, tilt_deg=1.0, resume_tilt_deg=0.25, resume_rate_deg_s=2.0))
 
     def at(tilt_deg, rate_deg_s=0.0):
         return type("Stance", (), {"tilt": math.radians(tilt_deg), "rate": math.radians(rate_deg_s)})()
@@ -59,8 +59,8 @@ def test_the_recovery_starts_past_its_tilt_and_ends_only_when_the_robot_is_back(
     assert recovery.recovering(at(0.2, rate_deg_s=-3.0), was_recovering=True)
     assert not recovery.recovering(at(0.2, rate_deg_s=-1.0), was_recovering=True)
     assert not recovery.recovering(None, was_recovering=True)
-    assert not Recovery(RecoveryConfig(enabled=False)).recovering(at(5.0), was_recovering=False)
-    assert not Recovery(RecoveryConfig(), enabled=False).recovering(at(5.0), was_recovering=True)
+    assert not Recovery(RecoveryConfig()).recovering(at(5.0), was_recovering=False)  # off by default
+    assert not Recovery(RecoveryConfig(enabled=True), enabled=False).recovering(at(5.0), was_recovering=True)
     # The twist asked for turns a tilt, and a tilt that grows, back: negative, and more so for either.
     assert Recovery.twist(2.0, 0.02, 0.0) < 0 and Recovery.twist(2.0, 0.02, 0.1) < Recovery.twist(2.0, 0.02, 0.0)
 
