@@ -39,7 +39,8 @@ def variant_figures(rows: list[dict]) -> list[dict]:
 
     Args:
         rows: A sweep table's rows (`sweep.read_table`) of a spec with variants; a row with an
-            error counts as a run that failed, apart.
+            error counts as a run that failed, apart. A kinematic sweep has no tilt (nan) and
+            never tips.
 
     Returns:
         One dict per variant.
@@ -51,7 +52,7 @@ def variant_figures(rows: list[dict]) -> list[dict]:
         good = [row for row in runs if not row["error"]]
         tipped = sum(row["tipped"] == "true" for row in good)
         done = sum(row["done"] == "true" for row in good)
-        periods = {column: sum(int(float(row[column])) for row in good) for column in PERIOD_COLUMNS}
+        periods = {column: sum(int(float(row.get(column) or 0)) for row in good) for column in PERIOD_COLUMNS}
         total = max(sum(periods.values()), 1)
         figures.append({
             "variant": name, "runs": len(good), "failed": len(runs) - len(good),
@@ -61,7 +62,8 @@ def variant_figures(rows: list[dict]) -> list[dict]:
             "relaxed_fraction": periods["task_relaxed_periods"] / total,
             "stopped_fraction": (periods["safe_stop_periods"] + periods["least_tipping_stop_periods"]) / total,
             "recovering_fraction": periods["recovering_periods"] / total,
-            "max_tilt_deg": max((float(row["max_tilt_deg"]) for row in good), default=float("nan")),
+            "max_tilt_deg": max((float(row["max_tilt_deg"]) for row in good if row.get("max_tilt_deg")),
+                                default=float("nan")),
         })
     return figures
 

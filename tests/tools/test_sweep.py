@@ -217,6 +217,9 @@ def test_the_variants_are_told_apart_with_their_wilson_intervals():
     assert a["recovering_fraction"] == pytest.approx(0.1)
     text = format_variants([a, b])
     assert "1/2 = 50.0 %" in text and "1 failed" in text
+    kinematic, = variant_figures([{"variant": "k", "error": "", "tipped": "", "done": "true", "max_tilt_deg": "",
+                                   "ok_periods": "3"}])
+    assert kinematic["tipped"] == 0 and kinematic["done"] == 1 and np.isnan(kinematic["max_tilt_deg"])
 
 
 def test_a_handful_of_the_fault_soak_stays_up(client, tmp_path):

@@ -44,8 +44,15 @@ class PushEnergyRows(RowFamily):
 
     def room(self, linearisation, weight: float) -> np.ndarray:
         """d_min per edge (m; inf where no room is enough) at the Linearisation's configuration,
-        for a robot of `weight` (N)."""
+        for a robot of `weight` (N).
+
+        Raises:
+            ValueError: If the Linearisation has no `pivots`.
+        """
         pivots = linearisation.pivots
+        if pivots is None:
+            raise ValueError("PushEnergyRows: the Linearisation has no pivots; a planner linearises them where its "
+                             "controller.uncertainty.push is declared (Linearising(..., pivot_terms=True))")
         return push_room(self.force, self.duration, pivots.levers, pivots.inertias, weight, pivots.height)
 
     def blocks(self, linearisation, phase: Phase) -> list[RowBlock]:
