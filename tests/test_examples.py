@@ -38,3 +38,15 @@ def test_obstacle_example_draws_both_runs_and_only_the_dampers_keep_clear(tmp_pa
     assert (tmp_path / "top.png").stat().st_size > 10_000
     assert steered.summary()["min_clearance"] > 0.029 and unaware.summary()["min_clearance"] < 0
     assert "least clearance" in capsys.readouterr().out
+
+
+def test_pushes_example_prints_the_room_beside_the_exact_pivot_and_the_recovery_lowers_the_tilt(capsys):
+    """One push, one heading: the room is never below the exact threshold and within one search
+    step and a tenth of it; pushed, both runs do their task and the recovery's tilt is lower."""
+    from stc_drake.planning.pivot import ROOM_SEARCH, ROOM_STEPS
+    found, runs = load_example("pushes").main(headings=(45.0,), pushes=((15.0, 0.2),))
+    (_, _, room, exact), = found
+    assert exact <= room <= 1.1 * exact + ROOM_SEARCH / ROOM_STEPS
+    off, on = runs[45.0]
+    assert off.done() and on.done() and np.max(on.tilt) < np.max(off.tilt)
+    assert "exact threshold" in capsys.readouterr().out

@@ -23,6 +23,7 @@ cannot go over the edge while E_push = F ℓ θ_τ < E_rise. `push_room` is the 
 that holds, each edge's static room.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,6 +115,50 @@ def push_energy(force, duration, lever, inertia, weight, distance, height):
     tilt = pivot(bound_tilt)
     safe = holds & (bound_tilt < np.arctan2(distance, height))
     return np.where(tilt == 0.0, 0.0, np.where(safe, moment * tilt, np.inf))
+
+
+def exact_push_work(force: float, duration: float, lever: float, inertia: float, weight: float, distance: float,
+                    height: float, step: float = 1e-5) -> tuple[float, bool]:
+    """The hinged robot's exact pivot under the worst push, the reference `push_energy` bounds:
+    RK4 of I_e θ̈ = F ℓ − W r sin(α − θ) from standing for `duration` (s), the ground holding
+    θ ≥ 0, in steps of `step` (s); the arguments as `push_energy`'s, scalars.
+
+    Returns:
+        (the push's work F ℓ θ_τ (J; inf where it went over), whether it went over the edge while
+        it lasted).
+    """
+    radius, over = math.hypot(distance, height), math.atan2(distance, height)
+    moment = force * lever
+
+    def acceleration(theta):
+        return (moment - weight * radius * math.sin(over - theta)) / inertia
+
+    theta = rate = 0.0
+    for _ in range(int(round(duration / step))):
+        if theta <= 0.0 and rate <= 0.0 and acceleration(0.0) <= 0.0:
+            theta = rate = 0.0  # on the ground
+            continue
+        k1 = (rate, acceleration(theta))
+        k2 = (rate + 0.5 * step * k1[1], acceleration(theta + 0.5 * step * k1[0]))
+        k3 = (rate + 0.5 * step * k2[1], acceleration(theta + 0.5 * step * k2[0]))
+        k4 = (rate + step * k3[1], acceleration(theta + step * k3[0]))
+        theta += step / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        rate += step / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        if theta >= over:
+            return math.inf, True
+    return moment * theta, False
+
+
+def exact_room(force: float, duration: float, lever: float, inertia: float, weight: float, height: float,
+               step: float = 2e-5, high: float = ROOM_SEARCH, bisections: int = 30) -> float:
+    """The least distance (m) from which `exact_push_work`'s pivot stays below E_rise, by bisection
+    between 0 and `high`: the exact threshold `push_room` rounds up to."""
+    low = 0.0
+    for _ in range(bisections):
+        middle = 0.5 * (low + high)
+        work, over = exact_push_work(force, duration, lever, inertia, weight, middle, height, step)
+        low, high = (middle, high) if over or work >= rise_energy(weight, middle, height) else (low, middle)
+    return high
 
 
 def push_room(force, duration, levers: ArrayLike, inertias: ArrayLike, weight, height) -> np.ndarray:

@@ -278,8 +278,9 @@ class StcQp:
             lower[:WHEEL_COUNT] = upper[:WHEEL_COUNT] = self.limits.decelerate(previous)[:WHEEL_COUNT]
         matrix, offset = self.command_twists(lin)
         pivot = pivoting.pivot
-        inertia = pivot_terms(self.robot.plant, workspace.plant_context, self.robot.polygon, self.robot.trunk_pose(q),
-                              lin.end_effector).inertias[pivot]
+        pivots = lin.pivots or pivot_terms(self.robot.plant, workspace.plant_context, self.robot.polygon,
+                                           self.robot.trunk_pose(q), lin.end_effector)  # the plant context is at q
+        inertia = pivots.inertias[pivot]
         wanted = self.recovery.twist(inertia, pivoting.tilt, pivoting.rate)
         others = np.delete(np.arange(matrix.shape[0]), pivot)
         blocks = [RowBlock(matrix[others], -offset[others], family=ZMP),

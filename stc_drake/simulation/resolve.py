@@ -25,7 +25,6 @@ from stc_drake.errors import ScenarioError, ScenarioNotice, UnstableStartWarning
 from stc_drake.planning.clearance import least_clearance
 from stc_drake.planning.ground_forces import SUPPORT_FLOOR, block_shortfall
 from stc_drake.planning.joint_box import braking_time
-from stc_drake.planning.linearisation import REST, WRENCH
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.qp import RowBlock
@@ -122,9 +121,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
     if margin <= 0:
         _warn_of_unstable_start(resolved)
     elif scenario.controller.enforce_stc:
-        _warn_of_a_start_the_ground_cannot_carry(resolved)
-        if scenario.controller.uncertainty.push.declared:
-            _warn_of_a_start_short_of_the_push_room(resolved)
+        _warn_of_a_start_the_planner_cannot_keep(resolved)
     if scenario.obstacles:
         _check_start_clearance(resolved)
     for hint in unit_hints(scenario, robot):
@@ -183,14 +180,22 @@ def _check_start_clearance(resolved):
             f"({1e3 * safety:.0f} mm): the controller moves it away first"), stacklevel=4)
 
 
-def _warn_of_a_start_the_ground_cannot_carry(resolved):
+def _warn_of_a_start_the_planner_cannot_keep(resolved):
+    """The warnings of a start the planner's own rows at rest refuse: the ground's, and the declared
+    push's room; one StcQp and one Linearisation at rest at q(0) for both."""
+    qp = StcQp(resolved.robot, resolved.scenario.controller, resolved.scenario.path.duration)
+    at_rest = np.zeros(resolved.robot.reduced_velocity_count)
+    lin = qp.linearisation(resolved.initial_configuration, at_rest, external_force=resolved.external_force)
+    _warn_of_a_start_the_ground_cannot_carry(resolved, qp, lin)
+    if resolved.scenario.controller.uncertainty.push.declared:
+        _warn_of_a_start_short_of_the_push_room(resolved, qp, lin)
+
+
+def _warn_of_a_start_the_ground_cannot_carry(resolved, qp, lin):
     """Warns where at rest at q(0) a robot of the declared uncertainty has its ZMP less than δ
     inside, or no split of the support wrench keeps every support at the floor, or keeps the
     wheels inside their friction cones: the planner's own rows at rest, without the room it
     keeps (`ZmpRows` and `GroundForceRows` with their caps off)."""
-    qp = StcQp(resolved.robot, resolved.scenario.controller, resolved.scenario.path.duration)
-    at_rest = np.zeros(resolved.robot.reduced_velocity_count)
-    lin = qp.linearisation(resolved.initial_configuration, at_rest, external_force=resolved.external_force)
     controller, polygon, uncertainty = resolved.scenario.controller, resolved.robot.polygon, qp.uncertainty
     if uncertainty.declared:
         # At rest a row holds where its bound is ≥ 0: the nominal robot's; the payload's models'
@@ -206,7 +211,7 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved):
                     "(expect TASK_RELAXED periods)")
             warnings.warn(UnstableStartWarning(
                 "the initial configuration keeps the ZMP controller.zmp_margin inside the polygon for the nominal "
-                f"robot, but not for every robot within controller.uncertainty: {then}"), stacklevel=4)
+                f"robot, but not for every robot within controller.uncertainty: {then}"), stacklevel=5)
             return
     ground = next(family for family in qp.recipe if isinstance(family, GroundForceRows))
     at_the_floor = GroundForceRows(ground.contacts, ground.limits, keep_floors=False).blocks(lin, Phase.STOPPING)
@@ -229,26 +234,23 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved):
                    f"forces need more than μ = {controller.traction.friction:g} of their loads, by {missing:.1f} N")
     warnings.warn(UnstableStartWarning(
         f"at rest in the initial configuration {problem}; the controller first moves to raise the loads and "
-        "relieve the wheels (expect TASK_RELAXED periods)"), stacklevel=4)
+        "relieve the wheels (expect TASK_RELAXED periods)"), stacklevel=5)
 
 
-def _warn_of_a_start_short_of_the_push_room(resolved):
+def _warn_of_a_start_short_of_the_push_room(resolved, qp, lin):
     """Warns where the centre of mass starts nearer an edge than the declared push's static room
-    (`rows.push_energy`): the planner keeps it no nearer, but a push over that edge may tip it."""
-    controller = resolved.scenario.controller
-    qp = StcQp(resolved.robot, controller, resolved.scenario.path.duration)
-    lin = qp.linearisation(resolved.initial_configuration, np.zeros(resolved.robot.reduced_velocity_count))
+    (`rows.push_energy`): the planner keeps it no nearer, but a push over that edge may tip it.
+    `qp` is the scenario's StcQp and `lin` its Linearisation at rest at q(0)."""
     family = next(family for family in qp.recipe if isinstance(family, PushEnergyRows))
-    room = family.room(lin, lin.weight)
-    distances = -(resolved.robot.polygon.twist_matrix @ lin.points.offsets[REST, WRENCH]) / lin.weight
+    room, distances = family.room(lin, lin.weight), family.distances(lin)
     short = int(np.argmax(room - distances))
     if distances[short] >= room[short]:
         return
-    push = controller.uncertainty.push
+    push = resolved.scenario.controller.uncertainty.push
     warnings.warn(UnstableStartWarning(
         f"the centre of mass starts {1e3 * distances[short]:.1f} mm inside edge {short + 1}, short of the "
         f"{1e3 * room[short]:.1f} mm that controller.uncertainty.push ({push.force:g} N for {push.duration:g} s) "
-        "needs: the controller keeps it no nearer, but such a push over that edge may tip the robot"), stacklevel=4)
+        "needs: the controller keeps it no nearer, but such a push over that edge may tip the robot"), stacklevel=5)
 
 
 def _least_bound(blocks) -> float:

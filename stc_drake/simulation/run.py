@@ -177,14 +177,18 @@ class SimulationResult:
         A stretch of samples under 1 N lasts from its first sample to the first loaded one after
         it (the run's end, if none)."""
         period = self.control_period or 0.0
-        lifts = []
-        for support, loaded in enumerate((self.normal_forces >= LOADED_FORCE).T):
-            edges = np.diff(np.concatenate([[1], loaded.astype(int), [1]]))
-            for first, back in zip(np.flatnonzero(edges == -1), np.flatnonzero(edges == 1)):
-                end = self.t[back] if back < self.t.size else self.t[-1]
-                if end - self.t[first] > period * (1.0 + ON_THE_SAME_INSTANT):
-                    lifts.append((support, float(self.t[first]), float(end - self.t[first])))
+        lifts = [(support, start, length)
+                 for support, unloaded in enumerate((self.normal_forces < LOADED_FORCE).T)
+                 for start, length in self._stretches(unloaded) if length > period * (1.0 + ON_THE_SAME_INSTANT)]
         return sorted(lifts, key=lambda lift: lift[1])
+
+    def _stretches(self, where: np.ndarray) -> list[tuple[float, float]]:
+        """Each stretch of samples where `where` holds: (its first sample's time (s), how long it
+        lasted (s): to the first sample after it where it does not, the run's end if none)."""
+        edges = np.diff(np.concatenate([[0], where.astype(int), [0]]))
+        ends = np.minimum(np.flatnonzero(edges == -1), self.t.size - 1)
+        return [(float(self.t[first]), float(self.t[end] - self.t[first]))
+                for first, end in zip(np.flatnonzero(edges == 1), ends)]
 
     def tilt_recovered(self) -> tuple[float, float] | None:
         """(the largest tilt (rad), when (s)) of a run whose trunk tilted past 5° and came back to
@@ -236,11 +240,7 @@ class SimulationResult:
 
     def recoveries(self) -> list[tuple[float, float]]:
         """Each recovery of the run: (when it began (s), how long it lasted (s)), in time order."""
-        recovering = (self.status == ControllerStatus.RECOVERING).astype(int)
-        edges = np.diff(np.concatenate([[0], recovering, [0]]))
-        ends = np.minimum(np.flatnonzero(edges == -1), self.t.size - 1)
-        return [(float(self.t[first]), float(self.t[end] - self.t[first]))
-                for first, end in zip(np.flatnonzero(edges == 1), ends)]
+        return self._stretches(self.status == ControllerStatus.RECOVERING)
 
     def tracking_error(self) -> np.ndarray:
         """‖ee − ee_desired‖ at each sample (m)."""

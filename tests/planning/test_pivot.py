@@ -10,7 +10,16 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import BodyIndex
 
 from stc_drake.config.planner import RecoveryConfig
-from stc_drake.planning.pivot import ROOM_SEARCH, ROOM_STEPS, pivot_terms, push_energy, push_room, rise_energy
+from stc_drake.planning.pivot import (
+    ROOM_SEARCH,
+    ROOM_STEPS,
+    exact_push_work,
+    exact_room,
+    pivot_terms,
+    push_energy,
+    push_room,
+    rise_energy,
+)
 from stc_drake.planning.recovery import Recovery
 from stc_drake.planning.tilt import LIFTED_HEIGHT, stance
 
@@ -101,31 +110,6 @@ def test_the_inertia_about_each_edge_is_the_parallel_axis_sum_of_the_bodies(robo
     assert terms.height == pytest.approx(moment[2] / mass, rel=1e-12)
 
 
-def pivot_motion(force, duration, lever, inertia, weight, distance, height, step=1e-5):
-    """The pivot's exact motion under the worst push (the moment F ℓ while it lasts), RK4 on
-    I θ̈ = F ℓ − W r sin(α − θ) from standing, the ground holding θ ≥ 0: (work done by the push (J),
-    whether it went over the edge while it lasted)."""
-    radius, over = math.hypot(distance, height), math.atan2(distance, height)
-
-    def acceleration(theta, moment):
-        return (moment - weight * radius * math.sin(over - theta)) / inertia
-
-    theta = rate = 0.0
-    for _ in range(int(round(duration / step))):
-        if theta <= 0.0 and rate <= 0.0 and acceleration(0.0, force * lever) <= 0.0:
-            theta = rate = 0.0  # on the ground
-            continue
-        k1 = (rate, acceleration(theta, force * lever))
-        k2 = (rate + 0.5 * step * k1[1], acceleration(theta + 0.5 * step * k1[0], force * lever))
-        k3 = (rate + 0.5 * step * k2[1], acceleration(theta + 0.5 * step * k2[0], force * lever))
-        k4 = (rate + step * k3[1], acceleration(theta + step * k3[0], force * lever))
-        theta += step / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        rate += step / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        if theta >= over:
-            return math.inf, True
-    return force * lever * theta, False
-
-
 @pytest.mark.parametrize("force, duration, lever, distance", [
     (20.0, 0.3, 0.7, 0.06), (15.0, 0.2, 0.6, 0.04), (10.0, 0.1, 0.8, 0.03), (20.0, 0.3, 0.9, 0.09),
     (20.0, 0.1, 0.5, 0.02), (12.0, 0.25, 0.7, 0.05)])
@@ -134,12 +118,12 @@ def test_the_push_energy_bounds_the_exact_pivot_of_the_worst_push(force, duratio
     pivot goes over), and a robot of the bound's room, pushed exactly, never rises over the edge."""
     weight, height, inertia = 18.0 * GRAVITY, 0.32, 3.5
     bound = push_energy(force, duration, lever, inertia, weight, distance, height)
-    work, over = pivot_motion(force, duration, lever, inertia, weight, distance, height)
+    work, over = exact_push_work(force, duration, lever, inertia, weight, distance, height)
     assert bound >= work * (1 - 1e-6)
     assert not (over and np.isfinite(bound))
     room = push_room(force, duration, [lever], [inertia], weight, height)[0]
     assert np.isfinite(room)
-    work, over = pivot_motion(force, duration, lever, inertia, weight, room, height)
+    work, over = exact_push_work(force, duration, lever, inertia, weight, room, height)
     assert not over and work < rise_energy(weight, room, height)
 
 
@@ -148,14 +132,10 @@ def test_the_room_is_the_least_distance_the_exact_pivot_needs_within_the_bounds_
     exceeds it by no more than the bound's small-angle terms and its search step allow."""
     weight, height, inertia, lever = 18.0 * GRAVITY, 0.32, 3.5, 0.7
     for force, duration in ((20.0, 0.3), (15.0, 0.2), (10.0, 0.2)):
-        low, high = 0.0, 0.2
-        for _ in range(30):
-            middle = 0.5 * (low + high)
-            work, over = pivot_motion(force, duration, lever, inertia, weight, middle, height, step=2e-5)
-            low, high = (middle, high) if over or work >= rise_energy(weight, middle, height) else (low, middle)
+        exact = exact_room(force, duration, lever, inertia, weight, height)
         room = push_room(force, duration, [lever], [inertia], weight, height)[0]
-        assert high <= room + 1e-9
-        assert room <= 1.1 * high + ROOM_SEARCH / ROOM_STEPS, (force, duration, high, room)
+        assert exact <= room + 1e-9
+        assert room <= 1.1 * exact + ROOM_SEARCH / ROOM_STEPS, (force, duration, exact, room)
 
 
 def test_no_push_needs_no_room_and_a_push_the_weight_holds_gives_no_energy():

@@ -55,14 +55,18 @@ class PushEnergyRows(RowFamily):
                              "controller.uncertainty.push is declared (Linearising(..., pivot_terms=True))")
         return push_room(self.force, self.duration, pivots.levers, pivots.inertias, weight, pivots.height)
 
+    def distances(self, linearisation) -> np.ndarray:
+        """d_i now (m): how far inside each edge the centre of mass lies at the Linearisation's
+        configuration (its twist at rest is −W d_i)."""
+        return linearisation.points.offsets[REST, WRENCH] @ self._negated_transpose / linearisation.weight
+
     def blocks(self, linearisation, phase: Phase) -> list[RowBlock]:
         if phase is Phase.STOPPING:
             return []
         rows, blocks = self.polygon.twist_matrix, []
         for model in self.uncertainty.models(linearisation):
-            loads, weight = model.points, model.weight
-            negated_twists = loads.offsets[REST, WRENCH] @ self._negated_transpose  # W d_i now
-            bound = negated_twists - weight * np.minimum(self.room(linearisation, weight), negated_twists / weight)
+            loads, weight, distances = model.points, model.weight, self.distances(model)
+            bound = weight * (distances - np.minimum(self.room(linearisation, weight), distances))
             if self.uncertainty.tightens:
                 bound = bound - self.uncertainty.wrench_tightening(rows, model, slice(REST, REST + 1))[0]
             blocks.append(RowBlock(rows @ loads.matrices[REST, WRENCH], bound, REST_SLACK, family=PUSH_ENERGY))
