@@ -3,10 +3,12 @@ that names the field. `stc_drake.simulation.resolve` calls them, once, before an
 built, and turns each error into a ScenarioError; construction checks nothing."""
 
 import math
+import re
 
 import numpy as np
 
 from stc_drake.config.planner import (
+    PLANNER_NAMES,
     SOLVERS,
     ControllerConfig,
     EstimatorConfig,
@@ -18,6 +20,8 @@ from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig
 from stc_drake.config.sensors import StateNoiseConfig
 from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, FaultsConfig, SimulationConfig
 from stc_drake.errors import ScenarioError
+
+CUSTOM_PLANNER = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")  # controller.planner's module:function
 
 
 def check_simulation_config(config: SimulationConfig, period: float) -> None:
@@ -320,6 +324,9 @@ def check_controller_config(config: ControllerConfig, reduced_velocity_count: in
                          f"got '{config.traction.load_sharing}'")
     if not (np.isfinite(config.min_support_force) and config.min_support_force >= 0):
         raise ValueError(f"controller.min_support_force must be finite and ≥ 0 (N), got {config.min_support_force}")
+    if config.planner not in PLANNER_NAMES and not CUSTOM_PLANNER.match(config.planner):
+        raise ValueError(f"controller.planner must be one of {', '.join(PLANNER_NAMES)} or 'module:function' for "
+                         f"a planner of one's own, got '{config.planner}'")
     if config.solver not in SOLVERS:
         raise ValueError(f"controller.solver must be one of {', '.join(SOLVERS)}, got '{config.solver}'")
 

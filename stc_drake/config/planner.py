@@ -8,6 +8,8 @@ from typing import Optional
 from stc_drake.config.sensors import StateNoiseConfig
 
 SOLVERS = ("daqp", "osqp")  # controller.solver: DAQP first (the default), or the reference path alone
+# controller.planner: the named planners (`stc_drake.planning.recipe`); `module:function` names one's own.
+PLANNER_NAMES = ("viable", "one_step", "static", "none")
 
 
 @dataclass
@@ -174,6 +176,10 @@ class ControllerConfig:
     """Parameters of the STC-QP controller (SI units).
 
     Attributes:
+        planner: Which planner: "viable" (the default), "one_step" (the paper's STC at the
+            period's end alone), "static" (the centre of mass inside), "none" (no stability
+            rows, λ0 = 0), or "module:function" for one's own, a function with
+            `add_stc_planner`'s signature and its planner's ports (`stc_drake.planning.recipe`).
         period: Control period Δt (s).
         stability_weight: λ0 of λ(t) = λ0 sin(πt/T), the weight of 9 × the variance
             of the twists against the kinetic energy.
@@ -210,6 +216,7 @@ class ControllerConfig:
             reference path: OSQP, then Clarabel, through Drake).
     """
 
+    planner: str = "viable"
     period: float = 0.02
     stability_weight: float = 0.05
     smoothness_weight: Optional[float] = None

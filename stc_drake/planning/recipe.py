@@ -1,9 +1,24 @@
 """The planner's recipe: the row families a ControllerConfig asks for, in the order of its rows.
 
-With the stability conditions on: the ZMP's rows, the brake's rest, a declared push's static
-room (`rows.push_energy`), and the ground's floor, traction and wheel motors; then the arm
-joints' torques, where limited; then the obstacle dampers. A planner variant is another list (`StcQp(..., recipe=...)`).
+`controller.planner` names the stability families (PLANNERS):
+
+- `viable` (the default): the ZMP's rows over the period and the brake after it, the brake's
+  rest and a declared push's static room (`rows.push_energy`);
+- `one_step`: the paper's own STC, the ZMP δ inside at the period's end alone
+  (ū ≤ −δ f_z): no brake certificate, no rest;
+- `static`: quasi-static stability, the centre of mass δ inside at the period's end
+  (`rows.static`);
+- `none`: none, and no variance term in the cost (λ0 = 0): the paper's baseline.
+
+Each planner with stability families also has the ground's floor, traction and wheel motors
+(`controller.min_support_force`, `controller.traction`); every planner then has the arm
+joints' torques, where limited (`controller.enforce_torque_limits`), and the obstacle dampers.
+`controller.enforce_stc: false` takes the stability and ground families off any of them. A
+planner of one's own is `module:function` (`custom_planner`); any other list of families
+goes to `StcQp(..., recipe=...)`.
 """
+
+import importlib
 
 import numpy as np
 
@@ -11,11 +26,13 @@ from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.ground_forces import GroundContacts, GroundLimits
 from stc_drake.planning.joint_box import JointBox
+from stc_drake.planning.linearisation import END
 from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.joint_torques import JointTorqueRows
 from stc_drake.planning.rows.obstacles import ObstacleRows
 from stc_drake.planning.rows.push_energy import PushEnergyRows
 from stc_drake.planning.rows.rest import RestRows
+from stc_drake.planning.rows.static import StaticRows
 from stc_drake.planning.rows.uncertainty import PushBound, StateErrorBound, Uncertainty
 from stc_drake.planning.rows.zmp import ZmpRows
 from stc_drake.robots.payload import PAYLOAD_BODY
@@ -57,6 +74,67 @@ def ground_limits(robot: RobotModel, config: ControllerConfig) -> GroundLimits:
                         wheel_radius=robot.geometry.wheel_radius)
 
 
+def _viable(robot, config, uncertainty):
+    families = [ZmpRows(robot.polygon, config.zmp_margin, uncertainty),
+                RestRows(robot.polygon, config.static_margin, uncertainty)]
+    if config.uncertainty.push.declared:
+        families.append(PushEnergyRows(robot.polygon, config.uncertainty.push, uncertainty))
+    return families
+
+
+def _one_step(robot, config, uncertainty):
+    return [ZmpRows(robot.polygon, config.zmp_margin, uncertainty, points=[END], keep_room=False)]
+
+
+def _static(robot, config, uncertainty):
+    return [StaticRows(robot.polygon, config.zmp_margin, uncertainty)]
+
+
+# Each named planner's stability families (module docstring), and what it is, in a line.
+PLANNERS = {
+    "viable": (_viable, "the ZMP δ inside over the period and the brake after it, and the brake's rest"),
+    "one_step": (_one_step, "the paper's STC: the ZMP δ inside at the period's end alone"),
+    "static": (_static, "the centre of mass δ inside at the period's end"),
+    "none": (lambda robot, config, uncertainty: [], "no stability rows and λ0 = 0"),
+}
+
+
+def is_custom_planner(name: str) -> bool:
+    """Whether `controller.planner` names a planner of one's own (`module:function`)."""
+    return ":" in name
+
+
+def custom_planner(name: str):
+    """The function `module:function` of a planner of one's own: it adds a planner system to a
+    DiagramBuilder, as `add_stc_planner` does, with its ports (`planner_ports.check_planner_ports`).
+
+    Args:
+        name: `module:function`, the module importable.
+
+    Returns:
+        The function.
+
+    Raises:
+        ValueError: Naming what cannot be imported or found.
+    """
+    module_name, _, function_name = name.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as error:  # whatever the module raises on import
+        raise ValueError(f"controller.planner: '{name}': cannot import {module_name} "
+                         f"({type(error).__name__}: {error})") from None
+    function = getattr(module, function_name, None)
+    if not callable(function):
+        raise ValueError(f"controller.planner: '{name}': {module_name} has no function {function_name}")
+    return function
+
+
+def has_stability_rows(config: ControllerConfig) -> bool:
+    """Whether the planner of `config` holds stability rows: a named planner other than `none`,
+    with `enforce_stc` on."""
+    return config.enforce_stc and config.planner in PLANNERS and config.planner != "none"
+
+
 def stc_recipe(robot: RobotModel, config: ControllerConfig, uncertainty: Uncertainty) -> tuple:
     """The row families of the planner of `config` for `robot` (module docstring).
 
@@ -68,13 +146,11 @@ def stc_recipe(robot: RobotModel, config: ControllerConfig, uncertainty: Uncerta
     Returns:
         The families, in the order of their rows.
     """
-    polygon, families = robot.polygon, []
-    if config.enforce_stc:
-        contacts = GroundContacts.of(polygon, robot.geometry, config.traction.load_sharing)
-        families += [ZmpRows(polygon, config.zmp_margin, uncertainty),
-                     RestRows(polygon, config.static_margin, uncertainty)]
-        if config.uncertainty.push.declared:
-            families.append(PushEnergyRows(polygon, config.uncertainty.push, uncertainty))
+    families = []
+    if has_stability_rows(config):
+        contacts = GroundContacts.of(robot.polygon, robot.geometry, config.traction.load_sharing)
+        stability, _ = PLANNERS[config.planner]
+        families += stability(robot, config, uncertainty)
         families.append(GroundForceRows(contacts, ground_limits(robot, config), uncertainty))
     if config.enforce_torque_limits:
         families.append(JointTorqueRows(planned_efforts(robot, config), uncertainty))

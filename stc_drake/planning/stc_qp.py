@@ -45,9 +45,10 @@ from stc_drake.planning.linearisation import Linearisation
 from stc_drake.planning.linearising import Linearising
 from stc_drake.planning.pivot import pivot_terms
 from stc_drake.planning.qp import RowBlock
-from stc_drake.planning.recipe import planner_uncertainty, stc_recipe
+from stc_drake.planning.recipe import has_stability_rows, planner_uncertainty, stc_recipe
 from stc_drake.planning.recovery import RECOVERY_EFFORT_WEIGHT, Recovery
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
+from stc_drake.planning.rows.push_energy import PushEnergyRows
 from stc_drake.planning.rows.rest import rest_twists
 from stc_drake.planning.rows.uncertainty import StateChanges
 from stc_drake.planning.rows.zmp import ZMP
@@ -98,8 +99,8 @@ class StcQp:
         self.binding_families = binding_names(self.recipe)
         self.clearance = Clearance(robot, config.obstacles, self.braking_time)
         self.linearise = Linearising(robot, self._dt, self.braking_time, push_terms=self.uncertainty.push is not None,
-                                     pivot_terms=config.enforce_stc and config.uncertainty.push.declared)
-        self.recovery = Recovery(config.recovery, enabled=config.enforce_stc)
+                                     pivot_terms=any(isinstance(family, PushEnergyRows) for family in self.recipe))
+        self.recovery = Recovery(config.recovery, enabled=has_stability_rows(config))
         self._wheel_supports = GroundContacts.of(robot.polygon, robot.geometry).wheels
         self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
@@ -160,8 +161,8 @@ class StcQp:
 
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` (m/s) is zero
-        (None skips that test)."""
-        if not 0.0 <= t <= self.duration:
+        (None skips that test); 0 for the planner `none`, which has no variance term."""
+        if self.config.planner == "none" or not 0.0 <= t <= self.duration:
             return 0.0
         if desired_velocity is not None and not np.any(desired_velocity):
             return 0.0

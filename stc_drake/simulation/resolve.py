@@ -28,6 +28,7 @@ from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.qp import RowBlock
+from stc_drake.planning.recipe import custom_planner, has_stability_rows, is_custom_planner
 from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.push_energy import PushEnergyRows
@@ -101,6 +102,8 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
     try:
         checks.check_against_model(scenario, robot)
         checks.check_controller_config(scenario.controller, robot.reduced_velocity_count)
+        if is_custom_planner(scenario.controller.planner):
+            custom_planner(scenario.controller.planner)  # importable, before anything is built
         brake = braking_time(scenario.controller, robot.velocity_limits(), robot.acceleration_limits())
         checks.check_braking_time(brake, scenario.controller.period, scenario.controller.braking_time > 0)
         checks.check_obstacle_avoidance_config(scenario.controller.obstacles, brake)
@@ -120,7 +123,7 @@ def resolve(scenario: Scenario) -> ResolvedScenario:
         end_effector_start=start, external_force=external_force, braking_time=brake, initial_margin=margin)
     if margin <= 0:
         _warn_of_unstable_start(resolved)
-    elif scenario.controller.enforce_stc:
+    elif has_stability_rows(scenario.controller):
         _warn_of_a_start_the_planner_cannot_keep(resolved)
     if scenario.obstacles:
         _check_start_clearance(resolved)
@@ -187,7 +190,7 @@ def _warn_of_a_start_the_planner_cannot_keep(resolved):
     at_rest = np.zeros(resolved.robot.reduced_velocity_count)
     lin = qp.linearisation(resolved.initial_configuration, at_rest, external_force=resolved.external_force)
     _warn_of_a_start_the_ground_cannot_carry(resolved, qp, lin)
-    if resolved.scenario.controller.uncertainty.push.declared:
+    if any(isinstance(family, PushEnergyRows) for family in qp.recipe):
         _warn_of_a_start_short_of_the_push_room(resolved, qp, lin)
 
 
@@ -261,7 +264,7 @@ def _least_bound(blocks) -> float:
 def _warn_of_unstable_start(resolved):
     message = ("the initial configuration is not stable: its zero-moment point lies outside "
                f"the support polygon (stability margin {1e3 * resolved.initial_margin:.1f} mm)")
-    if resolved.scenario.controller.enforce_stc:
+    if has_stability_rows(resolved.scenario.controller):
         message += (", and no command keeps the ZMP inside from there: the controller brakes with the "
                     "least tipping (expect LEAST_TIPPING_STOP periods)")
     warnings.warn(UnstableStartWarning(message), stacklevel=4)

@@ -11,6 +11,7 @@ from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.joint_torques import JointTorqueRows
 from stc_drake.planning.rows.obstacles import ObstacleRows
 from stc_drake.planning.rows.rest import REST_CENTRE_OF_MASS, RestRows
+from stc_drake.planning.rows.static import STATIC_CENTRE_OF_MASS, StaticRows
 from stc_drake.planning.rows.zmp import ZmpRows
 from stc_drake.planning.solvers import Program, SolverCascade
 from stc_drake.planning.stc_qp import ControllerStatus
@@ -106,3 +107,64 @@ def test_a_family_of_ones_own_joins_the_recipe_and_binds(robot, cap):
     free = StcQp(robot, ControllerConfig(), 10.0).solve(0.0, Q, PREVIOUS, here, np.array([0.05, 0.0, 0.0]))
     assert free.command[0] > cap  # without the cap the wheel would go faster: the cap binds
     assert counts[controller.qp.binding_families.index("left_wheel_cap")] == 1.0
+
+
+def _ends_of(q, command, period):
+    """q after `command` (rad/s) for one period: the arm joints moved by q̇_m Δt (the base's pose
+    leaves the centre of mass in the trunk frame where it is)."""
+    moved = np.array(q, dtype=float)
+    moved[3:] += command[2:] * period
+    return moved
+
+
+def test_the_static_planner_keeps_the_centre_of_mass_inside_at_the_period_end(robot):
+    """The static rows at a command equal W (δ − d_i), d_i the centre of mass's distance inside
+    edge i at the period's end, as the plant gives it at q + vΔt, within the linearisation's
+    second order in vΔt."""
+    qp = StcQp(robot, ControllerConfig(planner="static"), 10.0)
+    assert [type(family) for family in qp.recipe][:2] == [StaticRows, GroundForceRows]
+    assert STATIC_CENTRE_OF_MASS in qp.binding_families and "zmp" not in qp.binding_families
+    lin = qp.linearisation(Q, PREVIOUS)
+    (block,) = qp.recipe[0].blocks(lin, Phase.MOVING)
+    assert qp.recipe[0].blocks(lin, Phase.STOPPING) == []  # a stop only brakes
+    context = robot.plant.CreateDefaultContext()
+    delta, weight = qp.config.zmp_margin, lin.weight
+    for command in (PREVIOUS, np.array([1.0, -0.5, 0.8, -0.6, 0.9])):
+        end = _ends_of(Q, command, qp.config.period)
+        robot.set_state(context, end, np.zeros(5))
+        centre = robot.centre_of_mass_in_trunk(context, end)
+        expected = weight * (delta - robot.polygon.edge_distances(centre[:2]))
+        travel = np.linalg.norm(command[2:] * qp.config.period)  # rad
+        np.testing.assert_allclose(block.matrix @ command - block.bound, expected, atol=weight * travel ** 2)
+
+
+def test_the_one_step_planner_holds_the_zmp_at_the_period_end_alone(robot):
+    """one_step: the paper's STC, the viable planner's ZMP rows at the period's end (the same
+    numbers, without the room kept from the previous command), no rest rows, the same stop."""
+    viable, lin = _moving(robot)
+    one_step = StcQp(robot, ControllerConfig(planner="one_step"), 10.0)
+    assert [type(family) for family in one_step.recipe][:2] == [ZmpRows, GroundForceRows]
+    (ours,) = one_step.recipe[0].blocks(lin, Phase.MOVING)
+    (theirs,) = ZmpRows(robot.polygon, viable.config.zmp_margin, keep_room=False).blocks(lin, Phase.MOVING)
+    n = robot.polygon.vertex_count
+    np.testing.assert_array_equal(ours.matrix, theirs.matrix[n:2 * n])  # END is the second point
+    np.testing.assert_array_equal(ours.bound, theirs.bound[n:2 * n])
+    for a, b in zip(one_step.blocks(lin, Phase.STOPPING), viable.blocks(lin, Phase.STOPPING)):
+        np.testing.assert_array_equal(a.matrix, b.matrix)
+
+
+def test_the_none_planner_has_no_stability_rows_and_no_variance_term(robot):
+    none = StcQp(robot, ControllerConfig(planner="none"), 10.0)
+    assert [type(family) for family in none.recipe] == [JointTorqueRows, ObstacleRows]
+    assert none.stability_weight(5.0) == 0.0 and StcQp(robot, ControllerConfig(), 10.0).stability_weight(5.0) > 0
+    lin = none.linearisation(Q, PREVIOUS)
+    hessian, _ = none.nominal_cost(lin, none.stability_weight(5.0))
+    np.testing.assert_allclose(hessian, 2.0 * lin.mass_matrix)  # the kinetic energy alone
+
+
+@pytest.mark.parametrize("planner", ["bogus", "viable ", "module:", ":function", "a.b:c d"])
+def test_an_unknown_planner_is_named(planner):
+    from stc_drake.config.checks import check_controller_config
+    with pytest.raises(ValueError, match="controller.planner must be one of viable, one_step, static, none"):
+        check_controller_config(ControllerConfig(planner=planner), 5)
+    check_controller_config(ControllerConfig(planner="my_package.planners:add_planner"), 5)
