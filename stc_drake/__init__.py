@@ -29,6 +29,7 @@ from stc_drake.planning.estimator import StateEstimator, add_state_estimator
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import CosinePath, EndEffectorPathSource
 from stc_drake.planning.planner import StcPlanner, add_stc_planner
+from stc_drake.planning.planner_ports import StatusCounter, check_planner_ports
 from stc_drake.planning.qp import RowBlock
 from stc_drake.planning.recipe import stc_recipe
 from stc_drake.planning.rows import Phase, RowFamily
@@ -47,16 +48,13 @@ from stc_drake.simulation.run import SimulationResult, simulate
 __all__ = [
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry", "DriftConfig",
     "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "ImuNoiseConfig", "JointIntegrator", "ModelWarning",
-    "MonitorConfig",
-    "NonholonomicBase",
-    "ObstacleAvoidanceConfig",
-    "ObstacleConfig", "PathConfig", "PayloadConfig", "Phase", "PushConfig", "PushImpulseConfig", "RecoveryConfig",
-    "RowBlock", "RowFamily", "StateEstimator", "StateNoiseConfig", "TractionConfig", "TrunkImu", "Workspace",
-    "UncertaintyConfig",
-    "ResolvedScenario", "RobotDescription", "RobotModel", "Scenario", "ScenarioError", "SimulationConfig",
-    "SimulationResult", "StcDiagram", "StcPlanner", "StcQp", "StcQpController", "StcQpResult",
-    "SupportPolygon", "UnstableStartWarning", "ZmpMonitor", "add_contact_robot", "add_kinematic_robot", "add_robot",
-    "add_state_estimator", "add_stc_planner", "build_diagram", "load_robot", "load_scenario", "nonholonomic_constraint",
-    "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists", "stc_recipe",
-    "zero_moment_point",
+    "MonitorConfig", "NonholonomicBase", "ObstacleAvoidanceConfig", "ObstacleConfig", "PathConfig", "PayloadConfig",
+    "Phase", "PushConfig", "PushImpulseConfig", "RecoveryConfig", "ResolvedScenario", "RobotDescription",
+    "RobotModel", "RowBlock", "RowFamily", "Scenario", "ScenarioError", "SimulationConfig", "SimulationResult",
+    "StateEstimator", "StateNoiseConfig", "StatusCounter", "StcDiagram", "StcPlanner", "StcQp", "StcQpController",
+    "StcQpResult", "SupportPolygon", "TractionConfig", "TrunkImu", "UncertaintyConfig", "UnstableStartWarning",
+    "Workspace", "ZmpMonitor", "add_contact_robot", "add_kinematic_robot", "add_robot", "add_state_estimator",
+    "add_stc_planner", "build_diagram", "check_planner_ports", "load_robot", "load_scenario",
+    "nonholonomic_constraint", "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists",
+    "stc_recipe", "zero_moment_point",
 ]

@@ -113,7 +113,9 @@ def normalise_numbers(data, schema):
     result = {}
     for key, value in data.items():
         kind = _optional(hints[key]) or hints[key]
-        if typing.get_origin(kind) is dict and value:
+        if value is None:  # an Optional field left at None
+            result[key] = value
+        elif typing.get_origin(kind) is dict and value:
             item_kind = typing.get_args(kind)[1]
             if item_kind in (float, int):
                 value = {name: _number(item, item_kind) for name, item in value.items()}

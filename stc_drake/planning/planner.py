@@ -14,8 +14,10 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
-from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
-from pydrake.systems.primitives import PassThrough
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
+from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort, System
+from pydrake.systems.primitives import ConstantVectorSource, PassThrough
 
 from stc_drake.config import checks
 from stc_drake.config.planner import ControllerConfig, MonitorConfig, PathConfig
@@ -24,6 +26,14 @@ from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import EndEffectorPathSource
+from stc_drake.planning.planner_ports import (
+    CONTROLLER_INPUTS,
+    CONTROLLER_OUTPUTS,
+    PATH_INPUTS,
+    PLANNER_OUTPUTS,
+    StatusCounter,
+    missing_ports,
+)
 from stc_drake.planning.rows import RowFamily
 from stc_drake.robots.robot_model import RobotModel
 
@@ -62,13 +72,21 @@ class StcPlanner(Diagram):
             the `end_effector_external_force` input.
         recipe: The controller's row families (`stc_drake.planning.rows`); None for those of
             `controller_config` (`stc_drake.planning.recipe`).
+        controller: A controller of one's own in place of the StcQpController: a system with
+            its `configuration`, `end_effector_desired_position` and
+            `end_effector_desired_velocity` inputs and its `velocity_command`, `acceleration` and
+            `status` outputs (`planner_ports`); its other ports are taken where it has them.
+            Without `predicted_stability_twists` the planner gives the monitor's twists; without
+            its counts, a StatusCounter counts the statuses, and the binding counts (of its
+            `binding_families` attribute, if any) are zeros.
 
     Raises:
-        ValueError: If there is neither a path nor a duration, or `external_force_size` is
-            neither 3 nor 6.
+        ValueError: If there is neither a path nor a duration, `external_force_size` is
+            neither 3 nor 6, or `controller` lacks a port it needs.
 
     Attributes:
-        controller: The StcQpController.
+        controller: The StcQpController, or the controller of one's own.
+        binding_families: The names the controller's binding counts are in.
         monitor: The ZmpMonitor.
         path: The EndEffectorPathSource, or None.
 
@@ -105,7 +123,8 @@ class StcPlanner(Diagram):
     def __init__(self, robot: RobotModel, controller_config: ControllerConfig,
                  monitor_config: MonitorConfig | None = None, *, path: PathConfig | None = None,
                  start: ArrayLike | None = None, duration: float | None = None,
-                 external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None):
+                 external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None,
+                 controller: System | None = None):
         super().__init__()
         self.set_name("stc_planner")
         if path is None and duration is None:
@@ -114,45 +133,64 @@ class StcPlanner(Diagram):
         builder = DiagramBuilder()
         self.path = None if path is None else builder.AddNamedSystem(
             "end_effector_path", EndEffectorPathSource(path, np.zeros(3) if start is None else start))
-        self.controller = builder.AddNamedSystem(
-            "stc_controller", StcQpController(robot, controller_config, duration, external_force_size, recipe))
+        if controller is None:
+            controller = StcQpController(robot, controller_config, duration, external_force_size, recipe)
+        else:
+            missing = missing_ports(controller, CONTROLLER_INPUTS, CONTROLLER_OUTPUTS)
+            if missing:
+                raise ValueError(f"the controller '{controller.get_name()}' lacks {', '.join(missing)} "
+                                 "(stc_drake.planning.planner_ports)")
+        self.controller = builder.AddNamedSystem("stc_controller", controller)
         self.monitor = builder.AddNamedSystem("zmp_monitor", ZmpMonitor(robot, monitor_config, external_force_size))
+        self.binding_families = (controller.qp.binding_families if isinstance(controller, StcQpController)
+                                 else tuple(getattr(controller, "binding_families", ())))
         configuration = builder.AddNamedSystem("configuration", PassThrough(robot.configuration_size))
-        controller, monitor = self.controller, self.monitor
+        monitor = self.monitor
 
-        builder.Connect(configuration.get_output_port(), controller.get_configuration_input_port())
+        builder.Connect(configuration.get_output_port(), controller.GetInputPort("configuration"))
         builder.Connect(configuration.get_output_port(), monitor.get_configuration_input_port())
-        builder.Connect(controller.get_acceleration_output_port(), monitor.get_acceleration_input_port())
-        builder.Connect(controller.get_status_output_port(), monitor.get_controller_status_input_port())
+        builder.Connect(controller.GetOutputPort("acceleration"), monitor.get_acceleration_input_port())
+        builder.Connect(controller.GetOutputPort("status"), monitor.get_controller_status_input_port())
         builder.ExportInput(configuration.get_input_port(), "configuration")
         builder.ExportInput(monitor.get_velocity_input_port(), "velocity")
-        builder.ExportInput(controller.get_end_effector_external_force_input_port(), "end_effector_external_force")
-        builder.ConnectInput("end_effector_external_force", monitor.get_end_effector_external_force_input_port())
-        builder.ExportInput(controller.get_geometry_query_input_port(), "geometry_query")
-        builder.ExportInput(controller.get_trunk_tilt_input_port(), "trunk_tilt")
-        builder.ConnectInput("trunk_tilt", monitor.get_trunk_tilt_input_port())
+        builder.ExportInput(monitor.get_end_effector_external_force_input_port(), "end_effector_external_force")
+        if controller.HasInputPort("geometry_query"):
+            builder.ExportInput(controller.GetInputPort("geometry_query"), "geometry_query")
+        else:  # a controller that keeps no clearance: the port is there, and read by nothing
+            builder.ExportInput(builder.AddNamedSystem("geometry_query", PassThrough(
+                AbstractValue.Make(QueryObject()))).get_input_port(), "geometry_query")
+        builder.ExportInput(monitor.get_trunk_tilt_input_port(), "trunk_tilt")
+        for name in ("end_effector_external_force", "trunk_tilt"):
+            if controller.HasInputPort(name):
+                builder.ConnectInput(name, controller.GetInputPort(name))
         if path is None:
-            builder.ExportInput(controller.get_end_effector_desired_position_input_port(),
-                                "end_effector_desired_position")
-            builder.ExportInput(controller.get_end_effector_desired_velocity_input_port(),
-                                "end_effector_desired_velocity")
+            for name in PATH_INPUTS:
+                builder.ExportInput(controller.GetInputPort(name), name)
         else:
             builder.Connect(self.path.get_position_output_port(),
-                            controller.get_end_effector_desired_position_input_port())
+                            controller.GetInputPort("end_effector_desired_position"))
             builder.Connect(self.path.get_velocity_output_port(),
-                            controller.get_end_effector_desired_velocity_input_port())
+                            controller.GetInputPort("end_effector_desired_velocity"))
             builder.ExportOutput(self.path.get_position_output_port(), "end_effector_desired_position")
 
-        for port in (controller.get_velocity_command_output_port(), controller.get_acceleration_output_port(),
-                     controller.get_predicted_stability_twists_output_port(), controller.get_status_output_port(),
-                     controller.get_periods_by_status_output_port(), controller.get_periods_by_binding_output_port(),
-                     controller.get_relaxed_periods_by_binding_output_port(),
-                     controller.get_relaxed_periods_within_noise_output_port(),
-                     monitor.get_support_wrench_output_port(),
-                     monitor.get_stability_twists_output_port(), monitor.get_zmp_output_port(),
-                     monitor.get_margin_output_port(), monitor.get_measured_tilt_output_port(),
-                     monitor.get_support_heights_output_port(), monitor.get_replan_output_port()):
-            builder.ExportOutput(port, port.get_name())
+        outputs = {name: controller.GetOutputPort(name) for name in PLANNER_OUTPUTS if controller.HasOutputPort(name)}
+        outputs.setdefault("predicted_stability_twists", monitor.get_stability_twists_output_port())
+        if "periods_by_status" not in outputs:
+            counter = builder.AddNamedSystem("status_counter", StatusCounter(controller_config.period))
+            builder.Connect(controller.GetOutputPort("status"), counter.get_input_port())
+            outputs["periods_by_status"] = counter.get_periods_by_status_output_port()
+        for name, size in (("periods_by_binding", len(self.binding_families)),
+                           ("relaxed_periods_by_binding", len(self.binding_families)),
+                           ("relaxed_periods_within_noise", 1)):
+            if name not in outputs:  # a controller that counts none: zeros
+                outputs[name] = builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(size))).get_output_port()
+        for port in (monitor.get_support_wrench_output_port(), monitor.get_stability_twists_output_port(),
+                     monitor.get_zmp_output_port(), monitor.get_margin_output_port(),
+                     monitor.get_measured_tilt_output_port(), monitor.get_support_heights_output_port(),
+                     monitor.get_replan_output_port()):
+            outputs[port.get_name()] = port
+        for name in PLANNER_OUTPUTS:
+            builder.ExportOutput(outputs[name], name)
         builder.BuildInto(self)
 
     # Inputs.
@@ -232,7 +270,8 @@ class StcPlanner(Diagram):
 def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_config: ControllerConfig, *,
                     monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
                     start: ArrayLike | None = None, duration: float | None = None,
-                    external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None) -> StcPlanner:
+                    external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None,
+                    controller: System | None = None) -> StcPlanner:
     """Adds an StcPlanner for `robot` to `builder` and returns it.
 
     Connect the robot's configuration and reduced velocity (for a kinematic robot, the
@@ -252,6 +291,7 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
         external_force_size: 3 (a force, N) or 6 (a spatial force [τ; f]) components of
             the `end_effector_external_force` input.
         recipe: The controller's row families; None for those of `controller_config`.
+        controller: A controller of one's own in place of the StcQpController (StcPlanner).
 
     Returns:
         The StcPlanner, added to `builder`.
@@ -267,7 +307,7 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
         raise scenario_error(error) from None
     return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path=path, start=start,
                                         duration=duration, external_force_size=external_force_size,
-                                        recipe=recipe))
+                                        recipe=recipe, controller=controller))
 
 
 def check_planner_settings(robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig,

@@ -15,14 +15,17 @@ import dataclasses
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, System
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
+from stc_drake.errors import scenario_error
 from stc_drake.planning.estimator import add_state_estimator
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import end_effector_path
 from stc_drake.planning.planner import StcPlanner
+from stc_drake.planning.planner_ports import check_planner_ports
+from stc_drake.planning.recipe import custom_planner, is_custom_planner
 from stc_drake.robots.robot_parts import effort_limits
 from stc_drake.simulation.contact_robot import build_contact_robot
 from stc_drake.simulation.faults import perturb_plant
@@ -85,7 +88,8 @@ class StcDiagram(Diagram):
         builder = DiagramBuilder()
         self._add_planner_scene_graph(builder)
         self.planner = self._add_planner(builder)
-        self.path, self.controller, self.monitor = self.planner.path, self.planner.controller, self.planner.monitor
+        self.path, self.controller, self.monitor = (getattr(self.planner, name, None)
+                                                    for name in ("path", "controller", "monitor"))
         ports = self._add_robot(builder)
         self._add_logs(builder, ports)
         if meshcat is not None:
@@ -104,16 +108,20 @@ class StcDiagram(Diagram):
         self.scene_graph = None if contact else self.planner_scene_graph
 
     def _add_planner(self, builder):
-        """The StcPlanner with its path from the end effector's start, and the end effector's push."""
+        """The StcPlanner with its path from the end effector's start, or the planner of one's own
+        that `controller.planner` names (`recipe.custom_planner`), and the end effector's push."""
         scenario, resolved = self.scenario, self.resolved
-        planner = builder.AddSystem(StcPlanner(
-            resolved.robot, scenario.controller, scenario.monitor, path=scenario.path,
-            start=resolved.end_effector_start))
+        if is_custom_planner(scenario.controller.planner):
+            planner = own_planner(builder, resolved)
+        else:
+            planner = builder.AddSystem(StcPlanner(
+                resolved.robot, scenario.controller, scenario.monitor, path=scenario.path,
+                start=resolved.end_effector_start))
         self._external_force = None
         if np.any(scenario.external_force):
             push = builder.AddNamedSystem("end_effector_external_force",
                                           ConstantVectorSource(np.asarray(scenario.external_force, dtype=float)))
-            builder.Connect(push.get_output_port(), planner.get_end_effector_external_force_input_port())
+            builder.Connect(push.get_output_port(), planner.GetInputPort("end_effector_external_force"))
             self._external_force = push.get_output_port()
         return planner
 
@@ -147,11 +155,11 @@ class StcDiagram(Diagram):
         """The robot the planner moves, kinematic or on contact physics, with its configuration
         and velocity fed back to the planner; returns its RobotPorts."""
         scenario, robot, planner = self.scenario, self.robot, self.planner
-        command = planner.get_velocity_command_output_port()
+        command = planner.GetOutputPort("velocity_command")
         self.base = self.arm = self.contact_plant = None
         if scenario.simulation.contact:
             ports, self.contact_plant, self.scene_graph = build_contact_robot(
-                builder, scenario, robot, command, planner.get_acceleration_output_port())
+                builder, scenario, robot, command, planner.GetOutputPort("acceleration"))
             if self.planner_scene_graph is not None:
                 add_geometry_poses(builder, robot, self.planner_scene_graph, ports.configuration,
                                    ports.wheel_angles, prefix="planner_")
@@ -163,12 +171,12 @@ class StcDiagram(Diagram):
             builder, robot, scenario.controller.estimator, scenario.controller.period,
             ports.measured_configuration or ports.configuration, ports.measured_velocity or ports.velocity, command,
             initial_configuration=self.resolved.initial_configuration)
-        builder.Connect(configuration, planner.get_configuration_input_port())
-        builder.Connect(velocity, planner.get_velocity_input_port())
+        builder.Connect(configuration, planner.GetInputPort("configuration"))
+        builder.Connect(velocity, planner.GetInputPort("velocity"))
         if ports.trunk_tilt is not None:
-            builder.Connect(ports.trunk_tilt, planner.get_trunk_tilt_input_port())
+            builder.Connect(ports.trunk_tilt, planner.GetInputPort("trunk_tilt"))
         if scenario.obstacles:
-            builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.get_geometry_query_input_port())
+            builder.Connect(self.planner_scene_graph.get_query_output_port(), planner.GetInputPort("geometry_query"))
         if scenario.simulation.contact:
             ports.signals["true_state_margin"] = self._add_true_state_monitor(builder, ports)
         return ports
@@ -180,8 +188,8 @@ class StcDiagram(Diagram):
         monitor = builder.AddNamedSystem("true_state_monitor", ZmpMonitor(self.robot, self.scenario.monitor))
         builder.Connect(ports.configuration, monitor.get_configuration_input_port())
         builder.Connect(ports.velocity, monitor.get_velocity_input_port())
-        builder.Connect(planner.get_acceleration_output_port(), monitor.get_acceleration_input_port())
-        builder.Connect(planner.get_status_output_port(), monitor.get_controller_status_input_port())
+        builder.Connect(planner.GetOutputPort("acceleration"), monitor.get_acceleration_input_port())
+        builder.Connect(planner.GetOutputPort("status"), monitor.get_controller_status_input_port())
         if self._external_force is not None:
             builder.Connect(self._external_force, monitor.get_end_effector_external_force_input_port())
         return monitor.get_margin_output_port()
@@ -191,17 +199,17 @@ class StcDiagram(Diagram):
         planner, contact = self.planner, self.scenario.simulation.contact
         ports_by_signal = {
             "configuration": ports.configuration,
-            "velocity_command": planner.get_velocity_command_output_port(),
-            "acceleration": planner.get_acceleration_output_port(),
-            "stability_twists": planner.get_stability_twists_output_port(),
-            "predicted_stability_twists": planner.get_predicted_stability_twists_output_port(),
-            "zmp": planner.get_zmp_output_port(),
-            "margin": planner.get_margin_output_port(),
-            "measured_tilt": planner.get_measured_tilt_output_port(),
-            "support_heights": planner.get_support_heights_output_port(),
-            "replan": planner.get_replan_output_port(),
-            "status": planner.get_status_output_port(),
-            "end_effector_desired_position": planner.get_end_effector_desired_position_output_port(),
+            "velocity_command": planner.GetOutputPort("velocity_command"),
+            "acceleration": planner.GetOutputPort("acceleration"),
+            "stability_twists": planner.GetOutputPort("stability_twists"),
+            "predicted_stability_twists": planner.GetOutputPort("predicted_stability_twists"),
+            "zmp": planner.GetOutputPort("zmp"),
+            "margin": planner.GetOutputPort("margin"),
+            "measured_tilt": planner.GetOutputPort("measured_tilt"),
+            "support_heights": planner.GetOutputPort("support_heights"),
+            "replan": planner.GetOutputPort("replan"),
+            "status": planner.GetOutputPort("status"),
+            "end_effector_desired_position": planner.GetOutputPort("end_effector_desired_position"),
             "wheel_angles": ports.wheel_angles,
             **ports.signals,
         }
@@ -221,13 +229,34 @@ class StcDiagram(Diagram):
         stability = builder.AddNamedSystem(
             "stability_visualizer", StabilityVisualizer(meshcat, self.robot, period))
         builder.Connect(configuration, stability.get_configuration_input_port())
-        builder.Connect(self.planner.get_zmp_output_port(), stability.get_zmp_input_port())
+        builder.Connect(self.planner.GetOutputPort("zmp"), stability.get_zmp_input_port())
         path = end_effector_path(self.scenario.path, start)
         times = np.linspace(0.0, path.duration, PATH_DRAWING_SAMPLES)
         points = np.array([path.position(t) for t in times])
         draw_path(meshcat, "desired_path", points, DESIRED_PATH_COLOUR)
         centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
         meshcat.SetCameraPose(centre + CAMERA_OFFSET, [centre[0], centre[1], 0.3])
+
+
+def own_planner(builder: DiagramBuilder, resolved) -> System:
+    """The planner of one's own that the resolved scenario's `controller.planner` names, added to
+    `builder` by its function (`add_stc_planner`'s signature) and checked for the planner's ports.
+
+    Raises:
+        ScenarioError: If the function cannot be imported, adds no system, or its system lacks a port.
+    """
+    scenario, name = resolved.scenario, resolved.scenario.controller.planner
+    try:
+        factory = custom_planner(name)
+        planner = factory(builder, resolved.robot, scenario.controller, monitor_config=scenario.monitor,
+                          path=scenario.path, start=resolved.end_effector_start)
+        if not isinstance(planner, System) or planner not in builder.GetSystems():
+            raise ValueError(f"controller.planner: '{name}' returned {type(planner).__name__}, not the system it "
+                             "added to the builder")
+        check_planner_ports(planner, has_path=True, what=f"controller.planner: '{name}' gave")
+    except ValueError as error:
+        raise scenario_error(error) from None
+    return planner
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> StcDiagram:

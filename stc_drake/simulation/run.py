@@ -408,12 +408,10 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
         robot.plant.SetPositions(plant_context, positions)
         ee[k] = robot.end_effector_position(plant_context)
         static_margin[k] = robot.static_margin(plant_context, q_k, external_force)
-    controller = diagram.controller
-    controller_context = controller.GetMyContextFromRoot(context)
-    periods = controller.get_periods_by_status_output_port().Eval(controller_context)
-    binding = controller.get_periods_by_binding_output_port().Eval(controller_context)
-    relaxed_binding = controller.get_relaxed_periods_by_binding_output_port().Eval(controller_context)
-    within_noise = controller.get_relaxed_periods_within_noise_output_port().Eval(controller_context)
+    planner = diagram.planner
+    planner_context = planner.GetMyContextFromRoot(context)
+    periods, binding, relaxed_binding, within_noise = (planner.GetOutputPort(name).Eval(planner_context) for name in (
+        "periods_by_status", "periods_by_binding", "relaxed_periods_by_binding", "relaxed_periods_within_noise"))
     if "joint_torques" in fields:
         fields["effort_limits"] = diagram.contact_effort_limits
     if "tilt" in fields:
@@ -424,6 +422,7 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
                             periods_by_binding=np.round(binding).astype(int),
                             relaxed_periods_by_binding=np.round(relaxed_binding).astype(int),
                             relaxed_periods_within_noise=int(round(within_noise[0])),
-                            binding_families=controller.qp.binding_families, clearance=clearance, partial=partial,
+                            binding_families=tuple(getattr(planner, "binding_families", ())), clearance=clearance,
+                            partial=partial,
                             path_duration=float(diagram.scenario.path.duration),
                             control_period=float(diagram.scenario.controller.period), **fields)
