@@ -17,6 +17,10 @@ REACH_AFTER_FIRST_LINK = 0.60  # m
 LINK_RADIUS = 0.03  # m, for the inertia of a slender rod
 ARM_GAINS = {"p": "2000", "d": "200"}  # N·m/rad, N·m·s/rad: the reference arm's actuators
 ACCELERATION = f"{{{DRAKE_NAMESPACE}}}acceleration"  # the drake:acceleration attribute
+WHEEL_CONTACT = np.array([0.07, 0.12])  # m, (x, |y|) of a wheel's ground contact in base_link
+CASTER_CIRCLE_CENTRE = np.array([-0.035, 0.0])  # m: the circle through both wheel contacts the casters stand on
+CASTER_RADIUS = 0.025  # m, as the reference caster ball's
+GROUND_Z = -0.10  # m, the ground in base_link
 
 
 def reference_model():
@@ -178,3 +182,53 @@ def regular_support_polygon(vertex_count, centre=(-0.035, 0.0), *, radius=0.13, 
         raise ValueError(f"a support polygon needs at least 3 vertices, got {vertex_count}")
     angles = -np.arange(vertex_count) * 2 * np.pi / vertex_count  # decreasing: clockwise
     return [[centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), height] for a in angles]
+
+
+def caster_polygon(vertex_count):
+    """The support polygon of the reference base on n − 2 caster balls (m, base_link, clockwise
+    from above): the two wheel contacts, and the casters evenly spaced round the back of the
+    circle through them, centred at CASTER_CIRCLE_CENTRE; n = 3 is the reference polygon.
+
+    Args:
+        vertex_count: n, 3 to 32.
+
+    Returns:
+        n vertices [x, y, z] (m), the right wheel's first.
+
+    Raises:
+        ValueError: If n is outside 3 to 32.
+    """
+    if not 3 <= vertex_count <= 32:
+        raise ValueError(f"a caster polygon has 3 to 32 vertices, got {vertex_count}")
+    right, left = [WHEEL_CONTACT[0], -WHEEL_CONTACT[1], GROUND_Z], [WHEEL_CONTACT[0], WHEEL_CONTACT[1], GROUND_Z]
+    if vertex_count == 3:
+        return [right, [-0.14, 0.0, GROUND_Z], left]
+    radius = float(np.linalg.norm(WHEEL_CONTACT - CASTER_CIRCLE_CENTRE))
+    wheel_angle = float(np.arctan2(WHEEL_CONTACT[1], WHEEL_CONTACT[0] - CASTER_CIRCLE_CENTRE[0]))
+    # From the right wheel (−wheel_angle) clockwise round the back to the left (+wheel_angle).
+    angles = -wheel_angle - np.arange(1, vertex_count - 1) * (2 * np.pi - 2 * wheel_angle) / (vertex_count - 1)
+    casters = [[CASTER_CIRCLE_CENTRE[0] + radius * np.cos(a), radius * np.sin(a), GROUND_Z] for a in angles]
+    return [right, *[[float(x), float(y), z] for x, y, z in casters], left]
+
+
+def caster_robot_urdf(vertex_count):
+    """URDF text: the reference robot standing on the `caster_polygon` of n vertices, each caster
+    a frictionless ball as the reference one is (n = 3 is the reference robot).
+
+    Args:
+        vertex_count: n, 3 to 32.
+
+    Returns:
+        The URDF text.
+    """
+    tree = reference_model()
+    trunk = tree.getroot().find("link[@name='base_link']")
+    reference_caster = trunk.find("collision[@name='caster']")
+    trunk.remove(reference_caster)
+    for i, (x, y, _) in enumerate(caster_polygon(vertex_count)[1:-1], start=1):
+        caster = ElementTree.fromstring(ElementTree.tostring(reference_caster))
+        caster.set("name", f"caster_{i}")
+        caster.find("origin").set("xyz", f"{x:.6f} {y:.6f} {GROUND_Z + CASTER_RADIUS:g}")
+        trunk.append(caster)
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)
+    return ElementTree.tostring(tree.getroot(), encoding="unicode", xml_declaration=True)

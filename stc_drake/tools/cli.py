@@ -129,6 +129,22 @@ def _parser():
     sweep.add_argument("--keep-results", action="store_true", help="also write each run's result as DIR/HASH.npz")
     sweep.set_defaults(run=_sweep)
 
+    benchmark = commands.add_parser(
+        "benchmark", help="run a benchmark spec (planners × scenarios × fault classes, on contact physics) on Dask "
+                          "into DIR/runs.csv, DIR/summary.csv, DIR/report.md and DIR/report.html",
+        formatter_class=defaults)
+    benchmark.add_argument("spec", type=Path, help="the benchmark spec, a YAML file or a bundled one's name "
+                                                   "(benchmark_smoke, benchmark_tipover; see docs/benchmark.md)")
+    benchmark.add_argument("--out", type=Path, required=True, help="folder for the tables and the report; "
+                                                                   "rerun to resume")
+    benchmark.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
+                                               "(default: a local cluster)")
+    benchmark.add_argument("--workers", type=int, default=os.cpu_count(),
+                           help="worker processes of the local cluster")
+    benchmark.add_argument("--keep-results", action="store_true",
+                           help="also write each run's result as DIR/results/HASH.npz")
+    benchmark.set_defaults(run=_benchmark)
+
     draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz",
                                formatter_class=defaults)
     draw.add_argument("scenario", help=scenario_help)
@@ -298,6 +314,21 @@ def _sweep(args):
         table = format_variants(variant_figures(rows))
         (args.out / "variants.txt").write_text(table + "\n", encoding="utf-8")
         print(table)
+    return 0
+
+
+def _benchmark(args):
+    from stc_drake.tools.benchmark import SUMMARY, run_benchmark
+    from stc_drake.tools.benchmark_spec import load_benchmark_spec
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    check_writable_folder(args.out)
+    spec = load_benchmark_spec(args.spec)
+    report = run_benchmark(spec, args.out, scheduler=args.scheduler, workers=args.workers,
+                           keep_results=args.keep_results)
+    print(f"{report.runs} runs: {report.present} already in {report.table}, {report.submitted} run now, "
+          f"{report.failed} failed; wrote {args.out / SUMMARY}, {args.out / 'report.md'} and "
+          f"{args.out / 'report.html'}")
     return 0
 
 

@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
@@ -114,6 +115,23 @@ def read_table(path: Path) -> list[dict]:
     return [row for row in rows if row.get("error") is not None]
 
 
+def resume_table(table: Path, header: list[str], what: str = "sweep") -> list[dict]:
+    """The complete rows of `table`, written afresh (a line an interruption cut short goes).
+
+    Raises:
+        SweepError: If the table has other columns than `header`: another `what`'s.
+    """
+    present_rows = read_table(table)
+    if present_rows and list(present_rows[0]) != header:
+        raise SweepError(f"{table}: its columns are another {what}'s; write this one to another folder")
+    if present_rows:
+        with table.open("w", newline="", encoding="utf-8") as file:
+            writer = csv.DictWriter(file, fieldnames=header)
+            writer.writeheader()
+            writer.writerows(present_rows)
+    return present_rows
+
+
 def run_sweep(spec: SweepSpec, out: Path, *, scheduler: str | None = None, workers: int | None = None,
               keep_results: bool = False, stream: TextIO | None = None,
               client: "Client | None" = None) -> SweepReport:
@@ -140,25 +158,58 @@ def run_sweep(spec: SweepSpec, out: Path, *, scheduler: str | None = None, worke
     runs = expand(spec)  # every run checked before any task exists
     out.mkdir(parents=True, exist_ok=True)
     table = out / TABLE
-    present_rows = read_table(table)
     header = columns(spec)
-    if present_rows and list(present_rows[0]) != header:
-        raise SweepError(f"{table}: its columns are another sweep's; write this one to another folder")
-    if present_rows:  # written afresh from its complete rows: a line an interruption cut short goes
-        with table.open("w", newline="", encoding="utf-8") as file:
-            writer = csv.DictWriter(file, fieldnames=header)
-            writer.writeheader()
-            writer.writerows(present_rows)
+    present_rows = resume_table(table, header)
     present = {row["scenario_hash"] for row in present_rows}
     todo = [run for run in runs if run.digest not in present]
     report = SweepReport(len(runs), len(runs) - len(todo), len(todo), 0, table)
     if todo:
-        report.failed = _submit(todo, spec, table, header, out if keep_results else None,
-                                scheduler, workers, stream or sys.stderr, client, bool(present_rows))
+        keep = out if keep_results else None
+        jobs = [Job(f"stc-run-{run.digest}", run_figures,
+                    (run.scenario_text(), str(keep / f"{run.digest}.npz") if keep else None),
+                    lambda figures, run=run: _row(run, figures)) for run in todo]
+        report.failed = submit_jobs(jobs, table, header, scheduler=scheduler, workers=workers,
+                                    stream=stream or sys.stderr, client=client, appending=bool(present_rows))
     return report
 
 
-def _submit(todo, spec, table, header, keep, scheduler, workers, stream, client, appending):
+@dataclass(frozen=True)
+class Job:
+    """One Dask task of a table: its key, its function and arguments, and the table row of what
+    it returns (figures with an "error" entry).
+
+    Attributes:
+        key: The task's key.
+        function: What it runs.
+        arguments: Its positional arguments.
+        row: The row of its figures.
+    """
+
+    key: str
+    function: Callable
+    arguments: tuple
+    row: Callable
+
+
+def submit_jobs(jobs: list[Job], table: Path, header: list[str], *, scheduler: str | None = None,
+                workers: int | None = None, stream: TextIO, client: "Client | None" = None,
+                appending: bool = False) -> int:
+    """Runs `jobs` on Dask and writes each one's row to `table` as it finishes.
+
+    Args:
+        jobs: The Jobs.
+        table: The CSV file.
+        header: Its columns.
+        scheduler: The address of a running Dask scheduler; else a LocalCluster of `workers`
+            processes (default: the machine's cores).
+        workers: The LocalCluster's worker processes.
+        stream: Where the progress line goes.
+        client: A Dask Client to use instead of either.
+        appending: Add to the table's rows rather than write it afresh.
+
+    Returns:
+        How many jobs gave an error.
+    """
     from dask.distributed import Client, LocalCluster, as_completed
 
     own = client is None
@@ -170,20 +221,17 @@ def _submit(todo, spec, table, header, keep, scheduler, workers, stream, client,
                                    processes=True, dashboard_address=":0")
             client = Client(cluster)
     failed = 0
-    progress = _Progress(len(todo), stream)
+    progress = _Progress(len(jobs), stream)
     try:
-        futures = {client.submit(run_figures, run.scenario_text(),
-                                 str(keep / f"{run.digest}.npz") if keep else None,
-                                 key=f"stc-run-{run.digest}", pure=False): run for run in todo}
+        futures = {client.submit(job.function, *job.arguments, key=job.key, pure=False): job for job in jobs}
         with table.open("a" if appending else "w", newline="", encoding="utf-8") as file:
             writer = csv.DictWriter(file, fieldnames=header, extrasaction="ignore")
             if not appending:
                 writer.writeheader()
             for future in as_completed(futures):
-                run = futures[future]
                 figures = future.result()
                 failed += bool(figures["error"])
-                writer.writerow(_row(run, figures))
+                writer.writerow(futures[future].row(figures))
                 file.flush()
                 progress.update(bool(figures["error"]))
     finally:
@@ -195,13 +243,13 @@ def _submit(todo, spec, table, header, keep, scheduler, workers, stream, client,
 
 
 def _row(run: Run, figures: dict) -> dict:
-    row = {key: _cell(value) for key, value in run.values.items()}
+    row = {key: cell(value) for key, value in run.values.items()}
     row["scenario_hash"] = run.digest
-    row.update({name: _cell(value) for name, value in figures.items()})
+    row.update({name: cell(value) for name, value in figures.items()})
     return row
 
 
-def _cell(value):
+def cell(value):
     """A table cell: floats at full precision (they read back exactly), the rest as text."""
     if isinstance(value, bool):
         return str(value).lower()

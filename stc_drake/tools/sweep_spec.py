@@ -7,7 +7,8 @@ A spec is YAML::
       - {key: initial_heading_deg, linspace: [0, 330, 12]}
       - {key: controller.stability_weight, values: [0.0, 0.05, 0.5]}
       - {key: payload.mass, uniform: [0.0, 2.0]}
-    samples: 20                     # draws of the `uniform` parameters per grid point
+      - {key: simulation.faults.delay_periods, choice: [1, 2]}
+    samples: 20                     # draws of the `uniform` and `choice` parameters per grid point
     seed: 1
     variants:                       # optional: every run once per variant, the same draws
       stc: {}
@@ -17,7 +18,9 @@ Keys are dotted scenario keys; `name[i]` picks one entry of a list
 (`initial_arm_deg[1]`), and `path.direction_deg` turns the path's horizontal
 displacement to that world heading (degrees), keeping its length, as
 `simulation.faults.push.direction_deg` turns the push's horizontal force (set its
-size first, with `simulation.faults.push.force[0]`). A variant's keys are set
+size first, with `simulation.faults.push.force[0]`) and
+`simulation.faults.centre_of_mass_offset.direction_deg` the centre of mass's offset. A `choice`
+key draws one of its values at random, as `uniform` draws a number. A variant's keys are set
 after the parameters'; its name is the run's `variant`. Every run is checked
 before any starts: its scenario must load, and the values must pass the checks
 of the fields they set.
@@ -42,31 +45,41 @@ from stc_drake.errors import ScenarioError, SweepError
 
 # A heading key (degrees) and the list whose horizontal part it turns, keeping its length.
 DIRECTION_KEYS = {"path.direction_deg": "path.displacement",
-                  "simulation.faults.push.direction_deg": "simulation.faults.push.force"}
+                  "simulation.faults.push.direction_deg": "simulation.faults.push.force",
+                  "simulation.faults.centre_of_mass_offset.direction_deg": "simulation.faults.centre_of_mass_offset"}
 VARIANT = "variant"  # the column of a run's variant
 SPEC_KEYS = ("scenario", "parameters", "samples", "seed", "variants")
-KINDS = ("values", "linspace", "uniform")
+KINDS = ("values", "linspace", "uniform", "choice")
 INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
 
 
 @dataclass(frozen=True)
 class Parameter:
-    """One varied key: `values` on a grid, or drawn uniformly from `bounds` (lo, hi).
+    """One varied key: `values` on a grid, or drawn: uniformly from `bounds` (lo, hi), or one of
+    `choices`.
 
     Attributes:
         key: The dotted scenario key.
         values: The grid's values, or None for a drawn key.
-        bounds: (lo, hi) to draw from, or None for a grid key.
+        bounds: (lo, hi) to draw from, or None.
+        choices: The values to draw one of, or None.
     """
 
     key: str
     values: tuple | None = None
     bounds: tuple | None = None
+    choices: tuple | None = None
 
     @property
     def random(self) -> bool:
         """Whether the key is drawn, not on the grid."""
-        return self.bounds is not None
+        return self.bounds is not None or self.choices is not None
+
+    def draw(self, rng: np.random.Generator):
+        """One draw of a drawn key from `rng`."""
+        if self.choices is not None:
+            return self.choices[int(rng.integers(len(self.choices)))]
+        return float(rng.uniform(*self.bounds))
 
 
 @dataclass(frozen=True)
@@ -200,7 +213,7 @@ def parse_spec(data, where="sweep spec") -> SweepSpec:
     entries = data.get("parameters")
     if not isinstance(entries, list) or not entries:
         raise SweepError(f"{where}: 'parameters' must be a list of {{key, values | linspace | uniform}}")
-    parameters = [_parameter(entry, f"{where}: parameters[{i}]") for i, entry in enumerate(entries)]
+    parameters = [parse_parameter(entry, f"{where}: parameters[{i}]") for i, entry in enumerate(entries)]
     keys = [parameter.key for parameter in parameters]
     if len(set(keys)) != len(keys):
         raise SweepError(f"{where}: a key is varied twice in {keys}")
@@ -208,7 +221,7 @@ def parse_spec(data, where="sweep spec") -> SweepSpec:
     if not (isinstance(samples, int) and not isinstance(samples, bool) and samples >= 1):
         raise SweepError(f"{where}: 'samples' must be a whole number ≥ 1, got {samples!r}")
     if any(p.random for p in parameters) != ("samples" in data):
-        raise SweepError(f"{where}: 'samples' goes with 'uniform' parameters, and they with it")
+        raise SweepError(f"{where}: 'samples' goes with 'uniform' and 'choice' parameters, and they with it")
     if not (isinstance(seed, int) and not isinstance(seed, bool)):
         raise SweepError(f"{where}: 'seed' must be a whole number, got {seed!r}")
     return SweepSpec(data["scenario"], tuple(parameters), samples, seed, _variants(data.get("variants"), where))
@@ -228,7 +241,9 @@ def _variants(entries, where):
     return tuple(variants)
 
 
-def _parameter(entry, where):
+def parse_parameter(entry, where):
+    """The Parameter of a spec's entry {key, values | linspace | uniform | choice}; `where` names
+    it in the SweepError."""
     if not isinstance(entry, dict) or not isinstance(entry.get("key"), str):
         raise SweepError(f"{where}: expected {{key: NAME, values | linspace | uniform: ...}}")
     kinds = [kind for kind in KINDS if kind in entry]
@@ -237,10 +252,10 @@ def _parameter(entry, where):
         raise SweepError(f"{where} ({entry['key']}): give exactly one of {', '.join(KINDS)}"
                          + (f"; unknown {', '.join(map(str, unknown))}" if unknown else ""))
     key, kind, value = entry["key"], kinds[0], entry[kinds[0]]
-    if kind == "values":
+    if kind in ("values", "choice"):
         if not isinstance(value, list) or not value:
-            raise SweepError(f"{where} ({key}): 'values' must be a non-empty list")
-        return Parameter(key, values=tuple(value))
+            raise SweepError(f"{where} ({key}): '{kind}' must be a non-empty list")
+        return Parameter(key, values=tuple(value)) if kind == "values" else Parameter(key, choices=tuple(value))
     if not (isinstance(value, list) and all(_is_number(v) for v in value)):
         raise SweepError(f"{where} ({key}): '{kind}' must be a list of numbers")
     if kind == "linspace":
@@ -279,7 +294,7 @@ def expand(spec: SweepSpec) -> list[Run]:
     for point in itertools.product(*(p.values for p in grid)):
         for _ in range(spec.samples):
             values = dict(zip((p.key for p in grid), point))
-            values.update({p.key: float(rng.uniform(*p.bounds)) for p in drawn})
+            values.update({p.key: p.draw(rng) for p in drawn})
             values = {p.key: values[p.key] for p in spec.parameters}  # in the spec's order
             for name, keys in spec.variants or ((None, {}),):
                 scenario = _scenario_of(spec.source, base, {**values, **keys})
@@ -291,7 +306,7 @@ def expand(spec: SweepSpec) -> list[Run]:
 def _scenario_of(source, base, values):
     overrides, lists = [], {}  # lists: each list's entries as the run's earlier indexed keys left them
     for key, value in values.items():
-        overrides.append(_override(base, key, value, lists))
+        overrides.append(override_text(base, key, value, lists))
     try:
         scenario = load_scenario(source, overrides=overrides)
         check_scenario_values(scenario)  # every value that needs no robot model, before any task
@@ -301,7 +316,7 @@ def _scenario_of(source, base, values):
     return scenario
 
 
-def _override(base, key, value, lists):
+def override_text(base, key, value, lists):
     """The `--set` text that gives `key` the `value` in the base scenario; `lists` keeps the
     lists that indexed keys have set so far, so that two entries of one list both hold."""
     if key in DIRECTION_KEYS:

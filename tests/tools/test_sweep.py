@@ -134,6 +134,23 @@ def test_random_parameters_are_drawn_per_grid_point_and_repeat_with_the_seed(tmp
     assert [run.digest for run in expand(parse_spec(data))] == [run.digest for run in runs]
 
 
+def test_a_choice_draws_one_of_its_values_and_turns_an_offset_to_its_heading():
+    from stc_drake.tools.sweep_spec import expand
+    data = {"scenario": "paper_sim2", "samples": 40, "seed": 3, "parameters": [
+        {"key": "simulation.mode", "values": ["contact"]},
+        {"key": "simulation.faults.delay_periods", "choice": [1, 2]},
+        {"key": "simulation.faults.centre_of_mass_offset[0]", "values": [0.01]},
+        {"key": "simulation.faults.centre_of_mass_offset.direction_deg", "uniform": [0.0, 360.0]}]}
+    runs = expand(parse_spec(data))
+    assert {run.scenario.simulation.faults.delay_periods for run in runs} == {1, 2}
+    for run in runs:
+        offset = np.array(run.scenario.simulation.faults.centre_of_mass_offset)
+        heading = np.radians(run.values["simulation.faults.centre_of_mass_offset.direction_deg"])
+        np.testing.assert_allclose(offset, [0.01 * np.cos(heading), 0.01 * np.sin(heading), 0.0], atol=1e-12)
+    with pytest.raises(SweepError, match="'choice' must be a non-empty list"):
+        parse_spec({**data, "parameters": [{"key": "simulation.faults.delay_periods", "choice": []}]})
+
+
 def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, capsys):
     from stc_drake.tools import cli
     spec = tmp_path / "spec.yaml"
