@@ -145,13 +145,18 @@ class StcPlanner(Diagram):
         self.binding_families = (controller.qp.binding_families if isinstance(controller, StcQpController)
                                  else tuple(getattr(controller, "binding_families", ())))
         configuration = builder.AddNamedSystem("configuration", PassThrough(robot.configuration_size))
-        monitor = self.monitor
-
         builder.Connect(configuration.get_output_port(), controller.GetInputPort("configuration"))
-        builder.Connect(configuration.get_output_port(), monitor.get_configuration_input_port())
-        builder.Connect(controller.GetOutputPort("acceleration"), monitor.get_acceleration_input_port())
-        builder.Connect(controller.GetOutputPort("status"), monitor.get_controller_status_input_port())
+        builder.Connect(configuration.get_output_port(), self.monitor.get_configuration_input_port())
+        builder.Connect(controller.GetOutputPort("acceleration"), self.monitor.get_acceleration_input_port())
+        builder.Connect(controller.GetOutputPort("status"), self.monitor.get_controller_status_input_port())
         builder.ExportInput(configuration.get_input_port(), "configuration")
+        self._export_inputs(builder)
+        self._export_outputs(builder, controller_config.period)
+        builder.BuildInto(self)
+
+    def _export_inputs(self, builder):
+        """The inputs but `configuration`: each to the controller and the monitor that take it."""
+        controller, monitor = self.controller, self.monitor
         builder.ExportInput(monitor.get_velocity_input_port(), "velocity")
         builder.ExportInput(monitor.get_end_effector_external_force_input_port(), "end_effector_external_force")
         if controller.HasInputPort("geometry_query"):
@@ -163,7 +168,7 @@ class StcPlanner(Diagram):
         for name in ("end_effector_external_force", "trunk_tilt"):
             if controller.HasInputPort(name):
                 builder.ConnectInput(name, controller.GetInputPort(name))
-        if path is None:
+        if self.path is None:
             for name in PATH_INPUTS:
                 builder.ExportInput(controller.GetInputPort(name), name)
         else:
@@ -171,12 +176,15 @@ class StcPlanner(Diagram):
                             controller.GetInputPort("end_effector_desired_position"))
             builder.Connect(self.path.get_velocity_output_port(),
                             controller.GetInputPort("end_effector_desired_velocity"))
-            builder.ExportOutput(self.path.get_position_output_port(), "end_effector_desired_position")
 
+    def _export_outputs(self, builder, period):
+        """PLANNER_OUTPUTS: the controller's where it has them (else the monitor's twists, a
+        StatusCounter, zero counts), the monitor's, and with a path the desired position."""
+        controller, monitor = self.controller, self.monitor
         outputs = {name: controller.GetOutputPort(name) for name in PLANNER_OUTPUTS if controller.HasOutputPort(name)}
         outputs.setdefault("predicted_stability_twists", monitor.get_stability_twists_output_port())
         if "periods_by_status" not in outputs:
-            counter = builder.AddNamedSystem("status_counter", StatusCounter(controller_config.period))
+            counter = builder.AddNamedSystem("status_counter", StatusCounter(period))
             builder.Connect(controller.GetOutputPort("status"), counter.get_input_port())
             outputs["periods_by_status"] = counter.get_periods_by_status_output_port()
         for name, size in (("periods_by_binding", len(self.binding_families)),
@@ -191,7 +199,8 @@ class StcPlanner(Diagram):
             outputs[port.get_name()] = port
         for name in PLANNER_OUTPUTS:
             builder.ExportOutput(outputs[name], name)
-        builder.BuildInto(self)
+        if self.path is not None:
+            builder.ExportOutput(self.path.get_position_output_port(), "end_effector_desired_position")
 
     # Inputs.
 
