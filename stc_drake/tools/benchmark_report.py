@@ -4,7 +4,8 @@ opens offline.
 It shows the tip rate per planner and fault class with its 95 % Wilson interval; the price of
 safety, the tip rate against the done rate, one point per planner and fault class; the
 distribution of each planner's least ZMP margin; and each planner's worst runs, each with the
-one command that runs it again (its whole scenario is written to `DIR/worst/HASH.yaml`).
+one command that runs it again (`worst_command`: its whole scenario is written to
+`DIR/worst/HASH.yaml`).
 """
 
 import base64
@@ -34,6 +35,12 @@ def worst_runs(rows: list[dict], planner: str, count: int = WORST_PER_PLANNER) -
     """
     good = [row for row in rows if row["planner"] == planner and not row["error"]]
     return sorted(good, key=lambda row: (row["tipped"] != "true", float(row["min_margin_m"])))[:count]
+
+
+def worst_command(out: Path, digest: str) -> str:
+    """The command that runs again the run of scenario hash `digest` (its scenario, contact mode
+    and all, in `out/worst/`), writing its outputs beside it."""
+    return f"stc-drake simulate {out / WORST / (digest + '.yaml')} --out {out / WORST / digest}"
 
 
 def write_report(out: Path, spec: BenchmarkSpec, rows: list[dict], runs: list[BenchmarkRun]) -> None:
@@ -82,7 +89,7 @@ def _sections(summary, worst, failed, out):
     worst_rows = []
     for planner, rows in worst.items():
         for row in rows:
-            command = f"stc-drake simulate {out / WORST / (row['scenario_hash'] + '.yaml')} --contact"
+            command = worst_command(out, row["scenario_hash"])
             worst_rows.append([planner, row["scenario"], row["fault"], row["seed"],
                                "tipped" if row["tipped"] == "true" else "standing",
                                _mm(float(row["min_margin_m"])), f"{float(row['max_tilt_deg']):.1f}°",

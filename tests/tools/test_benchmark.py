@@ -77,7 +77,7 @@ def test_the_smoke_benchmark_runs_every_planner_on_the_same_draws(tmp_path, caps
     worst = [row for row in rows if row["planner"] == "none"]
     for row in worst:  # each worst run's scenario is the run's own, to the digit
         path = out / "worst" / f"{row['scenario_hash']}.yaml"
-        assert f"stc-drake simulate {path} --contact" in markdown
+        assert f"stc-drake simulate {path} --out {out / 'worst' / row['scenario_hash']}" in markdown
         assert scenario_digest(load_scenario(path)) == row["scenario_hash"]
 
     capsys.readouterr()
@@ -200,3 +200,13 @@ def test_a_controller_of_ones_own_without_its_ports_is_named(robot):
         half.DeclareVectorOutputPort(name, 5, lambda context, output: output.SetZero())
     with pytest.raises(ValueError, match="'half' lacks input end_effector_desired_velocity, output status"):
         StcPlanner(robot, ControllerConfig(), duration=1.0, controller=half)
+
+
+def test_a_run_that_raises_is_a_row_with_its_error():
+    """A contact run whose polygon has a vertex no collision shape stands on raises when its
+    diagram is built: the task gives the error, named, and its wall time, and no figures."""
+    scenario = load_scenario("paper_sim2", overrides=[
+        "simulation.mode=contact", "robot.support_polygon=[[0.07, -0.12, -0.1], [-0.3, 0.0, -0.1], [0.07, 0.12, -0.1]]"])
+    figures = benchmark_figures(scenario_text(scenario))
+    assert figures["error"].startswith("ScenarioError: ") and "vertex 2" in figures["error"]
+    assert figures["wall_s"] > 0 and "tipped" not in figures
