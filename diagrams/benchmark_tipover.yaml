@@ -1,7 +1,7 @@
-# The tip-over benchmark: five planners on four scenario families under six fault classes, on
+# The tip-over benchmark: six planners on six scenario families under six fault classes, on
 # contact physics, every planner on the same draws (docs/benchmark.md).
 #   stc-drake benchmark benchmark_tipover --out DIR --workers N
-# 4 families × 6 fault classes × 6 draws × 5 planners = 720 contact runs.
+# (4 random families × 6 draws + the paper's two runs) × 6 fault classes × 6 planners = 936 contact runs.
 seed: 36
 planners:
   - {name: viable}                                   # today's planner, told nothing of the faults
@@ -9,6 +9,7 @@ planners:
   - {name: one_step}                                 # the paper's STC at the period's end alone
   - {name: static}                                   # the centre of mass inside at the period's end
   - {name: none}                                     # no stability rows, λ0 = 0
+  - {name: variance_only, planner: viable, overrides: {controller.enforce_stc: false}}   # λ0 alone, no rows
 scenarios:
   - name: reach_driving                              # the reference robot on 3 to 8 supports
     generator: caster_robot
@@ -42,6 +43,8 @@ scenarios:
       - {key: path.direction_deg, uniform: [0.0, 360.0]}
       - {key: path.duration, uniform: [4.0, 8.0]}
     samples: 6
+  - {name: paper_sim1, scenario: paper_sim1}       # the paper's two runs, as they are
+  - {name: paper_sim2, scenario: paper_sim2}
 faults:
   - {name: none}
   - name: model_error                                # mass ±10 %, a 1-3 kg payload, a 1 cm offset

@@ -331,13 +331,14 @@ def expand_benchmark(spec: BenchmarkSpec, directory: Path) -> list[BenchmarkRun]
                 values.update({p.key: p.draw(rng) for p in family.parameters if p.random})
                 values.update({p.key: p.draw(rng) if p.random else p.values[0] for p in fault.parameters})
                 source = _source(family, values, directory)
+                base = load_scenario(source)
                 scenario_values = {key: value for key, value in values.items()
                                    if not key.startswith(GENERATOR_PREFIX)}
                 scenario_values = {"simulation.mode": "contact", "simulation.seed": number, **scenario_values}
                 for planner in spec.planners:
                     keys = {**scenario_values, "controller.planner": planner.planner, **planner.overrides,
                             **(fault.declared if planner.declares else {})}
-                    scenario = _scenario(source, keys, f"{planner.name} on {family.name} under {fault.name}")
+                    scenario = _scenario(source, keys, f"{planner.name} on {family.name} under {fault.name}", base)
                     runs.append(BenchmarkRun(planner.name, family.name, fault.name, number, values, scenario,
                                              scenario_digest(scenario)))
     return runs
@@ -378,8 +379,9 @@ def _differences(values: dict, defaults: dict) -> dict:
     return differences
 
 
-def _scenario(source, values, what):
-    base = load_scenario(source)
+def _scenario(source, values, what, base=None):
+    """The checked Scenario of `source` with `values` set (`base`: the source's, if loaded already)."""
+    base = base or load_scenario(source)
     lists = {}
     try:
         overrides = [override_text(base, key, value, lists) for key, value in values.items()]
