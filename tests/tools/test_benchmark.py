@@ -159,8 +159,9 @@ def test_the_bundled_benchmarks_expand_and_check(tmp_path):
     assert draws * len(spec.faults) * len(spec.planners) >= 600
     # Every family under every fault class, once, for three of the planners (the whole suite
     # takes a while to expand; its draws are these, more of them).
-    few = dataclasses.replace(spec, scenarios=tuple(dataclasses.replace(family, samples=1) for family in spec.scenarios),
-                              planners=tuple(p for p in spec.planners if p.name in ("viable", "viable_declared", "none")))
+    once = tuple(dataclasses.replace(family, samples=1) for family in spec.scenarios)
+    three = tuple(planner for planner in spec.planners if planner.name in ("viable", "viable_declared", "none"))
+    few = dataclasses.replace(spec, scenarios=once, planners=three)
     runs = expand_benchmark(few, tmp_path)
     assert len(runs) == len(spec.scenarios) * len(spec.faults) * 3
     assert all(run.scenario_config.simulation.mode == "contact" for run in runs)
