@@ -216,8 +216,8 @@ def test_a_controller_of_ones_own_without_its_ports_is_named(robot):
 def test_a_run_that_raises_is_a_row_with_its_error():
     """A contact run whose polygon has a vertex no collision shape stands on raises when its
     diagram is built: the task gives the error, named, and its wall time, and no figures."""
-    scenario = load_scenario("paper_sim2", overrides=[
-        "simulation.mode=contact", "robot.support_polygon=[[0.07, -0.12, -0.1], [-0.3, 0.0, -0.1], [0.07, 0.12, -0.1]]"])
+    polygon = "[[0.07, -0.12, -0.1], [-0.3, 0.0, -0.1], [0.07, 0.12, -0.1]]"
+    scenario = load_scenario("paper_sim2", overrides=["simulation.mode=contact", f"robot.support_polygon={polygon}"])
     figures = benchmark_figures(scenario_text(scenario))
     assert figures["error"].startswith("ScenarioError: ") and "vertex 2" in figures["error"]
     assert figures["wall_s"] > 0 and "tipped" not in figures
