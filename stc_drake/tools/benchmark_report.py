@@ -66,7 +66,7 @@ def write_report(out: Path, spec: BenchmarkSpec, rows: list[dict], runs: list[Be
     figures = {"tip_rates": _tip_rate_figure(summary, spec), "price_of_safety": _price_figure(summary, spec),
                "margins": _margin_figure(rows, spec)}
     failed = [row for row in rows if row["error"]]
-    sections = _sections(summary, worst, failed, out)
+    sections = _sections(summary, rows, worst, failed, out)
     figure_files(out, figures)
     (out / "report.md").write_text(_markdown(sections, figures.keys()), encoding="utf-8")
     (out / "report.html").write_text(_html(sections, figures), encoding="utf-8")
@@ -76,7 +76,7 @@ def _percent(rate, low, high):
     return f"{100 * rate:.0f} % [{100 * low:.0f}, {100 * high:.0f}]"
 
 
-def _sections(summary, worst, failed, out):
+def _sections(summary, rows, worst, failed, out):
     """(title, header, rows) of each table of the report."""
     rates = [[entry["planner"], entry["fault"], str(entry["runs"]),
               _percent(entry["tip_rate"], entry["tip_low"], entry["tip_high"]),
@@ -86,6 +86,16 @@ def _sections(summary, worst, failed, out):
               f"{100 * entry['relaxed_fraction_mean']:.0f} %", f"{100 * entry['stopped_fraction_mean']:.0f} %",
               _ratio(entry["update_p99_over_period_median"]), _ratio(entry["update_p99_over_period_p95"])]
              for entry in summary if entry["runs"]]
+    families = []
+    for planner in dict.fromkeys(entry["planner"] for entry in summary):
+        for family in dict.fromkeys(row["scenario"] for row in rows):
+            runs = [row for row in rows if row["planner"] == planner and row["scenario"] == family and not row["error"]]
+            if runs:
+                tipped, done = (sum(row[key] == "true" for row in runs) for key in ("tipped", "done"))
+                families.append([planner, family, str(len(runs)), str(tipped), str(done),
+                                 f"{100 * np.mean([float(row['relaxed_fraction']) for row in runs]):.0f} %",
+                                 f"{100 * np.mean([float(row['stopped_fraction']) for row in runs]):.0f} %",
+                                 _mm(float(np.median([float(row["tracking_rmse_m"]) for row in runs])))])
     worst_rows = []
     for planner, rows in worst.items():
         for row in rows:
@@ -98,6 +108,8 @@ def _sections(summary, worst, failed, out):
         ("Per planner and fault class",
          ["planner", "faults", "runs", "tipped (95 % CI)", "lifted off (95 % CI)", "done (95 % CI)",
           "tracking RMSE median", "p95", "relaxed", "stopped", "update p99/Δt median", "p95"], rates),
+        ("Per planner and scenario family, every fault class",
+         ["planner", "scenario", "runs", "tipped", "done", "relaxed", "stopped", "tracking RMSE median"], families),
         ("The worst runs of each planner",
          ["planner", "scenario", "faults", "seed", "end", "least margin", "largest tilt", "run it again"],
          worst_rows),
