@@ -221,3 +221,58 @@ def test_a_run_that_raises_is_a_row_with_its_error():
     figures = benchmark_figures(scenario_text(scenario))
     assert figures["error"].startswith("ScenarioError: ") and "vertex 2" in figures["error"]
     assert figures["wall_s"] > 0 and "tipped" not in figures
+
+
+def _made_up_run():
+    """A contact run's result of 101 samples at 10 ms, made up so that every figure is known:
+    support 2 under 1 N from 0.30 s to 0.50 s, the margin within δ = 2 mm from 0.60 to 0.70 s, the
+    left wheel sliding at 20 mm/s from 0.20 to 0.40 s, an actuator at its limit in 5 samples, the
+    hand off by 1 mm but for 10 samples 11 mm off, and 10 of 100 periods relaxed, 5 stopped."""
+    from stc_drake.simulation.run import SimulationResult
+
+    t = np.linspace(0.0, 1.0, 101)
+    n, zeros = t.size, np.zeros((t.size, 5))
+    forces = np.full((n, 3), 30.0)
+    forces[30:50, 1] = 0.5
+    margin = np.full(n, 0.02)
+    margin[60:70] = 0.001
+    slip = np.zeros((n, 2))
+    slip[20:40, 0] = 0.02
+    torques = np.zeros((n, 5))
+    torques[80:85, 2] = 10.0
+    error = np.full(n, 0.001)
+    error[90:100] = 0.011
+    desired = np.zeros((n, 3))
+    hand = np.column_stack([error, np.zeros(n), np.zeros(n)])
+    return SimulationResult(
+        t=t, configuration=np.zeros((n, 6)), velocity_command=zeros, acceleration=zeros,
+        stability_twists=np.full((n, 3), -1.0), predicted_stability_twists=np.full((n, 3), -1.0),
+        zmp=np.zeros((n, 2)), margin=margin, replan=np.zeros(n), end_effector_position=hand,
+        end_effector_desired_position=desired, status=np.zeros(n), wheel_angles=np.zeros((n, 2)),
+        static_margin=np.full(n, 0.02), periods_by_status=np.array([85, 10, 5, 0, 0, 0]), normal_forces=forces,
+        centre_of_pressure=np.zeros((n, 2)), tilt=np.full(n, np.radians(0.5)), wheel_slip=slip,
+        joint_torques=torques, effort_limits=np.full(5, 10.0), tipped=False, control_period=0.01, path_duration=1.0)
+
+
+def test_the_run_figures_are_those_of_a_run_made_up_to_have_them():
+    from stc_drake.tools.benchmark_metrics import UpdateTimes, run_metrics
+
+    updates = UpdateTimes()
+    updates.seconds, updates.fallbacks = list(np.linspace(0.001, 0.002, 100)), 3
+    figures = run_metrics(_made_up_run(), zmp_margin=0.002, updates=updates)
+    assert figures["first_lift_off_s"] == pytest.approx(0.30)
+    assert figures["lifted_time_s"] == pytest.approx(0.20)  # to the first loaded sample after it
+    assert figures["near_edge_time_s"] == pytest.approx(0.10) and figures["min_margin_m"] == 0.001
+    assert figures["max_slip_speed_m_s"] == 0.02 and figures["slipping_time_s"] == pytest.approx(0.20)
+    # 20 mm/s for 0.2 s, its trapezoids' two ramps of half a sample each adding one sample's worth.
+    assert figures["slid_distance_m"] == pytest.approx(0.02 * 0.20)
+    assert figures["saturated_fraction"] == pytest.approx(5 / 101)
+    assert figures["tracking_rmse_m"] == pytest.approx(np.sqrt((91 * 0.001 ** 2 + 10 * 0.011 ** 2) / 101))
+    worst = np.sort(np.r_[np.full(91, 0.001), np.full(10, 0.011)])[-11:]  # ⌈10 % of 101⌉ samples
+    assert figures["worst_10pc_tracking_error_m"] == pytest.approx(np.mean(worst))
+    assert figures["max_tracking_error_m"] == 0.011 and figures["final_tracking_error_m"] == 0.001
+    assert figures["done"] and not figures["tipped"] and figures["max_tilt_deg"] == pytest.approx(0.5)
+    assert (figures["relaxed_fraction"], figures["stopped_fraction"]) == (0.10, 0.05)
+    assert figures["solver_fallbacks"] == 3
+    assert figures["update_max_ms"] == pytest.approx(2.0)
+    assert figures["update_p99_over_period"] == pytest.approx(np.percentile(updates.seconds, 99) / 0.01)
