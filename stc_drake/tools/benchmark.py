@@ -4,9 +4,11 @@ Each run (`benchmark_spec`) is a Dask task that builds its own diagram, times it
 updates (`benchmark_metrics.UpdateTimes`) and returns its figures; each becomes a row of
 `DIR/runs.csv` as it finishes, keyed by its scenario's hash, so that a rerun of the spec into
 the same folder runs only what the table lacks. A run that raises is a row with its error.
-Then `DIR/summary.csv` gives, per planner and fault class, the tip, lift-off and done rates with
-their 95 % Wilson intervals and the medians and 95th percentiles of the tracking error and the
-update time over Δt, and `benchmark_report` writes `DIR/report.md` and `DIR/report.html`.
+Then `DIR/summary.csv` gives, per planner and fault class, the runs whose true robot started
+outside its polygon (which fall whatever the planner does), the tip, lift-off and done rates with
+their 95 % Wilson intervals, the falls from a start inside, and the medians and 95th percentiles
+of the tracking error and of the update time over Δt; `benchmark_report` writes `DIR/report.md`
+and `DIR/report.html`.
 """
 
 import csv
@@ -21,7 +23,7 @@ from typing import TYPE_CHECKING, TextIO
 import numpy as np
 
 from stc_drake.errors import SweepError
-from stc_drake.tools.benchmark_metrics import RUN_COLUMNS, UpdateTimes, run_metrics
+from stc_drake.tools.benchmark_metrics import RUN_COLUMNS, UpdateTimes, run_metrics, true_start_margin
 from stc_drake.tools.benchmark_spec import BenchmarkRun, BenchmarkSpec, expand_benchmark
 from stc_drake.tools.sweep import Job, cell, read_table, resume_table, submit_jobs
 from stc_drake.tools.sweep_spec import scenario_from_text
@@ -36,8 +38,8 @@ RESULTS = "results"  # DIR's folder of the kept results
 KEY_COLUMNS = ["planner", "scenario", "fault", "seed", "scenario_hash"]
 COLUMNS = [*KEY_COLUMNS, *RUN_COLUMNS, "values", "warnings", "wall_s", "error"]
 SUMMARY_COLUMNS = [
-    "planner", "fault", "runs", "failed",
-    "tipped", "tip_rate", "tip_low", "tip_high",
+    "planner", "fault", "runs", "failed", "started_outside",
+    "tipped", "tip_rate", "tip_low", "tip_high", "tipped_from_inside",
     "lifted_off", "lift_off_rate", "lift_off_low", "lift_off_high",
     "done", "done_rate", "done_low", "done_high",
     "tracking_rmse_median_m", "tracking_rmse_p95_m", "update_p99_over_period_median",
@@ -84,10 +86,12 @@ def benchmark_figures(scenario_text: str, keep: str | None = None) -> dict:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             diagram = build_diagram(scenario)
+            start_margin = true_start_margin(diagram)
             updates = UpdateTimes()
             with updates.timing(getattr(diagram.controller, "qp", None)):
                 result = simulate(scenario, diagram)
-        figures = run_metrics(result, scenario.controller.zmp_margin, updates if updates.seconds else None)
+        figures = run_metrics(result, scenario.controller.zmp_margin, updates if updates.seconds else None,
+                              start_margin)
         figures["warnings"] = len(caught)
         if keep:
             result.save(keep)
@@ -193,6 +197,12 @@ def _row(run: BenchmarkRun, figures: dict) -> dict:
     return row
 
 
+def _started_outside(row: dict) -> bool:
+    """Whether a run's true robot started with its centre of mass outside its polygon."""
+    margin = _number(row, "true_start_margin_m")
+    return margin is not None and margin < 0.0
+
+
 def _number(row: dict, column: str) -> float | None:
     text = row.get(column, "")
     return float(text) if text not in ("", None) else None
@@ -217,7 +227,10 @@ def summary_rows(rows: list[dict], spec: BenchmarkSpec) -> list[dict]:
             if not group:
                 continue
             n = len(good)
-            entry = {"planner": planner.name, "fault": fault.name, "runs": n, "failed": len(group) - n}
+            inside = [row for row in good if not _started_outside(row)]
+            entry = {"planner": planner.name, "fault": fault.name, "runs": n, "failed": len(group) - n,
+                     "started_outside": n - len(inside),
+                     "tipped_from_inside": sum(row["tipped"] == "true" for row in inside)}
             for name, key, counted in (("tipped", "tip", lambda row: row["tipped"] == "true"),
                                        ("lifted_off", "lift_off", lambda row: row["first_lift_off_s"] != ""),
                                        ("done", "done", lambda row: row["done"] == "true")):

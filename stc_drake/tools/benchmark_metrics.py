@@ -1,5 +1,8 @@
 """What a benchmark counts of one contact run (`DIR/runs.csv`), each column with its unit.
 
+- the true start's margin: how far the true robot's centre of mass (the contact plant's, with
+  the faults' masses) lies inside its polygon at the start, where a robot that starts outside
+  falls whatever the planner does (`true_start_margin`);
 - tipped: the run ended fallen (`SimulationResult.tipped`);
 - lift-off: the first time a support carried under 1 N, and how long, in all, any did;
 - the margin: the least ZMP margin from the state the planner reads, and how long it lay
@@ -31,7 +34,8 @@ from stc_drake.simulation.run import SimulationResult
 
 WORST_SHARE = 0.10  # the worst 10 % of samples of the tracking error
 RUN_COLUMNS = [
-    "tipped", "first_lift_off_s", "lifted_time_s", "min_margin_m", "near_edge_time_s", "max_tilt_deg",
+    "true_start_margin_m", "tipped", "first_lift_off_s", "lifted_time_s", "min_margin_m", "near_edge_time_s",
+    "max_tilt_deg",
     "max_slip_speed_m_s", "slipping_time_s", "slid_distance_m", "saturated_fraction",
     "tracking_rmse_m", "max_tracking_error_m", "worst_10pc_tracking_error_m", "final_tracking_error_m", "done",
     "relaxed_fraction", "stopped_fraction", "solver_fallbacks", "acceleration_rms", "sign_changes_per_s",
@@ -80,13 +84,36 @@ class UpdateTimes:
             del qp.solve, qp.solvers.reference  # the class's methods again
 
 
-def run_metrics(result: SimulationResult, zmp_margin: float, updates: UpdateTimes | None = None) -> dict:
+def true_start_margin(diagram) -> float:
+    """How far the true robot's centre of mass lies inside its support polygon at the start (m,
+    negative outside): the contact plant's, with the faults' masses (`StcDiagram.set_true_robot`)
+    and payload, in its settled state, projected along the trunk's z.
+
+    Args:
+        diagram: The run's StcDiagram, in contact mode.
+
+    Returns:
+        The margin (m).
+    """
+    context = diagram.CreateDefaultContext()
+    diagram.set_true_robot(context)
+    plant = diagram.contact_plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    base = plant.GetBodyByName(diagram.scenario.robot.base_body)
+    centre = plant.CalcCenterOfMassPositionInWorld(plant_context, [base.model_instance()])
+    in_trunk = plant.EvalBodyPoseInWorld(plant_context, base).inverse() @ centre
+    return float(diagram.robot.polygon.margin(in_trunk[:2]))
+
+
+def run_metrics(result: SimulationResult, zmp_margin: float, updates: UpdateTimes | None = None,
+                start_margin: float | None = None) -> dict:
     """The RUN_COLUMNS of one contact run (module docstring).
 
     Args:
         result: Its SimulationResult (contact mode).
         zmp_margin: δ (m) of its planner.
         updates: Its controller's UpdateTimes, or None where its updates were not timed.
+        start_margin: Its `true_start_margin` (m), or None where not known.
 
     Returns:
         Column → value (None for a blank cell).
@@ -101,6 +128,7 @@ def run_metrics(result: SimulationResult, zmp_margin: float, updates: UpdateTime
     seconds = np.asarray(updates.seconds if updates is not None else [])
     timed = seconds.size > 0
     return {
+        "true_start_margin_m": start_margin,
         "tipped": bool(result.tipped),
         "first_lift_off_s": result.lift_off_time(),
         "lifted_time_s": _time_where(result, ~result.all_supports_loaded()),

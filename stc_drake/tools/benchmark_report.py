@@ -78,8 +78,9 @@ def _percent(rate, low, high):
 
 def _sections(summary, rows, worst, failed, out):
     """(title, header, rows) of each table of the report."""
-    rates = [[entry["planner"], entry["fault"], str(entry["runs"]),
+    rates = [[entry["planner"], entry["fault"], str(entry["runs"]), str(entry["started_outside"]),
               _percent(entry["tip_rate"], entry["tip_low"], entry["tip_high"]),
+              str(entry["tipped_from_inside"]),
               _percent(entry["lift_off_rate"], entry["lift_off_low"], entry["lift_off_high"]),
               _percent(entry["done_rate"], entry["done_low"], entry["done_high"]),
               _mm(entry["tracking_rmse_median_m"]), _mm(entry["tracking_rmse_p95_m"]),
@@ -102,16 +103,19 @@ def _sections(summary, rows, worst, failed, out):
             command = worst_command(out, row["scenario_hash"])
             worst_rows.append([planner, row["scenario"], row["fault"], row["seed"],
                                "tipped" if row["tipped"] == "true" else "standing",
+                               _mm(_float(row["true_start_margin_m"])),
                                _mm(float(row["min_margin_m"])), f"{float(row['max_tilt_deg']):.1f}°",
                                f"`{command}`"])
     sections = [
         ("Per planner and fault class",
-         ["planner", "faults", "runs", "tipped (95 % CI)", "lifted off (95 % CI)", "done (95 % CI)",
+         ["planner", "faults", "runs", "started outside", "tipped (95 % CI)", "tipped from inside",
+          "lifted off (95 % CI)", "done (95 % CI)",
           "tracking RMSE median", "p95", "relaxed", "stopped", "update p99/Δt median", "p95"], rates),
         ("Per planner and scenario family, every fault class",
          ["planner", "scenario", "runs", "tipped", "done", "relaxed", "stopped", "tracking RMSE median"], families),
         ("The worst runs of each planner",
-         ["planner", "scenario", "faults", "seed", "end", "least margin", "largest tilt", "run it again"],
+         ["planner", "scenario", "faults", "seed", "end", "true start margin", "least margin", "largest tilt",
+          "run it again"],
          worst_rows),
     ]
     if failed:
@@ -119,6 +123,10 @@ def _sections(summary, rows, worst, failed, out):
                          [[row["planner"], row["scenario"], row["fault"], row["seed"], row["error"]]
                           for row in failed]))
     return sections
+
+
+def _float(text):
+    return float(text) if text not in ("", None) else None
 
 
 def _mm(metres):

@@ -37,6 +37,8 @@ def test_the_smoke_benchmark_runs_every_planner_on_the_same_draws(tmp_path, caps
     assert main(["benchmark", "benchmark_smoke", "--out", str(out), "--workers", "2"]) == 0
     rows = _table(out / "runs.csv")
     assert list(rows[0]) == COLUMNS and len(rows) == 8 and not any(row["error"] for row in rows)
+    for row in rows:  # simulation 2's start, with no fault of the masses: the planner's own margin at rest
+        assert float(row["true_start_margin_m"]) == pytest.approx(0.0183, abs=3e-4)
     for fault in ("none", "push"):
         group = [row for row in rows if row["fault"] == fault]
         assert [row["planner"] for row in group] == ["viable", "one_step", "static", "none"]
@@ -211,6 +213,24 @@ def test_a_controller_of_ones_own_without_its_ports_is_named(robot):
         half.DeclareVectorOutputPort(name, 5, lambda context, output: output.SetZero())
     with pytest.raises(ValueError, match="'half' lacks input end_effector_desired_velocity, output status"):
         StcPlanner(robot, ControllerConfig(), duration=1.0, controller=half)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("payload", [1.0, 3.0])
+def test_the_true_start_margin_is_the_heavier_robots_at_rest(payload):
+    """A payload the planner is not told of, in the contact plant: the true robot's margin at its
+    settled start equals the planner's own at q(0) for a robot that carries it (`resolve`),
+    within the settling's sinking into the ground (0.2 mm); 3 kg at simulation 2's start puts the
+    centre of mass outside."""
+    from stc_drake.simulation.diagram import build_diagram
+    from stc_drake.simulation.resolve import resolve
+    from stc_drake.tools.benchmark_metrics import true_start_margin
+
+    unannounced = load_scenario("paper_sim2", overrides=["simulation.mode=contact",
+                                                         f"simulation.faults.payload_mass={payload}"])
+    carried = resolve(load_scenario("paper_sim2", overrides=[f"payload.mass={payload}"])).initial_margin
+    assert true_start_margin(build_diagram(unannounced)) == pytest.approx(carried, abs=2e-4)
+    assert (carried < 0) == (payload == 3.0)
 
 
 def test_a_run_that_raises_is_a_row_with_its_error():
