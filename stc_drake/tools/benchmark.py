@@ -2,8 +2,9 @@
 
 Each run (`benchmark_spec`) is a Dask task that builds its own diagram, times its controller's
 updates (`benchmark_metrics.UpdateTimes`) and returns its figures; each becomes a row of
-`DIR/runs.csv` as it finishes, keyed by its scenario's hash, so that a rerun of the spec into
-the same folder runs only what the table lacks. A run that raises is a row with its error.
+`DIR/runs.csv` as it finishes, keyed by its planner and its scenario's hash, so that a rerun of
+the spec into the same folder runs only what the table lacks. A run that raises is a row with
+its error.
 Then `DIR/summary.csv` gives, per planner and fault class, the runs whose true robot started
 outside its polygon (which fall whatever the planner does), the tip, lift-off and done rates with
 their 95 % Wilson intervals, the falls from a start inside, and the medians and 95th percentiles
@@ -116,7 +117,7 @@ def run_benchmark(spec: BenchmarkSpec, out: Path, *, scheduler: str | None = Non
         scheduler: The address of a running Dask scheduler (its workers must see `out`, where the
             generators' models are); else a LocalCluster of `workers` processes.
         workers: The LocalCluster's worker processes.
-        keep_results: Also write each run's SimulationResult as `out/results/HASH.npz`.
+        keep_results: Also write each run's SimulationResult as `out/results/PLANNER-HASH.npz`.
         stream: Where the progress line goes (default: stderr).
         client: A Dask Client to use instead of either.
 
@@ -129,15 +130,15 @@ def run_benchmark(spec: BenchmarkSpec, out: Path, *, scheduler: str | None = Non
     runs = expand_benchmark(spec, out / GENERATED)
     check_own_planners(runs)
     table = out / RUNS
-    present = {row["scenario_hash"] for row in resume_table(table, COLUMNS, "benchmark")}
-    todo = [run for run in runs if run.digest not in present]
+    present = {_key(row["planner"], row["scenario_hash"]) for row in resume_table(table, COLUMNS, "benchmark")}
+    todo = [run for run in runs if _key(run.planner, run.digest) not in present]
     report = BenchmarkReport(len(runs), len(runs) - len(todo), len(todo), 0, table)
     if todo:
         keep = out / RESULTS if keep_results else None
         if keep:
             keep.mkdir(exist_ok=True)
-        jobs = [Job(f"stc-benchmark-{run.digest}", benchmark_figures,
-                    (run.scenario_text(), str(keep / f"{run.digest}.npz") if keep else None),
+        jobs = [Job(f"stc-benchmark-{run.planner}-{run.digest}", benchmark_figures,
+                    (run.scenario_text(), str(keep / f"{run.planner}-{run.digest}.npz") if keep else None),
                     lambda figures, run=run: _row(run, figures)) for run in todo]
         report.failed = submit_jobs(jobs, table, COLUMNS, scheduler=scheduler, workers=workers,
                                     stream=stream or sys.stderr, client=client, appending=bool(present))
@@ -176,18 +177,24 @@ def check_own_planners(runs: list[BenchmarkRun]) -> None:
 def rows_of(runs: list[BenchmarkRun], table_rows: list[dict]) -> list[dict]:
     """The table's rows of `runs`, in the spec's order (a table may hold rows of runs the spec
     no longer has; they are left out)."""
-    by_hash = {row["scenario_hash"]: row for row in table_rows}
-    return [by_hash[run.digest] for run in runs if run.digest in by_hash]
+    by_key = {_key(row["planner"], row["scenario_hash"]): row for row in table_rows}
+    return [by_key[_key(run.planner, run.digest)] for run in runs if _key(run.planner, run.digest) in by_key]
+
+
+def _key(planner: str, digest: str) -> str:
+    """A row's key: its planner's name and its scenario's hash (two planners of a spec may run
+    the same scenario, a declaring one under a fault class that declares nothing)."""
+    return f"{planner}|{digest}"
 
 
 def _write_in_order(table: Path, rows: list[dict], table_rows: list[dict]) -> None:
     """Writes the table afresh: the spec's runs in its order (they finish in any), then any rows
     of runs it no longer has."""
-    kept = {row["scenario_hash"] for row in rows}
+    kept = {_key(row["planner"], row["scenario_hash"]) for row in rows}
     with table.open("w", newline="", encoding="utf-8") as file:
         writer = csv.DictWriter(file, fieldnames=COLUMNS)
         writer.writeheader()
-        writer.writerows(rows + [row for row in table_rows if row["scenario_hash"] not in kept])
+        writer.writerows(rows + [row for row in table_rows if _key(row["planner"], row["scenario_hash"]) not in kept])
 
 
 def _row(run: BenchmarkRun, figures: dict) -> dict:

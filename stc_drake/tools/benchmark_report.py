@@ -183,6 +183,13 @@ def _figure(width=9.0, height=4.0):
     return plt.subplots(figsize=(width, height))
 
 
+def _bars(rates, lows, highs) -> np.ndarray:
+    """Matplotlib's error bars (%) of rates and their intervals: below and above, never negative
+    (an interval's end is the rate itself, to the last digit, for 0 of n and n of n)."""
+    rates, lows, highs = (100 * np.asarray(values, dtype=float) for values in (rates, lows, highs))
+    return np.maximum(np.array([rates - lows, highs - rates]), 0.0)
+
+
 def _tip_rate_figure(summary, spec):
     figure, axes = _figure()
     planners, faults = [p.name for p in spec.planners], [f.name for f in spec.faults]
@@ -192,15 +199,15 @@ def _tip_rate_figure(summary, spec):
         x = np.array([j + (i - (len(planners) - 1) / 2) * width for j, fault in enumerate(faults) if fault in entries])
         chosen = [entries[fault] for fault in faults if fault in entries]
         rates = np.array([100 * e["tip_rate"] for e in chosen])
-        errors = np.array([[100 * (e["tip_rate"] - e["tip_low"]) for e in chosen],
-                           [100 * (e["tip_high"] - e["tip_rate"]) for e in chosen]])
+        errors = _bars([e["tip_rate"] for e in chosen], [e["tip_low"] for e in chosen],
+                       [e["tip_high"] for e in chosen])
         axes.bar(x, rates, width * 0.9, color=f"C{i}", label=planner)
         axes.errorbar(x, rates, yerr=errors, fmt="o", color=f"C{i}", markersize=3, capsize=2, linewidth=0.8)
         for x_k, entry in zip(x, chosen):
             axes.annotate(f"{entry['tipped']}/{entry['runs']}", (x_k, 100 * entry["tip_high"]), ha="center",
-                          va="bottom", fontsize=6, xytext=(0, 1), textcoords="offset points")
+                          va="bottom", fontsize=6, rotation=90, xytext=(0, 2), textcoords="offset points")
     axes.set_xticks(range(len(faults)), faults)
-    axes.set_ylim(0, 108)
+    axes.set_ylim(0, 115)
     axes.set_ylabel("runs that tipped (%)")
     axes.set_title("Tip rate per planner and fault class (bars: 95 % Wilson intervals; labels: tipped/runs)")
     axes.legend(fontsize=8, ncol=len(planners))
@@ -217,10 +224,8 @@ def _price_figure(summary, spec):
         for entry in (e for e in summary if e["planner"] == planner.name and e["runs"]):
             done, tipped = 100 * entry["done_rate"] + offset, 100 * entry["tip_rate"] + offset
             axes.errorbar(done, tipped,
-                          xerr=[[100 * (entry["done_rate"] - entry["done_low"])],
-                                [100 * (entry["done_high"] - entry["done_rate"])]],
-                          yerr=[[100 * (entry["tip_rate"] - entry["tip_low"])],
-                                [100 * (entry["tip_high"] - entry["tip_rate"])]],
+                          xerr=_bars([entry["done_rate"]], [entry["done_low"]], [entry["done_high"]]),
+                          yerr=_bars([entry["tip_rate"]], [entry["tip_low"]], [entry["tip_high"]]),
                           fmt=faults[entry["fault"]], color=f"C{i}", markersize=7, capsize=0, elinewidth=0.6,
                           alpha=0.85, ecolor=(*matplotlib_colour(f"C{i}"), 0.3))
     for i, planner in enumerate(spec.planners):

@@ -142,7 +142,7 @@ def _parser():
     benchmark.add_argument("--workers", type=int, default=os.cpu_count(),
                            help="worker processes of the local cluster")
     benchmark.add_argument("--keep-results", action="store_true",
-                           help="also write each run's result as DIR/results/HASH.npz")
+                           help="also write each run's result as DIR/results/PLANNER-HASH.npz")
     benchmark.set_defaults(run=_benchmark)
 
     draw = commands.add_parser("diagram", help="draw a scenario's Drake diagram with Graphviz",
