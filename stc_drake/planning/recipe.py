@@ -18,10 +18,9 @@ planner of one's own is `module:function` (`custom_planner`); any other list of 
 goes to `StcQp(..., recipe=...)`.
 """
 
-import importlib
-
 import numpy as np
 
+from stc_drake.config.functions import import_function
 from stc_drake.config.planner import ControllerConfig
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.ground_forces import GroundContacts, GroundLimits
@@ -90,13 +89,9 @@ def _static(robot, config, uncertainty):
     return [StaticRows(robot.polygon, config.zmp_margin, uncertainty)]
 
 
-# Each named planner's stability families (module docstring), and what it is, in a line.
-PLANNERS = {
-    "viable": (_viable, "the ZMP δ inside over the period and the brake after it, and the brake's rest"),
-    "one_step": (_one_step, "the paper's STC: the ZMP δ inside at the period's end alone"),
-    "static": (_static, "the centre of mass δ inside at the period's end"),
-    "none": (lambda robot, config, uncertainty: [], "no stability rows and λ0 = 0"),
-}
+# Each named planner's stability families (module docstring), in the order of PLANNER_NAMES.
+PLANNERS = {"viable": _viable, "one_step": _one_step, "static": _static,
+            "none": lambda robot, config, uncertainty: []}
 
 
 def is_custom_planner(name: str) -> bool:
@@ -117,16 +112,10 @@ def custom_planner(name: str):
     Raises:
         ValueError: Naming what cannot be imported or found.
     """
-    module_name, _, function_name = name.partition(":")
     try:
-        module = importlib.import_module(module_name)
-    except Exception as error:  # whatever the module raises on import
-        raise ValueError(f"controller.planner: '{name}': cannot import {module_name} "
-                         f"({type(error).__name__}: {error})") from None
-    function = getattr(module, function_name, None)
-    if not callable(function):
-        raise ValueError(f"controller.planner: '{name}': {module_name} has no function {function_name}")
-    return function
+        return import_function(name)
+    except ValueError as error:
+        raise ValueError(f"controller.planner: '{name}': {error}") from None
 
 
 def has_stability_rows(config: ControllerConfig) -> bool:
@@ -149,8 +138,7 @@ def stc_recipe(robot: RobotModel, config: ControllerConfig, uncertainty: Uncerta
     families = []
     if has_stability_rows(config):
         contacts = GroundContacts.of(robot.polygon, robot.geometry, config.traction.load_sharing)
-        stability, _ = PLANNERS[config.planner]
-        families += stability(robot, config, uncertainty)
+        families += PLANNERS[config.planner](robot, config, uncertainty)
         families.append(GroundForceRows(contacts, ground_limits(robot, config), uncertainty))
     if config.enforce_torque_limits:
         families.append(JointTorqueRows(planned_efforts(robot, config), uncertainty))

@@ -23,7 +23,8 @@ FIGURE_DPI = 110
 
 
 def worst_runs(rows: list[dict], planner: str, count: int = WORST_PER_PLANNER) -> list[dict]:
-    """A planner's worst runs: those that tipped, then those with the least ZMP margin.
+    """A planner's worst runs: those that tipped from a start inside their polygon, then those
+    that tipped from one outside (which no planner holds), then those with the least ZMP margin.
 
     Args:
         rows: The runs' rows (an error's row left out).
@@ -34,7 +35,12 @@ def worst_runs(rows: list[dict], planner: str, count: int = WORST_PER_PLANNER) -
         Up to `count` rows, worst first.
     """
     good = [row for row in rows if row["planner"] == planner and not row["error"]]
-    return sorted(good, key=lambda row: (row["tipped"] != "true", float(row["min_margin_m"])))[:count]
+    def badness(row):
+        start = _float(row.get("true_start_margin_m"))
+        tipped = row["tipped"] == "true"
+        return (not (tipped and (start is None or start >= 0.0)), not tipped, float(row["min_margin_m"]))
+
+    return sorted(good, key=badness)[:count]
 
 
 def worst_command(out: Path, digest: str) -> str:

@@ -34,7 +34,6 @@ returns a Scenario; `caster_robot(directory, vertices)` is bundled (the referenc
 """
 
 import dataclasses
-import importlib
 import itertools
 import json
 from dataclasses import dataclass, field
@@ -44,6 +43,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_load
 
 from stc_drake.config.checks import check_scenario_values
+from stc_drake.config.functions import import_function
 from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
 from stc_drake.config.planner import PLANNER_NAMES
 from stc_drake.config.scenario import Scenario
@@ -292,16 +292,11 @@ def generator_function(name: str):
     Raises:
         SweepError: If it cannot be imported.
     """
-    target = BUNDLED_GENERATORS.get(name, name)
-    module_name, _, function_name = target.partition(":")
     try:
-        function = getattr(importlib.import_module(module_name), function_name, None)
-    except Exception as error:  # whatever the module raises on import
-        raise SweepError(f"generator '{name}': cannot import {module_name} ({type(error).__name__}: {error})") from None
-    if not callable(function):
-        raise SweepError(f"generator '{name}': no function {function_name} in {module_name}; the bundled "
-                         f"generators are {', '.join(BUNDLED_GENERATORS)}")
-    return function
+        return import_function(BUNDLED_GENERATORS.get(name, name))
+    except ValueError as error:
+        raise SweepError(f"generator '{name}': {error}; the bundled generators are "
+                         f"{', '.join(BUNDLED_GENERATORS)}") from None
 
 
 def expand_benchmark(spec: BenchmarkSpec, directory: Path) -> list[BenchmarkRun]:

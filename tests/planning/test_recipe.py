@@ -168,3 +168,6 @@ def test_an_unknown_planner_is_named(planner):
     with pytest.raises(ValueError, match="controller.planner must be one of viable, one_step, static, none"):
         check_controller_config(ControllerConfig(planner=planner), 5)
     check_controller_config(ControllerConfig(planner="my_package.planners:add_planner"), 5)
+    from stc_drake.config.planner import PLANNER_NAMES
+    from stc_drake.planning.recipe import PLANNERS
+    assert tuple(PLANNERS) == PLANNER_NAMES  # the names the checks take are the recipes there are
