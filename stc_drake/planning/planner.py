@@ -82,7 +82,8 @@ class StcPlanner(Diagram):
 
     Raises:
         ValueError: If there is neither a path nor a duration, `external_force_size` is
-            neither 3 nor 6, or `controller` lacks a port it needs.
+            neither 3 nor 6, `controller` lacks a port it needs, or both `recipe` and
+            `controller` are given.
 
     Attributes:
         controller: The StcQpController, or the controller of one's own.
@@ -135,6 +136,8 @@ class StcPlanner(Diagram):
             "end_effector_path", EndEffectorPathSource(path, np.zeros(3) if start is None else start))
         if controller is None:
             controller = StcQpController(robot, controller_config, duration, external_force_size, recipe)
+        elif recipe is not None:
+            raise ValueError("give a recipe or a controller of your own, not both: a recipe is the StcQpController's")
         else:
             missing = missing_ports(controller, CONTROLLER_INPUTS, CONTROLLER_OUTPUTS)
             if missing:

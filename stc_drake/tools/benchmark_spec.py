@@ -333,7 +333,11 @@ def expand_benchmark(spec: BenchmarkSpec, directory: Path) -> list[BenchmarkRun]
                 for planner in spec.planners:
                     keys = {**scenario_values, "controller.planner": planner.planner, **planner.overrides,
                             **(fault.declared if planner.declares else {})}
-                    scenario = _scenario(source, keys, f"{planner.name} on {family.name} under {fault.name}", base)
+                    what = f"{planner.name} on {family.name} under {fault.name}"
+                    scenario = _scenario(source, keys, what, base)
+                    if scenario.simulation.mode != "contact":
+                        raise SweepError(f"{what}: simulation.mode is '{scenario.simulation.mode}'; the benchmark "
+                                         "runs on contact physics")
                     runs.append(BenchmarkRun(planner.name, family.name, fault.name, number, values, scenario,
                                              scenario_digest(scenario)))
     return runs

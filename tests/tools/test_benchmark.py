@@ -113,6 +113,13 @@ def test_a_malformed_spec_is_named(spec, message):
         parse_benchmark_spec(spec)
 
 
+def test_a_planner_set_to_kinematic_mode_is_named_before_any_run(tmp_path):
+    spec = parse_benchmark_spec(_spec(planners=[{"name": "k", "planner": "viable",
+                                                 "overrides": {"simulation.mode": "kinematic"}}]))
+    with pytest.raises(SweepError, match="k on sim2 under none: simulation.mode is 'kinematic'"):
+        expand_benchmark(spec, tmp_path)
+
+
 def test_a_fault_range_outside_its_field_is_named_before_any_run(tmp_path):
     spec = parse_benchmark_spec(_spec(faults=[{"name": "floor", "parameters": [
         {"key": "simulation.faults.friction", "uniform": [-0.5, 0.5]}]}]))
@@ -213,6 +220,8 @@ def test_a_controller_of_ones_own_without_its_ports_is_named(robot):
         half.DeclareVectorOutputPort(name, 5, lambda context, output: output.SetZero())
     with pytest.raises(ValueError, match="'half' lacks input end_effector_desired_velocity, output status"):
         StcPlanner(robot, ControllerConfig(), duration=1.0, controller=half)
+    with pytest.raises(ValueError, match="a recipe or a controller of your own, not both"):
+        StcPlanner(robot, ControllerConfig(), duration=1.0, controller=half, recipe=[])
 
 
 @pytest.mark.slow
