@@ -124,6 +124,12 @@ def has_stability_rows(config: ControllerConfig) -> bool:
     return config.enforce_stc and config.planner in PLANNERS and config.planner != "none"
 
 
+def has_variance_term(config: ControllerConfig) -> bool:
+    """Whether the planner of `config` weighs the twists' variance in its cost (λ0 of eq. 14):
+    every one but `none`, the paper's baseline."""
+    return config.planner != "none"
+
+
 def stc_recipe(robot: RobotModel, config: ControllerConfig, uncertainty: Uncertainty) -> tuple:
     """The row families of the planner of `config` for `robot` (module docstring).
 

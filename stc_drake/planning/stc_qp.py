@@ -45,7 +45,7 @@ from stc_drake.planning.linearisation import Linearisation
 from stc_drake.planning.linearising import Linearising
 from stc_drake.planning.pivot import pivot_terms
 from stc_drake.planning.qp import RowBlock
-from stc_drake.planning.recipe import has_stability_rows, planner_uncertainty, stc_recipe
+from stc_drake.planning.recipe import has_stability_rows, has_variance_term, planner_uncertainty, stc_recipe
 from stc_drake.planning.recovery import RECOVERY_EFFORT_WEIGHT, Recovery
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
 from stc_drake.planning.rows.push_energy import PushEnergyRows
@@ -104,6 +104,7 @@ class StcQp:
         self._wheel_supports = GroundContacts.of(robot.polygon, robot.geometry).wheels
         self.solvers = SolverCascade(config.solver)
         self._variance = normalised_variance_matrix(robot.polygon.vertex_count)
+        self._variance_weighed = has_variance_term(config)
         self._state_error = state_error(robot, config.estimator)
         self.smoothness_weight = (config.smoothness_weight if config.smoothness_weight is not None
                                   else SMOOTHNESS_WITH_NOISE if self._state_error is not None else 0.0)
@@ -162,7 +163,7 @@ class StcQp:
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` (m/s) is zero
         (None skips that test); 0 for the planner `none`, which has no variance term."""
-        if self.config.planner == "none" or not 0.0 <= t <= self.duration:
+        if not self._variance_weighed or not 0.0 <= t <= self.duration:
             return 0.0
         if desired_velocity is not None and not np.any(desired_velocity):
             return 0.0

@@ -15,7 +15,6 @@ and `DIR/report.html`.
 import csv
 import json
 import sys
-import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ import numpy as np
 from stc_drake.errors import SweepError
 from stc_drake.tools.benchmark_metrics import RUN_COLUMNS, UpdateTimes, run_metrics, true_start_margin
 from stc_drake.tools.benchmark_spec import BenchmarkRun, BenchmarkSpec, expand_benchmark
-from stc_drake.tools.sweep import Job, cell, read_table, resume_table, submit_jobs
+from stc_drake.tools.sweep import Job, cell, guarded_figures, read_table, resume_table, submit_jobs
 from stc_drake.tools.sweep_spec import scenario_from_text
 from stc_drake.tools.sweep_variants import wilson_interval
 
@@ -78,8 +77,7 @@ def benchmark_figures(scenario_text: str, keep: str | None = None) -> dict:
     Returns:
         Column → value, with "error" ('' for none) and "wall_s" (s).
     """
-    start = time.perf_counter()
-    try:
+    def figures():
         from stc_drake.simulation.diagram import build_diagram
         from stc_drake.simulation.run import simulate
 
@@ -91,16 +89,12 @@ def benchmark_figures(scenario_text: str, keep: str | None = None) -> dict:
             updates = UpdateTimes()
             with updates.timing(getattr(diagram.controller, "qp", None)):
                 result = simulate(scenario, diagram)
-        figures = run_metrics(result, scenario.controller.zmp_margin, updates if updates.seconds else None,
-                              start_margin)
-        figures["warnings"] = len(caught)
         if keep:
             result.save(keep)
-        figures["error"] = ""
-    except Exception as error:  # a run that raises is a row, not a dead benchmark
-        figures = {"error": f"{type(error).__name__}: {error}".replace("\n", " ")}
-    figures["wall_s"] = time.perf_counter() - start
-    return figures
+        return {**run_metrics(result, scenario.controller.zmp_margin, updates if updates.seconds else None,
+                              start_margin), "warnings": len(caught)}
+
+    return guarded_figures(figures)
 
 
 def run_benchmark(spec: BenchmarkSpec, out: Path, *, scheduler: str | None = None, workers: int | None = None,

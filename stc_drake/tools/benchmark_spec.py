@@ -40,15 +40,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load
 
 from stc_drake.config.checks import check_scenario_values
 from stc_drake.config.functions import import_function
-from stc_drake.config.loading import bundled_scenarios_directory, load_scenario
+from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import PLANNER_NAMES
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, SweepError
-from stc_drake.tools.sweep_spec import override_text, parse_parameter, scenario_digest, scenario_text
+from stc_drake.tools.sweep_spec import override_text, parse_parameter, read_spec, scenario_digest, scenario_text
 
 SPEC_KEYS = ("seed", "planners", "scenarios", "faults")
 PLANNER_KEYS = ("name", "planner", "overrides", "declares")
@@ -161,16 +160,7 @@ def load_benchmark_spec(path: str | Path) -> BenchmarkSpec:
     Raises:
         SweepError: Naming what is wrong.
     """
-    path = Path(path)
-    bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
-    if not path.is_file() and path.parent == Path(".") and path.stem.startswith("benchmark_") and bundled.is_file():
-        path = bundled
-    try:
-        data = yaml_load(data=path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise SweepError(f"benchmark spec '{path}': cannot be read ({error.strerror})") from None
-    except Exception as error:  # the YAML parser's own error types
-        raise SweepError(f"benchmark spec '{path}': not valid YAML: {' '.join(str(error).split())}") from None
+    path, data = read_spec(path, "benchmark")
     return parse_benchmark_spec(data, str(path))
 
 

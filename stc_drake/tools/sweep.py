@@ -66,8 +66,7 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
     Returns:
         Figure name → value, with "error" ('' for none) and "wall_s" (s).
     """
-    start = time.perf_counter()
-    try:
+    def figures():
         from stc_drake.simulation.run import simulate
         result = simulate(scenario_from_text(scenario_text))
         summary = result.summary()
@@ -80,8 +79,25 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
                                                                "saturated_samples", "min_true_state_margin")})
         if keep:
             result.save(keep)
-        figures["error"] = ""
-    except Exception as error:  # a run that raises is a row, not a dead sweep
+        return figures
+
+    return guarded_figures(figures)
+
+
+def guarded_figures(compute: Callable[[], dict]) -> dict:
+    """The figures `compute` returns, with "error" '' and its wall time "wall_s" (s); where it
+    raises, only its error and wall time: a run that raises is a row, not a dead table.
+
+    Args:
+        compute: The task's work, returning its figures.
+
+    Returns:
+        Figure name → value.
+    """
+    start = time.perf_counter()
+    try:
+        figures = {**compute(), "error": ""}
+    except Exception as error:  # whatever the run raises
         figures = {"error": f"{type(error).__name__}: {error}".replace("\n", " ")}
     figures["wall_s"] = time.perf_counter() - start
     return figures

@@ -177,17 +177,34 @@ def load_spec(path: str | Path) -> SweepSpec:
     Raises:
         SweepError: Naming what is wrong.
     """
+    path, data = read_spec(path, "sweep")
+    return parse_spec(data, str(path))
+
+
+def read_spec(path: str | Path, kind: str) -> tuple[Path, object]:
+    """The file of a spec and its YAML data: `path`, or the bundled `KIND_NAME.yaml` that a bare
+    name beginning `KIND_` names.
+
+    Args:
+        path: The spec's file, or a bundled spec's name.
+        kind: "sweep" or "benchmark", the bundled specs' prefix and the messages' word.
+
+    Returns:
+        (the file, its data).
+
+    Raises:
+        SweepError: If the file cannot be read or is not YAML.
+    """
     path = Path(path)
     bundled = bundled_scenarios_directory() / f"{path.stem}.yaml"
-    if not path.is_file() and path.parent == Path(".") and path.stem.startswith("sweep_") and bundled.is_file():
+    if not path.is_file() and path.parent == Path(".") and path.stem.startswith(f"{kind}_") and bundled.is_file():
         path = bundled
     try:
-        data = yaml_load(data=path.read_text(encoding="utf-8"))
+        return path, yaml_load(data=path.read_text(encoding="utf-8"))
     except OSError as error:
-        raise SweepError(f"sweep spec '{path}': cannot be read ({error.strerror})") from None
+        raise SweepError(f"{kind} spec '{path}': cannot be read ({error.strerror})") from None
     except Exception as error:  # the YAML parser's own error types
-        raise SweepError(f"sweep spec '{path}': not valid YAML: {' '.join(str(error).split())}") from None
-    return parse_spec(data, str(path))
+        raise SweepError(f"{kind} spec '{path}': not valid YAML: {' '.join(str(error).split())}") from None
 
 
 def parse_spec(data, where="sweep spec") -> SweepSpec:

@@ -117,11 +117,18 @@ def _ends_of(q, command, period):
     return moved
 
 
-def test_the_static_planner_keeps_the_centre_of_mass_inside_at_the_period_end(robot):
+@pytest.mark.parametrize("vertices, period", [(3, 0.02), (3, 0.005), (6, 0.05), (8, 0.005)])
+def test_the_static_planner_keeps_the_centre_of_mass_inside_at_the_period_end(robot, vertices, period, tmp_path):
     """The static rows at a command equal W (δ − d_i), d_i the centre of mass's distance inside
     edge i at the period's end, as the plant gives it at q + vΔt, within the linearisation's
-    second order in vΔt."""
-    qp = StcQp(robot, ControllerConfig(planner="static"), 10.0)
+    second order in vΔt: on the reference triangle and on the caster robots' hexagon and octagon,
+    at periods of 5 to 50 ms."""
+    if vertices != 3:
+        from stc_drake.robots.model_files import load_robot
+        from stc_drake.tools.benchmark_scenarios import caster_robot
+        robot = load_robot(caster_robot(tmp_path, vertices))
+    assert robot.polygon.vertex_count == vertices
+    qp = StcQp(robot, ControllerConfig(planner="static", period=period), 10.0)
     assert [type(family) for family in qp.recipe][:2] == [StaticRows, GroundForceRows]
     assert STATIC_CENTRE_OF_MASS in qp.binding_families and "zmp" not in qp.binding_families
     lin = qp.linearisation(Q, PREVIOUS)
