@@ -45,3 +45,8 @@ def scenario_error(error: Exception) -> ScenarioError:
         `error` itself if it is a ScenarioError already, else a new ScenarioError with its message.
     """
     return error if isinstance(error, ScenarioError) else ScenarioError(str(error))
+
+
+class WireWarning(UserWarning):
+    """Something on the wire between the planner and a robot went wrong: a stale or malformed
+    message, a lost stretch of them, a measured state that jumped. The run goes on, safely."""

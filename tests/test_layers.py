@@ -9,7 +9,7 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "stc_drake"
 # Bottom to top. A module may import from its own subpackage and from any layer below.
-LAYERS = ["errors", "geometry", "config", "robots", "planning", "simulation", "tools"]
+LAYERS = ["errors", "geometry", "config", "robots", "planning", "simulation", "hardware", "tools"]
 TOP = len(LAYERS)  # stc_drake/__init__.py re-exports from every layer
 
 

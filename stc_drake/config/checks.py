@@ -19,6 +19,7 @@ from stc_drake.config.planner import (
 from stc_drake.config.robot import SHAPES, ObstacleConfig, PayloadConfig
 from stc_drake.config.sensors import StateNoiseConfig
 from stc_drake.config.simulation import MODES, PERIOD_TOLERANCE, FaultsConfig, SimulationConfig
+from stc_drake.config.wire_checks import check_lcm_buses, check_wire_config, check_wire_faults
 from stc_drake.errors import ScenarioError
 
 CUSTOM_PLANNER = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")  # controller.planner's module:function
@@ -119,6 +120,7 @@ def check_faults_config(faults: FaultsConfig) -> None:
         raise ValueError(f"simulation.faults.push.duration must be ≥ 0 (s), got {push.duration}")
     if np.any(force) and push.duration == 0:
         raise ValueError("simulation.faults.push.duration: a push with a force needs a duration > 0 (s)")
+    check_wire_faults(faults)
 
 
 def check_payload_config(config: PayloadConfig) -> None:
@@ -217,6 +219,8 @@ def check_scenario_values(scenario):
     check_path_config(scenario.path)
     check_monitor_config(scenario.monitor)
     check_robot_values(scenario)
+    check_lcm_buses(scenario.lcm_buses)
+    check_wire_config(scenario.wire, scenario.lcm_buses)
 
 
 def check_robot_values(scenario) -> None:

@@ -15,6 +15,7 @@ from stc_drake.config.data_files import REFERENCE_ROBOT_URL
 from stc_drake.config.planner import ControllerConfig, MonitorConfig, PathConfig
 from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescription
 from stc_drake.config.simulation import SimulationConfig
+from stc_drake.config.wire import DEFAULT_BUS, LcmBusConfig, WireConfig
 
 
 @dataclass
@@ -38,6 +39,9 @@ class Scenario:
         payload: A load welded to the end-effector frame (PayloadConfig; mass 0 is none).
         external_force: A constant force on the end effector at its origin, world frame (N).
         obstacles: Anchored shapes the planner keeps clear of (ObstacleConfig).
+        lcm_buses: The LCM buses by name (LcmBusConfig); `default` is `memq://null`, which
+            carries nothing, so that a simulation never touches the network.
+        wire: The planner's wire to a robot over them (WireConfig).
     """
 
     model_url: str = REFERENCE_ROBOT_URL
@@ -54,6 +58,8 @@ class Scenario:
     payload: PayloadConfig = field(default_factory=PayloadConfig)
     external_force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     obstacles: list[ObstacleConfig] = field(default_factory=list)
+    lcm_buses: dict[str, LcmBusConfig] = field(default_factory=lambda: {DEFAULT_BUS: LcmBusConfig()})
+    wire: WireConfig = field(default_factory=WireConfig)
 
     @property
     def end_time(self) -> float:

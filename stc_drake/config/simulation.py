@@ -4,6 +4,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from stc_drake.config.sensors import ImuNoiseConfig, StateNoiseConfig
+from stc_drake.config.wire import WireFaultsConfig
 
 MODES = ("kinematic", "contact")
 
@@ -42,6 +43,7 @@ class FaultsConfig:
             simulation.seed; the tilt is measured without delay.
         delay_periods: The measured state reaches the planner this many control periods late.
         push: A push the planner is not told of (PushConfig).
+        wire: What the wire to the robot loses and delays, in a run over it (WireFaultsConfig).
     """
 
     mass_scale: float = 1.0
@@ -52,6 +54,7 @@ class FaultsConfig:
     imu_noise: ImuNoiseConfig = field(default_factory=ImuNoiseConfig)
     delay_periods: int = 0
     push: PushConfig = field(default_factory=PushConfig)
+    wire: WireFaultsConfig = field(default_factory=WireFaultsConfig)
 
     @property
     def any(self) -> bool:

@@ -1,0 +1,97 @@
+"""The two LCM messages between the planner and a robot, and the checks a receiver makes.
+
+`robot_status` (the robot → the planner, once per control period) and `robot_command` (the
+planner → the robot) are `lcm-gen --python` output shipped in `lcmtypes/stc_lcm/`; they need
+only the standard library. Times on the wire are integer microseconds (`utime`); joint values
+are in the planner's order of q̇_v: the wheels (left, right), then the arm's joints.
+
+Run `python -m stc_drake.hardware.messages` (with the `lcm` package for `lcm-gen`) to
+regenerate the Python types from the `.lcm` files.
+"""
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from stc_drake.hardware.lcmtypes.stc_lcm import robot_command, robot_status
+
+__all__ = ["robot_status", "robot_command", "LCM_SOURCES", "to_utime", "to_seconds", "status_problem",
+           "command_problem", "generate_python"]
+
+LCM_DIRECTORY = Path(__file__).resolve().parent / "lcmtypes"
+LCM_SOURCES = (LCM_DIRECTORY / "robot_status.lcm", LCM_DIRECTORY / "robot_command.lcm")  # lcm-gen's order
+MICROSECONDS_PER_SECOND = 1_000_000
+BASE_SIZE = 3  # x, y, θ and their rates
+TILT_SIZE = 4  # roll, pitch and their rates
+
+
+def to_utime(seconds: float) -> int:
+    """A time (s) as the wire's microseconds, rounded to the nearest."""
+    return int(round(seconds * MICROSECONDS_PER_SECOND))
+
+
+def to_seconds(utime: int) -> float:
+    """The wire's microseconds as seconds."""
+    return utime / MICROSECONDS_PER_SECOND
+
+
+def _joint_problem(message, joint_names) -> str | None:
+    if message.num_joints != len(joint_names) or len(message.joint_name) != message.num_joints:
+        return f"{message.num_joints} joints, where the planner has {len(joint_names)}"
+    if list(message.joint_name) != list(joint_names):
+        unknown = [name for name in message.joint_name if name not in joint_names]
+        return (f"unknown joints {unknown}" if unknown else
+                f"the joints in the order {list(message.joint_name)}, not {list(joint_names)}")
+    return None
+
+
+def _non_finite(message, fields) -> str | None:
+    for name in fields:
+        if not all(math.isfinite(value) for value in getattr(message, name)):
+            return f"a non-finite value in {name}"
+    return None
+
+
+def status_problem(message: robot_status, joint_names) -> str | None:
+    """What is wrong with a status for the planner's `joint_names`, or None if nothing: a wrong
+    joint count or name, an array of the wrong size, or a value that is not finite."""
+    problem = _joint_problem(message, joint_names)
+    if problem:
+        return problem
+    for name, size in (("position", message.num_joints), ("velocity", message.num_joints),
+                       ("effort", message.num_joints), ("base_pose", BASE_SIZE), ("base_twist", BASE_SIZE),
+                       ("trunk_tilt", TILT_SIZE)):
+        if len(getattr(message, name)) != size:
+            return f"{len(getattr(message, name))} values in {name}, not {size}"
+    return _non_finite(message, ("position", "velocity", "effort", "base_pose", "base_twist", "trunk_tilt"))
+
+
+def command_problem(message: robot_command, joint_names) -> str | None:
+    """What is wrong with a command for the robot's `joint_names`, or None if nothing: a wrong
+    joint count or name, an array of the wrong size, or a value that is not finite."""
+    problem = _joint_problem(message, joint_names)
+    if problem:
+        return problem
+    for name in ("velocity", "position", "acceleration"):
+        if len(getattr(message, name)) != message.num_joints:
+            return f"{len(getattr(message, name))} values in {name}, not {message.num_joints}"
+    return _non_finite(message, ("velocity", "position", "acceleration"))
+
+
+def generate_python(directory: Path) -> Path:
+    """Runs `lcm-gen --python` on LCM_SOURCES into `directory`; returns the package it wrote.
+
+    Raises:
+        FileNotFoundError: If `lcm-gen` (from the `lcm` package) is not installed.
+    """
+    lcm_gen = shutil.which("lcm-gen") or shutil.which("lcm-gen", path=str(Path(sys.executable).parent))
+    if lcm_gen is None:
+        raise FileNotFoundError("lcm-gen is not installed: pip install lcm (or 'stc-drake[test]')")
+    subprocess.run([lcm_gen, "--python", "--ppath", str(directory), *map(str, LCM_SOURCES)], check=True)
+    return Path(directory) / "stc_lcm"
+
+
+if __name__ == "__main__":
+    print(f"wrote {generate_python(LCM_DIRECTORY)}")
