@@ -12,6 +12,7 @@ the source of the robot's geometry.
 """
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
@@ -19,7 +20,7 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, System
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
-from stc_drake.errors import scenario_error
+from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.planning.estimator import add_state_estimator
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import end_effector_path
@@ -49,7 +50,10 @@ class StcDiagram(Diagram):
     kinematic mode base and arm, in contact mode contact_plant (the dynamic
     plant); scene_graph; `loggers` maps a signal name to its VectorLogSink.
     Given a Meshcat, the diagram also draws the robot, its support polygon,
-    the ZMP and the desired end-effector path.
+    the ZMP and the desired end-effector path. `connect_robot(builder, scenario, robot, planner)`,
+    given, adds the contact robot and the planner's view of it, as `build_contact_robot` does
+    (RobotPorts, plant, scene graph), its measured ports what the planner reads: a robot
+    across a wire (`stc_drake.hardware.over_lcm`).
 
     .. pydrake_system::
 
@@ -78,9 +82,14 @@ class StcDiagram(Diagram):
         - query_object
     """
 
-    def __init__(self, scenario: Scenario, meshcat: Meshcat | None = None):
+    def __init__(self, scenario: Scenario, meshcat: Meshcat | None = None, *,
+                 connect_robot: Callable | None = None):
         super().__init__()
+        if connect_robot is None and scenario.simulation.faults.wire.any:
+            raise ScenarioError("simulation.faults.wire: only a run over a wire has one to lose messages on "
+                                "(stc-drake simulate --contact --over-lcm, or stc-drake robot)")
         resolved = resolve(scenario)  # every check, once; nothing below checks again
+        self._connect_robot = connect_robot
         self.scenario = resolved.scenario
         self.resolved = resolved
         self.robot, self.plant = resolved.robot, resolved.robot.plant
@@ -157,7 +166,13 @@ class StcDiagram(Diagram):
         scenario, robot, planner = self.scenario, self.robot, self.planner
         command = planner.GetOutputPort("velocity_command")
         self.base = self.arm = self.contact_plant = None
-        if scenario.simulation.contact:
+        if self._connect_robot is not None:
+            ports, self.contact_plant, scene_graph = self._connect_robot(builder, scenario, robot, planner)
+            self.scene_graph = scene_graph or self.scene_graph
+            if self.planner_scene_graph is not None:
+                add_geometry_poses(builder, robot, self.planner_scene_graph, ports.configuration,
+                                   ports.wheel_angles, prefix="planner_")
+        elif scenario.simulation.contact:
             ports, self.contact_plant, self.scene_graph = build_contact_robot(
                 builder, scenario, robot, command, planner.GetOutputPort("acceleration"))
             if self.planner_scene_graph is not None:

@@ -133,12 +133,13 @@ class SimulationResult:
         """Whether this is a contact-mode run."""
         return self.normal_forces is not None
 
-    def save(self, path: str | Path) -> None:
-        """Writes the arrays to an `.npz` file under their field names (those that are set), and the
-        command's smoothness figures under `acceleration_rms` and `acceleration_sign_changes_per_s`."""
+    def save(self, path: str | Path, extra: dict | None = None) -> None:
+        """Writes the arrays to an `.npz` file under their field names (those that are set), the
+        command's smoothness figures under `acceleration_rms` and `acceleration_sign_changes_per_s`,
+        and the arrays of `extra` under its keys (a run over a wire's figures)."""
         np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None},
                  acceleration_rms=self.acceleration_rms(),
-                 acceleration_sign_changes_per_s=self.acceleration_sign_changes_per_second())
+                 acceleration_sign_changes_per_s=self.acceleration_sign_changes_per_second(), **(extra or {}))
 
     @classmethod
     def load(cls, path: str | Path) -> "SimulationResult":

@@ -1,0 +1,165 @@
+"""A contact run with the planner and the robot talking over LCM in one process: the robot's
+driver and the planner's hardware station on one `DrakeLcm("memq://")` (two such buses do not
+see each other), in one diagram and one simulator, so that the wire's path is run end to end.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.lcm import DrakeLcmInterface
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from stc_drake.config.scenario import Scenario
+from stc_drake.errors import ScenarioError
+from stc_drake.hardware.planner_side import READER_COUNTS, SENDER_COUNTS
+from stc_drake.hardware.robot_side import GUARD_COUNTS
+from stc_drake.hardware.station import PlannerWire, RobotDriver, add_planner_wire, add_robot_driver, lcm_bus
+from stc_drake.hardware.timing import WireClock
+from stc_drake.robots.robot_model import RobotModel
+from stc_drake.simulation.diagram import StcDiagram
+from stc_drake.simulation.kinematic_robot import RobotPorts
+from stc_drake.simulation.run import InterruptedRun, SimulationResult, collect_result, run_to
+
+IN_PROCESS_URL = "memq://"
+
+
+def publish_first_status(driver: RobotDriver, lcm: DrakeLcmInterface, channel: str, context) -> None:
+    """Publishes the robot's status at the start (t = 0 in the diagram's `context`), which the
+    planner's station waits for as it starts."""
+    sender_context = driver.sender.GetMyContextFromRoot(context)
+    lcm.Publish(channel, driver.sender.get_status_message_output_port().Eval(sender_context).encode())
+
+
+class LcmWire:
+    """StcDiagram's `connect_robot` over LCM: the contact robot with its driver
+    (`add_robot_driver`) and the planner's station (`add_planner_wire`) on one bus of the
+    scenario's `lcm_buses` (its URL replaced by `url`).
+
+    Attributes, once connected: lcm (the bus), driver (RobotDriver), station (PlannerWire).
+    """
+
+    def __init__(self, url: str = IN_PROCESS_URL):
+        self.url = url
+        self.lcm: DrakeLcmInterface | None = None
+        self.driver: RobotDriver | None = None
+        self.station: PlannerWire | None = None
+
+    def __call__(self, builder: DiagramBuilder, scenario: Scenario, robot: RobotModel, planner):
+        self.lcm = lcm_bus(builder, scenario, url=self.url)
+        self.driver = add_robot_driver(builder, scenario, robot, self.lcm)
+        self.station = add_planner_wire(builder, scenario, robot, self.lcm)
+        for name in ("velocity_command", "acceleration", "status"):
+            builder.Connect(planner.GetOutputPort(name), self.station.ports[name])
+        robot_ports = self.driver.ports
+        ports = RobotPorts(
+            configuration=robot_ports.configuration, velocity=robot_ports.velocity,
+            wheel_angles=robot_ports.wheel_angles, signals=robot_ports.signals,
+            measured_configuration=self.station.ports["configuration"],
+            measured_velocity=self.station.ports["velocity"], trunk_tilt=self.station.ports["trunk_tilt"])
+        return ports, self.driver.plant, self.driver.scene_graph
+
+
+@dataclass
+class WireResult:
+    """What happened on the wire in a run.
+
+    Attributes:
+        robot: The robot's CommandGuard counts (`robot_side.GUARD_COUNTS`).
+        planner_status: The planner's StatusReader counts (`planner_side.READER_COUNTS`).
+        planner_command: Its CommandSender counts (`planner_side.SENDER_COUNTS`).
+        latency: Wall-clock seconds from each status's arrival to its command's.
+        command_intervals: Wall-clock seconds between successive commands.
+        timing: `WireClock.figures` of them.
+    """
+
+    robot: dict
+    planner_status: dict
+    planner_command: dict
+    latency: np.ndarray
+    command_intervals: np.ndarray
+    timing: dict = field(default_factory=dict)
+
+    def arrays(self) -> dict:
+        """The counts and times as npz entries, `wire_`-prefixed."""
+        counts = {f"wire_robot_{name}": value for name, value in self.robot.items()}
+        counts.update({f"wire_status_{name}": value for name, value in self.planner_status.items()})
+        counts.update({f"wire_command_{name}": value for name, value in self.planner_command.items()})
+        timing = {f"wire_{figure}_{key}": value for figure in ("latency", "jitter")
+                  for key, value in self.timing[figure].items()}
+        return {**counts, **timing, "wire_deadlines_missed": self.timing["deadlines_missed"],
+                "wire_latency": self.latency, "wire_command_intervals": self.command_intervals}
+
+    def summary(self) -> dict:
+        """The headline figures (counts; times in ms)."""
+        ms = {f"{figure} {key}": 1e3 * value for figure in ("latency", "jitter")
+              for key, value in self.timing[figure].items()}
+        return {
+            "statuses received": self.planner_status["received"], "statuses missed": self.planner_status["missed"],
+            "statuses lost": self.planner_status["lost"], "statuses refused": self.planner_status["refused"],
+            "statuses out of sequence": self.planner_status["out_of_sequence"],
+            "state jumps": self.planner_status["jumps"], "commands sent": self.planner_command["sent"],
+            "safe stops (stale status)": self.planner_command["safe_stops"],
+            "commands received": self.robot["received"], "commands applied": self.robot["applied"],
+            "commands held": self.robot["held"], "periods braked": self.robot["braked"],
+            "commands refused": self.robot["refused"], "commands expired": self.robot["expired"],
+            "commands lost": self.robot["lost"],
+            "commands ramped": self.robot["ramped"] + self.planner_command["ramped"],
+            **ms, "deadlines missed": self.timing["deadlines_missed"],
+        }
+
+
+@dataclass
+class OverLcmRun:
+    """A contact run over LCM: the SimulationResult, as of a contact run, and the WireResult."""
+
+    result: SimulationResult
+    wire: WireResult
+
+    def save(self, path: str | Path) -> None:
+        """Writes `result.npz` as a contact run does, with the wire's figures (`WireResult.arrays`)."""
+        self.result.save(path, extra=self.wire.arrays())
+
+
+def wire_result(wire: LcmWire, clock: WireClock, context) -> WireResult:
+    """The WireResult of a run in the diagram's `context`."""
+    station, guard = wire.station, wire.driver.guard
+    reader_counts = station.reader.counts(station.reader.GetMyContextFromRoot(context))
+    sender_counts = station.sender.counts(station.sender.GetMyContextFromRoot(context))
+    return WireResult(robot=guard.counts(guard.GetMyContextFromRoot(context)), planner_status=reader_counts,
+                      planner_command=sender_counts, latency=np.asarray(clock.latencies),
+                      command_intervals=np.asarray(clock.command_intervals), timing=clock.figures())
+
+
+def simulate_over_lcm(scenario: Scenario, *, realtime_rate: float = 0.0, progress=None) -> OverLcmRun:
+    """Runs `scenario` on contact physics with the planner and the robot talking over LCM in one
+    process (module docstring); its wire faults (`simulation.faults.wire`) act on the way.
+
+    Raises:
+        ScenarioError: For a scenario not in contact mode, or what cannot be run of it.
+        InterruptedRun: On Ctrl-C, with the samples so far.
+    """
+    if not scenario.simulation.contact:
+        raise ScenarioError("--over-lcm: the robot across the wire is the contact robot; set simulation.mode: "
+                            "contact (--contact)")
+    wire = LcmWire()
+    diagram = StcDiagram(scenario, connect_robot=wire)
+    context = diagram.CreateDefaultContext()
+    diagram.set_true_robot(context)
+    clock = WireClock(wire.lcm, diagram.scenario.wire, diagram.scenario.controller.period)
+    publish_first_status(wire.driver, wire.lcm, diagram.scenario.wire.status_channel, context)
+    simulator = Simulator(diagram, context)
+    simulator.set_target_realtime_rate(realtime_rate)
+    if progress is not None:
+        simulator.set_monitor(progress)
+    try:
+        run_to(simulator, diagram, scenario.end_time)
+    except KeyboardInterrupt:
+        raise InterruptedRun(collect_result(diagram, simulator.get_context(), partial=True)) from None
+    context = simulator.get_context()
+    return OverLcmRun(collect_result(diagram, context), wire_result(wire, clock, context))
+
+
+__all__ = ["LcmWire", "WireResult", "OverLcmRun", "simulate_over_lcm", "READER_COUNTS", "SENDER_COUNTS",
+           "GUARD_COUNTS"]

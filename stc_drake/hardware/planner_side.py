@@ -1,0 +1,321 @@
+"""The planner's side of the wire: the robot's status in, as the ports a simulated robot gives,
+and the planner's command out, replaced by a safe stop when the status is stale.
+
+Times are the planner's clock (its simulation time, s), which is the robot's: in one process
+they share it, and `stc-drake plan` starts its clock at the robot's first status. In each
+control period the reader takes the newest status in a quarter plant step before kΔt, the
+planner plans at kΔt, and the sender makes the command a quarter step after it.
+"""
+
+import math
+import warnings
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, InputPort, LeafSystem
+
+from stc_drake.config.wire import WireConfig, WireFaultsConfig
+from stc_drake.errors import WireWarning
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, advance_base_pose
+from stc_drake.hardware.messages import robot_command, robot_status, status_problem, to_seconds, to_utime
+from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
+from stc_drake.hardware.robot_side import TILT_SIZE, planned_joint_names
+from stc_drake.planning.decision import ControllerStatus
+from stc_drake.robots.robot_model import RobotModel
+
+READER_COUNTS = ("received", "refused", "lost", "out_of_sequence", "missed", "jumps")
+SENDER_COUNTS = ("sent", "safe_stops", "ramped")
+
+
+class StatusReader(LeafSystem):
+    """The robot's newest well-formed status, once per control period, as a simulated robot's
+    ports.
+
+    At each period (at `offset` into it) it takes the status that arrived, if it is new: one
+    with a wrong joint count or name or a non-finite value is refused (counted, a warning), one
+    numbered below the last is out of sequence (counted; the sender then stops), one arriving
+    in the fault's `drop_status` outage is lost, and every one waits the fault's
+    `status_latency_periods` before it is taken. A period with no new status is missed, and the
+    planner plans from the last. A status whose pose or joints lie further from where the last
+    command takes the previous one than `wire.jump_position` (m) or `wire.jump_angle_deg` is a
+    jump (counted, a warning): reported, and planned from.
+
+    Input `status_message` (a robot_status, from an LcmSubscriberSystem) and `command_rates`
+    (the sender's: the rates the last command moved the joints at, order of q̇_v). Outputs
+    `configuration` q, `velocity` q̇_v, `wheel_angles` (rad), `trunk_tilt` (roll, pitch, their
+    rates), `joint_positions` (the wheels' angles and the arm's, order of q̇_v), `stamp` (the
+    status's utime (s), its sequence number, 1 if the period's status came out of sequence)
+    and `counts` (of READER_COUNTS).
+
+    Args:
+        robot: The planner's RobotModel.
+        period: Δt (s).
+        offset: When in each period the status is taken (s).
+        wire: The wire's settings (WireConfig).
+        faults: The wire's faults (WireFaultsConfig).
+
+    .. pydrake_system::
+
+        name: StatusReader
+        input_ports:
+        - status_message
+        - command_rates
+        output_ports:
+        - configuration
+        - velocity
+        - wheel_angles
+        - trunk_tilt
+        - joint_positions
+        - stamp
+        - counts
+    """
+
+    def __init__(self, robot: RobotModel, period: float, offset: float, wire: WireConfig,
+                 faults: WireFaultsConfig):
+        super().__init__()
+        self._names, self._period, self._faults = planned_joint_names(robot), float(period), faults
+        self._geometry = robot.geometry
+        nq, nv = self._nq, self._nv = robot.configuration_size, robot.reduced_velocity_count
+        prismatic = np.asarray(robot.arm_scenario_scale) == 1.0
+        angle = math.radians(wire.jump_angle_deg)
+        self._arm_jump = np.where(prismatic, wire.jump_position, angle)
+        self._jump_position, self._jump_angle = wire.jump_position, angle
+        self._message_input = self.DeclareAbstractInputPort("status_message", AbstractValue.Make(robot_status()))
+        self._rates_input = self.DeclareVectorInputPort("command_rates", nv)
+        self._configuration = self.DeclareDiscreteState(nq)
+        self._velocity = self.DeclareDiscreteState(nv)
+        self._wheel_angles = self.DeclareDiscreteState(WHEEL_COUNT)
+        self._tilt = self.DeclareDiscreteState(TILT_SIZE)
+        self._stamp = self.DeclareDiscreteState([-np.inf, 0.0, 0.0])
+        self._arrived = self.DeclareDiscreteState([0.0])  # the sequence number of the last status to arrive
+        self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, status) on the wire
+        self._counts = self.DeclareDiscreteState(len(READER_COUNTS))
+        self.DeclareInitializationDiscreteUpdateEvent(self._take_first)  # after the subscriber's
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._take)
+        self.DeclareStateOutputPort("configuration", self._configuration)
+        self.DeclareStateOutputPort("velocity", self._velocity)
+        self.DeclareStateOutputPort("wheel_angles", self._wheel_angles)
+        self.DeclareStateOutputPort("trunk_tilt", self._tilt)
+        self.DeclareVectorOutputPort("joint_positions", nv, self._calc_joint_positions,
+                                     {self.discrete_state_ticket(self._configuration),
+                                      self.discrete_state_ticket(self._wheel_angles)})
+        self.DeclareStateOutputPort("stamp", self._stamp)
+        self.DeclareStateOutputPort("counts", self._counts)
+
+    def get_status_message_input_port(self) -> InputPort:
+        return self._message_input
+
+    def get_command_rates_input_port(self) -> InputPort:
+        return self._rates_input
+
+    def counts(self, context: Context) -> dict[str, int]:
+        """The counts of READER_COUNTS in this system's `context`."""
+        values = context.get_discrete_state(self._counts).get_value()
+        return {name: int(round(value)) for name, value in zip(READER_COUNTS, values)}
+
+    def _calc_joint_positions(self, context, output: BasicVector):
+        q = context.get_discrete_state(self._configuration).get_value()
+        output.SetFromVector(np.concatenate([context.get_discrete_state(self._wheel_angles).get_value(),
+                                             q[BASE_POSE_SIZE:]]))
+
+    def _take_first(self, context, discrete_state):
+        message = self._message_input.Eval(context)
+        problem = status_problem(message, self._names) if message.sequence > 0 else "no status has arrived"
+        if problem:
+            raise RuntimeError(f"{self.get_name()}: the robot's first status is unusable: {problem}")
+        self._store(message, discrete_state.get_mutable_vector)
+        discrete_state.get_mutable_vector(self._arrived).SetAtIndex(0, float(message.sequence))
+        discrete_state.get_mutable_vector(self._counts).SetAtIndex(READER_COUNTS.index("received"), 1.0)
+
+    def _take(self, context, state):
+        t = context.get_time()
+        k = int(round(t / self._period))
+        counts = dict(zip(READER_COUNTS, context.get_discrete_state(self._counts).get_value()))
+        utime, sequence, _ = context.get_discrete_state(self._stamp).get_value()
+        arrived = self._message_input.Eval(context)
+        last_arrived = context.get_discrete_state(self._arrived).get_value()[0]
+        pending = list(context.get_abstract_state(int(self._pending)).get_value())
+        if arrived.sequence != last_arrived:
+            state.get_mutable_discrete_state(self._arrived).SetAtIndex(0, float(arrived.sequence))
+            counts["received"] += 1
+            if self._faults.drop_status.covers(t):
+                counts["lost"] += 1
+            else:
+                pending.append((k + self._faults.status_latency_periods, robot_status.decode(arrived.encode())))
+        due = [message for period, message in pending if period <= k]
+        state.get_mutable_abstract_state(int(self._pending)).set_value(
+            tuple((period, message) for period, message in pending if period > k))
+        message = due[-1] if due else None
+        out_of_sequence = False
+        if message is None:
+            counts["missed"] += 1
+        elif message.sequence <= sequence:
+            counts["out_of_sequence"] += 1
+            counts["missed"] += 1
+            out_of_sequence = True
+            warnings.warn(WireWarning(f"at t = {t:.3f} s status {message.sequence} came after status "
+                                      f"{int(sequence)}: out of sequence; the planner stops safely"), stacklevel=2)
+        elif problem := status_problem(message, self._names):
+            counts["refused"] += 1
+            counts["missed"] += 1
+            warnings.warn(WireWarning(f"at t = {t:.3f} s the planner refused status {message.sequence}: "
+                                      f"{problem}"), stacklevel=2)
+        else:
+            if self._jumped(context, message, to_seconds(message.utime) - utime):
+                counts["jumps"] += 1
+                warnings.warn(WireWarning(
+                    f"at t = {t:.3f} s the measured state jumped: status {message.sequence} lies further from "
+                    "where the last command takes the previous one than wire.jump_position or "
+                    "wire.jump_angle_deg"), stacklevel=2)
+            self._store(message, state.get_mutable_discrete_state)
+        state.get_mutable_discrete_state(self._stamp).SetAtIndex(2, float(out_of_sequence))
+        state.get_mutable_discrete_state(self._counts).SetFromVector([counts[name] for name in READER_COUNTS])
+
+    def _jumped(self, context, message, elapsed):
+        """Whether `message` lies beyond the jump tolerances from the last status moved on
+        `elapsed` seconds at the last command's rates."""
+        q = context.get_discrete_state(self._configuration).get_value()
+        rates = self._rates_input.Eval(context)
+        pose = advance_base_pose(q[:BASE_POSE_SIZE], rates[:WHEEL_COUNT], elapsed, self._geometry)
+        arm = q[BASE_POSE_SIZE:] + rates[WHEEL_COUNT:] * elapsed
+        measured = np.asarray(message.base_pose)
+        heading = math.remainder(measured[2] - pose[2], math.tau)
+        return bool(np.hypot(*(measured[:2] - pose[:2])) > self._jump_position or abs(heading) > self._jump_angle
+                    or np.any(np.abs(np.asarray(message.position[WHEEL_COUNT:]) - arm) > self._arm_jump))
+
+    def _store(self, message, vector):
+        """Holds `message` as the status in use; `vector(index)` is the discrete state to write."""
+        position = np.asarray(message.position)
+        vector(self._configuration).SetFromVector(np.concatenate([message.base_pose, position[WHEEL_COUNT:]]))
+        vector(self._velocity).SetFromVector(message.velocity)
+        vector(self._wheel_angles).SetFromVector(position[:WHEEL_COUNT])
+        vector(self._tilt).SetFromVector(message.trunk_tilt)
+        vector(self._stamp).SetFromVector([to_seconds(message.utime), float(message.sequence), 0.0])
+
+
+class CommandSender(LeafSystem):
+    """The planner's `robot_command` of each control period, made at `offset` into it.
+
+    It sends the planner's velocity_command, acceleration and status, answering the reader's
+    status, valid until that status's utime plus `wire.command_lifetime_periods` periods. When
+    that status is older than `wire.max_status_age_periods` periods, or came out of sequence,
+    it sends a safe stop instead (the rates braked towards rest at the acceleration limits,
+    status SAFE_STOP; counted, a warning at the first of a stretch); a command the limits
+    cannot reach in one period from the last one sent (the first after a stop) is approached at
+    them (counted as ramped). The positions it sends are the last ones integrated at the mean
+    of the last and the new rates over the period (the constant acceleration's), from the
+    status at the start.
+
+    Inputs: `velocity_command`, `acceleration` and `status` (the planner's), `stamp` and
+    `joint_positions` (the reader's). Outputs `command_message` (for an LcmPublisherSystem),
+    `command_rates` (the mean rates of the last period, for the reader's jump check) and
+    `counts` (of SENDER_COUNTS).
+
+    Args:
+        robot: The planner's RobotModel.
+        period: Δt (s).
+        offset: When in each period the command is made (s).
+        wire: The wire's settings (WireConfig).
+
+    .. pydrake_system::
+
+        name: CommandSender
+        input_ports:
+        - velocity_command
+        - acceleration
+        - status
+        - stamp
+        - joint_positions
+        output_ports:
+        - command_message
+        - command_rates
+        - counts
+    """
+
+    def __init__(self, robot: RobotModel, period: float, offset: float, wire: WireConfig):
+        super().__init__()
+        self._names, self._period, self._wire = planned_joint_names(robot), float(period), wire
+        self._limits = acceleration_reach(robot)
+        nv = self._nv = robot.reduced_velocity_count
+        self._inputs = {name: self.DeclareVectorInputPort(name, size) for name, size in (
+            ("velocity_command", nv), ("acceleration", nv), ("status", 1), ("stamp", 3), ("joint_positions", nv))}
+        self._rates = self.DeclareDiscreteState(2 * nv)  # the last sent, and the one before it
+        self._positions = self.DeclareDiscreteState(nv)
+        self._acceleration = self.DeclareDiscreteState(nv)
+        # sequence, the status answered (sequence, utime (s)), valid until (s), controller status, sent at (s),
+        # stopping (1 while it sends safe stops)
+        self._header = self.DeclareDiscreteState(7)
+        self._counts = self.DeclareDiscreteState(len(SENDER_COUNTS))
+        self.DeclareInitializationDiscreteUpdateEvent(self._start)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._send)
+        self.DeclareAbstractOutputPort("command_message", lambda: AbstractValue.Make(robot_command()),
+                                       self._calc_message, {self.all_state_ticket()})
+        self.DeclareVectorOutputPort("command_rates", nv, self._calc_rates, {self.all_state_ticket()})
+        self.DeclareStateOutputPort("counts", self._counts)
+
+    def get_input(self, name: str) -> InputPort:
+        return self._inputs[name]
+
+    def counts(self, context: Context) -> dict[str, int]:
+        """The counts of SENDER_COUNTS in this system's `context`."""
+        values = context.get_discrete_state(self._counts).get_value()
+        return {name: int(round(value)) for name, value in zip(SENDER_COUNTS, values)}
+
+    def _start(self, context, state):
+        state.get_mutable_vector(self._positions).SetFromVector(self._inputs["joint_positions"].Eval(context))
+
+    def _send(self, context, state):
+        t = context.get_time()
+        header = context.get_discrete_state(self._header).get_value().copy()
+        counts = dict(zip(SENDER_COUNTS, context.get_discrete_state(self._counts).get_value()))
+        last = context.get_discrete_state(self._rates).get_value()[:self._nv]
+        status_time, status_sequence, out_of_sequence = self._inputs["stamp"].Eval(context)
+        age = t - status_time
+        if age > self._wire.max_status_age_periods * self._period or out_of_sequence:
+            rates = brake_step(last, self._limits, self._period)
+            acceleration = (rates - last) / self._period
+            status = ControllerStatus.SAFE_STOP
+            counts["safe_stops"] += 1
+            if not header[6]:
+                why = "came out of sequence" if out_of_sequence else f"is {age * 1e3:.0f} ms old"
+                warnings.warn(WireWarning(f"at t = {t:.3f} s the robot's status {why}: the planner stops "
+                                          "safely until a fresh one arrives"), stacklevel=2)
+            header[6] = 1.0
+        else:
+            rates = self._inputs["velocity_command"].Eval(context)
+            acceleration = self._inputs["acceleration"].Eval(context)
+            status = self._inputs["status"].Eval(context)[0]
+            if exceeds_limits(last, rates, self._limits, self._period):
+                rates = limited_step(last, rates, self._limits, self._period)
+                acceleration = (rates - last) / self._period
+                counts["ramped"] += 1
+            header[6] = 0.0
+        positions = context.get_discrete_state(self._positions).get_value() + 0.5 * (last + rates) * self._period
+        header[:6] = [header[0] + 1, status_sequence, status_time,
+                      status_time + self._wire.command_lifetime_periods * self._period, float(status), t]
+        counts["sent"] += 1
+        state.get_mutable_vector(self._rates).SetFromVector(np.concatenate([rates, last]))
+        state.get_mutable_vector(self._positions).SetFromVector(positions)
+        state.get_mutable_vector(self._acceleration).SetFromVector(acceleration)
+        state.get_mutable_vector(self._header).SetFromVector(header)
+        state.get_mutable_vector(self._counts).SetFromVector([counts[name] for name in SENDER_COUNTS])
+
+    def _calc_rates(self, context, output: BasicVector):
+        rates = context.get_discrete_state(self._rates).get_value()
+        output.SetFromVector(0.5 * (rates[:self._nv] + rates[self._nv:]))
+
+    def _calc_message(self, context, output):
+        header = context.get_discrete_state(self._header).get_value()
+        message = robot_command()
+        message.utime = to_utime(header[5])
+        message.sequence = int(header[0])
+        message.status_sequence = int(header[1])
+        message.status_utime = to_utime(header[2]) if np.isfinite(header[2]) else 0
+        message.valid_until = to_utime(header[3]) if np.isfinite(header[3]) else 0
+        message.num_joints = len(self._names)
+        message.joint_name = list(self._names)
+        message.velocity = list(context.get_discrete_state(self._rates).get_value()[:self._nv])
+        message.position = list(context.get_discrete_state(self._positions).get_value())
+        message.acceleration = list(context.get_discrete_state(self._acceleration).get_value())
+        message.controller_status = int(header[4])
+        output.set_value(message)

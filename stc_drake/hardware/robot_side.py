@@ -1,0 +1,206 @@
+"""The robot's side of the wire: its status out, and the guard that lets only fresh, well-formed
+commands reach its actuators.
+
+Times are the robot's clock (its simulation time, s); on the wire they are microseconds. A
+control period Δt begins at kΔt; the status of the state at kΔt goes out half a plant step
+before it, and the guard takes the period's command in three quarters of a step after it, so
+that the plant's next step runs on it as it would on the planner's own output.
+"""
+
+import warnings
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort
+
+from stc_drake.config.wire import WireFaultsConfig
+from stc_drake.errors import WireWarning
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, base_velocity
+from stc_drake.hardware.messages import command_problem, robot_command, robot_status, to_seconds, to_utime
+from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
+from stc_drake.robots.robot_model import RobotModel
+
+COMMAND_AGE_PERIODS = 2.0  # a command answering a status older than this many periods is not applied
+GUARD_COUNTS = ("received", "applied", "held", "braked", "refused", "expired", "lost", "ramped")
+TILT_SIZE = 4
+
+
+def planned_joint_names(robot: RobotModel) -> list[str]:
+    """The names of the planned joints in the order of q̇_v: the wheels, then the arm's."""
+    return [joint.name() for joint in robot.wheel_joints + robot.arm_joints]
+
+
+class StatusSender(LeafSystem):
+    """The robot's `robot_status` of its measured state, for an LcmPublisherSystem.
+
+    Inputs: `configuration` q and `velocity` q̇_v (as measured), `wheel_angles` (rad),
+    `joint_torques` (the actuators', order of q̇_v; N·m, N) and `trunk_tilt` (roll, pitch (rad)
+    and their rates (rad/s)). Output `status_message`: the status of the state at the control
+    period boundary nearest the time it is evaluated, numbered from 1 at t = 0.
+
+    Args:
+        robot: The planner's RobotModel of the robot.
+        period: Δt (s).
+
+    .. pydrake_system::
+
+        name: StatusSender
+        input_ports:
+        - configuration
+        - velocity
+        - wheel_angles
+        - joint_torques
+        - trunk_tilt
+        output_ports:
+        - status_message
+    """
+
+    def __init__(self, robot: RobotModel, period: float):
+        super().__init__()
+        self._names, self._period, self._geometry = planned_joint_names(robot), float(period), robot.geometry
+        nv = robot.reduced_velocity_count
+        self._inputs = {name: self.DeclareVectorInputPort(name, size) for name, size in (
+            ("configuration", robot.configuration_size), ("velocity", nv), ("wheel_angles", WHEEL_COUNT),
+            ("joint_torques", nv), ("trunk_tilt", TILT_SIZE))}
+        self.DeclareAbstractOutputPort("status_message", lambda: AbstractValue.Make(robot_status()), self._calc)
+
+    def get_input(self, name: str) -> InputPort:
+        return self._inputs[name]
+
+    def get_status_message_output_port(self) -> OutputPort:
+        return self.GetOutputPort("status_message")
+
+    def _calc(self, context, output):
+        q, v = self._inputs["configuration"].Eval(context), self._inputs["velocity"].Eval(context)
+        index = int(round(context.get_time() / self._period))
+        message = robot_status()
+        message.utime = to_utime(index * self._period)
+        message.sequence = index + 1
+        message.num_joints = len(self._names)
+        message.joint_name = list(self._names)
+        message.position = [*self._inputs["wheel_angles"].Eval(context), *q[BASE_POSE_SIZE:]]
+        message.velocity = list(v)
+        message.effort = list(self._inputs["joint_torques"].Eval(context))
+        message.base_pose = list(q[:BASE_POSE_SIZE])
+        message.base_twist = list(base_velocity(q[2], v[:WHEEL_COUNT], self._geometry))
+        message.trunk_tilt = list(self._inputs["trunk_tilt"].Eval(context))
+        output.set_value(message)
+
+
+class CommandGuard(LeafSystem):
+    """What of the planner's commands reaches the robot's actuators: once per control period
+    (at `offset` into it) the newest command that arrived, if it is well-formed and fresh;
+    else the last one's rates held while it is valid; else a brake to rest.
+
+    A command is refused (counted, and nothing of it applied) if its joints are not the
+    robot's planned joints by name and order, or a value is not finite. It has expired past its
+    `valid_until`, or once the status it answers is more than COMMAND_AGE_PERIODS old; the rates
+    then brake to rest at the acceleration limits. A command whose rates the limits cannot
+    reach in one period from the applied ones (the first after a brake) is approached at them.
+    The wire faults act here: commands arriving in `drop_commands` are lost, and every command
+    waits `command_latency_periods` periods before it is taken.
+
+    Input `command_message` (a robot_command, from an LcmSubscriberSystem). Outputs
+    `velocity_command` and `acceleration` (order of q̇_v) for the robot, and `counts`, the
+    periods or commands of each of GUARD_COUNTS: received (new commands), applied, held,
+    braked, refused, expired (periods a command was too old), lost (to the fault), ramped.
+
+    Args:
+        robot: The planner's RobotModel of the robot.
+        period: Δt (s).
+        offset: When in each period the command is taken (s).
+        faults: The wire's faults (WireFaultsConfig).
+
+    .. pydrake_system::
+
+        name: CommandGuard
+        input_ports:
+        - command_message
+        output_ports:
+        - velocity_command
+        - acceleration
+        - counts
+    """
+
+    def __init__(self, robot: RobotModel, period: float, offset: float, faults: WireFaultsConfig):
+        super().__init__()
+        self._names, self._period, self._faults = planned_joint_names(robot), float(period), faults
+        self._limits = acceleration_reach(robot)
+        nv = self._nv = robot.reduced_velocity_count
+        self._input = self.DeclareAbstractInputPort("command_message", AbstractValue.Make(robot_command()))
+        # The applied rates and acceleration, and the last applied command's status utime (s) and
+        # valid_until (s), and the last sequence number seen.
+        self._rates = self.DeclareDiscreteState(nv)
+        self._acceleration = self.DeclareDiscreteState(nv)
+        self._applied = self.DeclareDiscreteState([-np.inf, -np.inf, 0.0])
+        self._counts = self.DeclareDiscreteState(len(GUARD_COUNTS))
+        self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, command) waiting
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._update)
+        self.DeclareStateOutputPort("velocity_command", self._rates)
+        self.DeclareStateOutputPort("acceleration", self._acceleration)
+        self.DeclareStateOutputPort("counts", self._counts)
+
+    def get_command_message_input_port(self) -> InputPort:
+        return self._input
+
+    def get_velocity_command_output_port(self) -> OutputPort:
+        return self.GetOutputPort("velocity_command")
+
+    def get_acceleration_output_port(self) -> OutputPort:
+        return self.GetOutputPort("acceleration")
+
+    def get_counts_output_port(self) -> OutputPort:
+        return self.GetOutputPort("counts")
+
+    def counts(self, context: Context) -> dict[str, int]:
+        """The counts of GUARD_COUNTS in this system's `context`."""
+        values = context.get_discrete_state(self._counts).get_value()
+        return {name: int(round(value)) for name, value in zip(GUARD_COUNTS, values)}
+
+    def _update(self, context, state):
+        t = context.get_time()
+        k = int(np.floor(t / self._period + 1e-9))
+        counts = dict(zip(GUARD_COUNTS, context.get_discrete_state(self._counts).get_value()))
+        status_time, valid_until, last_seen = context.get_discrete_state(self._applied).get_value()
+        pending = list(context.get_abstract_state(int(self._pending)).get_value())
+        message = self._input.Eval(context)
+        if message.sequence > last_seen:
+            last_seen = message.sequence
+            counts["received"] += 1
+            problem = command_problem(message, self._names)
+            if self._faults.drop_commands.covers(t):
+                counts["lost"] += 1
+            elif problem:
+                counts["refused"] += 1
+                warnings.warn(WireWarning(f"at t = {t:.3f} s the robot refused command {message.sequence}: "
+                                          f"{problem}; nothing of it is applied"), stacklevel=2)
+            else:
+                pending.append((k + self._faults.command_latency_periods, robot_command.decode(message.encode())))
+        due = [command for period, command in pending if period <= k]
+        pending = [(period, command) for period, command in pending if period > k]
+        rates = context.get_discrete_state(self._rates).get_value()
+        if due:
+            command = due[-1]
+            status_time, valid_until = to_seconds(command.status_utime), to_seconds(command.valid_until)
+        fresh = t <= valid_until and t - status_time <= COMMAND_AGE_PERIODS * self._period
+        if due and fresh:
+            target, acceleration = np.asarray(command.velocity), np.asarray(command.acceleration)
+            if exceeds_limits(rates, target, self._limits, self._period):
+                target = limited_step(rates, target, self._limits, self._period)
+                acceleration = (target - rates) / self._period
+                counts["ramped"] += 1
+            counts["applied"] += 1
+        elif fresh:
+            target, acceleration = rates.copy(), np.zeros(self._nv)
+            counts["held"] += 1
+        else:
+            target = brake_step(rates, self._limits, self._period)
+            acceleration = (target - rates) / self._period
+            counts["braked"] += 1
+            counts["expired"] += bool(due)
+        state.get_mutable_discrete_state(self._rates).SetFromVector(target)
+        state.get_mutable_discrete_state(self._acceleration).SetFromVector(acceleration)
+        state.get_mutable_discrete_state(self._applied).SetFromVector([status_time, valid_until, last_seen])
+        state.get_mutable_discrete_state(self._counts).SetFromVector([counts[name] for name in GUARD_COUNTS])
+        state.get_mutable_abstract_state(int(self._pending)).set_value(tuple(pending))
+

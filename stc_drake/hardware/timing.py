@@ -1,0 +1,71 @@
+"""The wire's timing as a listener on it sees it, by the wall clock: how long after a status
+arrives the command answering it does, and how evenly the commands come.
+
+It listens on the bus itself (its own subscriptions, served wherever the bus is pumped), so it
+measures the planner from outside: the transport, the planner's period tick, its solve and
+its publishing. Only a run paced at real time (`stc-drake plan`, `--realtime`) gives periods of
+wall time that mean anything; the latencies mean the planner's reaction in any run.
+"""
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.lcm import DrakeLcmInterface
+
+from stc_drake.config.wire import WireConfig
+from stc_drake.hardware.messages import robot_command, robot_status
+
+PERCENTILES = (50.0, 99.0)
+
+
+def spread(values) -> dict[str, float]:
+    """p50, p99 and the largest of `values` (0 for none), as `p50`, `p99`, `max`."""
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    p50, p99 = np.percentile(values, PERCENTILES)
+    return {"p50": float(p50), "p99": float(p99), "max": float(values.max())}
+
+
+class WireClock:
+    """Wall-clock times of the statuses and commands on a bus (s, `clock`'s).
+
+    Attributes:
+        latencies: For each status answered, from its arrival to that of the first command
+            answering it (s).
+        command_intervals: Between successive commands' arrivals (s).
+    """
+
+    def __init__(self, lcm: DrakeLcmInterface, wire: WireConfig, period: float,
+                 clock: Callable[[], float] = time.perf_counter):
+        self._clock, self._period = clock, float(period)
+        self._status_arrivals: dict[int, float] = {}
+        self._answered: set[int] = set()
+        self._last_command: float | None = None
+        self.latencies: list[float] = []
+        self.command_intervals: list[float] = []
+        self._subscriptions = [lcm.Subscribe(wire.status_channel, self._on_status),
+                               lcm.Subscribe(wire.command_channel, self._on_command)]
+
+    def _on_status(self, data: bytes) -> None:
+        self._status_arrivals.setdefault(robot_status.decode(data).sequence, self._clock())
+
+    def _on_command(self, data: bytes) -> None:
+        now = self._clock()
+        answered = robot_command.decode(data).status_sequence
+        arrival = self._status_arrivals.get(answered)
+        if arrival is not None and answered not in self._answered:
+            self._answered.add(answered)
+            self.latencies.append(now - arrival)
+        if self._last_command is not None:
+            self.command_intervals.append(now - self._last_command)
+        self._last_command = now
+
+    def figures(self) -> dict:
+        """`latency` and `jitter` (each p50, p99, max, in s; the jitter is how far each interval
+        between commands lies from the control period) and `deadlines_missed` (statuses answered
+        later than one period after they arrived)."""
+        jitter = np.abs(np.asarray(self.command_intervals) - self._period)
+        return {"latency": spread(self.latencies), "jitter": spread(jitter),
+                "deadlines_missed": int(np.count_nonzero(np.asarray(self.latencies) > self._period))}
