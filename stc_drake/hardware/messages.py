@@ -11,20 +11,25 @@ regenerate the Python types from the `.lcm` files.
 
 import math
 import shutil
+import struct
 import subprocess
 import sys
+import zlib
 from pathlib import Path
 
 from stc_drake.hardware.lcmtypes.stc_lcm import robot_command, robot_status
 
-__all__ = ["robot_status", "robot_command", "LCM_SOURCES", "to_utime", "to_seconds", "status_problem",
-           "command_problem", "generate_python"]
+__all__ = ["robot_status", "robot_command", "ReadableStatus", "ReadableCommand", "LCM_SOURCES", "APPLYING",
+           "HOLDING", "BRAKING", "UNREADABLE", "to_utime", "to_seconds", "status_problem", "command_problem",
+           "generate_python"]
 
 LCM_DIRECTORY = Path(__file__).resolve().parent / "lcmtypes"
 LCM_SOURCES = (LCM_DIRECTORY / "robot_status.lcm", LCM_DIRECTORY / "robot_command.lcm")  # lcm-gen's order
 MICROSECONDS_PER_SECOND = 1_000_000
 BASE_SIZE = 3  # x, y, θ and their rates
 TILT_SIZE = 4  # roll, pitch and their rates
+APPLYING, HOLDING, BRAKING = DRIVER_STATES = (0, 1, 2)  # a status's driver_state
+UNREADABLE = -1  # the num_joints of what `Readable*.decode` makes of bytes it cannot read
 
 
 def to_utime(seconds: float) -> int:
@@ -37,7 +42,35 @@ def to_seconds(utime: int) -> float:
     return utime / MICROSECONDS_PER_SECOND
 
 
+def readable(lcm_type):
+    """`lcm_type` with a `decode` that never raises: bytes it cannot read (another type, cut
+    short) give a message with num_joints UNREADABLE and a negative sequence number of their
+    own, which the receivers refuse and count. For an LcmSubscriberSystem, so that a bad packet
+    is refused rather than stopping the run."""
+
+    class Readable(lcm_type):
+        __slots__ = ()
+
+        @staticmethod
+        def decode(data):
+            try:
+                return lcm_type.decode(data)
+            except (ValueError, struct.error, UnicodeDecodeError, IndexError):
+                message = lcm_type()
+                message.num_joints = UNREADABLE
+                message.sequence = -1 - zlib.crc32(bytes(data))
+                return message
+
+    Readable.__name__ = Readable.__qualname__ = f"readable_{lcm_type.__name__}"
+    return Readable
+
+
+ReadableStatus, ReadableCommand = readable(robot_status), readable(robot_command)
+
+
 def _joint_problem(message, joint_names) -> str | None:
+    if message.num_joints == UNREADABLE:
+        return f"bytes that do not decode as a {type(message).__mro__[1].__name__}"
     if message.num_joints != len(joint_names) or len(message.joint_name) != message.num_joints:
         return f"{message.num_joints} joints, where the planner has {len(joint_names)}"
     if list(message.joint_name) != list(joint_names):
@@ -61,11 +94,14 @@ def status_problem(message: robot_status, joint_names) -> str | None:
     if problem:
         return problem
     for name, size in (("position", message.num_joints), ("velocity", message.num_joints),
-                       ("effort", message.num_joints), ("base_pose", BASE_SIZE), ("base_twist", BASE_SIZE),
-                       ("trunk_tilt", TILT_SIZE)):
+                       ("effort", message.num_joints), ("applied_velocity", message.num_joints),
+                       ("base_pose", BASE_SIZE), ("base_twist", BASE_SIZE), ("trunk_tilt", TILT_SIZE)):
         if len(getattr(message, name)) != size:
             return f"{len(getattr(message, name))} values in {name}, not {size}"
-    return _non_finite(message, ("position", "velocity", "effort", "base_pose", "base_twist", "trunk_tilt"))
+    if message.driver_state not in DRIVER_STATES:
+        return f"driver_state {message.driver_state}, not one of {DRIVER_STATES}"
+    return _non_finite(message, ("position", "velocity", "effort", "applied_velocity", "base_pose", "base_twist",
+                                 "trunk_tilt"))
 
 
 def command_problem(message: robot_command, joint_names) -> str | None:

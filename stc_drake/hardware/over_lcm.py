@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Meshcat
 from pydrake.lcm import DrakeLcmInterface
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -52,6 +53,8 @@ class LcmWire:
         self.station = add_planner_wire(builder, scenario, robot, self.lcm)
         for name in ("velocity_command", "acceleration", "status"):
             builder.Connect(planner.GetOutputPort(name), self.station.ports[name])
+        if planner.HasInputPort("applied_command"):
+            builder.Connect(self.station.ports["applied_command"], planner.GetInputPort("applied_command"))
         robot_ports = self.driver.ports
         ports = RobotPorts(
             configuration=robot_ports.configuration, velocity=robot_ports.velocity,
@@ -86,27 +89,29 @@ class WireResult:
         counts = {f"wire_robot_{name}": value for name, value in self.robot.items()}
         counts.update({f"wire_status_{name}": value for name, value in self.planner_status.items()})
         counts.update({f"wire_command_{name}": value for name, value in self.planner_command.items()})
-        timing = {f"wire_{figure}_{key}": value for figure in ("latency", "jitter")
+        timing = {f"wire_{figure}_{key}": value for figure in ("latency", "jitter") if figure in self.timing
                   for key, value in self.timing[figure].items()}
         return {**counts, **timing, "wire_deadlines_missed": self.timing["deadlines_missed"],
                 "wire_latency": self.latency, "wire_command_intervals": self.command_intervals}
 
     def summary(self) -> dict:
         """The headline figures (counts; times in ms)."""
-        ms = {f"{figure} {key}": 1e3 * value for figure in ("latency", "jitter")
+        ms = {f"{figure} {key}": 1e3 * value for figure in ("latency", "jitter") if figure in self.timing
               for key, value in self.timing[figure].items()}
+        robot = {
+            "commands received": self.robot["received"], "commands applied": self.robot["applied"],
+            "commands held": self.robot["held"], "periods braked": self.robot["braked"],
+            "commands refused": self.robot["refused"], "commands expired": self.robot["expired"],
+            "commands lost": self.robot["lost"], "commands ramped by the robot": self.robot["ramped"],
+        } if self.robot else {}
         return {
             "statuses received": self.planner_status["received"], "statuses missed": self.planner_status["missed"],
             "statuses lost": self.planner_status["lost"], "statuses refused": self.planner_status["refused"],
             "statuses out of sequence": self.planner_status["out_of_sequence"],
             "state jumps": self.planner_status["jumps"], "commands sent": self.planner_command["sent"],
             "safe stops (stale status)": self.planner_command["safe_stops"],
-            "commands received": self.robot["received"], "commands applied": self.robot["applied"],
-            "commands held": self.robot["held"], "periods braked": self.robot["braked"],
-            "commands refused": self.robot["refused"], "commands expired": self.robot["expired"],
-            "commands lost": self.robot["lost"],
-            "commands ramped": self.robot["ramped"] + self.planner_command["ramped"],
-            **ms, "deadlines missed": self.timing["deadlines_missed"],
+            "commands ramped by the planner's side": self.planner_command["ramped"],
+            **robot, **ms, "deadlines missed": self.timing["deadlines_missed"],
         }
 
 
@@ -132,9 +137,11 @@ def wire_result(wire: LcmWire, clock: WireClock, context) -> WireResult:
                       command_intervals=np.asarray(clock.command_intervals), timing=clock.figures())
 
 
-def simulate_over_lcm(scenario: Scenario, *, realtime_rate: float = 0.0, progress=None) -> OverLcmRun:
+def simulate_over_lcm(scenario: Scenario, *, meshcat: Meshcat | None = None, realtime_rate: float = 0.0,
+                      progress=None) -> OverLcmRun:
     """Runs `scenario` on contact physics with the planner and the robot talking over LCM in one
-    process (module docstring); its wire faults (`simulation.faults.wire`) act on the way.
+    process (module docstring); its wire faults (`simulation.faults.wire`) act on the way. As
+    `simulate`: `meshcat` draws it, `realtime_rate` paces it, `progress` is a Simulator monitor.
 
     Raises:
         ScenarioError: For a scenario not in contact mode, or what cannot be run of it.
@@ -144,10 +151,11 @@ def simulate_over_lcm(scenario: Scenario, *, realtime_rate: float = 0.0, progres
         raise ScenarioError("--over-lcm: the robot across the wire is the contact robot; set simulation.mode: "
                             "contact (--contact)")
     wire = LcmWire()
-    diagram = StcDiagram(scenario, connect_robot=wire)
+    diagram = StcDiagram(scenario, meshcat, connect_robot=wire)
     context = diagram.CreateDefaultContext()
     diagram.set_true_robot(context)
-    clock = WireClock(wire.lcm, diagram.scenario.wire, diagram.scenario.controller.period)
+    clock = WireClock(wire.lcm, diagram.scenario.wire, diagram.scenario.controller.period,
+                      paced=realtime_rate > 0)
     publish_first_status(wire.driver, wire.lcm, diagram.scenario.wire.status_channel, context)
     simulator = Simulator(diagram, context)
     simulator.set_target_realtime_rate(realtime_rate)

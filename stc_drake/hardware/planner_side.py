@@ -7,6 +7,7 @@ control period the reader takes the newest status in a quarter plant step before
 planner plans at kΔt, and the sender makes the command a quarter step after it.
 """
 
+import copy
 import math
 import warnings
 
@@ -17,7 +18,7 @@ from pydrake.systems.framework import BasicVector, Context, InputPort, LeafSyste
 from stc_drake.config.wire import WireConfig, WireFaultsConfig
 from stc_drake.errors import WireWarning
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, advance_base_pose
-from stc_drake.hardware.messages import robot_command, robot_status, status_problem, to_seconds, to_utime
+from stc_drake.hardware.messages import APPLYING, robot_command, robot_status, status_problem, to_seconds, to_utime
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
 from stc_drake.hardware.robot_side import TILT_SIZE, planned_joint_names
 from stc_drake.planning.decision import ControllerStatus
@@ -33,19 +34,20 @@ class StatusReader(LeafSystem):
 
     At each period (at `offset` into it) it takes the status that arrived, if it is new: one
     with a wrong joint count or name or a non-finite value is refused (counted, a warning), one
-    numbered below the last is out of sequence (counted; the sender then stops), one arriving
+    numbered at or below the last is out of sequence (counted; the sender then stops), one arriving
     in the fault's `drop_status` outage is lost, and every one waits the fault's
     `status_latency_periods` before it is taken. A period with no new status is missed, and the
-    planner plans from the last. A status whose pose or joints lie further from where the last
-    command takes the previous one than `wire.jump_position` (m) or `wire.jump_angle_deg` is a
-    jump (counted, a warning): reported, and planned from.
+    planner plans from the last. A status whose pose or joints lie further from where the
+    robot's driver took the previous one (at the mean of the two statuses' applied rates, the
+    last command's where the driver applied it) than `wire.jump_position` (m) or
+    `wire.jump_angle_deg` is a jump (counted, a warning): reported, and planned from.
 
-    Input `status_message` (a robot_status, from an LcmSubscriberSystem) and `command_rates`
-    (the sender's: the rates the last command moved the joints at, order of q̇_v). Outputs
+    Input `status_message` (a robot_status, from an LcmSubscriberSystem). Outputs
     `configuration` q, `velocity` q̇_v, `wheel_angles` (rad), `trunk_tilt` (roll, pitch, their
     rates), `joint_positions` (the wheels' angles and the arm's, order of q̇_v), `stamp` (the
-    status's utime (s), its sequence number, 1 if the period's status came out of sequence)
-    and `counts` (of READER_COUNTS).
+    status's utime (s), its sequence number, 1 if the period's status came out of sequence, and
+    its driver_state), `applied_velocity` (the rates the robot's driver runs at) and `counts`
+    (of READER_COUNTS).
 
     Args:
         robot: The planner's RobotModel.
@@ -59,7 +61,6 @@ class StatusReader(LeafSystem):
         name: StatusReader
         input_ports:
         - status_message
-        - command_rates
         output_ports:
         - configuration
         - velocity
@@ -67,6 +68,7 @@ class StatusReader(LeafSystem):
         - trunk_tilt
         - joint_positions
         - stamp
+        - applied_velocity
         - counts
     """
 
@@ -81,12 +83,12 @@ class StatusReader(LeafSystem):
         self._arm_jump = np.where(prismatic, wire.jump_position, angle)
         self._jump_position, self._jump_angle = wire.jump_position, angle
         self._message_input = self.DeclareAbstractInputPort("status_message", AbstractValue.Make(robot_status()))
-        self._rates_input = self.DeclareVectorInputPort("command_rates", nv)
         self._configuration = self.DeclareDiscreteState(nq)
         self._velocity = self.DeclareDiscreteState(nv)
         self._wheel_angles = self.DeclareDiscreteState(WHEEL_COUNT)
         self._tilt = self.DeclareDiscreteState(TILT_SIZE)
-        self._stamp = self.DeclareDiscreteState([-np.inf, 0.0, 0.0])
+        self._stamp = self.DeclareDiscreteState([-np.inf, 0.0, 0.0, float(APPLYING)])
+        self._applied = self.DeclareDiscreteState(nv)
         self._arrived = self.DeclareDiscreteState([0.0])  # the sequence number of the last status to arrive
         self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, status) on the wire
         self._counts = self.DeclareDiscreteState(len(READER_COUNTS))
@@ -100,13 +102,11 @@ class StatusReader(LeafSystem):
                                      {self.discrete_state_ticket(self._configuration),
                                       self.discrete_state_ticket(self._wheel_angles)})
         self.DeclareStateOutputPort("stamp", self._stamp)
+        self.DeclareStateOutputPort("applied_velocity", self._applied)
         self.DeclareStateOutputPort("counts", self._counts)
 
     def get_status_message_input_port(self) -> InputPort:
         return self._message_input
-
-    def get_command_rates_input_port(self) -> InputPort:
-        return self._rates_input
 
     def counts(self, context: Context) -> dict[str, int]:
         """The counts of READER_COUNTS in this system's `context`."""
@@ -131,7 +131,7 @@ class StatusReader(LeafSystem):
         t = context.get_time()
         k = int(round(t / self._period))
         counts = dict(zip(READER_COUNTS, context.get_discrete_state(self._counts).get_value()))
-        utime, sequence, _ = context.get_discrete_state(self._stamp).get_value()
+        utime, sequence = context.get_discrete_state(self._stamp).get_value()[:2]
         arrived = self._message_input.Eval(context)
         last_arrived = context.get_discrete_state(self._arrived).get_value()[0]
         pending = list(context.get_abstract_state(int(self._pending)).get_value())
@@ -141,31 +141,32 @@ class StatusReader(LeafSystem):
             if self._faults.drop_status.covers(t):
                 counts["lost"] += 1
             else:
-                pending.append((k + self._faults.status_latency_periods, robot_status.decode(arrived.encode())))
+                pending.append((k + self._faults.status_latency_periods, copy.deepcopy(arrived)))
         due = [message for period, message in pending if period <= k]
         state.get_mutable_abstract_state(int(self._pending)).set_value(
             tuple((period, message) for period, message in pending if period > k))
         message = due[-1] if due else None
         out_of_sequence = False
+        problem = status_problem(message, self._names) if message is not None else None
         if message is None:
             counts["missed"] += 1
+        elif problem:
+            counts["refused"] += 1
+            counts["missed"] += 1
+            warnings.warn(WireWarning(f"at t = {t:.3f} s the planner refused status {message.sequence}: "
+                                      f"{problem}"), stacklevel=2)
         elif message.sequence <= sequence:
             counts["out_of_sequence"] += 1
             counts["missed"] += 1
             out_of_sequence = True
             warnings.warn(WireWarning(f"at t = {t:.3f} s status {message.sequence} came after status "
                                       f"{int(sequence)}: out of sequence; the planner stops safely"), stacklevel=2)
-        elif problem := status_problem(message, self._names):
-            counts["refused"] += 1
-            counts["missed"] += 1
-            warnings.warn(WireWarning(f"at t = {t:.3f} s the planner refused status {message.sequence}: "
-                                      f"{problem}"), stacklevel=2)
         else:
             if self._jumped(context, message, to_seconds(message.utime) - utime):
                 counts["jumps"] += 1
                 warnings.warn(WireWarning(
                     f"at t = {t:.3f} s the measured state jumped: status {message.sequence} lies further from "
-                    "where the last command takes the previous one than wire.jump_position or "
+                    "where the robot's driver took the previous one than wire.jump_position or "
                     "wire.jump_angle_deg"), stacklevel=2)
             self._store(message, state.get_mutable_discrete_state)
         state.get_mutable_discrete_state(self._stamp).SetAtIndex(2, float(out_of_sequence))
@@ -173,9 +174,9 @@ class StatusReader(LeafSystem):
 
     def _jumped(self, context, message, elapsed):
         """Whether `message` lies beyond the jump tolerances from the last status moved on
-        `elapsed` seconds at the last command's rates."""
+        `elapsed` seconds at the mean of the two statuses' applied rates."""
         q = context.get_discrete_state(self._configuration).get_value()
-        rates = self._rates_input.Eval(context)
+        rates = 0.5 * (context.get_discrete_state(self._applied).get_value() + np.asarray(message.applied_velocity))
         pose = advance_base_pose(q[:BASE_POSE_SIZE], rates[:WHEEL_COUNT], elapsed, self._geometry)
         arm = q[BASE_POSE_SIZE:] + rates[WHEEL_COUNT:] * elapsed
         measured = np.asarray(message.base_pose)
@@ -190,7 +191,9 @@ class StatusReader(LeafSystem):
         vector(self._velocity).SetFromVector(message.velocity)
         vector(self._wheel_angles).SetFromVector(position[:WHEEL_COUNT])
         vector(self._tilt).SetFromVector(message.trunk_tilt)
-        vector(self._stamp).SetFromVector([to_seconds(message.utime), float(message.sequence), 0.0])
+        vector(self._applied).SetFromVector(message.applied_velocity)
+        vector(self._stamp).SetFromVector([to_seconds(message.utime), float(message.sequence), 0.0,
+                                           float(message.driver_state)])
 
 
 class CommandSender(LeafSystem):
@@ -206,10 +209,15 @@ class CommandSender(LeafSystem):
     of the last and the new rates over the period (the constant acceleration's), from the
     status at the start.
 
-    Inputs: `velocity_command`, `acceleration` and `status` (the planner's), `stamp` and
-    `joint_positions` (the reader's). Outputs `command_message` (for an LcmPublisherSystem),
-    `command_rates` (the mean rates of the last period, for the reader's jump check) and
-    `counts` (of SENDER_COUNTS).
+    Where the robot's status says its driver did not apply the last command (it held the one
+    before, or braked), the robot's own rates replace the last one sent, here and at the
+    `applied_command` output, from which the planner's next period starts: after a stop on the
+    wire the planner plans on from where the robot is, within its limits and its STC.
+
+    Inputs: `velocity_command`, `acceleration` and `status` (the planner's), `stamp`,
+    `joint_positions` and `applied_velocity` (the reader's). Outputs `command_message` (for an
+    LcmPublisherSystem), `applied_command` (the rates the robot runs at, for the planner),
+    `sent_status` (the ControllerStatus of the last command sent) and `counts` (of SENDER_COUNTS).
 
     Args:
         robot: The planner's RobotModel.
@@ -226,9 +234,11 @@ class CommandSender(LeafSystem):
         - status
         - stamp
         - joint_positions
+        - applied_velocity
         output_ports:
         - command_message
-        - command_rates
+        - applied_command
+        - sent_status
         - counts
     """
 
@@ -238,8 +248,9 @@ class CommandSender(LeafSystem):
         self._limits = acceleration_reach(robot)
         nv = self._nv = robot.reduced_velocity_count
         self._inputs = {name: self.DeclareVectorInputPort(name, size) for name, size in (
-            ("velocity_command", nv), ("acceleration", nv), ("status", 1), ("stamp", 3), ("joint_positions", nv))}
-        self._rates = self.DeclareDiscreteState(2 * nv)  # the last sent, and the one before it
+            ("velocity_command", nv), ("acceleration", nv), ("status", 1), ("stamp", 4), ("joint_positions", nv),
+            ("applied_velocity", nv))}
+        self._rates = self.DeclareDiscreteState(nv)  # the last sent
         self._positions = self.DeclareDiscreteState(nv)
         self._acceleration = self.DeclareDiscreteState(nv)
         # sequence, the status answered (sequence, utime (s)), valid until (s), controller status, sent at (s),
@@ -250,11 +261,18 @@ class CommandSender(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._send)
         self.DeclareAbstractOutputPort("command_message", lambda: AbstractValue.Make(robot_command()),
                                        self._calc_message, {self.all_state_ticket()})
-        self.DeclareVectorOutputPort("command_rates", nv, self._calc_rates, {self.all_state_ticket()})
+        self.DeclareVectorOutputPort("applied_command", nv, self._calc_applied,
+                                     {self.all_state_ticket(), self._inputs["stamp"].ticket(),
+                                      self._inputs["applied_velocity"].ticket()})
+        self.DeclareVectorOutputPort("sent_status", 1, self._calc_sent_status,
+                                     {self.discrete_state_ticket(self._header)})
         self.DeclareStateOutputPort("counts", self._counts)
 
     def get_input(self, name: str) -> InputPort:
         return self._inputs[name]
+
+    def _calc_sent_status(self, context, output: BasicVector):
+        output.SetAtIndex(0, context.get_discrete_state(self._header).GetAtIndex(4))
 
     def counts(self, context: Context) -> dict[str, int]:
         """The counts of SENDER_COUNTS in this system's `context`."""
@@ -268,8 +286,8 @@ class CommandSender(LeafSystem):
         t = context.get_time()
         header = context.get_discrete_state(self._header).get_value().copy()
         counts = dict(zip(SENDER_COUNTS, context.get_discrete_state(self._counts).get_value()))
-        last = context.get_discrete_state(self._rates).get_value()[:self._nv]
-        status_time, status_sequence, out_of_sequence = self._inputs["stamp"].Eval(context)
+        last = self._applied_rates(context)
+        status_time, status_sequence, out_of_sequence, _ = self._inputs["stamp"].Eval(context)
         age = t - status_time
         if age > self._wire.max_status_age_periods * self._period or out_of_sequence:
             rates = brake_step(last, self._limits, self._period)
@@ -294,15 +312,21 @@ class CommandSender(LeafSystem):
         header[:6] = [header[0] + 1, status_sequence, status_time,
                       status_time + self._wire.command_lifetime_periods * self._period, float(status), t]
         counts["sent"] += 1
-        state.get_mutable_vector(self._rates).SetFromVector(np.concatenate([rates, last]))
+        state.get_mutable_vector(self._rates).SetFromVector(rates)
         state.get_mutable_vector(self._positions).SetFromVector(positions)
         state.get_mutable_vector(self._acceleration).SetFromVector(acceleration)
         state.get_mutable_vector(self._header).SetFromVector(header)
         state.get_mutable_vector(self._counts).SetFromVector([counts[name] for name in SENDER_COUNTS])
 
-    def _calc_rates(self, context, output: BasicVector):
-        rates = context.get_discrete_state(self._rates).get_value()
-        output.SetFromVector(0.5 * (rates[:self._nv] + rates[self._nv:]))
+    def _applied_rates(self, context) -> np.ndarray:
+        """The rates the robot runs at: the last command sent, or, where the robot's status says
+        its driver did not apply it (holding or braking), the driver's own."""
+        if self._inputs["stamp"].Eval(context)[3] != APPLYING:
+            return self._inputs["applied_velocity"].Eval(context)
+        return context.get_discrete_state(self._rates).get_value()
+
+    def _calc_applied(self, context, output: BasicVector):
+        output.SetFromVector(self._applied_rates(context))
 
     def _calc_message(self, context, output):
         header = context.get_discrete_state(self._header).get_value()
@@ -314,7 +338,7 @@ class CommandSender(LeafSystem):
         message.valid_until = to_utime(header[3]) if np.isfinite(header[3]) else 0
         message.num_joints = len(self._names)
         message.joint_name = list(self._names)
-        message.velocity = list(context.get_discrete_state(self._rates).get_value()[:self._nv])
+        message.velocity = list(context.get_discrete_state(self._rates).get_value())
         message.position = list(context.get_discrete_state(self._positions).get_value())
         message.acceleration = list(context.get_discrete_state(self._acceleration).get_value())
         message.controller_status = int(header[4])

@@ -7,6 +7,7 @@ before it, and the guard takes the period's command in three quarters of a step 
 that the plant's next step runs on it as it would on the planner's own output.
 """
 
+import copy
 import warnings
 
 import numpy as np
@@ -16,7 +17,17 @@ from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort
 from stc_drake.config.wire import WireFaultsConfig
 from stc_drake.errors import WireWarning
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, base_velocity
-from stc_drake.hardware.messages import command_problem, robot_command, robot_status, to_seconds, to_utime
+from stc_drake.hardware.messages import (
+    APPLYING,
+    BRAKING,
+    HOLDING,
+    UNREADABLE,
+    command_problem,
+    robot_command,
+    robot_status,
+    to_seconds,
+    to_utime,
+)
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
 from stc_drake.robots.robot_model import RobotModel
 
@@ -34,8 +45,9 @@ class StatusSender(LeafSystem):
     """The robot's `robot_status` of its measured state, for an LcmPublisherSystem.
 
     Inputs: `configuration` q and `velocity` q̇_v (as measured), `wheel_angles` (rad),
-    `joint_torques` (the actuators', order of q̇_v; N·m, N) and `trunk_tilt` (roll, pitch (rad)
-    and their rates (rad/s)). Output `status_message`: the status of the state at the control
+    `joint_torques` (the actuators', order of q̇_v; N·m, N), `trunk_tilt` (roll, pitch (rad)
+    and their rates (rad/s)), and the CommandGuard's `applied_velocity` (its velocity_command)
+    and `driver_state`. Output `status_message`: the status of the state at the control
     period boundary nearest the time it is evaluated, numbered from 1 at t = 0.
 
     Args:
@@ -51,6 +63,8 @@ class StatusSender(LeafSystem):
         - wheel_angles
         - joint_torques
         - trunk_tilt
+        - applied_velocity
+        - driver_state
         output_ports:
         - status_message
     """
@@ -61,7 +75,7 @@ class StatusSender(LeafSystem):
         nv = robot.reduced_velocity_count
         self._inputs = {name: self.DeclareVectorInputPort(name, size) for name, size in (
             ("configuration", robot.configuration_size), ("velocity", nv), ("wheel_angles", WHEEL_COUNT),
-            ("joint_torques", nv), ("trunk_tilt", TILT_SIZE))}
+            ("joint_torques", nv), ("trunk_tilt", TILT_SIZE), ("applied_velocity", nv), ("driver_state", 1))}
         self.DeclareAbstractOutputPort("status_message", lambda: AbstractValue.Make(robot_status()), self._calc)
 
     def get_input(self, name: str) -> InputPort:
@@ -83,6 +97,8 @@ class StatusSender(LeafSystem):
         message.effort = list(self._inputs["joint_torques"].Eval(context))
         message.base_pose = list(q[:BASE_POSE_SIZE])
         message.base_twist = list(base_velocity(q[2], v[:WHEEL_COUNT], self._geometry))
+        message.applied_velocity = list(self._inputs["applied_velocity"].Eval(context))
+        message.driver_state = int(self._inputs["driver_state"].Eval(context)[0])
         message.trunk_tilt = list(self._inputs["trunk_tilt"].Eval(context))
         output.set_value(message)
 
@@ -101,7 +117,8 @@ class CommandGuard(LeafSystem):
     waits `command_latency_periods` periods before it is taken.
 
     Input `command_message` (a robot_command, from an LcmSubscriberSystem). Outputs
-    `velocity_command` and `acceleration` (order of q̇_v) for the robot, and `counts`, the
+    `velocity_command` and `acceleration` (order of q̇_v) for the robot, `driver_state` (what it
+    did this period: messages.APPLYING, HOLDING or BRAKING), and `counts`, the
     periods or commands of each of GUARD_COUNTS: received (new commands), applied, held,
     braked, refused, expired (periods a command was too old), lost (to the fault), ramped.
 
@@ -119,6 +136,7 @@ class CommandGuard(LeafSystem):
         output_ports:
         - velocity_command
         - acceleration
+        - driver_state
         - counts
     """
 
@@ -132,12 +150,14 @@ class CommandGuard(LeafSystem):
         # valid_until (s), and the last sequence number seen.
         self._rates = self.DeclareDiscreteState(nv)
         self._acceleration = self.DeclareDiscreteState(nv)
-        self._applied = self.DeclareDiscreteState([-np.inf, -np.inf, 0.0])
+        self._applied = self.DeclareDiscreteState([-np.inf, -np.inf, 0.0, 0.0])  # and the last unreadable one's
         self._counts = self.DeclareDiscreteState(len(GUARD_COUNTS))
+        self._driver_state = self.DeclareDiscreteState([float(BRAKING)])
         self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, command) waiting
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._update)
         self.DeclareStateOutputPort("velocity_command", self._rates)
         self.DeclareStateOutputPort("acceleration", self._acceleration)
+        self.DeclareStateOutputPort("driver_state", self._driver_state)
         self.DeclareStateOutputPort("counts", self._counts)
 
     def get_command_message_input_port(self) -> InputPort:
@@ -161,11 +181,15 @@ class CommandGuard(LeafSystem):
         t = context.get_time()
         k = int(np.floor(t / self._period + 1e-9))
         counts = dict(zip(GUARD_COUNTS, context.get_discrete_state(self._counts).get_value()))
-        status_time, valid_until, last_seen = context.get_discrete_state(self._applied).get_value()
+        status_time, valid_until, last_seen, last_unreadable = context.get_discrete_state(self._applied).get_value()
         pending = list(context.get_abstract_state(int(self._pending)).get_value())
         message = self._input.Eval(context)
-        if message.sequence > last_seen:
-            last_seen = message.sequence
+        unreadable = message.num_joints == UNREADABLE
+        if (unreadable and message.sequence != last_unreadable) or (not unreadable and message.sequence > last_seen):
+            if unreadable:
+                last_unreadable = message.sequence
+            else:
+                last_seen = message.sequence
             counts["received"] += 1
             problem = command_problem(message, self._names)
             if self._faults.drop_commands.covers(t):
@@ -175,7 +199,7 @@ class CommandGuard(LeafSystem):
                 warnings.warn(WireWarning(f"at t = {t:.3f} s the robot refused command {message.sequence}: "
                                           f"{problem}; nothing of it is applied"), stacklevel=2)
             else:
-                pending.append((k + self._faults.command_latency_periods, robot_command.decode(message.encode())))
+                pending.append((k + self._faults.command_latency_periods, copy.deepcopy(message)))
         due = [command for period, command in pending if period <= k]
         pending = [(period, command) for period, command in pending if period > k]
         rates = context.get_discrete_state(self._rates).get_value()
@@ -190,17 +214,22 @@ class CommandGuard(LeafSystem):
                 acceleration = (target - rates) / self._period
                 counts["ramped"] += 1
             counts["applied"] += 1
+            driver_state = APPLYING
         elif fresh:
             target, acceleration = rates.copy(), np.zeros(self._nv)
             counts["held"] += 1
+            driver_state = HOLDING
         else:
             target = brake_step(rates, self._limits, self._period)
             acceleration = (target - rates) / self._period
             counts["braked"] += 1
             counts["expired"] += bool(due)
+            driver_state = BRAKING
+        state.get_mutable_discrete_state(self._driver_state).SetAtIndex(0, float(driver_state))
         state.get_mutable_discrete_state(self._rates).SetFromVector(target)
         state.get_mutable_discrete_state(self._acceleration).SetFromVector(acceleration)
-        state.get_mutable_discrete_state(self._applied).SetFromVector([status_time, valid_until, last_seen])
+        state.get_mutable_discrete_state(self._applied).SetFromVector(
+            [status_time, valid_until, last_seen, last_unreadable])
         state.get_mutable_discrete_state(self._counts).SetFromVector([counts[name] for name in GUARD_COUNTS])
         state.get_mutable_abstract_state(int(self._pending)).set_value(tuple(pending))
 

@@ -26,7 +26,7 @@ from pydrake.systems.primitives import ConstantVectorSource, PassThrough
 
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.wire import NULL_LCM_URL
-from stc_drake.hardware.messages import robot_command, robot_status
+from stc_drake.hardware.messages import ReadableCommand, ReadableStatus, robot_command, robot_status
 from stc_drake.hardware.planner_side import CommandSender, StatusReader
 from stc_drake.hardware.robot_side import TILT_SIZE, CommandGuard, StatusSender
 from stc_drake.robots.robot_model import RobotModel
@@ -106,7 +106,7 @@ def add_planner_wire(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     `wire.first_status_timeout` for the robot's first status when the simulation starts."""
     wire, timing = scenario.wire, WireTiming.of(scenario)
     subscriber = builder.AddNamedSystem("status_subscriber", LcmSubscriberSystem.Make(
-        wire.status_channel, robot_status, lcm,
+        wire.status_channel, ReadableStatus, lcm,
         wait_for_message_on_initialization_timeout=wire.first_status_timeout))
     reader = builder.AddNamedSystem("status_reader", StatusReader(
         robot, timing.period, timing.status_taken, wire, scenario.simulation.faults.wire))
@@ -114,12 +114,13 @@ def add_planner_wire(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     publisher = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
         wire.command_channel, robot_command, lcm, publish_period=timing.period, publish_offset=timing.command_sent))
     builder.Connect(subscriber.get_output_port(), reader.get_status_message_input_port())
-    builder.Connect(sender.GetOutputPort("command_rates"), reader.get_command_rates_input_port())
     builder.Connect(reader.GetOutputPort("stamp"), sender.get_input("stamp"))
     builder.Connect(reader.GetOutputPort("joint_positions"), sender.get_input("joint_positions"))
+    builder.Connect(reader.GetOutputPort("applied_velocity"), sender.get_input("applied_velocity"))
     builder.Connect(sender.GetOutputPort("command_message"), publisher.get_input_port())
     ports = {name: sender.get_input(name) for name in STATION_INPUTS}
     ports.update({name: reader.GetOutputPort(name) for name in STATION_OUTPUTS})
+    ports["applied_command"] = sender.GetOutputPort("applied_command")
     return PlannerWire(reader, sender, ports)
 
 
@@ -143,7 +144,7 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     `robot_command`s that its CommandGuard lets through (module docstring), faults included."""
     wire, timing = scenario.wire, WireTiming.of(scenario)
     subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem.Make(
-        wire.command_channel, robot_command, lcm))
+        wire.command_channel, ReadableCommand, lcm))
     guard = builder.AddNamedSystem("command_guard", CommandGuard(
         robot, timing.period, timing.command_taken, scenario.simulation.faults.wire))
     builder.Connect(subscriber.get_output_port(), guard.get_command_message_input_port())
@@ -153,7 +154,8 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     for name, port in (("configuration", ports.measured_configuration or ports.configuration),
                        ("velocity", ports.measured_velocity or ports.velocity),
                        ("wheel_angles", ports.wheel_angles), ("joint_torques", ports.signals["joint_torques"]),
-                       ("trunk_tilt", ports.trunk_tilt)):
+                       ("trunk_tilt", ports.trunk_tilt), ("applied_velocity", guard.get_velocity_command_output_port()),
+                       ("driver_state", guard.GetOutputPort("driver_state"))):
         builder.Connect(port, sender.get_input(name))
     publisher = builder.AddNamedSystem("status_publisher", LcmPublisherSystem.Make(
         wire.status_channel, robot_status, lcm, publish_period=timing.period, publish_offset=timing.status_sent))

@@ -37,9 +37,9 @@ class WireClock:
         command_intervals: Between successive commands' arrivals (s).
     """
 
-    def __init__(self, lcm: DrakeLcmInterface, wire: WireConfig, period: float,
+    def __init__(self, lcm: DrakeLcmInterface, wire: WireConfig, period: float, *, paced: bool,
                  clock: Callable[[], float] = time.perf_counter):
-        self._clock, self._period = clock, float(period)
+        self._clock, self._period, self._paced = clock, float(period), paced
         self._status_arrivals: dict[int, float] = {}
         self._answered: set[int] = set()
         self._last_command: float | None = None
@@ -63,9 +63,12 @@ class WireClock:
         self._last_command = now
 
     def figures(self) -> dict:
-        """`latency` and `jitter` (each p50, p99, max, in s; the jitter is how far each interval
-        between commands lies from the control period) and `deadlines_missed` (statuses answered
-        later than one period after they arrived)."""
-        jitter = np.abs(np.asarray(self.command_intervals) - self._period)
-        return {"latency": spread(self.latencies), "jitter": spread(jitter),
-                "deadlines_missed": int(np.count_nonzero(np.asarray(self.latencies) > self._period))}
+        """`latency` and, for a run `paced` at real time, `jitter` (each p50, p99, max, in s; the
+        jitter is how far each interval between commands lies from the control period; a run
+        not paced has none), and `deadlines_missed` (statuses answered later than one period
+        after they arrived)."""
+        figures = {"latency": spread(self.latencies)}
+        if self._paced:
+            figures["jitter"] = spread(np.abs(np.asarray(self.command_intervals) - self._period))
+        figures["deadlines_missed"] = int(np.count_nonzero(np.asarray(self.latencies) > self._period))
+        return figures

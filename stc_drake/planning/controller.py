@@ -32,7 +32,10 @@ class StcQpController(LeafSystem):
     which the robot's plant places its geometry at q among anchored obstacles,
     for the velocity dampers of `clearance`; optionally `trunk_tilt` (φ, ϑ, ω_x, ω_y), the trunk's
     roll and pitch (rad) and their rates (rad/s) as an IMU measures them (`planning.tilt`), from
-    which a robot tilted off a support recovers (`recovery`); unconnected, it stands. Outputs,
+    which a robot tilted off a support recovers (`recovery`); unconnected, it stands; optionally
+    `applied_command` (rad/s, order of q̇_v), the rates the robot runs at where they may differ
+    from the last command (a robot across a wire that braked, `stc_drake.hardware`), from which
+    the next period starts; unconnected, it starts from the last command. Outputs,
     all from state (no direct feedthrough):
     `velocity_command` q̇_v = (ω_L, ω_R, q̇_m…) (rad/s), `acceleration` q̈_v of the
     last step (rad/s²), `predicted_stability_twists` ū (N·m), `status` (a
@@ -66,6 +69,7 @@ class StcQpController(LeafSystem):
         - end_effector_external_force (optional)
         - geometry_query (optional)
         - trunk_tilt (optional)
+        - applied_command (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -92,6 +96,7 @@ class StcQpController(LeafSystem):
         self._force_input = self.DeclareVectorInputPort("end_effector_external_force", external_force_size)
         self._query_input = self.DeclareAbstractInputPort("geometry_query", AbstractValue.Make(QueryObject()))
         self._tilt_input = self.DeclareVectorInputPort("trunk_tilt", TILT_SIZE)
+        self._applied_input = self.DeclareVectorInputPort("applied_command", nv)
 
         self._command_state = self.DeclareDiscreteState(nv)
         self._acceleration_state = self.DeclareDiscreteState(nv)
@@ -209,10 +214,10 @@ class StcQpController(LeafSystem):
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
     def _update(self, context, discrete_state):
-        q, desired_position, desired_velocity, force, tilt = eval_finite_inputs(
+        q, desired_position, desired_velocity, force, tilt, applied = eval_finite_inputs(
             self, context, (self._configuration_input, self._position_input, self._velocity_input),
-            optional=(self._force_input, self._tilt_input))
-        previous = context.get_discrete_state(self._command_state).get_value()
+            optional=(self._force_input, self._tilt_input, self._applied_input))
+        previous = context.get_discrete_state(self._command_state).get_value() if applied is None else applied
         last_status = context.get_discrete_state(self._status_state).GetAtIndex(0)
         result = self.qp.solve(
             context.get_time(), q, previous, desired_position, desired_velocity,

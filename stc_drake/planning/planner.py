@@ -102,6 +102,7 @@ class StcPlanner(Diagram):
         - end_effector_external_force (optional)
         - geometry_query (optional)
         - trunk_tilt (optional)
+        - applied_command (optional)
         output_ports:
         - velocity_command
         - acceleration
@@ -171,6 +172,8 @@ class StcPlanner(Diagram):
         for name in ("end_effector_external_force", "trunk_tilt"):
             if controller.HasInputPort(name):
                 builder.ConnectInput(name, controller.GetInputPort(name))
+        if controller.HasInputPort("applied_command"):  # optional: a robot across a wire
+            builder.ExportInput(controller.GetInputPort("applied_command"), "applied_command")
         if self.path is None:
             for name in PATH_INPUTS:
                 builder.ExportInput(controller.GetInputPort(name), name)

@@ -10,6 +10,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 from stc_drake.config.loading import bundled_scenario_names, load_scenario, scenario_label
 from stc_drake.errors import ScenarioNotice, UnstableStartWarning
@@ -92,8 +93,35 @@ def _parser():
                      help=f"exit with {RELAXED_EXIT_CODE} if the task gave way (TASK_RELAXED periods): the path "
                           "asked more than the robot's limits allow")
     run.add_argument("--contact", action="store_true", help=CONTACT_HELP)
+    run.add_argument("--over-lcm", action="store_true",
+                     help="with --contact: the planner and the robot talk over LCM in this process (one memq:// "
+                          "bus), and the wire's counts and timing are reported and saved (see docs/hardware.md)")
+    run.add_argument("--realtime", action="store_true", help="pace the run at real time (with --over-lcm, for "
+                                                             "timing figures of wall-clock periods)")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     run.set_defaults(run=_simulate)
+
+    lcm_help = ("the LCM bus, e.g. 'udpm://239.255.76.67:7667?ttl=0' (default: the scenario's lcm_buses entry "
+                "that wire.bus names)")
+    robot = commands.add_parser(
+        "robot", help="the robot's side of the wire: the contact robot publishes its status and applies the "
+                      "commands it gets over LCM, as a real robot's driver would", formatter_class=defaults)
+    robot.add_argument("scenario", help=scenario_help)
+    robot.add_argument("--lcm", metavar="URL", help=lcm_help)
+    robot.add_argument("--out", type=Path, help="folder for robot.npz (default: none written)")
+    robot.add_argument("--wait", type=float, default=60.0, help="seconds to wait for the planner's first command")
+    robot.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    robot.set_defaults(run=_robot)
+
+    plan = commands.add_parser(
+        "plan", help="the planner's side of the wire, paced at real time: it reads the robot's status and sends "
+                     "its commands over LCM", formatter_class=defaults)
+    plan.add_argument("scenario", help=scenario_help)
+    plan.add_argument("--lcm", metavar="URL", help=lcm_help)
+    plan.add_argument("--out", type=Path, help="folder for result.npz, with the wire's figures (default: none "
+                                               "written)")
+    plan.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    plan.set_defaults(run=_plan)
 
     compare = commands.add_parser("compare", help="run two scenarios of one robot and overlay them",
                                   formatter_class=defaults)
@@ -198,16 +226,24 @@ def check_writable_folder(path, option="--out"):
 
 def _simulate(args):
     scenario = load_run(args.scenario, args.contact, args.set)
+    if args.over_lcm and not scenario.simulation.contact:
+        raise ValueError("--over-lcm: the robot across the wire is the contact robot; add --contact")
     check_writable_folder(args.out)
     meshcat = start_meshcat()
     duration = scenario.end_time
+    rate = 1.0 if args.meshcat or args.realtime else 0.0
+    wire = None
     try:
         if args.meshcat:
             print(f"watch at {meshcat.web_url()}", flush=True)
-            result = simulate(scenario, meshcat=meshcat, realtime_rate=1.0, progress=ProgressReport(duration))
         else:
             meshcat.StartRecording(set_visualizations_while_recording=False)
-            result = simulate(scenario, meshcat=meshcat, progress=ProgressReport(duration))
+        if args.over_lcm:
+            from stc_drake.hardware.over_lcm import simulate_over_lcm
+            run = simulate_over_lcm(scenario, meshcat=meshcat, realtime_rate=rate, progress=ProgressReport(duration))
+            result, wire = run.result, run.wire
+        else:
+            result = simulate(scenario, meshcat=meshcat, realtime_rate=rate, progress=ProgressReport(duration))
     except InterruptedRun as interruption:
         args.out.mkdir(parents=True, exist_ok=True)
         interruption.result.save(args.out / "result.npz")
@@ -218,7 +254,7 @@ def _simulate(args):
     robot = load_robot(scenario)
     args.out.mkdir(parents=True, exist_ok=True)
     written = [args.out / "result.npz", args.out / "figure.png"]
-    result.save(written[0])
+    result.save(written[0], extra=wire.arrays() if wire is not None else None)
     figure = plotting.run_figure(result, robot, title=run_title(args), obstacles=scenario.obstacles)
     plotting.save(figure, written[1])
     if not args.meshcat:
@@ -226,6 +262,10 @@ def _simulate(args):
         write_recording(meshcat, written[-1],
                         recording_camera(result.configuration[:, :2], result.end_effector_position))
     print(format_summary(result, robot))
+    if wire is not None:
+        written.append(args.out / "wire.txt")
+        written[-1].write_text(format_wire(wire) + "\n", encoding="utf-8")
+        print(format_wire(wire))
     print("wrote " + ", ".join(str(path) for path in written))
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})
     relaxation = relaxation_warning(result, robot, scenario.controller)
@@ -238,9 +278,53 @@ def _simulate(args):
     return RELAXED_EXIT_CODE if relaxation is not None and args.fail_on_relaxed else 0
 
 
+def format_wire(wire) -> str:
+    """A run's WireResult as text, a line each (counts; times in ms)."""
+    summary = wire.summary()
+    width = 2 + max(len(label) for label in summary)
+    return "\n".join(f"{label:<{width}}{value:10.3f} ms" if isinstance(value, float) else f"{label:<{width}}{value:6d}"
+                     for label, value in summary.items())
+
+
+def _robot(args):
+    from stc_drake.hardware.processes import run_robot
+    scenario = load_run(args.scenario, True, args.set)
+    if args.out is not None:
+        check_writable_folder(args.out)
+    print(f"robot: waiting for the planner's commands on {scenario.wire.command_channel}", flush=True)
+    run = run_robot(scenario, args.lcm, wait=args.wait)
+    counts = ", ".join(f"{name} {count}" for name, count in run.counts.items())
+    print(f"robot: commands {counts}; {'tipped' if run.tipped else 'stood'} "
+          f"(largest tilt {np.degrees(np.max(run.signals['tilt'])):.2f}°)")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        run.save(args.out / "robot.npz")
+        print(f"wrote {args.out / 'robot.npz'}")
+    return TIPPED_EXIT_CODE if run.tipped else 0
+
+
+def _plan(args):
+    from stc_drake.hardware.processes import run_planner
+    scenario = load_run(args.scenario, False, args.set)
+    if args.out is not None:
+        check_writable_folder(args.out)
+    print(f"plan: waiting for the robot's status on {scenario.wire.status_channel}", flush=True)
+    run = run_planner(scenario, args.lcm)
+    status, command = run.wire.planner_status, run.wire.planner_command
+    print(f"plan: received {status['received']} statuses, sent {command['sent']} commands; missed "
+          f"{status['missed']} periods, late {command['safe_stops']} (safe stops)")
+    print(format_wire(run.wire))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        run.result.save(args.out / "result.npz", extra=run.wire.arrays())
+        print(f"wrote {args.out / 'result.npz'}")
+    return 0
+
+
 def run_title(args) -> str:
     """A figure's title: the scenario's label, with --contact and every --set it was run with."""
-    changes = (["contact"] if args.contact else []) + list(args.set)
+    changes = (["contact"] if args.contact else []) + (["over LCM"] if getattr(args, "over_lcm", False) else []) \
+        + list(args.set)
     return scenario_label(args.scenario) + (f" ({', '.join(changes)})" if changes else "")
 
 

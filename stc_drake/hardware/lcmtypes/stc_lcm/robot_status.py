@@ -10,11 +10,11 @@ import struct
 class robot_status(object):
     """ The robot's state as its driver measures it, once per control period. """
 
-    __slots__ = ["utime", "sequence", "num_joints", "joint_name", "position", "velocity", "effort", "base_pose", "base_twist", "trunk_tilt"]
+    __slots__ = ["utime", "sequence", "num_joints", "joint_name", "position", "velocity", "effort", "base_pose", "base_twist", "applied_velocity", "driver_state", "trunk_tilt"]
 
-    __typenames__ = ["int64_t", "int64_t", "int32_t", "string", "double", "double", "double", "double", "double", "double"]
+    __typenames__ = ["int64_t", "int64_t", "int32_t", "string", "double", "double", "double", "double", "double", "double", "int8_t", "double"]
 
-    __dimensions__ = [None, None, None, ["num_joints"], ["num_joints"], ["num_joints"], ["num_joints"], [3], [3], [4]]
+    __dimensions__ = [None, None, None, ["num_joints"], ["num_joints"], ["num_joints"], ["num_joints"], [3], [3], ["num_joints"], None, [4]]
 
     def __init__(self):
         self.utime = 0
@@ -57,6 +57,16 @@ class robot_status(object):
 
         self.base_twist = [ 0.0 for dim0 in range(3) ]
         """ LCM Type: double[3] """
+        self.applied_velocity = []
+        """
+        The rates the robot's driver runs the joints at (rad/s, m/s): the last command it applied,
+        held, or its brake; and which of the three (0 applying, 1 holding, 2 braking: the command
+        it has is stale, or none arrived).
+        LCM Type: double[num_joints]
+        """
+
+        self.driver_state = 0
+        """ LCM Type: int8_t """
         self.trunk_tilt = [ 0.0 for dim0 in range(4) ]
         """
         The trunk's roll and pitch from the vertical (rad) and their rates (rad/s), as its
@@ -83,6 +93,8 @@ class robot_status(object):
         buf.write(struct.pack('>%dd' % self.num_joints, *self.effort[:self.num_joints]))
         buf.write(struct.pack('>3d', *self.base_pose[:3]))
         buf.write(struct.pack('>3d', *self.base_twist[:3]))
+        buf.write(struct.pack('>%dd' % self.num_joints, *self.applied_velocity[:self.num_joints]))
+        buf.write(struct.pack(">b", self.driver_state))
         buf.write(struct.pack('>4d', *self.trunk_tilt[:4]))
 
     @staticmethod
@@ -108,13 +120,15 @@ class robot_status(object):
         self.effort = struct.unpack('>%dd' % self.num_joints, buf.read(self.num_joints * 8))
         self.base_pose = struct.unpack('>3d', buf.read(24))
         self.base_twist = struct.unpack('>3d', buf.read(24))
+        self.applied_velocity = struct.unpack('>%dd' % self.num_joints, buf.read(self.num_joints * 8))
+        self.driver_state = struct.unpack(">b", buf.read(1))[0]
         self.trunk_tilt = struct.unpack('>4d', buf.read(32))
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if robot_status in parents: return 0
-        tmphash = (0x4b2c0154e45c14d6) & 0xffffffffffffffff
+        tmphash = (0xdd5491978004b8e2) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None
