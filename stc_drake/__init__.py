@@ -21,9 +21,14 @@ from stc_drake.config.robot import ObstacleConfig, PayloadConfig, RobotDescripti
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.sensors import ImuNoiseConfig, StateNoiseConfig
 from stc_drake.config.simulation import FaultsConfig, PushConfig, SimulationConfig
-from stc_drake.errors import ModelWarning, ScenarioError, UnstableStartWarning
+from stc_drake.config.wire import LcmBusConfig, OutageConfig, WireConfig, WireFaultsConfig
+from stc_drake.errors import ModelWarning, ScenarioError, UnstableStartWarning, WireWarning
 from stc_drake.geometry.differential_drive import DifferentialDriveGeometry, nonholonomic_constraint, nonholonomic_map
 from stc_drake.geometry.support_polygon import SupportPolygon, stability_twists, zero_moment_point
+from stc_drake.hardware.over_lcm import OverLcmRun, WireResult, simulate_over_lcm
+from stc_drake.hardware.planner_side import CommandSender, StatusReader
+from stc_drake.hardware.robot_side import CommandGuard, StatusSender
+from stc_drake.hardware.station import Station, add_planner_wire, add_robot_driver, make_station
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.estimator import StateEstimator, add_state_estimator
 from stc_drake.planning.monitor import ZmpMonitor
@@ -46,6 +51,9 @@ from stc_drake.simulation.resolve import ResolvedScenario, resolve
 from stc_drake.simulation.run import SimulationResult, simulate
 
 __all__ = [
+    "CommandGuard", "CommandSender", "LcmBusConfig", "OutageConfig", "OverLcmRun", "Station", "StatusReader",
+    "StatusSender", "WireConfig", "WireFaultsConfig", "WireResult", "WireWarning", "add_planner_wire",
+    "add_robot_driver", "make_station", "simulate_over_lcm",
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry", "DriftConfig",
     "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "ImuNoiseConfig", "JointIntegrator", "ModelWarning",
     "MonitorConfig", "NonholonomicBase", "ObstacleAvoidanceConfig", "ObstacleConfig", "PathConfig", "PayloadConfig",

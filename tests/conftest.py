@@ -136,3 +136,35 @@ def stability_rows():
         blocks = qp.blocks(lin, Phase.MOVING, families)
         return np.vstack([block.matrix for block in blocks]), np.concatenate([block.bound for block in blocks])
     return rows
+
+
+@pytest.fixture(autouse=True)
+def lcm_stays_in_the_process(monitor_lcm_urls):
+    """Every LCM bus a test opens through stc-drake is `memq://`: no network traffic, no multicast."""
+    yield
+
+
+@pytest.fixture
+def monitor_lcm_urls(monkeypatch):
+    """Refuses any bus but `memq://` that stc-drake's station would open; returns the URLs it opened."""
+    from stc_drake.hardware import station
+    opened = []
+
+    def checked_lcm(params):
+        url = params.lcm_url
+        if not url.startswith("memq://"):
+            raise AssertionError(f"a test opened the LCM bus {url}; tests talk over memq:// only")
+        opened.append(url)
+        return real_lcm(params)
+
+    def checked_buses(lcm_buses, builder):
+        for name, params in lcm_buses.items():
+            if params is not None and not params.lcm_url.startswith("memq://"):
+                raise AssertionError(f"a test opened the LCM bus {name} at {params.lcm_url}; tests talk over "
+                                     "memq:// only")
+        return real_buses(lcm_buses=lcm_buses, builder=builder)
+
+    real_lcm, real_buses = station.DrakeLcm, station.ApplyLcmBusConfig
+    monkeypatch.setattr(station, "DrakeLcm", checked_lcm)
+    monkeypatch.setattr(station, "ApplyLcmBusConfig", checked_buses)
+    return opened

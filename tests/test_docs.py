@@ -3,12 +3,17 @@
 import re
 
 import numpy as np
+from pydrake.lcm import DrakeLcm
 from pydrake.systems.framework import DiagramBuilder
 
 from stc_drake.config.loading import load_scenario
 from stc_drake.config.planner import ControllerConfig, PathConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.simulation import SimulationConfig
+from stc_drake.config.wire import WireConfig, WireFaultsConfig
+from stc_drake.hardware.planner_side import CommandSender, StatusReader
+from stc_drake.hardware.robot_side import CommandGuard, StatusSender
+from stc_drake.hardware.station import make_station
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import EndEffectorPathSource
@@ -45,6 +50,12 @@ def systems(robot):
         StcDiagram(contact),
         StcDiagram(load_scenario("obstacle_course:around")),
         StabilityVisualizer(start_meshcat(), robot, 0.02),
+        StatusSender(robot, 0.02),
+        CommandGuard(robot, 0.02, 0.00075, WireFaultsConfig()),
+        StatusReader(robot, 0.02, 0.01975, WireConfig(), WireFaultsConfig()),
+        CommandSender(robot, 0.02, 0.00025, WireConfig()),
+        make_station(Scenario()),
+        make_station(contact, hardware=True, lcm=DrakeLcm("memq://")),
     ]
 
 

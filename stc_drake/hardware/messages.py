@@ -68,9 +68,9 @@ def readable(lcm_type):
 ReadableStatus, ReadableCommand = readable(robot_status), readable(robot_command)
 
 
-def _joint_problem(message, joint_names) -> str | None:
+def _joint_problem(message, joint_names, kind: str) -> str | None:
     if message.num_joints == UNREADABLE:
-        return f"bytes that do not decode as a {type(message).__mro__[1].__name__}"
+        return f"bytes that do not decode as a {kind}"
     if message.num_joints != len(joint_names) or len(message.joint_name) != message.num_joints:
         return f"{message.num_joints} joints, where the planner has {len(joint_names)}"
     if list(message.joint_name) != list(joint_names):
@@ -90,7 +90,7 @@ def _non_finite(message, fields) -> str | None:
 def status_problem(message: robot_status, joint_names) -> str | None:
     """What is wrong with a status for the planner's `joint_names`, or None if nothing: a wrong
     joint count or name, an array of the wrong size, or a value that is not finite."""
-    problem = _joint_problem(message, joint_names)
+    problem = _joint_problem(message, joint_names, "robot_status")
     if problem:
         return problem
     for name, size in (("position", message.num_joints), ("velocity", message.num_joints),
@@ -107,7 +107,7 @@ def status_problem(message: robot_status, joint_names) -> str | None:
 def command_problem(message: robot_command, joint_names) -> str | None:
     """What is wrong with a command for the robot's `joint_names`, or None if nothing: a wrong
     joint count or name, an array of the wrong size, or a value that is not finite."""
-    problem = _joint_problem(message, joint_names)
+    problem = _joint_problem(message, joint_names, "robot_command")
     if problem:
         return problem
     for name in ("velocity", "position", "acceleration"):

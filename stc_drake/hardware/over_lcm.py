@@ -3,6 +3,7 @@ driver and the planner's hardware station on one `DrakeLcm("memq://")` (two such
 see each other), in one diagram and one simulator, so that the wire's path is run end to end.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from pydrake.geometry import Meshcat
 from pydrake.lcm import DrakeLcmInterface
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError
@@ -38,7 +40,10 @@ class LcmWire:
     (`add_robot_driver`) and the planner's station (`add_planner_wire`) on one bus of the
     scenario's `lcm_buses` (its URL replaced by `url`).
 
-    Attributes, once connected: lcm (the bus), driver (RobotDriver), station (PlannerWire).
+    Attributes, once connected: lcm (the bus), driver (RobotDriver), station (PlannerWire), and
+    `loggers`, every control period, of the rates the robot's guard runs the joints at
+    (`robot_rates`), its `driver_state` and the ControllerStatus of the command last sent
+    (`sent_status`).
     """
 
     def __init__(self, url: str = IN_PROCESS_URL):
@@ -46,6 +51,7 @@ class LcmWire:
         self.lcm: DrakeLcmInterface | None = None
         self.driver: RobotDriver | None = None
         self.station: PlannerWire | None = None
+        self.loggers: dict = {}
 
     def __call__(self, builder: DiagramBuilder, scenario: Scenario, robot: RobotModel, planner):
         self.lcm = lcm_bus(builder, scenario, url=self.url)
@@ -55,6 +61,11 @@ class LcmWire:
             builder.Connect(planner.GetOutputPort(name), self.station.ports[name])
         if planner.HasInputPort("applied_command"):
             builder.Connect(self.station.ports["applied_command"], planner.GetInputPort("applied_command"))
+        period = scenario.controller.period
+        self.loggers = {name: LogVectorOutput(port, builder, period) for name, port in (
+            ("robot_rates", self.driver.guard.get_velocity_command_output_port()),
+            ("driver_state", self.driver.guard.GetOutputPort("driver_state")),
+            ("sent_status", self.station.sender.GetOutputPort("sent_status")))}
         robot_ports = self.driver.ports
         ports = RobotPorts(
             configuration=robot_ports.configuration, velocity=robot_ports.velocity,
@@ -75,6 +86,9 @@ class WireResult:
         latency: Wall-clock seconds from each status's arrival to its command's.
         command_intervals: Wall-clock seconds between successive commands.
         timing: `WireClock.figures` of them.
+        logs: Every control period (`t`, s): the rates the robot's guard runs the joints at
+            (`robot_rates`, rad/s), its `driver_state` (messages.APPLYING, HOLDING, BRAKING) and the
+            ControllerStatus of the command last sent (`sent_status`); empty where not logged.
     """
 
     robot: dict
@@ -83,6 +97,7 @@ class WireResult:
     latency: np.ndarray
     command_intervals: np.ndarray
     timing: dict = field(default_factory=dict)
+    logs: dict = field(default_factory=dict)
 
     def arrays(self) -> dict:
         """The counts and times as npz entries, `wire_`-prefixed."""
@@ -92,7 +107,8 @@ class WireResult:
         timing = {f"wire_{figure}_{key}": value for figure in ("latency", "jitter") if figure in self.timing
                   for key, value in self.timing[figure].items()}
         return {**counts, **timing, "wire_deadlines_missed": self.timing["deadlines_missed"],
-                "wire_latency": self.latency, "wire_command_intervals": self.command_intervals}
+                "wire_latency": self.latency, "wire_command_intervals": self.command_intervals,
+                **{f"wire_{name}": values for name, values in self.logs.items()}}
 
     def summary(self) -> dict:
         """The headline figures (counts; times in ms)."""
@@ -132,13 +148,17 @@ def wire_result(wire: LcmWire, clock: WireClock, context) -> WireResult:
     station, guard = wire.station, wire.driver.guard
     reader_counts = station.reader.counts(station.reader.GetMyContextFromRoot(context))
     sender_counts = station.sender.counts(station.sender.GetMyContextFromRoot(context))
+    logs = {name: logger.FindLog(context) for name, logger in wire.loggers.items()}
+    arrays = {"t": logs["robot_rates"].sample_times().copy(), "robot_rates": logs["robot_rates"].data().T.copy(),
+              "driver_state": logs["driver_state"].data()[0].astype(int),
+              "sent_status": logs["sent_status"].data()[0].astype(int)}
     return WireResult(robot=guard.counts(guard.GetMyContextFromRoot(context)), planner_status=reader_counts,
                       planner_command=sender_counts, latency=np.asarray(clock.latencies),
-                      command_intervals=np.asarray(clock.command_intervals), timing=clock.figures())
+                      command_intervals=np.asarray(clock.command_intervals), timing=clock.figures(), logs=arrays)
 
 
 def simulate_over_lcm(scenario: Scenario, *, meshcat: Meshcat | None = None, realtime_rate: float = 0.0,
-                      progress=None) -> OverLcmRun:
+                      progress: Callable | None = None) -> OverLcmRun:
     """Runs `scenario` on contact physics with the planner and the robot talking over LCM in one
     process (module docstring); its wire faults (`simulation.faults.wire`) act on the way. As
     `simulate`: `meshcat` draws it, `realtime_rate` paces it, `progress` is a Simulator monitor.

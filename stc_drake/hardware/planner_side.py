@@ -209,8 +209,9 @@ class CommandSender(LeafSystem):
     of the last and the new rates over the period (the constant acceleration's), from the
     status at the start.
 
-    Where the robot's status says its driver did not apply the last command (it held the one
-    before, or braked), the robot's own rates replace the last one sent, here and at the
+    Where a status measured after the robot took the last command in says its driver did not
+    apply it (it held the one before, or braked), the robot's own rates replace the last one
+    sent, here and at the
     `applied_command` output, from which the planner's next period starts: after a stop on the
     wire the planner plans on from where the robot is, within its limits and its STC.
 
@@ -319,9 +320,12 @@ class CommandSender(LeafSystem):
         state.get_mutable_vector(self._counts).SetFromVector([counts[name] for name in SENDER_COUNTS])
 
     def _applied_rates(self, context) -> np.ndarray:
-        """The rates the robot runs at: the last command sent, or, where the robot's status says
-        its driver did not apply it (holding or braking), the driver's own."""
-        if self._inputs["stamp"].Eval(context)[3] != APPLYING:
+        """The rates the robot runs at: the last command sent, or, where a status measured after
+        the robot took that command in says its driver did not apply it (holding or braking),
+        the driver's own."""
+        status_time, _, _, driver_state = self._inputs["stamp"].Eval(context)
+        sent_at = context.get_discrete_state(self._header).GetAtIndex(5)
+        if driver_state != APPLYING and status_time > sent_at:
             return self._inputs["applied_velocity"].Eval(context)
         return context.get_discrete_state(self._rates).get_value()
 

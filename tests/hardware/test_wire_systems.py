@@ -346,6 +346,8 @@ def test_the_planner_resumes_from_the_robots_rates_where_its_driver_did_not_appl
     applied = rig.sender.GetOutputPort("applied_command")
     np.testing.assert_array_equal(applied.Eval(rig.context), v)  # the last command sent
     braked = np.full(5, 0.005)
+    rig.set(v, v / PERIOD, 0, stamp=(0.0, 1.0, 0.0, BRAKING), applied=braked)  # measured before it was sent
+    np.testing.assert_array_equal(applied.Eval(rig.context), v)
     rig.set(v, v / PERIOD, 0, stamp=(PERIOD, 2.0, 0.0, BRAKING), applied=braked)
     np.testing.assert_array_equal(applied.Eval(rig.context), braked)
 
