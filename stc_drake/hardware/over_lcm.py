@@ -17,7 +17,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError
 from stc_drake.hardware.planner_side import READER_COUNTS, SENDER_COUNTS
-from stc_drake.hardware.robot_side import GUARD_COUNTS
+from stc_drake.hardware.robot_side import GUARD_COUNTS, wire_delay_periods
 from stc_drake.hardware.station import PlannerWire, RobotDriver, add_planner_wire, add_robot_driver, lcm_bus
 from stc_drake.hardware.timing import WireClock
 from stc_drake.robots.robot_model import RobotModel
@@ -61,7 +61,7 @@ class LcmWire:
             builder.Connect(planner.GetOutputPort(name), self.station.ports[name])
         if planner.HasInputPort("applied_command"):
             builder.Connect(self.station.ports["applied_command"], planner.GetInputPort("applied_command"))
-        period = scenario.controller.period
+        period = self.period = scenario.controller.period
         self.loggers = {name: LogVectorOutput(port, builder, period) for name, port in (
             ("robot_rates", self.driver.guard.get_velocity_command_output_port()),
             ("driver_state", self.driver.guard.GetOutputPort("driver_state")),
@@ -86,6 +86,10 @@ class WireResult:
         latency: Wall-clock seconds from each status's arrival to its command's.
         command_intervals: Wall-clock seconds between successive commands.
         timing: `WireClock.figures` of them.
+        command_age: The mean and the largest age of the commands the robot applied (s): how long
+            after the state they answer it took them in; (0, 0) where the robot's side is elsewhere.
+        delay_periods: The `controller.estimator.delay_periods` that age gives
+            (`robot_side.wire_delay_periods`).
         logs: Every control period (`t`, s): the rates the robot's guard runs the joints at
             (`robot_rates`, rad/s), its `driver_state` (messages.APPLYING, HOLDING, BRAKING) and the
             ControllerStatus of the command last sent (`sent_status`); empty where not logged.
@@ -97,6 +101,8 @@ class WireResult:
     latency: np.ndarray
     command_intervals: np.ndarray
     timing: dict = field(default_factory=dict)
+    command_age: tuple = (0.0, 0.0)
+    delay_periods: int = 0
     logs: dict = field(default_factory=dict)
 
     def arrays(self) -> dict:
@@ -107,6 +113,8 @@ class WireResult:
         timing = {f"wire_{figure}_{key}": value for figure in ("latency", "jitter") if figure in self.timing
                   for key, value in self.timing[figure].items()}
         return {**counts, **timing, "wire_deadlines_missed": self.timing["deadlines_missed"],
+                "wire_command_age_mean": self.command_age[0], "wire_command_age_max": self.command_age[1],
+                "wire_delay_periods": self.delay_periods,
                 "wire_latency": self.latency, "wire_command_intervals": self.command_intervals,
                 **{f"wire_{name}": values for name, values in self.logs.items()}}
 
@@ -119,6 +127,8 @@ class WireResult:
             "commands held": self.robot["held"], "periods braked": self.robot["braked"],
             "commands refused": self.robot["refused"], "commands expired": self.robot["expired"],
             "commands lost": self.robot["lost"], "commands ramped by the robot": self.robot["ramped"],
+            "command age mean": 1e3 * self.command_age[0], "command age max": 1e3 * self.command_age[1],
+            "delay_periods the wire gives": self.delay_periods,
         } if self.robot else {}
         return {
             "statuses received": self.planner_status["received"], "statuses missed": self.planner_status["missed"],
@@ -148,13 +158,15 @@ def wire_result(wire: LcmWire, clock: WireClock, context) -> WireResult:
     station, guard = wire.station, wire.driver.guard
     reader_counts = station.reader.counts(station.reader.GetMyContextFromRoot(context))
     sender_counts = station.sender.counts(station.sender.GetMyContextFromRoot(context))
+    ages = guard.command_ages(guard.GetMyContextFromRoot(context))
     logs = {name: logger.FindLog(context) for name, logger in wire.loggers.items()}
     arrays = {"t": logs["robot_rates"].sample_times().copy(), "robot_rates": logs["robot_rates"].data().T.copy(),
               "driver_state": logs["driver_state"].data()[0].astype(int),
               "sent_status": logs["sent_status"].data()[0].astype(int)}
     return WireResult(robot=guard.counts(guard.GetMyContextFromRoot(context)), planner_status=reader_counts,
                       planner_command=sender_counts, latency=np.asarray(clock.latencies),
-                      command_intervals=np.asarray(clock.command_intervals), timing=clock.figures(), logs=arrays)
+                      command_intervals=np.asarray(clock.command_intervals), timing=clock.figures(),
+                      command_age=ages, delay_periods=wire_delay_periods(ages[1], wire.period), logs=arrays)
 
 
 def simulate_over_lcm(scenario: Scenario, *, meshcat: Meshcat | None = None, realtime_rate: float = 0.0,

@@ -22,8 +22,8 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.config.simulation import FaultsConfig
 from stc_drake.config.wire import NULL_LCM_URL
 from stc_drake.errors import ScenarioError
-from stc_drake.hardware.messages import robot_command
 from stc_drake.hardware.over_lcm import WireResult, publish_first_status
+from stc_drake.hardware.robot_side import wire_delay_periods
 from stc_drake.hardware.station import PlannerWire, add_planner_wire, add_robot_driver, lcm_bus
 from stc_drake.hardware.timing import WireClock
 from stc_drake.simulation.contact import deformable_warning_silenced, tipped_over
@@ -47,17 +47,22 @@ def check_process_url(url: str) -> None:
 @dataclass
 class RobotRun:
     """What the robot's side saw: its logged signals (`t`, and each of ROBOT_SIGNALS) every log
-    period, whether it tipped, and its CommandGuard's counts."""
+    period, whether it tipped, its CommandGuard's counts, the mean and largest age of the
+    commands it applied (s) and the `delay_periods` that gives (`robot_side.wire_delay_periods`)."""
 
     t: np.ndarray
     signals: dict
     tipped: bool
     counts: dict
+    command_age: tuple = (0.0, 0.0)
+    delay_periods: int = 0
 
     def save(self, path: str | Path) -> None:
         """Writes the signals, `tipped` and the counts (`wire_robot_`-prefixed) to an npz file."""
         np.savez(path, t=self.t, tipped=self.tipped, **self.signals,
-                 **{f"wire_robot_{name}": value for name, value in self.counts.items()})
+                 **{f"wire_robot_{name}": value for name, value in self.counts.items()},
+                 wire_command_age_mean=self.command_age[0], wire_command_age_max=self.command_age[1],
+                 wire_delay_periods=self.delay_periods)
 
 
 class RobotProcess:
@@ -98,18 +103,20 @@ class RobotProcess:
         Raises:
             TimeoutError: If none arrives within `timeout` seconds.
         """
-        arrived = []
-        subscription = self.lcm.Subscribe(self.scenario.wire.command_channel, lambda data: arrived.append(data))
+        arrived = [False]  # the bus keeps its handlers: this one only raises a flag
+
+        def command_arrived(data: bytes) -> None:
+            arrived[0] = True
+
+        self.lcm.Subscribe(self.scenario.wire.command_channel, command_arrived)
         deadline = time.monotonic() + timeout
         period_ms = max(1, int(round(1e3 * self.scenario.controller.period)))
-        while not arrived:
+        while not arrived[0]:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"no command on {self.scenario.wire.command_channel} within {timeout:g} s: "
                                    "is `stc-drake plan` running on the same bus?")
             self.publish_first_status()
             self.lcm.HandleSubscriptions(period_ms)
-        del subscription
-        robot_command.decode(arrived[0])
 
     def result(self) -> RobotRun:
         """The RobotRun so far."""
@@ -121,7 +128,10 @@ class RobotProcess:
         t = logs["configuration"].sample_times()[:count].copy()
         tipped = bool(count) and tipped_over(signals["tilt"], signals["normal_forces"][-1], self.polygon)
         guard = self.driver.guard
-        return RobotRun(t=t, signals=signals, tipped=tipped, counts=guard.counts(guard.GetMyContextFromRoot(context)))
+        guard_context = guard.GetMyContextFromRoot(context)
+        ages = guard.command_ages(guard_context)
+        return RobotRun(t=t, signals=signals, tipped=tipped, counts=guard.counts(guard_context), command_age=ages,
+                        delay_periods=wire_delay_periods(ages[1], self.scenario.controller.period))
 
 
 def planner_side_scenario(scenario: Scenario) -> Scenario:

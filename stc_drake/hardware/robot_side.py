@@ -36,6 +36,14 @@ GUARD_COUNTS = ("received", "applied", "held", "braked", "refused", "expired", "
 TILT_SIZE = 4
 
 
+def wire_delay_periods(largest_age: float, period: float) -> int:
+    """The `controller.estimator.delay_periods` a wire gives: the whole control periods (s) in the
+    largest age (s) of the commands the robot applied. A command applied in the period whose
+    state it answers is `largest_age` < Δt old (three quarters of a plant step in one process),
+    which is the timing of a run without a wire: 0."""
+    return int(np.floor(largest_age / period + 1e-9))
+
+
 def planned_joint_names(robot: RobotModel) -> list[str]:
     """The names of the planned joints in the order of q̇_v: the wheels, then the arm's."""
     return [joint.name() for joint in robot.wheel_joints + robot.arm_joints]
@@ -121,6 +129,8 @@ class CommandGuard(LeafSystem):
     did this period: messages.APPLYING, HOLDING or BRAKING), and `counts`, the
     periods or commands of each of GUARD_COUNTS: received (new commands), applied, held,
     braked, refused, expired (periods a command was too old), lost (to the fault), ramped.
+    `command_ages` gives how old the applied commands were: the delay the wire gives the planner
+    (`wire_delay_periods`).
 
     Args:
         robot: The planner's RobotModel of the robot.
@@ -153,6 +163,7 @@ class CommandGuard(LeafSystem):
         self._applied = self.DeclareDiscreteState([-np.inf, -np.inf, 0.0, 0.0])  # and the last unreadable one's
         self._counts = self.DeclareDiscreteState(len(GUARD_COUNTS))
         self._driver_state = self.DeclareDiscreteState([float(BRAKING)])
+        self._ages = self.DeclareDiscreteState(2)  # the sum and the largest of the applied commands' ages (s)
         self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, command) waiting
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._update)
         self.DeclareStateOutputPort("velocity_command", self._rates)
@@ -176,6 +187,13 @@ class CommandGuard(LeafSystem):
         """The counts of GUARD_COUNTS in this system's `context`."""
         values = context.get_discrete_state(self._counts).get_value()
         return {name: int(round(value)) for name, value in zip(GUARD_COUNTS, values)}
+
+    def command_ages(self, context: Context) -> tuple[float, float]:
+        """(the mean, the largest) age (s) of the commands applied so far in this system's
+        `context`: how long after the state of the status they answer the robot took them in."""
+        total, largest = context.get_discrete_state(self._ages).get_value()
+        applied = self.counts(context)["applied"]
+        return (total / applied if applied else 0.0), float(largest)
 
     def _update(self, context, state):
         t = context.get_time()
@@ -215,6 +233,9 @@ class CommandGuard(LeafSystem):
                 counts["ramped"] += 1
             counts["applied"] += 1
             driver_state = APPLYING
+            total, largest = context.get_discrete_state(self._ages).get_value()
+            state.get_mutable_discrete_state(self._ages).SetFromVector(
+                [total + t - status_time, max(largest, t - status_time)])
         elif fresh:
             target, acceleration = rates.copy(), np.zeros(self._nv)
             counts["held"] += 1

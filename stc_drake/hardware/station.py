@@ -2,7 +2,7 @@
 LCM messages to and from a real one (Drake's `MakeHardwareStation(..., hardware=True)` way).
 
     velocity_command, acceleration, status ─▶ station ─▶ configuration, velocity, wheel_angles,
-                                                          trunk_tilt
+                                                          trunk_tilt, applied_command
 
 In simulation the station is the kinematic or contact robot of `stc_drake.simulation`. On
 hardware it is a StatusReader behind an LcmSubscriberSystem and a CommandSender before an
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.lcm import DrakeLcm, DrakeLcmInterface, DrakeLcmParams
-from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.lcm import ApplyLcmBusConfig, LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 from pydrake.systems.primitives import ConstantVectorSource, PassThrough
 
@@ -35,7 +35,7 @@ from stc_drake.simulation.kinematic_robot import RobotPorts, add_kinematic_robot
 from stc_drake.simulation.resolve import resolve
 
 STATION_INPUTS = ("velocity_command", "acceleration", "status")
-STATION_OUTPUTS = ("configuration", "velocity", "wheel_angles", "trunk_tilt")
+STATION_OUTPUTS = ("configuration", "velocity", "wheel_angles", "trunk_tilt", "applied_command")
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,7 @@ def add_planner_wire(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     builder.Connect(reader.GetOutputPort("applied_velocity"), sender.get_input("applied_velocity"))
     builder.Connect(sender.GetOutputPort("command_message"), publisher.get_input_port())
     ports = {name: sender.get_input(name) for name in STATION_INPUTS}
-    ports.update({name: reader.GetOutputPort(name) for name in STATION_OUTPUTS})
+    ports.update({name: reader.GetOutputPort(name) for name in STATION_OUTPUTS if name != "applied_command"})
     ports["applied_command"] = sender.GetOutputPort("applied_command")
     return PlannerWire(reader, sender, ports)
 
@@ -169,9 +169,10 @@ class Station(Diagram):
 
     Inputs `velocity_command`, `acceleration` and `status` (the planner's; in simulation the
     status is not used). Outputs `configuration` q and `velocity` q̇_v as measured, the
-    `wheel_angles` (rad) and the `trunk_tilt` (roll, pitch (rad), their rates (rad/s); zero for
-    a kinematic robot). On hardware `hardware` holds the PlannerWire, in simulation `robot_ports`
-    the simulated robot's RobotPorts.
+    `wheel_angles` (rad), the `trunk_tilt` (roll, pitch (rad), their rates (rad/s); zero for
+    a kinematic robot) and `applied_command`, the rates the robot runs at (rad/s; in simulation
+    the command itself), for the planner's input of that name. On hardware `hardware` holds
+    the PlannerWire, in simulation `robot_ports` the simulated robot's RobotPorts.
 
     .. pydrake_system::
 
@@ -185,6 +186,7 @@ class Station(Diagram):
         - velocity
         - wheel_angles
         - trunk_tilt
+        - applied_command
     """
 
     def __init__(self, scenario: Scenario, *, hardware: bool = False, lcm: DrakeLcmInterface | None = None,
@@ -224,7 +226,7 @@ class Station(Diagram):
         self.robot_ports = ports
         return {"configuration": ports.measured_configuration or ports.configuration,
                 "velocity": ports.measured_velocity or ports.velocity,
-                "wheel_angles": ports.wheel_angles, "trunk_tilt": tilt}
+                "wheel_angles": ports.wheel_angles, "trunk_tilt": tilt, "applied_command": command}
 
 
 def make_station(scenario: Scenario, *, hardware: bool = False, lcm: DrakeLcmInterface | None = None,
@@ -248,7 +250,3 @@ def make_station(scenario: Scenario, *, hardware: bool = False, lcm: DrakeLcmInt
                          "the robot's bus (for example udpm://239.255.76.67:7667?ttl=0)")
     return Station(scenario, hardware=hardware, lcm=lcm, robot=robot)
 
-
-def station_output(station: Station, name: str) -> OutputPort:
-    """The station's output port `name`, one of STATION_OUTPUTS."""
-    return station.GetOutputPort(name)

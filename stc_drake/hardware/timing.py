@@ -40,8 +40,8 @@ class WireClock:
     def __init__(self, lcm: DrakeLcmInterface, wire: WireConfig, period: float, *, paced: bool,
                  clock: Callable[[], float] = time.perf_counter):
         self._clock, self._period, self._paced = clock, float(period), paced
-        self._status_arrivals: dict[int, float] = {}
-        self._answered: set[int] = set()
+        self._status_arrivals: dict[int, float] = {}  # of the statuses not yet answered
+        self._last_answered = 0
         self._last_command: float | None = None
         self.latencies: list[float] = []
         self.command_intervals: list[float] = []
@@ -55,9 +55,11 @@ class WireClock:
         now = self._clock()
         answered = robot_command.decode(data).status_sequence
         arrival = self._status_arrivals.get(answered)
-        if arrival is not None and answered not in self._answered:
-            self._answered.add(answered)
+        if arrival is not None and answered > self._last_answered:
+            self._last_answered = answered
             self.latencies.append(now - arrival)
+            for sequence in [sequence for sequence in self._status_arrivals if sequence <= answered]:
+                del self._status_arrivals[sequence]
         if self._last_command is not None:
             self.command_intervals.append(now - self._last_command)
         self._last_command = now

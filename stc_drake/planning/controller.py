@@ -214,10 +214,13 @@ class StcQpController(LeafSystem):
         context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
 
     def _update(self, context, discrete_state):
-        q, desired_position, desired_velocity, force, tilt, applied = eval_finite_inputs(
+        q, desired_position, desired_velocity, force, tilt = eval_finite_inputs(
             self, context, (self._configuration_input, self._position_input, self._velocity_input),
-            optional=(self._force_input, self._tilt_input, self._applied_input))
-        previous = context.get_discrete_state(self._command_state).get_value() if applied is None else applied
+            optional=(self._force_input, self._tilt_input))
+        if self._applied_input.HasValue(context):  # a robot across a wire: where it is, not where we sent it
+            (previous,) = eval_finite_inputs(self, context, (self._applied_input,))
+        else:
+            previous = context.get_discrete_state(self._command_state).get_value()
         last_status = context.get_discrete_state(self._status_state).GetAtIndex(0)
         result = self.qp.solve(
             context.get_time(), q, previous, desired_position, desired_velocity,

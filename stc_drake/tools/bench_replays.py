@@ -8,7 +8,6 @@ call itself is timed (`stc-drake bench`, `stc_drake.tools.bench`).
 
 import cProfile
 import math
-import pstats
 import time
 
 import numpy as np
@@ -82,7 +81,11 @@ def python_calls_per_period(diagram, result) -> float:
     profiler = cProfile.Profile()
     controller_update_times(diagram, result, profiler=profiler)
     periods = result.t.size - 1
-    return (pstats.Stats(profiler).total_calls - periods) / periods  # less the profiler's `disable`, once a period
+    # The profiler's own entries, one per function: pstats would merge the functions that share a
+    # file, line and name (the lambdas and methods that dataclasses and namedtuples make) and keep
+    # one's count.
+    calls = sum(entry.callcount for entry in profiler.getstats())
+    return (calls - periods) / periods  # less the profiler's `disable`, once a period
 
 
 def compiled_calls_timeable(scenario):

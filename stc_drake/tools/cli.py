@@ -143,6 +143,9 @@ def _parser():
                        help="also time support polygons of 3-8 vertices and arms of 3-7 joints")
     bench.add_argument("--sweep", action="store_true",
                        help="also time a Dask sweep of 100 kinematic runs at 1 and 2 workers against a plain loop")
+    bench.add_argument("--wire", action="store_true",
+                       help="also time contact runs over LCM in one process against runs without the wire, and the "
+                            "planner's latency over it at real time (20 and 5 ms periods)")
     bench.add_argument("--json", type=Path, help="write the figures to this JSON file")
     bench.set_defaults(run=_bench)
 
@@ -296,6 +299,9 @@ def _robot(args):
     counts = ", ".join(f"{name} {count}" for name, count in run.counts.items())
     print(f"robot: commands {counts}; {'tipped' if run.tipped else 'stood'} "
           f"(largest tilt {np.degrees(np.max(run.signals['tilt'])):.2f}°)")
+    print(f"robot: commands applied {1e3 * run.command_age[0]:.1f} ms after the state they answer (at most "
+          f"{1e3 * run.command_age[1]:.1f} ms): the planner should declare controller.estimator.delay_periods: "
+          f"{run.delay_periods}")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         run.save(args.out / "robot.npz")
@@ -436,9 +442,14 @@ def _bench(args):
     figures["statuses"] = bench.status_rows(args.runs)
     if args.sweep:
         figures["sweep"] = bench_sweep.sweep_throughput()
+    if args.wire:
+        from stc_drake.tools import bench_wire
+        figures["wire"] = {"overhead": bench_wire.wire_overhead(args.runs), "real_time": bench_wire.real_time_latency()}
     figures["peak_memory_mb"] = bench.peak_memory_mb()
     print(figures["machine"])
     print(bench.format_report(figures))
+    if args.wire:
+        print("\n".join(bench_wire.format_wire(figures["wire"])))
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2) + "\n", encoding="utf-8")
         print(f"wrote {args.json}")

@@ -10,15 +10,17 @@ from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmSubscriberSystem
+from pydrake.systems.primitives import LogVectorOutput
 
+from stc_drake import add_stc_planner
 from stc_drake.config.loading import load_scenario
 from stc_drake.errors import ScenarioError, WireWarning
 from stc_drake.hardware.messages import BRAKING, ReadableCommand, ReadableStatus, robot_status
-from stc_drake.hardware.over_lcm import simulate_over_lcm
+from stc_drake.hardware.over_lcm import publish_first_status, simulate_over_lcm
 from stc_drake.hardware.processes import PlannerProcess, RobotProcess
 from stc_drake.hardware.rates import acceleration_reach
 from stc_drake.hardware.robot_side import CommandGuard
-from stc_drake.hardware.station import STATION_INPUTS, STATION_OUTPUTS, make_station
+from stc_drake.hardware.station import STATION_INPUTS, STATION_OUTPUTS, add_robot_driver, make_station
 from stc_drake.planning.decision import ControllerStatus
 from stc_drake.simulation.resolve import resolve
 from stc_drake.simulation.run import simulate
@@ -222,3 +224,49 @@ def test_the_suites_guard_refuses_a_bus_beyond_the_process(monitor_lcm_urls):
     scenario.lcm_buses["default"].lcm_url = "memq://"
     make_station(scenario, hardware=True)
     assert monitor_lcm_urls == ["memq://"]
+
+
+def connect_planner(builder, resolved, station):
+    """The planner's side of a diagram of one's own, the same for either face of the station."""
+    scenario = resolved.scenario
+    planner = add_stc_planner(builder, resolved.robot, scenario.controller, monitor_config=scenario.monitor,
+                              path=scenario.path, start=resolved.end_effector_start)
+    for name in STATION_INPUTS:
+        builder.Connect(planner.GetOutputPort(name), station.GetInputPort(name))
+    for name in ("configuration", "velocity", "trunk_tilt", "applied_command"):
+        builder.Connect(station.GetOutputPort(name), planner.GetInputPort(name))
+    return LogVectorOutput(planner.GetOutputPort("velocity_command"), builder, scenario.controller.period)
+
+
+def test_the_planners_side_is_the_same_code_on_either_face_of_the_station():
+    """A diagram of one's own: the planner wired to make_station's simulated robot, and the same
+    wiring to its hardware face with a robot's driver on one memq:// bus, command alike, and
+    alike the StcDiagram's contact run."""
+    scenario = short_sim2()
+    scenario.path.duration, scenario.simulation.hold = 1.0, 0.2
+    resolved = resolve(scenario)
+    commands = []
+    for hardware in (False, True):
+        builder = DiagramBuilder()
+        lcm = DrakeLcm("memq://")
+        if hardware:
+            builder.AddSystem(LcmInterfaceSystem(lcm))
+            driver = add_robot_driver(builder, resolved.scenario, resolved.robot, lcm)
+        station = builder.AddSystem(make_station(scenario, hardware=hardware, lcm=lcm, robot=resolved.robot))
+        logger = connect_planner(builder, resolved, station)
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        if hardware:
+            publish_first_status(driver, lcm, scenario.wire.status_channel, context)
+        simulator = Simulator(diagram, context)
+        simulator.AdvanceTo(scenario.end_time)
+        commands.append(logger.FindLog(simulator.get_context()).data().T)
+    np.testing.assert_allclose(commands[1], commands[0], rtol=0, atol=SAME_ARITHMETIC)
+    direct = simulate(scenario)
+    np.testing.assert_allclose(commands[0], direct.velocity_command, rtol=0, atol=SAME_ARITHMETIC)
+
+
+def test_the_robot_waits_for_the_planner_and_says_so_when_none_comes():
+    robot = RobotProcess(short_sim2(), lcm=DrakeLcm("memq://"))
+    with pytest.raises(TimeoutError, match="no command on STC_COMMAND within 0.05 s"):
+        robot.wait_for_planner(0.05)

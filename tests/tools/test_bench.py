@@ -208,9 +208,9 @@ def test_bench_command_writes_json(tmp_path, capsys, monkeypatch):
 
 def test_the_python_calls_a_period_makes_are_the_calls_of_its_update(short_scenario):
     """`python_calls_per_period` (cProfile's count) against the calls a profile hook of Python's
-    own sees in the same updates, Python functions and C functions alike: the same to a few
-    calls a period (the two see a few C calls differently), where the replay's harness alone
-    would add tens."""
+    own sees in the same updates, Python functions and C functions alike: both see every call,
+    so the counts agree to a call a period, where the replay's harness alone would add tens (and
+    pstats' table, which merges the functions that share a file, line and name, lost a dozen)."""
     import sys
 
     from stc_drake.planning.path import end_effector_path
@@ -225,6 +225,7 @@ def test_the_python_calls_a_period_makes_are_the_calls_of_its_update(short_scena
 
     def hook(frame, event, argument):
         calls[0] += event in ("call", "c_call")
+    bench_replays.controller_update_times(diagram, result)  # once-only work (a lazy import) before either count
     for k in range(result.t.size - 1):
         context.SetTime(result.t[k])
         controller.get_configuration_input_port().FixValue(context, result.configuration[k])
@@ -237,4 +238,4 @@ def test_the_python_calls_a_period_makes_are_the_calls_of_its_update(short_scena
         sys.setprofile(None)  # a C call the hook sees, once a period
     by_hook = calls[0] / (result.t.size - 1) - 1
     counted = bench_replays.python_calls_per_period(diagram, result)
-    assert counted == pytest.approx(by_hook, rel=0.03) and 50 < counted < 2000
+    assert counted == pytest.approx(by_hook, abs=1.0) and 50 < counted < 2000
