@@ -9,13 +9,15 @@ Run `python -m stc_drake.hardware.messages` (with the `lcm` package for `lcm-gen
 regenerate the Python types from the `.lcm` files.
 """
 
-import math
 import shutil
 import struct
 import subprocess
 import sys
 import zlib
+from itertools import chain
 from pathlib import Path
+
+import numpy as np
 
 from stc_drake.hardware.lcmtypes.stc_lcm import robot_command, robot_status
 
@@ -32,6 +34,20 @@ APPLYING, HOLDING, BRAKING = DRIVER_STATES = (0, 1, 2)  # a status's driver_stat
 UNREADABLE = -1  # the num_joints of what `Readable*.decode` makes of bytes it cannot read
 
 
+HEADER = struct.Struct(">8sqq")  # every message's fingerprint, utime and sequence number
+
+
+def header(data: bytes) -> tuple[int, int]:
+    """(utime, sequence) of an encoded status or command, read without decoding the rest."""
+    _, utime, sequence = HEADER.unpack_from(data)
+    return utime, sequence
+
+
+def answered_status(data: bytes) -> int:
+    """The status sequence number an encoded robot_command answers, read without decoding it."""
+    return struct.unpack_from(">q", data, HEADER.size)[0]
+
+
 def to_utime(seconds: float) -> int:
     """A time (s) as the wire's microseconds, rounded to the nearest."""
     return int(round(seconds * MICROSECONDS_PER_SECOND))
@@ -46,7 +62,9 @@ def readable(lcm_type):
     """`lcm_type` with a `decode` that never raises: bytes it cannot read (another type, cut
     short) give a message with num_joints UNREADABLE and a negative sequence number of their
     own, which the receivers refuse and count. For an LcmSubscriberSystem, so that a bad packet
-    is refused rather than stopping the run."""
+    is refused rather than stopping the run. A decoded message is a value that nothing changes
+    (its arrays are tuples), so where Drake copies a Python value as it clones a context or
+    updates its state, the copy is the message itself."""
 
     class Readable(lcm_type):
         __slots__ = ()
@@ -54,12 +72,16 @@ def readable(lcm_type):
         @staticmethod
         def decode(data):
             try:
-                return lcm_type.decode(data)
+                message = lcm_type.decode(data)
             except (ValueError, struct.error, UnicodeDecodeError, IndexError):
                 message = lcm_type()
                 message.num_joints = UNREADABLE
                 message.sequence = -1 - zlib.crc32(bytes(data))
-                return message
+            message.__class__ = Readable
+            return message
+
+        def __deepcopy__(self, memo):
+            return self
 
     Readable.__name__ = Readable.__qualname__ = f"readable_{lcm_type.__name__}"
     return Readable
@@ -81,10 +103,10 @@ def _joint_problem(message, joint_names, kind: str) -> str | None:
 
 
 def _non_finite(message, fields) -> str | None:
-    for name in fields:
-        if not all(math.isfinite(value) for value in getattr(message, name)):
-            return f"a non-finite value in {name}"
-    return None
+    if np.isfinite(np.fromiter(chain.from_iterable(getattr(message, name) for name in fields), float)).all():
+        return None
+    name = next(name for name in fields if not np.isfinite(np.asarray(getattr(message, name), float)).all())
+    return f"a non-finite value in {name}"
 
 
 def status_problem(message: robot_status, joint_names) -> str | None:

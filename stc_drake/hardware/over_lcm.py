@@ -1,6 +1,10 @@
 """A contact run with the planner and the robot talking over LCM in one process: the robot's
 driver and the planner's hardware station on one `DrakeLcm("memq://")` (two such buses do not
 see each other), in one diagram and one simulator, so that the wire's path is run end to end.
+
+In one process the messages go out at known times, so a WirePump hands them over just after
+each is sent, where an LcmInterfaceSystem (as the two processes have) polls the bus at every
+plant step.
 """
 
 from collections.abc import Callable
@@ -9,21 +13,28 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.lcm import DrakeLcmInterface
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.lcm import DrakeLcm, DrakeLcmInterface, DrakeLcmParams
+from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from stc_drake.config.scenario import Scenario
+from stc_drake.config.wire import NULL_LCM_URL
 from stc_drake.errors import ScenarioError
 from stc_drake.hardware.planner_side import READER_COUNTS, SENDER_COUNTS
 from stc_drake.hardware.robot_side import GUARD_COUNTS, wire_delay_periods
-from stc_drake.hardware.station import PlannerWire, RobotDriver, add_planner_wire, add_robot_driver, lcm_bus
+from stc_drake.hardware.station import (
+    PlannerWire,
+    RobotDriver,
+    WireTiming,
+    add_planner_wire,
+    add_robot_driver,
+    lcm_bus,
+)
 from stc_drake.hardware.timing import WireClock
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.diagram import StcDiagram
 from stc_drake.simulation.kinematic_robot import RobotPorts
-from stc_drake.simulation.run import InterruptedRun, SimulationResult, collect_result, run_to
+from stc_drake.simulation.run import SimulationResult, collect_result, run_diagram
 
 IN_PROCESS_URL = "memq://"
 
@@ -33,6 +44,28 @@ def publish_first_status(driver: RobotDriver, lcm: DrakeLcmInterface, channel: s
     planner's station waits for as it starts."""
     sender_context = driver.sender.GetMyContextFromRoot(context)
     lcm.Publish(channel, driver.sender.get_status_message_output_port().Eval(sender_context).encode())
+
+
+class WirePump(LeafSystem):
+    """Hands the messages on `lcm` to its subscribers an eighth of a plant step after each is
+    sent (`station.WireTiming`): after the status at kΔt − h/2 and the command at kΔt + h/2,
+    before the station and the robot take them in at kΔt − h/4 and kΔt + 3h/4.
+
+    Args:
+        lcm: The bus, a DrakeLcm.
+        timing: The WireTiming of the run.
+    """
+
+    def __init__(self, lcm: DrakeLcmInterface, timing: WireTiming):
+        super().__init__()
+        self._lcm = lcm
+        eighth = 0.125 * timing.time_step
+        for sent in (timing.status_sent, timing.command_sent):
+            self.DeclarePeriodicPublishEvent(timing.period, sent + eighth, self._pump)
+
+    def _pump(self, context) -> EventStatus:
+        self._lcm.HandleSubscriptions(0)
+        return EventStatus.Succeeded()
 
 
 class LcmWire:
@@ -47,14 +80,19 @@ class LcmWire:
     """
 
     def __init__(self, url: str = IN_PROCESS_URL):
-        self.url = url
+        self.url = url  # a memq:// bus is pumped by a WirePump, any other by an LcmInterfaceSystem
         self.lcm: DrakeLcmInterface | None = None
         self.driver: RobotDriver | None = None
         self.station: PlannerWire | None = None
         self.loggers: dict = {}
 
     def __call__(self, builder: DiagramBuilder, scenario: Scenario, robot: RobotModel, planner):
-        self.lcm = lcm_bus(builder, scenario, url=self.url)
+        if self.url.startswith("memq://") and self.url != NULL_LCM_URL:
+            bus = scenario.lcm_buses[scenario.wire.bus]
+            self.lcm = DrakeLcm(DrakeLcmParams(lcm_url=self.url, channel_suffix=bus.channel_suffix))
+            builder.AddNamedSystem("wire_pump", WirePump(self.lcm, WireTiming.of(scenario)))
+        else:
+            self.lcm = lcm_bus(builder, scenario, url=self.url)
         self.driver = add_robot_driver(builder, scenario, robot, self.lcm)
         self.station = add_planner_wire(builder, scenario, robot, self.lcm)
         for name in ("velocity_command", "acceleration", "status"):
@@ -189,14 +227,7 @@ def simulate_over_lcm(scenario: Scenario, *, meshcat: Meshcat | None = None, rea
     clock = WireClock(wire.lcm, diagram.scenario.wire, diagram.scenario.controller.period,
                       paced=realtime_rate > 0)
     publish_first_status(wire.driver, wire.lcm, diagram.scenario.wire.status_channel, context)
-    simulator = Simulator(diagram, context)
-    simulator.set_target_realtime_rate(realtime_rate)
-    if progress is not None:
-        simulator.set_monitor(progress)
-    try:
-        run_to(simulator, diagram, scenario.end_time)
-    except KeyboardInterrupt:
-        raise InterruptedRun(collect_result(diagram, simulator.get_context(), partial=True)) from None
+    simulator = run_diagram(diagram, context, scenario.end_time, realtime_rate=realtime_rate, progress=progress)
     context = simulator.get_context()
     return OverLcmRun(collect_result(diagram, context), wire_result(wire, clock, context))
 

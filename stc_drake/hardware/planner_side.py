@@ -7,7 +7,6 @@ control period the reader takes the newest status in a quarter plant step before
 planner plans at kΔt, and the sender makes the command a quarter step after it.
 """
 
-import copy
 import math
 import warnings
 
@@ -18,6 +17,7 @@ from pydrake.systems.framework import BasicVector, Context, InputPort, LeafSyste
 from stc_drake.config.wire import WireConfig, WireFaultsConfig
 from stc_drake.errors import WireWarning
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, advance_base_pose
+from stc_drake.hardware.delay_line import DelayLine
 from stc_drake.hardware.messages import APPLYING, robot_command, robot_status, status_problem, to_seconds, to_utime
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
 from stc_drake.hardware.robot_side import TILT_SIZE, planned_joint_names
@@ -90,10 +90,13 @@ class StatusReader(LeafSystem):
         self._stamp = self.DeclareDiscreteState([-np.inf, 0.0, 0.0, float(APPLYING)])
         self._applied = self.DeclareDiscreteState(nv)
         self._arrived = self.DeclareDiscreteState([0.0])  # the sequence number of the last status to arrive
-        self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, status) on the wire
         self._counts = self.DeclareDiscreteState(len(READER_COUNTS))
+        latency = faults.status_latency_periods
+        self._line = DelayLine(latency + 1, self._record_size()) if latency else None
+        if self._line is not None:  # the statuses on their way, as records
+            self._queue = self.DeclareDiscreteState(self._line.initial())
         self.DeclareInitializationDiscreteUpdateEvent(self._take_first)  # after the subscriber's
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._take)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._take)
         self.DeclareStateOutputPort("configuration", self._configuration)
         self.DeclareStateOutputPort("velocity", self._velocity)
         self.DeclareStateOutputPort("wheel_angles", self._wheel_angles)
@@ -118,82 +121,100 @@ class StatusReader(LeafSystem):
         output.SetFromVector(np.concatenate([context.get_discrete_state(self._wheel_angles).get_value(),
                                              q[BASE_POSE_SIZE:]]))
 
+    # A status as numbers: sequence, utime (s), driver_state, base pose, positions, rates, applied
+    # rates, tilt.
+    def _record_size(self) -> int:
+        return 3 + BASE_POSE_SIZE + 3 * self._nv + TILT_SIZE
+
+    def _record(self, message) -> np.ndarray:
+        return np.concatenate([[message.sequence, to_seconds(message.utime), message.driver_state],
+                               message.base_pose, message.position, message.velocity, message.applied_velocity,
+                               message.trunk_tilt])
+
+    def _fields(self, record) -> dict:
+        nv, start = self._nv, 3 + BASE_POSE_SIZE
+        return {"sequence": record[0], "time": record[1], "driver_state": record[2],
+                "base_pose": record[3:start], "position": record[start:start + nv],
+                "velocity": record[start + nv:start + 2 * nv], "applied": record[start + 2 * nv:start + 3 * nv],
+                "tilt": record[start + 3 * nv:]}
+
     def _take_first(self, context, discrete_state):
         message = self._message_input.Eval(context)
         problem = status_problem(message, self._names) if message.sequence > 0 else "no status has arrived"
         if problem:
             raise RuntimeError(f"{self.get_name()}: the robot's first status is unusable: {problem}")
-        self._store(message, discrete_state.get_mutable_vector)
+        self._store(self._record(message), discrete_state)
         discrete_state.get_mutable_vector(self._arrived).SetAtIndex(0, float(message.sequence))
         discrete_state.get_mutable_vector(self._counts).SetAtIndex(READER_COUNTS.index("received"), 1.0)
 
-    def _take(self, context, state):
+    def _take(self, context, discrete_state):
         t = context.get_time()
         k = int(round(t / self._period))
         counts = dict(zip(READER_COUNTS, context.get_discrete_state(self._counts).get_value()))
         utime, sequence = context.get_discrete_state(self._stamp).get_value()[:2]
         arrived = self._message_input.Eval(context)
-        last_arrived = context.get_discrete_state(self._arrived).get_value()[0]
-        pending = list(context.get_abstract_state(int(self._pending)).get_value())
-        if arrived.sequence != last_arrived:
-            state.get_mutable_discrete_state(self._arrived).SetAtIndex(0, float(arrived.sequence))
+        record = None
+        if arrived.sequence != context.get_discrete_state(self._arrived).GetAtIndex(0):
+            discrete_state.get_mutable_vector(self._arrived).SetAtIndex(0, float(arrived.sequence))
             counts["received"] += 1
             if self._faults.drop_status.covers(t):
                 counts["lost"] += 1
+            elif problem := status_problem(arrived, self._names):
+                counts["refused"] += 1
+                warnings.warn(WireWarning(f"at t = {t:.3f} s the planner refused status {arrived.sequence}: "
+                                          f"{problem}"), stacklevel=2)
             else:
-                pending.append((k + self._faults.status_latency_periods, copy.deepcopy(arrived)))
-        due = [message for period, message in pending if period <= k]
-        state.get_mutable_abstract_state(int(self._pending)).set_value(
-            tuple((period, message) for period, message in pending if period > k))
-        message = due[-1] if due else None
+                record = self._record(arrived)
+        if self._line is not None:
+            queue = context.get_discrete_state(self._queue).get_value()
+            if record is not None:
+                queue = self._line.push(queue, k + self._faults.status_latency_periods, record)
+            record, queue = self._line.take_due(queue, k)
+            discrete_state.get_mutable_vector(self._queue).SetFromVector(queue)
         out_of_sequence = False
-        problem = status_problem(message, self._names) if message is not None else None
-        if message is None:
+        if record is None:
             counts["missed"] += 1
-        elif problem:
-            counts["refused"] += 1
-            counts["missed"] += 1
-            warnings.warn(WireWarning(f"at t = {t:.3f} s the planner refused status {message.sequence}: "
-                                      f"{problem}"), stacklevel=2)
-        elif message.sequence <= sequence:
+        elif record[0] <= sequence:
             counts["out_of_sequence"] += 1
             counts["missed"] += 1
             out_of_sequence = True
-            warnings.warn(WireWarning(f"at t = {t:.3f} s status {message.sequence} came after status "
+            warnings.warn(WireWarning(f"at t = {t:.3f} s status {int(record[0])} came after status "
                                       f"{int(sequence)}: out of sequence; the planner stops safely"), stacklevel=2)
         else:
-            if self._jumped(context, message, to_seconds(message.utime) - utime):
+            if self._jumped(context, self._fields(record), record[1] - utime):
                 counts["jumps"] += 1
                 warnings.warn(WireWarning(
-                    f"at t = {t:.3f} s the measured state jumped: status {message.sequence} lies further from "
+                    f"at t = {t:.3f} s the measured state jumped: status {int(record[0])} lies further from "
                     "where the robot's driver took the previous one than wire.jump_position or "
                     "wire.jump_angle_deg"), stacklevel=2)
-            self._store(message, state.get_mutable_discrete_state)
-        state.get_mutable_discrete_state(self._stamp).SetAtIndex(2, float(out_of_sequence))
-        state.get_mutable_discrete_state(self._counts).SetFromVector([counts[name] for name in READER_COUNTS])
+            self._store(record, discrete_state)
+        discrete_state.get_mutable_vector(self._stamp).SetAtIndex(2, float(out_of_sequence))
+        discrete_state.get_mutable_vector(self._counts).SetFromVector([counts[name] for name in READER_COUNTS])
 
-    def _jumped(self, context, message, elapsed):
-        """Whether `message` lies beyond the jump tolerances from the last status moved on
-        `elapsed` seconds at the mean of the two statuses' applied rates."""
+    def _jumped(self, context, status, elapsed):
+        """Whether `status` (a record's fields) lies beyond the jump tolerances from the last
+        status moved on `elapsed` seconds at the mean of the two statuses' applied rates."""
         q = context.get_discrete_state(self._configuration).get_value()
-        rates = 0.5 * (context.get_discrete_state(self._applied).get_value() + np.asarray(message.applied_velocity))
+        rates = 0.5 * (context.get_discrete_state(self._applied).get_value() + status["applied"])
         pose = advance_base_pose(q[:BASE_POSE_SIZE], rates[:WHEEL_COUNT], elapsed, self._geometry)
         arm = q[BASE_POSE_SIZE:] + rates[WHEEL_COUNT:] * elapsed
-        measured = np.asarray(message.base_pose)
+        measured = status["base_pose"]
         heading = math.remainder(measured[2] - pose[2], math.tau)
         return bool(np.hypot(*(measured[:2] - pose[:2])) > self._jump_position or abs(heading) > self._jump_angle
-                    or np.any(np.abs(np.asarray(message.position[WHEEL_COUNT:]) - arm) > self._arm_jump))
+                    or np.any(np.abs(status["position"][WHEEL_COUNT:] - arm) > self._arm_jump))
 
-    def _store(self, message, vector):
-        """Holds `message` as the status in use; `vector(index)` is the discrete state to write."""
-        position = np.asarray(message.position)
-        vector(self._configuration).SetFromVector(np.concatenate([message.base_pose, position[WHEEL_COUNT:]]))
-        vector(self._velocity).SetFromVector(message.velocity)
-        vector(self._wheel_angles).SetFromVector(position[:WHEEL_COUNT])
-        vector(self._tilt).SetFromVector(message.trunk_tilt)
-        vector(self._applied).SetFromVector(message.applied_velocity)
-        vector(self._stamp).SetFromVector([to_seconds(message.utime), float(message.sequence), 0.0,
-                                           float(message.driver_state)])
+    def _store(self, record, discrete_state):
+        """Holds the status of `record` as the one in use."""
+        status = self._fields(record)
+        position = status["position"]
+        discrete_state.get_mutable_vector(self._configuration).SetFromVector(
+            np.concatenate([status["base_pose"], position[WHEEL_COUNT:]]))
+        discrete_state.get_mutable_vector(self._velocity).SetFromVector(status["velocity"])
+        discrete_state.get_mutable_vector(self._wheel_angles).SetFromVector(position[:WHEEL_COUNT])
+        discrete_state.get_mutable_vector(self._tilt).SetFromVector(status["tilt"])
+        discrete_state.get_mutable_vector(self._applied).SetFromVector(status["applied"])
+        discrete_state.get_mutable_vector(self._stamp).SetFromVector(
+            [status["time"], status["sequence"], 0.0, status["driver_state"]])
 
 
 class CommandSender(LeafSystem):

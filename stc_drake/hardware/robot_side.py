@@ -7,7 +7,6 @@ before it, and the guard takes the period's command in three quarters of a step 
 that the plant's next step runs on it as it would on the planner's own output.
 """
 
-import copy
 import warnings
 
 import numpy as np
@@ -17,6 +16,7 @@ from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort
 from stc_drake.config.wire import WireFaultsConfig
 from stc_drake.errors import WireWarning
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, base_velocity
+from stc_drake.hardware.delay_line import DelayLine
 from stc_drake.hardware.messages import (
     APPLYING,
     BRAKING,
@@ -53,7 +53,8 @@ class StatusSender(LeafSystem):
     """The robot's `robot_status` of its measured state, for an LcmPublisherSystem.
 
     Inputs: `configuration` q and `velocity` q̇_v (as measured), `wheel_angles` (rad),
-    `joint_torques` (the actuators', order of q̇_v; N·m, N), `trunk_tilt` (roll, pitch (rad)
+    `joint_torques` (the actuators', order of q̇_v; N·m, N; `add_robot_driver` gives those of
+    the plant's last step before the status), `trunk_tilt` (roll, pitch (rad)
     and their rates (rad/s)), and the CommandGuard's `applied_velocity` (its velocity_command)
     and `driver_state`. Output `status_message`: the status of the state at the control
     period boundary nearest the time it is evaluated, numbered from 1 at t = 0.
@@ -116,8 +117,9 @@ class CommandGuard(LeafSystem):
     (at `offset` into it) the newest command that arrived, if it is well-formed and fresh;
     else the last one's rates held while it is valid; else a brake to rest.
 
-    A command is refused (counted, and nothing of it applied) if its joints are not the
-    robot's planned joints by name and order, or a value is not finite. It has expired past its
+    A command is refused (counted, nothing of it applied, and the brake applies until a good
+    one comes) if its joints are not the robot's planned joints by name and order, a value is
+    not finite, or its bytes do not decode as a robot_command. It has expired past its
     `valid_until`, or once the status it answers is more than COMMAND_AGE_PERIODS old; the rates
     then brake to rest at the acceleration limits. A command whose rates the limits cannot
     reach in one period from the applied ones (the first after a brake) is approached at them.
@@ -164,8 +166,12 @@ class CommandGuard(LeafSystem):
         self._counts = self.DeclareDiscreteState(len(GUARD_COUNTS))
         self._driver_state = self.DeclareDiscreteState([float(BRAKING)])
         self._ages = self.DeclareDiscreteState(2)  # the sum and the largest of the applied commands' ages (s)
-        self._pending = self.DeclareAbstractState(AbstractValue.Make(()))  # (due period, command) waiting
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._update)
+        latency = faults.command_latency_periods
+        # The commands on their way, as records: status utime (s), valid_until (s), rates, acceleration.
+        self._line = DelayLine(latency + 1, 2 + 2 * nv) if latency else None
+        if self._line is not None:
+            self._queue = self.DeclareDiscreteState(self._line.initial())
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._update)
         self.DeclareStateOutputPort("velocity_command", self._rates)
         self.DeclareStateOutputPort("acceleration", self._acceleration)
         self.DeclareStateOutputPort("driver_state", self._driver_state)
@@ -195,38 +201,44 @@ class CommandGuard(LeafSystem):
         applied = self.counts(context)["applied"]
         return (total / applied if applied else 0.0), float(largest)
 
-    def _update(self, context, state):
+    def _update(self, context, discrete_state):
         t = context.get_time()
         k = int(np.floor(t / self._period + 1e-9))
+        nv = self._nv
         counts = dict(zip(GUARD_COUNTS, context.get_discrete_state(self._counts).get_value()))
         status_time, valid_until, last_seen, last_unreadable = context.get_discrete_state(self._applied).get_value()
-        pending = list(context.get_abstract_state(int(self._pending)).get_value())
         message = self._input.Eval(context)
         unreadable = message.num_joints == UNREADABLE
+        record = None
         if (unreadable and message.sequence != last_unreadable) or (not unreadable and message.sequence > last_seen):
             if unreadable:
                 last_unreadable = message.sequence
             else:
                 last_seen = message.sequence
             counts["received"] += 1
-            problem = command_problem(message, self._names)
             if self._faults.drop_commands.covers(t):
                 counts["lost"] += 1
-            elif problem:
+            elif problem := command_problem(message, self._names):
                 counts["refused"] += 1
+                status_time = valid_until = -np.inf  # the last command is not held past a bad one: a brake
                 warnings.warn(WireWarning(f"at t = {t:.3f} s the robot refused command {message.sequence}: "
-                                          f"{problem}; nothing of it is applied"), stacklevel=2)
+                                          f"{problem}; nothing of it is applied, and the robot brakes"),
+                              stacklevel=2)
             else:
-                pending.append((k + self._faults.command_latency_periods, copy.deepcopy(message)))
-        due = [command for period, command in pending if period <= k]
-        pending = [(period, command) for period, command in pending if period > k]
+                record = np.concatenate([[to_seconds(message.status_utime), to_seconds(message.valid_until)],
+                                         message.velocity, message.acceleration])
+        if self._line is not None:
+            queue = context.get_discrete_state(self._queue).get_value()
+            if record is not None:
+                queue = self._line.push(queue, k + self._faults.command_latency_periods, record)
+            record, queue = self._line.take_due(queue, k)
+            discrete_state.get_mutable_vector(self._queue).SetFromVector(queue)
         rates = context.get_discrete_state(self._rates).get_value()
-        if due:
-            command = due[-1]
-            status_time, valid_until = to_seconds(command.status_utime), to_seconds(command.valid_until)
+        if record is not None:
+            status_time, valid_until = record[:2]
         fresh = t <= valid_until and t - status_time <= COMMAND_AGE_PERIODS * self._period
-        if due and fresh:
-            target, acceleration = np.asarray(command.velocity), np.asarray(command.acceleration)
+        if record is not None and fresh:
+            target, acceleration = record[2:2 + nv], record[2 + nv:]
             if exceeds_limits(rates, target, self._limits, self._period):
                 target = limited_step(rates, target, self._limits, self._period)
                 acceleration = (target - rates) / self._period
@@ -234,23 +246,21 @@ class CommandGuard(LeafSystem):
             counts["applied"] += 1
             driver_state = APPLYING
             total, largest = context.get_discrete_state(self._ages).get_value()
-            state.get_mutable_discrete_state(self._ages).SetFromVector(
+            discrete_state.get_mutable_vector(self._ages).SetFromVector(
                 [total + t - status_time, max(largest, t - status_time)])
         elif fresh:
-            target, acceleration = rates.copy(), np.zeros(self._nv)
+            target, acceleration = rates.copy(), np.zeros(nv)
             counts["held"] += 1
             driver_state = HOLDING
         else:
             target = brake_step(rates, self._limits, self._period)
             acceleration = (target - rates) / self._period
             counts["braked"] += 1
-            counts["expired"] += bool(due)
+            counts["expired"] += record is not None
             driver_state = BRAKING
-        state.get_mutable_discrete_state(self._driver_state).SetAtIndex(0, float(driver_state))
-        state.get_mutable_discrete_state(self._rates).SetFromVector(target)
-        state.get_mutable_discrete_state(self._acceleration).SetFromVector(acceleration)
-        state.get_mutable_discrete_state(self._applied).SetFromVector(
+        discrete_state.get_mutable_vector(self._driver_state).SetAtIndex(0, float(driver_state))
+        discrete_state.get_mutable_vector(self._rates).SetFromVector(target)
+        discrete_state.get_mutable_vector(self._acceleration).SetFromVector(acceleration)
+        discrete_state.get_mutable_vector(self._applied).SetFromVector(
             [status_time, valid_until, last_seen, last_unreadable])
-        state.get_mutable_discrete_state(self._counts).SetFromVector([counts[name] for name in GUARD_COUNTS])
-        state.get_mutable_abstract_state(int(self._pending)).set_value(tuple(pending))
-
+        discrete_state.get_mutable_vector(self._counts).SetFromVector([counts[name] for name in GUARD_COUNTS])

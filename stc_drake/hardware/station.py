@@ -22,7 +22,7 @@ import numpy as np
 from pydrake.lcm import DrakeLcm, DrakeLcmInterface, DrakeLcmParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.lcm import ApplyLcmBusConfig, LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
-from pydrake.systems.primitives import ConstantVectorSource, PassThrough
+from pydrake.systems.primitives import ConstantVectorSource, PassThrough, ZeroOrderHold
 
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.wire import NULL_LCM_URL
@@ -151,9 +151,13 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     ports, plant, scene_graph = build_contact_robot(
         builder, scenario, robot, guard.get_velocity_command_output_port(), guard.get_acceleration_output_port())
     sender = builder.AddNamedSystem("status_sender", StatusSender(robot, timing.period))
+    # The efforts of the plant's last step before the status, sampled as that step computes them.
+    efforts = builder.AddNamedSystem("measured_efforts", ZeroOrderHold(
+        timing.period, robot.reduced_velocity_count, offset_sec=timing.period - timing.time_step))
+    builder.Connect(ports.signals["joint_torques"], efforts.get_input_port())
     for name, port in (("configuration", ports.measured_configuration or ports.configuration),
                        ("velocity", ports.measured_velocity or ports.velocity),
-                       ("wheel_angles", ports.wheel_angles), ("joint_torques", ports.signals["joint_torques"]),
+                       ("wheel_angles", ports.wheel_angles), ("joint_torques", efforts.get_output_port()),
                        ("trunk_tilt", ports.trunk_tilt), ("applied_velocity", guard.get_velocity_command_output_port()),
                        ("driver_state", guard.GetOutputPort("driver_state"))):
         builder.Connect(port, sender.get_input(name))

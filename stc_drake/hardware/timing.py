@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.lcm import DrakeLcmInterface
 
 from stc_drake.config.wire import WireConfig
-from stc_drake.hardware.messages import robot_command, robot_status
+from stc_drake.hardware.messages import answered_status, header
 
 PERCENTILES = (50.0, 99.0)
 
@@ -49,11 +49,11 @@ class WireClock:
                                lcm.Subscribe(wire.command_channel, self._on_command)]
 
     def _on_status(self, data: bytes) -> None:
-        self._status_arrivals.setdefault(robot_status.decode(data).sequence, self._clock())
+        self._status_arrivals.setdefault(header(data)[1], self._clock())
 
     def _on_command(self, data: bytes) -> None:
         now = self._clock()
-        answered = robot_command.decode(data).status_sequence
+        answered = answered_status(data)
         arrival = self._status_arrivals.get(answered)
         if arrival is not None and answered > self._last_answered:
             self._last_answered = answered

@@ -352,15 +352,24 @@ def simulate(scenario: Scenario, diagram: StcDiagram | None = None, *, meshcat: 
     diagram = diagram or build_diagram(scenario, meshcat)
     context = diagram.CreateDefaultContext()
     diagram.set_true_robot(context)
+    simulator = run_diagram(diagram, context, scenario.end_time, realtime_rate=realtime_rate, progress=progress)
+    return collect_result(diagram, simulator.get_context())
+
+
+def run_diagram(diagram: StcDiagram, context: Context, end: float, *, realtime_rate: float = 0.0,
+                progress: Callable | None = None) -> Simulator:
+    """A Simulator of `diagram` from `context`, run to `end` (s) as `simulate` runs it (`run_to`,
+    paced at `realtime_rate`, with the monitor `progress`); Ctrl-C raises InterruptedRun holding
+    the samples logged so far."""
     simulator = Simulator(diagram, context)
     simulator.set_target_realtime_rate(realtime_rate)
     if progress is not None:
         simulator.set_monitor(progress)
     try:
-        run_to(simulator, diagram, scenario.end_time)
+        run_to(simulator, diagram, end)
     except KeyboardInterrupt:
         raise InterruptedRun(collect_result(diagram, simulator.get_context(), partial=True)) from None
-    return collect_result(diagram, simulator.get_context())
+    return simulator
 
 
 class InterruptedRun(Exception):

@@ -145,7 +145,7 @@ def test_a_command_past_its_valid_until_is_not_applied(robot):
                                    "short_velocity", "undecodable"])
 def test_a_malformed_command_is_refused_counted_and_nothing_of_it_applied(robot, fault):
     rig = GuardRig(robot)
-    v = np.array([0.1, 0.1, 0.0, 0.0, 0.0])
+    v = np.array([0.1, 0.1, 0.0, 0.0, 0.0])  # within a period's reach from rest, 0.12 rad/s
     rig.send(command(robot, 1, 0.0, v))
     rig.period()
     names = planned_joint_names(robot)
@@ -163,9 +163,13 @@ def test_a_malformed_command_is_refused_counted_and_nothing_of_it_applied(robot,
     rig.send(malformed)
     with pytest.warns(WireWarning, match="refused command 2"):
         rates, acceleration, state = rig.period()
-    np.testing.assert_array_equal(rates, v)  # the last good command held: nothing of the bad one
-    np.testing.assert_array_equal(acceleration, np.zeros(5))
-    assert state == HOLDING and rig.counts()["refused"] == 1 and rig.counts()["applied"] == 1
+    # Nothing of the bad command (0.2 rad/s): the brake, from the last good one's 0.1 rad/s.
+    braked = np.maximum(v - acceleration_reach(robot) * PERIOD, 0.0)
+    np.testing.assert_allclose(rates, braked, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(acceleration, (braked - v) / PERIOD, rtol=0, atol=1e-9)
+    assert state == BRAKING and rig.counts()["refused"] == 1 and rig.counts()["applied"] == 1
+    rig.send(command(robot, 3, 2 * PERIOD, braked))  # a good one again: applied
+    assert rig.period()[2] == APPLYING
 
 
 def test_commands_in_the_outage_are_lost_and_the_latency_delays_each_by_its_periods(robot):
