@@ -270,3 +270,18 @@ def test_the_robot_waits_for_the_planner_and_says_so_when_none_comes():
     robot = RobotProcess(short_sim2(), lcm=DrakeLcm("memq://"))
     with pytest.raises(TimeoutError, match="no command on STC_COMMAND within 0.05 s"):
         robot.wait_for_planner(0.05)
+
+
+def test_a_command_a_period_late_is_a_period_of_delay_the_robot_measures():
+    """Commands a period late on the wire are applied Δt + 3h/4 after the state they answer: the
+    robot's guard says the planner should declare one period of delay; on time, none."""
+    scenario = short_sim2()
+    scenario.path.duration, scenario.simulation.hold = 1.0, 0.2
+    on_time = simulate_over_lcm(scenario).wire
+    scenario.simulation.faults.wire.command_latency_periods = 1
+    late = simulate_over_lcm(scenario).wire
+    period, step = scenario.controller.period, scenario.simulation.time_step
+    assert on_time.delay_periods == 0 and late.delay_periods == 1
+    assert on_time.command_age[1] == pytest.approx(0.75 * step, abs=1e-9)
+    assert late.command_age[1] == pytest.approx(period + 0.75 * step, abs=1e-9)
+    assert late.robot["applied"] == on_time.robot["applied"] - 1  # the last command is still on its way
