@@ -25,7 +25,7 @@ import argparse
 import struct
 import sys
 
-from stc_drake import load_robot, load_scenario
+from stc_drake import WireConfig, load_robot, load_scenario
 from stc_drake.hardware.messages import robot_command
 from stc_drake.hardware.tiago_bridge import (
     TIAGO_COMMAND_TIMEOUT,
@@ -39,8 +39,8 @@ from stc_drake.hardware.tiago_bridge import (
     yaw_from_quaternion,
 )
 
-STATUS_CHANNEL = "STC_STATUS"
-COMMAND_CHANNEL = "STC_COMMAND"
+STATUS_CHANNEL = WireConfig().status_channel  # the planner's defaults, before a bus's channel_suffix
+COMMAND_CHANNEL = WireConfig().command_channel
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 TORSO_JOINTS = ("torso_lift_joint",)
 JOINT_STATES_TOPIC = "/joint_states"
