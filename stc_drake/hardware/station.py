@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.lcm import DrakeLcm, DrakeLcmInterface, DrakeLcmParams
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.lcm import ApplyLcmBusConfig, LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 from pydrake.systems.primitives import ConstantVectorSource, PassThrough, ZeroOrderHold
 
@@ -31,6 +31,7 @@ from stc_drake.hardware.planner_side import CommandSender, StatusReader
 from stc_drake.hardware.robot_side import TILT_SIZE, CommandGuard, StatusSender
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import build_contact_robot
+from stc_drake.simulation.faults import perturb_plant
 from stc_drake.simulation.kinematic_robot import RobotPorts, add_kinematic_robot
 from stc_drake.simulation.resolve import resolve
 
@@ -176,7 +177,9 @@ class Station(Diagram):
     `wheel_angles` (rad), the `trunk_tilt` (roll, pitch (rad), their rates (rad/s); zero for
     a kinematic robot) and `applied_command`, the rates the robot runs at (rad/s; in simulation
     the command itself), for the planner's input of that name. On hardware `hardware` holds
-    the PlannerWire, in simulation `robot_ports` the simulated robot's RobotPorts.
+    the PlannerWire, in simulation `robot_ports` the simulated robot's RobotPorts (and
+    `contact_plant` the contact plant: call `set_true_robot` on a new context for the faults'
+    masses).
 
     .. pydrake_system::
 
@@ -199,7 +202,8 @@ class Station(Diagram):
         resolved = resolve(scenario) if robot is None else None
         robot = robot or resolved.robot
         builder = DiagramBuilder()
-        self.hardware = self.robot_ports = None
+        self.hardware = self.robot_ports = self.contact_plant = None
+        self._scenario = scenario
         if hardware:
             lcm = lcm if lcm is not None else lcm_bus(builder, scenario)
             self.hardware = add_planner_wire(builder, scenario, robot, lcm)
@@ -220,7 +224,7 @@ class Station(Diagram):
             builder.ExportInput(system.get_input_port(), name)
         command, acceleration = (inputs[name].get_output_port() for name in ("velocity_command", "acceleration"))
         if scenario.simulation.contact:
-            ports, _, _ = build_contact_robot(builder, scenario, robot, command, acceleration)
+            ports, self.contact_plant, _ = build_contact_robot(builder, scenario, robot, command, acceleration)
             tilt = ports.trunk_tilt
         else:
             q0 = (resolved.initial_configuration if resolved is not None
@@ -231,6 +235,17 @@ class Station(Diagram):
         return {"configuration": ports.measured_configuration or ports.configuration,
                 "velocity": ports.measured_velocity or ports.velocity,
                 "wheel_angles": ports.wheel_angles, "trunk_tilt": tilt, "applied_command": command}
+
+
+    def set_true_robot(self, context: Context) -> None:
+        """Gives the simulated contact plant in `context` (a context of this station, or of a
+        diagram holding it) the true masses of simulation.faults, as `StcDiagram.set_true_robot`
+        does; nothing on hardware or for a kinematic robot."""
+        if self.contact_plant is None:
+            return
+        plant, base = self.contact_plant, self._scenario.robot.base_body
+        perturb_plant(plant, plant.GetMyMutableContextFromRoot(context), plant.GetBodyByName(base).model_instance(),
+                      base, self._scenario.simulation.faults)
 
 
 def make_station(scenario: Scenario, *, hardware: bool = False, lcm: DrakeLcmInterface | None = None,

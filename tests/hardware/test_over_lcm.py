@@ -285,3 +285,14 @@ def test_a_command_a_period_late_is_a_period_of_delay_the_robot_measures():
     assert on_time.command_age[1] == pytest.approx(0.75 * step, abs=1e-9)
     assert late.command_age[1] == pytest.approx(period + 0.75 * step, abs=1e-9)
     assert late.robot["applied"] == on_time.robot["applied"] - 1  # the last command is still on its way
+
+
+def test_the_simulated_face_gives_its_plant_the_faults_masses():
+    scenario = short_sim2()
+    scenario.simulation.faults.mass_scale = 1.2
+    station = make_station(scenario)
+    context = station.CreateDefaultContext()
+    plant = station.contact_plant
+    nominal = plant.CalcTotalMass(plant.GetMyContextFromRoot(context))
+    station.set_true_robot(context)
+    assert plant.CalcTotalMass(plant.GetMyContextFromRoot(context)) == pytest.approx(1.2 * nominal, rel=1e-12)
