@@ -34,11 +34,13 @@ class WireConfig:
         max_status_age_periods: The planner commands SAFE_STOP when the newest status it has is
             older than this many control periods (> 1).
         command_lifetime_periods: A command's valid_until is the utime of the status it answers
-            plus this many control periods; the robot brakes after it (> 1).
+            plus this many control periods, and the robot's driver applies no command answering a
+            status older than that; it brakes instead (> 1).
         jump_position: A measured base position (m) or prismatic joint (m) this far from where
             the last command takes it is reported as a jump.
         jump_angle_deg: The same for the heading and revolute joints (degrees).
-        first_status_timeout: How long `stc-drake plan` waits for the robot's first status (s).
+        first_status_timeout: How long the planner's station waits for the robot's first status
+            when its simulation starts (s).
     """
 
     bus: str = DEFAULT_BUS

@@ -1,8 +1,9 @@
 """The planner's side of the wire: the robot's status in, as the ports a simulated robot gives,
 and the planner's command out, replaced by a safe stop when the status is stale.
 
-Times are the planner's clock (its simulation time, s), which is the robot's: in one process
-they share it, and `stc-drake plan` starts its clock at the robot's first status. In each
+Times are the planner's clock (its simulation time, s); the wire's are the robot's, and the
+reader keeps the offset between the two from the robot's first status (0 in one process,
+where they share a clock). In each
 control period the reader takes the newest status in a quarter plant step before kΔt, the
 planner plans at kΔt, and the sender makes the command a quarter step after it.
 """
@@ -87,7 +88,9 @@ class StatusReader(LeafSystem):
         self._velocity = self.DeclareDiscreteState(nv)
         self._wheel_angles = self.DeclareDiscreteState(WHEEL_COUNT)
         self._tilt = self.DeclareDiscreteState(TILT_SIZE)
-        self._stamp = self.DeclareDiscreteState([-np.inf, 0.0, 0.0, float(APPLYING)])
+        # The status in use: its utime on the planner's clock (s), sequence, 1 if the period's came out of
+        # sequence, driver_state; and the robot's clock less the planner's (s), from the first status.
+        self._stamp = self.DeclareDiscreteState([-np.inf, 0.0, 0.0, float(APPLYING), 0.0])
         self._applied = self.DeclareDiscreteState(nv)
         self._arrived = self.DeclareDiscreteState([0.0])  # the sequence number of the last status to arrive
         self._counts = self.DeclareDiscreteState(len(READER_COUNTS))
@@ -143,7 +146,8 @@ class StatusReader(LeafSystem):
         problem = status_problem(message, self._names) if message.sequence > 0 else "no status has arrived"
         if problem:
             raise RuntimeError(f"{self.get_name()}: the robot's first status is unusable: {problem}")
-        self._store(self._record(message), discrete_state)
+        offset = to_seconds(message.utime) - context.get_time()
+        self._store(self._record(message), discrete_state, offset)
         discrete_state.get_mutable_vector(self._arrived).SetAtIndex(0, float(message.sequence))
         discrete_state.get_mutable_vector(self._counts).SetAtIndex(READER_COUNTS.index("received"), 1.0)
 
@@ -151,7 +155,7 @@ class StatusReader(LeafSystem):
         t = context.get_time()
         k = int(round(t / self._period))
         counts = dict(zip(READER_COUNTS, context.get_discrete_state(self._counts).get_value()))
-        utime, sequence = context.get_discrete_state(self._stamp).get_value()[:2]
+        utime, sequence, _, _, offset = context.get_discrete_state(self._stamp).get_value()
         arrived = self._message_input.Eval(context)
         record = None
         if arrived.sequence != context.get_discrete_state(self._arrived).GetAtIndex(0):
@@ -174,20 +178,24 @@ class StatusReader(LeafSystem):
         out_of_sequence = False
         if record is None:
             counts["missed"] += 1
-        elif record[0] <= sequence:
+        elif record[0] <= sequence and record[1] - offset <= utime:  # older: a lower number, no later a stamp
             counts["out_of_sequence"] += 1
             counts["missed"] += 1
             out_of_sequence = True
             warnings.warn(WireWarning(f"at t = {t:.3f} s status {int(record[0])} came after status "
                                       f"{int(sequence)}: out of sequence; the planner stops safely"), stacklevel=2)
         else:
-            if self._jumped(context, self._fields(record), record[1] - utime):
+            if record[0] <= sequence:  # a lower number and a later stamp: the robot's driver started again
+                warnings.warn(WireWarning(f"at t = {t:.3f} s status {int(record[0])} came after status "
+                                          f"{int(sequence)}, stamped later: the robot's driver started again?"),
+                              stacklevel=2)
+            if self._jumped(context, self._fields(record), record[1] - offset - utime):
                 counts["jumps"] += 1
                 warnings.warn(WireWarning(
                     f"at t = {t:.3f} s the measured state jumped: status {int(record[0])} lies further from "
                     "where the robot's driver took the previous one than wire.jump_position or "
                     "wire.jump_angle_deg"), stacklevel=2)
-            self._store(record, discrete_state)
+            self._store(record, discrete_state, offset)
         discrete_state.get_mutable_vector(self._stamp).SetAtIndex(2, float(out_of_sequence))
         discrete_state.get_mutable_vector(self._counts).SetFromVector([counts[name] for name in READER_COUNTS])
 
@@ -203,8 +211,9 @@ class StatusReader(LeafSystem):
         return bool(np.hypot(*(measured[:2] - pose[:2])) > self._jump_position or abs(heading) > self._jump_angle
                     or np.any(np.abs(status["position"][WHEEL_COUNT:] - arm) > self._arm_jump))
 
-    def _store(self, record, discrete_state):
-        """Holds the status of `record` as the one in use."""
+    def _store(self, record, discrete_state, offset):
+        """Holds the status of `record` as the one in use; `offset` is the robot's clock less the
+        planner's (s)."""
         status = self._fields(record)
         position = status["position"]
         discrete_state.get_mutable_vector(self._configuration).SetFromVector(
@@ -214,21 +223,24 @@ class StatusReader(LeafSystem):
         discrete_state.get_mutable_vector(self._tilt).SetFromVector(status["tilt"])
         discrete_state.get_mutable_vector(self._applied).SetFromVector(status["applied"])
         discrete_state.get_mutable_vector(self._stamp).SetFromVector(
-            [status["time"], status["sequence"], 0.0, status["driver_state"]])
+            [status["time"] - offset, status["sequence"], 0.0, status["driver_state"], offset])
 
 
 class CommandSender(LeafSystem):
     """The planner's `robot_command` of each control period, made at `offset` into it.
 
     It sends the planner's velocity_command, acceleration and status, answering the reader's
-    status, valid until that status's utime plus `wire.command_lifetime_periods` periods. When
+    status (its utime, and valid_until, on the robot's clock, which the reader's stamp relates to
+    the planner's), valid until that status's utime plus `wire.command_lifetime_periods`
+    periods. When
     that status is older than `wire.max_status_age_periods` periods, or came out of sequence,
     it sends a safe stop instead (the rates braked towards rest at the acceleration limits,
     status SAFE_STOP; counted, a warning at the first of a stretch); a command the limits
     cannot reach in one period from the last one sent (the first after a stop) is approached at
-    them (counted as ramped). The positions it sends are the last ones integrated at the mean
-    of the last and the new rates over the period (the constant acceleration's), from the
-    status at the start.
+    them (counted as ramped). The positions it sends are the status's, moved on at the last
+    rates to the period's start and at the mean of the last and the new rates over the period
+    (the constant acceleration's): where the joints reach at the period's end, anchored on what
+    the robot measured each period.
 
     Where a status measured after the robot took the last command in says its driver did not
     apply it (it held the one before, or braked), the robot's own rates replace the last one
@@ -270,7 +282,7 @@ class CommandSender(LeafSystem):
         self._limits = acceleration_reach(robot)
         nv = self._nv = robot.reduced_velocity_count
         self._inputs = {name: self.DeclareVectorInputPort(name, size) for name, size in (
-            ("velocity_command", nv), ("acceleration", nv), ("status", 1), ("stamp", 4), ("joint_positions", nv),
+            ("velocity_command", nv), ("acceleration", nv), ("status", 1), ("stamp", 5), ("joint_positions", nv),
             ("applied_velocity", nv))}
         self._rates = self.DeclareDiscreteState(nv)  # the last sent
         self._positions = self.DeclareDiscreteState(nv)
@@ -279,8 +291,8 @@ class CommandSender(LeafSystem):
         # stopping (1 while it sends safe stops)
         self._header = self.DeclareDiscreteState(7)
         self._counts = self.DeclareDiscreteState(len(SENDER_COUNTS))
-        self.DeclareInitializationDiscreteUpdateEvent(self._start)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._send)
+        self._offset = float(offset)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._offset, self._send)
         self.DeclareAbstractOutputPort("command_message", lambda: AbstractValue.Make(robot_command()),
                                        self._calc_message, {self.all_state_ticket()})
         self.DeclareVectorOutputPort("applied_command", nv, self._calc_applied,
@@ -301,15 +313,12 @@ class CommandSender(LeafSystem):
         values = context.get_discrete_state(self._counts).get_value()
         return {name: int(round(value)) for name, value in zip(SENDER_COUNTS, values)}
 
-    def _start(self, context, state):
-        state.get_mutable_vector(self._positions).SetFromVector(self._inputs["joint_positions"].Eval(context))
-
     def _send(self, context, state):
         t = context.get_time()
         header = context.get_discrete_state(self._header).get_value().copy()
         counts = dict(zip(SENDER_COUNTS, context.get_discrete_state(self._counts).get_value()))
         last = self._applied_rates(context)
-        status_time, status_sequence, out_of_sequence, _ = self._inputs["stamp"].Eval(context)
+        status_time, status_sequence, out_of_sequence, _, offset = self._inputs["stamp"].Eval(context)
         age = t - status_time
         if age > self._wire.max_status_age_periods * self._period or out_of_sequence:
             rates = brake_step(last, self._limits, self._period)
@@ -323,16 +332,21 @@ class CommandSender(LeafSystem):
             header[6] = 1.0
         else:
             rates = self._inputs["velocity_command"].Eval(context)
-            acceleration = self._inputs["acceleration"].Eval(context)
             status = self._inputs["status"].Eval(context)[0]
             if exceeds_limits(last, rates, self._limits, self._period):
                 rates = limited_step(last, rates, self._limits, self._period)
-                acceleration = (rates - last) / self._period
                 counts["ramped"] += 1
+            acceleration = (rates - last) / self._period  # the planner's own, where it planned from `last`
             header[6] = 0.0
-        positions = context.get_discrete_state(self._positions).get_value() + 0.5 * (last + rates) * self._period
-        header[:6] = [header[0] + 1, status_sequence, status_time,
-                      status_time + self._wire.command_lifetime_periods * self._period, float(status), t]
+        # From the status's positions: at the last rates to the period's start, then at the mean of the
+        # last and the new ones over the period (its constant acceleration).
+        start = t - self._offset
+        positions = (self._inputs["joint_positions"].Eval(context) + last * max(start - status_time, 0.0)
+                     + 0.5 * (last + rates) * self._period)
+        robot_status_time = status_time + offset  # on the robot's clock
+        header[:6] = [header[0] + 1, status_sequence, robot_status_time,
+                      robot_status_time + self._wire.command_lifetime_periods * self._period, float(status),
+                      t + offset]
         counts["sent"] += 1
         state.get_mutable_vector(self._rates).SetFromVector(rates)
         state.get_mutable_vector(self._positions).SetFromVector(positions)
@@ -344,8 +358,8 @@ class CommandSender(LeafSystem):
         """The rates the robot runs at: the last command sent, or, where a status measured after
         the robot took that command in says its driver did not apply it (holding or braking),
         the driver's own."""
-        status_time, _, _, driver_state = self._inputs["stamp"].Eval(context)
-        sent_at = context.get_discrete_state(self._header).GetAtIndex(5)
+        status_time, _, _, driver_state, offset = self._inputs["stamp"].Eval(context)
+        sent_at = context.get_discrete_state(self._header).GetAtIndex(5) - offset  # on the planner's clock
         if driver_state != APPLYING and status_time > sent_at:
             return self._inputs["applied_velocity"].Eval(context)
         return context.get_discrete_state(self._rates).get_value()

@@ -4,7 +4,9 @@ paced at real time). Each is a Drake diagram on the scenario's `wire.bus`; in on
 can share one `DrakeLcm("memq://")` and be advanced in turn.
 
 The robot starts its clock at its first command: until then it stands braked and publishes its
-status at the start every control period. The planner starts its clock at that status.
+status at the start every control period. The planner starts at that status and reads the
+robot's clock off it: the times on the wire are the robot's, and the planner keeps the offset
+between the two (`StatusReader`).
 """
 
 import copy

@@ -31,7 +31,7 @@ from stc_drake.hardware.messages import (
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
 from stc_drake.robots.robot_model import RobotModel
 
-COMMAND_AGE_PERIODS = 2.0  # a command answering a status older than this many periods is not applied
+COMMAND_AGE_PERIODS = 2.0  # by default, a command answering a status older than this many periods is not applied
 GUARD_COUNTS = ("received", "applied", "held", "braked", "refused", "expired", "lost", "ramped")
 TILT_SIZE = 4
 
@@ -95,7 +95,7 @@ class StatusSender(LeafSystem):
 
     def _calc(self, context, output):
         q, v = self._inputs["configuration"].Eval(context), self._inputs["velocity"].Eval(context)
-        index = int(round(context.get_time() / self._period))
+        index = int(np.floor(context.get_time() / self._period + 0.5 + 1e-9))  # the period boundary ahead
         message = robot_status()
         message.utime = to_utime(index * self._period)
         message.sequence = index + 1
@@ -118,11 +118,15 @@ class CommandGuard(LeafSystem):
     else the last one's rates held while it is valid; else a brake to rest.
 
     A command is refused (counted, nothing of it applied, and the brake applies until a good
-    one comes) if its joints are not the robot's planned joints by name and order, a value is
-    not finite, or its bytes do not decode as a robot_command. It has expired past its
-    `valid_until`, or once the status it answers is more than COMMAND_AGE_PERIODS old; the rates
-    then brake to rest at the acceleration limits. A command whose rates the limits cannot
-    reach in one period from the applied ones (the first after a brake) is approached at them.
+    one comes, those on the wire behind it dropped) if its joints are not the robot's planned
+    joints by name and order, a value is not finite, or its bytes do not decode as a
+    robot_command. It has expired past its `valid_until`, or once the status it answers is
+    more than `age_limit_periods` old; the rates then brake to rest at the acceleration limits.
+    The joints' reference always accelerates at (the new rates − the last)/Δt, whatever the
+    command's `acceleration` says; rates the limits cannot reach in one period from the applied
+    ones (the first after a brake) are approached at them, and the status says HOLDING. A
+    command numbered below the last (a planner started again) is warned of, and applied if
+    fresh.
     The wire faults act here: commands arriving in `drop_commands` are lost, and every command
     waits `command_latency_periods` periods before it is taken.
 
@@ -139,6 +143,7 @@ class CommandGuard(LeafSystem):
         period: Δt (s).
         offset: When in each period the command is taken (s).
         faults: The wire's faults (WireFaultsConfig).
+        age_limit_periods: The oldest status (in periods) a command applied may answer.
 
     .. pydrake_system::
 
@@ -152,9 +157,11 @@ class CommandGuard(LeafSystem):
         - counts
     """
 
-    def __init__(self, robot: RobotModel, period: float, offset: float, faults: WireFaultsConfig):
+    def __init__(self, robot: RobotModel, period: float, offset: float, faults: WireFaultsConfig,
+                 age_limit_periods: float = COMMAND_AGE_PERIODS):
         super().__init__()
         self._names, self._period, self._faults = planned_joint_names(robot), float(period), faults
+        self._age_limit = float(age_limit_periods) * self._period
         self._limits = acceleration_reach(robot)
         nv = self._nv = robot.reduced_velocity_count
         self._input = self.DeclareAbstractInputPort("command_message", AbstractValue.Make(robot_command()))
@@ -210,10 +217,14 @@ class CommandGuard(LeafSystem):
         message = self._input.Eval(context)
         unreadable = message.num_joints == UNREADABLE
         record = None
-        if (unreadable and message.sequence != last_unreadable) or (not unreadable and message.sequence > last_seen):
+        if (unreadable and message.sequence != last_unreadable) or (not unreadable and message.sequence != last_seen):
             if unreadable:
                 last_unreadable = message.sequence
             else:
+                if message.sequence < last_seen:  # a planner started again, or one out of order: fresh or not
+                    warnings.warn(WireWarning(f"at t = {t:.3f} s command {message.sequence} came after command "
+                                              f"{int(last_seen)}: out of sequence (a planner started again?)"),
+                                  stacklevel=2)
                 last_seen = message.sequence
             counts["received"] += 1
             if self._faults.drop_commands.covers(t):
@@ -228,7 +239,9 @@ class CommandGuard(LeafSystem):
                 record = np.concatenate([[to_seconds(message.status_utime), to_seconds(message.valid_until)],
                                          message.velocity, message.acceleration])
         if self._line is not None:
-            queue = context.get_discrete_state(self._queue).get_value()
+            refused_now = counts["refused"] > context.get_discrete_state(self._counts).GetAtIndex(
+                GUARD_COUNTS.index("refused"))  # nor are those on the wire behind a bad one
+            queue = self._line.initial() if refused_now else context.get_discrete_state(self._queue).get_value()
             if record is not None:
                 queue = self._line.push(queue, k + self._faults.command_latency_periods, record)
             record, queue = self._line.take_due(queue, k)
@@ -236,15 +249,18 @@ class CommandGuard(LeafSystem):
         rates = context.get_discrete_state(self._rates).get_value()
         if record is not None:
             status_time, valid_until = record[:2]
-        fresh = t <= valid_until and t - status_time <= COMMAND_AGE_PERIODS * self._period
+        fresh = t <= valid_until and t - status_time <= self._age_limit
         if record is not None and fresh:
-            target, acceleration = record[2:2 + nv], record[2 + nv:]
+            target = record[2:2 + nv]
+            driver_state = APPLYING
             if exceeds_limits(rates, target, self._limits, self._period):
                 target = limited_step(rates, target, self._limits, self._period)
-                acceleration = (target - rates) / self._period
                 counts["ramped"] += 1
+                driver_state = HOLDING  # not the command as sent: the planner plans on from these rates
+            # The acceleration the joints' reference integrates is the one that takes the rates to the
+            # command's: the command's own is not trusted to agree with them.
+            acceleration = (target - rates) / self._period
             counts["applied"] += 1
-            driver_state = APPLYING
             total, largest = context.get_discrete_state(self._ages).get_value()
             discrete_state.get_mutable_vector(self._ages).SetFromVector(
                 [total + t - status_time, max(largest, t - status_time)])

@@ -26,6 +26,7 @@ from pydrake.systems.primitives import ConstantVectorSource, PassThrough, ZeroOr
 
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.wire import NULL_LCM_URL
+from stc_drake.errors import ScenarioError
 from stc_drake.hardware.messages import ReadableCommand, ReadableStatus, robot_command, robot_status
 from stc_drake.hardware.planner_side import CommandSender, StatusReader
 from stc_drake.hardware.robot_side import TILT_SIZE, CommandGuard, StatusSender
@@ -75,7 +76,7 @@ class WireTiming:
 def lcm_bus(builder: DiagramBuilder, scenario: Scenario, url: str | None = None) -> DrakeLcm:
     """The DrakeLcm of the scenario's `wire.bus` (`url` replacing its URL), pumped by an
     LcmInterfaceSystem in `builder` unless its URL is `memq://null`; the scenario's other
-    `lcm_buses` are added by `ApplyLcmBusConfig`, for drivers of one's own."""
+    `lcm_buses` are added to `builder` as well, by `ApplyLcmBusConfig`, and pumped there."""
     params = {name: DrakeLcmParams(lcm_url=bus.lcm_url, channel_suffix=bus.channel_suffix,
                                    defer_initialization=bus.defer_initialization)
               for name, bus in scenario.lcm_buses.items()}
@@ -142,12 +143,12 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
                      lcm: DrakeLcmInterface) -> RobotDriver:
     """Adds the scenario's contact robot, driven over the wire on `lcm` as Drake's hardware_sim
     drives its robots: it publishes the robot's measured state as `robot_status` and applies the
-    `robot_command`s that its CommandGuard lets through (module docstring), faults included."""
+    `robot_command` messages that its CommandGuard lets through (module docstring), faults included."""
     wire, timing = scenario.wire, WireTiming.of(scenario)
     subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem.Make(
         wire.command_channel, ReadableCommand, lcm))
     guard = builder.AddNamedSystem("command_guard", CommandGuard(
-        robot, timing.period, timing.command_taken, scenario.simulation.faults.wire))
+        robot, timing.period, timing.command_taken, scenario.simulation.faults.wire, wire.command_lifetime_periods))
     builder.Connect(subscriber.get_output_port(), guard.get_command_message_input_port())
     ports, plant, scene_graph = build_contact_robot(
         builder, scenario, robot, guard.get_velocity_command_output_port(), guard.get_acceleration_output_port())
@@ -211,6 +212,9 @@ class Station(Diagram):
             for name in STATION_INPUTS:
                 builder.ExportInput(ports[name], name)
         else:
+            if scenario.simulation.faults.wire.any:
+                raise ScenarioError("simulation.faults.wire: the simulated face of a station has no wire to lose "
+                                    "messages on; give hardware=True, or run over LCM")
             ports = self._add_simulated_robot(builder, scenario, robot, resolved)
         for name in STATION_OUTPUTS:
             builder.ExportOutput(ports[name], name)

@@ -345,7 +345,9 @@ class CommandWatchdog:
     A command is fresh at time t (µs, the bridge's clock) while t − (when it was accepted) is
     at most settings.watchdog_timeout and t is at most its valid_until. Before any command,
     and once the last one is stale, the twist is zero. A malformed command (`command_problem`)
-    is refused: counted, its problem kept, and nothing of it applied.
+    is refused: counted, its problem kept, nothing of it applied, and the base stops until a good
+    one comes; one stale on arrival or out of order is refused too (`accept`). The node sends
+    the arm and torso only the commands accepted.
 
     Attributes:
         settings: The BridgeSettings.
@@ -371,8 +373,23 @@ class CommandWatchdog:
         self.stale_ticks = 0
 
     def accept(self, command: robot_command, utime: int) -> str | None:
-        """Takes a command received at `utime` (µs); returns None, or the problem it was refused for."""
+        """Takes a command received at `utime` (µs); returns None, or the problem it was refused for.
+
+        Refused: a malformed one (and the base then stops, as the planner's robot-side guard
+        brakes, until a good one comes), one past its valid_until on arrival, and one older than
+        the last accepted (a lower sequence number answering no later a status). A repeat of the
+        last is ignored.
+        """
+        last = self.command
+        if last is not None and command.sequence == last.sequence and command.status_utime == last.status_utime:
+            return None
         problem = command_problem(command, self.settings.joint_names)
+        if problem:
+            self.command, self.accepted_utime, self.twist = None, None, ZERO_TWIST
+        elif utime > command.valid_until:
+            problem = f"it arrived past its valid_until, {(utime - command.valid_until) / 1e3:.1f} ms late"
+        elif last is not None and command.sequence < last.sequence and command.status_utime <= last.status_utime:
+            problem = f"command {command.sequence} came after command {last.sequence}: out of sequence"
         if problem:
             self.refused += 1
             self.last_problem = problem

@@ -1,12 +1,14 @@
 """The wire's timing as a listener on it sees it, by the wall clock: how long after a status
 arrives the command answering it does, and how evenly the commands come.
 
-It listens on the bus itself (its own subscriptions, served wherever the bus is pumped), so it
-measures the planner from outside: the transport, the planner's period tick, its solve and
-its publishing. Only a run paced at real time (`stc-drake plan`, `--realtime`) gives periods of
-wall time that mean anything; the latencies mean the planner's reaction in any run.
+It listens on the bus itself (its own subscriptions, served where the diagram pumps the bus),
+so it sees the planner as the wire does: the transport, the planner's period tick, its solve
+and its publishing, each message timed when the bus is pumped. Only a run paced at real time
+(`stc-drake plan`, `--realtime`) gives periods of wall time that mean anything; the latencies
+mean the planner's reaction in any run.
 """
 
+import struct
 import time
 from collections.abc import Callable
 
@@ -49,11 +51,18 @@ class WireClock:
                                lcm.Subscribe(wire.command_channel, self._on_command)]
 
     def _on_status(self, data: bytes) -> None:
-        self._status_arrivals.setdefault(header(data)[1], self._clock())
+        try:
+            sequence = header(data)[1]
+        except struct.error:  # too short to be a status: the station refuses it, and it times nothing
+            return
+        self._status_arrivals.setdefault(sequence, self._clock())
 
     def _on_command(self, data: bytes) -> None:
         now = self._clock()
-        answered = answered_status(data)
+        try:
+            answered = answered_status(data)
+        except struct.error:  # too short to be a command: the robot refuses it, and it times nothing
+            return
         arrival = self._status_arrivals.get(answered)
         if arrival is not None and answered > self._last_answered:
             self._last_answered = answered

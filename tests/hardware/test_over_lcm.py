@@ -84,7 +84,7 @@ def test_commands_lost_for_half_a_second_brake_the_robot_which_stands_and_resume
     counts, result = run.wire.robot, run.result
     assert counts["lost"] == 25 and counts["held"] == 1 and counts["braked"] == 24 and counts["ramped"] == 0
     assert not result.tipped and result.done()
-    assert np.max(result.tilt) < np.radians(1.0)
+    assert np.max(result.tilt) < np.radians(0.1)  # a tenth of a degree: it stands on its supports
     logs = run.wire.logs
     reach = acceleration_reach(resolve(scenario).robot) * scenario.controller.period
     # The robot's rates never change by more than a_max Δt a period, and brake at it in the outage.
@@ -296,3 +296,16 @@ def test_the_simulated_face_gives_its_plant_the_faults_masses():
     nominal = plant.CalcTotalMass(plant.GetMyContextFromRoot(context))
     station.set_true_robot(context)
     assert plant.CalcTotalMass(plant.GetMyContextFromRoot(context)) == pytest.approx(1.2 * nominal, rel=1e-12)
+
+
+def test_a_packet_too_short_to_read_stops_nothing():
+    """Three bytes on each channel, between the messages of a run: refused where a system reads
+    them, skipped by the timing's listener, and the run goes on."""
+    lcm = DrakeLcm("memq://")
+    from stc_drake.config.wire import WireConfig
+    from stc_drake.hardware.timing import WireClock
+    clock = WireClock(lcm, WireConfig(), 0.02, paced=False)
+    for channel in ("STC_STATUS", "STC_COMMAND"):
+        lcm.Publish(channel, b"\x00\x01\x02")
+    lcm.HandleSubscriptions(0)
+    assert clock.latencies == [] and clock.command_intervals == []

@@ -2,6 +2,7 @@
 
 import dataclasses
 import importlib.util
+import itertools
 import math
 import sys
 from pathlib import Path
@@ -47,8 +48,12 @@ START = 1_000_000_000  # µs, the bridge's clock
 FOREVER = START + 3_600_000_000  # µs: a valid_until that does not end a test
 
 
+SEQUENCE = itertools.count(1)  # every test command numbered after the last
+
+
 def command(velocity=None, position=None, names=JOINTS, valid_until=FOREVER):
     message = robot_command()
+    message.sequence = next(SEQUENCE)
     message.num_joints, message.joint_name = len(names), list(names)
     message.velocity = list(np.zeros(len(names)) if velocity is None else velocity)
     message.position = list(np.zeros(len(names)) if position is None else position)
@@ -241,13 +246,15 @@ def test_a_status_after_valid_until_reports_zeros_and_braking():
     assert after.applied_velocity == [0.0] * 10 and after.driver_state == 2
 
 
-def test_a_new_command_after_a_stop_is_applied_again_and_a_refused_one_changes_nothing():
+def test_a_new_command_after_a_stop_is_applied_again_and_a_refused_one_stops_the_base():
     watchdog = CommandWatchdog(SETTINGS)
     watchdog.accept(wheel_command(1.0, 1.0), START)
     assert watchdog.applied_at(START + to_utime(0.3)).driver_state == BRAKING
     watchdog.accept(wheel_command(-1.0, 3.0), START + to_utime(0.3))
+    assert tuple(watchdog.applied_at(START + to_utime(0.305))) == ((-1.0, 3.0) + (0.0,) * 8, 0)
     watchdog.accept(command(velocity=[math.nan] + [0.0] * 9), START + to_utime(0.31))
-    assert tuple(watchdog.applied_at(START + to_utime(0.32))) == ((-1.0, 3.0) + (0.0,) * 8, 0)
+    assert tuple(watchdog.applied_at(START + to_utime(0.32))) == ((0.0,) * 10, BRAKING)
+    assert watchdog.twist_at(START + to_utime(0.32)) == ZERO_TWIST
 
 
 def test_asking_for_the_applied_rates_counts_no_ticks():
@@ -313,15 +320,26 @@ def test_the_watchdog_zeroes_the_twist_after_valid_until():
     (command(names=[*JOINTS[:-1], "arm_8_joint"]), "unknown joints"),
     (command(velocity=[math.nan] + [0.0] * 9), "non-finite value in velocity"),
 ], ids=["joint count", "unknown name", "nan"])
-def test_the_watchdog_refuses_a_malformed_command_and_keeps_its_twist(malformed, problem):
+def test_the_watchdog_refuses_a_malformed_command_and_stops_the_base(malformed, problem):
+    """As the planner's robot-side guard brakes on a bad command, the base gets a zero twist."""
     watchdog = CommandWatchdog(SETTINGS)
     watchdog.accept(wheel_command(-1.0, 1.0), START)
-    before = watchdog.twist_at(START)
-    assert problem in watchdog.accept(malformed, START + to_utime(0.2))
+    assert watchdog.twist_at(START) != ZERO_TWIST
+    assert problem in watchdog.accept(malformed, START + to_utime(0.1))
     assert (watchdog.accepted, watchdog.refused) == (1, 1) and problem in watchdog.last_problem
-    assert watchdog.twist_at(START + to_utime(0.2)) == before != ZERO_TWIST
-    # The refused command does not keep the base moving: the accepted one still ages out.
-    assert watchdog.twist_at(START + to_utime(0.2501)) == ZERO_TWIST
+    assert watchdog.twist_at(START + to_utime(0.1)) == ZERO_TWIST
+    assert watchdog.applied_at(START + to_utime(0.1)).driver_state == BRAKING
+
+
+def test_the_watchdog_refuses_a_command_stale_on_arrival_or_out_of_order_and_ignores_a_repeat():
+    watchdog = CommandWatchdog(SETTINGS)
+    late = command(velocity=[1.0, 1.0] + [0.0] * 8, valid_until=START - 1)
+    assert "past its valid_until" in watchdog.accept(late, START)
+    older, newer = wheel_command(1.0, 1.0), wheel_command(2.0, 2.0)  # numbered in this order
+    assert watchdog.accept(older, START) is None and watchdog.accept(newer, START) is None
+    assert "out of sequence" in watchdog.accept(older, START)  # a lower number, answering no later a status
+    assert watchdog.accept(newer, START) is None and (watchdog.accepted, watchdog.refused) == (2, 2)
+    assert watchdog.twist_at(START).forward_speed == pytest.approx(RADIUS * 2.0)
 
 
 def test_the_test_commands_are_malformed_only_where_meant():

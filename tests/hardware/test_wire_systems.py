@@ -248,12 +248,30 @@ def test_a_status_out_of_sequence_is_flagged_for_the_sender_and_a_missing_one_co
     rig = ReaderRig(robot, status(robot, 5, 0.0))
     rig.period()  # status 5 again: none new
     assert rig.counts()["missed"] == 1
-    rig.send(status(robot, 3, PERIOD))
+    rig.send(status(robot, 3, 0.0))  # a lower number, stamped no later: an old status
     with pytest.warns(WireWarning, match="out of sequence"):
         out = rig.period()
-    assert out["stamp"][2] == 1.0 and rig.counts()["out_of_sequence"] == 1
+    assert out["stamp"][2] == 1.0 and out["stamp"][1] == 5.0 and rig.counts()["out_of_sequence"] == 1
     rig.send(status(robot, 6, 3 * PERIOD))
     assert rig.period()["stamp"][2] == 0.0
+    rig.send(status(robot, 1, 4 * PERIOD))  # a lower number stamped later: a driver started again
+    with pytest.warns(WireWarning, match="started again"):
+        out = rig.period()
+    assert tuple(out["stamp"][:3]) == (4 * PERIOD, 1.0, 0.0) and rig.counts()["out_of_sequence"] == 1
+
+
+def test_the_planner_reads_the_robots_clock_from_its_first_status(robot):
+    """A robot whose clock reads 1000 s at the planner's start: the statuses' times come on the
+    planner's clock, and the commands' answer and valid_until go back on the robot's."""
+    rig = ReaderRig(robot, status(robot, 1, 1000.0))
+    rig.send(status(robot, 2, 1000.0 + PERIOD))
+    out = rig.period()
+    assert out["stamp"][0] == pytest.approx(PERIOD, abs=1e-9) and out["stamp"][4] == pytest.approx(1000.0)
+    sender = SenderRig(robot)
+    sender.set(np.zeros(5), np.zeros(5), 0, stamp=(0.0, 1.0, 0.0, APPLYING, 1000.0))
+    message = sender.period()
+    assert (message.status_utime, message.valid_until) == (to_utime(1000.0), to_utime(1000.0 + 2 * PERIOD))
+    assert message.controller_status == ControllerStatus.OK  # a quarter step old, on the planner's clock
 
 
 def test_lost_and_late_statuses(robot):
@@ -289,7 +307,7 @@ class SenderRig:
         self.nv = robot.reduced_velocity_count
         self.sender = CommandSender(robot, PERIOD, 0.25 * STEP, wire)
         self.context = self.sender.CreateDefaultContext()
-        self.set(np.zeros(self.nv), np.zeros(self.nv), 0, stamp=(0.0, 1.0, 0.0, APPLYING))
+        self.set(np.zeros(self.nv), np.zeros(self.nv), 0, stamp=(0.0, 1.0, 0.0, APPLYING, 0.0))
         self.sender.get_input("joint_positions").FixValue(self.context, np.arange(self.nv, dtype=float))
         self.simulator = Simulator(self.sender, self.context)
         self.simulator.Initialize()
@@ -310,7 +328,7 @@ class SenderRig:
 def test_the_sender_passes_a_fresh_command_and_integrates_its_positions(robot):
     rig = SenderRig(robot)
     v, a = np.full(5, 0.02), np.full(5, 1.0)
-    rig.set(v, a, ControllerStatus.TASK_RELAXED, stamp=(0.0, 1.0, 0.0, APPLYING))
+    rig.set(v, a, ControllerStatus.TASK_RELAXED, stamp=(0.0, 1.0, 0.0, APPLYING, 0.0))
     message = rig.period()
     assert list(message.velocity) == list(v) and list(message.acceleration) == list(a)
     assert message.controller_status == ControllerStatus.TASK_RELAXED and message.sequence == 1
@@ -326,7 +344,7 @@ def test_a_stale_status_gives_a_safe_stop_braking_from_the_last_command(robot):
     rig = SenderRig(robot)
     wheels = np.array([1.0, 1.0, 0.0, 0.0, 0.0])
     for speed in (0.1, 0.2):  # the status of t = 0, a quarter step and a period and a quarter step old
-        rig.set(speed * wheels, 0.1 * wheels / PERIOD, 0, stamp=(0.0, 1.0, 0.0, APPLYING))
+        rig.set(speed * wheels, 0.1 * wheels / PERIOD, 0, stamp=(0.0, 1.0, 0.0, APPLYING, 0.0))
         assert rig.period().controller_status == ControllerStatus.OK
     with pytest.warns(WireWarning, match="stops safely"):
         message = rig.period()  # two periods and a quarter step: over the limit of two
@@ -337,7 +355,7 @@ def test_a_stale_status_gives_a_safe_stop_braking_from_the_last_command(robot):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # one warning for a stretch of stops, not one a period
         np.testing.assert_allclose(rig.period().velocity, np.zeros(5), atol=1e-12)
-    rig.set(wheels, wheels, 0, stamp=(5 * PERIOD, 2.0, 1.0, APPLYING))  # fresh, but out of sequence
+    rig.set(wheels, wheels, 0, stamp=(5 * PERIOD, 2.0, 1.0, APPLYING, 0.0))  # fresh, but out of sequence
     assert rig.period().controller_status == ControllerStatus.SAFE_STOP
     assert rig.sender.counts(rig.context)["safe_stops"] == 3
 
@@ -345,14 +363,14 @@ def test_a_stale_status_gives_a_safe_stop_braking_from_the_last_command(robot):
 def test_the_planner_resumes_from_the_robots_rates_where_its_driver_did_not_apply_the_last_command(robot):
     rig = SenderRig(robot)
     v = np.full(5, 0.02)
-    rig.set(v, v / PERIOD, 0, stamp=(0.0, 1.0, 0.0, APPLYING))
+    rig.set(v, v / PERIOD, 0, stamp=(0.0, 1.0, 0.0, APPLYING, 0.0))
     rig.period()
     applied = rig.sender.GetOutputPort("applied_command")
     np.testing.assert_array_equal(applied.Eval(rig.context), v)  # the last command sent
     braked = np.full(5, 0.005)
-    rig.set(v, v / PERIOD, 0, stamp=(0.0, 1.0, 0.0, BRAKING), applied=braked)  # measured before it was sent
+    rig.set(v, v / PERIOD, 0, stamp=(0.0, 1.0, 0.0, BRAKING, 0.0), applied=braked)  # measured before it was sent
     np.testing.assert_array_equal(applied.Eval(rig.context), v)
-    rig.set(v, v / PERIOD, 0, stamp=(PERIOD, 2.0, 0.0, BRAKING), applied=braked)
+    rig.set(v, v / PERIOD, 0, stamp=(PERIOD, 2.0, 0.0, BRAKING, 0.0), applied=braked)
     np.testing.assert_array_equal(applied.Eval(rig.context), braked)
 
 
