@@ -59,9 +59,8 @@ class WirePump(LeafSystem):
     def __init__(self, lcm: DrakeLcmInterface, timing: WireTiming):
         super().__init__()
         self._lcm = lcm
-        eighth = 0.125 * timing.time_step
-        for sent in (timing.status_sent, timing.command_sent):
-            self.DeclarePeriodicPublishEvent(timing.period, sent + eighth, self._pump)
+        for polled in (timing.status_polled, timing.command_polled):
+            self.DeclarePeriodicPublishEvent(timing.period, polled, self._pump)
 
     def _pump(self, context) -> EventStatus:
         self._lcm.HandleSubscriptions(0)

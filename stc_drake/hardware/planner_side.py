@@ -21,7 +21,7 @@ from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, a
 from stc_drake.hardware.delay_line import DelayLine
 from stc_drake.hardware.messages import APPLYING, robot_command, robot_status, status_problem, to_seconds, to_utime
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
-from stc_drake.hardware.robot_side import TILT_SIZE, planned_joint_names
+from stc_drake.hardware.robot_side import TILT_SIZE, planned_joint_names, poll_point
 from stc_drake.planning.decision import ControllerStatus
 from stc_drake.robots.robot_model import RobotModel
 
@@ -56,6 +56,9 @@ class StatusReader(LeafSystem):
         offset: When in each period the status is taken (s).
         wire: The wire's settings (WireConfig).
         faults: The wire's faults (WireFaultsConfig).
+        poll_offset: A time in each period (s) before `offset` at which the simulation stops
+            for nothing, so that an LcmInterfaceSystem polls the bus there: at real time, a
+            status that arrived while the simulation waited is then taken this period.
 
     .. pydrake_system::
 
@@ -74,7 +77,7 @@ class StatusReader(LeafSystem):
     """
 
     def __init__(self, robot: RobotModel, period: float, offset: float, wire: WireConfig,
-                 faults: WireFaultsConfig):
+                 faults: WireFaultsConfig, poll_offset: float | None = None):
         super().__init__()
         self._names, self._period, self._faults = planned_joint_names(robot), float(period), faults
         self._geometry = robot.geometry
@@ -100,6 +103,8 @@ class StatusReader(LeafSystem):
             self._queue = self.DeclareDiscreteState(self._line.initial())
         self.DeclareInitializationDiscreteUpdateEvent(self._take_first)  # after the subscriber's
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._take)
+        if poll_offset is not None:  # a step boundary there, after which the bus is polled
+            self.DeclarePeriodicPublishEvent(self._period, float(poll_offset), poll_point)
         self.DeclareStateOutputPort("configuration", self._configuration)
         self.DeclareStateOutputPort("velocity", self._velocity)
         self.DeclareStateOutputPort("wheel_angles", self._wheel_angles)

@@ -11,7 +11,7 @@ import warnings
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort
+from pydrake.systems.framework import Context, EventStatus, InputPort, LeafSystem, OutputPort
 
 from stc_drake.config.wire import WireFaultsConfig
 from stc_drake.errors import WireWarning
@@ -34,6 +34,12 @@ from stc_drake.robots.robot_model import RobotModel
 COMMAND_AGE_PERIODS = 2.0  # by default, a command answering a status older than this many periods is not applied
 GUARD_COUNTS = ("received", "applied", "held", "braked", "refused", "expired", "lost", "ramped")
 TILT_SIZE = 4
+
+
+def poll_point(context) -> EventStatus:
+    """A publish event that does nothing: the step boundary it makes is where the simulator polls
+    its LCM buses (an LcmInterfaceSystem does, as the simulator looks for its next event)."""
+    return EventStatus.DidNothing()
 
 
 def wire_delay_periods(largest_age: float, period: float) -> int:
@@ -144,6 +150,8 @@ class CommandGuard(LeafSystem):
         offset: When in each period the command is taken (s).
         faults: The wire's faults (WireFaultsConfig).
         age_limit_periods: The oldest status (in periods) a command applied may answer.
+        poll_offset: A time in each period (s) before `offset` at which the simulation stops for
+            nothing, so that an LcmInterfaceSystem polls the bus there (`StatusReader`'s).
 
     .. pydrake_system::
 
@@ -158,7 +166,7 @@ class CommandGuard(LeafSystem):
     """
 
     def __init__(self, robot: RobotModel, period: float, offset: float, faults: WireFaultsConfig,
-                 age_limit_periods: float = COMMAND_AGE_PERIODS):
+                 age_limit_periods: float = COMMAND_AGE_PERIODS, poll_offset: float | None = None):
         super().__init__()
         self._names, self._period, self._faults = planned_joint_names(robot), float(period), faults
         self._age_limit = float(age_limit_periods) * self._period
@@ -179,6 +187,8 @@ class CommandGuard(LeafSystem):
         if self._line is not None:
             self._queue = self.DeclareDiscreteState(self._line.initial())
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._update)
+        if poll_offset is not None:  # a step boundary there, after which the bus is polled
+            self.DeclarePeriodicPublishEvent(self._period, float(poll_offset), poll_point)
         self.DeclareStateOutputPort("velocity_command", self._rates)
         self.DeclareStateOutputPort("acceleration", self._acceleration)
         self.DeclareStateOutputPort("driver_state", self._driver_state)

@@ -13,7 +13,10 @@ In each control period [kΔt, (k+1)Δt) of a plant stepping every h (`simulation
 on the wire: the status of the state at kΔt goes out at kΔt − h/2, the planner's station takes
 it in at kΔt − h/4, the planner plans at kΔt, the station makes the command at kΔt + h/4 and
 sends it at kΔt + h/2, and the robot takes it in at kΔt + 3h/4, before its step at kΔt + h: the
-timing of the planner's own output in a run without a wire, so the wire adds no delay.
+timing of the planner's own output in a run without a wire, so the wire adds no delay. The bus
+is polled at kΔt − 3h/8 and kΔt + 5h/8, between each message's sending and its taking in (in
+one process by a WirePump; in a process of its own, at real time, the LcmInterfaceSystem polls
+as the simulation stops there).
 """
 
 from dataclasses import dataclass
@@ -53,6 +56,10 @@ class WireTiming:
         return self.period - 0.5 * self.time_step
 
     @property
+    def status_polled(self) -> float:
+        return self.period - 0.375 * self.time_step
+
+    @property
     def status_taken(self) -> float:
         return self.period - 0.25 * self.time_step
 
@@ -63,6 +70,10 @@ class WireTiming:
     @property
     def command_sent(self) -> float:
         return 0.5 * self.time_step
+
+    @property
+    def command_polled(self) -> float:
+        return 0.625 * self.time_step
 
     @property
     def command_taken(self) -> float:
@@ -111,7 +122,7 @@ def add_planner_wire(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
         wire.status_channel, ReadableStatus, lcm,
         wait_for_message_on_initialization_timeout=wire.first_status_timeout))
     reader = builder.AddNamedSystem("status_reader", StatusReader(
-        robot, timing.period, timing.status_taken, wire, scenario.simulation.faults.wire))
+        robot, timing.period, timing.status_taken, wire, scenario.simulation.faults.wire, timing.status_polled))
     sender = builder.AddNamedSystem("command_sender", CommandSender(robot, timing.period, timing.command_made, wire))
     publisher = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
         wire.command_channel, robot_command, lcm, publish_period=timing.period, publish_offset=timing.command_sent))
@@ -148,7 +159,8 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem.Make(
         wire.command_channel, ReadableCommand, lcm))
     guard = builder.AddNamedSystem("command_guard", CommandGuard(
-        robot, timing.period, timing.command_taken, scenario.simulation.faults.wire, wire.command_lifetime_periods))
+        robot, timing.period, timing.command_taken, scenario.simulation.faults.wire, wire.command_lifetime_periods,
+        timing.command_polled))
     builder.Connect(subscriber.get_output_port(), guard.get_command_message_input_port())
     ports, plant, scene_graph = build_contact_robot(
         builder, scenario, robot, guard.get_velocity_command_output_port(), guard.get_acceleration_output_port())
