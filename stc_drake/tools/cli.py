@@ -101,14 +101,14 @@ def _parser():
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     run.set_defaults(run=_simulate)
 
-    lcm_help = ("the LCM bus, e.g. 'udpm://239.255.76.67:7667?ttl=0' (default: the scenario's lcm_buses entry "
-                "that wire.bus names)")
+    lcm_help = ("the LCM bus, e.g. 'udpm://239.255.76.67:7667?ttl=0'; without it, the scenario's lcm_buses entry "
+                "that wire.bus names")
     robot = commands.add_parser(
         "robot", help="the robot's side of the wire: the contact robot publishes its status and applies the "
                       "commands it gets over LCM, as a real robot's driver would", formatter_class=defaults)
     robot.add_argument("scenario", help=scenario_help)
     robot.add_argument("--lcm", metavar="URL", help=lcm_help)
-    robot.add_argument("--out", type=Path, help="folder for robot.npz (default: none written)")
+    robot.add_argument("--out", type=Path, help="folder for robot.npz; without it none is written")
     robot.add_argument("--wait", type=float, default=60.0, help="seconds to wait for the planner's first command")
     robot.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     robot.set_defaults(run=_robot)
@@ -118,8 +118,8 @@ def _parser():
                      "its commands over LCM", formatter_class=defaults)
     plan.add_argument("scenario", help=scenario_help)
     plan.add_argument("--lcm", metavar="URL", help=lcm_help)
-    plan.add_argument("--out", type=Path, help="folder for result.npz, with the wire's figures (default: none "
-                                               "written)")
+    plan.add_argument("--out", type=Path, help="folder for result.npz, with the wire's figures; without it none "
+                                               "is written")
     plan.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     plan.set_defaults(run=_plan)
 
