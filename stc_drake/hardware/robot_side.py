@@ -182,8 +182,8 @@ class CommandGuard(LeafSystem):
         self._driver_state = self.DeclareDiscreteState([float(BRAKING)])
         self._ages = self.DeclareDiscreteState(2)  # the sum and the largest of the applied commands' ages (s)
         latency = faults.command_latency_periods
-        # The commands on their way, as records: status utime (s), valid_until (s), rates, acceleration.
-        self._line = DelayLine(latency + 1, 2 + 2 * nv) if latency else None
+        # The commands on their way, as records: status utime (s), valid_until (s), rates.
+        self._line = DelayLine(latency + 1, 2 + nv) if latency else None
         if self._line is not None:
             self._queue = self.DeclareDiscreteState(self._line.initial())
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, float(offset), self._update)
@@ -247,7 +247,7 @@ class CommandGuard(LeafSystem):
                               stacklevel=2)
             else:
                 record = np.concatenate([[to_seconds(message.status_utime), to_seconds(message.valid_until)],
-                                         message.velocity, message.acceleration])
+                                         message.velocity])
         if self._line is not None:
             refused_now = counts["refused"] > context.get_discrete_state(self._counts).GetAtIndex(
                 GUARD_COUNTS.index("refused"))  # nor are those on the wire behind a bad one
@@ -261,7 +261,7 @@ class CommandGuard(LeafSystem):
             status_time, valid_until = record[:2]
         fresh = t <= valid_until and t - status_time <= self._age_limit
         if record is not None and fresh:
-            target = record[2:2 + nv]
+            target = record[2:]
             driver_state = APPLYING
             if exceeds_limits(rates, target, self._limits, self._period):
                 target = limited_step(rates, target, self._limits, self._period)
