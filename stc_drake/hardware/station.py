@@ -29,7 +29,8 @@ from pydrake.systems.primitives import ConstantVectorSource, PassThrough, ZeroOr
 
 from stc_drake.config.scenario import Scenario
 from stc_drake.config.wire import NULL_LCM_URL
-from stc_drake.errors import ScenarioError
+from stc_drake.config.wire_checks import check_lcm_buses, check_wire_config, check_wire_faults
+from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.hardware.messages import ReadableCommand, ReadableStatus, robot_command, robot_status
 from stc_drake.hardware.planner_side import CommandSender, StatusReader
 from stc_drake.hardware.robot_side import TILT_SIZE, CommandGuard, StatusSender
@@ -212,7 +213,14 @@ class Station(Diagram):
     def __init__(self, scenario: Scenario, *, hardware: bool = False, lcm: DrakeLcmInterface | None = None,
                  robot: RobotModel | None = None):
         super().__init__()
-        resolved = resolve(scenario) if robot is None else None
+        resolved = resolve(scenario) if robot is None else None  # every check, or those of the wire alone
+        if robot is not None:
+            try:
+                check_lcm_buses(scenario.lcm_buses)
+                check_wire_config(scenario.wire, scenario.lcm_buses)
+                check_wire_faults(scenario.simulation.faults)
+            except ValueError as error:
+                raise scenario_error(error) from None
         robot = robot or resolved.robot
         builder = DiagramBuilder()
         self.hardware = self.robot_ports = self.contact_plant = None

@@ -309,3 +309,10 @@ def test_a_packet_too_short_to_read_stops_nothing():
         lcm.Publish(channel, b"\x00\x01\x02")
     lcm.HandleSubscriptions(0)
     assert clock.latencies == [] and clock.command_intervals == []
+
+
+def test_a_station_given_its_robot_still_checks_the_wires_settings():
+    scenario = short_sim2()
+    scenario.wire.max_status_age_periods = 0.5
+    with pytest.raises(ScenarioError, match="wire.max_status_age_periods must be more than one control period"):
+        make_station(scenario, hardware=True, lcm=DrakeLcm("memq://"), robot=resolve(short_sim2()).robot)
