@@ -19,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from stc_drake.geometry.differential_drive import BASE_POSE_SIZE
 from stc_drake.hardware.lcmtypes.stc_lcm import robot_command, robot_status
+from stc_drake.planning.tilt import TILT_SIZE
 
 __all__ = ["robot_status", "robot_command", "ReadableStatus", "ReadableCommand", "LCM_SOURCES", "APPLYING",
            "HOLDING", "BRAKING", "UNREADABLE", "to_utime", "to_seconds", "status_problem", "command_problem",
@@ -28,8 +30,6 @@ __all__ = ["robot_status", "robot_command", "ReadableStatus", "ReadableCommand",
 LCM_DIRECTORY = Path(__file__).resolve().parent / "lcmtypes"
 LCM_SOURCES = (LCM_DIRECTORY / "robot_status.lcm", LCM_DIRECTORY / "robot_command.lcm")  # lcm-gen's order
 MICROSECONDS_PER_SECOND = 1_000_000
-BASE_SIZE = 3  # x, y, θ and their rates
-TILT_SIZE = 4  # roll, pitch and their rates
 APPLYING, HOLDING, BRAKING = DRIVER_STATES = (0, 1, 2)  # a status's driver_state
 UNREADABLE = -1  # the num_joints of what `Readable*.decode` makes of bytes it cannot read
 
@@ -117,7 +117,7 @@ def status_problem(message: robot_status, joint_names) -> str | None:
         return problem
     for name, size in (("position", message.num_joints), ("velocity", message.num_joints),
                        ("effort", message.num_joints), ("applied_velocity", message.num_joints),
-                       ("base_pose", BASE_SIZE), ("base_twist", BASE_SIZE), ("trunk_tilt", TILT_SIZE)):
+                       ("base_pose", BASE_POSE_SIZE), ("base_twist", BASE_POSE_SIZE), ("trunk_tilt", TILT_SIZE)):
         if len(getattr(message, name)) != size:
             return f"{len(getattr(message, name))} values in {name}, not {size}"
     if message.driver_state not in DRIVER_STATES:

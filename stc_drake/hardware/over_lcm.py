@@ -9,7 +9,6 @@ plant step.
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -41,8 +40,12 @@ IN_PROCESS_URL = "memq://"
 
 def publish_first_status(driver: RobotDriver, lcm: DrakeLcmInterface, channel: str, context) -> None:
     """Publishes the robot's status at the start (t = 0 in the diagram's `context`), which the
-    planner's station waits for as it starts."""
-    sender_context = driver.sender.GetMyContextFromRoot(context)
+    planner's station waits for as it starts: the state as the robot's Measurement gives it once
+    initialized (a late state's line of measurements filled), on a copy of `context`."""
+    start = context.Clone()
+    if driver.measurement is not None:
+        driver.measurement.ExecuteInitializationEvents(driver.measurement.GetMyMutableContextFromRoot(start))
+    sender_context = driver.sender.GetMyContextFromRoot(start)
     lcm.Publish(channel, driver.sender.get_status_message_output_port().Eval(sender_context).encode())
 
 
@@ -180,14 +183,11 @@ class WireResult:
 
 @dataclass
 class OverLcmRun:
-    """A contact run over LCM: the SimulationResult, as of a contact run, and the WireResult."""
+    """A contact run over LCM: the SimulationResult, as of a contact run, and the WireResult
+    (`result.save(path, extra=wire.arrays())` writes both to one npz)."""
 
     result: SimulationResult
     wire: WireResult
-
-    def save(self, path: str | Path) -> None:
-        """Writes `result.npz` as a contact run does, with the wire's figures (`WireResult.arrays`)."""
-        self.result.save(path, extra=self.wire.arrays())
 
 
 def wire_result(wire: LcmWire, clock: WireClock, context) -> WireResult:

@@ -21,8 +21,9 @@ from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, a
 from stc_drake.hardware.delay_line import DelayLine
 from stc_drake.hardware.messages import APPLYING, robot_command, robot_status, status_problem, to_seconds, to_utime
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
-from stc_drake.hardware.robot_side import TILT_SIZE, planned_joint_names, poll_point
+from stc_drake.hardware.robot_side import named_counts, planned_joint_names, poll_point
 from stc_drake.planning.decision import ControllerStatus
+from stc_drake.planning.tilt import TILT_SIZE
 from stc_drake.robots.robot_model import RobotModel
 
 READER_COUNTS = ("received", "refused", "lost", "out_of_sequence", "missed", "jumps")
@@ -121,8 +122,7 @@ class StatusReader(LeafSystem):
 
     def counts(self, context: Context) -> dict[str, int]:
         """The counts of READER_COUNTS in this system's `context`."""
-        values = context.get_discrete_state(self._counts).get_value()
-        return {name: int(round(value)) for name, value in zip(READER_COUNTS, values)}
+        return named_counts(context, self._counts, READER_COUNTS)
 
     def _calc_joint_positions(self, context, output: BasicVector):
         q = context.get_discrete_state(self._configuration).get_value()
@@ -315,8 +315,7 @@ class CommandSender(LeafSystem):
 
     def counts(self, context: Context) -> dict[str, int]:
         """The counts of SENDER_COUNTS in this system's `context`."""
-        values = context.get_discrete_state(self._counts).get_value()
-        return {name: int(round(value)) for name, value in zip(SENDER_COUNTS, values)}
+        return named_counts(context, self._counts, SENDER_COUNTS)
 
     def _send(self, context, state):
         t = context.get_time()

@@ -29,11 +29,11 @@ from stc_drake.hardware.messages import (
     to_utime,
 )
 from stc_drake.hardware.rates import acceleration_reach, brake_step, exceeds_limits, limited_step
+from stc_drake.planning.tilt import TILT_SIZE
 from stc_drake.robots.robot_model import RobotModel
 
 COMMAND_AGE_PERIODS = 2.0  # by default, a command answering a status older than this many periods is not applied
 GUARD_COUNTS = ("received", "applied", "held", "braked", "refused", "expired", "lost", "ramped")
-TILT_SIZE = 4
 
 
 def poll_point(context) -> EventStatus:
@@ -48,6 +48,11 @@ def wire_delay_periods(largest_age: float, period: float) -> int:
     state it answers is `largest_age` < Δt old (three quarters of a plant step in one process),
     which is the timing of a run without a wire: 0."""
     return int(np.floor(largest_age / period + 1e-9))
+
+
+def named_counts(context: Context, index, names) -> dict[str, int]:
+    """A system's counts, held in its discrete state `index` of `context`, by their `names`."""
+    return {name: int(round(value)) for name, value in zip(names, context.get_discrete_state(index).get_value())}
 
 
 def planned_joint_names(robot: RobotModel) -> list[str]:
@@ -208,8 +213,7 @@ class CommandGuard(LeafSystem):
 
     def counts(self, context: Context) -> dict[str, int]:
         """The counts of GUARD_COUNTS in this system's `context`."""
-        values = context.get_discrete_state(self._counts).get_value()
-        return {name: int(round(value)) for name, value in zip(GUARD_COUNTS, values)}
+        return named_counts(context, self._counts, GUARD_COUNTS)
 
     def command_ages(self, context: Context) -> tuple[float, float]:
         """(the mean, the largest) age (s) of the commands applied so far in this system's

@@ -33,7 +33,8 @@ from stc_drake.config.wire_checks import check_lcm_buses, check_wire_config, che
 from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.hardware.messages import ReadableCommand, ReadableStatus, robot_command, robot_status
 from stc_drake.hardware.planner_side import CommandSender, StatusReader
-from stc_drake.hardware.robot_side import TILT_SIZE, CommandGuard, StatusSender
+from stc_drake.hardware.robot_side import CommandGuard, StatusSender
+from stc_drake.planning.tilt import TILT_SIZE
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import build_contact_robot
 from stc_drake.simulation.faults import perturb_plant
@@ -149,6 +150,7 @@ class RobotDriver:
     ports: RobotPorts
     plant: object
     scene_graph: object
+    measurement: object = None  # the Measurement of a noisy or late state, or None
 
 
 def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotModel,
@@ -179,7 +181,8 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
     publisher = builder.AddNamedSystem("status_publisher", LcmPublisherSystem.Make(
         wire.status_channel, robot_status, lcm, publish_period=timing.period, publish_offset=timing.status_sent))
     builder.Connect(sender.get_status_message_output_port(), publisher.get_input_port())
-    return RobotDriver(sender, guard, publisher, ports, plant, scene_graph)
+    measurement = ports.measured_configuration.get_system() if ports.measured_configuration is not None else None
+    return RobotDriver(sender, guard, publisher, ports, plant, scene_graph, measurement)
 
 
 class Station(Diagram):

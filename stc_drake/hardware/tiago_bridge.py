@@ -24,6 +24,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from stc_drake.geometry.differential_drive import WHEEL_COUNT  # the first planned joints: left, then right
 from stc_drake.hardware.messages import (
     APPLYING,
     BRAKING,
@@ -34,14 +35,13 @@ from stc_drake.hardware.messages import (
     status_problem,
     to_utime,
 )
+from stc_drake.planning.tilt import TILT_SIZE
 
 __all__ = ["BridgeSettings", "BaseTwist", "ZERO_TWIST", "TrajectoryPoint", "ControllerTrajectory", "JointReadings",
            "BaseOdometry", "AppliedRates", "twist_from_command", "controller_trajectory", "arm_trajectory",
            "torso_trajectory", "yaw_from_quaternion", "world_base_twist", "status_from_ros", "CommandWatchdog",
            "TIAGO_COMMAND_TIMEOUT"]
 
-WHEEL_COUNT = 2  # the first planned joints: left, then right
-TILT_SIZE = 4  # roll, pitch and their rates
 TIAGO_COMMAND_TIMEOUT = 0.25  # s, mobile_base_controller's cmd_vel_timeout
 
 

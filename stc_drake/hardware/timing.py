@@ -31,7 +31,9 @@ def spread(values) -> dict[str, float]:
 
 
 class WireClock:
-    """Wall-clock times of the statuses and commands on a bus (s, `clock`'s).
+    """Wall-clock times of the statuses and commands on a bus (s, `clock`'s): an instrument beside
+    the diagram, as the bench's timers are, not state of the simulation (nothing in the diagram
+    reads it, and the wall clock is no part of a run's Context).
 
     Attributes:
         latencies: For each status answered, from its arrival to that of the first command

@@ -316,3 +316,17 @@ def test_a_station_given_its_robot_still_checks_the_wires_settings():
     scenario.wire.max_status_age_periods = 0.5
     with pytest.raises(ScenarioError, match="wire.max_status_age_periods must be more than one control period"):
         make_station(scenario, hardware=True, lcm=DrakeLcm("memq://"), robot=resolve(short_sim2()).robot)
+
+
+def test_over_lcm_is_the_contact_run_off_the_papers_settings_too():
+    """A 5 ms period, a heavier robot, a noisy and a period-late measurement, a push: the robot's
+    first status is its Measurement's once initialized (its line of late measurements filled), and
+    the two runs are still one."""
+    scenario = short_sim2()
+    scenario.path.duration, scenario.simulation.hold = 1.5, 0.2
+    scenario.controller.period = 0.005
+    faults = scenario.simulation.faults
+    faults.mass_scale, faults.delay_periods = 1.1, 1
+    faults.state_noise.position, faults.state_noise.heading_deg = 0.001, 0.5
+    faults.push.time, faults.push.duration, faults.push.force = 0.8, 0.2, [15.0, 10.0, 0.0]
+    assert_same_run(simulate(scenario), simulate_over_lcm(scenario).result)

@@ -18,7 +18,7 @@ from stc_drake.hardware import messages
 from stc_drake.hardware.messages import APPLYING, BRAKING, HOLDING, robot_command, robot_status, to_utime
 from stc_drake.hardware.planner_side import CommandSender, StatusReader
 from stc_drake.hardware.rates import acceleration_reach
-from stc_drake.hardware.robot_side import CommandGuard, planned_joint_names
+from stc_drake.hardware.robot_side import CommandGuard, StatusSender, planned_joint_names
 from stc_drake.planning.decision import ControllerStatus
 from stc_drake.simulation.resolve import resolve
 
@@ -408,3 +408,50 @@ def test_the_shipped_types_import_only_the_standard_librarys_io_and_struct():
         imported |= {node.module.split(".")[0] for node in ast.walk(tree)
                      if isinstance(node, ast.ImportFrom) and node.module}
         assert imported <= {"io", "struct"}, f"{path.name} imports {imported}"
+
+
+def sent_status(robot, q, rates, t=0.0):
+    """The StatusSender's message of configuration `q` and rates `rates` at time `t`."""
+    sender = StatusSender(robot, PERIOD)
+    context = sender.CreateDefaultContext()
+    context.SetTime(t)
+    nv = robot.reduced_velocity_count
+    for name, value in (("configuration", q), ("velocity", rates), ("wheel_angles", [0.3, -0.2]),
+                        ("joint_torques", np.arange(nv, dtype=float)), ("trunk_tilt", [0.01, 0.02, 0.0, 0.0]),
+                        ("applied_velocity", rates), ("driver_state", [APPLYING])):
+        sender.get_input(name).FixValue(context, np.asarray(value, dtype=float))
+    return sender.get_status_message_output_port().Eval(context)
+
+
+def test_the_status_carries_the_bases_world_twist_worked_out_by_hand(robot):
+    """Heading 30°. Straight at ω on both wheels: the base moves at r ω along its heading, not
+    turning. Spinning (−ω, ω): the axle centre stays, the heading turns at r ω / b, and the trunk
+    origin, d behind the axle, swings at d θ̇ sideways: (d θ̇ sin θ, −d θ̇ cos θ)."""
+    geometry, theta, omega = robot.geometry, math.radians(30.0), 2.0
+    r, b, d = geometry.wheel_radius, geometry.half_track, geometry.axle_offset
+    q = np.array([0.4, -0.1, theta, 1.0, -0.5, -1.7])
+    straight = sent_status(robot, q, [omega, omega, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(straight.base_twist, [r * omega * math.cos(theta), r * omega * math.sin(theta), 0.0],
+                               rtol=0, atol=1e-15)
+    yaw_rate = r * omega / b
+    spin = sent_status(robot, q, [-omega, omega, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(spin.base_twist, [d * yaw_rate * math.sin(theta), -d * yaw_rate * math.cos(theta),
+                                                 yaw_rate], rtol=0, atol=1e-15)
+    assert list(spin.base_pose) == list(q[:3]) and list(spin.position) == [0.3, -0.2, *q[3:]]
+    assert list(spin.effort) == [0.0, 1.0, 2.0, 3.0, 4.0] and spin.sequence == 1 and spin.utime == 0
+
+
+def test_a_status_sent_half_a_step_before_a_period_is_the_state_of_that_period(robot):
+    """Sent at kΔt − h/2 (`WireTiming.status_sent`), it is stamped kΔt and numbered k + 1, at any
+    period of whole plant steps, one step among them."""
+    for period, step in ((0.02, 0.001), (0.005, 0.001), (0.001, 0.001)):
+        sender = StatusSender(robot, period)
+        context = sender.CreateDefaultContext()
+        nv = robot.reduced_velocity_count
+        for name, size in (("configuration", 6), ("velocity", nv), ("wheel_angles", 2), ("joint_torques", nv),
+                           ("trunk_tilt", 4), ("applied_velocity", nv), ("driver_state", 1)):
+            sender.get_input(name).FixValue(context, np.zeros(size))
+        for k in (1, 7, 250):
+            context.SetTime(k * period - 0.5 * step)
+            message = sender.get_status_message_output_port().Eval(context)
+            assert (message.utime, message.sequence) == (to_utime(k * period), k + 1)
