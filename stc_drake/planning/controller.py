@@ -43,7 +43,9 @@ class StcQpController(LeafSystem):
     in each status, in the order of ControllerStatus, and `periods_by_binding`:
     how many periods so far had rows of each family binding at the command, in
     the order of `qp.binding_families`; `relaxed_periods_by_binding`: the same, of the
-    TASK_RELAXED periods alone (what held the task back).
+    TASK_RELAXED periods alone (what held the task back); `stopped_periods_by_cause`: how many
+    SAFE_STOP and LEAST_TIPPING_STOP periods could not meet each family's moving rows
+    (`StcQpResult.unmet`: what kept the robot from moving on).
 
     A thin periodic wrapper: the maths is `qp`, an StcQp, which plans every
     period from the inputs and the last command held in the state.
@@ -79,6 +81,7 @@ class StcQpController(LeafSystem):
         - periods_by_binding
         - relaxed_periods_by_binding
         - relaxed_periods_within_noise
+        - stopped_periods_by_cause
     """
 
     def __init__(self, robot: RobotModel, config: ControllerConfig, duration: float,
@@ -106,6 +109,7 @@ class StcQpController(LeafSystem):
         self._binding_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
         self._relaxed_binding_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
         self._within_noise_count_state = self.DeclareDiscreteState(1)
+        self._stopped_cause_count_state = self.DeclareDiscreteState(len(self.qp.binding_families))
         self.DeclarePeriodicDiscreteUpdateEvent(float(config.period), 0.0, self._update)
         self._command_output = self.DeclareStateOutputPort("velocity_command", self._command_state)
         self._acceleration_output = self.DeclareStateOutputPort("acceleration", self._acceleration_state)
@@ -117,6 +121,8 @@ class StcQpController(LeafSystem):
             "relaxed_periods_by_binding", self._relaxed_binding_count_state)
         self._within_noise_count_output = self.DeclareStateOutputPort(
             "relaxed_periods_within_noise", self._within_noise_count_state)
+        self._stopped_cause_count_output = self.DeclareStateOutputPort(
+            "stopped_periods_by_cause", self._stopped_cause_count_state)
         # Per context, so that two contexts never share numbers: what the StcQp overwrites every
         # period (its plant contexts, the programs it solves).
         self._workspace = Scratch(self, "workspace", self.qp.new_workspace)
@@ -161,6 +167,9 @@ class StcQpController(LeafSystem):
 
     def get_relaxed_periods_by_binding_output_port(self) -> OutputPort:
         return self._relaxed_binding_count_output
+
+    def get_stopped_periods_by_cause_output_port(self) -> OutputPort:
+        return self._stopped_cause_count_output
 
     def get_relaxed_periods_within_noise_output_port(self) -> OutputPort:
         return self._within_noise_count_output
@@ -245,3 +254,7 @@ class StcQpController(LeafSystem):
             if status == ControllerStatus.TASK_RELAXED:
                 relaxed = discrete_state.get_mutable_vector(self._relaxed_binding_count_state)
                 relaxed.SetFromVector(relaxed.get_value() + bound)
+        if result.unmet:
+            unmet = np.array([name in result.unmet for name in self.qp.binding_families], dtype=float)
+            stopped = discrete_state.get_mutable_vector(self._stopped_cause_count_state)
+            stopped.SetFromVector(stopped.get_value() + unmet)

@@ -35,6 +35,9 @@ class StcQpResult:
         linearisation: The Linearisation it was planned on (None when read back from a state).
         binding: The names (`StcQp.binding_families`) whose rows bind at the command (OK and
             TASK_RELAXED periods; empty for a stop).
+        unmet: For a SAFE_STOP or LEAST_TIPPING_STOP period planned from the moving programs, the
+            names whose moving rows its command misses, or JOINT_LIMITS where the box left no
+            moving command (`stc_qp.unmet_families`): what kept the robot from moving on.
         within_noise: A TASK_RELAXED period whose task gave way by no more than the state's own
             error asks of it (`StcQp.noise_speed`): the noise's, not the path's.
     """
@@ -45,4 +48,5 @@ class StcQpResult:
     status: "ControllerStatus"
     linearisation: Linearisation | None = None
     binding: frozenset = frozenset()
+    unmet: frozenset = frozenset()
     within_noise: bool = False

@@ -19,6 +19,8 @@ PLANNER_OUTPUTS = ("velocity_command", "acceleration", "predicted_stability_twis
                    "periods_by_binding", "relaxed_periods_by_binding", "relaxed_periods_within_noise",
                    "support_wrench", "stability_twists", "zmp", "margin", "measured_tilt", "support_heights",
                    "replan")
+# What an StcPlanner offers beyond the contract; a planner of one's own may leave them out.
+OPTIONAL_PLANNER_OUTPUTS = ("stopped_periods_by_cause",)
 CONTROLLER_INPUTS = ("configuration", *PATH_INPUTS)
 CONTROLLER_OUTPUTS = ("velocity_command", "acceleration", "status")
 # What an StcPlanner takes from its controller where it has them, and otherwise makes itself.

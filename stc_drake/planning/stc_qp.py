@@ -39,12 +39,12 @@ from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance
 from stc_drake.planning.decision import ControllerStatus, StcQpResult
 from stc_drake.planning.estimator import EstimatorSettings, steady_gain
-from stc_drake.planning.ground_forces import GroundContacts
+from stc_drake.planning.ground_forces import GroundContacts, block_shortfall
 from stc_drake.planning.joint_box import JointBox
 from stc_drake.planning.linearisation import Linearisation
 from stc_drake.planning.linearising import Linearising
 from stc_drake.planning.pivot import pivot_terms
-from stc_drake.planning.qp import RowBlock
+from stc_drake.planning.qp import BINDING_TOLERANCE, JOINT_LIMITS, RowBlock
 from stc_drake.planning.recipe import has_stability_rows, has_variance_term, planner_uncertainty, stc_recipe
 from stc_drake.planning.recovery import RECOVERY_EFFORT_WEIGHT, Recovery
 from stc_drake.planning.rows import Phase, RowFamily, binding_names
@@ -133,11 +133,14 @@ class StcQp:
                                  workspace=workspace)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         standing = None if tilt is None else stance(self.robot.polygon, tilt)
+        binding = unmet = frozenset()
         if self.recovery.recovering(standing, was_recovering):
-            (command, status), binding = self.recover(lin, q, standing, workspace=workspace), frozenset()
+            command, status = self.recover(lin, q, standing, workspace=workspace)
         else:
-            command, status, binding = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
-                                                 workspace=workspace)
+            command, status, names = self.plan(lin, q, task_velocity, self.stability_weight(t, desired_velocity),
+                                               workspace=workspace)
+            stopped = status in (ControllerStatus.SAFE_STOP, ControllerStatus.LEAST_TIPPING_STOP)
+            binding, unmet = (frozenset(), names) if stopped else (names, frozenset())
             if self.recovery.tilted(standing) and status in (ControllerStatus.OK, ControllerStatus.TASK_RELAXED):
                 status = ControllerStatus.TILTED
         matrix, offset = lin.command_wrench()
@@ -145,7 +148,8 @@ class StcQp:
                         np.linalg.norm(lin.task_jacobian @ command - task_velocity) <= self.noise_speed(lin, q))
         return StcQpResult(command=command, acceleration=(command - previous_command) / self._dt,
                            predicted_stability_twists=self.robot.polygon.twist_matrix @ (matrix @ command + offset),
-                           status=status, linearisation=lin, binding=binding, within_noise=within_noise)
+                           status=status, linearisation=lin, binding=binding, unmet=unmet,
+                           within_noise=within_noise)
 
     def noise_speed(self, linearisation: Linearisation, q: ArrayLike) -> float:
         """The end-effector speed (m/s) that the position feedback asks for the state's own error,
@@ -227,8 +231,10 @@ class StcQp:
 
     def plan(self, linearisation: Linearisation, q: ArrayLike, task_velocity: ArrayLike, weight: float, *,
              workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus, frozenset]:
-        """The command (rad/s), ControllerStatus and binding names for one period: the main
-        program, then the relaxed one, then the stops.
+        """The command (rad/s), ControllerStatus and names for one period: the main program,
+        then the relaxed one, then the stops. The names are those binding at the command (OK,
+        TASK_RELAXED) or, for a stop, those it could not meet while moving (`unmet_families`;
+        JOINT_LIMITS where the box leaves no moving command).
 
         Args:
             linearisation: The robot after the previous command.
@@ -255,7 +261,9 @@ class StcQp:
             if solution is not None:
                 return (solution[:nv], ControllerStatus.TASK_RELAXED,
                         frozenset(relaxed.qp.binding(solution, values=relaxed.values)))
-        return (*self.stop(lin, workspace=workspace), frozenset())
+            command, status = self.stop(lin, workspace=workspace)
+            return command, status, unmet_families(blocks, command)
+        return (*self.stop(lin, workspace=workspace), frozenset({JOINT_LIMITS}))
 
     def recover(self, linearisation: Linearisation, q: ArrayLike, pivoting: Stance, *,
                 workspace: Workspace | None = None) -> tuple[np.ndarray, ControllerStatus]:
@@ -344,6 +352,32 @@ class StcQp:
         solution = self.solvers.solve(program, _padded(previous, program.qp.size), polished=False)
         return ((solution[:nv] if solution is not None else self.limits.decelerate(previous)),
                 ControllerStatus.LEAST_TIPPING_STOP)
+
+
+def unmet_families(blocks: Sequence[RowBlock], command: np.ndarray) -> frozenset:
+    """The families whose moving rows a stop's `command` misses: what kept the robot from moving on.
+
+    A block with variables of its own (the ground's split of the forces) misses when no choice of
+    them meets its rows at `command` (`ground_forces.block_shortfall`).
+
+    Args:
+        blocks: The period's RowBlocks of Phase.MOVING.
+        command: The stop's command v (rad/s).
+
+    Returns:
+        The names of the families with a row missed by more than BINDING_TOLERANCE.
+    """
+    unmet = set()
+    for block in blocks:
+        if not block.count:
+            continue
+        names = np.array(block.families())
+        if block.own_variables:
+            if block_shortfall(block._replace(bound=block.bound - block.matrix @ command)) > BINDING_TOLERANCE:
+                unmet.update(names)
+        else:
+            unmet.update(names[block.matrix @ command - block.bound > BINDING_TOLERANCE])
+    return frozenset(unmet)
 
 
 def state_error(robot: RobotModel, config) -> np.ndarray | None:

@@ -15,6 +15,7 @@ from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.planning.joint_box import JointBox, acceleration_scale
 from stc_drake.planning.qp import BINDING_TOLERANCE, JOINT_LIMITS
 from stc_drake.planning.stc_qp import ControllerStatus
+from stc_drake.simulation.run import DONE_DISTANCE, REST_SPEED
 
 # How each row family reads in a sentence.
 FAMILY_NAMES = {
@@ -68,9 +69,64 @@ def joint_limits_binding(result, robot, controller) -> Counter:
     return counts
 
 
+STOPS = (ControllerStatus.SAFE_STOP, ControllerStatus.LEAST_TIPPING_STOP)
+
+
+def stopped_periods(result) -> int:
+    """How many control periods of the run braked to rest (SAFE_STOP or LEAST_TIPPING_STOP)."""
+    return int(sum(result.periods_by_status[status] for status in STOPS))
+
+
+def gave_way_periods(result) -> int:
+    """How many control periods of the run gave way on the task: TASK_RELAXED or stopped."""
+    return int(result.periods_by_status[ControllerStatus.TASK_RELAXED]) + stopped_periods(result)
+
+
+def stop_causes(result) -> str:
+    """The families whose moving rows a run's stopped periods' commands missed, most often first,
+    with their counts (`StcQpResult.unmet`): the rows that no braking command met as a moving one,
+    a pointer to what took the room, not a proof of which row alone did."""
+    counts = Counter()
+    if result.binding_families is not None and result.stopped_periods_by_cause is not None:
+        counts.update({family_name(family): int(count)
+                       for family, count in zip(result.binding_families, result.stopped_periods_by_cause) if count})
+    return ", ".join(f"{cause} ({count})" for cause, count in counts.most_common()) if counts else "not counted"
+
+
+def family_name(family: str) -> str:
+    """How a row family reads in a sentence."""
+    return FAMILY_NAMES.get(family, family.replace("_", " "))
+
+
+def outcome_warning(result) -> str | None:
+    """The headline of a run whose end effector ends further than DONE_DISTANCE (1 cm) from the
+    path's end: where it ends, and, where it stopped, for how many periods, from when and the
+    moving rows its brake missed (`stop_causes`); None for a run that got there.
+
+    Args:
+        result: The run's SimulationResult.
+
+    Returns:
+        The line, or None.
+    """
+    if result.tracking_error()[-1] <= DONE_DISTANCE:
+        return None
+    end_error = 1e3 * float(result.tracking_error()[-1])
+    moving = float(np.max(np.abs(result.velocity_command[-1]))) >= REST_SPEED
+    ends = f"its end effector ends {end_error:.1f} mm from the path's end{', still moving' if moving else ''}"
+    stopped = stopped_periods(result)
+    if not stopped:
+        return f"the robot did not do its task: {ends}"
+    first = float(result.t[np.isin(result.status, STOPS)][0]) if np.any(np.isin(result.status, STOPS)) else 0.0
+    return (f"the robot stopped and did not follow its path: it braked towards rest in {stopped} of "
+            f"{int(np.sum(result.periods_by_status))} control periods, from t = {first:.3f} s, and {ends}; the "
+            f"moving rows its braking commands missed, in periods: {stop_causes(result)}")
+
+
 def relaxation_warning(result, robot, controller) -> str | None:
-    """One line on a run whose task gave way: for how many periods, the largest tracking error,
-    and what was binding while it did, most often first; None for a run that never gave way.
+    """One line on a run whose task gave way (TASK_RELAXED or stopped periods): for how many
+    periods, the largest tracking error, what was binding while it relaxed and the moving rows
+    missed while it stopped (`stop_causes`), most often first; None for a run that never gave way.
 
     Args:
         result: The run's SimulationResult.
@@ -81,20 +137,26 @@ def relaxation_warning(result, robot, controller) -> str | None:
         The line, or None.
     """
     relaxed = int(result.periods_by_status[ControllerStatus.TASK_RELAXED])
-    if not relaxed:
+    stopped = stopped_periods(result)
+    if not relaxed + stopped:
         return None
+    total = int(np.sum(result.periods_by_status))
+    error = f"largest tracking error {1e3 * np.max(result.tracking_error()):.1f} mm"
+    stops = f"; the moving rows missed while it stopped, in periods: {stop_causes(result)}" if stopped else ""
+    if not relaxed:
+        return f"the task gave way in {stopped} of {total} control periods, all of them stopped ({error}){stops}"
     # The logs sample every log period, which may span several control periods.
     per_sample = max(1.0, float(np.median(np.diff(result.t))) / controller.period) if result.t.size > 1 else 1.0
     causes = Counter({f"{limit} of {joint}": round(count * per_sample)
                       for (limit, joint), count in joint_limits_binding(result, robot, controller).items()})
     if result.binding_families is not None:
-        causes.update({FAMILY_NAMES.get(family, family.replace("_", " ")): int(count)
+        causes.update({family_name(family): int(count)
                        for family, count in zip(result.binding_families, result.relaxed_periods_by_binding)
                        if family != JOINT_LIMITS and count})
     binding = (", ".join(f"{cause} ({count})" for cause, count in causes.most_common()) if causes
                else "no row met with equality")
     noise = result.relaxed_periods_within_noise or 0
     within = f", {noise} of them by no more than the state's own noise asks" if noise else ""
-    return (f"the task gave way in {relaxed} of {int(np.sum(result.periods_by_status))} control periods{within} "
-            f"(largest tracking error {1e3 * np.max(result.tracking_error()):.1f} mm); binding while it did, "
-            f"in periods: {binding}")
+    split = f" ({relaxed} relaxed{within}, {stopped} stopped)" if stopped else within
+    return (f"the task gave way in {relaxed + stopped} of {total} control periods{split} ({error}); binding while "
+            f"it {'relaxed' if stopped else 'did'}, in periods: {binding}{stops}")

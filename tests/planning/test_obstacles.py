@@ -13,7 +13,9 @@ from stc_drake.config.robot import ObstacleConfig
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError
 from stc_drake.planning.clearance import Clearance
-from stc_drake.planning.qp import CONSTRAINT_TOLERANCE
+from stc_drake.planning.ground_forces import block_shortfall
+from stc_drake.planning.qp import BINDING_TOLERANCE, CONSTRAINT_TOLERANCE
+from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.obstacles import OBSTACLE
 from stc_drake.planning.stc_qp import ControllerStatus, StcQp
 from stc_drake.simulation.run import simulate
@@ -236,3 +238,27 @@ def test_where_no_braking_command_meets_an_obstacle_row_the_stop_brakes_and_miss
     assert status == ControllerStatus.SAFE_STOP
     assert np.all(command >= lower - CONSTRAINT_TOLERANCE) and np.all(command <= upper + CONSTRAINT_TOLERANCE)
     assert row @ command == pytest.approx(nearest, abs=1e-6)
+
+
+def test_a_stop_names_the_moving_rows_its_braking_command_missed(moving_robot):
+    """An obstacle row that no command of the period's box meets: the period stops, and the names
+    it gives are the families whose moving rows its command breaks, checked row by row here (and,
+    for a block with forces of its own, by the best split of them)."""
+    qp, q, lin = moving_robot
+    row = lin.task_jacobian[0]
+    lower, upper = qp.limits.command_box(q, lin.previous)
+    least = np.sum(np.minimum(row * lower, row * upper))  # the least row·v in the command box
+    blocked = _with_obstacle_row(qp, lin, row, least - 0.05)
+    command, status, names = qp.plan(blocked, q, np.zeros(3), 0.0)
+    assert status in (ControllerStatus.SAFE_STOP, ControllerStatus.LEAST_TIPPING_STOP)
+    assert row @ command > least - 0.05 + BINDING_TOLERANCE
+    assert OBSTACLE in names
+    by_hand = set()
+    for block in qp.blocks(blocked, Phase.MOVING):
+        if block.own_variables:  # its rows at the command, with the best split of its forces
+            if block_shortfall(block._replace(bound=block.bound - block.matrix @ command)) > BINDING_TOLERANCE:
+                by_hand.update(block.families())
+        else:
+            by_hand.update(name for name, value, bound in zip(block.families(), block.matrix @ command, block.bound)
+                           if value > bound + BINDING_TOLERANCE)
+    assert names == by_hand

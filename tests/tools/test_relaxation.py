@@ -14,9 +14,9 @@ from stc_drake.planning.qp import BINDING_TOLERANCE
 from stc_drake.planning.stc_qp import ControllerStatus
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.resolve import resolve
-from stc_drake.simulation.run import simulate
+from stc_drake.simulation.run import SimulationResult, simulate
 from stc_drake.tools import cli
-from stc_drake.tools.relaxation import joint_limits_binding, relaxation_warning
+from stc_drake.tools.relaxation import joint_limits_binding, outcome_warning, relaxation_warning
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +76,50 @@ def test_a_run_that_tracks_has_no_warning():
     result = simulate(scenario)
     assert relaxation_warning(result, load_robot(scenario), scenario.controller) is None
     assert not np.any(result.relaxed_periods_by_binding)
+
+
+FROZEN = "controller.uncertainty={payload_mass: 1.5, mass_scale: 0.1, push_force: 18.0}"
+
+
+@pytest.mark.slow
+def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, capsys):
+    """The payload carried with more declared uncertainty than its room allows: it stops. The
+    headline, the first warning, names the stopped periods, from when, where the hand ends and
+    the moving rows the braking commands missed, with the controller's counts; 'gave way' counts
+    the stops too, and --fail-on-relaxed exits 4."""
+    status = cli.main(["simulate", "carry_payload", "--set", FROZEN, "--out", str(tmp_path), "--fail-on-relaxed"])
+    assert status == cli.RELAXED_EXIT_CODE
+    warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("stc-drake: warning: ")]
+    result = SimulationResult.load(tmp_path / "result.npz")
+    stops = int(result.periods_by_status[ControllerStatus.SAFE_STOP]
+                + result.periods_by_status[ControllerStatus.LEAST_TIPPING_STOP])
+    relaxed = int(result.periods_by_status[ControllerStatus.TASK_RELAXED])
+    total = int(np.sum(result.periods_by_status))
+    assert stops > total // 4 and result.tracking_error()[-1] > 0.01
+    first_stop = result.t[np.isin(result.status, [ControllerStatus.SAFE_STOP,
+                                                  ControllerStatus.LEAST_TIPPING_STOP])][0]
+    line = outcome_warning(result)
+    assert line.startswith(f"the robot stopped and did not follow its path: it braked towards rest in {stops} of "
+                           f"{total} control periods, from t = {first_stop:.3f} s, and its end effector ends "
+                           f"{1e3 * result.tracking_error()[-1]:.1f} mm from the path's end")
+    causes = dict(zip(result.binding_families, result.stopped_periods_by_cause))
+    assert 0 < max(causes.values()) <= stops
+    assert f"the STC (the ZMP δ inside) ({causes['zmp']})" in line
+    assert warned[0] == f"stc-drake: warning: carry_payload: {line}"
+    scenario = load_scenario("carry_payload", overrides=[FROZEN])
+    gave_way = relaxation_warning(result, load_robot(scenario), scenario.controller)
+    assert gave_way.startswith(f"the task gave way in {relaxed + stops} of {total} control periods "
+                               f"({relaxed} relaxed, {stops} stopped)")
+    assert f"stc-drake: warning: carry_payload: {gave_way}" in warned
+
+
+def test_a_run_that_got_to_the_paths_end_has_no_headline():
+    """paper_sim1 ends with the hand within 1 cm of the path's end (still slowing: a kinematic run
+    has no hold)."""
+    scenario = load_scenario("paper_sim1")
+    result = simulate(scenario)
+    assert result.tracking_error()[-1] < 0.01 and outcome_warning(result) is None
+    assert not np.any(result.stopped_periods_by_cause)
 
 
 @pytest.mark.parametrize("override, key", [
