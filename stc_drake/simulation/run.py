@@ -27,6 +27,10 @@ SATURATED_FRACTION = 0.999  # an actuator at this fraction of its effort limit i
 ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than this are one
 DONE_DISTANCE = 0.01  # m: a run that ends this near the path's end, at rest and standing, did its task
 REST_SPEED = 0.01  # rad/s, m/s: every joint's command under this is at rest
+# s: a contact run's start, where the actuators take the joints over from the settling's hold and
+# the supports' loads settle afresh; a support that goes under 1 N this early does so at the start,
+# not in the run (`SimulationResult.start_lifts`).
+START_TIME = 0.1
 
 
 @dataclass
@@ -60,6 +64,9 @@ class SimulationResult:
         periods_by_binding: how many control periods had rows of each family binding at the
             command, in the order of `binding_families`.
         relaxed_periods_by_binding: the same, of the TASK_RELAXED periods alone.
+        stopped_periods_by_cause: how many SAFE_STOP and LEAST_TIPPING_STOP periods could not
+            meet each family's moving rows (what kept the robot from moving on), in the order of
+            `binding_families` (None from a planner that does not count them).
         relaxed_periods_within_noise: how many TASK_RELAXED periods gave way by no more than the
             state's own error asks (`StcQp.noise_speed`): the noise's, not the path's.
         binding_families: the names of those counts, the planner's own
@@ -107,6 +114,7 @@ class SimulationResult:
     periods_by_binding: np.ndarray | None = None
     relaxed_periods_by_binding: np.ndarray | None = None
     relaxed_periods_within_noise: int | None = None
+    stopped_periods_by_cause: np.ndarray | None = None
     binding_families: tuple | None = None
     normal_forces: np.ndarray | None = None
     centre_of_pressure: np.ndarray | None = None
@@ -162,9 +170,30 @@ class SimulationResult:
         return np.all(self.normal_forces >= LOADED_FORCE, axis=1)
 
     def lift_off_time(self) -> float | None:
-        """The first time (s) a support carried less than 1 N, or None (contact mode)."""
-        lifted = ~self.all_supports_loaded()
-        return float(self.t[lifted][0]) if np.any(lifted) else None
+        """The first time (s) a support went under 1 N in the run itself, after its start
+        (START_TIME: a support under 1 N from the start is `start_lifts`'), or None (contact mode)."""
+        times = [start for unloaded in (self.normal_forces < LOADED_FORCE).T
+                 for start, _ in self._stretches(unloaded) if not self._at_the_start(start)]
+        return min(times) if times else None
+
+    def tip_time(self) -> float | None:
+        """The first time (s) the trunk tilted past 5° (`contact.TIPPED_TILT`), or None (contact mode)."""
+        past = self.tilt > TIPPED_TILT
+        return float(self.t[past][0]) if np.any(past) else None
+
+    def fall_lift_off(self) -> tuple[int, float] | None:
+        """(the support, when it lifted off (s)) of the lift-off that the trunk tipped on: of the
+        supports under 1 N as the trunk passed 5°, the one off the ground longest; None where the
+        trunk never passed 5° or every support was loaded then (contact mode)."""
+        tip = self.tip_time()
+        if tip is None:
+            return None
+        off = [(start, support) for support, unloaded in enumerate((self.normal_forces < LOADED_FORCE).T)
+               for start, length in self._stretches(unloaded) if start <= tip <= start + length]
+        return (min(off)[1], min(off)[0]) if off else None
+
+    def _at_the_start(self, time: float) -> bool:
+        return time < START_TIME * (1.0 - ON_THE_SAME_INSTANT)
 
     def saturated(self) -> np.ndarray:
         """At each sample, whether some actuator is at its effort limit (contact mode)."""
@@ -172,11 +201,20 @@ class SimulationResult:
         return np.any(np.abs(self.joint_torques) >= SATURATED_FRACTION * limits, axis=1)
 
     def support_lifts(self) -> list[tuple[int, float, float]]:
-        """Each time a support carried under 1 N for longer than a control period (contact mode):
-        (its index in the polygon's order, when it began (s), how long it lasted (s)), in time order.
+        """Each time a support carried under 1 N for longer than a control period in the run itself,
+        after its start (contact mode): (its index in the polygon's order, when it began (s), how
+        long it lasted (s)), in time order.
 
         A stretch of samples under 1 N lasts from its first sample to the first loaded one after
-        it (the run's end, if none)."""
+        it (the run's end, if none); one that begins before START_TIME is `start_lifts`'."""
+        return [lift for lift in self._lifts() if not self._at_the_start(lift[1])]
+
+    def start_lifts(self) -> list[tuple[int, float, float]]:
+        """As `support_lifts`, of the stretches that begin at the run's start (before START_TIME),
+        as the supports' loads settle afresh under the actuators."""
+        return [lift for lift in self._lifts() if self._at_the_start(lift[1])]
+
+    def _lifts(self):
         period = self.control_period or 0.0
         lifts = [(support, start, length)
                  for support, unloaded in enumerate((self.normal_forces < LOADED_FORCE).T)
@@ -281,6 +319,8 @@ class SimulationResult:
             "max_tilt_deg": float(np.degrees(np.max(self.tilt))),
             "tipped": bool(self.tipped),
             "support_lifts": len(self.support_lifts()),
+            "start_lifts": len(self.start_lifts()),
+            "tip_time": self.tip_time(),
             "recoveries": len(self.recoveries()),
             "centre_of_pressure_rms": self.centre_of_pressure_error(),
             "max_wheel_slip": float(np.max(self.wheel_slip)),
@@ -422,6 +462,9 @@ def collect_result(diagram: StcDiagram, context: Context, partial: bool = False)
     planner_context = planner.GetMyContextFromRoot(context)
     periods, binding, relaxed_binding, within_noise = (planner.GetOutputPort(name).Eval(planner_context) for name in (
         "periods_by_status", "periods_by_binding", "relaxed_periods_by_binding", "relaxed_periods_within_noise"))
+    if planner.HasOutputPort("stopped_periods_by_cause"):
+        stopped = planner.GetOutputPort("stopped_periods_by_cause").Eval(planner_context)
+        fields["stopped_periods_by_cause"] = np.round(stopped).astype(int)
     if "joint_torques" in fields:
         fields["effort_limits"] = diagram.contact_effort_limits
     if "tilt" in fields:

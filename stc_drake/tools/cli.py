@@ -25,11 +25,12 @@ from stc_drake.simulation.visualization import (
     write_recording,
 )
 from stc_drake.tools import plotting
-from stc_drake.tools.relaxation import relaxation_warning
+from stc_drake.tools.relaxation import outcome_warning, relaxation_warning
 from stc_drake.tools.report import comparison_csv, comparison_table, format_summary, tipping_warnings
+from stc_drake.tools.report import tipped as run_tipped
 
 TIPPED_EXIT_CODE = 3  # with --fail-on-tip, a run whose robot tipped
-RELAXED_EXIT_CODE = 4  # with --fail-on-relaxed, a run whose task gave way
+RELAXED_EXIT_CODE = 4  # with --fail-on-relaxed, a run whose task gave way (relaxed or stopped)
 INTERRUPTED_EXIT_CODE = 130  # Ctrl-C, as a shell reports SIGINT
 CONTACT_HELP = ("run on contact physics: the robot as a dynamic plant standing on the ground, "
                 "its actuators tracking the plan (the scenario's simulation section, mode contact)")
@@ -90,8 +91,8 @@ def _parser():
                      help=f"exit with {TIPPED_EXIT_CODE} if the ZMP left the support polygon, the run "
                           "ends statically unstable, or (with --contact) the robot fell over")
     run.add_argument("--fail-on-relaxed", action="store_true",
-                     help=f"exit with {RELAXED_EXIT_CODE} if the task gave way (TASK_RELAXED periods): the path "
-                          "asked more than the robot's limits allow")
+                     help=f"exit with {RELAXED_EXIT_CODE} if the task gave way (TASK_RELAXED or stopped periods): "
+                          "the path asked more than the robot's limits allow")
     run.add_argument("--contact", action="store_true", help=CONTACT_HELP)
     run.add_argument("--over-lcm", action="store_true",
                      help="with --contact: the planner and the robot talk over LCM in this process (one memq:// "
@@ -270,6 +271,9 @@ def _simulate(args):
         written[-1].write_text(format_wire(wire) + "\n", encoding="utf-8")
         print(format_wire(wire))
     print("wrote " + ", ".join(str(path) for path in written))
+    outcome = outcome_warning(result)
+    if outcome is not None:
+        print(f"stc-drake: warning: {scenario_label(args.scenario)}: {outcome}", file=sys.stderr)
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})
     relaxation = relaxation_warning(result, robot, scenario.controller)
     if relaxation is not None:
@@ -335,12 +339,13 @@ def run_title(args) -> str:
 
 
 def _warn_of_tipping(results):
-    """Prints a warning line on stderr for each way each run tipped; returns whether any did."""
+    """Prints a warning line on stderr for each way each run tipped, and each support that lifted,
+    wheel that slipped or actuator that saturated; returns whether any run tipped (`report.tipped`)."""
     tipped = False
     for label, result in results.items():
         for line in tipping_warnings(result):
             print(f"stc-drake: warning: {label}: {line}", file=sys.stderr)
-            tipped = True
+        tipped = tipped or run_tipped(result)
     return tipped
 
 

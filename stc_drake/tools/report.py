@@ -4,7 +4,7 @@ import numpy as np
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.planning.decision import ControllerStatus
-from stc_drake.simulation.contact import LOADED_FORCE
+from stc_drake.simulation.contact import LOADED_FORCE, TIPPED_TILT
 from stc_drake.simulation.run import SLIP_SPEED
 
 
@@ -51,11 +51,14 @@ def run_metrics(result, robot):
     if result.contact:
         rows += [(f"min normal force p{i + 1}", "N", force) for i, force in enumerate(summary["min_normal_forces"])]
         lift_off = summary["lift_off_time"]
+        tip = summary["tip_time"]
         rows += [
             ("lift-off time", "s", "never" if lift_off is None else lift_off),
             ("max tilt", "deg", summary["max_tilt_deg"]),
+            ("time the trunk passed 5°", "s", "never" if tip is None else tip),
             ("tipped", "", "yes" if summary["tipped"] else "no"),
             ("times a support carried under 1 N", "", summary["support_lifts"]),
+            ("  of them at the start", "", summary["start_lifts"]),
             ("recoveries from a tilt", "", summary["recoveries"]),
             ("centre of pressure to ZMP", "mm RMS", 1e3 * summary["centre_of_pressure_rms"]),
             ("max wheel slip", "mm/s", 1e3 * summary["max_wheel_slip"]),
@@ -85,10 +88,7 @@ def tipping_warnings(result):
         lines.append(f"the zero-moment point left the support polygon at t = {first:.3f} s, for "
                      f"{duration:.3f} s in all, at most {1e3 * depth:.1f} mm outside: the robot tips over")
     if result.contact and result.tipped:
-        lift_off = result.lift_off_time()
-        lifted = f"a support lifted off at t = {lift_off:.3f} s and " if lift_off is not None else ""
-        lines.append(f"the robot fell over on contact physics: {lifted}the trunk tilted up to "
-                     f"{np.degrees(np.max(result.tilt)):.1f}°")
+        lines.append(fall_warning(result))
     if result.contact and result.tilt_recovered() is not None:
         tilt, when = result.tilt_recovered()
         lines.append(f"the trunk tilted up to {np.degrees(tilt):.1f}° at t = {when:.3f} s and came back: it ends "
@@ -103,12 +103,8 @@ def tipping_warnings(result):
     if tilted.size:
         lines.append(f"the robot tilted off a support at t = {float(result.t[tilted[0]]):.3f} s, the recovery off "
                      f"(TILTED in {tilted.size} samples): the planner went on as if it stood")
-    if result.contact and result.support_lifts():
-        lifts = result.support_lifts()
-        support, start, duration = lifts[0]
-        more = f" ({len(lifts)} times in all)" if len(lifts) > 1 else ""
-        lines.append(f"support p{support + 1} carried under {LOADED_FORCE:g} N for {duration:.3f} s from "
-                     f"t = {start:.3f} s{more}")
+    if result.contact:
+        lines += lift_warnings(result)
     if result.contact and np.any(result.slipping()):
         first = float(result.t[result.slipping()][0])
         lines.append(f"a wheel slipped: faster than {1e3 * SLIP_SPEED:g} mm/s from t = {first:.3f} s, at most "
@@ -120,6 +116,49 @@ def tipping_warnings(result):
     if result.static_margin[-1] <= 0:
         lines.append(f"the run ends statically unstable: at rest its centre of mass lies "
                      f"{-1e3 * result.static_margin[-1]:.1f} mm outside the support polygon")
+    return lines
+
+
+def tipped(result) -> bool:
+    """Whether the run tipped, as --fail-on-tip takes it: the ZMP left the support polygon, the run
+    ends statically unstable, or (on contact physics) the robot fell over."""
+    return bool(result.excursions() is not None or result.static_margin[-1] <= 0
+                or (result.contact and result.tipped))
+
+
+def fall_warning(result) -> str:
+    """The line on a contact run that fell: when the trunk passed 5°, which support it tipped off
+    and since when (`SimulationResult.fall_lift_off`), the run's first lift-off (after its start,
+    `SimulationResult.lift_off_time`) and the largest tilt."""
+    tip, fall, first = result.tip_time(), result.fall_lift_off(), result.lift_off_time()
+    if tip is None:
+        what = "the supports still loaded span no polygon"
+    elif fall is None:
+        what = f"the trunk passed {np.degrees(TIPPED_TILT):g}° at t = {tip:.3f} s"
+    else:
+        what = (f"the trunk passed {np.degrees(TIPPED_TILT):g}° at t = {tip:.3f} s, support p{fall[0] + 1} off the "
+                f"ground since t = {fall[1]:.3f} s")
+    earlier = (f" (the run's first lift-off at t = {first:.3f} s)"
+               if first is not None and (fall is None or first < fall[1]) else "")
+    return (f"the robot fell over on contact physics: {what}{earlier}, and it tilted up to "
+            f"{np.degrees(np.max(result.tilt)):.1f}°")
+
+
+def lift_warnings(result) -> list[str]:
+    """A line for each support that carried under 1 N for longer than a control period: in the
+    run itself (when first, how long, how often, how long in all), and at its start apart
+    (`SimulationResult.start_lifts`: the loads settling afresh under the actuators)."""
+    lines = []
+    for support in sorted({lift[0] for lift in result.support_lifts()}):
+        lifts = [lift for lift in result.support_lifts() if lift[0] == support]
+        _, start, duration = lifts[0]
+        more = (f" ({len(lifts)} times, {sum(lift[2] for lift in lifts):.3f} s in all)" if len(lifts) > 1 else "")
+        lines.append(f"support p{support + 1} carried under {LOADED_FORCE:g} N for {duration:.3f} s from "
+                     f"t = {start:.3f} s{more}")
+    for support, start, duration in result.start_lifts():
+        lines.append(f"at the start, support p{support + 1} carried under {LOADED_FORCE:g} N for {duration:.3f} s "
+                     f"from t = {start:.3f} s, as the actuators took the joints over from the settling's hold "
+                     f"(it began the run with {result.normal_forces[0, support]:.1f} N)")
     return lines
 
 

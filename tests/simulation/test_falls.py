@@ -3,7 +3,7 @@
 import numpy as np
 
 from stc_drake.simulation.run import SimulationResult
-from stc_drake.tools.report import tipping_warnings
+from stc_drake.tools.report import tipped, tipping_warnings
 
 PERIOD = 0.02  # s, the control period, logged every period
 
@@ -37,7 +37,46 @@ def test_a_support_under_1_n_for_longer_than_a_period_is_reported_with_its_time(
     assert [(support, round(start, 9), round(duration, 9)) for support, start, duration in lifts] == [
         (2, 0.10, 0.06), (2, 0.30, 0.04)]
     assert result.summary()["support_lifts"] == 2
-    assert "support p3 carried under 1 N for 0.060 s from t = 0.100 s (2 times in all)" in tipping_warnings(result)
+    assert "support p3 carried under 1 N for 0.060 s from t = 0.100 s (2 times, 0.100 s in all)" \
+        in tipping_warnings(result)
+
+
+def test_a_lift_at_the_start_is_told_apart_from_the_runs_and_is_no_tip():
+    """p3 under 1 N from 0.02 s to 0.08 s, as the actuators take over from the settling's hold,
+    then p1 from 0.40 s to 0.50 s: the first is the start's, reported apart and not the run's
+    lift-off; neither is a tip, so --fail-on-tip lets the run pass."""
+    forces = np.full((30, 3), 20.0)
+    forces[0, 2] = 4.5
+    forces[1:4, 2] = 0.0  # 0.02 s to 0.08 s
+    forces[20:25, 0] = 0.3  # 0.40 s to 0.50 s
+    result = contact_result(forces, np.full(30, 0.1), tipped=False)
+    assert [(s, round(t, 9), round(d, 9)) for s, t, d in result.start_lifts()] == [(2, 0.02, 0.06)]
+    assert [(s, round(t, 9), round(d, 9)) for s, t, d in result.support_lifts()] == [(0, 0.40, 0.10)]
+    assert abs(result.lift_off_time() - 0.40) < 1e-12
+    lines = tipping_warnings(result)
+    assert "support p1 carried under 1 N for 0.100 s from t = 0.400 s" in lines
+    assert any(line.startswith("at the start, support p3 carried under 1 N for 0.060 s from t = 0.020 s")
+               and "(it began the run with 4.5 N)" in line for line in lines)
+    assert not tipped(result)
+    summary = result.summary()
+    assert (summary["support_lifts"], summary["start_lifts"], summary["tip_time"]) == (1, 1, None)
+
+
+def test_a_fall_is_timed_by_the_trunk_passing_5_degrees_and_the_support_it_tipped_off():
+    """A start's lift at 0.02 s, p2 off from 0.30 s, the trunk past 5° at 0.50 s and lying at
+    80°: the fall's line gives 0.500 s and p2 since 0.300 s, not the start's 0.020 s."""
+    count = 40
+    forces = np.full((count, 3), 20.0)
+    forces[1:3, 2] = 0.0  # the start's
+    forces[15:, 1] = 0.0  # 0.30 s on
+    tilt = np.concatenate([np.full(15, 0.1), np.linspace(0.1, 80.0, count - 15)])
+    result = contact_result(forces, tilt, tipped=True)
+    assert abs(result.tip_time() - result.t[np.argmax(tilt > 5.0)]) < 1e-12
+    assert result.fall_lift_off() == (1, result.t[15])
+    fall = next(line for line in tipping_warnings(result) if "fell over" in line)
+    assert fall == (f"the robot fell over on contact physics: the trunk passed 5° at t = {result.tip_time():.3f} s, "
+                    "support p2 off the ground since t = 0.300 s, and it tilted up to 80.0°")
+    assert tipped(result)
 
 
 def test_a_tilt_the_robot_came_back_from_is_no_fall():
