@@ -36,7 +36,8 @@ def build():
     split = builder.AddNamedSystem("position_and_velocity", Demultiplexer([3, 3]))
     planner = add_stc_planner(builder, robot, SCENARIO.controller, duration=DURATION)
     robot_ports, _, _ = add_contact_robot(
-        builder, SCENARIO, robot, planner.get_velocity_command_output_port(), planner.get_acceleration_output_port())
+        builder, scenario=SCENARIO, model=robot, command=planner.get_velocity_command_output_port(),
+        acceleration=planner.get_acceleration_output_port())
 
     builder.Connect(source.get_output_port(), split.get_input_port())
     builder.Connect(split.get_output_port(0), planner.get_end_effector_desired_position_input_port())

@@ -12,8 +12,12 @@ distance. The geometric brake that certifies every command (`rows.zmp`)
 moves the robot by v·T_b in all, so with ξ ≤ (d_i − d_s)/T_b the brake after
 an admitted command stops short of d_s too: the default ξ is that bound.
 
-An obstacle is any anchored geometry (one on the world frame) with a
-proximity role, except half-spaces, which are taken for the ground. The
+An obstacle is any geometry with a proximity role that is not the robot's, except
+half-spaces, which are taken for the ground: anchored shapes, and in a world of one's own
+(a user's SceneGraph) the shapes of its other bodies too, a table's, a shelf's or another
+robot's. The robot's shapes are those of the planner's plant, or, in another plant's
+SceneGraph, those whose frames bear the scoped names of its bodies ("stc_robot::base_link").
+The
 rows have a fixed count, `max_pairs`: the nearest pairs fill them, and the rest
 are 0·v ≤ 1, so the programs keep their shape.
 """
@@ -21,7 +25,7 @@ are 0·v ≤ 1, so the programs keep their shape.
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import HalfSpace, QueryObject
+from pydrake.geometry import HalfSpace, QueryObject, Role
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
@@ -150,7 +154,7 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
     shapes = {} if shapes is None else shapes
     inspector = query.inspector()
     found = []
-    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance):
+    for pair in signed_distance_pairs(query, plant, max_distance, shapes):
         a = shapes.get(pair.id_A) or shapes.setdefault(pair.id_A, _shape_facts(inspector, plant, pair.id_A))
         b = shapes.get(pair.id_B) or shapes.setdefault(pair.id_B, _shape_facts(inspector, plant, pair.id_B))
         if a.kind == "robot" and b.kind == "obstacle":
@@ -158,10 +162,46 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
         elif a.kind == "obstacle" and b.kind == "robot":
             robot_shape, obstacle, shape, point, normal = b, a, pair.id_B, pair.p_BCb, -pair.nhat_BA_W
         else:
-            continue  # two robot shapes, two anchored ones, the ground, or another system's geometry
+            continue  # two robot shapes, two obstacles, or the ground
         found.append((pair.distance, robot_shape.body, query.GetPoseInWorld(shape) @ point, normal,
                       (robot_shape.name, obstacle.name)))
     return found
+
+
+CANDIDATE_PAIRS = "candidate pairs"  # the memo's entry of `_candidate_pairs`
+
+
+def signed_distance_pairs(query: QueryObject, plant, max_distance: float, shapes: dict) -> list:
+    """The SignedDistancePairs of `query` within `max_distance` (m) that may pair a robot shape
+    with an obstacle: from one broad-phase query, or, in a world with a half-space (a ground,
+    whose distance to a box or a cylinder Drake does not compute), the robot–obstacle pairs one by one.
+
+    Args:
+        query: The QueryObject.
+        plant: The planner's MultibodyPlant, whose bodies carry the robot's shapes.
+        max_distance: The largest signed distance of a pair (m).
+        shapes: The memo of `robot_obstacle_pairs`.
+
+    Returns:
+        The SignedDistancePairs.
+    """
+    if CANDIDATE_PAIRS not in shapes:
+        shapes[CANDIDATE_PAIRS] = _candidate_pairs(query.inspector(), plant, shapes)
+    candidates = shapes[CANDIDATE_PAIRS]
+    if candidates is None:
+        return query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
+    pairs = (query.ComputeSignedDistancePairClosestPoints(shape, obstacle) for shape, obstacle in candidates)
+    return [pair for pair in pairs if pair.distance <= max_distance]
+
+
+def _candidate_pairs(inspector, plant, shapes):
+    """None for a world without a half-space; else every (robot shape, obstacle) of its GeometryIds."""
+    geometries = inspector.GetAllGeometryIds(Role.kProximity)
+    if not any(isinstance(inspector.GetShape(geometry), HalfSpace) for geometry in geometries):
+        return None
+    facts = {geometry: shapes.setdefault(geometry, _shape_facts(inspector, plant, geometry)) for geometry in geometries}
+    return [(robot_shape, obstacle) for robot_shape in geometries if facts[robot_shape].kind == "robot"
+            for obstacle in geometries if facts[obstacle].kind == "obstacle"]
 
 
 @dataclass(frozen=True)
@@ -180,8 +220,19 @@ def _shape_facts(inspector, plant, geometry):
     if frame == inspector.world_frame_id():
         kind = "other" if isinstance(inspector.GetShape(geometry), HalfSpace) else "obstacle"  # the ground
         return _ShapeFacts(kind, None, name)
-    body = plant.GetBodyFromFrameId(frame)
-    return _ShapeFacts("robot" if body is not None else "other", body, name)
+    body = plant.GetBodyFromFrameId(frame) or _body_named(plant, inspector.GetName(frame))
+    if body is not None:
+        return _ShapeFacts("robot", body, name)
+    return _ShapeFacts("other" if isinstance(inspector.GetShape(geometry), HalfSpace) else "obstacle", None, name)
+
+
+def _body_named(plant, scoped_name: str):
+    """The body of `plant` whose scoped name ("instance::body") a frame of another plant bears, or None."""
+    instance, _, body = scoped_name.rpartition("::")
+    if not instance or not plant.HasModelInstanceNamed(instance):
+        return None
+    model_instance = plant.GetModelInstanceByName(instance)
+    return plant.GetBodyByName(body, model_instance) if plant.HasBodyNamed(body, model_instance) else None
 
 
 def least_clearance(robot, scene_graph, configurations) -> np.ndarray:

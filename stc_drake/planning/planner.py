@@ -25,10 +25,12 @@ from stc_drake.errors import scenario_error
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.joint_box import braking_time
 from stc_drake.planning.monitor import ZmpMonitor
+from stc_drake.planning.names import system_prefix
 from stc_drake.planning.path import EndEffectorPathSource
 from stc_drake.planning.planner_ports import (
     CONTROLLER_INPUTS,
     CONTROLLER_OUTPUTS,
+    OPTIONAL_PLANNER_OUTPUTS,
     PATH_INPUTS,
     PLANNER_OUTPUTS,
     StatusCounter,
@@ -54,7 +56,7 @@ class StcPlanner(Diagram):
     Outputs: the controller's `velocity_command` (rad/s), `acceleration`
     (rad/s²), `predicted_stability_twists` (N·m), `status`,
     `periods_by_status`, `periods_by_binding`, `relaxed_periods_by_binding`,
-    `relaxed_periods_within_noise`; the monitor's
+    `relaxed_periods_within_noise`, `stopped_periods_by_cause`; the monitor's
     `support_wrench`, `stability_twists`, `zmp`, `margin`, `measured_tilt`, `support_heights`
     and `replan` (trunk frame; see ZmpMonitor); with a path,
     `end_effector_desired_position` (m).
@@ -112,6 +114,7 @@ class StcPlanner(Diagram):
         - periods_by_binding
         - relaxed_periods_by_binding
         - relaxed_periods_within_noise
+        - stopped_periods_by_cause
         - support_wrench
         - stability_twists
         - zmp
@@ -193,9 +196,13 @@ class StcPlanner(Diagram):
             counter = builder.AddNamedSystem("status_counter", StatusCounter(period))
             builder.Connect(controller.GetOutputPort("status"), counter.get_input_port())
             outputs["periods_by_status"] = counter.get_periods_by_status_output_port()
+        for name in OPTIONAL_PLANNER_OUTPUTS:
+            if controller.HasOutputPort(name):
+                outputs[name] = controller.GetOutputPort(name)
         for name, size in (("periods_by_binding", len(self.binding_families)),
                            ("relaxed_periods_by_binding", len(self.binding_families)),
-                           ("relaxed_periods_within_noise", 1)):
+                           ("relaxed_periods_within_noise", 1),
+                           ("stopped_periods_by_cause", len(self.binding_families))):
             if name not in outputs:  # a controller that counts none: zeros
                 outputs[name] = builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(size))).get_output_port()
         for port in (monitor.get_support_wrench_output_port(), monitor.get_stability_twists_output_port(),
@@ -203,7 +210,7 @@ class StcPlanner(Diagram):
                      monitor.get_measured_tilt_output_port(), monitor.get_support_heights_output_port(),
                      monitor.get_replan_output_port()):
             outputs[port.get_name()] = port
-        for name in PLANNER_OUTPUTS:
+        for name in PLANNER_OUTPUTS + OPTIONAL_PLANNER_OUTPUTS:
             builder.ExportOutput(outputs[name], name)
         if self.path is not None:
             builder.ExportOutput(self.path.get_position_output_port(), "end_effector_desired_position")
@@ -257,6 +264,9 @@ class StcPlanner(Diagram):
     def get_relaxed_periods_within_noise_output_port(self) -> OutputPort:
         return self.GetOutputPort("relaxed_periods_within_noise")
 
+    def get_stopped_periods_by_cause_output_port(self) -> OutputPort:
+        return self.GetOutputPort("stopped_periods_by_cause")
+
     def get_support_wrench_output_port(self) -> OutputPort:
         return self.GetOutputPort("support_wrench")
 
@@ -286,7 +296,7 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
                     monitor_config: MonitorConfig | None = None, path: PathConfig | None = None,
                     start: ArrayLike | None = None, duration: float | None = None,
                     external_force_size: int = 3, recipe: Sequence[RowFamily] | None = None,
-                    controller: System | None = None) -> StcPlanner:
+                    controller: System | None = None, name: str | None = None) -> StcPlanner:
     """Adds an StcPlanner for `robot` to `builder` and returns it.
 
     Connect the robot's configuration and reduced velocity (for a kinematic robot, the
@@ -307,6 +317,9 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
             the `end_effector_external_force` input.
         recipe: The controller's row families; None for those of `controller_config`.
         controller: A controller of one's own in place of the StcQpController (StcPlanner).
+        name: The robot's name, prefixed as "NAME." to the planner's system name ("stc_planner"),
+            so that several planners share one diagram; None for none. Give the robot's
+            entry point (`add_kinematic_robot`, `add_contact_robot`) the same.
 
     Returns:
         The StcPlanner, added to `builder`.
@@ -320,9 +333,10 @@ def add_stc_planner(builder: DiagramBuilder, robot: RobotModel, controller_confi
                                duration=duration)
     except ValueError as error:
         raise scenario_error(error) from None
-    return builder.AddSystem(StcPlanner(robot, controller_config, monitor_config, path=path, start=start,
-                                        duration=duration, external_force_size=external_force_size,
-                                        recipe=recipe, controller=controller))
+    prefix = system_prefix(name)
+    planner = StcPlanner(robot, controller_config, monitor_config, path=path, start=start, duration=duration,
+                         external_force_size=external_force_size, recipe=recipe, controller=controller)
+    return builder.AddNamedSystem(prefix + "stc_planner", planner)
 
 
 def check_planner_settings(robot: RobotModel, controller_config: ControllerConfig, monitor_config: MonitorConfig,

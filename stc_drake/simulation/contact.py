@@ -90,12 +90,16 @@ def contact_material(friction: float) -> ProximityProperties:
     return properties
 
 
+def contact_plant_config(config: SimulationConfig) -> MultibodyPlantConfig:
+    """The MultibodyPlantConfig the contact robot is tuned for: a discrete SAP plant of
+    `config.time_step` (s), point contact; pass it to `AddMultibodyPlant` for a world of one's own."""
+    return MultibodyPlantConfig(
+        time_step=config.time_step, discrete_contact_approximation="sap", contact_model="point",
+        sap_near_rigid_threshold=NEAR_RIGID_THRESHOLD, use_sampled_output_ports=False)
+
+
 def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: SimulationConfig):
     """Adds a discrete SAP MultibodyPlant and its SceneGraph to `builder`, with the ground and the robot.
-
-    The ground and every robot geometry with friction get `config.friction`,
-    so that their combined coefficient is exactly that; the robot's own
-    geometries do not collide with one another.
 
     Args:
         builder: The DiagramBuilder to add the plant to.
@@ -105,16 +109,32 @@ def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: S
     Returns:
         (plant, scene_graph, model instance), the plant not yet finalized.
     """
-    plant_config = MultibodyPlantConfig(
-        time_step=config.time_step, discrete_contact_approximation="sap", contact_model="point",
-        sap_near_rigid_threshold=NEAR_RIGID_THRESHOLD,
-        use_sampled_output_ports=False)
-    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
-    instance = model_loader(plant)
-    friction = CoulombFriction(config.friction, config.friction)
-    ground = contact_material(config.friction)
-    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
+    plant, scene_graph = AddMultibodyPlant(contact_plant_config(config), builder)
+    return plant, scene_graph, add_contact_model(plant, scene_graph, model_loader, config.friction)
 
+
+def add_contact_model(plant: MultibodyPlant, scene_graph, model_loader: Callable, friction: float, *,
+                      ground: bool = True):
+    """Adds the robot to an unfinalized contact plant, with the ground (a half-space at z = 0) if asked.
+
+    The ground and every robot geometry with friction get `friction`, so that their combined
+    coefficient is exactly that; the robot's own geometries do not collide with one another.
+
+    Args:
+        plant: The plant, not yet finalized, registered with `scene_graph`.
+        scene_graph: Its SceneGraph.
+        model_loader: `model_loader(plant)` adds the robot and returns its model instance.
+        friction: The Coulomb coefficient of the ground and the robot.
+        ground: Register the ground on the plant's world body.
+
+    Returns:
+        The robot's model instance.
+    """
+    instance = model_loader(plant)
+    coulomb = CoulombFriction(friction, friction)
+    if ground:
+        plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground",
+                                        contact_material(friction))
     inspector = scene_graph.model_inspector()
     robot_geometries = [geometry for body in plant.GetBodyIndices(instance)
                         for geometry in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
@@ -122,12 +142,12 @@ def add_contact_plant(builder: DiagramBuilder, model_loader: Callable, config: S
         properties = ProximityProperties(inspector.GetProximityProperties(geometry))
         if (not properties.HasProperty("material", "coulomb_friction")
                 or properties.GetProperty("material", "coulomb_friction").dynamic_friction() > 0.0):
-            properties.UpdateProperty("material", "coulomb_friction", friction)
+            properties.UpdateProperty("material", "coulomb_friction", coulomb)
         properties.UpdateProperty("material", "point_contact_stiffness", POINT_CONTACT_STIFFNESS)
         scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_geometries)))
-    return plant, scene_graph, instance
+    return instance
 
 
 @contextlib.contextmanager

@@ -38,6 +38,7 @@ from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.planning.estimator import noise_scales
+from stc_drake.planning.names import system_prefix
 from stc_drake.planning.ports import spatial_force
 from stc_drake.robots.actuators import check_contact_actuators, complete_actuators
 from stc_drake.robots.model_files import add_scenario_robot
@@ -47,6 +48,7 @@ from stc_drake.simulation.contact import (
     SUPPORT_MATCH_TOLERANCE,
     actuator_order,
     actuator_torques,
+    add_contact_model,
     add_contact_plant,
     contact_material,
     deformable_warning_silenced,
@@ -70,12 +72,16 @@ class SettledRobot:
     support_keys: list
 
 
-def contact_plant(builder: DiagramBuilder, scenario: Scenario):
+def contact_plant(builder: DiagramBuilder, scenario: Scenario, *, plant: MultibodyPlant | None = None,
+                  scene_graph: SceneGraph | None = None, ground: bool = True):
     """A finalized contact plant of the scenario's robot in `builder`: (plant, scene_graph,
     model instance, RobotModel of it, actuator matrix P of `actuator_order`). Its casters
     (the supports off the wheels) are frictionless: they swivel and roll. It is the true robot
     of the scenario's faults (`true_scenario`; the masses are set in a context by
-    `perturb_plant`)."""
+    `perturb_plant`).
+
+    Given a `plant` of one's own (unfinalized, with its `scene_graph`, in `builder`), the robot
+    and, if `ground`, the ground are added to it and it is finalized (`check_world`)."""
     scenario = true_scenario(scenario)
     description = scenario.robot
 
@@ -88,11 +94,35 @@ def contact_plant(builder: DiagramBuilder, scenario: Scenario):
             raise ScenarioError(str(error)) from None
         return instance
 
-    plant, scene_graph, instance = add_contact_plant(builder, add_robot_with_actuators, scenario.simulation)
+    if plant is None:
+        plant, scene_graph, instance = add_contact_plant(builder, add_robot_with_actuators, scenario.simulation)
+    else:
+        check_world(plant, scene_graph, scenario.simulation.time_step)
+        instance = add_contact_model(plant, scene_graph, add_robot_with_actuators, scenario.simulation.friction,
+                                     ground=ground)
     plant.Finalize()
+    if plant.num_positions() != plant.num_positions(instance):
+        raise ScenarioError(
+            f"plant: its other bodies move ({plant.num_positions() - plant.num_positions(instance)} positions of "
+            "their own); the contact robot reads the whole plant's state, so weld them to the world "
+            "(WeldFrames) or give the robot a plant of its own")
     robot = RobotModel(plant, description, scene_graph.model_inspector())
     free_casters(plant, scene_graph, robot)
     return plant, scene_graph, instance, robot, actuator_order(robot, plant)
+
+
+def check_world(plant: MultibodyPlant, scene_graph: SceneGraph | None, time_step: float) -> None:
+    """Raises ScenarioError where a plant of one's own cannot take the contact robot: finalized
+    already, without its SceneGraph, or stepping at another time step than simulation.time_step."""
+    if plant.is_finalized():
+        raise ScenarioError("plant: it is finalized already; add the contact robot before plant.Finalize() "
+                            "(add_contact_robot finalizes it)")
+    if scene_graph is None or not plant.geometry_source_is_registered():
+        raise ScenarioError("plant: give it with its SceneGraph (plant, scene_graph = AddMultibodyPlant(...)); "
+                            "the robot stands on the ground through its contact geometry")
+    if plant.time_step() != time_step:
+        raise ScenarioError(f"plant: its time step is {plant.time_step()} s, simulation.time_step is {time_step} s; "
+                            "make it with AddMultibodyPlant(contact_plant_config(scenario.simulation), builder)")
 
 
 def geometry_key(plant: MultibodyPlant, inspector, geometry) -> tuple:
@@ -218,8 +248,8 @@ def replayed_robot(scenario: Scenario, model: RobotModel, times: ArrayLike, comm
     builder = DiagramBuilder()
     command, acceleration = (builder.AddNamedSystem(f"replayed_{name}", TrajectorySource(trajectory))
                              for name, trajectory in zip(("command", "acceleration"), held))
-    ports, plant, _ = add_contact_robot(builder, scenario, model, command.get_output_port(),
-                                        acceleration.get_output_port())
+    ports, plant, _ = add_contact_robot(builder, scenario=scenario, model=model, command=command.get_output_port(),
+                                        acceleration=acceleration.get_output_port())
     for name, port in {"configuration": ports.configuration, "wheel_angles": ports.wheel_angles,
                        **ports.signals}.items():  # the robot's signals, logged as a run logs them
         LogVectorOutput(port, builder, scenario.log_period).set_name(f"log_{name}")
@@ -241,9 +271,10 @@ def settle(scenario: Scenario, model: RobotModel) -> SettledRobot:
     return SettledRobot(positions=positions, support_keys=support_keys(robot))
 
 
-def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: RobotModel, force) -> None:
+def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: RobotModel, force, *,
+                      name: str = "end_effector_push") -> None:
     """Applies the constant world-frame `force` (N) to `robot`'s end effector, at its origin, in
-    the contact `plant`; nothing for a zero force."""
+    the contact `plant`, from a source system called `name`; nothing for a zero force."""
     if not np.any(force):
         return
     frame = robot.end_effector_frame
@@ -251,7 +282,7 @@ def push_end_effector(builder: DiagramBuilder, plant: MultibodyPlant, robot: Rob
     push.body_index = frame.body().index()
     push.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
     push.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(force, dtype=float))
-    source = builder.AddNamedSystem("end_effector_push", ConstantValueSource(AbstractValue.Make([push])))
+    source = builder.AddNamedSystem(name, ConstantValueSource(AbstractValue.Make([push])))
     builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
 
 
@@ -271,11 +302,19 @@ def check_contact_robot(scenario: Scenario, model: RobotModel) -> None:
     check_contact_actuators(model.plant, model.wheel_joints + model.arm_joints, scenario.robot.actuator_gains)
 
 
-def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotModel, command: OutputPort,
-                      acceleration: OutputPort) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
+def add_contact_robot(builder: DiagramBuilder, *, scenario: Scenario, model: RobotModel, command: OutputPort,
+                      acceleration: OutputPort, name: str | None = None, plant: MultibodyPlant | None = None,
+                      scene_graph: SceneGraph | None = None,
+                      ground: bool = True) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
     """Adds the contact plant of `scenario`, settled, driven by the planner's `command` and
     `acceleration` through its actuators; its settings are checked here first
     (`check_contact_robot`), as `resolve` checks a scenario's.
+
+    Given a `plant` of one's own with its `scene_graph` (from `AddMultibodyPlant`, made with
+    `contact_plant_config(scenario.simulation)`, and holding one's own bodies welded to the world:
+    a table, a shelf, a crate), the robot joins it as a model instance, the ground too if
+    `ground`, and the plant is finalized here. Connect `scene_graph.get_query_output_port()` to
+    the planner's `geometry_query` and its obstacle rows keep the robot clear of those bodies.
 
     Args:
         builder: the DiagramBuilder.
@@ -283,76 +322,93 @@ def add_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotM
         model: the planner's RobotModel.
         command: the planner's velocity_command output port.
         acceleration: the planner's acceleration output port.
+        name: Prefixed, as "NAME.", to the names of the systems added (and of the plant and its
+            SceneGraph where they are made here), so that several robots share one diagram; None
+            for none.
+        plant: A MultibodyPlant of one's own, not yet finalized, or None for one of the robot's own.
+        scene_graph: That plant's SceneGraph.
+        ground: With a plant of one's own, register the ground (a half-space at z = 0 with
+            simulation.friction) on its world body.
 
     Returns:
         (RobotPorts, the contact plant, its SceneGraph).
 
     Raises:
-        ScenarioError: what contact mode cannot run, named.
+        ScenarioError: what contact mode cannot run, named; a plant of one's own that is
+            finalized, has no SceneGraph, steps at another time step or has bodies that move.
     """
     try:
         check_simulation_config(scenario.simulation, scenario.controller.period)
         check_contact_robot(scenario, model)
     except ValueError as error:
         raise scenario_error(error) from None
-    return build_contact_robot(builder, scenario, model, command, acceleration)
+    return build_contact_robot(builder, scenario, model, command, acceleration, name=name, plant=plant,
+                               scene_graph=scene_graph, ground=ground)
 
 
 def build_contact_robot(builder: DiagramBuilder, scenario: Scenario, model: RobotModel, command: OutputPort,
-                        acceleration: OutputPort) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
+                        acceleration: OutputPort, *, name: str | None = None, plant: MultibodyPlant | None = None,
+                        scene_graph: SceneGraph | None = None,
+                        ground: bool = True) -> tuple[RobotPorts, MultibodyPlant, SceneGraph]:
     """`add_contact_robot` without its checks, for a scenario that `resolve` has checked."""
+    prefix = system_prefix(name)
+    own_plant = plant is None
     config, period = scenario.simulation, scenario.controller.period
     settled = settle(scenario, model)
-    plant, scene_graph, instance, robot, P = contact_plant(builder, scenario)
-    plant.SetDefaultPositions(settled.positions)
+    plant, scene_graph, instance, robot, P = contact_plant(builder, scenario, plant=plant, scene_graph=scene_graph,
+                                                           ground=ground)
+    if own_plant and name is not None:
+        plant.set_name(prefix + "plant")
+        scene_graph.set_name(prefix + "scene_graph")
+    plant.SetDefaultPositions(instance, settled.positions)
     q0 = scenario.initial_configuration(model)
     wheel_angles = robot.wheel_angles_from_plant(settled.positions)
 
-    reference = builder.AddNamedSystem("joint_reference", JointReference(
+    reference = builder.AddNamedSystem(prefix + "joint_reference", JointReference(
         np.concatenate([wheel_angles, q0[BASE_POSE_SIZE:]]), config.time_step, P))
-    adapter = builder.AddNamedSystem("plant_state_adapter", PlantStateAdapter(robot, q0[2], wheel_angles))
+    adapter = builder.AddNamedSystem(prefix + "plant_state_adapter",
+                                     PlantStateAdapter(robot, q0[2], wheel_angles))
     inspector = scene_graph.model_inspector()
     by_key = {geometry_key(plant, inspector, geometry): geometry for geometry in inspector.GetAllGeometryIds()}
     wheels = [plant.GetCollisionGeometriesForBody(joint.child_body()) for joint in robot.wheel_joints]
-    supports = builder.AddNamedSystem(
-        "support_contacts", SupportContacts(robot, [by_key[key] for key in settled.support_keys], wheels))
+    supports = builder.AddNamedSystem(prefix + "support_contacts", SupportContacts(
+        robot, [by_key[key] for key in settled.support_keys], wheels))
     # The actuators' torques (PD and feed-forward, within their effort limits), in the order of q̇_v.
-    torques = builder.AddNamedSystem("joint_torques", MatrixGain(P.T))
-    builder.Connect(plant.get_net_actuation_output_port(), torques.get_input_port())
+    torques = builder.AddNamedSystem(prefix + "joint_torques", MatrixGain(P.T))
+    builder.Connect(plant.get_net_actuation_output_port(instance), torques.get_input_port())
     builder.Connect(acceleration, reference.get_acceleration_input_port())
     builder.Connect(reference.get_desired_state_output_port(), plant.get_desired_state_input_port(instance))
     builder.Connect(plant.get_state_output_port(), adapter.get_plant_state_input_port())
     builder.Connect(plant.get_state_output_port(), supports.get_plant_state_input_port())
     builder.Connect(plant.get_contact_results_output_port(), supports.get_contact_results_input_port())
     if config.feedforward:
-        feedforward = builder.AddNamedSystem(
-            "feedforward", InverseDynamicsFeedforward(model, P, period, config.time_step,
-                                                      spatial_force(scenario.external_force)))
+        feedforward = builder.AddNamedSystem(prefix + "feedforward", InverseDynamicsFeedforward(
+            model, P, period, config.time_step, spatial_force(scenario.external_force)))
         builder.Connect(adapter.get_configuration_output_port(), feedforward.get_configuration_input_port())
         builder.Connect(command, feedforward.get_velocity_command_input_port())
         builder.Connect(acceleration, feedforward.get_acceleration_input_port())
         actuation = feedforward.get_actuation_output_port()
     else:
-        actuation = builder.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(P.shape[0]))) \
-            .get_output_port()
+        actuation = builder.AddNamedSystem(
+            prefix + "no_feedforward", ConstantVectorSource(np.zeros(P.shape[0]))).get_output_port()
     builder.Connect(actuation, plant.get_actuation_input_port(instance))
     faults = config.faults
     if np.any(faults.push.force):
-        pushes = builder.AddNamedSystem("end_effector_pushes", EndEffectorPushes(
+        pushes = builder.AddNamedSystem(prefix + "end_effector_pushes", EndEffectorPushes(
             robot.end_effector_frame, scenario.external_force, faults.push))
         builder.Connect(pushes.get_applied_forces_output_port(), plant.get_applied_spatial_force_input_port())
     else:
-        push_end_effector(builder, plant, robot, scenario.external_force)
+        push_end_effector(builder, plant, robot, scenario.external_force, name=prefix + "end_effector_push")
     measured_configuration = measured_velocity = None
     noise = faults.state_noise
     if faults.delay_periods or noise.any:
-        measurement = builder.AddNamedSystem("measurement", Measurement(
+        measurement = builder.AddNamedSystem(prefix + "measurement", Measurement(
             *noise_scales(model, noise), period, faults.delay_periods, scenario.simulation.seed))
         builder.Connect(adapter.get_configuration_output_port(), measurement.get_configuration_input_port())
         builder.Connect(adapter.get_velocity_output_port(), measurement.get_velocity_input_port())
         measured_configuration = measurement.get_configuration_output_port()
         measured_velocity = measurement.get_velocity_output_port()
-    imu = builder.AddNamedSystem("trunk_imu", TrunkImu(
+    imu = builder.AddNamedSystem(prefix + "trunk_imu", TrunkImu(
         robot, math.radians(faults.imu_noise.tilt_deg), math.radians(faults.imu_noise.rate_deg_s), period,
         scenario.simulation.seed))
     builder.Connect(plant.get_state_output_port(), imu.get_plant_state_input_port())

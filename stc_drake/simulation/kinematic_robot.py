@@ -17,6 +17,7 @@ from pydrake.systems.primitives import Demultiplexer, Multiplexer
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.planning.names import system_prefix
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.integrators import JointIntegrator, NonholonomicBase
 
@@ -98,7 +99,8 @@ def add_geometry_poses(builder, robot, scene_graph, configuration, wheel_angles,
 
 
 def add_kinematic_robot(builder: DiagramBuilder, robot: RobotModel, scene_graph: SceneGraph | None, q0: ArrayLike,
-                        period: float, command: OutputPort) -> tuple[RobotPorts, NonholonomicBase, JointIntegrator]:
+                        period: float, command: OutputPort, *,
+                        name: str | None = None) -> tuple[RobotPorts, NonholonomicBase, JointIntegrator]:
     """Adds the base and arm integrators that move `robot` from q0, and the plant's geometry poses.
 
     Args:
@@ -109,21 +111,25 @@ def add_kinematic_robot(builder: DiagramBuilder, robot: RobotModel, scene_graph:
         q0: The initial configuration (m, rad).
         period: The control period (s), at which the integrators sample.
         command: The output port of the held velocity command q̇_v (rad/s).
+        name: Prefixed, as "NAME.", to the names of the systems added, so that several robots
+            share one diagram (`system_prefix`); None for none.
 
     Returns:
         (RobotPorts, base, arm): the robot's ports, its NonholonomicBase and JointIntegrator.
     """
-    base = builder.AddNamedSystem("base", NonholonomicBase(robot.geometry, q0[:BASE_POSE_SIZE], period))
-    arm = builder.AddNamedSystem("arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
-    split = builder.AddNamedSystem("split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))
-    mux = builder.AddNamedSystem("configuration", Multiplexer([BASE_POSE_SIZE, robot.arm_joint_count]))
+    prefix = system_prefix(name)
+    base = builder.AddNamedSystem(prefix + "base", NonholonomicBase(robot.geometry, q0[:BASE_POSE_SIZE], period))
+    arm = builder.AddNamedSystem(prefix + "arm", JointIntegrator(q0[BASE_POSE_SIZE:], period))
+    split = builder.AddNamedSystem(prefix + "split_command", Demultiplexer([WHEEL_COUNT, robot.arm_joint_count]))
+    mux = builder.AddNamedSystem(prefix + "configuration", Multiplexer([BASE_POSE_SIZE, robot.arm_joint_count]))
     builder.Connect(command, split.get_input_port(0))
     builder.Connect(split.get_output_port(0), base.get_wheel_velocities_input_port())
     builder.Connect(split.get_output_port(1), arm.get_velocity_input_port())
     builder.Connect(base.get_pose_output_port(), mux.get_input_port(0))
     builder.Connect(arm.get_position_output_port(), mux.get_input_port(1))
     if scene_graph is not None:
-        add_geometry_poses(builder, robot, scene_graph, mux.get_output_port(0), base.get_wheel_angles_output_port())
+        add_geometry_poses(builder, robot, scene_graph, mux.get_output_port(0), base.get_wheel_angles_output_port(),
+                           prefix=prefix)
     ports = RobotPorts(configuration=mux.get_output_port(0), velocity=command,
                        wheel_angles=base.get_wheel_angles_output_port(), signals={})
     return ports, base, arm

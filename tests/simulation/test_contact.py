@@ -158,8 +158,9 @@ def test_compose_the_planner_with_your_own_path_and_the_contact_plant():
     source = builder.AddSystem(TrajectorySource(path, output_derivative_order=1))
     split = builder.AddSystem(Demultiplexer([3, 3]))
     planner = add_stc_planner(builder, robot, scenario.controller, duration=duration)
-    ports, plant, _ = add_contact_robot(builder, scenario, robot, planner.get_velocity_command_output_port(),
-                                        planner.get_acceleration_output_port())
+    ports, plant, _ = add_contact_robot(builder, scenario=scenario, model=robot,
+                                        command=planner.get_velocity_command_output_port(),
+                                        acceleration=planner.get_acceleration_output_port())
     builder.Connect(source.get_output_port(), split.get_input_port())
     builder.Connect(split.get_output_port(0), planner.get_end_effector_desired_position_input_port())
     builder.Connect(split.get_output_port(1), planner.get_end_effector_desired_velocity_input_port())
