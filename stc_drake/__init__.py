@@ -42,6 +42,7 @@ from stc_drake.planning.stc_qp import ControllerStatus, StcQp, StcQpResult
 from stc_drake.planning.workspace import Workspace
 from stc_drake.robots.model_files import add_robot, load_robot, register_package
 from stc_drake.robots.robot_model import RobotModel
+from stc_drake.simulation.contact import contact_plant_config
 from stc_drake.simulation.contact_robot import add_contact_robot
 from stc_drake.simulation.diagram import StcDiagram, build_diagram
 from stc_drake.simulation.imu import TrunkImu
@@ -62,7 +63,7 @@ __all__ = [
     "StateEstimator", "StateNoiseConfig", "StatusCounter", "StcDiagram", "StcPlanner", "StcQp", "StcQpController",
     "StcQpResult", "SupportPolygon", "TractionConfig", "TrunkImu", "UncertaintyConfig", "UnstableStartWarning",
     "Workspace", "ZmpMonitor", "add_contact_robot", "add_kinematic_robot", "add_robot", "add_state_estimator",
-    "add_stc_planner", "build_diagram", "check_planner_ports", "load_robot", "load_scenario",
+    "add_stc_planner", "build_diagram", "check_planner_ports", "contact_plant_config", "load_robot", "load_scenario",
     "nonholonomic_constraint", "nonholonomic_map", "register_package", "resolve", "simulate", "stability_twists",
     "stc_recipe", "zero_moment_point",
 ]

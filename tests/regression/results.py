@@ -45,7 +45,7 @@ TOLERANCE = 1e-8  # what "the same numbers" allows, in each array's own units
 # The names of the binding counts of a recording that does not name them (every family, always).
 UNNAMED_BINDING = ("zmp", "rest_centre_of_mass", "support_floor", "traction", "wheel_torque", "joint_torque",
                    "obstacle", "joint_limits")
-BINDING_COUNTS = ("periods_by_binding", "relaxed_periods_by_binding")
+BINDING_COUNTS = ("periods_by_binding", "relaxed_periods_by_binding", "stopped_periods_by_cause")
 
 
 def binding_counts(data, key) -> dict:

@@ -21,11 +21,11 @@ from stc_drake import (
     add_contact_robot,
     add_kinematic_robot,
     add_stc_planner,
+    contact_plant_config,
     load_robot,
     load_scenario,
     simulate,
 )
-from stc_drake.simulation.contact import contact_plant_config
 
 PERIOD = 0.02  # s
 ROBOTS = {  # name: (initial arm (deg), heading (deg), the hand's displacement (m))
