@@ -34,6 +34,7 @@ from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.hardware.messages import ReadableCommand, ReadableStatus, robot_command, robot_status
 from stc_drake.hardware.planner_side import CommandSender, StatusReader
 from stc_drake.hardware.robot_side import CommandGuard, StatusSender
+from stc_drake.planning.names import system_prefix
 from stc_drake.planning.tilt import TILT_SIZE
 from stc_drake.robots.robot_model import RobotModel
 from stc_drake.simulation.contact_robot import build_contact_robot
@@ -115,18 +116,20 @@ class PlannerWire:
 
 
 def add_planner_wire(builder: DiagramBuilder, scenario: Scenario, robot: RobotModel,
-                     lcm: DrakeLcmInterface) -> PlannerWire:
+                     lcm: DrakeLcmInterface, *, name: str | None = None) -> PlannerWire:
     """Adds the planner's side of the wire on `lcm` to `builder`: the robot's status in, the
     planner's command out (module docstring); its subscriber waits up to
-    `wire.first_status_timeout` for the robot's first status when the simulation starts."""
-    wire, timing = scenario.wire, WireTiming.of(scenario)
-    subscriber = builder.AddNamedSystem("status_subscriber", LcmSubscriberSystem.Make(
+    `wire.first_status_timeout` for the robot's first status when the simulation starts. Its
+    systems' names take the robot's `name` as a prefix, "NAME." (none for None)."""
+    wire, timing, prefix = scenario.wire, WireTiming.of(scenario), system_prefix(name)
+    subscriber = builder.AddNamedSystem(prefix + "status_subscriber", LcmSubscriberSystem.Make(
         wire.status_channel, ReadableStatus, lcm,
         wait_for_message_on_initialization_timeout=wire.first_status_timeout))
-    reader = builder.AddNamedSystem("status_reader", StatusReader(
+    reader = builder.AddNamedSystem(prefix + "status_reader", StatusReader(
         robot, timing.period, timing.status_taken, wire, scenario.simulation.faults.wire, timing.status_polled))
-    sender = builder.AddNamedSystem("command_sender", CommandSender(robot, timing.period, timing.command_made, wire))
-    publisher = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
+    sender = builder.AddNamedSystem(prefix + "command_sender",
+                                    CommandSender(robot, timing.period, timing.command_made, wire))
+    publisher = builder.AddNamedSystem(prefix + "command_publisher", LcmPublisherSystem.Make(
         wire.command_channel, robot_command, lcm, publish_period=timing.period, publish_offset=timing.command_sent))
     builder.Connect(subscriber.get_output_port(), reader.get_status_message_input_port())
     builder.Connect(reader.GetOutputPort("stamp"), sender.get_input("stamp"))
@@ -154,22 +157,24 @@ class RobotDriver:
 
 
 def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotModel,
-                     lcm: DrakeLcmInterface) -> RobotDriver:
+                     lcm: DrakeLcmInterface, *, name: str | None = None) -> RobotDriver:
     """Adds the scenario's contact robot, driven over the wire on `lcm` as Drake's hardware_sim
     drives its robots: it publishes the robot's measured state as `robot_status` and applies the
-    `robot_command` messages that its CommandGuard lets through (module docstring), faults included."""
-    wire, timing = scenario.wire, WireTiming.of(scenario)
-    subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem.Make(
+    `robot_command` messages that its CommandGuard lets through (module docstring), faults
+    included. Its systems' names take the robot's `name` as a prefix, "NAME." (none for None)."""
+    wire, timing, prefix = scenario.wire, WireTiming.of(scenario), system_prefix(name)
+    subscriber = builder.AddNamedSystem(prefix + "command_subscriber", LcmSubscriberSystem.Make(
         wire.command_channel, ReadableCommand, lcm))
-    guard = builder.AddNamedSystem("command_guard", CommandGuard(
+    guard = builder.AddNamedSystem(prefix + "command_guard", CommandGuard(
         robot, timing.period, timing.command_taken, scenario.simulation.faults.wire, wire.command_lifetime_periods,
         timing.command_polled))
     builder.Connect(subscriber.get_output_port(), guard.get_command_message_input_port())
     ports, plant, scene_graph = build_contact_robot(
-        builder, scenario, robot, guard.get_velocity_command_output_port(), guard.get_acceleration_output_port())
-    sender = builder.AddNamedSystem("status_sender", StatusSender(robot, timing.period))
+        builder, scenario, robot, guard.get_velocity_command_output_port(), guard.get_acceleration_output_port(),
+        name=name)
+    sender = builder.AddNamedSystem(prefix + "status_sender", StatusSender(robot, timing.period))
     # The efforts of the plant's last step before the status, sampled as that step computes them.
-    efforts = builder.AddNamedSystem("measured_efforts", ZeroOrderHold(
+    efforts = builder.AddNamedSystem(prefix + "measured_efforts", ZeroOrderHold(
         timing.period, robot.reduced_velocity_count, offset_sec=timing.period - timing.time_step))
     builder.Connect(ports.signals["joint_torques"], efforts.get_input_port())
     for name, port in (("configuration", ports.measured_configuration or ports.configuration),
@@ -178,7 +183,7 @@ def add_robot_driver(builder: DiagramBuilder, scenario: Scenario, robot: RobotMo
                        ("trunk_tilt", ports.trunk_tilt), ("applied_velocity", guard.get_velocity_command_output_port()),
                        ("driver_state", guard.GetOutputPort("driver_state"))):
         builder.Connect(port, sender.get_input(name))
-    publisher = builder.AddNamedSystem("status_publisher", LcmPublisherSystem.Make(
+    publisher = builder.AddNamedSystem(prefix + "status_publisher", LcmPublisherSystem.Make(
         wire.status_channel, robot_status, lcm, publish_period=timing.period, publish_offset=timing.status_sent))
     builder.Connect(sender.get_status_message_output_port(), publisher.get_input_port())
     measurement = ports.measured_configuration.get_system() if ports.measured_configuration is not None else None

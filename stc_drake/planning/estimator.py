@@ -36,6 +36,7 @@ from pydrake.systems.framework import (
 from stc_drake.config.planner import DriftConfig, EstimatorConfig
 from stc_drake.config.sensors import StateNoiseConfig
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT, advance_base_pose
+from stc_drake.planning.names import system_prefix
 from stc_drake.planning.ports import eval_finite_inputs
 from stc_drake.robots.robot_model import RobotModel
 
@@ -261,7 +262,8 @@ class StateEstimator(LeafSystem):
 
 def add_state_estimator(builder: DiagramBuilder, robot: RobotModel, config: EstimatorConfig, period: float,
                         measured_configuration: OutputPort, measured_velocity: OutputPort, command: OutputPort, *,
-                        initial_configuration: ArrayLike | None = None) -> tuple[OutputPort, OutputPort]:
+                        initial_configuration: ArrayLike | None = None,
+                        name: str | None = None) -> tuple[OutputPort, OutputPort]:
     """Puts a StateEstimator between a measured state and the planner, where it has work to do.
 
     Args:
@@ -274,15 +276,17 @@ def add_state_estimator(builder: DiagramBuilder, robot: RobotModel, config: Esti
         command: The planner's velocity_command output port.
         initial_configuration: Where the robot stands at rest before t = 0 (m, rad), or None
             (see StateEstimator).
+        name: The robot's name, prefixed as "NAME." to the estimator's system name; None for none.
 
     Returns:
         The configuration and velocity ports to give the planner, the estimator's; or the
         measurement's own where it is exact (no noise, no delay) or the estimator is disabled.
     """
+    prefix = system_prefix(name)
     settings = EstimatorSettings.of(robot, config)
     if not config.enabled or settings.exact:
         return measured_configuration, measured_velocity
-    estimator = builder.AddNamedSystem("state_estimator",
+    estimator = builder.AddNamedSystem(prefix + "state_estimator",
                                        StateEstimator(robot, settings, period, initial_configuration))
     builder.Connect(measured_configuration, estimator.get_measured_configuration_input_port())
     builder.Connect(measured_velocity, estimator.get_measured_velocity_input_port())

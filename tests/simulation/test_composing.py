@@ -182,3 +182,28 @@ def test_a_plant_of_ones_own_that_cannot_take_the_robot_is_refused_by_name():
                               command=planner.get_velocity_command_output_port(),
                               acceleration=planner.get_acceleration_output_port(), plant=plant,
                               scene_graph=scene_graph)
+
+
+def test_the_wire_and_the_estimator_take_the_robots_name_too():
+    """Two robots' drivers and planner wires, and their estimators, in one builder: each
+    system under its robot's name, and the diagram builds."""
+    from pydrake.lcm import DrakeLcm
+
+    from stc_drake import StateNoiseConfig, add_planner_wire, add_robot_driver, add_state_estimator
+    from stc_drake.config.planner import EstimatorConfig
+
+    scenario = Scenario(simulation=SimulationConfig(mode="contact"))
+    robot = load_robot(scenario)
+    lcm = DrakeLcm("memq://")
+    builder = DiagramBuilder()
+    for name in ("left", "right"):
+        driver = add_robot_driver(builder, scenario, robot, lcm, name=name)
+        wire = add_planner_wire(builder, scenario, robot, lcm, name=name)
+        noisy = EstimatorConfig(measurement_noise=StateNoiseConfig(position=0.001))
+        add_state_estimator(builder, robot, noisy, scenario.controller.period, wire.ports["configuration"],
+                            wire.ports["velocity"], driver.ports.velocity, name=name)
+    names = {system.get_name() for system in builder.GetSystems()}
+    for name in ("left", "right"):
+        assert {f"{name}.command_guard", f"{name}.status_sender", f"{name}.status_reader", f"{name}.command_sender",
+                f"{name}.plant", f"{name}.state_estimator"} <= names
+    assert len(builder.Build().GetSystems()) == len(names)
