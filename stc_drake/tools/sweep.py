@@ -2,10 +2,11 @@
 
 Each run is a Dask task that builds its own diagram from the full scenario
 text; results stream back as they finish and each becomes a row of
-`DIR/runs.csv` at once. A row is keyed by the hash of its scenario, so a
-rerun of the same spec into the same folder submits only the runs it lacks. A
-run that raises becomes a row with its error. Dask is the optional extra
-`stc-drake[sweep]`.
+`DIR/runs.csv` at once, every figure in its SI unit (degrees for angles), which
+ends its column's name (`min_margin_m`). A row is keyed by the hash of its
+scenario, so a rerun of the same spec into the same folder submits only the runs
+it lacks. A run that raises becomes a row with its error. Dask is the optional
+extra `stc-drake[sweep]`.
 """
 
 import csv
@@ -26,12 +27,22 @@ from stc_drake.tools.sweep_spec import Run, SweepSpec, expand, scenario_from_tex
 if TYPE_CHECKING:  # Dask is an optional extra
     from dask.distributed import Client
 
-FIGURES = ["max_u", "min_margin", "final_static_margin", "max_tracking_error", "final_tracking_error", "done",
-           "ok_periods", "task_relaxed_periods", "safe_stop_periods", "least_tipping_stop_periods",
-           "tilted_periods", "recovering_periods",
-           "wheel_acceleration_rms", "wheel_sign_changes_per_s"]
-CONTACT_FIGURES = ["tipped", "max_tilt_deg", "min_normal_force", "max_wheel_slip", "slipping_samples",
-                   "saturated_samples", "min_true_state_margin"]
+# The table's column of each figure of a run's summary (`SimulationResult.summary`), in its SI
+# unit (degrees for angles), which ends the name of every column that has one.
+FIGURES = {"max_u_n_m": "max_u", "min_margin_m": "min_margin", "final_static_margin_m": "final_static_margin",
+           "max_tracking_error_m": "max_tracking_error", "final_tracking_error_m": "final_tracking_error",
+           "done": "done", "ok_periods": "ok_periods", "task_relaxed_periods": "task_relaxed_periods",
+           "safe_stop_periods": "safe_stop_periods", "least_tipping_stop_periods": "least_tipping_stop_periods",
+           "tilted_periods": "tilted_periods", "recovering_periods": "recovering_periods",
+           "wheel_acceleration_rms_rad_s2": "wheel_acceleration_rms",
+           "wheel_sign_changes_per_s": "wheel_sign_changes_per_s"}
+CONTACT_FIGURES = {"tipped": "tipped", "max_tilt_deg": "max_tilt_deg", "min_normal_force_n": "min_normal_force",
+                   "max_wheel_slip_m_s": "max_wheel_slip", "slipping_samples": "slipping_samples",
+                   "saturated_samples": "saturated_samples", "min_true_state_margin_m": "min_true_state_margin"}
+# The columns' names before they carried their units, and the names they have now: a table written
+# then holds the same numbers, and resumes under the new names.
+UNITLESS_COLUMNS = {summary: column for column, summary in {**FIGURES, **CONTACT_FIGURES}.items()
+                    if summary != column}
 TABLE = "runs.csv"
 
 
@@ -69,14 +80,11 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
     def figures():
         from stc_drake.simulation.run import simulate
         result = simulate(scenario_from_text(scenario_text))
-        summary = result.summary()
-        figures = {name: summary[name] for name in FIGURES if name in summary}
-        figures["ok_periods"] = int(result.periods_by_status[0])
+        summary = {**result.summary(), "ok_periods": int(result.periods_by_status[0])}
         if result.contact:
-            figures.update(tipped=bool(result.tipped), max_tilt_deg=summary["max_tilt_deg"],
-                           min_normal_force=float(np.min(result.normal_forces)),
-                           **{name: summary[name] for name in ("max_wheel_slip", "slipping_samples",
-                                                               "saturated_samples", "min_true_state_margin")})
+            summary.update(tipped=bool(result.tipped), min_normal_force=float(np.min(result.normal_forces)))
+        named = {**FIGURES, **(CONTACT_FIGURES if result.contact else {})}
+        figures = {column: summary[name] for column, name in named.items() if name in summary}
         if keep:
             result.save(keep)
         return figures
@@ -131,13 +139,24 @@ def read_table(path: Path) -> list[dict]:
     return [row for row in rows if row.get("error") is not None]
 
 
-def resume_table(table: Path, header: list[str], what: str = "sweep") -> list[dict]:
+def resume_table(table: Path, header: list[str], what: str = "sweep",
+                 renamed: dict[str, str] | None = None) -> list[dict]:
     """The complete rows of `table`, written afresh (a line an interruption cut short goes).
+
+    Args:
+        table: The table's file.
+        header: The columns it must have.
+        what: What wrote it, for the message.
+        renamed: Old column name → the name in `header`, for a table written before the rename.
+
+    Returns:
+        Its complete rows, under the names of `header`.
 
     Raises:
         SweepError: If the table has other columns than `header`: another `what`'s.
     """
-    present_rows = read_table(table)
+    present_rows = [{(renamed or {}).get(name, name): text for name, text in row.items()}
+                    for row in read_table(table)]
     if present_rows and list(present_rows[0]) != header:
         raise SweepError(f"{table}: its columns are another {what}'s; write this one to another folder")
     if present_rows:
@@ -175,7 +194,7 @@ def run_sweep(spec: SweepSpec, out: Path, *, scheduler: str | None = None, worke
     out.mkdir(parents=True, exist_ok=True)
     table = out / TABLE
     header = columns(spec)
-    present_rows = resume_table(table, header)
+    present_rows = resume_table(table, header, renamed=UNITLESS_COLUMNS)
     present = {row["scenario_hash"] for row in present_rows}
     todo = [run for run in runs if run.digest not in present]
     report = SweepReport(len(runs), len(runs) - len(todo), len(todo), 0, table)

@@ -31,7 +31,7 @@ def draw_map(spec, rows, path) -> bool:
         return False
     if not good:
         return False
-    margin = 1e3 * np.array([float(row["min_margin"]) for row in good])
+    margin = 1e3 * np.array([float(row["min_margin_m"]) for row in good])
     unsafe = (margin < 0) | np.array([row.get("tipped") == "true" for row in good])
     random = any(parameter.random for parameter in spec.parameters)
     figure, ax = plt.subplots(figsize=(8.0, 6.0), dpi=DPI, layout="constrained")

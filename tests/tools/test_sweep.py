@@ -51,10 +51,11 @@ def test_every_row_equals_the_same_scenario_run_alone(client, tmp_path):
         assert float(row["initial_heading_deg"]) == run.values["initial_heading_deg"]
         alone = simulate(run.scenario)
         summary = alone.summary()
-        for name in FIGURES:
+        for column, name in FIGURES.items():
             expected = int(alone.periods_by_status[0]) if name == "ok_periods" else summary[name]
-            cell = row[name] == "true" if isinstance(expected, bool) else float(row[name])
-            assert cell == expected, name  # exactly: the cells hold every digit
+            cell = row[column] == "true" if isinstance(expected, bool) else float(row[column])
+            assert cell == expected, column  # exactly: the cells hold every digit, in SI units
+        assert float(row["min_margin_m"]) == summary["min_margin"] and 0.0 < summary["min_margin"] < 0.05
         assert row["error"] == ""
     assert draw_map(spec, rows, tmp_path / "map.png") and (tmp_path / "map.png").stat().st_size > 10_000
 
@@ -81,6 +82,30 @@ def test_a_rerun_submits_only_the_rows_the_table_lacks(client, tmp_path):
     table.write_text(lines[0])
     assert run_sweep(spec, tmp_path, client=client).submitted == 12
     assert len(read_table(table)) == 12 and table.read_text().count("scenario_hash") == 1
+
+
+# The columns of a table written before its columns carried their units, each in the unit it has now.
+UNITLESS = {"max_u_n_m": "max_u", "min_margin_m": "min_margin", "final_static_margin_m": "final_static_margin",
+            "max_tracking_error_m": "max_tracking_error", "final_tracking_error_m": "final_tracking_error",
+            "wheel_acceleration_rms_rad_s2": "wheel_acceleration_rms", "min_normal_force_n": "min_normal_force",
+            "max_wheel_slip_m_s": "max_wheel_slip", "min_true_state_margin_m": "min_true_state_margin"}
+
+
+def test_a_table_without_units_in_its_columns_resumes_under_the_names_with_them(client, tmp_path):
+    """The header names each column's unit, and a table written before it did (the same numbers,
+    in metres) resumes: none of its runs again, its columns renamed, its cells kept."""
+    spec = parse_spec({"scenario": "paper_sim2", "parameters": [{"key": "path.duration", "values": [1.0, 2.0]}]})
+    run_sweep(spec, tmp_path, client=client)
+    table = tmp_path / "runs.csv"
+    header, rows = table.read_text().split("\n", 1)
+    assert header.startswith("path.duration,scenario_hash,max_u_n_m,min_margin_m,final_static_margin_m,")
+    complete = read_table(table)
+    old_header = ",".join(UNITLESS.get(name, name) for name in header.split(","))
+    table.write_text(old_header + "\n" + rows)
+    counting = CountingClient(client)
+    assert run_sweep(spec, tmp_path, client=counting).present == 2 and counting.submitted == 0
+    assert table.read_text().split("\n", 1)[0] == header and read_table(table) == complete
+    assert all(0.0 < float(row["min_margin_m"]) < 0.05 for row in complete)  # 18.3 mm at the start: metres
 
 
 @pytest.mark.parametrize("parameter, message", [
@@ -119,7 +144,7 @@ def test_a_run_that_raises_is_an_error_row_and_the_others_complete(client, tmp_p
     assert len(failed) == 2 and all("missing.urdf" in row["error"] for row in failed)
     for row in rows:
         if not row["error"]:
-            assert np.isfinite(float(row["min_margin"])) and float(row["ok_periods"]) >= 1
+            assert np.isfinite(float(row["min_margin_m"])) and float(row["ok_periods"]) >= 1
 
 
 def test_random_parameters_are_drawn_per_grid_point_and_repeat_with_the_seed(tmp_path):
@@ -252,7 +277,7 @@ def test_a_handful_of_the_fault_soak_stays_up(client, tmp_path):
     assert report.failed == 0 and report.runs == 3
     rows = read_table(report.table)
     assert all(row["tipped"].lower() == "false" for row in rows)
-    assert all(float(row["max_wheel_slip"]) >= 0.0 and int(row["saturated_samples"]) >= 0 for row in rows)
+    assert all(float(row["max_wheel_slip_m_s"]) >= 0.0 and int(row["saturated_samples"]) >= 0 for row in rows)
 
 
 def test_the_throughput_benchmark_runs_a_small_sweep():
