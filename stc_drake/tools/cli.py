@@ -398,7 +398,9 @@ def _sweep(args):
     rows = sweep.read_table(report.table)
     drawn = draw_map(spec, rows, args.out / "map.png")
     print(f"{report.runs} runs: {report.present} already in {report.table}, {report.submitted} run now, "
-          f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn else ""))
+          f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn.drawn else ""))
+    for note in drawn.notes:
+        print(f"stc-drake: notice: {note}", file=sys.stderr)
     if spec.variants:
         from stc_drake.tools.sweep_variants import format_variants, variant_figures
         table = format_variants(variant_figures(rows))

@@ -57,7 +57,7 @@ def test_every_row_equals_the_same_scenario_run_alone(client, tmp_path):
             assert cell == expected, column  # exactly: the cells hold every digit, in SI units
         assert float(row["min_margin_m"]) == summary["min_margin"] and 0.0 < summary["min_margin"] < 0.05
         assert row["error"] == ""
-    assert draw_map(spec, rows, tmp_path / "map.png") and (tmp_path / "map.png").stat().st_size > 10_000
+    assert draw_map(spec, rows, tmp_path / "map.png").drawn and (tmp_path / "map.png").stat().st_size > 10_000
 
 
 def test_a_rerun_submits_only_the_rows_the_table_lacks(client, tmp_path):
