@@ -55,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnstableStartWarning)
         warnings.simplefilter("always", ScenarioNotice)
+        args.caught_warnings = CaughtWarnings(caught)
         try:
             return args.run(args)
         except (KeyboardInterrupt, InterruptedRun):
@@ -64,9 +65,29 @@ def main(argv: list[str] | None = None) -> int:
             print(f"stc-drake: error: {error}", file=sys.stderr)
             return 2
         finally:
-            for warning in caught:
-                kind = "notice" if issubclass(warning.category, ScenarioNotice) else "warning"
-                print(f"stc-drake: {kind}: {warning.message}", file=sys.stderr)
+            args.caught_warnings.flush()
+
+
+class CaughtWarnings:
+    """The warnings a command caught, printed on stderr as `stc-drake: notice: ...` (a ScenarioNotice)
+    or `stc-drake: warning: ...`, each distinct line once: a sweep's runs give the same notice each.
+
+    Args:
+        caught: The list `warnings.catch_warnings(record=True)` fills.
+    """
+
+    def __init__(self, caught: list):
+        self.caught, self.printed = caught, set()
+
+    def flush(self) -> None:
+        """Prints the lines of the warnings caught since the last flush that are not printed yet."""
+        for warning in self.caught:
+            kind = "notice" if issubclass(warning.category, ScenarioNotice) else "warning"
+            line = f"stc-drake: {kind}: {warning.message}"
+            if line not in self.printed:
+                self.printed.add(line)
+                print(line, file=sys.stderr)
+        self.caught.clear()
 
 
 def _parser():

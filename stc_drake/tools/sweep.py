@@ -14,14 +14,16 @@ import math
 import os
 import sys
 import time
+import warnings
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 
-from stc_drake.errors import SweepError
+from stc_drake.errors import ScenarioNotice, SweepError
 from stc_drake.tools.sweep_spec import Run, SweepSpec, expand, scenario_from_text
 
 if TYPE_CHECKING:  # Dask is an optional extra
@@ -94,21 +96,51 @@ def run_figures(scenario_text: str, keep: str | None = None) -> dict:
 
 def guarded_figures(compute: Callable[[], dict]) -> dict:
     """The figures `compute` returns, with "error" '' and its wall time "wall_s" (s); where it
-    raises, only its error and wall time: a run that raises is a row, not a dead table.
+    raises, only its error and wall time: a run that raises is a row, not a dead table. The
+    ScenarioNotices it gives are not printed where it runs but kept in "notices", for
+    `submit_jobs` to give where the sweep was started.
 
     Args:
         compute: The task's work, returning its figures.
 
     Returns:
-        Figure name → value.
+        Figure name → value, and "notices": the texts of its distinct ScenarioNotices.
     """
     start = time.perf_counter()
+    notices = []
     try:
-        figures = {**compute(), "error": ""}
+        with collected_notices(notices):
+            figures = {**compute(), "error": ""}
     except Exception as error:  # whatever the run raises
         figures = {"error": f"{type(error).__name__}: {error}".replace("\n", " ")}
     figures["wall_s"] = time.perf_counter() - start
+    figures["notices"] = notices
     return figures
+
+
+@contextmanager
+def collected_notices(notices: list[str]):
+    """Within the block, the text of each distinct ScenarioNotice goes to `notices` instead of
+    stderr; other warnings are shown as before.
+
+    The warnings' machinery is the process's: on a worker that runs tasks in several threads, a
+    notice may land in another task's list (they are all given once, whichever list holds them).
+
+    Args:
+        notices: The list to add the texts to.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ScenarioNotice)
+        show = warnings.showwarning
+
+        def keep_notices(message, category, filename, lineno, file=None, line=None):
+            if not issubclass(category, ScenarioNotice):
+                show(message, category, filename, lineno, file, line)
+            elif str(message) not in notices:
+                notices.append(str(message))
+
+        warnings.showwarning = keep_notices
+        yield notices
 
 
 def columns(spec: SweepSpec) -> list[str]:
@@ -231,6 +263,8 @@ def submit_jobs(jobs: list[Job], table: Path, header: list[str], *, scheduler: s
                 appending: bool = False) -> int:
     """Runs `jobs` on Dask and writes each one's row to `table` as it finishes.
 
+    The ScenarioNotices the jobs gave (`guarded_figures`) are warned of here, each distinct one once.
+
     Args:
         jobs: The Jobs.
         table: The CSV file.
@@ -255,7 +289,7 @@ def submit_jobs(jobs: list[Job], table: Path, header: list[str], *, scheduler: s
             cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
                                    processes=True, dashboard_address=":0")
             client = Client(cluster)
-    failed = 0
+    failed, notices = 0, set()
     progress = _Progress(len(jobs), stream)
     try:
         futures = {client.submit(job.function, *job.arguments, key=job.key, pure=False): job for job in jobs}
@@ -265,6 +299,10 @@ def submit_jobs(jobs: list[Job], table: Path, header: list[str], *, scheduler: s
                 writer.writeheader()
             for future in as_completed(futures):
                 figures = future.result()
+                for notice in figures.pop("notices", ()):
+                    if notice not in notices:
+                        notices.add(notice)
+                        warnings.warn(ScenarioNotice(notice), stacklevel=2)
                 failed += bool(figures["error"])
                 writer.writerow(futures[future].row(figures))
                 file.flush()

@@ -192,6 +192,23 @@ def test_the_command_line_sweeps_shows_progress_and_draws_the_map(tmp_path, caps
     assert "path.durration: unknown key" in capsys.readouterr().err and not (tmp_path / "bad" / "runs.csv").exists()
 
 
+def test_a_sweep_gives_each_distinct_notice_once_as_the_command_line_does_and_says_what_its_map_leaves_out(
+        tmp_path, capfd):
+    """Every run starts at 3° (under 2π, as radians would be: a ScenarioNotice, given on the
+    worker); the sweep's two variants are no numbers, which the map leaves out."""
+    from stc_drake.tools import cli
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("scenario: paper_sim2\nparameters:\n  - {key: initial_heading_deg, values: [3.0]}\n"
+                    "  - {key: path.duration, values: [1.0, 1.5]}\n"
+                    "variants:\n  stc: {}\n  light: {controller.stability_weight: 0.01}\n")
+    assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    err = capfd.readouterr().err
+    notice = "stc-drake: notice: initial_heading_deg: 3 is under 2π, as radians would be; it is read as degrees\n"
+    assert err.count(notice) == 1 and "ScenarioNotice" not in err
+    assert err.count("stc-drake: notice: map.png leaves out variant, whose values are no numbers") == 1
+    assert (tmp_path / "out" / "map.png").is_file()
+
+
 def test_the_bundled_sweeps_expand_and_check():
     from stc_drake.tools.sweep_spec import expand, load_spec
     for name, count in (("sweep_heading_direction", 144), ("sweep_heading_direction_no_stc", 144),
