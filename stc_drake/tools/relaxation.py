@@ -19,7 +19,7 @@ from stc_drake.planning.stc_qp import ControllerStatus
 # How each row family reads in a sentence.
 FAMILY_NAMES = {
     "zmp": "the STC (the ZMP δ inside)",
-    "rest_centre_of_mass": "the brake (the centre of mass s inside at rest)",
+    "rest_centre_of_mass": "the brake (the static margin at rest)",
     "static_centre_of_mass": "the static stability (the centre of mass δ inside)",
     "support_floor": "the support-force floor",
     "traction": "traction",

@@ -71,6 +71,17 @@ def test_an_arm_joint_asked_past_its_limit_is_named_at_its_position_limit():
 
 
 @pytest.mark.slow
+def test_the_brake_s_rest_rows_are_named_by_the_static_margin():
+    """Simulation 1 in 2 s: the brake's rest rows, which keep the static margin at rest, bind in
+    some of its relaxed periods (docs/troubleshooting.md quotes the line)."""
+    scenario = load_scenario("paper_sim1", overrides=["path.duration=2"])
+    result = simulate(scenario)
+    line = relaxation_warning(result, load_robot(scenario), scenario.controller)
+    family = list(result.binding_families).index("rest_centre_of_mass")
+    assert f"the brake (the static margin at rest) ({result.relaxed_periods_by_binding[family]})" in line
+
+
+@pytest.mark.slow
 def test_a_run_that_tracks_has_no_warning():
     scenario = load_scenario("paper_sim1")
     result = simulate(scenario)
