@@ -12,7 +12,12 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
-from stc_drake.config.loading import bundled_scenario_names, load_scenario, scenario_label
+from stc_drake.config.loading import (
+    bundled_scenario_names,
+    bundled_scenarios_directory,
+    load_scenario,
+    scenario_label,
+)
 from stc_drake.errors import ScenarioNotice, UnstableStartWarning
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram
@@ -90,8 +95,27 @@ class CaughtWarnings:
         self.caught.clear()
 
 
+class _DefaultsHelp(argparse.ArgumentDefaultsHelpFormatter):
+    """Adds an option's default to its help where there is one to show: not for a required option,
+    a flag, a repeatable one that starts empty, or one that is None without it (its help says
+    what happens then)."""
+
+    def _get_help_string(self, action):
+        default = action.default
+        if action.required or default is None or default is False or (isinstance(default, list) and not default):
+            return action.help
+        return super()._get_help_string(action)
+
+
+SWEEP_DESCRIPTION = (
+    "A sweep spec is YAML: scenario (a file, a bundled name or FILE:NAME); parameters, a list of {key: "
+    "DOTTED.KEY, and one of values: [...], linspace: [start, stop, count], uniform: [low, high] or choice: "
+    "[...]}; samples (draws of the uniform and choice ones per grid point) with seed; and, optionally, "
+    "variants: {NAME: {KEY: VALUE, ...}, ...}, every run once per variant. See docs/sweeps.md.")
+
+
 def _parser():
-    defaults = argparse.ArgumentDefaultsHelpFormatter
+    defaults = _DefaultsHelp
     parser = argparse.ArgumentParser(
         prog="stc-drake", description="Tip-over-safe planning for mobile manipulators.", formatter_class=defaults)
     parser.add_argument("--version", action="version", version=f"%(prog)s {version('stc-drake')}")
@@ -172,11 +196,13 @@ def _parser():
 
     sweep = commands.add_parser("sweep", help="run a sweep spec's runs on Dask into DIR/runs.csv and DIR/map.png "
                                               "(and, for a spec with variants, DIR/variants.txt)",
-                                formatter_class=defaults)
-    sweep.add_argument("spec", type=Path, help="the sweep spec, a YAML file (see stc_drake.tools.sweep_spec)")
+                                description=SWEEP_DESCRIPTION, formatter_class=defaults)
+    bundled_sweeps = sorted(path.stem for path in bundled_scenarios_directory().glob("sweep_*.yaml"))
+    sweep.add_argument("spec", type=Path, help=f"the sweep spec, a YAML file or a bundled one's name "
+                                               f"({', '.join(bundled_sweeps)}; see docs/sweeps.md)")
     sweep.add_argument("--out", type=Path, required=True, help="folder for runs.csv and map.png; rerun to resume")
-    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
-                                           "(default: a local cluster)")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786; "
+                                           "without it, a local cluster")
     sweep.add_argument("--workers", type=int, default=os.cpu_count(), help="worker processes of the local cluster")
     sweep.add_argument("--keep-results", action="store_true", help="also write each run's result as DIR/HASH.npz")
     sweep.set_defaults(run=_sweep)
@@ -189,8 +215,8 @@ def _parser():
                                                    "(benchmark_smoke, benchmark_tipover; see docs/benchmark.md)")
     benchmark.add_argument("--out", type=Path, required=True, help="folder for the tables and the report; "
                                                                    "rerun to resume")
-    benchmark.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
-                                               "(default: a local cluster)")
+    benchmark.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786; "
+                                               "without it, a local cluster")
     benchmark.add_argument("--workers", type=int, default=os.cpu_count(),
                            help="worker processes of the local cluster")
     benchmark.add_argument("--keep-results", action="store_true",

@@ -184,6 +184,35 @@ def test_version_and_defaults_in_help(capsys):
     assert "(default: 5)" in capsys.readouterr().out
 
 
+def _subcommand_helps():
+    """Each subcommand's name and its --help text, its whitespace made single spaces."""
+    import argparse
+    commands, = (action for action in cli._parser()._actions if isinstance(action, argparse._SubParsersAction))
+    return {name: " ".join(parser.format_help().split()) for name, parser in commands.choices.items()}
+
+
+def test_help_shows_a_default_only_where_there_is_one():
+    """No "(default: None)" for a required --out or for an option whose help says what happens
+    without it, none for a flag or an empty --set; the defaults that are values stay."""
+    helps = _subcommand_helps()
+    assert sorted(helps) == ["bench", "benchmark", "compare", "diagram", "plan", "robot", "simulate", "sweep"]
+    for name, text in helps.items():
+        for empty in ("(default: None)", "(default: False)", "(default: [])"):
+            assert empty not in text, f"stc-drake {name} --help shows {empty}"
+    assert "--out OUT folder for the outputs --meshcat" in helps["simulate"]
+    assert "without it none is written --wait WAIT seconds to wait for the planner's first command (default: " \
+           "60.0)" in helps["robot"]
+    assert "without it, a local cluster --workers" in helps["sweep"] and helps["sweep"].count("(default: ") == 1
+    assert "simulations (and constructions) per scenario (default: 5)" in helps["bench"]
+
+
+def test_sweep_help_describes_the_spec_and_sends_to_its_page():
+    text = _subcommand_helps()["sweep"]
+    assert "stc_drake.tools.sweep_spec" not in text
+    assert "parameters, a list of {key: DOTTED.KEY, and one of values: [...], linspace: [start, stop, count]" in text
+    assert "See docs/sweeps.md." in text and "sweep_heading_direction," in text
+
+
 def test_a_misspelt_section_is_named_as_a_typo_not_as_a_scenario(tmp_path):
     path = tmp_path / "typo.yaml"
     path.write_text("contoller: {period: 0.01}\n")
