@@ -317,6 +317,7 @@ def _simulate(args):
         written[-1].write_text(format_wire(wire) + "\n", encoding="utf-8")
         print(format_wire(wire))
     print("wrote " + ", ".join(str(path) for path in written))
+    _flush_caught_warnings(args)  # a warning of the start, say, explains the run's own that follow
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})
     relaxation = relaxation_warning(result, robot, scenario.controller)
     if relaxation is not None:
@@ -381,6 +382,14 @@ def run_title(args) -> str:
     return scenario_label(args.scenario) + (f" ({', '.join(changes)})" if changes else "")
 
 
+def _flush_caught_warnings(args):
+    """Prints the warnings `main` caught so far (those of the scenario and its start), which explain
+    the run's own warning lines that follow."""
+    caught = getattr(args, "caught_warnings", None)
+    if caught is not None:
+        caught.flush()
+
+
 def _warn_of_tipping(results):
     """Prints a warning line on stderr for each way each run tipped; returns whether any did."""
     tipped = False
@@ -418,6 +427,7 @@ def _compare(args):
                   args.out / "comparison.png")
     print(table)
     print(f"wrote {args.out / 'comparison.png'}, {args.out / 'comparison.txt'}, {args.out / 'comparison.csv'}")
+    _flush_caught_warnings(args)
     tipped = _warn_of_tipping(results)
     return TIPPED_EXIT_CODE if tipped and args.fail_on_tip else 0
 

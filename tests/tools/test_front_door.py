@@ -213,6 +213,20 @@ def test_sweep_help_describes_the_spec_and_sends_to_its_page():
     assert "See docs/sweeps.md." in text and "sweep_heading_direction," in text
 
 
+@pytest.mark.slow
+def test_a_start_outside_the_polygon_is_explained_before_the_tipping_it_causes(tmp_path, capsys):
+    """The polygon lies 0.5 m ahead of the trunk, the centre of mass 265.8 mm outside it: the
+    warning of the start comes first, then the run's own lines of its tipping."""
+    path = tmp_path / "unstable.yaml"
+    path.write_text("robot: {support_polygon: [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]}\n"
+                    "path: {duration: 0.2}\n")
+    assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("stc-drake: ")]
+    assert lines[0].startswith("stc-drake: warning: the initial configuration is not stable: its zero-moment point "
+                               "lies outside the support polygon (stability margin -265.8 mm)")
+    assert len(lines) >= 2 and all(line.startswith("stc-drake: warning: unstable: ") for line in lines[1:])
+
+
 def test_a_misspelt_section_is_named_as_a_typo_not_as_a_scenario(tmp_path):
     path = tmp_path / "typo.yaml"
     path.write_text("contoller: {period: 0.01}\n")
