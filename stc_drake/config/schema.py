@@ -38,8 +38,17 @@ def check_yaml_against_schema(data, schema, path=""):
         if key not in names:
             close = difflib.get_close_matches(str(key), names, n=1)
             hint = f"; did you mean '{close[0]}'?" if close else f"; the keys here are {', '.join(names)}"
-            raise ScenarioError(f"{where}: unknown key{hint}")
+            raise ScenarioError(f"{where}: unknown key{_colon_hint(key, value) or hint}")
         _check_value(value, hints[key], where)
+
+
+def _colon_hint(key, value) -> str:
+    """The hint for a key that reads as a YAML flow map's colon without its space: '{position:0.001}'
+    is the one key 'position:0.001' with no value. '' for any other key."""
+    if not (isinstance(key, str) and value is None and ":" in key.strip(":")):
+        return ""
+    name, _, rest = key.partition(":")
+    return f"; in a YAML flow map, put a space after each colon: {{{name}: {rest}}}"
 
 
 def _check_value(value, kind, where):
@@ -72,6 +81,8 @@ def _check_value(value, kind, where):
         for name, item in value.items():
             if not isinstance(name, str):
                 raise ScenarioError(f"{where}: expected names as keys, got {_shown(name)}")
+            if _colon_hint(name, item):
+                raise ScenarioError(f"{where}.{name}: a name with no value{_colon_hint(name, item)}")
             _check_value(item, item_kind, f"{where}.{name}")
     elif _optional(kind) is not None:
         if value is not None:

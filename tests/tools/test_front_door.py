@@ -77,6 +77,12 @@ def test_overrides_are_typed_and_checked_as_in_the_file():
     ("controller.period", ["--set", "KEY=VALUE"]),
     ("controller.period=", ["--set controller.period", "needs a value"]),
     ("initial_arm_deg=[1, 2", ["--set initial_arm_deg", "not valid YAML"]),
+    ("simulation.faults.state_noise={position:0.001}", [
+        "simulation.faults.state_noise.position:0.001: unknown key; in a YAML flow map, put a space after each "
+        "colon: {position: 0.001}"]),
+    ("robot.effort_limits={arm_joint_1:5.0}", [
+        "robot.effort_limits.arm_joint_1:5.0: a name with no value; in a YAML flow map, put a space after each "
+        "colon: {arm_joint_1: 5.0}"]),
 ])
 def test_bad_overrides_name_the_key(override, words):
     with pytest.raises(ScenarioError) as error:
