@@ -6,6 +6,7 @@ own); the command line chooses Agg, since it only writes files.
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.textpath import TextToPath
 
 from stc_drake.geometry.differential_drive import WHEEL_COUNT
 from stc_drake.robots.obstacles import OBSTACLE_COLOUR, footprint
@@ -15,6 +16,7 @@ FIGURE_SIZE = (12.0, 13.5)  # inches
 CONTACT_ROWS_HEIGHT = 4.5  # inches added for the contact panels
 DPI = 100
 SNAPSHOT_COUNT = 6
+TITLE_WIDTH = 0.95  # of the figure's width, the longest line of a title
 
 
 def run_figure(result, robot, *, title="", obstacles=()):
@@ -45,7 +47,7 @@ def run_figure(result, robot, *, title="", obstacles=()):
         _contact_panels(axes[3], robot, runs)
         _grip_and_torque_panels(axes[4], robot, runs)
     if title:
-        figure.suptitle(title)
+        _suptitle(figure, title)
     return figure
 
 
@@ -64,7 +66,8 @@ def top_view_figure(result, robot, *, title="", obstacles=()):
     figure, ax = plt.subplots(figsize=(9.0, 5.5), dpi=DPI, layout="constrained")
     _snapshot_panel(ax, result, robot, obstacles)
     if title:
-        ax.set_title(title)
+        heading = ax.set_title(title)
+        heading.set_text(wrapped(title, heading.get_fontproperties(), TITLE_WIDTH * figure.get_figwidth()))
     return figure
 
 
@@ -100,8 +103,41 @@ def comparison_figure(runs, robot, title=""):
         _contact_panels(axes[3], robot, labelled)
         _grip_and_torque_panels(axes[4], robot, labelled)
     if title:
-        figure.suptitle(title)
+        _suptitle(figure, title)
     return figure
+
+
+def wrapped(text: str, font, width: float) -> str:
+    """`text` broken at its spaces into lines no wider than `width` in `font`; a word wider than
+    that has a line of its own.
+
+    Args:
+        text: The text.
+        font: Its matplotlib FontProperties.
+        width: The widest line (inches).
+
+    Returns:
+        The text, its lines joined by newlines.
+    """
+    measure = TextToPath()
+    widest = 72.0 * width  # points
+
+    def fits(line):
+        return measure.get_text_width_height_descent(line, font, ismath=False)[0] <= widest
+
+    lines = []
+    for word in text.split(" "):
+        if lines and fits(f"{lines[-1]} {word}"):
+            lines[-1] = f"{lines[-1]} {word}"
+        else:
+            lines.append(word)
+    return "\n".join(lines)
+
+
+def _suptitle(figure, title):
+    """Gives `figure` the title `title`, its lines wrapped to the figure's width."""
+    text = figure.suptitle(title)
+    text.set_text(wrapped(title, text.get_fontproperties(), TITLE_WIDTH * figure.get_figwidth()))
 
 
 def _panels(contact):

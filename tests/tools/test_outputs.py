@@ -64,6 +64,25 @@ def test_simulate_writes_result_figure_and_recording(short_scenario, tmp_path, c
     np.testing.assert_allclose(matrix[12:15], target, atol=1e-9)  # column-major: the translation last
 
 
+@pytest.mark.slow
+def test_a_long_title_is_wrapped_within_the_figure(short_scenario):
+    """Nine --set overrides make a title twice the figure's width: its lines, all of it, lie
+    within the figure's edges."""
+    sets = ["path.duration=1.0", "controller.period=0.01", "initial_arm_deg=[60.0, 20.0, -60.0]",
+            "controller.stability_weight=0.05", "controller.zmp_margin=0.004", "external_force=[1.0, 0.0, 0.0]",
+            "controller.enforce_stc=true", "log_period=0.02", "payload.mass=0.5"]
+    args = cli._parser().parse_args(["simulate", str(short_scenario), "--out", "x",
+                                     *(word for value in sets for word in ("--set", value))])
+    scenario = cli.load_run(args.scenario, overrides=args.set)
+    figure = plotting.run_figure(simulate(scenario), load_robot(scenario), title=cli.run_title(args))
+    figure.canvas.draw()
+    title = figure._suptitle
+    box = title.get_window_extent(figure.canvas.get_renderer())
+    assert 0.0 <= box.x0 < box.x1 <= figure.bbox.width
+    assert "\n" in title.get_text() and title.get_text().replace("\n", " ") == cli.run_title(args)
+    matplotlib.pyplot.close(figure)
+
+
 def test_plotting_is_headless():
     assert matplotlib.get_backend().lower() == "agg"
 
