@@ -12,9 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from stc_drake import Scenario, add_contact_robot, add_stc_planner, load_robot
-from stc_drake.config.planner import ControllerConfig
-from stc_drake.config.simulation import SimulationConfig
+from stc_drake import ControllerConfig, Scenario, SimulationConfig, add_contact_robot, add_stc_planner, load_robot
 
 DURATION = 4.0  # s
 PERIOD = 0.02  # s

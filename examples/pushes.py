@@ -14,9 +14,8 @@ recovery off and on.
 import argparse
 import math
 
-from stc_drake.config.loading import load_scenario
+from stc_drake import load_scenario, simulate
 from stc_drake.planning.pivot import exact_room, push_room
-from stc_drake.simulation.run import simulate
 
 GRAVITY = 9.81  # m/s²
 ROBOT = {"weight": 18.0 * GRAVITY, "height": 0.32, "inertia": 3.5, "lever": 0.7}  # N, m, kg·m², m

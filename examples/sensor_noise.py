@@ -24,9 +24,7 @@ import warnings
 
 import numpy as np
 
-from stc_drake.config.loading import load_scenario
-from stc_drake.errors import UnstableStartWarning
-from stc_drake.simulation.run import simulate
+from stc_drake import UnstableStartWarning, load_scenario, simulate
 
 LOCALISER = "simulation.faults.state_noise={position: 0.01, heading_deg: 1.0, joint_angle_deg: 0.05}"
 EVERY_JOINT = ("simulation.faults.state_noise={position: 0.001, heading_deg: 0.5, joint_angle_deg: 0.5, "

@@ -16,11 +16,7 @@ import sys
 
 import numpy as np
 
-from stc_drake.config.loading import load_scenario
-from stc_drake.planning.ground_forces import GroundContacts
-from stc_drake.planning.ports import spatial_force
-from stc_drake.robots.model_files import load_robot
-from stc_drake.simulation.run import simulate
+from stc_drake import GroundContacts, build_diagram, load_scenario, simulate
 
 DEFAULT_SCENARIOS = ["paper_sim1", "paper_sim2", "push_force", "carry_payload",
                      "paper_sim2 path.duration=2.0"]
@@ -37,11 +33,11 @@ def load_errors(scenario_text: str) -> tuple[np.ndarray, np.ndarray]:
     """
     name, *overrides = scenario_text.split()
     scenario = load_scenario(name, overrides=overrides + ["simulation.mode=contact"])
-    result = simulate(scenario)
-    robot = load_robot(scenario)
+    diagram = build_diagram(scenario)
+    result = simulate(scenario, diagram)
+    robot, force = diagram.robot, diagram.resolved.external_force  # the planner's model, the hand's steady force
     contacts = GroundContacts.of(robot.polygon, robot.geometry)
     context = robot.plant.CreateDefaultContext()
-    force = spatial_force(scenario.external_force)
     n = robot.polygon.vertex_count
     predicted = []
     for q, command, acceleration in zip(result.configuration, result.velocity_command, result.acceleration):

@@ -31,6 +31,7 @@ from stc_drake.hardware.robot_side import CommandGuard, StatusSender
 from stc_drake.hardware.station import Station, add_planner_wire, add_robot_driver, make_station
 from stc_drake.planning.controller import StcQpController
 from stc_drake.planning.estimator import StateEstimator, add_state_estimator
+from stc_drake.planning.ground_forces import GroundContacts
 from stc_drake.planning.monitor import ZmpMonitor
 from stc_drake.planning.path import CosinePath, EndEffectorPathSource
 from stc_drake.planning.planner import StcPlanner, add_stc_planner
@@ -55,7 +56,8 @@ __all__ = [
     "StatusSender", "WireConfig", "WireFaultsConfig", "WireResult", "WireWarning", "add_planner_wire",
     "add_robot_driver", "make_station", "simulate_over_lcm",
     "ControllerConfig", "ControllerStatus", "CosinePath", "DifferentialDriveGeometry", "DriftConfig",
-    "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "ImuNoiseConfig", "JointIntegrator", "ModelWarning",
+    "EndEffectorPathSource", "EstimatorConfig", "FaultsConfig", "GroundContacts", "ImuNoiseConfig", "JointIntegrator",
+    "ModelWarning",
     "MonitorConfig", "NonholonomicBase", "ObstacleAvoidanceConfig", "ObstacleConfig", "PathConfig", "PayloadConfig",
     "Phase", "PushConfig", "PushImpulseConfig", "RecoveryConfig", "ResolvedScenario", "RobotDescription",
     "RobotModel", "RowBlock", "RowFamily", "Scenario", "ScenarioError", "SimulationConfig", "SimulationResult",

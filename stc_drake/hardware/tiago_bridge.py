@@ -1,4 +1,4 @@
-"""The ROS-free core of a ROS 2 bridge between PAL Robotics' TIAGo and the planner's LCM messages.
+"""The ROS-free core of a ROS 2 bridge between PAL Robotics' TIAGo and the planner's LCM messages::
 
         /joint_states, odometry ─▶ status_from_ros ─▶ robot_status ─▶ planner
         planner ─▶ robot_command ─▶ CommandWatchdog ─▶ Twist ─▶ mobile_base_controller

@@ -45,7 +45,8 @@ class StcDiagram(Diagram):
     """The whole planner for one scenario; `Simulator(diagram).AdvanceTo(scenario.end_time)`
     runs it (`simulate` does, and collects the logs).
 
-    Attributes: scenario; robot (the planner's RobotModel) and its plant;
+    Attributes: scenario; resolved (the ResolvedScenario it is built from); robot (the planner's
+    RobotModel) and its plant;
     planner (the StcPlanner) and its path, controller and monitor; in
     kinematic mode base and arm, in contact mode contact_plant (the dynamic
     plant); scene_graph; `loggers` maps a signal name to its VectorLogSink.
