@@ -12,7 +12,12 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
-from stc_drake.config.loading import bundled_scenario_names, load_scenario, scenario_label
+from stc_drake.config.loading import (
+    bundled_scenario_names,
+    bundled_scenarios_directory,
+    load_scenario,
+    scenario_label,
+)
 from stc_drake.errors import ScenarioNotice, UnstableStartWarning
 from stc_drake.robots.model_files import load_robot
 from stc_drake.simulation.diagram import build_diagram
@@ -56,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnstableStartWarning)
         warnings.simplefilter("always", ScenarioNotice)
+        args.caught_warnings = CaughtWarnings(caught)
         try:
             return args.run(args)
         except (KeyboardInterrupt, InterruptedRun):
@@ -65,13 +71,52 @@ def main(argv: list[str] | None = None) -> int:
             print(f"stc-drake: error: {error}", file=sys.stderr)
             return 2
         finally:
-            for warning in caught:
-                kind = "notice" if issubclass(warning.category, ScenarioNotice) else "warning"
-                print(f"stc-drake: {kind}: {warning.message}", file=sys.stderr)
+            args.caught_warnings.flush()
+
+
+class CaughtWarnings:
+    """The warnings a command caught, printed on stderr as `stc-drake: notice: ...` (a ScenarioNotice)
+    or `stc-drake: warning: ...`, each distinct line once: a sweep's runs give the same notice each.
+
+    Args:
+        caught: The list `warnings.catch_warnings(record=True)` fills.
+    """
+
+    def __init__(self, caught: list):
+        self.caught, self.printed = caught, set()
+
+    def flush(self) -> None:
+        """Prints the lines of the warnings caught since the last flush that are not printed yet."""
+        for warning in self.caught:
+            kind = "notice" if issubclass(warning.category, ScenarioNotice) else "warning"
+            line = f"stc-drake: {kind}: {warning.message}"
+            if line not in self.printed:
+                self.printed.add(line)
+                print(line, file=sys.stderr)
+        self.caught.clear()
+
+
+class _DefaultsHelp(argparse.ArgumentDefaultsHelpFormatter):
+    """Adds an option's default to its help where there is one to show: not for a required option,
+    a flag, a repeatable one that starts empty, or one that is None without it (its help says
+    what happens then)."""
+
+    def _get_help_string(self, action):
+        default = action.default
+        if action.required or default is None or default is False or (isinstance(default, list) and not default):
+            return action.help
+        return super()._get_help_string(action)
+
+
+SWEEP_DESCRIPTION = (
+    "A sweep spec is YAML: scenario (a file, a bundled name or FILE:NAME); parameters, a list of {key: "
+    "DOTTED.KEY, and one of values: [...], linspace: [start, stop, count], uniform: [low, high] or choice: "
+    "[...]}; samples (draws of the uniform and choice ones per grid point) with seed; and, optionally, "
+    "variants: {NAME: {KEY: VALUE, ...}, ...}, every run once per variant. See docs/sweeps.md.")
 
 
 def _parser():
-    defaults = argparse.ArgumentDefaultsHelpFormatter
+    defaults = _DefaultsHelp
     parser = argparse.ArgumentParser(
         prog="stc-drake", description="Tip-over-safe planning for mobile manipulators.", formatter_class=defaults)
     parser.add_argument("--version", action="version", version=f"%(prog)s {version('stc-drake')}")
@@ -152,11 +197,13 @@ def _parser():
 
     sweep = commands.add_parser("sweep", help="run a sweep spec's runs on Dask into DIR/runs.csv and DIR/map.png "
                                               "(and, for a spec with variants, DIR/variants.txt)",
-                                formatter_class=defaults)
-    sweep.add_argument("spec", type=Path, help="the sweep spec, a YAML file (see stc_drake.tools.sweep_spec)")
+                                description=SWEEP_DESCRIPTION, formatter_class=defaults)
+    bundled_sweeps = sorted(path.stem for path in bundled_scenarios_directory().glob("sweep_*.yaml"))
+    sweep.add_argument("spec", type=Path, help=f"the sweep spec, a YAML file or a bundled one's name "
+                                               f"({', '.join(bundled_sweeps)}; see docs/sweeps.md)")
     sweep.add_argument("--out", type=Path, required=True, help="folder for runs.csv and map.png; rerun to resume")
-    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
-                                           "(default: a local cluster)")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786; "
+                                           "without it, a local cluster")
     sweep.add_argument("--workers", type=int, default=os.cpu_count(), help="worker processes of the local cluster")
     sweep.add_argument("--keep-results", action="store_true", help="also write each run's result as DIR/HASH.npz")
     sweep.set_defaults(run=_sweep)
@@ -169,8 +216,8 @@ def _parser():
                                                    "(benchmark_smoke, benchmark_tipover; see docs/benchmark.md)")
     benchmark.add_argument("--out", type=Path, required=True, help="folder for the tables and the report; "
                                                                    "rerun to resume")
-    benchmark.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786 "
-                                               "(default: a local cluster)")
+    benchmark.add_argument("--scheduler", help="address of a running Dask scheduler, e.g. tcp://HOST:8786; "
+                                               "without it, a local cluster")
     benchmark.add_argument("--workers", type=int, default=os.cpu_count(),
                            help="worker processes of the local cluster")
     benchmark.add_argument("--keep-results", action="store_true",
@@ -272,8 +319,9 @@ def _simulate(args):
         print(format_wire(wire))
     print("wrote " + ", ".join(str(path) for path in written))
     outcome = outcome_warning(result)
-    if outcome is not None:
+    if outcome is not None:  # the headline: what happened
         print(f"stc-drake: warning: {scenario_label(args.scenario)}: {outcome}", file=sys.stderr)
+    _flush_caught_warnings(args)  # a warning of the start, say, explains the run's own that follow
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})
     relaxation = relaxation_warning(result, robot, scenario.controller)
     if relaxation is not None:
@@ -338,6 +386,14 @@ def run_title(args) -> str:
     return scenario_label(args.scenario) + (f" ({', '.join(changes)})" if changes else "")
 
 
+def _flush_caught_warnings(args):
+    """Prints the warnings `main` caught so far (those of the scenario and its start), which explain
+    the run's own warning lines that follow."""
+    caught = getattr(args, "caught_warnings", None)
+    if caught is not None:
+        caught.flush()
+
+
 def _warn_of_tipping(results):
     """Prints a warning line on stderr for each way each run tipped, and each support that lifted,
     wheel that slipped or actuator that saturated; returns whether any run tipped (`report.tipped`)."""
@@ -376,6 +432,7 @@ def _compare(args):
                   args.out / "comparison.png")
     print(table)
     print(f"wrote {args.out / 'comparison.png'}, {args.out / 'comparison.txt'}, {args.out / 'comparison.csv'}")
+    _flush_caught_warnings(args)
     tipped = _warn_of_tipping(results)
     return TIPPED_EXIT_CODE if tipped and args.fail_on_tip else 0
 
@@ -403,7 +460,9 @@ def _sweep(args):
     rows = sweep.read_table(report.table)
     drawn = draw_map(spec, rows, args.out / "map.png")
     print(f"{report.runs} runs: {report.present} already in {report.table}, {report.submitted} run now, "
-          f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn else ""))
+          f"{report.failed} failed" + (f"; wrote {args.out / 'map.png'}" if drawn.drawn else ""))
+    for note in drawn.notes:
+        print(f"stc-drake: notice: {note}", file=sys.stderr)
     if spec.variants:
         from stc_drake.tools.sweep_variants import format_variants, variant_figures
         table = format_variants(variant_figures(rows))

@@ -77,6 +77,12 @@ def test_overrides_are_typed_and_checked_as_in_the_file():
     ("controller.period", ["--set", "KEY=VALUE"]),
     ("controller.period=", ["--set controller.period", "needs a value"]),
     ("initial_arm_deg=[1, 2", ["--set initial_arm_deg", "not valid YAML"]),
+    ("simulation.faults.state_noise={position:0.001}", [
+        "simulation.faults.state_noise.position:0.001: unknown key; in a YAML flow map, put a space after each "
+        "colon: {position: 0.001}"]),
+    ("robot.effort_limits={arm_joint_1:5.0}", [
+        "robot.effort_limits.arm_joint_1:5.0: a name with no value; in a YAML flow map, put a space after each "
+        "colon: {arm_joint_1: 5.0}"]),
 ])
 def test_bad_overrides_name_the_key(override, words):
     with pytest.raises(ScenarioError) as error:
@@ -182,6 +188,49 @@ def test_version_and_defaults_in_help(capsys):
     with pytest.raises(SystemExit):
         cli.main(["bench", "--help"])
     assert "(default: 5)" in capsys.readouterr().out
+
+
+def _subcommand_helps():
+    """Each subcommand's name and its --help text, its whitespace made single spaces."""
+    import argparse
+    commands, = (action for action in cli._parser()._actions if isinstance(action, argparse._SubParsersAction))
+    return {name: " ".join(parser.format_help().split()) for name, parser in commands.choices.items()}
+
+
+def test_help_shows_a_default_only_where_there_is_one():
+    """No "(default: None)" for a required --out or for an option whose help says what happens
+    without it, none for a flag or an empty --set; the defaults that are values stay."""
+    helps = _subcommand_helps()
+    assert sorted(helps) == ["bench", "benchmark", "compare", "diagram", "plan", "robot", "simulate", "sweep"]
+    for name, text in helps.items():
+        for empty in ("(default: None)", "(default: False)", "(default: [])"):
+            assert empty not in text, f"stc-drake {name} --help shows {empty}"
+    assert "--out OUT folder for the outputs --meshcat" in helps["simulate"]
+    assert "without it none is written --wait WAIT seconds to wait for the planner's first command (default: " \
+           "60.0)" in helps["robot"]
+    assert "without it, a local cluster --workers" in helps["sweep"] and helps["sweep"].count("(default: ") == 1
+    assert "simulations (and constructions) per scenario (default: 5)" in helps["bench"]
+
+
+def test_sweep_help_describes_the_spec_and_sends_to_its_page():
+    text = _subcommand_helps()["sweep"]
+    assert "stc_drake.tools.sweep_spec" not in text
+    assert "parameters, a list of {key: DOTTED.KEY, and one of values: [...], linspace: [start, stop, count]" in text
+    assert "See docs/sweeps.md." in text and "sweep_heading_direction," in text
+
+
+@pytest.mark.slow
+def test_a_start_outside_the_polygon_is_explained_before_the_tipping_it_causes(tmp_path, capsys):
+    """The polygon lies 0.5 m ahead of the trunk, the centre of mass 265.8 mm outside it: the
+    warning of the start comes first, then the run's own lines of its tipping."""
+    path = tmp_path / "unstable.yaml"
+    path.write_text("robot: {support_polygon: [[0.50, -0.01, -0.1], [0.48, 0.0, -0.1], [0.50, 0.01, -0.1]]}\n"
+                    "path: {duration: 0.2}\n")
+    assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("stc-drake: ")]
+    assert lines[0].startswith("stc-drake: warning: the initial configuration is not stable: its zero-moment point "
+                               "lies outside the support polygon (stability margin -265.8 mm)")
+    assert len(lines) >= 2 and all(line.startswith("stc-drake: warning: unstable: ") for line in lines[1:])
 
 
 def test_a_misspelt_section_is_named_as_a_typo_not_as_a_scenario(tmp_path):
