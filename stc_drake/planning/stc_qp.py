@@ -357,8 +357,10 @@ class StcQp:
 def unmet_families(blocks: Sequence[RowBlock], command: np.ndarray) -> frozenset:
     """The families whose moving rows a stop's `command` misses: what kept the robot from moving on.
 
-    A block with variables of its own (the ground's split of the forces) misses when no choice of
-    them meets its rows at `command` (`ground_forces.block_shortfall`).
+    A block with a variable of its own (the ground's split of the forces, w) misses where no w
+    meets its rows at `command`: then the two rows that bound w from either side and cross
+    furthest name the families (`_rows_no_split_meets`); one with more variables, where the best
+    choice of them misses (`ground_forces.block_shortfall`).
 
     Args:
         blocks: The period's RowBlocks of Phase.MOVING.
@@ -367,17 +369,41 @@ def unmet_families(blocks: Sequence[RowBlock], command: np.ndarray) -> frozenset
     Returns:
         The names of the families with a row missed by more than BINDING_TOLERANCE.
     """
-    unmet = set()
+    unmet, split = set(), {}
     for block in blocks:
         if not block.count:
             continue
-        names = np.array(block.families())
-        if block.own_variables:
-            if block_shortfall(block._replace(bound=block.bound - block.matrix @ command)) > BINDING_TOLERANCE:
-                unmet.update(names)
-        else:
-            unmet.update(names[block.matrix @ command - block.bound > BINDING_TOLERANCE])
+        room = block.bound - block.matrix @ command  # what the rows leave their own variables
+        if block.own_variables == 0:
+            unmet.update(block.families()[row] for row in np.flatnonzero(room < -BINDING_TOLERANCE))
+        elif block.own_variables == 1:  # gathered by size, to be looked at together
+            split.setdefault(block.count, []).append((block, room))
+        elif block_shortfall(block._replace(bound=room)) > BINDING_TOLERANCE:
+            unmet.update(block.families())
+    for gathered in split.values():
+        coefficients = np.array([block.auxiliary[:, 0] for block, _ in gathered])
+        for k, rows in enumerate(_rows_no_split_meets(coefficients, np.array([room for _, room in gathered]))):
+            unmet.update(gathered[k][0].families()[row] for row in rows)
     return frozenset(unmet)
+
+
+def _rows_no_split_meets(coefficients: np.ndarray, room: np.ndarray) -> list:
+    """For each line k of rows a_k·w ≤ room_k, w one free number: the rows that no w meets
+    together, those without w that fail on their own and, where the rows bounding w from above
+    and below cross, the two that cross furthest (each by more than BINDING_TOLERANCE, in the
+    rows' units)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = room / coefficients
+    upper, lower = coefficients > 1e-12, coefficients < -1e-12
+    highest = np.argmin(np.where(upper, ratio, np.inf), axis=1)  # the row that sets the most w may be
+    lowest = np.argmax(np.where(lower, ratio, -np.inf), axis=1)  # and the least
+    lines = np.arange(coefficients.shape[0])
+    w = ratio[lines, highest]
+    crossed = (upper.any(axis=1) & lower.any(axis=1)
+               & (coefficients[lines, lowest] * w - room[lines, lowest] > BINDING_TOLERANCE))
+    alone = ~(upper | lower) & (room < -BINDING_TOLERANCE)
+    return [list(np.flatnonzero(alone[k])) + ([int(highest[k]), int(lowest[k])] if crossed[k] else [])
+            for k in lines]
 
 
 def state_error(robot: RobotModel, config) -> np.ndarray | None:

@@ -17,7 +17,7 @@ from stc_drake.planning.ground_forces import block_shortfall
 from stc_drake.planning.qp import BINDING_TOLERANCE, CONSTRAINT_TOLERANCE
 from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.obstacles import OBSTACLE
-from stc_drake.planning.stc_qp import ControllerStatus, StcQp
+from stc_drake.planning.stc_qp import ControllerStatus, StcQp, unmet_families
 from stc_drake.simulation.run import simulate
 
 SAFETY = ObstacleAvoidanceConfig().safety_distance
@@ -256,8 +256,10 @@ def test_a_stop_names_the_moving_rows_its_braking_command_missed(moving_robot):
     by_hand = set()
     for block in qp.blocks(blocked, Phase.MOVING):
         if block.own_variables:  # its rows at the command, with the best split of its forces
-            if block_shortfall(block._replace(bound=block.bound - block.matrix @ command)) > BINDING_TOLERANCE:
-                by_hand.update(block.families())
+            named = unmet_families([block], command)
+            missed = block_shortfall(block._replace(bound=block.bound - block.matrix @ command)) > BINDING_TOLERANCE
+            assert bool(named) == missed and named <= set(block.families())
+            by_hand |= named
         else:
             by_hand.update(name for name, value, bound in zip(block.families(), block.matrix @ command, block.bound)
                            if value > bound + BINDING_TOLERANCE)
