@@ -2,10 +2,18 @@
 
 Read with Drake's `yaml_load_typed`: unknown keys fail with their name, and
 anything left out keeps the Scenario's defaults.
+
+A relative file path in a scenario (`model_url: bot.urdf`, a `packages` folder) is read from
+the folder of the file that writes it, as Drake reads a path in a package.xml or a model
+directive, and one in a `--set` override from the current folder, as a shell reads it; both
+are made absolute when the scenario is loaded, so that a Scenario carried elsewhere (a Dask
+worker, a saved result) still finds them. A Scenario made in Python is left as it is.
+`package://` and `file://` URLs and absolute paths are never changed.
 """
 
 import dataclasses
 import difflib
+import os
 import warnings
 from collections.abc import Iterable
 from pathlib import Path
@@ -35,7 +43,8 @@ def load_scenario(source: str | Path, defaults: Scenario | None = None, *, overr
         name: The named scenario to pick from a file of named scenarios.
 
     Returns:
-        The Scenario.
+        The Scenario, its relative file paths made absolute (module docstring): the file's
+        against the file's folder, the overrides' against the current folder.
 
     Raises:
         ScenarioError: (a ValueError) naming the file and the offending key.
@@ -48,14 +57,45 @@ def load_scenario(source: str | Path, defaults: Scenario | None = None, *, overr
         check_yaml_against_schema(data, Scenario)
     except ScenarioError as error:
         raise ScenarioError(f"{label}: {error}") from None
+    absolute_paths(data, Path(path).absolute().parent)
     for override in overrides:
-        _merge(data, _parse_override(override))
+        _merge(data, absolute_paths(_parse_override(override), Path.cwd()))
     try:
         check_yaml_against_schema(data, Scenario)
     except ScenarioError as error:
         raise ScenarioError(f"--set: {error}") from None
     text = yaml_dump(normalise_numbers(data, Scenario)) if data else "{}"
     return yaml_load_typed(schema=Scenario, data=text, defaults=defaults or Scenario())
+
+
+def absolute_paths(data: dict, folder: Path) -> dict:
+    """Makes the relative file paths of a scenario's YAML data absolute against `folder`.
+
+    The file paths are `model_url` where it is no URL and the folders of `packages`; a
+    leading `~` is the user's home. Anything that is not text is left for the schema check.
+
+    Args:
+        data: A scenario's YAML data, or part of one from the top (an override); changed in place.
+        folder: The folder the paths are relative to.
+
+    Returns:
+        `data`.
+    """
+    if isinstance(data.get("model_url"), str) and "://" not in data["model_url"]:
+        data["model_url"] = _absolute(data["model_url"], folder)
+    packages = data.get("packages")
+    if isinstance(packages, dict):
+        for package, package_folder in packages.items():
+            if isinstance(package_folder, str):
+                packages[package] = _absolute(package_folder, folder)
+    return data
+
+
+def _absolute(text, folder):
+    """The path `text` made absolute against `folder`, `.` and `..` taken out; empty text as it is."""
+    if not text.strip():
+        return text
+    return os.path.normpath(folder / Path(text).expanduser())
 
 
 def resolve_scenario(name: str | Path) -> Path:
