@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from stc_drake.geometry.arrays import checked_vector
+
 BASE_POSE_SIZE = 3
 WHEEL_COUNT = 2
 
@@ -53,7 +55,17 @@ class DifferentialDriveGeometry:
 
         Returns:
             (v, θ̇): the axle centre's forward speed (m/s) and the yaw rate (rad/s).
+
+        Raises:
+            ValueError: If `wheel_rates` has fewer than 2 entries, or an entry that is NaN or ±inf.
         """
+        rates = checked_vector(wheel_rates, WHEEL_COUNT, "DifferentialDriveGeometry.axle_speed_and_yaw_rate: "
+                               "wheel_rates", "the wheel rates (ω_L, ω_R) in rad/s", at_least=True)
+        return self._axle_speed_and_yaw_rate(rates)
+
+    def _axle_speed_and_yaw_rate(self, wheel_rates):
+        """`axle_speed_and_yaw_rate`, unchecked: for this module's functions, which the base's
+        integrator calls at every step."""
         left, right = wheel_rates[0], wheel_rates[1]
         r, b = self.wheel_radius, self.half_track
         return 0.5 * r * (left + right), 0.5 * r * (right - left) / b
@@ -68,8 +80,11 @@ def nonholonomic_constraint(q: ArrayLike, geometry: DifferentialDriveGeometry) -
 
     Returns:
         A(q), 1 × len(q).
+
+    Raises:
+        ValueError: If q has fewer than 3 entries, or an entry that is NaN or ±inf.
     """
-    q = np.asarray(q, dtype=float)
+    q = _checked_configuration("nonholonomic_constraint", q)
     theta = q[2]
     row = np.zeros((1, q.size))
     row[0, :BASE_POSE_SIZE] = (-np.sin(theta), np.cos(theta), geometry.axle_offset)
@@ -85,13 +100,22 @@ def nonholonomic_map(q: ArrayLike, geometry: DifferentialDriveGeometry) -> np.nd
 
     Returns:
         K(q), shape (3 + n) × (2 + n) for an arm of n joints.
+
+    Raises:
+        ValueError: If q has fewer than 3 entries, or an entry that is NaN or ±inf.
     """
-    q = np.asarray(q, dtype=float)
+    q = _checked_configuration("nonholonomic_map", q)
     arm_count = q.size - BASE_POSE_SIZE
     K = np.zeros((q.size, WHEEL_COUNT + arm_count))
     K[:BASE_POSE_SIZE, :WHEEL_COUNT] = base_velocity_matrix(q[2], geometry)
     K[BASE_POSE_SIZE:, WHEEL_COUNT:] = np.eye(arm_count)
     return K
+
+
+def _checked_configuration(what, q):
+    """q as a float vector of 3 entries or more, checked (`arrays.checked_vector`)."""
+    return checked_vector(q, BASE_POSE_SIZE, f"{what}: q", "the configuration (x_t, y_t, θ_t, q_m…) in m and rad",
+                          at_least=True)
 
 
 def base_velocity(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDriveGeometry) -> np.ndarray:
@@ -105,7 +129,7 @@ def base_velocity(theta: float, wheel_rates: ArrayLike, geometry: DifferentialDr
     Returns:
         (ẋ_t, ẏ_t, θ̇_t) in m/s and rad/s.
     """
-    v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
+    v, yaw_rate = geometry._axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
     c, s = math.cos(theta), math.sin(theta)
     # The axle centre moves forward at v; the trunk origin, d behind it, sideways at −d θ̇ too.
@@ -140,7 +164,7 @@ def base_translation_bias(theta: float, wheel_rates: ArrayLike, geometry: Differ
     Returns:
         (ẍ_t, ÿ_t), world frame (m/s²).
     """
-    v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
+    v, yaw_rate = geometry._axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
     c, s = math.cos(theta), math.sin(theta)
     return yaw_rate * (-s * v + c * d * yaw_rate), yaw_rate * (c * v + s * d * yaw_rate)
@@ -163,7 +187,7 @@ def advance_base_pose(pose: ArrayLike, wheel_rates: ArrayLike, duration: float,
         (x_t, y_t, θ_t) at the end (m, rad).
     """
     x, y, theta = pose
-    v, yaw_rate = geometry.axle_speed_and_yaw_rate(wheel_rates)
+    v, yaw_rate = geometry._axle_speed_and_yaw_rate(wheel_rates)
     d = geometry.axle_offset
     half_turn = 0.5 * yaw_rate * duration
     # Chord of the arc: v·τ·sin(φ)/φ along the mean heading, φ half the turn.

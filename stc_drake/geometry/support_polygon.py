@@ -10,6 +10,8 @@ exactly when the zero-moment point (ZMP) lies inside the polygon.
 import numpy as np
 from numpy.typing import ArrayLike
 
+from stc_drake.geometry.arrays import checked_number, checked_vector
+
 PLANE_TOLERANCE = 1e-9  # m, how far the vertices may stray from one horizontal plane
 
 
@@ -90,8 +92,17 @@ class SupportPolygon:
 
         Returns:
             (n,) distances, one per edge.
+
+        Raises:
+            ValueError: If `point_xy` has fewer than 2 entries, or an entry that is NaN or ±inf.
         """
-        return self._inward_normals @ np.asarray(point_xy, dtype=float)[:2] - self._edge_offsets
+        point = checked_vector(point_xy, 2, "SupportPolygon.edge_distances: point_xy",
+                               "(x, y) of a ground point in m, trunk frame", at_least=True)
+        return self._distances(point)
+
+    def _distances(self, point_xy):
+        """`edge_distances` of a float array of at least 2 entries, unchecked."""
+        return self._inward_normals @ point_xy[:2] - self._edge_offsets
 
     def margin(self, point_xy: ArrayLike) -> float:
         """Signed distance (m) from a ground point to the nearest edge line, positive inside.
@@ -101,6 +112,9 @@ class SupportPolygon:
 
         Returns:
             The least of `edge_distances` (m).
+
+        Raises:
+            ValueError: As `edge_distances`.
         """
         return float(self.edge_distances(point_xy).min())
 
@@ -130,8 +144,12 @@ def stability_twists(polygon: SupportPolygon, force: ArrayLike, moment: ArrayLik
 
     Returns:
         (n,) stability twists u, one per edge (N·m); all ≤ 0 when the ZMP lies inside.
+
+    Raises:
+        ValueError: If `force` or `moment` is not 3 finite numbers.
     """
-    return polygon.twist_matrix @ np.concatenate([force, moment])
+    force, moment = _checked_wrench("stability_twists", force, moment)
+    return _twists(polygon, force, moment)
 
 
 def zero_moment_point(force: ArrayLike, moment: ArrayLike, plane_height: float) -> np.ndarray:
@@ -149,8 +167,40 @@ def zero_moment_point(force: ArrayLike, moment: ArrayLike, plane_height: float) 
         (x, y) of the ZMP in the trunk frame (m).
 
     Raises:
+        ValueError: If f_z is not positive, `force` or `moment` is not 3 finite numbers, or
+            `plane_height` is not finite.
+    """
+    force, moment = _checked_wrench("zero_moment_point", force, moment)
+    plane_height = checked_number(plane_height, "zero_moment_point: plane_height",
+                                  "z of the ground plane in m, trunk frame")
+    return _zero_moment_point(force, moment, plane_height)
+
+
+def wrench_stability(polygon: SupportPolygon, force: np.ndarray, moment: np.ndarray) -> tuple:
+    """The stability twists, ZMP and margin of a support wrench (f, τ) that the caller computed:
+    `stability_twists`, `zero_moment_point` in the polygon's plane and `SupportPolygon.margin`,
+    without checking the arrays (what the ZMP monitor reads every period, from the plant).
+
+    Args:
+        polygon: The support polygon.
+        force: f (N), trunk frame: 3 finite floats.
+        moment: τ (N·m) about the trunk origin, trunk frame: 3 finite floats.
+
+    Returns:
+        (u (N·m, one per edge), the ZMP's (x, y) (m), its margin (m, positive inside)).
+
+    Raises:
         ValueError: If f_z is not positive.
     """
+    zmp = _zero_moment_point(force, moment, polygon.height)
+    return _twists(polygon, force, moment), zmp, float(polygon._distances(zmp).min())
+
+
+def _twists(polygon, force, moment):
+    return polygon.twist_matrix @ np.concatenate([force, moment])
+
+
+def _zero_moment_point(force, moment, plane_height):
     fz = force[2]
     if not fz > 0:
         raise ValueError(
@@ -160,6 +210,13 @@ def zero_moment_point(force: ArrayLike, moment: ArrayLike, plane_height: float) 
         (plane_height * force[0] - moment[1]) / fz,
         (plane_height * force[1] + moment[0]) / fz,
     ])
+
+
+def _checked_wrench(what, force, moment):
+    """(force, moment) of a support wrench as float vectors of 3, checked (`arrays.checked_vector`)."""
+    return (checked_vector(force, 3, f"{what}: force", "the support force f in N, trunk frame"),
+            checked_vector(moment, 3, f"{what}: moment", "the support moment τ in N·m about the trunk origin, "
+                           "trunk frame"))
 
 
 PAPER_VERTEX_COUNT = 3  # the paper's triangle, for which the normalised variance is its ūᵀAū

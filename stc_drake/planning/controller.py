@@ -11,6 +11,7 @@ from pydrake.geometry import QueryObject
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem, OutputPort
 
 from stc_drake.config.planner import ControllerConfig
+from stc_drake.geometry.arrays import checked_vector
 from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.planning.rows import RowFamily
 from stc_drake.planning.scratch import Scratch
@@ -210,8 +211,13 @@ class StcQpController(LeafSystem):
         Args:
             context: A context of this controller.
             command: q̇_v = (ω_L, ω_R, q̇_m…) (rad/s).
+
+        Raises:
+            ValueError: If `command` has the wrong shape or an entry that is NaN or ±inf.
         """
-        context.SetDiscreteState(self._command_state, np.asarray(command, dtype=float))
+        command = checked_vector(command, self.robot.reduced_velocity_count, "StcQpController.set_previous_command: "
+                                 "command", "the robot's velocities q̇_v in rad/s")
+        context.SetDiscreteState(self._command_state, command)
 
     def _update(self, context, discrete_state):
         q, desired_position, desired_velocity, force, tilt = eval_finite_inputs(
@@ -222,7 +228,7 @@ class StcQpController(LeafSystem):
         else:
             previous = context.get_discrete_state(self._command_state).get_value()
         last_status = context.get_discrete_state(self._status_state).GetAtIndex(0)
-        result = self.qp.solve(
+        result = self.qp.solve_unchecked(  # the inputs are sized by their ports and checked finite above
             context.get_time(), q, previous, desired_position, desired_velocity,
             external_force=None if force is None else spatial_force(force),
             query_object=self._query_input.Eval(context) if self._query_input.HasValue(context) else None,

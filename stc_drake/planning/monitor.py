@@ -14,7 +14,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
 from stc_drake.config.planner import MonitorConfig
-from stc_drake.geometry.support_polygon import stability_twists, zero_moment_point
+from stc_drake.geometry.arrays import checked_vector
+from stc_drake.geometry.support_polygon import wrench_stability
 from stc_drake.planning.ports import check_external_force_size, eval_finite_inputs, spatial_force
 from stc_drake.planning.scratch import Scratch
 from stc_drake.planning.tilt import TILT_SIZE, Stance, stance
@@ -58,11 +59,8 @@ def stability_reading(robot: RobotModel, plant_context: Context, q: ArrayLike, q
     """
     force_on_end_effector = None if external_force is None else spatial_force(external_force)
     force, moment = robot.support_wrench(plant_context, q, qdot_v, qddot_v, external_force=force_on_end_effector)
-    zmp = zero_moment_point(force, moment, robot.polygon.height)
-    return StabilityReading(
-        force=force, moment=moment,
-        twists=stability_twists(robot.polygon, force, moment),
-        zmp=zmp, margin=robot.polygon.margin(zmp))
+    twists, zmp, margin = wrench_stability(robot.polygon, force, moment)
+    return StabilityReading(force=force, moment=moment, twists=twists, zmp=zmp, margin=margin)
 
 
 class ZmpMonitor(LeafSystem):
@@ -216,8 +214,20 @@ class ZmpMonitor(LeafSystem):
 
         Returns:
             The support wrench, twists, ZMP and margin, in the trunk frame.
+
+        Raises:
+            ValueError: Naming the first array that has the wrong shape or an entry that is NaN
+                or ±inf.
         """
-        return stability_reading(self.robot, plant_context, q, qdot_v, qddot_v, external_force=external_force)
+        robot, what, nv = self.robot, "ZmpMonitor.evaluate", self.robot.reduced_velocity_count
+        q = checked_vector(q, robot.configuration_size, f"{what}: q", "the configuration q in m and rad")
+        qdot_v = checked_vector(qdot_v, nv, f"{what}: qdot_v", "the robot's velocities q̇_v in rad/s")
+        qddot_v = checked_vector(qddot_v, nv, f"{what}: qddot_v", "the robot's accelerations q̈_v in rad/s²")
+        if external_force is not None:
+            size = 3 if np.size(external_force) == 3 else 6
+            external_force = checked_vector(external_force, size, f"{what}: external_force", "a force f in N, or of "
+                                            "shape (6,) a spatial force [τ; f] in N·m and N, world frame")
+        return stability_reading(robot, plant_context, q, qdot_v, qddot_v, external_force=external_force)
 
     def _calc_reading(self, context, value):
         q, qdot_v, qddot_v, force = eval_finite_inputs(

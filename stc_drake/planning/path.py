@@ -19,6 +19,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem, OutputPo
 from pydrake.trajectories import PiecewisePolynomial
 
 from stc_drake.config.planner import PathConfig
+from stc_drake.geometry.arrays import checked_vector
 
 
 class CosinePath:
@@ -33,13 +34,16 @@ class CosinePath:
         displacement: d (world frame, m).
         lift: h (m).
         start: p0 (world frame, m).
+
+    Raises:
+        ValueError: If `start` is not 3 finite numbers.
     """
 
     def __init__(self, config: PathConfig, start: ArrayLike):
         self.duration = float(config.duration)
         self.displacement = np.asarray(config.displacement, dtype=float)
         self.lift = float(config.lift)
-        self.start = np.asarray(start, dtype=float)
+        self.start = checked_start("CosinePath", start)
 
     def position(self, t: float) -> np.ndarray:
         """p(t) in the world frame (m).
@@ -96,11 +100,14 @@ class WaypointPath:
         duration: T (s).
         start: p0 (world frame, m).
         curve: The PiecewisePolynomial of the offset p(t) − p0 (m), on [0, last waypoint's time].
+
+    Raises:
+        ValueError: If `start` is not 3 finite numbers.
     """
 
     def __init__(self, config: PathConfig, start: ArrayLike):
         self.duration = float(config.duration)
-        self.start = np.asarray(start, dtype=float)
+        self.start = checked_start("WaypointPath", start)
         rows = np.asarray(config.waypoints, dtype=float)
         times = np.concatenate([[0.0], rows[:, 0]])
         offsets = np.vstack([np.zeros(3), rows[:, 1:]]).T
@@ -124,6 +131,15 @@ class WaypointPath:
 
     def _clamped(self, t):
         return min(max(t, self.curve.start_time()), self.curve.end_time())
+
+
+def checked_start(what: str, start: ArrayLike) -> np.ndarray:
+    """A path's start p0 as a float vector of 3, checked (`arrays.checked_vector`).
+
+    Raises:
+        ValueError: Naming `what`'s start, if it is not 3 finite numbers.
+    """
+    return checked_vector(start, 3, f"{what}: start", "the path's start p0 in m, world frame")
 
 
 def end_effector_path(config: PathConfig, start: ArrayLike):
@@ -161,7 +177,7 @@ class EndEffectorPathSource(LeafSystem):
     def __init__(self, config: PathConfig, start: ArrayLike = (0.0, 0.0, 0.0)):
         super().__init__()
         self._path = end_effector_path(config, np.zeros(3))  # the shape; the start lives in the context
-        self._start_parameter = self.DeclareNumericParameter(BasicVector(np.asarray(start, dtype=float)))
+        self._start_parameter = self.DeclareNumericParameter(BasicVector(checked_start("EndEffectorPathSource", start)))
         self._position_output = self.DeclareVectorOutputPort(
             "position", 3, self._calc_position,
             prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
@@ -186,7 +202,11 @@ class EndEffectorPathSource(LeafSystem):
         Args:
             context: A context of this system.
             start: p0 (world frame, m).
+
+        Raises:
+            ValueError: If `start` is not 3 finite numbers.
         """
+        start = checked_start("EndEffectorPathSource.set_start", start)
         context.get_mutable_numeric_parameter(self._start_parameter).SetFromVector(start)
 
     def get_position_output_port(self) -> OutputPort:

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike
 from pydrake.geometry import QueryObject
 
 from stc_drake.config.planner import ControllerConfig
+from stc_drake.geometry.arrays import checked_number, checked_vector
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
 from stc_drake.geometry.support_polygon import normalised_variance_matrix
 from stc_drake.planning.clearance import Clearance
@@ -53,12 +54,13 @@ from stc_drake.planning.rows.rest import rest_twists
 from stc_drake.planning.rows.uncertainty import StateChanges
 from stc_drake.planning.rows.zmp import ZMP
 from stc_drake.planning.solvers import SolverCascade
-from stc_drake.planning.tilt import Stance, stance
+from stc_drake.planning.tilt import TILT_SIZE, Stance, stance
 from stc_drake.planning.workspace import LEAST_TIPPING, MAIN, PLAIN_STOP, RECOVER, RELAXED, STOP, Workspace
 from stc_drake.robots.robot_model import RobotModel
 
 __all__ = ["ControllerStatus", "StcQp", "StcQpResult"]  # the decision's types are StcQp's words too
 
+SPATIAL_FORCE_SIZE = 6  # [τ; f]
 SMOOTHNESS_WITH_NOISE = 0.03  # controller.smoothness_weight where the state is measured with noise
 NOISE_DEVIATIONS = 3.0  # a relaxed period within this many deviations of the state's error is the noise's
 RELAXED_EFFORT_WEIGHT = 1e-3  # 1/kg: the nominal cost's weight when the task gives way
@@ -71,10 +73,13 @@ class StcQp:
 
     `solve(...)` takes the configuration, the previous command, the desired end-effector
     position and velocity and the time, and returns an StcQpResult; `linearisation`, `plan` and
-    `stop` are its steps. The values are checked when the scenario is resolved
-    (`stc_drake.simulation.resolve`), not here. A caller that solves in several contexts at once
-    gives each its own `workspace` (`new_workspace()`; the StcQpController keeps one per
-    context); without one, this StcQp's own is used.
+    `stop` are its steps. The settings are checked when the scenario is resolved
+    (`stc_drake.simulation.resolve`), not here. The arrays given to `solve`, `linearisation` and
+    `noise_speed` are checked for their shapes and for NaN and ±inf; `solve_unchecked` skips
+    that for a caller that has checked them (the StcQpController), and `plan`, `recover` and
+    `stop`, the steps `solve` takes every period, take its checked arrays as they are. A caller
+    that solves in several contexts at once gives each its own `workspace` (`new_workspace()`;
+    the StcQpController keeps one per context); without one, this StcQp's own is used.
 
     Args:
         robot: The RobotModel.
@@ -126,11 +131,34 @@ class StcQp:
         all its supports, and whether the last period recovered; the rest as `linearisation`'s.
 
         Raises:
-            ValueError: If a robot shape touches an obstacle in `query_object` (`Clearance.rows`).
+            ValueError: Naming the first argument that has the wrong shape or an entry that is
+                NaN or ±inf; or if a robot shape touches an obstacle in `query_object`
+                (`Clearance.rows`).
         """
+        what = "StcQp.solve"
+        t = checked_number(t, f"{what}: t", "the time in s")
+        q, previous_command = self._checked_state(what, q, previous_command)
+        desired_position = checked_vector(desired_position, 3, f"{what}: desired_position",
+                                          "the end effector's desired position in m, world frame")
+        desired_velocity = checked_vector(desired_velocity, 3, f"{what}: desired_velocity",
+                                          "the end effector's desired velocity in m/s, world frame")
+        external_force = self._checked_force(what, external_force)
+        if tilt is not None:
+            tilt = checked_vector(tilt, TILT_SIZE, f"{what}: tilt",
+                                  "the trunk's tilt (φ, ϑ, ω_x, ω_y) in rad and rad/s")
+        return self.solve_unchecked(t, q, previous_command, desired_position, desired_velocity,
+                                    external_force=external_force, query_object=query_object, workspace=workspace,
+                                    tilt=tilt, was_recovering=was_recovering)
+
+    def solve_unchecked(self, t: float, q: np.ndarray, previous_command: np.ndarray, desired_position: np.ndarray,
+                        desired_velocity: np.ndarray, *, external_force: np.ndarray | None = None,
+                        query_object: QueryObject | None = None, workspace: Workspace | None = None,
+                        tilt: np.ndarray | None = None, was_recovering: bool = False) -> StcQpResult:
+        """`solve` for arguments that are float arrays of the right shapes, every entry finite,
+        unchecked: what the StcQpController calls every period with its inputs, which its ports
+        size and it checks finite. Arguments, result and errors as `solve`'s."""
         workspace = workspace or self._workspace
-        lin = self.linearisation(q, previous_command, external_force=external_force, query_object=query_object,
-                                 workspace=workspace)
+        lin = self._linearisation(q, previous_command, external_force, query_object, workspace)
         task_velocity = desired_velocity + self.config.position_gain * (desired_position - lin.end_effector)
         standing = None if tilt is None else stance(self.robot.polygon, tilt)
         if self.recovery.recovering(standing, was_recovering):
@@ -151,7 +179,13 @@ class StcQp:
         """The end-effector speed (m/s) that the position feedback asks for the state's own error,
         NOISE_DEVIATIONS times its deviation: k_p ‖∂p/∂q ε‖, ε the error of each coordinate of the
         state planned from (the estimate's, σ √(L/(2 − L)), or the measurement's σ where it is
-        planned from as it is; `controller.estimator`), 0 without noise."""
+        planned from as it is; `controller.estimator`), 0 without noise; q (m, rad) is where
+        `linearisation` is.
+
+        Raises:
+            ValueError: If q has the wrong shape or an entry that is NaN or ±inf.
+        """
+        q = checked_vector(q, self.robot.configuration_size, "StcQp.noise_speed: q", self._configuration_meaning)
         if self._state_error is None:
             return 0.0
         lever = linearisation.end_effector - np.array([q[0], q[1], 0.0])
@@ -162,7 +196,8 @@ class StcQp:
 
     def stability_weight(self, t: float, desired_velocity: ArrayLike | None = None) -> float:
         """λ(t) = λ0 sin(πt/T) on [0, T], 0 outside, and 0 while `desired_velocity` (m/s) is zero
-        (None skips that test); 0 for the planner `none`, which has no variance term."""
+        (None skips that test); 0 for the planner `none`, which has no variance term. Its
+        arguments are not checked: `solve` calls it every period with its own, checked."""
         if not self._variance_weighed or not 0.0 <= t <= self.duration:
             return 0.0
         if desired_velocity is not None and not np.any(desired_velocity):
@@ -173,7 +208,18 @@ class StcQp:
                       query_object: QueryObject | None = None, workspace: Workspace | None = None) -> Linearisation:
         """The robot at configuration q (m, rad) after the previous command (rad/s), given a spatial
         force [τ; f] on the end effector (world frame at its origin; N·m, N; None for none) and a
-        SceneGraph query for the obstacle rows (None for none), in `workspace`'s contexts."""
+        SceneGraph query for the obstacle rows (None for none), in `workspace`'s contexts.
+
+        Raises:
+            ValueError: Naming the first argument that has the wrong shape or an entry that is
+                NaN or ±inf.
+        """
+        q, previous_command = self._checked_state("StcQp.linearisation", q, previous_command)
+        external_force = self._checked_force("StcQp.linearisation", external_force)
+        return self._linearisation(q, previous_command, external_force, query_object, workspace)
+
+    def _linearisation(self, q, previous_command, external_force, query_object, workspace):
+        """`linearisation` of checked arguments."""
         workspace = workspace or self._workspace
         clearance = (None if query_object is None else lambda context, K: self.clearance.rows(
             context, K, query_object, workspace.shape_facts))
@@ -191,6 +237,25 @@ class StcQp:
                 np.reshape([other.matrices - points.matrices for other in moved], (count, 2, *points.matrices.shape)),
                 np.reshape([other.offsets - points.offsets for other in moved], (count, 2, *points.offsets.shape)))
         return lin
+
+    @property
+    def _configuration_meaning(self) -> str:
+        return f"the configuration q = (x_t, y_t, θ_t, {self.robot.arm_joint_count} arm joints) in m and rad"
+
+    def _checked_state(self, what, q, previous_command):
+        """(q, previous_command) as float vectors, checked (`arrays.checked_vector`)."""
+        q = checked_vector(q, self.robot.configuration_size, f"{what}: q", self._configuration_meaning)
+        previous_command = checked_vector(previous_command, self.robot.reduced_velocity_count,
+                                          f"{what}: previous_command", "the robot's velocities q̇_v in rad/s")
+        return q, previous_command
+
+    @staticmethod
+    def _checked_force(what, external_force):
+        """The spatial force [τ; f] (N·m, N) as a float vector, checked; None for None."""
+        if external_force is None:
+            return None
+        return checked_vector(external_force, SPATIAL_FORCE_SIZE, f"{what}: external_force",
+                              "a spatial force [τ; f] on the end effector in N·m and N, world frame")
 
     def _states_read_off(self, q):
         """q with each arm joint of a declared error off by +δ_j, then by −δ_j, joint by joint."""
