@@ -29,6 +29,15 @@ from stc_drake.planning.monitor import stability_reading
 from stc_drake.planning.ports import spatial_force
 from stc_drake.planning.qp import RowBlock
 from stc_drake.planning.recipe import custom_planner, has_stability_rows, is_custom_planner
+from stc_drake.planning.room import (
+    CENTRE_OF_MASS,
+    JOINT_ANGLE,
+    JOINT_POSITION,
+    PAYLOAD_MASS,
+    PUSH_FORCE,
+    RoomAtRest,
+    room_at_rest,
+)
 from stc_drake.planning.rows import Phase
 from stc_drake.planning.rows.ground import GroundForceRows
 from stc_drake.planning.rows.push_energy import PushEnergyRows
@@ -205,16 +214,13 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved, qp, lin):
         # (rows of their own, held as they are); and the whole set's, whose room for the centre of
         # mass and a push the planner keeps no smaller than it is (`uncertainty.kept_tightening`).
         payload_only = Uncertainty(payload_error=uncertainty.payload_error, payload_mass=uncertainty.payload_mass)
-        nominal, payloads, worst = (_least_bound(ZmpRows(polygon, controller.zmp_margin, errors, keep_room=False)
-                                                 .blocks(lin, Phase.STOPPING))
-                                    for errors in (Uncertainty(), payload_only, uncertainty))
-        if nominal >= 0 and worst < 0:
-            then = ("the controller stops until it can (expect SAFE_STOP periods)" if payloads < 0 else
-                    "the controller keeps it no nearer an edge than it starts and first moves it back into room "
-                    "(expect TASK_RELAXED periods)")
-            warnings.warn(UnstableStartWarning(
-                "the initial configuration keeps the ZMP controller.zmp_margin inside the polygon for the nominal "
-                f"robot, but not for every robot within controller.uncertainty: {then}"), stacklevel=5)
+        nominal, payloads = (_least_bound(ZmpRows(polygon, controller.zmp_margin, errors, keep_room=False)
+                                          .blocks(lin, Phase.STOPPING)) for errors in (Uncertainty(), payload_only))
+        room = room_at_rest(lin, polygon, controller.zmp_margin, uncertainty,
+                            resolved.robot.arm_scenario_scale != 1.0)
+        if nominal >= 0 and room.left < 0:
+            warnings.warn(UnstableStartWarning(_no_room_message(room, controller.uncertainty, payloads < 0)),
+                          stacklevel=5)
             return
     ground = next(family for family in qp.recipe if isinstance(family, GroundForceRows))
     at_the_floor = GroundForceRows(ground.contacts, ground.limits, keep_floors=False).blocks(lin, Phase.STOPPING)
@@ -238,6 +244,30 @@ def _warn_of_a_start_the_ground_cannot_carry(resolved, qp, lin):
     warnings.warn(UnstableStartWarning(
         f"at rest in the initial configuration {problem}; the controller first moves to raise the loads and "
         "relieve the wheels (expect TASK_RELAXED periods)"), stacklevel=5)
+
+
+def _no_room_message(room: RoomAtRest, declared, payload_short: bool) -> str:
+    """The warning of a start where the declared set takes more room than there is (`room`), its
+    entries named with what each takes; `payload_short`: the payload's models alone lack room."""
+    values = {PAYLOAD_MASS: f"{declared.payload_mass:g} kg", CENTRE_OF_MASS: f"{1e3 * declared.centre_of_mass:g} mm",
+              PUSH_FORCE: f"{declared.push_force:g} N", JOINT_ANGLE: f"{declared.joint_angle_deg:g}°",
+              JOINT_POSITION: f"{1e3 * declared.joint_position:g} mm"}
+    by_size = sorted(room.costs.items(), key=lambda item: -item[1])
+    taken = [f"{name} {values[name]} " + (f"takes {1e3 * cost:.1f} mm" if cost >= 0 else
+                                          f"gives {-1e3 * cost:.1f} mm back") for name, cost in by_size]
+    whom = "" if not room.payload_change else (
+        f" (for the robot of the set carrying {abs(room.payload_change):g} kg "
+        f"{'more' if room.payload_change > 0 else 'less'})")
+    scale = (f"; mass_scale {declared.mass_scale:g} takes none of it (it raises the support floor and lowers the "
+             "torque limits)" if declared.mass_scale else "")
+    then = ("the controller stops until it can (expect SAFE_STOP periods)" if payload_short else
+            "the controller keeps the ZMP no nearer that edge than it starts and first moves it back into room, "
+            "the task giving way; where it can move it no farther, it stops (expect TASK_RELAXED periods, and "
+            "SAFE_STOP ones where it stops)")
+    shares = [f"controller.zmp_margin keeps {1e3 * room.margin:.1f} mm", *taken]
+    return (f"controller.uncertainty leaves no room to move from the start: at rest the ZMP lies "
+            f"{1e3 * room.distance:.1f} mm inside edge {room.edge + 1}, of which {', '.join(shares[:-1])} and "
+            f"{shares[-1]}: {-1e3 * room.left:.1f} mm more than there is{whom}{scale}; {then}")
 
 
 def _warn_of_a_start_short_of_the_push_room(resolved, qp, lin):
