@@ -118,21 +118,7 @@ def room_shares(linearisation: Linearisation, polygon, zmp_margin: float, uncert
 def room_at_rest(linearisation: Linearisation, polygon, zmp_margin: float, uncertainty: Uncertainty,
                  revolute: np.ndarray) -> RoomAtRest:
     """The RoomAtRest of the edge and robot of the declared set with the least room left at the
-    Linearisation's configuration (`room_shares`).
-
-    Args:
-        linearisation: The robot at rest: its previous command 0.
-        polygon: The SupportPolygon.
-        zmp_margin: δ (m).
-        uncertainty: The Uncertainty of `controller.uncertainty` (`recipe.planner_uncertainty`).
-        revolute: Whether each arm joint is revolute (else prismatic), for the state's errors.
-
-    Returns:
-        The RoomAtRest.
-
-    Raises:
-        ValueError: If the Linearisation's previous command is not 0.
-    """
+    Linearisation's configuration; the arguments and the error are `room_shares`'."""
     shares = room_shares(linearisation, polygon, zmp_margin, uncertainty, revolute)
     model, edge = np.unravel_index(np.argmin(shares.left), shares.distances.shape)
     nominal = shares.nominal[edge]
