@@ -14,15 +14,18 @@ A page marks what it quotes with HTML comments, which neither GitHub nor the sit
 - `<!-- figures: RUN | summary -->` on the line before a code block of `stc-drake simulate`'s
   summary: each of its lines must be the code's line of that label.
 - `<!-- figures: RUN -->` anywhere in a paragraph: the run of the figure markers after it, to the
-  end of the paragraph or the next such marker.
+  end of the paragraph or the next such marker (`RUN; RUN`: several).
+- `<!-- from: … -->` and any comment whose first word ends in a colon is a note, not a marker.
 - `<!-- METRIC -->` just before a figure, `<!-- METRIC of RUN -->` for another run (`of --contact`:
-  the scope's run with those options, `of A and B`: several), `<!-- ≥ METRIC -->` or
-  `<!-- ≤ METRIC -->` for a bound (over several runs, the least or the largest of them).
+  the scope's run with those options, `of A and B`: each of them), `<!-- ≥ METRIC -->` or
+  `<!-- ≤ METRIC -->` for a bound ("at least", "within"): over several runs, the least or the
+  largest of their values. `<!-- METRIC ±0.8 -->` allows that much more, in the figure's unit,
+  for a run whose figure a last bit of round-off moves (`--nudge` shows which).
 
 A RUN is what `stc-drake simulate RUN` takes: a scenario, `--contact`, `--set KEY=VALUE`. Each run
-is simulated once. A figure matches when it is the code's value rounded as the page rounds it (to
-0.1, half of 0.1 either way; a count exactly); a bound when the code's value rounded outwards,
-down for ≥ and up for ≤, is the figure. Runs are seeded, so nothing else is allowed.
+is simulated once. A figure matches when it is the code's value rounded as the page rounds it:
+one given to 0.1 within 0.05 of it, a count exactly; a bound is the least or the largest value,
+rounded so. The runs are seeded and deterministic, so nothing else is allowed.
 """
 
 import argparse
@@ -34,7 +37,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 
 from stc_drake.tools import doc_metrics
@@ -112,13 +115,16 @@ class Quote:
     runs: tuple[Run, ...]
     bound: str | None = None
     negated: bool = False  # the figure is the metric's negative: how far outside, for a margin
+    tolerance: float = 0.0  # beyond the page's rounding, in the figure's unit: for a run that round-off moves
 
     def where(self) -> str:
         return f"{self.page}:{self.line}"
 
     def describes(self) -> str:
         runs = " and ".join(run.label() for run in self.runs)
-        return f"{self.bound + ' ' if self.bound else ''}{'−' if self.negated else ''}{self.metric} of {runs}"
+        bound = f"{self.bound} " if self.bound else ""
+        tolerance = f" ±{self.tolerance:g}" if self.tolerance else ""
+        return f"{bound}{'−' if self.negated else ''}{self.metric}{tolerance} of {runs}"
 
 
 @dataclass
@@ -202,12 +208,29 @@ def line_of(text: str, offset: int) -> int:
 def _read_prose(page, start, end, runs):
     """The figure markers between start and end, each of `runs` or of the scope markers before it."""
     text = page.text
+    code = _code_spans(text, start, end)
     for comment in COMMENT.finditer(text, start, end):
+        if any(first <= comment.start() < last for first, last in code):
+            continue  # a marker shown as code is no marker
         content = comment.group(1)
         if content.startswith(FIGURES_MARKER):
             runs = tuple(parse_run(item) for item in content[len(FIGURES_MARKER):].split(";") if item.strip())
-        elif runs or _names_a_metric(content):
+        elif not _is_note(content) and (runs or _names_a_metric(content)):
             page.quotes.append(_figure_after(page, comment, runs, end))
+
+
+CODE = re.compile(r"^[ \t]*(```|~~~).*?^[ \t]*\1|(`+).+?\2", re.S | re.M)
+
+
+def _code_spans(text, start, end):
+    """(start, end) of each code span and fenced code block between start and end."""
+    return [match.span() for match in CODE.finditer(text, start, end)]
+
+
+def _is_note(content):
+    """Whether a comment is a note to the page's writers (`<!-- from: … -->`), not a marker."""
+    words = content.split()
+    return bool(words) and words[0].endswith(":")
 
 
 def _names_a_metric(content):
@@ -231,7 +254,7 @@ def _figure_after(page, comment, runs, end) -> Quote:
     content = content.removeprefix(bound or "").strip()
     negated = content[:1] in ("−", "-")
     metric, _, of = content[1 if negated else 0:].partition(" of ")
-    metric = metric.strip()
+    metric, _, tolerance = metric.strip().partition(" ±")
     doc_metrics.split_metric(metric)
     if of:
         base = runs[0] if len(runs) == 1 else None
@@ -239,14 +262,11 @@ def _figure_after(page, comment, runs, end) -> Quote:
     if not runs:
         raise ValueError(f"{where}: the marker '{comment.group(0)}' has no run: put <!-- figures: RUN --> "
                          "before it, or name one with 'of RUN'")
-    if len(runs) > 1 and bound is None:
-        raise ValueError(f"{where}: '{comment.group(0)}' is of several runs: a figure of several is a bound "
-                         "(≥ their least, ≤ their largest)")
     figure = FIGURE_LIST.match(page.text, _skip_spaces(page.text, comment.end()), end)
     if figure is None:
         raise ValueError(f"{where}: no figure just after '{comment.group(0)}'")
     return Quote(page.path, line_of(page.text, figure.start()), figure.start(), figure.end(), figure.group(0),
-                 metric, runs, bound, negated)
+                 metric, runs, bound, negated, float(tolerance) if tolerance else 0.0)
 
 
 def _skip_spaces(text, offset):
@@ -350,24 +370,19 @@ def parse_figure(text: str) -> Quoted:
                   minus=sign if sign in "−-" and sign else "−", plus=sign == "+", commas="," in digits)
 
 
-def matches(quoted: Quoted, value, bound: str | None = None) -> bool:
-    """Whether the code's value, rounded as the page rounds it (outwards for a bound), is the figure."""
+def matches(quoted: Quoted, value, tolerance: float = 0.0) -> bool:
+    """Whether the code's value, rounded as the page rounds it, is the figure (or within `tolerance` of it)."""
     if isinstance(value, bool) or value is None or isinstance(quoted.value, bool) or quoted.value is None:
         return type(value) is type(quoted.value) and value == quoted.value
     if isinstance(value, int):
         return value == quoted.value
     if not isinstance(quoted.value, (int, float)) or math.isnan(value):
         return False
-    step = 10.0 ** -quoted.decimals
-    slack = ON_THE_SAME_VALUE * max(1.0, abs(value))
-    if bound == "≥":
-        return quoted.value <= value + slack and value - quoted.value < step + slack
-    if bound == "≤":
-        return quoted.value >= value - slack and quoted.value - value < step + slack
-    return abs(value - quoted.value) <= step / 2 + slack
+    allowed = tolerance + 10.0 ** -quoted.decimals / 2 + ON_THE_SAME_VALUE * max(1.0, abs(value))
+    return abs(value - quoted.value) <= allowed
 
 
-def written(quoted: Quoted, value, bound: str | None = None) -> str | None:
+def written(quoted: Quoted, value) -> str | None:
     """The code's value written as the page writes the figure, or None where it cannot be."""
     if value is None or isinstance(value, bool):
         return {None: "never", True: "yes", False: "no"}[value] if quoted.word or quoted.value is None else None
@@ -375,11 +390,6 @@ def written(quoted: Quoted, value, bound: str | None = None) -> str | None:
         return None
     if isinstance(value, int) and quoted.word:
         return WORDS[3 + value] if 0 <= value < len(WORDS) - 3 else str(value)
-    scale = 10 ** quoted.decimals
-    if bound == "≥":
-        value = math.floor(value * scale * (1 + ON_THE_SAME_VALUE)) / scale
-    elif bound == "≤":
-        value = math.ceil(value * scale * (1 - ON_THE_SAME_VALUE)) / scale
     digits = f"{abs(value):{',' if quoted.commas else ''}.{quoted.decimals}f}"
     if float(digits.replace(",", "")) == 0:
         return digits
@@ -394,9 +404,9 @@ def compare(quote: Quote, value) -> Finding | None:
         return Finding(f"{quote.where()}: {quote.describes()}: the page quotes {len(pieces)} figures "
                        f"('{quote.text}'), the code gives {len(values)}: {values}", quote)
     quoted = [parse_figure(piece) for piece in pieces]
-    if all(matches(figure, item, quote.bound) for figure, item in zip(quoted, values)):
+    if all(matches(figure, item, quote.tolerance) for figure, item in zip(quoted, values)):
         return None
-    texts = [written(figure, item, quote.bound) for figure, item in zip(quoted, values)]
+    texts = [written(figure, item) for figure, item in zip(quoted, values)]
     replacement = None if None in texts else " / ".join(texts) if len(texts) > 1 else texts[0]
     shown = replacement if replacement is not None else _plain(value)
     return Finding(f"{quote.where()}: {quote.describes()}: the page says {quote.text}, the code gives {shown}"
@@ -427,14 +437,21 @@ def compare_summary(quote: Quote, lines: list[str]) -> Finding | None:
 # Running.
 
 @lru_cache(maxsize=None)
-def run_result(run: Run):
-    """The SimulationResult of a run, simulated once per process (its warnings are no figures)."""
+def run_result(run: Run, nudge: float = 0.0):
+    """The SimulationResult of a run, simulated once per process (its warnings are no figures).
+
+    Args:
+        run: The run.
+        nudge: Degrees to turn the start's heading by: 1e-9 changes the first command in about
+            its last bit, as another machine's round-off might.
+    """
     from stc_drake.config.loading import load_scenario
     from stc_drake.simulation.run import simulate
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scenario = load_scenario(run.scenario, overrides=list(run.overrides))
+        scenario.initial_heading_deg += nudge
         if run.contact:
             scenario.simulation.mode = "contact"
         return simulate(scenario)
@@ -485,8 +502,9 @@ def _check_quote(quote, simulate_run):
     values = [doc_metrics.metric_value(quote.metric, simulate_run(run)) for run in quote.runs]
     if quote.negated:
         values = [-value if isinstance(value, float) else value for value in values]
-    if len(values) == 1:
-        return compare(quote, values[0])
+    if quote.bound is None:  # each run's value is the figure
+        return next((finding for finding in (compare(replace(quote, runs=(run,)), value)
+                                             for run, value in zip(quote.runs, values)) if finding), None)
     if any(not isinstance(value, (int, float)) or isinstance(value, bool) for value in values):
         raise ValueError("a bound over several runs is of a number")
     return compare(quote, min(values) if quote.bound == "≥" else max(values))
@@ -526,13 +544,19 @@ def main(argv: list[str] | None = None) -> int:
     mode.add_argument("--check", action="store_true", help="compare, and exit 1 on a drifted figure (the default)")
     mode.add_argument("--write", action="store_true", help="rewrite the drifted figures in the pages")
     mode.add_argument("--list", action="store_true", help="list each quote and its run, without running")
+    parser.add_argument("--nudge", type=float, default=0.0, metavar="DEG",
+                        help="turn every run's start heading by this many degrees (1e-9: about a last bit), to see "
+                             "which figures a round-off difference moves")
     args = parser.parse_args(argv)
     pages = read_pages(args.root, [path.resolve() for path in args.pages] or None)
     if args.list:
         for quote in (quote for page in pages for quote in page.quotes):
             print(f"{quote.where()}: {quote.text!r}: {quote.describes()}")
-        return 0
-    findings = check(pages, progress=sys.stderr)
+        for problem in (problem for page in pages for problem in page.problems):
+            print(problem.message)
+        return 1 if any(page.problems for page in pages) else 0
+    simulate_run = partial(run_result, nudge=args.nudge) if args.nudge else run_result
+    findings = check(pages, simulate_run, progress=sys.stderr)
     for finding in findings:
         print(finding.message)
     if args.write:

@@ -2,8 +2,9 @@
 
 `stc_drake.tools.doc_figures` reads a page's markers, which name these metrics, and compares
 the numbers beside them with what `metric_value` gives for the run. A metric takes the run's
-SimulationResult and, where its name has one (`first_lift[p3]`), an argument: a support,
-p1 … pn in the polygon's order (clockwise from the right wheel).
+SimulationResult and, where its name has one, an argument: a support, p1 … pn in the
+polygon's order (clockwise from the right wheel), as in `first_lift[p3]`, or a family of the
+planner's rows, as in `binding_periods[joint_limits]`.
 
 A value is a float or an int (a count), a list of floats, a bool (quoted yes / no) or None
 (quoted never).
@@ -78,6 +79,8 @@ KINEMATIC = {
     "min_margin": ("the ZMP's least margin", "mm", lambda r: MM * float(np.min(r.margin))),
     "mean_margin": ("the ZMP's mean margin", "mm", lambda r: MM * float(np.mean(r.margin))),
     "initial_margin": ("the ZMP's margin at the start", "mm", lambda r: MM * float(r.margin[0])),
+    "initial_zmp_offset": ("how far the ZMP starts off the trunk's x axis", "mm",
+                           lambda r: MM * abs(float(r.zmp[0, 1]))),
     "max_tracking_error": ("the largest tracking error", "mm", lambda r: MM * float(np.max(r.tracking_error()))),
     "final_tracking_error": ("the tracking error at the end", "mm", lambda r: MM * float(r.tracking_error()[-1])),
     "peak_wheel_speed": ("the wheels' peak rate", "rad/s",
@@ -136,9 +139,24 @@ PER_SUPPORT = {
 }
 
 
+def _binding_periods(result, family):
+    """The control periods whose command met a row of the family with equality."""
+    families = list(result.binding_families or ())
+    if family not in families:
+        raise ValueError(f"the run's planner has no rows '{family}': it has {', '.join(families)}")
+    return int(result.periods_by_binding[families.index(family)])
+
+
+# Metrics of one row family of any run, `name[family]`.
+PER_FAMILY = {
+    "binding_periods": ("periods with the family's rows binding", "", _binding_periods),
+}
+
+
 def metric_names() -> list[str]:
-    """Every metric's name, the per-support ones with `[p…]`."""
-    return sorted(KINEMATIC) + sorted(CONTACT) + sorted(f"{name}[p…]" for name in PER_SUPPORT)
+    """Every metric's name, the per-support ones with `[p…]`, the per-family ones with `[family]`."""
+    return (sorted(KINEMATIC) + sorted(CONTACT) + sorted(f"{name}[p…]" for name in PER_SUPPORT)
+            + sorted(f"{name}[family]" for name in PER_FAMILY))
 
 
 def split_metric(name: str) -> tuple[str, str | None]:
@@ -152,9 +170,9 @@ def split_metric(name: str) -> tuple[str, str | None]:
     if base in KINEMATIC or base in CONTACT:
         if argument is not None:
             raise ValueError(f"metric '{base}' takes no argument")
-    elif base in PER_SUPPORT:
+    elif base in PER_SUPPORT or base in PER_FAMILY:
         if argument is None:
-            raise ValueError(f"metric '{base}' names a support: {base}[p1]")
+            raise ValueError(f"metric '{base}' takes an argument: {base}[{'p1' if base in PER_SUPPORT else 'zmp'}]")
     else:
         raise ValueError(f"unknown metric '{name}'; the metrics are {', '.join(metric_names())}")
     return base, argument
@@ -182,6 +200,6 @@ def metric_value(name: str, result):
     base, argument = split_metric(name)
     if needs_contact(name) and not result.contact:
         raise ValueError(f"metric '{name}' is of a contact run: add --contact to the run")
-    if base in PER_SUPPORT:
-        return PER_SUPPORT[base][2](result, argument)
+    if base in PER_SUPPORT or base in PER_FAMILY:
+        return (PER_SUPPORT.get(base) or PER_FAMILY[base])[2](result, argument)
     return (KINEMATIC.get(base) or CONTACT[base])[2](result)
