@@ -1,6 +1,6 @@
 # TIAGo at its motors' limits: a fast (1.5 s), low reach 0.8 m ahead and 0.2 m down with
 # a 2 kg load in the hand, the torso lift at its top. With the STC the base moves under the
-# load and the ZMP keeps 46 mm inside; without it (tiago_fast_reach_payload_no_stc) the arm
+# load and the ZMP keeps 52 mm inside; without it (tiago_fast_reach_payload_no_stc) the arm
 # cannot keep up and the ZMP comes within 3 mm of the polygon's edge.
 model_url: package://example-robot-data/robots/tiago_description/robots/tiago_no_hand.urdf
 robot:
