@@ -6,6 +6,8 @@ settings, about a minute and a half), which the command checks with the others. 
 test of the paper's scenarios has run already (`paper_run`) is not run again.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -13,6 +15,8 @@ from stc_drake.config.loading import bundled_scenario_names
 from stc_drake.simulation.run import SimulationResult
 from stc_drake.tools import doc_figures
 from stc_drake.tools.doc_figures import Run, check, parse_run, read_page, rewrite
+
+ROOT = Path(__file__).resolve().parents[2]  # the checkout whose pages these are
 
 
 def fake_result(margin_mm=(30.0, 20.0, 25.0), tracking_mm=0.5, forces=None):
@@ -126,7 +130,7 @@ def test_a_run_is_what_stc_drake_simulate_takes():
 
 
 def test_every_marked_run_is_a_bundled_scenario_and_every_page_s_marks_read():
-    pages = doc_figures.read_pages()
+    pages = doc_figures.read_pages(ROOT)
     assert [problem.message for page in pages for problem in page.problems] == []
     quotes = [quote for page in pages for quote in page.quotes]
     assert len(quotes) > 200  # the README's tables and summary, and docs/'s
@@ -140,22 +144,23 @@ def in_ci(run):
 
 
 @pytest.fixture(scope="module")
-def findings(paper_run):
-    """Every page's findings, of the figures of the runs `in_ci`, each run once."""
+def page_findings(paper_run):
+    """A page's findings, of the figures of the runs `in_ci`; each run is simulated once."""
     def simulate_run(run):
         if not run.overrides and ":" not in run.scenario:
             return paper_run(run.scenario, run.contact)  # shared with the paper scenarios' tests
         return doc_figures.run_result(run)
-    pages = doc_figures.read_pages()
-    for page in pages:
+
+    def findings(path):
+        page = doc_figures.read_pages(ROOT, [ROOT / path])[0]
         page.quotes = [quote for quote in page.quotes if all(in_ci(run) for run in quote.runs)]
-    return {page.path: check([page], simulate_run) for page in pages}
+        return check([page], simulate_run)
+    return findings
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("page", [path.relative_to(doc_figures.ROOT).as_posix()
-                                  for path in doc_figures.page_paths(doc_figures.ROOT)])
-def test_the_page_s_figures_are_what_the_code_gives(findings, page):
-    messages = [finding.message for finding in findings[page]]
+@pytest.mark.parametrize("page", [path.relative_to(ROOT).as_posix() for path in doc_figures.page_paths(ROOT)])
+def test_the_page_s_figures_are_what_the_code_gives(page_findings, page):
+    messages = [finding.message for finding in page_findings(page)]
     assert not messages, ("figures drifted; `python -m stc_drake.tools.doc_figures --write` rewrites them:\n"
                           + "\n".join(messages))
