@@ -1,4 +1,5 @@
-"""The figures the pages quote of runs are the code's (`stc_drake.tools.doc_figures`).
+"""The figures the pages quote of runs are the code's (`stc_drake.tools.doc_figures`, the markers
+of `stc_drake.tools.doc_markers`).
 
 `python -m stc_drake.tools.doc_figures` checks every marked figure of README.md and docs/; the
 check here leaves out the contact runs given `--set` overrides (simulation 2 off the paper's
@@ -13,8 +14,9 @@ import pytest
 
 from stc_drake.config.loading import bundled_scenario_names
 from stc_drake.simulation.run import SimulationResult
-from stc_drake.tools import doc_figures
-from stc_drake.tools.doc_figures import Run, check, parse_run, read_page, rewrite
+from stc_drake.tools import doc_figures, doc_markers
+from stc_drake.tools.doc_figures import check, rewrite
+from stc_drake.tools.doc_markers import Run, parse_run, read_page
 
 ROOT = Path(__file__).resolve().parents[2]  # the checkout whose pages these are
 
@@ -130,7 +132,7 @@ def test_a_run_is_what_stc_drake_simulate_takes():
 
 
 def test_every_marked_run_is_a_bundled_scenario_and_every_page_s_marks_read():
-    pages = doc_figures.read_pages(ROOT)
+    pages = doc_markers.read_pages(ROOT)
     assert [problem.message for page in pages for problem in page.problems] == []
     quotes = [quote for page in pages for quote in page.quotes]
     assert len(quotes) > 200  # the README's tables and summary, and docs/'s
@@ -152,14 +154,14 @@ def page_findings(paper_run):
         return doc_figures.run_result(run)
 
     def findings(path):
-        page = doc_figures.read_pages(ROOT, [ROOT / path])[0]
+        page = doc_markers.read_pages(ROOT, [ROOT / path])[0]
         page.quotes = [quote for quote in page.quotes if all(in_ci(run) for run in quote.runs)]
         return check([page], simulate_run)
     return findings
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("page", [path.relative_to(ROOT).as_posix() for path in doc_figures.page_paths(ROOT)])
+@pytest.mark.parametrize("page", [path.relative_to(ROOT).as_posix() for path in doc_markers.page_paths(ROOT)])
 def test_the_page_s_figures_are_what_the_code_gives(page_findings, page):
     messages = [finding.message for finding in page_findings(page)]
     assert not messages, ("figures drifted; `python -m stc_drake.tools.doc_figures --write` rewrites them:\n"
