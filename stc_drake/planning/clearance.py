@@ -195,13 +195,15 @@ def signed_distance_pairs(query: QueryObject, plant, max_distance: float, shapes
 
 
 def _candidate_pairs(inspector, plant, shapes):
-    """None for a world without a half-space; else every (robot shape, obstacle) of its GeometryIds."""
+    """None for a world without a half-space; else every (robot shape, obstacle) of its GeometryIds
+    that its collision filters let meet, as the broad-phase query would."""
     geometries = inspector.GetAllGeometryIds(Role.kProximity)
     if not any(isinstance(inspector.GetShape(geometry), HalfSpace) for geometry in geometries):
         return None
     facts = {geometry: shapes.setdefault(geometry, _shape_facts(inspector, plant, geometry)) for geometry in geometries}
     return [(robot_shape, obstacle) for robot_shape in geometries if facts[robot_shape].kind == "robot"
-            for obstacle in geometries if facts[obstacle].kind == "obstacle"]
+            for obstacle in geometries if facts[obstacle].kind == "obstacle"
+            and not inspector.CollisionFiltered(robot_shape, obstacle)]
 
 
 @dataclass(frozen=True)

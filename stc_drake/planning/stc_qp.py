@@ -423,8 +423,8 @@ def unmet_families(blocks: Sequence[RowBlock], command: np.ndarray) -> frozenset
     """The families whose moving rows a stop's `command` misses: what kept the robot from moving on.
 
     A block with a variable of its own (the ground's split of the forces, w) misses where no w
-    meets its rows at `command`: then the two rows that bound w from either side and cross
-    furthest name the families (`_rows_no_split_meets`); one with more variables, where the best
+    meets its rows at `command`: then the two rows that bound w from either side and miss most
+    together name the families (`_rows_no_split_meets`); one with more variables, where the best
     choice of them misses (`ground_forces.block_shortfall`).
 
     Args:
@@ -454,18 +454,21 @@ def unmet_families(blocks: Sequence[RowBlock], command: np.ndarray) -> frozenset
 
 def _rows_no_split_meets(coefficients: np.ndarray, room: np.ndarray) -> list:
     """For each line k of rows a_k·w ≤ room_k, w one free number: the rows that no w meets
-    together, those without w that fail on their own and, where the rows bounding w from above
-    and below cross, the two that cross furthest (each by more than BINDING_TOLERANCE, in the
-    rows' units)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = room / coefficients
+    together by BINDING_TOLERANCE (in the rows' units), as the least largest miss over w says
+    (`ground_forces.block_shortfall`'s LP): those without w that fail on their own, and the pair of
+    a row bounding w from above and one from below whose least largest miss,
+    (a_l r_u − a_u r_l)/(a_u − a_l), is the largest, where it exceeds the tolerance. (Over w in
+    one dimension, the least largest miss of the rows with w is the largest of their pairs'.)"""
     upper, lower = coefficients > 1e-12, coefficients < -1e-12
-    highest = np.argmin(np.where(upper, ratio, np.inf), axis=1)  # the row that sets the most w may be
-    lowest = np.argmax(np.where(lower, ratio, -np.inf), axis=1)  # and the least
+    a_u, a_l = coefficients[:, :, np.newaxis], coefficients[:, np.newaxis, :]
+    r_u, r_l = room[:, :, np.newaxis], room[:, np.newaxis, :]
+    pairs = upper[:, :, np.newaxis] & lower[:, np.newaxis, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        miss = np.where(pairs, (a_l * r_u - a_u * r_l) / (a_u - a_l), -np.inf)
+    worst = miss.reshape(miss.shape[0], -1).argmax(axis=1)
+    highest, lowest = np.unravel_index(worst, miss.shape[1:])
     lines = np.arange(coefficients.shape[0])
-    w = ratio[lines, highest]
-    crossed = (upper.any(axis=1) & lower.any(axis=1)
-               & (coefficients[lines, lowest] * w - room[lines, lowest] > BINDING_TOLERANCE))
+    crossed = miss[lines, highest, lowest] > BINDING_TOLERANCE
     alone = ~(upper | lower) & (room < -BINDING_TOLERANCE)
     return [list(np.flatnonzero(alone[k])) + ([int(highest[k]), int(lowest[k])] if crossed[k] else [])
             for k in lines]

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
+from pydrake.geometry import HalfSpace, ProximityProperties, Role, RoleAssign, SceneGraph
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import CoulombFriction, ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.analysis import Simulator
@@ -100,15 +100,32 @@ def contact_plant(builder: DiagramBuilder, scenario: Scenario, *, plant: Multibo
         check_world(plant, scene_graph, scenario.simulation.time_step)
         instance = add_contact_model(plant, scene_graph, add_robot_with_actuators, scenario.simulation.friction,
                                      ground=ground)
+        check_names_apart(plant, instance)
     plant.Finalize()
     if plant.num_positions() != plant.num_positions(instance):
         raise ScenarioError(
             f"plant: its other bodies move ({plant.num_positions() - plant.num_positions(instance)} positions of "
             "their own); the contact robot reads the whole plant's state, so weld them to the world "
             "(WeldFrames) or give the robot a plant of its own")
-    robot = RobotModel(plant, description, scene_graph.model_inspector())
+    inspector = scene_graph.model_inspector()
+    if not ground and not any(isinstance(inspector.GetShape(geometry), HalfSpace)
+                              for geometry in inspector.GetAllGeometryIds(Role.kProximity)):
+        raise ScenarioError("ground: False, but the plant has no half-space to stand on; the planner's obstacle rows "
+                            "take every shape that is neither the robot's nor a half-space for an obstacle, a floor "
+                            "of boxes too, so give the ground as a HalfSpace (or leave ground=True)")
+    robot = RobotModel(plant, description, inspector)
     free_casters(plant, scene_graph, robot)
     return plant, scene_graph, instance, robot, actuator_order(robot, plant)
+
+
+def check_names_apart(plant: MultibodyPlant, instance) -> None:
+    """Raises ScenarioError where a body of one's own has the name of one of the robot's: the robot's
+    parts are found by their names."""
+    shared = sorted(body.name() for body in (plant.get_body(index) for index in plant.GetBodyIndices(instance))
+                    if plant.NumBodiesWithName(body.name()) > 1)
+    if shared:
+        raise ScenarioError(f"plant: its bodies {shared} have the names of the robot's; rename yours, since the "
+                            "robot's parts are found by their names")
 
 
 def check_world(plant: MultibodyPlant, scene_graph: SceneGraph | None, time_step: float) -> None:
@@ -328,14 +345,16 @@ def add_contact_robot(builder: DiagramBuilder, *, scenario: Scenario, model: Rob
         plant: A MultibodyPlant of one's own, not yet finalized, or None for one of the robot's own.
         scene_graph: That plant's SceneGraph.
         ground: With a plant of one's own, register the ground (a half-space at z = 0 with
-            simulation.friction) on its world body.
+            simulation.friction) on its world body; False for a ground of one's own, which must be
+            a HalfSpace (any other shape is an obstacle to the planner's rows).
 
     Returns:
         (RobotPorts, the contact plant, its SceneGraph).
 
     Raises:
         ScenarioError: what contact mode cannot run, named; a plant of one's own that is
-            finalized, has no SceneGraph, steps at another time step or has bodies that move.
+            finalized, has no SceneGraph, steps at another time step, has bodies that move or that
+            bear the names of the robot's, or (with `ground` False) has no half-space.
     """
     try:
         check_simulation_config(scenario.simulation, scenario.controller.period)

@@ -258,8 +258,11 @@ def _no_room_message(room: RoomAtRest, declared, payload_short: bool) -> str:
     whom = "" if not room.payload_change else (
         f" (for the robot of the set carrying {abs(room.payload_change):g} kg "
         f"{'more' if room.payload_change > 0 else 'less'})")
+    lighter = (", though the push is priced at the nominal weight: a robot of the set lighter by it would need "
+               f"{100 * declared.mass_scale / (1 - declared.mass_scale):.0f} % more of the push's room"
+               if declared.push_force else "")
     scale = (f"; mass_scale {declared.mass_scale:g} takes none of it (it raises the support floor and lowers the "
-             "torque limits)" if declared.mass_scale else "")
+             f"torque limits{lighter})" if declared.mass_scale else "")
     then = ("the controller stops until it can (expect SAFE_STOP periods)" if payload_short else
             "the controller keeps the ZMP no nearer that edge than it starts and first moves it back into room, "
             "the task giving way; where it can move it no farther, it stops (expect TASK_RELAXED periods, and "

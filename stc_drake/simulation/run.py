@@ -28,8 +28,8 @@ ON_THE_SAME_INSTANT = 1e-9  # s per s of simulated time: two samples closer than
 DONE_DISTANCE = 0.01  # m: a run that ends this near the path's end, at rest and standing, did its task
 REST_SPEED = 0.01  # rad/s, m/s: every joint's command under this is at rest
 # s: a contact run's start, where the actuators take the joints over from the settling's hold and
-# the supports' loads settle afresh; a support that goes under 1 N this early does so at the start,
-# not in the run (`SimulationResult.start_lifts`).
+# the supports' loads settle afresh; a support under 1 N within it alone, back on the ground by its
+# end, is the start's, not the run's (`SimulationResult.start_lifts`).
 START_TIME = 0.1
 
 
@@ -170,10 +170,10 @@ class SimulationResult:
         return np.all(self.normal_forces >= LOADED_FORCE, axis=1)
 
     def lift_off_time(self) -> float | None:
-        """The first time (s) a support went under 1 N in the run itself, after its start
-        (START_TIME: a support under 1 N from the start is `start_lifts`'), or None (contact mode)."""
+        """The first time (s) a support went under 1 N in the run itself, not at its start alone
+        (`start_lifts`), or None (contact mode)."""
         times = [start for unloaded in (self.normal_forces < LOADED_FORCE).T
-                 for start, _ in self._stretches(unloaded) if not self._at_the_start(start)]
+                 for start, length in self._stretches(unloaded) if not self._at_the_start(start, length)]
         return min(times) if times else None
 
     def tip_time(self) -> float | None:
@@ -188,12 +188,15 @@ class SimulationResult:
         tip = self.tip_time()
         if tip is None:
             return None
+        end = float(self.t[-1])
         off = [(start, support) for support, unloaded in enumerate((self.normal_forces < LOADED_FORCE).T)
-               for start, length in self._stretches(unloaded) if start <= tip <= start + length]
+               for start, length in self._stretches(unloaded)
+               if start <= tip < start + length or start <= tip == start + length == end]
         return (min(off)[1], min(off)[0]) if off else None
 
-    def _at_the_start(self, time: float) -> bool:
-        return time < START_TIME * (1.0 - ON_THE_SAME_INSTANT)
+    def _at_the_start(self, start: float, length: float) -> bool:
+        """Whether a stretch under 1 N from `start` (s) for `length` (s) is the start's: over by START_TIME."""
+        return start + length <= START_TIME * (1.0 + ON_THE_SAME_INSTANT)
 
     def saturated(self) -> np.ndarray:
         """At each sample, whether some actuator is at its effort limit (contact mode)."""
@@ -206,13 +209,13 @@ class SimulationResult:
         long it lasted (s)), in time order.
 
         A stretch of samples under 1 N lasts from its first sample to the first loaded one after
-        it (the run's end, if none); one that begins before START_TIME is `start_lifts`'."""
-        return [lift for lift in self._lifts() if not self._at_the_start(lift[1])]
+        it (the run's end, if none); one over by START_TIME is `start_lifts`'."""
+        return [lift for lift in self._lifts() if not self._at_the_start(*lift[1:])]
 
     def start_lifts(self) -> list[tuple[int, float, float]]:
-        """As `support_lifts`, of the stretches that begin at the run's start (before START_TIME),
-        as the supports' loads settle afresh under the actuators."""
-        return [lift for lift in self._lifts() if self._at_the_start(lift[1])]
+        """As `support_lifts`, of the stretches at the run's start alone, over by START_TIME, as the
+        supports' loads settle afresh under the actuators."""
+        return [lift for lift in self._lifts() if self._at_the_start(*lift[1:])]
 
     def _lifts(self):
         period = self.control_period or 0.0

@@ -117,7 +117,7 @@ CONTACT = {
     "least_normal_forces": ("each support's least normal force", "N",
                             lambda r: np.min(r.normal_forces, axis=0).tolist()),
     "least_normal_force": ("the least normal force on any support", "N", lambda r: float(np.min(r.normal_forces))),
-    "lift_off": ("when a support first carried under 1 N after the run's start", "s", lambda r: r.lift_off_time()),
+    "lift_off": ("when a support first carried under 1 N, but at the start alone", "s", lambda r: r.lift_off_time()),
     "max_tilt": ("the trunk's largest tilt", "deg", lambda r: float(np.degrees(np.max(r.tilt)))),
     "final_tilt": ("the trunk's tilt at the end", "deg", lambda r: float(np.degrees(r.tilt[-1]))),
     "tipped": ("whether it fell", "", lambda r: bool(r.tipped)),

@@ -86,11 +86,11 @@ def stop_causes(result) -> str:
     """The families whose moving rows a run's stopped periods' commands missed, most often first,
     with their counts (`StcQpResult.unmet`): the rows that no braking command met as a moving one,
     a pointer to what took the room, not a proof of which row alone did."""
-    counts = Counter()
-    if result.binding_families is not None and result.stopped_periods_by_cause is not None:
-        counts.update({family_name(family): int(count)
-                       for family, count in zip(result.binding_families, result.stopped_periods_by_cause) if count})
-    return ", ".join(f"{cause} ({count})" for cause, count in counts.most_common()) if counts else "not counted"
+    if result.binding_families is None or result.stopped_periods_by_cause is None:
+        return "not counted"
+    counts = Counter({family_name(family): int(count)
+                      for family, count in zip(result.binding_families, result.stopped_periods_by_cause) if count})
+    return ", ".join(f"{cause} ({count})" for cause, count in counts.most_common()) if counts else "none"
 
 
 def family_name(family: str) -> str:
@@ -117,9 +117,10 @@ def outcome_warning(result) -> str | None:
     stopped = stopped_periods(result)
     if not stopped:
         return f"the robot did not do its task: {ends}"
-    first = float(result.t[np.isin(result.status, STOPS)][0]) if np.any(np.isin(result.status, STOPS)) else 0.0
+    logged = result.t[np.isin(result.status, STOPS)]  # none where the log's samples miss every stop
+    since = f", from t = {float(logged[0]):.3f} s," if logged.size else ""
     return (f"the robot stopped and did not follow its path: it braked towards rest in {stopped} of "
-            f"{int(np.sum(result.periods_by_status))} control periods, from t = {first:.3f} s, and {ends}; the "
+            f"{int(np.sum(result.periods_by_status))} control periods{since} and {ends}; the "
             f"moving rows its braking commands missed, in periods: {stop_causes(result)}")
 
 

@@ -128,9 +128,10 @@ def tipped(result) -> bool:
 
 def fall_warning(result) -> str:
     """The line on a contact run that fell: when the trunk passed 5°, which support it tipped off
-    and since when (`SimulationResult.fall_lift_off`), the run's first lift-off (after its start,
-    `SimulationResult.lift_off_time`) and the largest tilt."""
-    tip, fall, first = result.tip_time(), result.fall_lift_off(), result.lift_off_time()
+    and since when (`SimulationResult.fall_lift_off`), the run's first lift of a support
+    (`SimulationResult.support_lifts`) and the largest tilt."""
+    lifts = result.support_lifts()
+    tip, fall, first = result.tip_time(), result.fall_lift_off(), lifts[0][1] if lifts else None
     if tip is None:
         what = "the supports still loaded span no polygon"
     elif fall is None:
@@ -138,7 +139,7 @@ def fall_warning(result) -> str:
     else:
         what = (f"the trunk passed {np.degrees(TIPPED_TILT):g}° at t = {tip:.3f} s, support p{fall[0] + 1} off the "
                 f"ground since t = {fall[1]:.3f} s")
-    earlier = (f" (the run's first lift-off at t = {first:.3f} s)"
+    earlier = (f" (the run's first lift of a support at t = {first:.3f} s)"
                if first is not None and (fall is None or first < fall[1]) else "")
     return (f"the robot fell over on contact physics: {what}{earlier}, and it tilted up to "
             f"{np.degrees(np.max(result.tilt)):.1f}°")

@@ -41,3 +41,14 @@ def test_the_rows_named_are_the_two_that_cross_and_one_that_fails_alone():
     assert unmet_families([block], np.zeros(1)) == {"a", "b", "c"}
     met = block._replace(bound=np.array([4.0, -3.0, 1.0, 5.0]))  # 3 ≤ w ≤ 4
     assert unmet_families([met], np.zeros(1)) == frozenset()
+
+
+def test_at_the_tolerance_a_split_misses_as_the_lp_says_whatever_the_coefficients():
+    """w ≤ 0 with −10·w ≤ −9e-5 (w ≥ 9e-6): the best w misses both by 8.2e-6 in the rows' units,
+    under the 1e-5 tolerance, though the second misses by 9e-5 at w = 0; with twice the room's
+    gap the pair misses by 1.6e-5, over it."""
+    for gap, named in ((9e-5, frozenset()), (1.8e-4, {"u", "l"})):
+        block = RowBlock(np.zeros((2, 1)), np.array([0.0, -gap]), auxiliary=np.array([[1.0], [-10.0]]),
+                         family=("u", "l"))
+        assert unmet_families([block], np.zeros(1)) == named
+        assert (block_shortfall(block) > BINDING_TOLERANCE) == bool(named)

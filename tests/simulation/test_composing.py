@@ -165,38 +165,85 @@ def test_a_robot_in_ones_own_plant_keeps_clear_of_ones_own_crate():
     assert np.max(np.linalg.norm(base - with_obstacle.configuration[:, :2], axis=1)) < 1e-4
 
 
-def test_a_plant_of_ones_own_that_cannot_take_the_robot_is_refused_by_name():
-    scenario = Scenario(simulation=SimulationConfig(mode="contact"))
+def _own_world(time_step, *, finalize=False, body=None):
+    """A builder, with a plant of one's own at `time_step` (s) holding a welded box called `body`."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(contact_plant_config(SimulationConfig(time_step=time_step)), builder)
+    if body is not None:
+        box = plant.AddRigidBody(body, plant.AddModelInstance("my_world"), SpatialInertia.SolidBoxWithMass(
+            1.0, 0.1, 0.1, 0.1))
+        plant.WeldFrames(plant.world_frame(), box.body_frame(), RigidTransform([2.0, 0.0, 0.05]))
+        plant.RegisterCollisionGeometry(box, RigidTransform(), Box(0.1, 0.1, 0.1), body, ProximityProperties())
+    if finalize:
+        plant.Finalize()
+    return builder, plant, scene_graph
+
+
+@pytest.mark.parametrize("world, ground, message", [
+    (dict(time_step=0.002), True, "its time step is 0.002 s"),
+    (dict(time_step=0.001, finalize=True), True, "finalized already"),
+    (dict(time_step=0.001, body="base_link"), True, r"bodies \['base_link'\] have the names of the robot's"),
+    (dict(time_step=0.001, body="crate"), False, "no half-space to stand on"),
+])
+def test_a_plant_of_ones_own_that_cannot_take_the_robot_is_refused_by_name(world, ground, message):
+    scenario = Scenario(simulation=SimulationConfig(mode="contact", time_step=0.001))
     robot = load_robot(scenario)
-    for time_step, finalize, message in ((0.002, False, "its time step is 0.002 s"),
-                                         (scenario.simulation.time_step, True, "finalized already")):
-        builder = DiagramBuilder()
-        plant, scene_graph = AddMultibodyPlant(contact_plant_config(scenario.simulation), builder) \
-            if time_step == scenario.simulation.time_step else AddMultibodyPlant(
-                contact_plant_config(SimulationConfig(time_step=time_step)), builder)
-        if finalize:
-            plant.Finalize()
-        planner = add_stc_planner(builder, robot, scenario.controller, duration=2.0)
-        with pytest.raises(ScenarioError, match=message):
-            add_contact_robot(builder, scenario=scenario, model=robot,
-                              command=planner.get_velocity_command_output_port(),
-                              acceleration=planner.get_acceleration_output_port(), plant=plant,
-                              scene_graph=scene_graph)
+    builder, plant, scene_graph = _own_world(**world)
+    planner = add_stc_planner(builder, robot, scenario.controller, duration=2.0)
+    with pytest.raises(ScenarioError, match=message):
+        add_contact_robot(builder, scenario=scenario, model=robot, command=planner.get_velocity_command_output_port(),
+                          acceleration=planner.get_acceleration_output_port(), plant=plant, scene_graph=scene_graph,
+                          ground=ground)
+
+
+def test_in_a_world_with_a_ground_the_planner_pairs_what_its_filters_let_meet():
+    """The robot beside one's own crate on a half-space ground: the crate is paired with the robot's
+    shapes, the ground is not; filtered apart (a held object, a dock), the crate is not either."""
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+    from stc_drake.planning.clearance import robot_obstacle_pairs
+    from stc_drake.simulation.contact_robot import contact_plant
+
+    scenario = Scenario(simulation=SimulationConfig(mode="contact"))
+    model = load_robot(scenario)
+    for filtered in (False, True):
+        builder, plant, scene_graph = _own_world(scenario.simulation.time_step, body="crate")
+        plant, scene_graph, instance, _, _ = contact_plant(builder, scenario, plant=plant, scene_graph=scene_graph)
+        if filtered:
+            crate = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("crate"))
+            robot = [g for body in plant.GetBodyIndices(instance)
+                     for g in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
+            scene_graph.collision_filter_manager().Apply(
+                CollisionFilterDeclaration().ExcludeBetween(GeometrySet(crate), GeometrySet(robot)))
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        plant.SetPositions(plant.GetMyMutableContextFromRoot(context), instance,
+                           model.plant_positions(scenario.initial_configuration(model)))
+        query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+        pairs = robot_obstacle_pairs(query, model.plant, 3.0)
+        assert {obstacle for *_, (_, obstacle) in pairs} == (set() if filtered else {"my_world::crate"})
+        assert all(name.startswith("stc_robot::") for *_, (name, _) in pairs)
+        robot_shapes = sum(len(plant.GetCollisionGeometriesForBody(plant.get_body(body)))
+                           for body in plant.GetBodyIndices(instance))
+        assert len(pairs) == (0 if filtered else robot_shapes)  # each robot shape with the crate, 3 m around
 
 
 def test_the_wire_and_the_estimator_take_the_robots_name_too():
-    """Two robots' drivers and planner wires, and their estimators, in one builder: each
-    system under its robot's name, and the diagram builds."""
+    """Two robots' drivers and planner wires, and their estimators, in one builder on one bus,
+    each robot on channels of its own (`wire.status_channel`, `wire.command_channel`): each system
+    under its robot's name, and the diagram builds."""
     from pydrake.lcm import DrakeLcm
 
-    from stc_drake import StateNoiseConfig, add_planner_wire, add_robot_driver, add_state_estimator
+    from stc_drake import StateNoiseConfig, WireConfig, add_planner_wire, add_robot_driver, add_state_estimator
     from stc_drake.config.planner import EstimatorConfig
 
-    scenario = Scenario(simulation=SimulationConfig(mode="contact"))
-    robot = load_robot(scenario)
     lcm = DrakeLcm("memq://")
     builder = DiagramBuilder()
     for name in ("left", "right"):
+        scenario = Scenario(simulation=SimulationConfig(mode="contact"),
+                            wire=WireConfig(status_channel=f"{name.upper()}_STATUS",
+                                            command_channel=f"{name.upper()}_COMMAND"))
+        robot = load_robot(scenario)
         driver = add_robot_driver(builder, scenario, robot, lcm, name=name)
         wire = add_planner_wire(builder, scenario, robot, lcm, name=name)
         noisy = EstimatorConfig(measurement_noise=StateNoiseConfig(position=0.001))

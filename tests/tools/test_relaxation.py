@@ -124,6 +124,7 @@ def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, c
     assert f"stc-drake: warning: carry_payload: {gave_way}" in warned
 
 
+@pytest.mark.slow
 def test_a_run_that_got_to_the_paths_end_has_no_headline():
     """paper_sim1 ends with the hand within 1 cm of the path's end (still slowing: a kinematic run
     has no hold)."""
