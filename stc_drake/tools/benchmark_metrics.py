@@ -46,7 +46,7 @@ RUN_COLUMNS = [
 class UpdateTimes:
     """The wall time of each of a controller's updates, and its solver's fallbacks, while `timing`.
 
-    Times an StcQp's `solve` (the controller's whole update but for reading its ports) and counts
+    Times an StcQp's `solve_unchecked` (the controller's whole update but for reading its ports) and counts
     its SolverCascade's calls of the reference path after DAQP (`solvers.SolverCascade.reference`).
     The StcQp's methods are its own again when `timing` ends.
 
@@ -64,7 +64,7 @@ class UpdateTimes:
         if qp is None:
             yield self
             return
-        solve, reference = qp.solve, qp.solvers.reference
+        solve, reference = qp.solve_unchecked, qp.solvers.reference  # what the controller calls
 
         def timed_solve(*args, **kwargs):
             start = time.perf_counter()
@@ -77,11 +77,11 @@ class UpdateTimes:
             self.fallbacks += qp.solvers.solver == "daqp"
             return reference(*args, **kwargs)
 
-        qp.solve, qp.solvers.reference = timed_solve, counted_reference
+        qp.solve_unchecked, qp.solvers.reference = timed_solve, counted_reference
         try:
             yield self
         finally:
-            del qp.solve, qp.solvers.reference  # the class's methods again
+            del qp.solve_unchecked, qp.solvers.reference  # the class's methods again
 
 
 def true_start_margin(diagram) -> float:

@@ -318,10 +318,10 @@ def _simulate(args):
         written[-1].write_text(format_wire(wire) + "\n", encoding="utf-8")
         print(format_wire(wire))
     print("wrote " + ", ".join(str(path) for path in written))
-    outcome = outcome_warning(result)
-    if outcome is not None:  # the headline: what happened
-        print(f"stc-drake: warning: {scenario_label(args.scenario)}: {outcome}", file=sys.stderr)
     _flush_caught_warnings(args)  # a warning of the start, say, explains the run's own that follow
+    outcome = outcome_warning(result)
+    if outcome is not None:  # the run's headline: what happened
+        print(f"stc-drake: warning: {scenario_label(args.scenario)}: {outcome}", file=sys.stderr)
     tipped = _warn_of_tipping({scenario_label(args.scenario): result})
     relaxation = relaxation_warning(result, robot, scenario.controller)
     if relaxation is not None:

@@ -95,9 +95,9 @@ FROZEN = "controller.uncertainty={payload_mass: 1.5, mass_scale: 0.1, push_force
 @pytest.mark.slow
 def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, capsys):
     """The payload carried with more declared uncertainty than its room allows: it stops. The
-    headline, the first warning, names the stopped periods, from when, where the hand ends and
-    the moving rows the braking commands missed, with the controller's counts; 'gave way' counts
-    the stops too, and --fail-on-relaxed exits 4."""
+    headline, the run's first warning (after the start's, which says why), names the stopped
+    periods, from when, where the hand ends and the moving rows the braking commands missed, with
+    the controller's counts; 'gave way' counts the stops too, and --fail-on-relaxed exits 4."""
     status = cli.main(["simulate", "carry_payload", "--set", FROZEN, "--out", str(tmp_path), "--fail-on-relaxed"])
     assert status == cli.RELAXED_EXIT_CODE
     warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("stc-drake: warning: ")]
@@ -116,7 +116,9 @@ def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, c
     causes = dict(zip(result.binding_families, result.stopped_periods_by_cause))
     assert 0 < max(causes.values()) <= stops
     assert f"the STC (the ZMP δ inside) ({causes['zmp']})" in line
-    assert warned[0] == f"stc-drake: warning: carry_payload: {line}"
+    own = [warning for warning in warned if warning.startswith("stc-drake: warning: carry_payload: ")]
+    assert own[0] == f"stc-drake: warning: carry_payload: {line}"
+    assert warned[0].startswith("stc-drake: warning: controller.uncertainty leaves no room to move from the start")
     scenario = load_scenario("carry_payload", overrides=[FROZEN])
     gave_way = relaxation_warning(result, load_robot(scenario), scenario.controller)
     assert gave_way.startswith(f"the task gave way in {relaxed + stops} of {total} control periods "
