@@ -64,9 +64,9 @@ class SimulationResult:
         periods_by_binding: how many control periods had rows of each family binding at the
             command, in the order of `binding_families`.
         relaxed_periods_by_binding: the same, of the TASK_RELAXED periods alone.
-        stopped_periods_by_cause: how many SAFE_STOP and LEAST_TIPPING_STOP periods could not
-            meet each family's moving rows (what kept the robot from moving on), in the order of
-            `binding_families` (None from a planner that does not count them).
+        stopped_periods_by_cause: how many SAFE_STOP and LEAST_TIPPING_STOP periods had a braking
+            command that missed each family's moving rows (what kept the robot from moving on), in
+            the order of `binding_families` (None from a planner that does not count them).
         relaxed_periods_within_noise: how many TASK_RELAXED periods gave way by no more than the
             state's own error asks (`StcQp.noise_speed`): the noise's, not the path's.
         binding_families: the names of those counts, the planner's own
@@ -205,8 +205,8 @@ class SimulationResult:
 
     def support_lifts(self) -> list[tuple[int, float, float]]:
         """Each time a support carried under 1 N for longer than a control period in the run itself,
-        after its start (contact mode): (its index in the polygon's order, when it began (s), how
-        long it lasted (s)), in time order.
+        not at its start alone (contact mode): (its index in the polygon's order, when it began (s),
+        how long it lasted (s)), in time order.
 
         A stretch of samples under 1 N lasts from its first sample to the first loaded one after
         it (the run's end, if none); one over by START_TIME is `start_lifts`'."""

@@ -77,11 +77,6 @@ def stopped_periods(result) -> int:
     return int(sum(result.periods_by_status[status] for status in STOPS))
 
 
-def gave_way_periods(result) -> int:
-    """How many control periods of the run gave way on the task: TASK_RELAXED or stopped."""
-    return int(result.periods_by_status[ControllerStatus.TASK_RELAXED]) + stopped_periods(result)
-
-
 def stop_causes(result) -> str:
     """The families whose moving rows a run's stopped periods' commands missed, most often first,
     with their counts (`StcQpResult.unmet`): the rows that no braking command met as a moving one,
