@@ -1,3 +1,6 @@
+import re
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -168,3 +171,18 @@ def monitor_lcm_urls(monkeypatch):
     monkeypatch.setattr(station, "DrakeLcm", checked_lcm)
     monkeypatch.setattr(station, "ApplyLcmBusConfig", checked_buses)
     return opened
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def quoted_lines():
+    """`quoted_lines(page, *starts)`: the inline-code quotes of a page (a path from the repository's
+    root) that begin with one of `starts`, their line breaks undone and cut at an ellipsis: the
+    lines a page quotes of a command's output, for a test that runs the command."""
+    def quotes(page, *starts):
+        text = re.sub(r"\s+", " ", (ROOT / page).read_text(encoding="utf-8"))
+        return [quote.split("…")[0].rstrip(", ") for quote in re.findall(r"`([^`]+)`", text)
+                if quote.startswith(starts)]
+    return quotes

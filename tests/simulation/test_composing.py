@@ -4,7 +4,7 @@ bodies, and its planner keeps clear of them through that plant's SceneGraph."""
 
 import numpy as np
 import pytest
-from pydrake.geometry import Box, ProximityProperties
+from pydrake.geometry import Box, HalfSpace, ProximityProperties, Role
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
@@ -135,9 +135,8 @@ def own_world_run(scenario):
         query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
         inspector = query.inspector()
         crate_shape = next(g for g in inspector.GetAllGeometryIds() if inspector.GetName(g).endswith("crate"))
-        robot_shapes = [g for g in inspector.GetAllGeometryIds()
-                        if inspector.GetName(g).startswith("stc_robot::") and g != crate_shape
-                        and inspector.GetProximityProperties(g) is not None]
+        robot_shapes = [g for g in inspector.GetAllGeometryIds(Role.kProximity)
+                        if g != crate_shape and not isinstance(inspector.GetShape(g), HalfSpace)]
         clearance.append(min(query.ComputeSignedDistancePairClosestPoints(crate_shape, g).distance
                              for g in robot_shapes))
         return EventStatus.Succeeded()

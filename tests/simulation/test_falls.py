@@ -1,8 +1,10 @@
 """How a contact run reports a fall, a tilt it came back from, and a support that lifted."""
 
 import numpy as np
+import pytest
 
 from stc_drake.simulation.run import SimulationResult
+from stc_drake.tools import cli
 from stc_drake.tools.report import tipped, tipping_warnings
 
 PERIOD = 0.02  # s, the control period, logged every period
@@ -93,3 +95,23 @@ def test_a_tilt_the_robot_came_back_from_is_no_fall():
     fallen = contact_result(np.full((tilt.size, 3), 20.0), np.linspace(0.0, 73.7, tilt.size), tipped=True)
     assert fallen.tilt_recovered() is None
     assert any("fell over" in line and "73.7°" in line for line in tipping_warnings(fallen))
+
+
+FAULTS = ["simulation.seed=3", "simulation.faults.payload_mass=3.5", "simulation.faults.mass_scale=1.1",
+          "simulation.faults.state_noise={position: 0.001, heading_deg: 0.5, joint_angle_deg: 0.5}",
+          "simulation.faults.delay_periods=1", "simulation.faults.friction=0.5",
+          "simulation.faults.push={force: [15, 10, 0], time: 4.0, duration: 0.2}"]
+
+
+@pytest.mark.slow
+def test_the_lift_and_fall_lines_the_docs_quote_are_what_the_command_warns(tmp_path, capsys, quoted_lines):
+    """carry_payload_no_stc on contact physics with faults it is not told of: every warning line
+    that docs/contact.md and docs/troubleshooting.md quote of it is one the command prints."""
+    arguments = ["simulate", "carry_payload_no_stc", "--contact", "--out", str(tmp_path)]
+    assert cli.main(arguments + [item for fault in FAULTS for item in ("--set", fault)]) == 0
+    warned = capsys.readouterr().err
+    quotes = (quoted_lines("docs/contact.md", "at the start, support", "support p", "the robot fell over")
+              + quoted_lines("docs/troubleshooting.md", "support p3 carried"))
+    assert len(quotes) == 4
+    for quote in quotes:
+        assert f"stc-drake: warning: carry_payload_no_stc: {quote}" in warned, quote

@@ -93,7 +93,7 @@ FROZEN = "controller.uncertainty={payload_mass: 1.5, mass_scale: 0.1, push_force
 
 
 @pytest.mark.slow
-def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, capsys):
+def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, capsys, quoted_lines):
     """The payload carried with more declared uncertainty than its room allows: it stops. The
     headline, the run's first warning (after the start's, which says why), names the stopped
     periods, from when, where the hand ends and the moving rows the braking commands missed, with
@@ -124,6 +124,11 @@ def test_a_run_that_stopped_says_so_first_with_what_its_brake_missed(tmp_path, c
     assert gave_way.startswith(f"the task gave way in {relaxed + stops} of {total} control periods "
                                f"({relaxed} relaxed, {stops} stopped)")
     assert f"stc-drake: warning: carry_payload: {gave_way}" in warned
+    # What docs/troubleshooting.md quotes of this run is what it printed.
+    (headline,) = quoted_lines("docs/troubleshooting.md", "stc-drake: warning: carry_payload: the robot stopped")
+    assert own[0].startswith(headline)
+    (count,) = quoted_lines("docs/troubleshooting.md", "gave way in")
+    assert count in gave_way
 
 
 @pytest.mark.slow
