@@ -1,3 +1,4 @@
+import os
 import re
 from pathlib import Path
 
@@ -68,6 +69,12 @@ def least_tipping_reference():
 
 
 SOAK_SCENARIOS = 10  # the first ten of the seeded draw: both robots, payloads, obstacles, 6 to 30 vertices
+
+
+def pytest_configure(config):
+    """Every LCM bus the tests open without a URL, in this process or a child, is memq://, never
+    the default udpm:// multicast, which leaves the machine."""
+    os.environ["LCM_DEFAULT_URL"] = "memq://"
 
 
 def pytest_addoption(parser):

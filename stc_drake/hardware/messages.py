@@ -77,6 +77,7 @@ def readable(lcm_type):
                 message = lcm_type()
                 message.num_joints = UNREADABLE
                 message.sequence = -1 - zlib.crc32(bytes(data))
+            message.joint_name = tuple(message.joint_name)  # lcm-gen reads a list: nothing may change it
             message.__class__ = Readable
             return message
 

@@ -24,7 +24,11 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from stc_drake.geometry.differential_drive import WHEEL_COUNT  # the first planned joints: left, then right
+from stc_drake.geometry.arrays import checked_vector
+from stc_drake.geometry.differential_drive import (  # the first planned joints: left, then right
+    WHEEL_COUNT,
+    DifferentialDriveGeometry,
+)
 from stc_drake.hardware.messages import (
     APPLYING,
     BRAKING,
@@ -93,6 +97,12 @@ class BridgeSettings:
                              f"({self.period} s)")
         if isinstance(self.points_ahead, bool) or self.points_ahead not in (1, 2):
             raise ValueError(f"points_ahead must be 1 or 2, got {self.points_ahead!r}")
+
+    @property
+    def geometry(self) -> DifferentialDriveGeometry:
+        """The base as the planner has it: the wheels' radius and half the separation (m); the
+        axle's offset does not change the base frame's twist."""
+        return DifferentialDriveGeometry(self.wheel_radius, 0.5 * self.wheel_separation, 0.0)
 
     @property
     def wheel_joints(self) -> tuple[str, str]:
@@ -169,9 +179,7 @@ def twist_from_command(command: robot_command, settings: BridgeSettings) -> Base
     Raises:
         ValueError: If `command_problem` finds the command malformed.
     """
-    left, right = _checked(command, settings).velocity[:WHEEL_COUNT]
-    r = settings.wheel_radius
-    return BaseTwist(0.5 * r * (left + right), r * (right - left) / settings.wheel_separation)
+    return BaseTwist(*settings.geometry.axle_speed_and_yaw_rate(_checked(command, settings).velocity))
 
 
 def controller_trajectory(command: robot_command, controller_joints: Sequence[str],
@@ -277,11 +285,8 @@ class AppliedRates(NamedTuple):
 
 
 def _applied_velocity(applied_velocity: Sequence[float], joint_names: Sequence[str]) -> list[float]:
-    rates = np.asarray(applied_velocity, dtype=float)
-    if rates.shape != (len(joint_names),):
-        raise ValueError(f"applied_velocity has shape {rates.shape}, not one rate for each of the "
-                         f"{len(joint_names)} planned joints")
-    return rates.tolist()
+    return checked_vector(applied_velocity, len(joint_names), "applied_velocity",
+                          "one rate for each planned joint, rad/s or m/s").tolist()
 
 
 def _driver_state(driver_state: int) -> int:

@@ -33,7 +33,9 @@ def spread(values) -> dict[str, float]:
 class WireClock:
     """Wall-clock times of the statuses and commands on a bus (s, `clock`'s): an instrument beside
     the diagram, as the bench's timers are, not state of the simulation (nothing in the diagram
-    reads it, and the wall clock is no part of a run's Context).
+    reads it, and the wall clock is no part of a run's Context). It times one run: it keeps its
+    subscriptions for the bus's life, so a second run on the same bus takes a clock of its own on
+    a bus of its own.
 
     Attributes:
         latencies: For each status answered, from its arrival to that of the first command

@@ -168,7 +168,7 @@ def robot_obstacle_pairs(query: QueryObject, plant, max_distance: float, shapes:
     return found
 
 
-CANDIDATE_PAIRS = "candidate pairs"  # the memo's entry of `_candidate_pairs`
+CANDIDATE_PAIRS = "candidate pairs"  # the memo's entry: (the geometry's version, `_candidate_pairs`)
 
 
 def signed_distance_pairs(query: QueryObject, plant, max_distance: float, shapes: dict) -> list:
@@ -185,25 +185,34 @@ def signed_distance_pairs(query: QueryObject, plant, max_distance: float, shapes
     Returns:
         The SignedDistancePairs.
     """
-    if CANDIDATE_PAIRS not in shapes:
-        shapes[CANDIDATE_PAIRS] = _candidate_pairs(query.inspector(), plant, shapes)
-    candidates = shapes[CANDIDATE_PAIRS]
+    inspector = query.inspector()
+    version, candidates = shapes.get(CANDIDATE_PAIRS, (None, None))
+    if version is None or not version.IsSameAs(inspector.geometry_version(), Role.kProximity):
+        # Made again where the context's proximity geometry has changed.
+        version, candidates = inspector.geometry_version(), _candidate_pairs(inspector, plant, shapes)
+        shapes[CANDIDATE_PAIRS] = version, candidates
     if candidates is None:
         return query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
-    pairs = (query.ComputeSignedDistancePairClosestPoints(shape, obstacle) for shape, obstacle in candidates)
+    # The context's collision filters, read each time: changing them changes no geometry version.
+    pairs = (query.ComputeSignedDistancePairClosestPoints(shape, obstacle) for shape, obstacle in candidates
+             if not inspector.CollisionFiltered(shape, obstacle))
     return [pair for pair in pairs if pair.distance <= max_distance]
 
 
+def has_ground(inspector) -> bool:
+    """Whether a SceneGraph holds a half-space with a proximity role, which is taken for the ground."""
+    return any(isinstance(inspector.GetShape(geometry), HalfSpace)
+               for geometry in inspector.GetAllGeometryIds(Role.kProximity))
+
+
 def _candidate_pairs(inspector, plant, shapes):
-    """None for a world without a half-space; else every (robot shape, obstacle) of its GeometryIds
-    that its collision filters let meet, as the broad-phase query would."""
-    geometries = inspector.GetAllGeometryIds(Role.kProximity)
-    if not any(isinstance(inspector.GetShape(geometry), HalfSpace) for geometry in geometries):
+    """None for a world without a half-space; else every (robot shape, obstacle) of its GeometryIds."""
+    if not has_ground(inspector):
         return None
+    geometries = inspector.GetAllGeometryIds(Role.kProximity)
     facts = {geometry: shapes.setdefault(geometry, _shape_facts(inspector, plant, geometry)) for geometry in geometries}
     return [(robot_shape, obstacle) for robot_shape in geometries if facts[robot_shape].kind == "robot"
-            for obstacle in geometries if facts[obstacle].kind == "obstacle"
-            and not inspector.CollisionFiltered(robot_shape, obstacle)]
+            for obstacle in geometries if facts[obstacle].kind == "obstacle"]
 
 
 @dataclass(frozen=True)

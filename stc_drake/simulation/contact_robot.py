@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import HalfSpace, ProximityProperties, Role, RoleAssign, SceneGraph
+from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import CoulombFriction, ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.analysis import Simulator
@@ -37,6 +37,7 @@ from stc_drake.config.checks import check_simulation_config
 from stc_drake.config.scenario import Scenario
 from stc_drake.errors import ScenarioError, scenario_error
 from stc_drake.geometry.differential_drive import BASE_POSE_SIZE, WHEEL_COUNT
+from stc_drake.planning.clearance import has_ground
 from stc_drake.planning.estimator import noise_scales
 from stc_drake.planning.names import system_prefix
 from stc_drake.planning.ports import spatial_force
@@ -108,8 +109,7 @@ def contact_plant(builder: DiagramBuilder, scenario: Scenario, *, plant: Multibo
             "their own); the contact robot reads the whole plant's state, so weld them to the world "
             "(WeldFrames) or give the robot a plant of its own")
     inspector = scene_graph.model_inspector()
-    if not ground and not any(isinstance(inspector.GetShape(geometry), HalfSpace)
-                              for geometry in inspector.GetAllGeometryIds(Role.kProximity)):
+    if not ground and not has_ground(inspector):
         raise ScenarioError("ground: False, but the plant has no half-space to stand on; the planner's obstacle rows "
                             "take every shape that is neither the robot's nor a half-space for an obstacle, a floor "
                             "of boxes too, so give the ground as a HalfSpace (or leave ground=True)")

@@ -15,7 +15,7 @@ def sweep_throughput(count=SWEEP_RUNS, worker_counts=(1, 2)):
     from dask.distributed import Client, LocalCluster
 
     from stc_drake.simulation.run import simulate
-    from stc_drake.tools.sweep import run_sweep
+    from stc_drake.tools.sweep import LOOPBACK_DASHBOARD, run_sweep
     from stc_drake.tools.sweep_spec import expand, parse_spec
 
     spec = parse_spec({"scenario": "paper_sim2", "parameters": [
@@ -26,7 +26,8 @@ def sweep_throughput(count=SWEEP_RUNS, worker_counts=(1, 2)):
     loop = time.perf_counter() - start
     figures = {"runs": count, "loop_runs_per_s": count / loop}
     for workers in worker_counts:
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          dashboard_address=LOOPBACK_DASHBOARD) as cluster, \
                 Client(cluster) as client, tempfile.TemporaryDirectory() as folder, open(os.devnull, "w") as quiet:
             client.submit(sum, [0]).result()  # the workers are up
             start = time.perf_counter()

@@ -46,6 +46,7 @@ CONTACT_FIGURES = {"tipped": "tipped", "max_tilt_deg": "max_tilt_deg", "min_norm
 UNITLESS_COLUMNS = {summary: column for column, summary in {**FIGURES, **CONTACT_FIGURES}.items()
                     if summary != column}
 TABLE = "runs.csv"
+LOOPBACK_DASHBOARD = "127.0.0.1:0"  # a local cluster's dashboard listens on this machine alone, any free port
 
 
 @dataclass
@@ -287,7 +288,7 @@ def submit_jobs(jobs: list[Job], table: Path, header: list[str], *, scheduler: s
             client = Client(scheduler)
         else:
             cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
-                                   processes=True, dashboard_address=":0")
+                                   processes=True, dashboard_address=LOOPBACK_DASHBOARD)
             client = Client(cluster)
     failed, notices = 0, set()
     progress = _Progress(len(jobs), stream)

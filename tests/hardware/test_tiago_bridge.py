@@ -279,7 +279,7 @@ def test_a_driver_state_not_of_the_three_is_named(state):
 
 
 def test_a_nan_in_the_applied_rates_gives_no_status():
-    with pytest.raises(ValueError, match="non-finite value in applied_velocity"):
+    with pytest.raises(ValueError, match=r"^applied_velocity must be finite .*got nan at entry 0"):
         status_from_ros(shuffled_joint_state(), STILL, JOINTS, START, 1, applied_velocity=[math.nan] * 10,
                         driver_state=APPLYING)
 

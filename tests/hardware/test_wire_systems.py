@@ -382,11 +382,14 @@ def test_messages_round_trip_through_one_memq_bus():
     message.utime, message.sequence, message.num_joints, message.joint_name = 20_000, 2, 1, ["j"]
     message.position, message.velocity, message.effort, message.applied_velocity = [1.5], [-0.25], [3.0], [0.1]
     message.base_pose, message.base_twist, message.trunk_tilt = [1.0, 2.0, 3.0], [0.1, 0.2, 0.3], [0.0, 0.1, 0.2, 0.3]
+    message.driver_state = messages.BRAKING
     lcm.Publish("STATUS", message.encode())
     lcm.HandleSubscriptions(0)
-    decoded = robot_status.decode(received[0])
+    decoded = messages.ReadableStatus.decode(received[0])
     assert list(decoded.position) == [1.5] and list(decoded.base_pose) == [1.0, 2.0, 3.0]
-    assert decoded.utime == 20_000
+    assert list(decoded.applied_velocity) == [0.1] and decoded.driver_state == messages.BRAKING
+    assert list(decoded.trunk_tilt) == [0.0, 0.1, 0.2, 0.3] and decoded.utime == 20_000
+    assert decoded.joint_name == ("j",)  # a value nothing changes: shared, not copied, as a context is cloned
     assert messages.status_problem(decoded, ["j"]) is None
 
 

@@ -117,7 +117,14 @@ def test_the_controller_and_the_monitor_name_their_arguments(robot):
             monitor.evaluate(plant_context, *arguments)
     with pytest.raises(ValueError, match=r"external_force must have shape \(6,\) .*got \(4,\)"):
         monitor.evaluate(plant_context, Q, AT_REST, AT_REST, external_force=np.zeros(4))
+    # A force of 3 is a force at the hand's origin: 10 N forward at height h above the ground moves the
+    # ZMP forward by 10 h / (m g), worked from the plant here (the trunk heads along world x).
+    rest = monitor.evaluate(plant_context, Q, AT_REST, AT_REST)
     pushed = monitor.evaluate(plant_context, Q, AT_REST, AT_REST, external_force=[10.0, 0.0, 0.0])
+    robot.set_state(plant_context, Q, AT_REST)
+    height = robot.end_effector_position(plant_context)[2] - robot.trunk_pose(Q).translation()[2] - robot.polygon.height
+    weight = robot.plant.CalcTotalMass(plant_context) * robot.plant.gravity_field().gravity_vector()[2] * -1.0
+    np.testing.assert_allclose(pushed.zmp - rest.zmp, [10.0 * height / weight, 0.0], atol=1e-9)
     assert pushed.margin == pytest.approx(robot.polygon.margin(pushed.zmp))
 
 

@@ -196,8 +196,9 @@ def test_a_plant_of_ones_own_that_cannot_take_the_robot_is_refused_by_name(world
 
 
 def test_in_a_world_with_a_ground_the_planner_pairs_what_its_filters_let_meet():
-    """The robot beside one's own crate on a half-space ground: the crate is paired with the robot's
-    shapes, the ground is not; filtered apart (a held object, a dock), the crate is not either."""
+    """The robot beside one's own crate on a half-space ground: the crate is paired with each of the
+    robot's shapes, the ground with none; filtered apart in the context (a held object, a dock), the
+    crate is not either, though the pairs were memoised before the filter."""
     from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
     from stc_drake.planning.clearance import robot_obstacle_pairs
@@ -205,26 +206,26 @@ def test_in_a_world_with_a_ground_the_planner_pairs_what_its_filters_let_meet():
 
     scenario = Scenario(simulation=SimulationConfig(mode="contact"))
     model = load_robot(scenario)
+    builder, plant, scene_graph = _own_world(scenario.simulation.time_step, body="crate")
+    plant, scene_graph, instance, _, _ = contact_plant(builder, scenario, plant=plant, scene_graph=scene_graph)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), instance,
+                       model.plant_positions(scenario.initial_configuration(model)))
+    scene_context = scene_graph.GetMyMutableContextFromRoot(context)
+    robot = [g for body in plant.GetBodyIndices(instance)
+             for g in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
+    memo = {}
     for filtered in (False, True):
-        builder, plant, scene_graph = _own_world(scenario.simulation.time_step, body="crate")
-        plant, scene_graph, instance, _, _ = contact_plant(builder, scenario, plant=plant, scene_graph=scene_graph)
         if filtered:
             crate = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("crate"))
-            robot = [g for body in plant.GetBodyIndices(instance)
-                     for g in plant.GetCollisionGeometriesForBody(plant.get_body(body))]
-            scene_graph.collision_filter_manager().Apply(
+            scene_graph.collision_filter_manager(scene_context).Apply(
                 CollisionFilterDeclaration().ExcludeBetween(GeometrySet(crate), GeometrySet(robot)))
-        diagram = builder.Build()
-        context = diagram.CreateDefaultContext()
-        plant.SetPositions(plant.GetMyMutableContextFromRoot(context), instance,
-                           model.plant_positions(scenario.initial_configuration(model)))
-        query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
-        pairs = robot_obstacle_pairs(query, model.plant, 3.0)
+        query = scene_graph.get_query_output_port().Eval(scene_context)
+        pairs = robot_obstacle_pairs(query, model.plant, 3.0, memo)
         assert {obstacle for *_, (_, obstacle) in pairs} == (set() if filtered else {"my_world::crate"})
         assert all(name.startswith("stc_robot::") for *_, (name, _) in pairs)
-        robot_shapes = sum(len(plant.GetCollisionGeometriesForBody(plant.get_body(body)))
-                           for body in plant.GetBodyIndices(instance))
-        assert len(pairs) == (0 if filtered else robot_shapes)  # each robot shape with the crate, 3 m around
+        assert len(pairs) == (0 if filtered else len(robot))  # each robot shape with the crate, 3 m around
 
 
 def test_the_wire_and_the_estimator_take_the_robots_name_too():

@@ -6,7 +6,7 @@ import pytest
 
 from stc_drake.errors import SweepError
 from stc_drake.simulation.run import simulate
-from stc_drake.tools.sweep import FIGURES, read_table, run_sweep
+from stc_drake.tools.sweep import FIGURES, LOOPBACK_DASHBOARD, read_table, run_sweep
 from stc_drake.tools.sweep_map import draw_map
 from stc_drake.tools.sweep_spec import parse_spec
 
@@ -21,7 +21,8 @@ SPEC = {"scenario": "paper_sim2", "parameters": [
 
 @pytest.fixture(scope="module")
 def client():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       dashboard_address=LOOPBACK_DASHBOARD)
     with distributed.Client(cluster) as client:
         yield client
     cluster.close()
