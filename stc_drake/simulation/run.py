@@ -224,6 +224,11 @@ class SimulationResult:
                  for start, length in self._stretches(unloaded) if length > period * (1.0 + ON_THE_SAME_INSTANT)]
         return sorted(lifts, key=lambda lift: lift[1])
 
+    def time_where(self, where: np.ndarray) -> float:
+        """How long (s), in all, the samples where `where` holds last: each stretch of them to the
+        first sample after it where it does not (`_stretches`)."""
+        return float(sum(length for _, length in self._stretches(where)))
+
     def _stretches(self, where: np.ndarray) -> list[tuple[float, float]]:
         """Each stretch of samples where `where` holds: (its first sample's time (s), how long it
         lasted (s): to the first sample after it where it does not, the run's end if none)."""

@@ -18,7 +18,7 @@
 - the command's smoothness: each joint's RMS acceleration and its sign changes per second;
 - the controller's own wall time per update (`UpdateTimes`): p50, p99, largest, and p99 over Δt.
 
-A time is a stretch of samples (`SimulationResult._stretches`), measured to the first sample
+A time is a stretch of samples (`SimulationResult.time_where`), measured to the first sample
 after it; every figure is finite, or left blank where it has no value (no lift-off, a
 planner whose updates are not timed).
 """
@@ -131,12 +131,12 @@ def run_metrics(result: SimulationResult, zmp_margin: float, updates: UpdateTime
         "true_start_margin_m": start_margin,
         "tipped": bool(result.tipped),
         "first_lift_off_s": result.lift_off_time(),
-        "lifted_time_s": _time_where(result, ~result.all_supports_loaded()),
+        "lifted_time_s": result.time_where(~result.all_supports_loaded()),
         "min_margin_m": float(np.min(result.margin)),
-        "near_edge_time_s": _time_where(result, result.margin < zmp_margin),
+        "near_edge_time_s": result.time_where(result.margin < zmp_margin),
         "max_tilt_deg": float(np.degrees(np.max(result.tilt))),
         "max_slip_speed_m_s": float(np.max(result.wheel_slip)),
-        "slipping_time_s": _time_where(result, result.slipping()),
+        "slipping_time_s": result.time_where(result.slipping()),
         "slid_distance_m": max(slid),
         "saturated_fraction": float(np.mean(result.saturated())),
         "tracking_rmse_m": float(np.sqrt(np.mean(error ** 2))),
@@ -156,6 +156,3 @@ def run_metrics(result: SimulationResult, zmp_margin: float, updates: UpdateTime
     }
 
 
-def _time_where(result: SimulationResult, where: np.ndarray) -> float:
-    """How long (s), in all, the samples where `where` holds last."""
-    return float(sum(length for _, length in result._stretches(where)))

@@ -68,9 +68,8 @@ def _first_lift(result, argument):
 
 
 def _lifted_time(result, argument):
-    """How long in all (s) the support carried under 1 N, each sample counting a log period."""
-    unloaded = result.normal_forces[:, _support(argument, result)] < LOADED_FORCE
-    return float(np.count_nonzero(unloaded) * np.median(np.diff(result.t)))
+    """How long in all (s) the support carried under 1 N (`SimulationResult.time_where`)."""
+    return result.time_where(result.normal_forces[:, _support(argument, result)] < LOADED_FORCE)
 
 
 # Metrics of any run: (what it is, its unit, the function of the SimulationResult).
